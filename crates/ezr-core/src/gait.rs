@@ -1,0 +1,619 @@
+//! Gait builders: one-legged vertical jumping (the paper's experiment), hopping in place,
+//! and running with alternating feet. Each builds a validated [`Plan`].
+//!
+//! World frame: x forward, y left, z up, ground at z = 0. CoM heights are given above the
+//! sole (the foothold).
+
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
+use crate::angular::AngularVelocityModel;
+use crate::body::RigidBody;
+use crate::flight::{FootZ, projectile};
+use crate::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
+use crate::quintic::{Boundary, Quintic, QuinticError};
+use crate::schedule::ScheduleError;
+use crate::spherical::{Cartesian, Tilt, cartesian_from_tilt};
+use crate::support::{SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots};
+use crate::zmp_reference::SupportPolygon;
+use core::fmt;
+
+/// A parameter outside its allowed range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InvalidParameter {
+    /// Parameter name.
+    pub field: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// The allowed range, in words.
+    pub allowed: &'static str,
+}
+
+impl fmt::Display for InvalidParameter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} = {}: allowed {}", self.field, self.value, self.allowed)
+    }
+}
+
+fn check(field: &'static str, value: f64, ok: bool, allowed: &'static str) -> Result<(), InvalidParameter> {
+    if value.is_finite() && ok { Ok(()) } else { Err(InvalidParameter { field, value, allowed }) }
+}
+
+/// How the support phase between two flights moves the CoM height.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SupportProfile {
+    /// Absorb the landing down to `z_stand − crouch_depth`, rest there for `rest_time`,
+    /// push for `push_time` to lift-off (the paper's jumping experiment).
+    CrouchAndRest,
+    /// One quintic from touchdown to lift-off, no rest (hopping).
+    Bounce,
+}
+
+/// Parameters of repeated one-legged vertical jumps (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VerticalJumpParams {
+    /// Flight time `T_f`, s (> 0).
+    pub flight_time: f64,
+    /// Support time between two flights `T_s`, s (> 0).
+    pub support_time: f64,
+    /// Number of jumps (≥ 1).
+    pub cycles: usize,
+    /// CoM height above the sole when standing, at lift-off and at touchdown, m (> 0).
+    pub z_stand: f64,
+    /// Depth of the crouch below `z_stand`, m (0 < depth < z_stand).
+    pub crouch_depth: f64,
+    /// Time of the first crouch from standing, s (> 0).
+    pub crouch_time: f64,
+    /// Rest at the bottom of each crouch, s (≥ 0; ignored by `Bounce` between flights).
+    pub rest_time: f64,
+    /// Push from the bottom to lift-off, s (> 0).
+    pub push_time: f64,
+    /// Rise back to standing after the last landing, s (> 0).
+    pub rise_time: f64,
+    /// Support-phase profile between flights.
+    pub profile: SupportProfile,
+    /// The jumping foot.
+    pub foot: Foot,
+    /// Where the jumping foot stands, world, m.
+    pub foothold: [f64; 3],
+    /// Highest lift of the jumping foot's sole in flight, m (≥ 0).
+    pub foot_clearance: f64,
+    /// The free foot's offset from the CoM (world axes), m.
+    pub free_foot_offset: [f64; 3],
+    /// Sole of the jumping foot (support frame), m.
+    pub sole: SupportPolygon,
+    /// Control period, s (> 0; every duration must be a whole number of ticks).
+    pub dt: f64,
+    /// Angular velocity model.
+    pub model: AngularVelocityModel,
+}
+
+/// Sole of the default human-scale robot: 0.22 m × 0.12 m, centred.
+pub const DEFAULT_SOLE: SupportPolygon = SupportPolygon { x_min: -0.11, x_max: 0.11, y_min: -0.06, y_max: 0.06 };
+
+impl VerticalJumpParams {
+    /// The paper's one-legged jumping experiment: `T_f = 0.12 s`, `T_s = 0.75 s`, 5 jumps
+    /// on the right foot, 5 cm crouch, 1 kHz.
+    pub fn paper() -> Self {
+        VerticalJumpParams {
+            flight_time: 0.12,
+            support_time: 0.75,
+            cycles: 5,
+            z_stand: 0.80,
+            crouch_depth: 0.05,
+            crouch_time: 0.60,
+            rest_time: 0.15,
+            push_time: 0.30,
+            rise_time: 0.50,
+            profile: SupportProfile::CrouchAndRest,
+            foot: Foot::Right,
+            foothold: [0.0, 0.0, 0.0],
+            foot_clearance: 0.02,
+            free_foot_offset: [0.0, 0.20, -0.65],
+            sole: DEFAULT_SOLE,
+            dt: 0.001,
+            model: AngularVelocityModel::TwistFree,
+        }
+    }
+
+    /// Hopping in place: repeated one-legged hops with a short bouncing support
+    /// (`T_s = 0.25 s`, `T_f = 0.12 s`, 8 hops), one crouch at the start only.
+    pub fn hopping() -> Self {
+        VerticalJumpParams {
+            support_time: 0.25,
+            cycles: 8,
+            crouch_depth: 0.04,
+            crouch_time: 0.40,
+            rest_time: 0.0,
+            push_time: 0.25,
+            rise_time: 0.40,
+            profile: SupportProfile::Bounce,
+            ..Self::paper()
+        }
+    }
+}
+
+/// Why a vertical-jump (or hopping) plan could not be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JumpError {
+    /// A parameter is out of range.
+    Invalid(InvalidParameter),
+    /// A z(t) or foot segment could not be built.
+    Segment(ScheduleError),
+    /// A support phase is infeasible (e.g. the profile asks the ground to pull).
+    Support {
+        /// Phase index.
+        phase: usize,
+        /// Why.
+        error: SupportError,
+    },
+    /// The plan refused a phase (e.g. capacity).
+    Plan(PlanError),
+}
+
+impl fmt::Display for JumpError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            JumpError::Invalid(p) => write!(f, "{p}"),
+            JumpError::Segment(e) => write!(f, "{e}"),
+            JumpError::Support { phase, error } => write!(f, "support phase {phase}: {error}"),
+            JumpError::Plan(e) => write!(f, "{e}"),
+        }
+    }
+}
+impl core::error::Error for JumpError {}
+impl From<InvalidParameter> for JumpError {
+    fn from(e: InvalidParameter) -> Self {
+        JumpError::Invalid(e)
+    }
+}
+impl From<ScheduleError> for JumpError {
+    fn from(e: ScheduleError) -> Self {
+        JumpError::Segment(e)
+    }
+}
+impl From<QuinticError> for JumpError {
+    fn from(e: QuinticError) -> Self {
+        JumpError::Segment(ScheduleError::Segment(e))
+    }
+}
+impl From<PlanError> for JumpError {
+    fn from(e: PlanError) -> Self {
+        JumpError::Plan(e)
+    }
+}
+
+fn z_schedule(start: Boundary, pieces: &[(f64, Boundary)]) -> Result<ZSchedule, ScheduleError> {
+    let mut z = ZSchedule::new();
+    let mut from = start;
+    for &(d, to) in pieces {
+        if d > 0.0 {
+            if z.is_empty() {
+                z.push(Quintic::new(d, from, to)?)?;
+            } else {
+                z.push_to(d, to)?;
+            }
+            from = to;
+        }
+    }
+    Ok(z)
+}
+
+/// Build repeated one-legged vertical jumps: crouch, push, then `cycles` × (flight,
+/// support), the last support rising back to standing. ZMP reference (0, 0) under the
+/// sole centre, as in the paper's experiment.
+pub fn vertical_jumps<const N: usize>(body: &RigidBody, p: &VerticalJumpParams) -> Result<Plan<N>, JumpError> {
+    let g = body.gravity();
+    check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
+    check("support_time", p.support_time, p.support_time > 0.0, "> 0 s")?;
+    check("cycles", p.cycles as f64, p.cycles >= 1, ">= 1")?;
+    check("z_stand", p.z_stand, p.z_stand > 0.0, "> 0 m")?;
+    check("crouch_depth", p.crouch_depth, p.crouch_depth > 0.0 && p.crouch_depth < p.z_stand, "in (0, z_stand) m")?;
+    check("crouch_time", p.crouch_time, p.crouch_time > 0.0, "> 0 s")?;
+    check("rest_time", p.rest_time, p.rest_time >= 0.0, ">= 0 s")?;
+    check("push_time", p.push_time, p.push_time > 0.0, "> 0 s")?;
+    check("rise_time", p.rise_time, p.rise_time > 0.0, "> 0 s")?;
+    check("foot_clearance", p.foot_clearance, p.foot_clearance >= 0.0, ">= 0 m")?;
+    for (v, n) in p.foothold.iter().zip(["foothold.x", "foothold.y", "foothold.z"]) {
+        check(n, *v, true, "finite")?;
+    }
+    for (v, n) in p.free_foot_offset.iter().zip(["free_foot_offset.x", "free_foot_offset.y", "free_foot_offset.z"]) {
+        check(n, *v, true, "finite")?;
+    }
+    let absorb = p.support_time - p.rest_time - p.push_time;
+    if p.profile == SupportProfile::CrouchAndRest {
+        check("support_time", p.support_time, absorb > 0.0, "> rest_time + push_time")?;
+    }
+    let vz = 0.5 * g * p.flight_time;
+    let (zs, zl) = (p.z_stand, p.z_stand - p.crouch_depth);
+    let lift = Boundary::new(zs, vz, -g);
+    let land = Boundary::new(zs, -vz, -g);
+    let bottom = Boundary::rest(zl);
+    let zmp = ZmpKnots::constant(0.0, 0.0, &p.sole).map_err(|_| {
+        JumpError::Invalid(InvalidParameter { field: "sole", value: 0.0, allowed: "a polygon containing (0, 0)" })
+    })?;
+    let mut plan = Plan::<N>::new(p.dt, p.model, SupportState::default(), 0.0, g)?;
+    let jf = p.foot.index();
+    let mut feet = [FootMotion::Tucked(p.free_foot_offset); 2];
+    feet[jf] = FootMotion::Planted(p.foothold);
+    let support = |plan: &mut Plan<N>, z: ZSchedule| -> Result<(), JumpError> {
+        let index = plan.len();
+        let sp = SupportPhase::new(z.duration(), z, zmp, p.sole, g).map_err(|error| JumpError::Support { phase: index, error })?;
+        plan.push(Phase { kind: PhaseKind::Support { foot: p.foot, foothold: p.foothold, phase: sp }, feet })?;
+        Ok(())
+    };
+    support(&mut plan, z_schedule(Boundary::rest(zs), &[(p.crouch_time, bottom), (p.rest_time, bottom), (p.push_time, lift)])?)?;
+    let mut fz = FootZ::new();
+    let (fh, half) = (p.foothold[2], 0.5 * p.flight_time);
+    fz.push(Quintic::new(half, Boundary::rest(fh), Boundary::rest(fh + p.foot_clearance))?)?;
+    fz.push_to(half, Boundary::rest(fh))?;
+    let mut flight_feet = feet;
+    flight_feet[jf] = FootMotion::Landing { target: p.foothold, z: fz };
+    for c in 0..p.cycles {
+        plan.push(Phase { kind: PhaseKind::Flight { duration: p.flight_time }, feet: flight_feet })?;
+        let last = c + 1 == p.cycles;
+        let z = match (p.profile, last) {
+            (SupportProfile::CrouchAndRest, false) => {
+                z_schedule(land, &[(absorb, bottom), (p.rest_time, bottom), (p.push_time, lift)])?
+            }
+            (SupportProfile::CrouchAndRest, true) => {
+                z_schedule(land, &[(absorb, bottom), (p.rest_time, bottom), (p.rise_time, Boundary::rest(zs))])?
+            }
+            (SupportProfile::Bounce, false) => z_schedule(land, &[(p.support_time, lift)])?,
+            (SupportProfile::Bounce, true) => {
+                z_schedule(land, &[(p.support_time, bottom), (p.rise_time, Boundary::rest(zs))])?
+            }
+        };
+        support(&mut plan, z)?;
+    }
+    Ok(plan)
+}
+
+/// Parameters of a periodic run with alternating feet (SI units). A *stride* here is one
+/// support phase plus one flight, from one touchdown to the next.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunParams {
+    /// Number of strides (≥ 1).
+    pub strides: usize,
+    /// Forward distance between consecutive footholds, m (≥ 0).
+    pub stride_length: f64,
+    /// Support time per stride, s (> 0).
+    pub support_time: f64,
+    /// Flight time per stride, s (> 0). Cadence = 1/(support_time + flight_time) strides/s.
+    pub flight_time: f64,
+    /// Highest lift of the swing foot's sole, m (> 0).
+    pub foot_height: f64,
+    /// Lateral distance between the left and right footholds' centre lines, m (≥ 0).
+    pub lateral_offset: f64,
+    /// CoM height above the sole at touchdown and lift-off, m (> 0).
+    pub z_nominal: f64,
+    /// The foot of the first stride.
+    pub first_foot: Foot,
+    /// Sole of each foot in its support frame, m (the left sole is its mirror image).
+    pub sole: SupportPolygon,
+    /// Control period, s.
+    pub dt: f64,
+    /// Angular velocity model.
+    pub model: AngularVelocityModel,
+}
+
+impl Default for RunParams {
+    /// 10 strides of 0.30 m at 3.6 strides/s (support 0.20 s, flight 0.08 s): 1.07 m/s.
+    fn default() -> Self {
+        RunParams {
+            strides: 10,
+            stride_length: 0.30,
+            support_time: 0.20,
+            flight_time: 0.08,
+            foot_height: 0.06,
+            lateral_offset: 0.16,
+            z_nominal: 0.78,
+            first_foot: Foot::Right,
+            sole: DEFAULT_SOLE,
+            dt: 0.001,
+            model: AngularVelocityModel::TwistFree,
+        }
+    }
+}
+
+/// Why a running plan could not be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RunError {
+    /// A parameter is out of range.
+    Invalid(InvalidParameter),
+    /// A z(t) or foot segment could not be built.
+    Segment(ScheduleError),
+    /// The support phase is infeasible (e.g. the ground would pull).
+    Support {
+        /// Stride index.
+        stride: usize,
+        /// Why.
+        error: SupportError,
+    },
+    /// No periodic design exists for these parameters (the design equations are singular).
+    NoPeriodicDesign,
+    /// Shooting on the ZMP reference did not reach the designed lift-off state.
+    ShootingFailed {
+        /// Stride index.
+        stride: usize,
+        /// Remaining lift-off error (m and m/s, largest component).
+        residual: f64,
+    },
+    /// The ZMP reference that makes the stride periodic leaves the support polygon: the
+    /// stride is infeasible for this foot (shorter strides or longer support help).
+    ZmpOutsidePolygon {
+        /// Stride index.
+        stride: usize,
+        /// The offending ZMP, support frame, m.
+        zmp: [f64; 2],
+    },
+    /// The plan refused a phase (e.g. capacity: a run needs 2 phases per stride).
+    Plan(PlanError),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Invalid(p) => write!(f, "{p}"),
+            RunError::Segment(e) => write!(f, "{e}"),
+            RunError::Support { stride, error } => write!(f, "stride {stride}: {error}"),
+            RunError::NoPeriodicDesign => write!(f, "no periodic running design exists for these parameters"),
+            RunError::ShootingFailed { stride, residual } => {
+                write!(f, "stride {stride}: shooting left a lift-off error of {residual} (m, m/s)")
+            }
+            RunError::ZmpOutsidePolygon { stride, zmp } => write!(
+                f,
+                "stride {stride}: the periodic ZMP ({}, {}) m leaves the support polygon; shorten the stride or lengthen the support",
+                zmp[0], zmp[1]
+            ),
+            RunError::Plan(e) => write!(f, "{e}"),
+        }
+    }
+}
+impl core::error::Error for RunError {}
+impl From<InvalidParameter> for RunError {
+    fn from(e: InvalidParameter) -> Self {
+        RunError::Invalid(e)
+    }
+}
+impl From<ScheduleError> for RunError {
+    fn from(e: ScheduleError) -> Self {
+        RunError::Segment(e)
+    }
+}
+impl From<QuinticError> for RunError {
+    fn from(e: QuinticError) -> Self {
+        RunError::Segment(ScheduleError::Segment(e))
+    }
+}
+impl From<PlanError> for RunError {
+    fn from(e: PlanError) -> Self {
+        RunError::Plan(e)
+    }
+}
+
+/// What the running builder measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunReport {
+    /// Largest lift-off position error against the designed periodic state over all
+    /// strides, m (support frame).
+    pub liftoff_position_error: f64,
+    /// Largest lift-off velocity error, m/s.
+    pub liftoff_velocity_error: f64,
+    /// Largest stride-to-stride deviation of the touchdown state relative to the foothold
+    /// (mirrored for alternate feet; first stride excluded), position m.
+    pub stride_position_deviation: f64,
+    /// The same for the touchdown velocity, m/s.
+    pub stride_velocity_deviation: f64,
+    /// Support-phase integrations the shooting used.
+    pub integrations: usize,
+    /// Designed touchdown CoM relative to the right foothold: `[x, y, ẋ, ẏ]`, m and m/s.
+    pub touchdown: [f64; 4],
+    /// Designed ZMP at touchdown and lift-off of a right-foot stride, `[X0, Y0, X1, Y1]`, m.
+    pub zmp_right: [f64; 4],
+    /// Same for the left foot, m.
+    pub zmp_left: [f64; 4],
+    /// Average forward speed, m/s.
+    pub speed: f64,
+}
+
+/// Lift-off tilt state after integrating `phase` from `init`.
+fn integrate_support(
+    body: &RigidBody,
+    model: AngularVelocityModel,
+    phase: &SupportPhase,
+    init: SupportState,
+    dt: f64,
+    ticks: u64,
+) -> Result<(SupportState, [f64; 2]), SupportError> {
+    let mut it = SupportIntegrator::new(body, model, phase, init, dt)?;
+    for _ in 0..ticks {
+        it.step(body, model, phase, [0.0; 2])?;
+    }
+    Ok((*it.state(), it.sdd()))
+}
+
+/// Support-frame CoM state `[x, y, ẋ, ẏ]` of a tilt state at height `zb`.
+fn rel_state(st: &SupportState, zb: Boundary) -> [f64; 4] {
+    let c = cartesian_from_tilt(&Tilt { s: st.s, sd: st.sd, sdd: [0.0; 2] }, zb.to_array());
+    [c.p[0], c.p[1], c.v[0], c.v[1]]
+}
+
+/// Tilt state of a support-frame CoM state `[x, y, ẋ, ẏ]` at height `zb`.
+fn tilt_state(r: [f64; 4], zb: Boundary) -> SupportState {
+    let s = [r[0] / zb.p, r[1] / zb.p];
+    SupportState { s, sd: [(r[2] - zb.v * s[0]) / zb.p, (r[3] - zb.v * s[1]) / zb.p] }
+}
+
+/// Build a periodic run. The support z(t) is one time-symmetric quintic from touchdown
+/// `(z_nominal, −v, −g)` to lift-off `(z_nominal, v, −g)` with `v = g T_f / 2`. The periodic
+/// touchdown and lift-off states are designed on the point-mass support dynamics with the
+/// ZMP at the sole centre (odd sagittal, even lateral motion about mid-stance); then each
+/// stride's linear ZMP reference (4 numbers) is found by Newton shooting on the full
+/// support ODE (with this body's inertia) so that the stride's lift-off state matches the
+/// design, starting from the actual touchdown state of the previous stride.
+pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, RunReport), RunError> {
+    let g = body.gravity();
+    check("strides", p.strides as f64, p.strides >= 1, ">= 1")?;
+    check("stride_length", p.stride_length, p.stride_length >= 0.0, ">= 0 m")?;
+    check("support_time", p.support_time, p.support_time > 0.0, "> 0 s")?;
+    check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
+    check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
+    check("lateral_offset", p.lateral_offset, p.lateral_offset >= 0.0, ">= 0 m")?;
+    check("z_nominal", p.z_nominal, p.z_nominal > 0.0, "> 0 m")?;
+    check("dt", p.dt, p.dt > 0.0, "> 0 s")?;
+    let (ts, tf, zn, len, w) = (p.support_time, p.flight_time, p.z_nominal, p.stride_length, p.lateral_offset);
+    let ticks = (ts / p.dt).round() as u64;
+    let vz = 0.5 * g * tf;
+    let zq = Quintic::new(ts, Boundary::new(zn, -vz, -g), Boundary::new(zn, vz, -g))?;
+    let zs = ZSchedule::single(zq);
+    let wide = SupportPolygon { x_min: -1e3, x_max: 1e3, y_min: -1e3, y_max: 1e3 };
+    let zero = ZmpKnots::constant(0.0, 0.0, &wide).map_err(|_| RunError::NoPeriodicDesign)?;
+    let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g).map_err(|error| RunError::Support { stride: 0, error })?;
+    // Point-mass transition matrix of s'' = (g s − 2 ż ṡ)/z over the support (x axis).
+    let pm = RigidBody::point_mass(body.mass(), g).map_err(|_| RunError::NoPeriodicDesign)?;
+    let mut phi = [[0.0; 2]; 2];
+    for (col, init) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
+        let st = SupportState { s: [init[0], 0.0], sd: [init[1], 0.0] };
+        let (end, _) = integrate_support(&pm, p.model, &shoot_phase, st, p.dt, ticks)
+            .map_err(|error| RunError::Support { stride: 0, error })?;
+        phi[0][col] = end.s[0];
+        phi[1][col] = end.sd[0];
+    }
+    let zd = -vz;
+    // Sagittal (odd): (Φ11 + 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = −L.
+    // Lateral (even): (Φ11 − 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = w.
+    let solve2 = |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
+        let det = a11 * a22 - a12 * a21;
+        if !(det.abs() > 1e-12) {
+            return Err(RunError::NoPeriodicDesign);
+        }
+        Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
+    };
+    let fr = [2.0 * zn - zd * tf, -zn * tf];
+    let [ax, bx] = solve2(phi[0][0] + 1.0, phi[0][1], fr[0], fr[1], 0.0, -len)?;
+    let [ay, by] = solve2(phi[0][0] - 1.0, phi[0][1], fr[0], fr[1], 0.0, w)?;
+    let z0 = zq.eval(0.0);
+    let z1 = zq.eval(ts);
+    // Designed states relative to the right foothold.
+    let td_right = rel_state(&SupportState { s: [ax, ay], sd: [bx, by] }, z0);
+    let lo_right = rel_state(&SupportState { s: [-ax, ay], sd: [bx, -by] }, z1);
+    let mirror = |r: [f64; 4]| [r[0], -r[1], r[2], -r[3]];
+    let side = |f: Foot| if f == Foot::Right { -0.5 * w } else { 0.5 * w };
+    let foothold = |k: usize, f: Foot| [k as f64 * len, side(f), 0.0];
+    let foot_of = |k: usize| if k % 2 == 0 { p.first_foot } else { p.first_foot.other() };
+    let design = |f: Foot, r: [f64; 4]| if f == Foot::Right { r } else { mirror(r) };
+
+    // Swing foot: horizontal progress 2L and height h over (T_f + T_s), rest at both ends;
+    // the flight part is the same quintic restricted to [0, T_f].
+    let tw = tf + ts;
+    let prog = Quintic::new(tw, Boundary::rest(0.0), Boundary::rest(2.0 * len))?;
+    let lift = Quintic::new(tw, Boundary::rest(0.0), Boundary::rest(p.foot_height))?;
+    let piece = |q: &Quintic, a: f64, b: f64, off: f64| -> Result<Quintic, QuinticError> {
+        let (s, e) = (q.eval(a), q.eval(b));
+        Quintic::new(b - a, Boundary::new(s.p + off, s.v, s.a), Boundary::new(e.p + off, e.v, e.a))
+    };
+    let swing = |from: [f64; 3], a: f64, b: f64| -> Result<FootMotion, QuinticError> {
+        Ok(FootMotion::Swing {
+            x: piece(&prog, a, b, from[0])?,
+            y: Quintic::constant(b - a, from[1])?,
+            z: piece(&lift, a, b, from[2])?,
+        })
+    };
+    let mut land_z = FootZ::new();
+    land_z.push(Quintic::new(tf, Boundary::rest(p.foot_height), Boundary::rest(0.0))?)?;
+
+    let f0 = foot_of(0);
+    let init = tilt_state(design(f0, td_right), z0);
+    let mut plan = Plan::<N>::new(p.dt, p.model, init, 0.0, g)?;
+    let mut report = RunReport { touchdown: td_right, speed: len / tw, ..RunReport::default() };
+    let mut guess = [[0.0; 4]; 2];
+    let mut jac: [Option<nalgebra::Matrix4<f64>>; 2] = [None, None];
+    let mut st = init;
+    let mut prev_td: Option<[f64; 4]> = None;
+    for k in 0..p.strides {
+        let f = foot_of(k);
+        let fi = f.index();
+        let target = design(f, lo_right);
+        let td = design(f, rel_state(&st, z0));
+        if let Some(prev) = prev_td {
+            report.stride_position_deviation = report.stride_position_deviation.max((td[0] - prev[0]).abs()).max((td[1] - prev[1]).abs());
+            report.stride_velocity_deviation = report.stride_velocity_deviation.max((td[2] - prev[2]).abs()).max((td[3] - prev[3]).abs());
+        }
+        prev_td = Some(td);
+        // Residual of ZMP parameters q = [X0, Y0, X1, Y1] (support frame of foot f).
+        let mut eval = |q: &[f64; 4]| -> Result<([f64; 4], SupportState), RunError> {
+            report.integrations += 1;
+            let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &wide).map_err(|_| RunError::NoPeriodicDesign)?;
+            let ph = shoot_phase.with_zmp(zmp).map_err(|error| RunError::Support { stride: k, error })?;
+            let (end, _) = integrate_support(body, p.model, &ph, st, p.dt, ticks).map_err(|error| RunError::Support { stride: k, error })?;
+            let r = rel_state(&end, z1);
+            Ok(([r[0] - target[0], r[1] - target[1], r[2] - target[2], r[3] - target[3]], end))
+        };
+        let tol = 1e-10;
+        let mut q = guess[fi];
+        let (mut res, mut end) = eval(&q)?;
+        let norm = |r: &[f64; 4]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut iter = 0;
+        while norm(&res) > tol {
+            iter += 1;
+            if iter > 12 || !(norm(&res).is_finite()) {
+                return Err(RunError::ShootingFailed { stride: k, residual: norm(&res) });
+            }
+            if jac[fi].is_none() || iter > 4 {
+                let mut j = nalgebra::Matrix4::<f64>::zeros();
+                let h = 1e-5;
+                for c in 0..4 {
+                    let mut qc = q;
+                    qc[c] += h;
+                    let (rc, _) = eval(&qc)?;
+                    for r in 0..4 {
+                        j[(r, c)] = (rc[r] - res[r]) / h;
+                    }
+                }
+                jac[fi] = Some(j);
+            }
+            let Some(j) = jac[fi] else { return Err(RunError::NoPeriodicDesign) };
+            let Some(dq) = j.lu().solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3])) else {
+                return Err(RunError::NoPeriodicDesign);
+            };
+            for i in 0..4 {
+                q[i] -= dq[i];
+            }
+            (res, end) = eval(&q)?;
+        }
+        guess[fi] = q;
+        report.liftoff_position_error = report.liftoff_position_error.max(res[0].abs()).max(res[1].abs());
+        report.liftoff_velocity_error = report.liftoff_velocity_error.max(res[2].abs()).max(res[3].abs());
+        if f == Foot::Right { report.zmp_right = q } else { report.zmp_left = q }
+        let sole = if f == Foot::Right { p.sole } else { p.sole.mirrored() };
+        for zmp in [[q[0], q[1]], [q[2], q[3]]] {
+            if !sole.contains(zmp) {
+                return Err(RunError::ZmpOutsidePolygon { stride: k, zmp });
+            }
+        }
+        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &sole).map_err(|_| RunError::NoPeriodicDesign)?;
+        let sp = SupportPhase::new(ts, zs, zmp, sole, g).map_err(|error| RunError::Support { stride: k, error })?;
+        // Feet: the stance foot is planted; the other one swings from mid-swing (it lifted
+        // off at the foothold two strides back) to above its next foothold.
+        let fh = foothold(k, f);
+        let other_from = {
+            let nf = foothold(k + 1, f.other());
+            [nf[0] - 2.0 * len, nf[1], 0.0]
+        };
+        let mut feet = [FootMotion::Planted(fh); 2];
+        feet[f.other().index()] = swing(other_from, tf, tw)?;
+        plan.push(Phase { kind: PhaseKind::Support { foot: f, foothold: fh, phase: sp }, feet })?;
+        // Flight: the stance foot trails from its foothold; the other lands on its foothold.
+        let next = foothold(k + 1, f.other());
+        let mut ffeet = [FootMotion::Planted(fh); 2];
+        ffeet[fi] = swing(fh, 0.0, tf)?;
+        ffeet[f.other().index()] = FootMotion::Landing { target: next, z: land_z };
+        plan.push(Phase { kind: PhaseKind::Flight { duration: tf }, feet: ffeet })?;
+        // Touchdown state on the next foot, as the planner computes it.
+        let lo = rel_state(&end, z1);
+        let com = Cartesian { p: [fh[0] + lo[0], fh[1] + lo[1], fh[2] + z1.p], v: [lo[2], lo[3], z1.v], a: [0.0; 3] };
+        let tdw = projectile(&com, g, tf);
+        st = tilt_state([tdw.p[0] - next[0], tdw.p[1] - next[1], tdw.v[0], tdw.v[1]], z0);
+    }
+    Ok((plan, report))
+}

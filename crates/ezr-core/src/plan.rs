@@ -1,0 +1,345 @@
+//! Plans: fixed-capacity sequences of support and flight phases, with both feet's motion.
+//!
+//! A [`Plan`] is built once (by hand or by a [`gait`](crate::gait) builder) and validated
+//! as it grows: each phase lasts a whole number of control ticks, and the CoM height and
+//! vertical velocity are continuous across every boundary (horizontal position and
+//! velocity are continuous by construction: each phase starts from the state the previous
+//! one ended in).
+
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
+use crate::angular::AngularVelocityModel;
+use crate::flight::FootZ;
+use crate::quintic::Quintic;
+use crate::support::{SupportPhase, SupportState};
+use core::fmt;
+
+/// A foot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Foot {
+    /// Left foot (index 0 in foot arrays).
+    Left,
+    /// Right foot (index 1 in foot arrays).
+    Right,
+}
+
+impl Foot {
+    /// Index in `[left, right]` arrays.
+    pub const fn index(self) -> usize {
+        match self {
+            Foot::Left => 0,
+            Foot::Right => 1,
+        }
+    }
+    /// The other foot.
+    pub const fn other(self) -> Foot {
+        match self {
+            Foot::Left => Foot::Right,
+            Foot::Right => Foot::Left,
+        }
+    }
+}
+
+/// How a foot moves during a phase (world frame, m; local phase time, s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FootMotion {
+    /// On the ground at this sole-centre position.
+    Planted([f64; 3]),
+    /// Swinging along quintics in x, y, z over the phase.
+    Swing {
+        /// x(t), m.
+        x: Quintic,
+        /// y(t), m.
+        y: Quintic,
+        /// z(t), m.
+        z: Quintic,
+    },
+    /// Flight phases only: landing on `target` at the end of the flight, placed by eq. (23)
+    /// with ψ planned at lift-off from the actual CoM state; height by `z`.
+    Landing {
+        /// Touchdown sole-centre position, m.
+        target: [f64; 3],
+        /// Height schedule over the flight, m.
+        z: FootZ,
+    },
+    /// Held at this offset from the CoM (world axes), m: the free leg of one-legged jumps.
+    Tucked([f64; 3]),
+}
+
+/// What a phase is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PhaseKind {
+    /// Single support on `foot`, whose sole centre is at `foothold` (world, m); the support
+    /// frame is the world frame translated to the foothold.
+    Support {
+        /// The stance foot.
+        foot: Foot,
+        /// Sole-centre position, world, m.
+        foothold: [f64; 3],
+        /// The support phase itself (z(t) relative to the foothold, ZMP reference).
+        phase: SupportPhase,
+    },
+    /// Flight lasting `duration` seconds.
+    Flight {
+        /// Duration, s.
+        duration: f64,
+    },
+}
+
+/// One phase: its kind and both feet's motion (`[left, right]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase {
+    /// Support or flight.
+    pub kind: PhaseKind,
+    /// Foot motion, `[left, right]`.
+    pub feet: [FootMotion; 2],
+}
+
+impl Phase {
+    /// Duration, s.
+    pub fn duration(&self) -> f64 {
+        match &self.kind {
+            PhaseKind::Support { phase, .. } => phase.duration(),
+            PhaseKind::Flight { duration } => *duration,
+        }
+    }
+    /// `"support"` or `"flight"`.
+    pub fn label(&self) -> PhaseLabel {
+        match self.kind {
+            PhaseKind::Support { .. } => PhaseLabel::Support,
+            PhaseKind::Flight { .. } => PhaseLabel::Flight,
+        }
+    }
+}
+
+/// Kind of phase, without its data.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PhaseLabel {
+    /// Single support.
+    Support,
+    /// Flight.
+    Flight,
+}
+
+/// Why a plan could not be created or a phase not appended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlanError {
+    /// `dt` must be finite and > 0 s.
+    StepNotPositive {
+        /// The value given, s.
+        dt: f64,
+    },
+    /// The initial state is not finite; `field` names it.
+    NonFinite {
+        /// The offending field.
+        field: &'static str,
+    },
+    /// The plan holds its capacity `N` of phases; the rejected phase is handed back.
+    Full {
+        /// The phase not appended.
+        rejected: Phase,
+    },
+    /// Every phase must last a whole number of ticks `k·dt`, k ≥ 1 (within 1e-9 s).
+    DurationNotMultipleOfDt {
+        /// Phase index.
+        index: usize,
+        /// Its duration, s.
+        duration: f64,
+        /// The tick, s.
+        dt: f64,
+    },
+    /// The first phase must be a support phase (a plan starts on the ground).
+    FirstPhaseNotSupport,
+    /// Two flights in a row: merge them into one.
+    ConsecutiveFlights {
+        /// Index of the second flight.
+        index: usize,
+    },
+    /// A flight must follow a support phase whose z(t) ends rising (ż > 0 m/s).
+    NoUpwardSpeed {
+        /// Index of the flight.
+        index: usize,
+        /// Vertical speed at the end of the previous support, m/s.
+        vz: f64,
+    },
+    /// The CoM height or vertical speed jumps at the start of phase `index` (world,
+    /// tolerance 1e-9 m and m/s).
+    Discontinuous {
+        /// Phase index.
+        index: usize,
+        /// `"height"` or `"vertical velocity"`.
+        quantity: &'static str,
+        /// End value of the previous phase.
+        previous_end: f64,
+        /// Start value of this phase.
+        start: f64,
+    },
+}
+
+impl fmt::Display for PlanError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanError::StepNotPositive { dt } => write!(f, "dt = {dt} s: must be finite and > 0 s"),
+            PlanError::NonFinite { field } => write!(f, "initial state {field} must be finite"),
+            PlanError::Full { .. } => write!(f, "plan is full: no room for another phase"),
+            PlanError::DurationNotMultipleOfDt { index, duration, dt } => write!(
+                f,
+                "phase {index}: duration {duration} s must be a whole number (>= 1) of ticks dt = {dt} s"
+            ),
+            PlanError::FirstPhaseNotSupport => write!(f, "the first phase of a plan must be a support phase"),
+            PlanError::ConsecutiveFlights { index } => {
+                write!(f, "phase {index}: a flight cannot follow a flight (merge them)")
+            }
+            PlanError::NoUpwardSpeed { index, vz } => write!(
+                f,
+                "phase {index}: flight after a support ending with vertical speed {vz} m/s; needs > 0 m/s"
+            ),
+            PlanError::Discontinuous { index, quantity, previous_end, start } => write!(
+                f,
+                "phase {index}: CoM {quantity} starts at {start} but the previous phase ends at {previous_end} (tolerance 1e-9)"
+            ),
+        }
+    }
+}
+impl core::error::Error for PlanError {}
+
+/// Tolerance of the plan's continuity checks (m, m/s).
+pub const PLAN_TOL: f64 = 1e-9;
+
+/// A validated sequence of up to `N` phases, ticked every `dt` seconds, starting from
+/// `initial` (tilt state relative to the first foothold) with azimuth hint `phi0` (rad, used
+/// while the CoM is exactly above the foot).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plan<const N: usize> {
+    phases: [Option<Phase>; N],
+    ticks: [u64; N],
+    len: usize,
+    dt: f64,
+    model: AngularVelocityModel,
+    initial: SupportState,
+    phi0: f64,
+    gravity: f64,
+}
+
+impl<const N: usize> Plan<N> {
+    /// An empty plan. `gravity` (m/s²) must match the body the plan is run with.
+    pub fn new(dt: f64, model: AngularVelocityModel, initial: SupportState, phi0: f64, gravity: f64) -> Result<Self, PlanError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(PlanError::StepNotPositive { dt });
+        }
+        for (v, n) in [
+            (initial.s[0], "s.x"),
+            (initial.s[1], "s.y"),
+            (initial.sd[0], "s_dot.x"),
+            (initial.sd[1], "s_dot.y"),
+            (phi0, "phi0"),
+            (gravity, "gravity"),
+        ] {
+            if !v.is_finite() {
+                return Err(PlanError::NonFinite { field: n });
+            }
+        }
+        Ok(Plan { phases: [None; N], ticks: [0; N], len: 0, dt, model, initial, phi0, gravity })
+    }
+
+    /// Append a phase after checking it (see [`PlanError`]). On error the plan is unchanged.
+    pub fn push(&mut self, phase: Phase) -> Result<(), PlanError> {
+        let index = self.len;
+        if index == N {
+            return Err(PlanError::Full { rejected: phase });
+        }
+        let d = phase.duration();
+        let k = (d / self.dt).round();
+        if !(k >= 1.0 && (k * self.dt - d).abs() <= 1e-9) {
+            return Err(PlanError::DurationNotMultipleOfDt { index, duration: d, dt: self.dt });
+        }
+        match (index.checked_sub(1).and_then(|i| self.phases[i]), &phase.kind) {
+            (None, PhaseKind::Flight { .. }) => return Err(PlanError::FirstPhaseNotSupport),
+            (None, PhaseKind::Support { .. }) => {}
+            (Some(prev), kind) => {
+                let (h, vz) = self.end_height(&prev, index - 1);
+                match kind {
+                    PhaseKind::Flight { .. } => {
+                        if matches!(prev.kind, PhaseKind::Flight { .. }) {
+                            return Err(PlanError::ConsecutiveFlights { index });
+                        }
+                        if !(vz > 0.0) {
+                            return Err(PlanError::NoUpwardSpeed { index, vz });
+                        }
+                    }
+                    PhaseKind::Support { foothold, phase: sp, .. } => {
+                        let b = sp.z().eval(0.0);
+                        for (quantity, a, s) in [("height", h, foothold[2] + b.p), ("vertical velocity", vz, b.v)] {
+                            if (a - s).abs() > PLAN_TOL {
+                                return Err(PlanError::Discontinuous { index, quantity, previous_end: a, start: s });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        self.phases[index] = Some(phase);
+        self.ticks[index] = k as u64;
+        self.len += 1;
+        Ok(())
+    }
+
+    /// World CoM height (m) and vertical speed (m/s) at the end of phase `i`.
+    fn end_height(&self, p: &Phase, i: usize) -> (f64, f64) {
+        match &p.kind {
+            PhaseKind::Support { foothold, phase, .. } => {
+                let b = phase.z().eval(phase.duration());
+                (foothold[2] + b.p, b.v)
+            }
+            PhaseKind::Flight { duration } => {
+                // A flight always follows a support (checked in `push`).
+                let (h0, v0) = match i.checked_sub(1).and_then(|j| self.phases[j]) {
+                    Some(prev) => self.end_height(&prev, i - 1),
+                    None => (0.0, 0.0),
+                };
+                (h0 + v0 * duration - 0.5 * self.gravity * duration * duration, v0 - self.gravity * duration)
+            }
+        }
+    }
+
+    /// Number of phases.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// `true` when there are no phases.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Phase `i`.
+    pub fn phase(&self, i: usize) -> Option<&Phase> {
+        self.phases.get(i).and_then(Option::as_ref)
+    }
+    /// Ticks of phase `i`.
+    pub fn phase_ticks(&self, i: usize) -> u64 {
+        if i < self.len { self.ticks[i] } else { 0 }
+    }
+    /// Total ticks of the plan (samples = ticks + 1, the initial one included).
+    pub fn total_ticks(&self) -> u64 {
+        self.ticks[..self.len].iter().sum()
+    }
+    /// Tick, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Angular velocity model.
+    pub fn model(&self) -> AngularVelocityModel {
+        self.model
+    }
+    /// Initial tilt state relative to the first foothold.
+    pub fn initial(&self) -> SupportState {
+        self.initial
+    }
+    /// Initial azimuth hint, rad.
+    pub fn phi0(&self) -> f64 {
+        self.phi0
+    }
+    /// Gravity the plan was validated with, m/s².
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+}

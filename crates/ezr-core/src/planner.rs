@@ -1,0 +1,376 @@
+//! The tick API: a [`Planner`] advances a [`Plan`] one control period per [`Planner::step`]
+//! in O(1) with no allocation, and accepts a ZMP correction each tick (the ZMP stabilizer's
+//! output). [`Planner::fill`] writes many samples into a caller's slice.
+
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
+use crate::angular::AngularVelocityModel;
+use crate::body::RigidBody;
+use crate::flight::{FlightError, Landing, projectile};
+use crate::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan};
+use crate::spherical::{Angles, Cartesian, Tilt, angles_from_tilt, cartesian_from_tilt};
+use crate::support::{SupportError, SupportIntegrator, SupportState};
+use core::fmt;
+
+/// One control tick's output. World frame: x forward, y left, z up. Support frame: world
+/// axes, origin at the stance sole centre.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sample {
+    /// Time since the start of the plan, s (`tick · dt`).
+    pub t: f64,
+    /// Tick index since the start of the plan.
+    pub tick: u64,
+    /// Index of the phase this sample belongs to (a boundary sample belongs to the phase
+    /// that starts there, except the plan's last sample).
+    pub phase_index: usize,
+    /// Support or flight (`None` only in `Sample::default()`).
+    pub phase: Option<PhaseLabel>,
+    /// Stance foot, `None` in flight.
+    pub support_foot: Option<Foot>,
+    /// CoM position (m), velocity (m/s), acceleration (m/s²), world frame.
+    pub com: Cartesian,
+    /// CoM relative to the support point, support frame; `None` in flight.
+    pub com_support: Option<Cartesian>,
+    /// θ, φ and their rates (rad, rad/s, rad/s²) about the support point; `None` in flight.
+    pub angles: Option<Angles>,
+    /// The ZMP reference used this tick (reference + correction, clamped to the polygon),
+    /// support frame, m; `None` in flight.
+    pub zmp: Option<[f64; 2]>,
+    /// `true` when the correction had to be clamped to the support polygon this tick.
+    pub zmp_clamped: bool,
+    /// Sole-centre positions `[left, right]`, world, m.
+    pub feet: [[f64; 3]; 2],
+    /// Sole-centre velocities `[left, right]`, world, m/s.
+    pub feet_velocity: [[f64; 3]; 2],
+    /// Expected vertical ground reaction force `m (z̈ + g)`, N (0 in flight).
+    pub grf_z: f64,
+}
+
+impl Sample {
+    /// The swing foot's position (world, m) during support; `None` in flight (both feet
+    /// swing: see [`feet`](Self::feet)).
+    pub fn swing_foot(&self) -> Option<[f64; 3]> {
+        self.support_foot.map(|f| self.feet[f.other().index()])
+    }
+}
+
+/// Why a tick could not be taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepError {
+    /// The plan has been run to its end.
+    Finished,
+    /// The ZMP correction must be finite; `field` names the component.
+    NonFinite {
+        /// `"zmp_correction.x"` or `"zmp_correction.y"`.
+        field: &'static str,
+    },
+    /// The support phase `phase` failed.
+    Support {
+        /// Phase index.
+        phase: usize,
+        /// What failed.
+        error: SupportError,
+    },
+    /// The flight phase `phase` could not start.
+    Flight {
+        /// Phase index.
+        phase: usize,
+        /// What failed.
+        error: FlightError,
+    },
+    /// The plan is empty or its gravity differs from the body's.
+    BadPlan,
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepError::Finished => write!(f, "the plan has been run to its end"),
+            StepError::NonFinite { field } => write!(f, "{field} must be finite"),
+            StepError::Support { phase, error } => write!(f, "support phase {phase}: {error}"),
+            StepError::Flight { phase, error } => write!(f, "flight phase {phase}: {error}"),
+            StepError::BadPlan => write!(f, "the plan is empty or was built for another gravity than the body's"),
+        }
+    }
+}
+impl core::error::Error for StepError {}
+
+/// Samples written before an error, and the error (nothing produced is lost).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FillError {
+    /// Samples written into the slice before the error.
+    pub written: usize,
+    /// What stopped the run.
+    pub error: StepError,
+}
+
+impl fmt::Display for FillError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "after {} samples: {}", self.written, self.error)
+    }
+}
+impl core::error::Error for FillError {}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Mode {
+    Support { integ: SupportIntegrator, foothold: [f64; 3], foot: Foot },
+    Flight { lo: Cartesian, landing: [Option<Landing>; 2] },
+}
+
+/// Runs a [`Plan`] tick by tick for a [`RigidBody`]. Holds all its state inline (no
+/// allocation); `step` is O(1).
+#[derive(Clone, Copy, Debug)]
+pub struct Planner<const N: usize> {
+    plan: Plan<N>,
+    body: RigidBody,
+    phase: usize,
+    tick_in_phase: u64,
+    tick: u64,
+    mode: Mode,
+    phi_hint: f64,
+    finished: bool,
+    delivered: bool,
+    current: Sample,
+}
+
+fn support_of(phase: &Phase) -> Result<(&crate::support::SupportPhase, [f64; 3], Foot), StepError> {
+    match &phase.kind {
+        PhaseKind::Support { foot, foothold, phase } => Ok((phase, *foothold, *foot)),
+        PhaseKind::Flight { .. } => Err(StepError::BadPlan),
+    }
+}
+
+/// Foot position and velocity (world) of `motion` at local time `tau` with CoM `com`.
+fn foot_state(motion: &FootMotion, landing: Option<&Landing>, com: &Cartesian, tau: f64) -> ([f64; 3], [f64; 3]) {
+    match motion {
+        FootMotion::Planted(p) => (*p, [0.0; 3]),
+        FootMotion::Swing { x, y, z } => {
+            let (bx, by, bz) = (x.eval(tau.min(x.duration())), y.eval(tau.min(y.duration())), z.eval(tau.min(z.duration())));
+            ([bx.p, by.p, bz.p], [bx.v, by.v, bz.v])
+        }
+        FootMotion::Landing { target, .. } => match landing {
+            Some(l) => l.foot(com, tau),
+            None => (*target, [0.0; 3]),
+        },
+        FootMotion::Tucked(o) => ([com.p[0] + o[0], com.p[1] + o[1], com.p[2] + o[2]], com.v),
+    }
+}
+
+impl<const N: usize> Planner<N> {
+    /// A planner at the plan's first sample (t = 0).
+    pub fn new(body: RigidBody, plan: Plan<N>) -> Result<Self, StepError> {
+        if plan.is_empty() || plan.gravity() != body.gravity() {
+            return Err(StepError::BadPlan);
+        }
+        let first = plan.phase(0).ok_or(StepError::BadPlan)?;
+        let (sp, foothold, foot) = support_of(first)?;
+        let integ = SupportIntegrator::new(&body, plan.model(), sp, plan.initial(), plan.dt())
+            .map_err(|error| StepError::Support { phase: 0, error })?;
+        let mut p = Planner {
+            plan,
+            body,
+            phase: 0,
+            tick_in_phase: 0,
+            tick: 0,
+            mode: Mode::Support { integ, foothold, foot },
+            phi_hint: plan.phi0(),
+            finished: false,
+            delivered: false,
+            current: Sample::default(),
+        };
+        p.current = p.make_sample(false);
+        Ok(p)
+    }
+
+    /// The plan.
+    pub fn plan(&self) -> &Plan<N> {
+        &self.plan
+    }
+    /// The body.
+    pub fn body(&self) -> &RigidBody {
+        &self.body
+    }
+    /// The sample at the current tick.
+    pub fn current(&self) -> &Sample {
+        &self.current
+    }
+    /// `true` once the last tick of the plan has been taken.
+    pub fn is_finished(&self) -> bool {
+        self.finished
+    }
+    /// Samples the whole plan yields, the initial one included.
+    pub fn sample_count(&self) -> usize {
+        self.plan.total_ticks() as usize + 1
+    }
+
+    fn com_world(&self, mode: &Mode, tick_in_phase: u64) -> Result<Cartesian, StepError> {
+        match mode {
+            Mode::Support { integ, foothold, .. } => {
+                let phase = self.plan.phase(self.phase).ok_or(StepError::BadPlan)?;
+                let (sp, _, _) = support_of(phase)?;
+                let z = sp.z().eval(integ.time()).to_array();
+                let st = integ.state();
+                let rel = cartesian_from_tilt(&Tilt { s: st.s, sd: st.sd, sdd: integ.sdd() }, z);
+                Ok(offset(&rel, foothold))
+            }
+            Mode::Flight { lo, .. } => Ok(projectile(lo, self.body.gravity(), tick_in_phase as f64 * self.plan.dt())),
+        }
+    }
+
+    fn make_sample(&mut self, zmp_clamped: bool) -> Sample {
+        let dt = self.plan.dt();
+        let Some(phase) = self.plan.phase(self.phase).copied() else {
+            return Sample::default();
+        };
+        let tau = self.tick_in_phase as f64 * dt;
+        let mut s = Sample {
+            t: self.tick as f64 * dt,
+            tick: self.tick,
+            phase_index: self.phase,
+            phase: Some(phase.label()),
+            zmp_clamped,
+            ..Sample::default()
+        };
+        let mut landing = [None; 2];
+        match &self.mode {
+            Mode::Support { integ, foothold, foot } => {
+                let (sp, _, _) = match support_of(&phase) {
+                    Ok(v) => v,
+                    Err(_) => return s,
+                };
+                let zb = sp.z().eval(integ.time());
+                let st = integ.state();
+                let tilt = Tilt { s: st.s, sd: st.sd, sdd: integ.sdd() };
+                let rel = cartesian_from_tilt(&tilt, zb.to_array());
+                let angles = angles_from_tilt(&tilt, self.phi_hint);
+                self.phi_hint = angles.phi;
+                s.support_foot = Some(*foot);
+                s.com = offset(&rel, foothold);
+                s.com_support = Some(rel);
+                s.angles = Some(angles);
+                s.zmp = Some(integ.zmp());
+                s.grf_z = self.body.mass() * (zb.a + self.body.gravity());
+            }
+            Mode::Flight { lo, landing: l } => {
+                s.com = projectile(lo, self.body.gravity(), tau);
+                landing = *l;
+            }
+        }
+        for f in 0..2 {
+            let (p, v) = foot_state(&phase.feet[f], landing[f].as_ref(), &s.com, tau);
+            s.feet[f] = p;
+            s.feet_velocity[f] = v;
+        }
+        s
+    }
+
+    /// Enter phase `index` from world CoM state `com`, with the feet in `feet` (p, v).
+    fn enter(&self, index: usize, com: &Cartesian, feet: [([f64; 3], [f64; 3]); 2]) -> Result<Mode, StepError> {
+        let phase = self.plan.phase(index).ok_or(StepError::BadPlan)?;
+        match &phase.kind {
+            PhaseKind::Support { foot, foothold, phase: sp } => {
+                let zb = sp.z().eval(0.0);
+                let mut st = SupportState::default();
+                for i in 0..2 {
+                    st.s[i] = (com.p[i] - foothold[i]) / zb.p;
+                    st.sd[i] = (com.v[i] - zb.v * st.s[i]) / zb.p;
+                }
+                let integ = SupportIntegrator::new(&self.body, self.plan.model(), sp, st, self.plan.dt())
+                    .map_err(|error| StepError::Support { phase: index, error })?;
+                Ok(Mode::Support { integ, foothold: *foothold, foot: *foot })
+            }
+            PhaseKind::Flight { duration } => {
+                if !(com.v[2] > 0.0) {
+                    return Err(StepError::Flight { phase: index, error: FlightError::NoUpwardSpeed { vz: com.v[2] } });
+                }
+                let mut landing = [None; 2];
+                for f in 0..2 {
+                    if let FootMotion::Landing { target, z } = &phase.feet[f] {
+                        let l = Landing::plan(com, self.body.gravity(), *duration, feet[f].0, feet[f].1, *target, *z)
+                            .map_err(|error| StepError::Flight { phase: index, error })?;
+                        landing[f] = Some(l);
+                    }
+                }
+                Ok(Mode::Flight { lo: *com, landing })
+            }
+        }
+    }
+
+    /// Advance one control period with a ZMP correction (support frame, m; ignored in
+    /// flight) and return the new sample. On error the planner is unchanged.
+    pub fn step(&mut self, zmp_correction: [f64; 2]) -> Result<Sample, StepError> {
+        if self.finished {
+            return Err(StepError::Finished);
+        }
+        if !zmp_correction[0].is_finite() {
+            return Err(StepError::NonFinite { field: "zmp_correction.x" });
+        }
+        if !zmp_correction[1].is_finite() {
+            return Err(StepError::NonFinite { field: "zmp_correction.y" });
+        }
+        let phase = *self.plan.phase(self.phase).ok_or(StepError::BadPlan)?;
+        let mut mode = self.mode;
+        let mut clamped = false;
+        if let Mode::Support { integ, .. } = &mut mode {
+            let (sp, _, _) = support_of(&phase)?;
+            clamped = integ
+                .step(&self.body, self.plan.model(), sp, zmp_correction)
+                .map_err(|error| StepError::Support { phase: self.phase, error })?;
+        }
+        let tip = self.tick_in_phase + 1;
+        let end = tip == self.plan.phase_ticks(self.phase);
+        let (next_phase, next_tip, next_mode, finished) = if end && self.phase + 1 < self.plan.len() {
+            let com = self.com_world(&mode, tip)?;
+            let tau = tip as f64 * self.plan.dt();
+            let landing = match &mode {
+                Mode::Flight { landing, .. } => *landing,
+                Mode::Support { .. } => [None; 2],
+            };
+            let feet = [0, 1].map(|f| foot_state(&phase.feet[f], landing[f].as_ref(), &com, tau));
+            (self.phase + 1, 0, self.enter(self.phase + 1, &com, feet)?, false)
+        } else {
+            (self.phase, tip, mode, end)
+        };
+        self.phase = next_phase;
+        self.tick_in_phase = next_tip;
+        self.mode = next_mode;
+        self.finished = finished;
+        self.tick += 1;
+        self.current = self.make_sample(clamped);
+        self.delivered = true;
+        Ok(self.current)
+    }
+
+    /// Write samples not yet delivered into `out`, starting with the initial sample, with no
+    /// ZMP correction, until `out` is full or the plan ends. Returns how many were written;
+    /// on error, how many were written before it.
+    pub fn fill(&mut self, out: &mut [Sample]) -> Result<usize, FillError> {
+        let mut n = 0;
+        if !self.delivered {
+            if let Some(slot) = out.first_mut() {
+                *slot = self.current;
+                self.delivered = true;
+                n = 1;
+            }
+        }
+        while n < out.len() && !self.finished {
+            match self.step([0.0; 2]) {
+                Ok(s) => {
+                    out[n] = s;
+                    n += 1;
+                }
+                Err(error) => return Err(FillError { written: n, error }),
+            }
+        }
+        Ok(n)
+    }
+
+    /// The angular velocity model in use.
+    pub fn model(&self) -> AngularVelocityModel {
+        self.plan.model()
+    }
+}
+
+fn offset(rel: &Cartesian, o: &[f64; 3]) -> Cartesian {
+    Cartesian { p: [rel.p[0] + o[0], rel.p[1] + o[1], rel.p[2] + o[2]], v: rel.v, a: rel.a }
+}
