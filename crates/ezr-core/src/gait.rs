@@ -92,17 +92,17 @@ pub const DEFAULT_SOLE: SupportPolygon = SupportPolygon { x_min: -0.11, x_max: 0
 
 impl VerticalJumpParams {
     /// The paper's one-legged jumping experiment: `T_f = 0.12 s`, `T_s = 0.75 s`, 5 jumps
-    /// on the right foot, 5 cm crouch, 1 kHz.
+    /// on the right foot, 6 cm crouch (0.20 s absorb, 0.35 s rest, 0.20 s push), 1 kHz.
     pub fn paper() -> Self {
         VerticalJumpParams {
             flight_time: 0.12,
             support_time: 0.75,
             cycles: 5,
             z_stand: 0.80,
-            crouch_depth: 0.05,
+            crouch_depth: 0.06,
             crouch_time: 0.60,
-            rest_time: 0.15,
-            push_time: 0.30,
+            rest_time: 0.35,
+            push_time: 0.20,
             rise_time: 0.50,
             profile: SupportProfile::CrouchAndRest,
             foot: Foot::Right,
