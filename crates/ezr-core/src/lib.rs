@@ -25,6 +25,11 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+// `!(x > 0.0)` is deliberate: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// `PlanError::Full` hands the rejected phase back (heapless style), which makes it large.
+#![allow(clippy::result_large_err, clippy::large_enum_variant)]
+#![allow(clippy::needless_range_loop)]
 
 pub mod angular;
 pub mod body;

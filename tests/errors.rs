@@ -1,0 +1,209 @@
+//! Every error class is a typed error naming the field; random valid and invalid models
+//! and references give finite output or a typed error, never a panic or a NaN.
+mod common;
+use common::*;
+use ezr::core::AngularVelocityModel::{Paper, TwistFree};
+use ezr::core::gait::{JumpError, RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
+use ezr::core::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
+use ezr::core::planner::StepError;
+use ezr::core::quintic::{Boundary, Quintic};
+use ezr::core::support::{SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots};
+use ezr::core::zmp_reference::SupportPolygon;
+use ezr::core::{Inertia, Planner, RigidBody};
+use proptest::prelude::*;
+
+fn zs(d: f64, a: Boundary, b: Boundary) -> ZSchedule {
+    ZSchedule::single(Quintic::new(d, a, b).unwrap())
+}
+
+#[test]
+fn support_phase_errors() {
+    let poly = big_polygon();
+    let zmp = ZmpKnots::constant(0.0, 0.0, &poly).unwrap();
+    let ok = zs(0.5, Boundary::rest(0.8), Boundary::rest(0.8));
+    assert_eq!(SupportPhase::new(0.0, ok, zmp, poly, G), Err(SupportError::DurationNotPositive { duration: 0.0 }));
+    assert!(matches!(SupportPhase::new(0.4, ok, zmp, poly, G), Err(SupportError::ScheduleDurationMismatch { .. })));
+    let low = zs(0.5, Boundary::rest(0.1), Boundary::rest(-0.1));
+    assert!(matches!(SupportPhase::new(0.5, low, zmp, poly, G), Err(SupportError::HeightNotPositive { .. })));
+    // Falling faster than gravity while on the ground: the floor would have to pull.
+    let pull = zs(0.2, Boundary::rest(0.8), Boundary::new(0.6, -3.0, -20.0));
+    let e = SupportPhase::new(0.2, pull, zmp, poly, G).unwrap_err();
+    assert!(matches!(e, SupportError::PullingForce { zdd_plus_g } if zdd_plus_g < 0.0));
+    assert!(e.to_string().contains(">= 0"));
+    let small = SupportPolygon::centered(0.1, 0.1).unwrap();
+    let far = ZmpKnots::new(&[[0.0, 0.0, 0.0], [0.2, 0.2, 0.0]], &poly).unwrap();
+    assert_eq!(SupportPhase::new(0.5, ok, far, small, G), Err(SupportError::ZmpOutsidePolygon { knot: 1, zmp: [0.2, 0.0] }));
+    let ph = SupportPhase::new(0.5, ok, zmp, poly, G).unwrap();
+    let body = unsymmetric();
+    assert_eq!(
+        SupportIntegrator::new(&body, TwistFree, &ph, SupportState::default(), -1e-3),
+        Err(SupportError::StepNotPositive { dt: -1e-3 })
+    );
+    let nan = SupportState { s: [f64::NAN, 0.0], sd: [0.0; 2] };
+    assert_eq!(SupportIntegrator::new(&body, TwistFree, &ph, nan, 1e-3), Err(SupportError::NonFinite { field: "s.x" }));
+    // Falling over: the zenith limit stops the integration with a typed error.
+    let tilted = SupportState { s: [0.5, 0.0], sd: [2.0, 0.0] };
+    let mut it = SupportIntegrator::new(&body, TwistFree, &ph, tilted, 1e-3).unwrap();
+    let err = (0..500).find_map(|_| it.step(&body, TwistFree, &ph, [0.0; 2]).err()).unwrap();
+    assert!(matches!(err, SupportError::ZenithLimit { theta, .. } if theta > ezr::core::support::MAX_ZENITH));
+}
+
+fn support(d: f64, z: ZSchedule) -> Phase {
+    let poly = big_polygon();
+    Phase {
+        kind: PhaseKind::Support {
+            foot: Foot::Right,
+            foothold: [0.0; 3],
+            phase: SupportPhase::new(d, z, ZmpKnots::constant(0.0, 0.0, &poly).unwrap(), poly, G).unwrap(),
+        },
+        feet: [FootMotion::Planted([0.0; 3]); 2],
+    }
+}
+
+#[test]
+fn plan_and_step_errors() {
+    let init = SupportState::default();
+    assert_eq!(Plan::<2>::new(0.0, TwistFree, init, 0.0, G).unwrap_err(), PlanError::StepNotPositive { dt: 0.0 });
+    assert!(matches!(Plan::<2>::new(1e-3, TwistFree, init, f64::NAN, G), Err(PlanError::NonFinite { field: "phi0" })));
+    let mut plan = Plan::<3>::new(1e-3, TwistFree, init, 0.0, G).unwrap();
+    let fl = Phase { kind: PhaseKind::Flight { duration: 0.1 }, feet: [FootMotion::Planted([0.0; 3]); 2] };
+    assert_eq!(plan.push(fl), Err(PlanError::FirstPhaseNotSupport));
+    let odd = support(0.0105, zs(0.0105, Boundary::rest(0.8), Boundary::rest(0.8)));
+    assert!(matches!(plan.push(odd), Err(PlanError::DurationNotMultipleOfDt { index: 0, .. })));
+    // A support that ends at rest cannot be followed by a flight.
+    plan.push(support(0.2, zs(0.2, Boundary::rest(0.8), Boundary::rest(0.8)))).unwrap();
+    assert!(matches!(plan.push(fl), Err(PlanError::NoUpwardSpeed { index: 1, .. })));
+    let lower = support(0.2, zs(0.2, Boundary::rest(0.75), Boundary::rest(0.8)));
+    assert!(matches!(plan.push(lower), Err(PlanError::Discontinuous { index: 1, quantity: "height", .. })));
+    let moving = support(0.2, zs(0.2, Boundary::new(0.8, 0.3, 0.0), Boundary::rest(0.8)));
+    assert!(matches!(plan.push(moving), Err(PlanError::Discontinuous { index: 1, quantity: "vertical velocity", .. })));
+    let up = support(0.2, zs(0.2, Boundary::rest(0.8), Boundary::new(0.85, 0.5, -G)));
+    plan.push(up).unwrap();
+    plan.push(fl).unwrap();
+    assert!(matches!(plan.push(fl), Err(PlanError::Full { .. })));
+    let mut p2 = Plan::<4>::new(1e-3, TwistFree, init, 0.0, G).unwrap();
+    p2.push(up).unwrap();
+    p2.push(fl).unwrap();
+    assert_eq!(p2.push(fl), Err(PlanError::ConsecutiveFlights { index: 2 }));
+    // Landing at a different height than the projectile gives.
+    let wrong = support(0.2, zs(0.2, Boundary::new(0.9, -0.48, -G), Boundary::rest(0.8)));
+    assert!(matches!(p2.push(wrong), Err(PlanError::Discontinuous { index: 2, quantity: "height", .. })));
+
+    // Tick errors: non-finite correction, finished plan; nothing produced is lost.
+    let mut pl = Planner::new(unsymmetric(), plan).unwrap();
+    assert_eq!(pl.step([f64::NAN, 0.0]), Err(StepError::NonFinite { field: "zmp_correction.x" }));
+    let before = *pl.current();
+    assert_eq!(pl.step([0.0, f64::INFINITY]), Err(StepError::NonFinite { field: "zmp_correction.y" }));
+    assert_eq!(*pl.current(), before);
+    while !pl.is_finished() {
+        pl.step([0.0; 2]).unwrap();
+    }
+    assert_eq!(pl.step([0.0; 2]), Err(StepError::Finished));
+    let other_g = Plan::<1>::new(1e-3, TwistFree, init, 0.0, 9.7).unwrap();
+    assert!(matches!(Planner::new(unsymmetric(), other_g), Err(StepError::BadPlan)));
+}
+
+#[test]
+fn gait_builder_errors() {
+    let body = unsymmetric();
+    let bad = VerticalJumpParams { flight_time: -0.1, ..VerticalJumpParams::paper() };
+    let e = vertical_jumps::<16>(&body, &bad).unwrap_err();
+    assert!(matches!(e, JumpError::Invalid(p) if p.field == "flight_time"));
+    assert!(e.to_string().contains("flight_time") && e.to_string().contains("> 0 s"));
+    let tight = VerticalJumpParams { support_time: 0.5, ..VerticalJumpParams::paper() };
+    assert!(matches!(vertical_jumps::<16>(&body, &tight), Err(JumpError::Invalid(p)) if p.field == "support_time"));
+    assert!(matches!(vertical_jumps::<4>(&body, &VerticalJumpParams::paper()), Err(JumpError::Plan(PlanError::Full { .. }))));
+    let off = VerticalJumpParams { dt: 0.0007, ..VerticalJumpParams::paper() };
+    assert!(matches!(vertical_jumps::<16>(&body, &off), Err(JumpError::Plan(PlanError::DurationNotMultipleOfDt { .. }))));
+    // A flight too long for the support: the push would need the ground to pull.
+    let pull = VerticalJumpParams { flight_time: 0.6, ..VerticalJumpParams::paper() };
+    assert!(matches!(vertical_jumps::<16>(&body, &pull), Err(JumpError::Support { error: SupportError::PullingForce { .. }, .. })));
+    let long = RunParams { stride_length: 1.2, ..RunParams::default() };
+    assert!(matches!(run::<32>(&body, &long), Err(RunError::ZmpOutsidePolygon { .. })));
+    let neg = RunParams { foot_height: f64::NAN, ..RunParams::default() };
+    assert!(matches!(run::<32>(&body, &neg), Err(RunError::Invalid(p)) if p.field == "foot_height"));
+}
+
+#[test]
+fn zmp_correction_moves_the_zmp_and_is_clamped_to_the_sole() {
+    let body = unsymmetric();
+    let mut p = Planner::new(body, vertical_jumps::<16>(&body, &VerticalJumpParams::paper()).unwrap()).unwrap();
+    let s = p.step([0.01, -0.005]).unwrap();
+    assert_eq!(s.zmp, Some([0.01, -0.005]));
+    assert!(!s.zmp_clamped);
+    let s = p.step([1.0, 0.0]).unwrap();
+    assert_eq!(s.zmp, Some([0.11, 0.0]));
+    assert!(s.zmp_clamped);
+    // The correction changes the motion: the CoM accelerates backwards (away from the ZMP).
+    assert!(s.com.a[0] < 0.0);
+}
+
+fn inertia_strategy() -> impl Strategy<Value = [[f64; 3]; 3]> {
+    prop::array::uniform6(-10.0f64..10.0).prop_map(|v| [[v[0], v[3], v[4]], [v[3], v[1], v[5]], [v[4], v[5], v[2]]])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, .. ProptestConfig::default() })]
+
+    #[test]
+    fn random_models_and_references_are_finite_or_typed(
+        mass in prop_oneof![Just(f64::NAN), -5.0f64..120.0],
+        m in inertia_strategy(),
+        z0 in -0.2f64..1.2, z1 in 0.3f64..1.2, v1 in -1.0f64..1.5,
+        knots in prop::collection::vec((0.0f64..0.3, -0.2f64..0.2, -0.2f64..0.2), 1..5),
+        s0 in -0.6f64..0.6, s1 in -0.6f64..0.6, sd0 in -2.0f64..2.0, sd1 in -2.0f64..2.0,
+        paper in any::<bool>(),
+        corr in -0.3f64..0.3,
+    ) {
+        let Ok(body) = RigidBody::new(mass, Inertia::from_matrix(m), G) else { return Ok(()) };
+        let model = if paper { Paper } else { TwistFree };
+        let poly = SupportPolygon::centered(0.22, 0.12).unwrap();
+        let mut ks: Vec<[f64; 3]> = knots.iter().map(|k| [k.0, k.1, k.2]).collect();
+        ks[0][0] = 0.0;
+        let Ok(zmp) = ZmpKnots::new(&ks, &poly) else { return Ok(()) };
+        let Ok(q) = Quintic::new(0.3, Boundary::rest(z0), Boundary::new(z1, v1, 0.0)) else { return Ok(()) };
+        let Ok(ph) = SupportPhase::new(0.3, ZSchedule::single(q), zmp, poly, G) else { return Ok(()) };
+        let init = SupportState { s: [s0, s1], sd: [sd0, sd1] };
+        let Ok(mut it) = SupportIntegrator::new(&body, model, &ph, init, 1e-3) else { return Ok(()) };
+        for _ in 0..300 {
+            match it.step(&body, model, &ph, [corr, -corr]) {
+                Ok(_) => {
+                    let st = it.state();
+                    prop_assert!(st.s.iter().chain(&st.sd).chain(&it.sdd()).all(|v| v.is_finite()));
+                }
+                Err(e) => { prop_assert!(!e.to_string().is_empty()); break; }
+            }
+        }
+    }
+
+    #[test]
+    fn random_jump_and_run_parameters_are_finite_or_typed(
+        tf in -0.05f64..0.4, ts in 0.05f64..1.0, len in -0.1f64..0.8, width in 0.0f64..0.4,
+        z in 0.3f64..1.1, paper in any::<bool>(),
+    ) {
+        let body = unsymmetric();
+        let model = if paper { Paper } else { TwistFree };
+        let round = |x: f64| (x * 1000.0).round() / 1000.0;
+        let jp = VerticalJumpParams { flight_time: round(tf), support_time: round(ts) + 0.6, z_stand: z, model, ..VerticalJumpParams::paper() };
+        if let Ok(plan) = vertical_jumps::<16>(&body, &jp) {
+            let mut p = Planner::new(body, plan).unwrap();
+            while !p.is_finished() {
+                match p.step([0.0; 2]) {
+                    Ok(s) => prop_assert!(s.com.p.iter().chain(&s.com.v).all(|v| v.is_finite())),
+                    Err(e) => { prop_assert!(!e.to_string().is_empty()); break; }
+                }
+            }
+        }
+        let rp = RunParams { strides: 3, flight_time: round(tf), support_time: round(ts), stride_length: len, lateral_offset: width, z_nominal: z, model, ..RunParams::default() };
+        if let Ok((plan, rep)) = run::<8>(&body, &rp) {
+            prop_assert!(rep.liftoff_position_error.is_finite());
+            let mut p = Planner::new(body, plan).unwrap();
+            while !p.is_finished() {
+                match p.step([0.0; 2]) {
+                    Ok(s) => prop_assert!(s.com.p.iter().chain(&s.com.v).chain(s.feet.iter().flatten()).all(|v| v.is_finite())),
+                    Err(e) => { prop_assert!(!e.to_string().is_empty()); break; }
+                }
+            }
+        }
+    }
+}
