@@ -32,6 +32,27 @@ fn point_mass_limit_matches_the_linear_inverted_pendulum() {
     }
 }
 
+/// Largest difference between the reference ZMP and eq. (1)-(2) evaluated with CoM
+/// accelerations by central differences of `pos` and `L̇` from eq. (6) with `ω̇` by central
+/// differences of `omega`, m.
+fn residual_from(body: &RigidBody, out: &[Sample], pos: &[[f64; 3]], omega: impl Fn(usize) -> [f64; 3], dt: f64) -> f64 {
+    let m = body.mass();
+    let mut worst: f64 = 0.0;
+    for k in 3..out.len() - 3 {
+        let acc = |i: usize| (pos[k + 1][i] - 2.0 * pos[k][i] + pos[k - 1][i]) / (dt * dt);
+        let (wm, w0, wp) = (omega(k - 1), omega(k), omega(k + 1));
+        let wd = [0, 1, 2].map(|i| (wp[i] - wm[i]) / (2.0 * dt));
+        let l = euler_printed(body, w0, wd);
+        let gz = acc(2) + G;
+        let [x, y, z] = pos[k];
+        let xz = x - (z * acc(0) + l[1] / m) / gz;
+        let yz = y - (z * acc(1) - l[0] / m) / gz;
+        let r = out[k].zmp.unwrap();
+        worst = worst.max((xz - r[0]).abs()).max((yz - r[1]).abs());
+    }
+    worst
+}
+
 /// Recompute the ZMP from (z, θ, φ) samples by central differences and eq. (1), (2), (6),
 /// (7)/(twist-free), independently of the solver. Returns the largest error, m.
 fn zmp_residual(body: &RigidBody, model: AngularVelocityModel, out: &[Sample], dt: f64) -> f64 {
@@ -60,22 +81,7 @@ fn zmp_residual(body: &RigidBody, model: AngularVelocityModel, out: &[Sample], d
             }
         }
     };
-    let m = body.mass();
-    let mut worst: f64 = 0.0;
-    for k in 2..out.len() - 2 {
-        let acc = |i: usize| (pos[k + 1][i] - 2.0 * pos[k][i] + pos[k - 1][i]) / (dt * dt);
-        let (wm, w0, wp) = (omega(k - 1), omega(k), omega(k + 1));
-        let wd = [0, 1, 2].map(|i| (wp[i] - wm[i]) / (2.0 * dt));
-        let _ = w0;
-        let l = euler_printed(body, w0, wd);
-        let gz = acc(2) + G;
-        let [x, y, z] = pos[k];
-        let xz = x - (z * acc(0) + l[1] / m) / gz;
-        let yz = y - (z * acc(1) - l[0] / m) / gz;
-        let r = out[k].zmp.unwrap();
-        worst = worst.max((xz - r[0]).abs()).max((yz - r[1]).abs());
-    }
-    worst
+    residual_from(body, out, &pos, omega, dt)
 }
 
 /// Pole-free recomputation for the twist-free model from Cartesian samples: `ω = n × ṅ +
@@ -102,21 +108,7 @@ fn zmp_residual_twist_free_cartesian(body: &RigidBody, out: &[Sample], dt: f64) 
             n[0] * nd[1] - n[1] * nd[0] + wn * n[2],
         ]
     };
-    let m = body.mass();
-    let mut worst: f64 = 0.0;
-    for k in 3..out.len() - 3 {
-        let acc = |i: usize| (pos[k + 1][i] - 2.0 * pos[k][i] + pos[k - 1][i]) / (dt * dt);
-        let (wm, w0, wp) = (omega(k - 1), omega(k), omega(k + 1));
-        let wd = [0, 1, 2].map(|i| (wp[i] - wm[i]) / (2.0 * dt));
-        let l = euler_printed(body, w0, wd);
-        let gz = acc(2) + G;
-        let [x, y, z] = pos[k];
-        let xz = x - (z * acc(0) + l[1] / m) / gz;
-        let yz = y - (z * acc(1) - l[0] / m) / gz;
-        let r = out[k].zmp.unwrap();
-        worst = worst.max((xz - r[0]).abs()).max((yz - r[1]).abs());
-    }
-    worst
+    residual_from(body, out, &pos, omega, dt)
 }
 
 #[test]
