@@ -18,7 +18,14 @@ const G: f64 = 9.81;
 
 fn support_phase(duration: f64) -> SupportPhase {
     let poly = SupportPolygon::centered(0.22, 0.12).unwrap();
-    let z = ZSchedule::single(Quintic::new(duration, Boundary::rest(0.76), Boundary::new(0.80, 0.3, -2.0)).unwrap());
+    let z = ZSchedule::single(
+        Quintic::new(
+            duration,
+            Boundary::rest(0.76),
+            Boundary::new(0.80, 0.3, -2.0),
+        )
+        .unwrap(),
+    );
     let zmp = ZmpKnots::new(&[[0.0, 0.02, 0.01], [duration, -0.02, 0.03]], &poly).unwrap();
     SupportPhase::new(duration, z, zmp, poly, G).unwrap()
 }
@@ -26,14 +33,28 @@ fn support_phase(duration: f64) -> SupportPhase {
 fn bodies() -> [(&'static str, RigidBody); 3] {
     [
         ("point_mass", RigidBody::point_mass(60.0, G).unwrap()),
-        ("symmetric", RigidBody::new(60.0, Inertia::diagonal(5.2, 4.9, 1.1), G).unwrap()),
-        ("full_tensor", RigidBody::new(60.0, Inertia::from_urdf(5.2, -0.35, 0.42, 4.9, -0.28, 1.1), G).unwrap()),
+        (
+            "symmetric",
+            RigidBody::new(60.0, Inertia::diagonal(5.2, 4.9, 1.1), G).unwrap(),
+        ),
+        (
+            "full_tensor",
+            RigidBody::new(
+                60.0,
+                Inertia::from_urdf(5.2, -0.35, 0.42, 4.9, -0.28, 1.1),
+                G,
+            )
+            .unwrap(),
+        ),
     ]
 }
 
 fn ticks(c: &mut Criterion) {
     let ph = support_phase(0.75);
-    let init = SupportState { s: [0.05, 0.04], sd: [0.1, -0.05] };
+    let init = SupportState {
+        s: [0.05, 0.04],
+        sd: [0.1, -0.05],
+    };
     let model = AngularVelocityModel::TwistFree;
     let mut g = c.benchmark_group("tick");
     for (name, body) in bodies() {
@@ -51,8 +72,15 @@ fn ticks(c: &mut Criterion) {
     let body = bodies()[2].1;
     let mut plan = Plan::<1>::new(0.001, model, init, 0.0, G).unwrap();
     plan.push(Phase {
-        kind: PhaseKind::Support { foot: Foot::Right, foothold: [0.0; 3], phase: ph },
-        feet: [FootMotion::Planted([0.0, 0.2, 0.0]), FootMotion::Planted([0.0; 3])],
+        kind: PhaseKind::Support {
+            foot: Foot::Right,
+            foothold: [0.0; 3],
+            phase: ph,
+        },
+        feet: [
+            FootMotion::Planted([0.0, 0.2, 0.0]),
+            FootMotion::Planted([0.0; 3]),
+        ],
     })
     .unwrap();
     let start = Planner::new(body, plan).unwrap();
@@ -88,7 +116,8 @@ fn plans(c: &mut Criterion) {
     let mut buf = vec![Sample::default(); 6000];
     c.bench_function("paper_jump_plan_and_fill", |b| {
         b.iter(|| {
-            let plan = vertical_jumps::<16>(&body, black_box(&VerticalJumpParams::paper())).unwrap();
+            let plan =
+                vertical_jumps::<16>(&body, black_box(&VerticalJumpParams::paper())).unwrap();
             let mut p = Planner::new(body, plan).unwrap();
             black_box(p.fill(&mut buf).unwrap());
         })

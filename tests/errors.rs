@@ -7,7 +7,9 @@ use ezr::core::gait::{JumpError, RunError, RunParams, VerticalJumpParams, run, v
 use ezr::core::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
 use ezr::core::planner::StepError;
 use ezr::core::quintic::{Boundary, Quintic};
-use ezr::core::support::{SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots};
+use ezr::core::support::{
+    SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots,
+};
 use ezr::core::zmp_reference::SupportPolygon;
 use ezr::core::{Inertia, Planner, RigidBody};
 use proptest::prelude::*;
@@ -21,10 +23,19 @@ fn support_phase_errors() {
     let poly = big_polygon();
     let zmp = ZmpKnots::constant(0.0, 0.0, &poly).unwrap();
     let ok = zs(0.5, Boundary::rest(0.8), Boundary::rest(0.8));
-    assert_eq!(SupportPhase::new(0.0, ok, zmp, poly, G), Err(SupportError::DurationNotPositive { duration: 0.0 }));
-    assert!(matches!(SupportPhase::new(0.4, ok, zmp, poly, G), Err(SupportError::ScheduleDurationMismatch { .. })));
+    assert_eq!(
+        SupportPhase::new(0.0, ok, zmp, poly, G),
+        Err(SupportError::DurationNotPositive { duration: 0.0 })
+    );
+    assert!(matches!(
+        SupportPhase::new(0.4, ok, zmp, poly, G),
+        Err(SupportError::ScheduleDurationMismatch { .. })
+    ));
     let low = zs(0.5, Boundary::rest(0.1), Boundary::rest(-0.1));
-    assert!(matches!(SupportPhase::new(0.5, low, zmp, poly, G), Err(SupportError::HeightNotPositive { .. })));
+    assert!(matches!(
+        SupportPhase::new(0.5, low, zmp, poly, G),
+        Err(SupportError::HeightNotPositive { .. })
+    ));
     // Falling faster than gravity while on the ground: the floor would have to pull.
     let pull = zs(0.2, Boundary::rest(0.8), Boundary::new(0.6, -3.0, -20.0));
     let e = SupportPhase::new(0.2, pull, zmp, poly, G).unwrap_err();
@@ -32,20 +43,39 @@ fn support_phase_errors() {
     assert!(e.to_string().contains(">= 0"));
     let small = SupportPolygon::centered(0.1, 0.1).unwrap();
     let far = ZmpKnots::new(&[[0.0, 0.0, 0.0], [0.2, 0.2, 0.0]], &poly).unwrap();
-    assert_eq!(SupportPhase::new(0.5, ok, far, small, G), Err(SupportError::ZmpOutsidePolygon { knot: 1, zmp: [0.2, 0.0] }));
+    assert_eq!(
+        SupportPhase::new(0.5, ok, far, small, G),
+        Err(SupportError::ZmpOutsidePolygon {
+            knot: 1,
+            zmp: [0.2, 0.0]
+        })
+    );
     let ph = SupportPhase::new(0.5, ok, zmp, poly, G).unwrap();
     let body = unsymmetric();
     assert_eq!(
         SupportIntegrator::new(&body, TwistFree, &ph, SupportState::default(), -1e-3),
         Err(SupportError::StepNotPositive { dt: -1e-3 })
     );
-    let nan = SupportState { s: [f64::NAN, 0.0], sd: [0.0; 2] };
-    assert_eq!(SupportIntegrator::new(&body, TwistFree, &ph, nan, 1e-3), Err(SupportError::NonFinite { field: "s.x" }));
+    let nan = SupportState {
+        s: [f64::NAN, 0.0],
+        sd: [0.0; 2],
+    };
+    assert_eq!(
+        SupportIntegrator::new(&body, TwistFree, &ph, nan, 1e-3),
+        Err(SupportError::NonFinite { field: "s.x" })
+    );
     // Falling over: the zenith limit stops the integration with a typed error.
-    let tilted = SupportState { s: [0.5, 0.0], sd: [2.0, 0.0] };
+    let tilted = SupportState {
+        s: [0.5, 0.0],
+        sd: [2.0, 0.0],
+    };
     let mut it = SupportIntegrator::new(&body, TwistFree, &ph, tilted, 1e-3).unwrap();
-    let err = (0..500).find_map(|_| it.step(&body, TwistFree, &ph, [0.0; 2]).err()).unwrap();
-    assert!(matches!(err, SupportError::ZenithLimit { theta, .. } if theta > ezr::core::support::MAX_ZENITH));
+    let err = (0..500)
+        .find_map(|_| it.step(&body, TwistFree, &ph, [0.0; 2]).err())
+        .unwrap();
+    assert!(
+        matches!(err, SupportError::ZenithLimit { theta, .. } if theta > ezr::core::support::MAX_ZENITH)
+    );
 }
 
 fn support(d: f64, z: ZSchedule) -> Phase {
@@ -54,7 +84,8 @@ fn support(d: f64, z: ZSchedule) -> Phase {
         kind: PhaseKind::Support {
             foot: Foot::Right,
             foothold: [0.0; 3],
-            phase: SupportPhase::new(d, z, ZmpKnots::constant(0.0, 0.0, &poly).unwrap(), poly, G).unwrap(),
+            phase: SupportPhase::new(d, z, ZmpKnots::constant(0.0, 0.0, &poly).unwrap(), poly, G)
+                .unwrap(),
         },
         feet: [FootMotion::Planted([0.0; 3]); 2],
     }
@@ -63,21 +94,60 @@ fn support(d: f64, z: ZSchedule) -> Phase {
 #[test]
 fn plan_and_step_errors() {
     let init = SupportState::default();
-    assert_eq!(Plan::<2>::new(0.0, TwistFree, init, 0.0, G).unwrap_err(), PlanError::StepNotPositive { dt: 0.0 });
-    assert!(matches!(Plan::<2>::new(1e-3, TwistFree, init, f64::NAN, G), Err(PlanError::NonFinite { field: "phi0" })));
+    assert_eq!(
+        Plan::<2>::new(0.0, TwistFree, init, 0.0, G).unwrap_err(),
+        PlanError::StepNotPositive { dt: 0.0 }
+    );
+    assert!(matches!(
+        Plan::<2>::new(1e-3, TwistFree, init, f64::NAN, G),
+        Err(PlanError::NonFinite { field: "phi0" })
+    ));
     let mut plan = Plan::<3>::new(1e-3, TwistFree, init, 0.0, G).unwrap();
-    let fl = Phase { kind: PhaseKind::Flight { duration: 0.1 }, feet: [FootMotion::Planted([0.0; 3]); 2] };
+    let fl = Phase {
+        kind: PhaseKind::Flight { duration: 0.1 },
+        feet: [FootMotion::Planted([0.0; 3]); 2],
+    };
     assert_eq!(plan.push(fl), Err(PlanError::FirstPhaseNotSupport));
     let odd = support(0.0105, zs(0.0105, Boundary::rest(0.8), Boundary::rest(0.8)));
-    assert!(matches!(plan.push(odd), Err(PlanError::DurationNotMultipleOfDt { index: 0, .. })));
+    assert!(matches!(
+        plan.push(odd),
+        Err(PlanError::DurationNotMultipleOfDt { index: 0, .. })
+    ));
     // A support that ends at rest cannot be followed by a flight.
-    plan.push(support(0.2, zs(0.2, Boundary::rest(0.8), Boundary::rest(0.8)))).unwrap();
-    assert!(matches!(plan.push(fl), Err(PlanError::NoUpwardSpeed { index: 1, .. })));
+    plan.push(support(
+        0.2,
+        zs(0.2, Boundary::rest(0.8), Boundary::rest(0.8)),
+    ))
+    .unwrap();
+    assert!(matches!(
+        plan.push(fl),
+        Err(PlanError::NoUpwardSpeed { index: 1, .. })
+    ));
     let lower = support(0.2, zs(0.2, Boundary::rest(0.75), Boundary::rest(0.8)));
-    assert!(matches!(plan.push(lower), Err(PlanError::Discontinuous { index: 1, quantity: "height", .. })));
-    let moving = support(0.2, zs(0.2, Boundary::new(0.8, 0.3, 0.0), Boundary::rest(0.8)));
-    assert!(matches!(plan.push(moving), Err(PlanError::Discontinuous { index: 1, quantity: "vertical velocity", .. })));
-    let up = support(0.2, zs(0.2, Boundary::rest(0.8), Boundary::new(0.85, 0.5, -G)));
+    assert!(matches!(
+        plan.push(lower),
+        Err(PlanError::Discontinuous {
+            index: 1,
+            quantity: "height",
+            ..
+        })
+    ));
+    let moving = support(
+        0.2,
+        zs(0.2, Boundary::new(0.8, 0.3, 0.0), Boundary::rest(0.8)),
+    );
+    assert!(matches!(
+        plan.push(moving),
+        Err(PlanError::Discontinuous {
+            index: 1,
+            quantity: "vertical velocity",
+            ..
+        })
+    ));
+    let up = support(
+        0.2,
+        zs(0.2, Boundary::rest(0.8), Boundary::new(0.85, 0.5, -G)),
+    );
     plan.push(up).unwrap();
     plan.push(fl).unwrap();
     assert!(matches!(plan.push(fl), Err(PlanError::Full { .. })));
@@ -86,48 +156,112 @@ fn plan_and_step_errors() {
     p2.push(fl).unwrap();
     assert_eq!(p2.push(fl), Err(PlanError::ConsecutiveFlights { index: 2 }));
     // Landing at a different height than the projectile gives.
-    let wrong = support(0.2, zs(0.2, Boundary::new(0.9, -0.48, -G), Boundary::rest(0.8)));
-    assert!(matches!(p2.push(wrong), Err(PlanError::Discontinuous { index: 2, quantity: "height", .. })));
+    let wrong = support(
+        0.2,
+        zs(0.2, Boundary::new(0.9, -0.48, -G), Boundary::rest(0.8)),
+    );
+    assert!(matches!(
+        p2.push(wrong),
+        Err(PlanError::Discontinuous {
+            index: 2,
+            quantity: "height",
+            ..
+        })
+    ));
 
     // Tick errors: non-finite correction, finished plan; nothing produced is lost.
     let mut pl = Planner::new(unsymmetric(), plan).unwrap();
-    assert_eq!(pl.step([f64::NAN, 0.0]), Err(StepError::NonFinite { field: "zmp_correction.x" }));
+    assert_eq!(
+        pl.step([f64::NAN, 0.0]),
+        Err(StepError::NonFinite {
+            field: "zmp_correction.x"
+        })
+    );
     let before = *pl.current();
-    assert_eq!(pl.step([0.0, f64::INFINITY]), Err(StepError::NonFinite { field: "zmp_correction.y" }));
+    assert_eq!(
+        pl.step([0.0, f64::INFINITY]),
+        Err(StepError::NonFinite {
+            field: "zmp_correction.y"
+        })
+    );
     assert_eq!(*pl.current(), before);
     while !pl.is_finished() {
         pl.step([0.0; 2]).unwrap();
     }
     assert_eq!(pl.step([0.0; 2]), Err(StepError::Finished));
     let other_g = Plan::<1>::new(1e-3, TwistFree, init, 0.0, 9.7).unwrap();
-    assert!(matches!(Planner::new(unsymmetric(), other_g), Err(StepError::BadPlan)));
+    assert!(matches!(
+        Planner::new(unsymmetric(), other_g),
+        Err(StepError::BadPlan)
+    ));
 }
 
 #[test]
 fn gait_builder_errors() {
     let body = unsymmetric();
-    let bad = VerticalJumpParams { flight_time: -0.1, ..VerticalJumpParams::paper() };
+    let bad = VerticalJumpParams {
+        flight_time: -0.1,
+        ..VerticalJumpParams::paper()
+    };
     let e = vertical_jumps::<16>(&body, &bad).unwrap_err();
     assert!(matches!(e, JumpError::Invalid(p) if p.field == "flight_time"));
     assert!(e.to_string().contains("flight_time") && e.to_string().contains("> 0 s"));
-    let tight = VerticalJumpParams { support_time: 0.5, ..VerticalJumpParams::paper() };
-    assert!(matches!(vertical_jumps::<16>(&body, &tight), Err(JumpError::Invalid(p)) if p.field == "support_time"));
-    assert!(matches!(vertical_jumps::<4>(&body, &VerticalJumpParams::paper()), Err(JumpError::Plan(PlanError::Full { .. }))));
-    let off = VerticalJumpParams { dt: 0.0007, ..VerticalJumpParams::paper() };
-    assert!(matches!(vertical_jumps::<16>(&body, &off), Err(JumpError::Plan(PlanError::DurationNotMultipleOfDt { .. }))));
+    let tight = VerticalJumpParams {
+        support_time: 0.5,
+        ..VerticalJumpParams::paper()
+    };
+    assert!(
+        matches!(vertical_jumps::<16>(&body, &tight), Err(JumpError::Invalid(p)) if p.field == "support_time")
+    );
+    assert!(matches!(
+        vertical_jumps::<4>(&body, &VerticalJumpParams::paper()),
+        Err(JumpError::Plan(PlanError::Full { .. }))
+    ));
+    let off = VerticalJumpParams {
+        dt: 0.0007,
+        ..VerticalJumpParams::paper()
+    };
+    assert!(matches!(
+        vertical_jumps::<16>(&body, &off),
+        Err(JumpError::Plan(PlanError::DurationNotMultipleOfDt { .. }))
+    ));
     // A flight too long for the support: the push would need the ground to pull.
-    let pull = VerticalJumpParams { flight_time: 0.6, ..VerticalJumpParams::paper() };
-    assert!(matches!(vertical_jumps::<16>(&body, &pull), Err(JumpError::Support { error: SupportError::PullingForce { .. }, .. })));
-    let long = RunParams { stride_length: 1.2, ..RunParams::default() };
-    assert!(matches!(run::<32>(&body, &long), Err(RunError::ZmpOutsidePolygon { .. })));
-    let neg = RunParams { foot_height: f64::NAN, ..RunParams::default() };
-    assert!(matches!(run::<32>(&body, &neg), Err(RunError::Invalid(p)) if p.field == "foot_height"));
+    let pull = VerticalJumpParams {
+        flight_time: 0.6,
+        ..VerticalJumpParams::paper()
+    };
+    assert!(matches!(
+        vertical_jumps::<16>(&body, &pull),
+        Err(JumpError::Support {
+            error: SupportError::PullingForce { .. },
+            ..
+        })
+    ));
+    let long = RunParams {
+        stride_length: 1.2,
+        ..RunParams::default()
+    };
+    assert!(matches!(
+        run::<32>(&body, &long),
+        Err(RunError::ZmpOutsidePolygon { .. })
+    ));
+    let neg = RunParams {
+        foot_height: f64::NAN,
+        ..RunParams::default()
+    };
+    assert!(
+        matches!(run::<32>(&body, &neg), Err(RunError::Invalid(p)) if p.field == "foot_height")
+    );
 }
 
 #[test]
 fn zmp_correction_moves_the_zmp_and_is_clamped_to_the_sole() {
     let body = unsymmetric();
-    let mut p = Planner::new(body, vertical_jumps::<16>(&body, &VerticalJumpParams::paper()).unwrap()).unwrap();
+    let mut p = Planner::new(
+        body,
+        vertical_jumps::<16>(&body, &VerticalJumpParams::paper()).unwrap(),
+    )
+    .unwrap();
     let s = p.step([0.01, -0.005]).unwrap();
     assert_eq!(s.zmp, Some([0.01, -0.005]));
     assert!(!s.zmp_clamped);
@@ -139,7 +273,8 @@ fn zmp_correction_moves_the_zmp_and_is_clamped_to_the_sole() {
 }
 
 fn inertia_strategy() -> impl Strategy<Value = [[f64; 3]; 3]> {
-    prop::array::uniform6(-10.0f64..10.0).prop_map(|v| [[v[0], v[3], v[4]], [v[3], v[1], v[5]], [v[4], v[5], v[2]]])
+    prop::array::uniform6(-10.0f64..10.0)
+        .prop_map(|v| [[v[0], v[3], v[4]], [v[3], v[1], v[5]], [v[4], v[5], v[2]]])
 }
 
 proptest! {

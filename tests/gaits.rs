@@ -5,7 +5,7 @@ use common::*;
 use ezr::core::AngularVelocityModel::{Paper, TwistFree};
 use ezr::core::flight::apex_and_flight_time;
 use ezr::core::gait::{RunParams, VerticalJumpParams, run, vertical_jumps};
-use ezr::core::plan::{Foot, Plan, PhaseLabel};
+use ezr::core::plan::{Foot, PhaseLabel, Plan};
 use ezr::core::{Planner, RigidBody, Sample};
 
 fn samples<const N: usize>(body: &RigidBody, plan: Plan<N>) -> Vec<Sample> {
@@ -23,7 +23,10 @@ fn flights(out: &[Sample]) -> Vec<(usize, usize)> {
     let mut i = 0;
     while i < out.len() {
         if out[i].phase == Some(PhaseLabel::Flight) {
-            let j = i + out[i..].iter().position(|s| s.phase != Some(PhaseLabel::Flight)).unwrap_or(out.len() - i);
+            let j = i + out[i..]
+                .iter()
+                .position(|s| s.phase != Some(PhaseLabel::Flight))
+                .unwrap_or(out.len() - i);
             v.push((i, j));
             i = j;
         } else {
@@ -36,17 +39,41 @@ fn flights(out: &[Sample]) -> Vec<(usize, usize)> {
 /// Position and velocity of the CoM and the feet are continuous: over each tick the change
 /// is what the velocity/acceleration bounds allow.
 fn assert_continuous(out: &[Sample], dt: f64) {
-    let amax = out.iter().flat_map(|s| s.com.a).fold(0.0f64, |m, a| m.max(a.abs()));
-    let fvmax = out.iter().flat_map(|s| s.feet_velocity.iter().flatten().copied().collect::<Vec<_>>()).fold(0.0f64, |m, v| m.max(v.abs()));
+    let amax = out
+        .iter()
+        .flat_map(|s| s.com.a)
+        .fold(0.0f64, |m, a| m.max(a.abs()));
+    let fvmax = out
+        .iter()
+        .flat_map(|s| {
+            s.feet_velocity
+                .iter()
+                .flatten()
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0f64, |m, v| m.max(v.abs()));
     for w in out.windows(2) {
         let (a, b) = (&w[0], &w[1]);
         for i in 0..3 {
             let dp = b.com.p[i] - a.com.p[i];
             let mid = 0.5 * (a.com.v[i] + b.com.v[i]) * dt;
-            assert!((dp - mid).abs() <= 1.01 * amax * dt * dt, "CoM position jump at t = {}: {dp} vs {mid}", b.t);
-            assert!((b.com.v[i] - a.com.v[i]).abs() <= 1.01 * amax * dt, "CoM velocity jump at t = {}", b.t);
+            assert!(
+                (dp - mid).abs() <= 1.01 * amax * dt * dt,
+                "CoM position jump at t = {}: {dp} vs {mid}",
+                b.t
+            );
+            assert!(
+                (b.com.v[i] - a.com.v[i]).abs() <= 1.01 * amax * dt,
+                "CoM velocity jump at t = {}",
+                b.t
+            );
             for f in 0..2 {
-                assert!((b.feet[f][i] - a.feet[f][i]).abs() <= 1.01 * fvmax * dt + 1e-12, "foot {f} jump at t = {}", b.t);
+                assert!(
+                    (b.feet[f][i] - a.feet[f][i]).abs() <= 1.01 * fvmax * dt + 1e-12,
+                    "foot {f} jump at t = {}",
+                    b.t
+                );
             }
         }
     }
@@ -66,22 +93,45 @@ fn paper_jump_flight_time_apex_and_continuity() {
             let dur = out[j].t - out[i].t;
             assert!((dur - p.flight_time).abs() < 1e-9, "flight {dur} s");
             assert!((out[i].com.v[2] - 0.5 * G * p.flight_time).abs() < 1e-9);
-            let apex = out[i..j].iter().map(|s| s.com.p[2]).fold(f64::NEG_INFINITY, f64::max);
+            let apex = out[i..j]
+                .iter()
+                .map(|s| s.com.p[2])
+                .fold(f64::NEG_INFINITY, f64::max);
             // Sampled at 1 ms the apex is missed by at most g·(dt/2)²/2.
             let err = apex - (out[i].com.p[2] + apex_gain);
-            assert!(err <= 1e-12 && err > -G * 0.0005 * 0.0005 / 2.0 - 1e-12, "apex error {err}");
-            assert!(out[i..j].iter().all(|s| s.grf_z == 0.0 && s.support_foot.is_none()));
+            assert!(
+                err <= 1e-12 && err > -G * 0.0005 * 0.0005 / 2.0 - 1e-12,
+                "apex error {err}"
+            );
+            assert!(
+                out[i..j]
+                    .iter()
+                    .all(|s| s.grf_z == 0.0 && s.support_foot.is_none())
+            );
             // The jumping foot leaves the ground and lands back on its foothold.
             let r = Foot::Right.index();
-            assert!(out[i..j].iter().any(|s| s.feet[r][2] > 0.5 * p.foot_clearance));
-            assert!(out[j].feet[r].iter().zip(p.foothold).all(|(a, b)| (a - b).abs() < 1e-12));
+            assert!(
+                out[i..j]
+                    .iter()
+                    .any(|s| s.feet[r][2] > 0.5 * p.foot_clearance)
+            );
+            assert!(
+                out[j].feet[r]
+                    .iter()
+                    .zip(p.foothold)
+                    .all(|(a, b)| (a - b).abs() < 1e-12)
+            );
         }
         // Support phases between flights last T_s.
         for w in fl.windows(2) {
             assert!((out[w[1].0].t - out[w[0].1].t - p.support_time).abs() < 1e-9);
         }
         assert_continuous(&out, p.dt);
-        assert!(out.iter().filter(|s| s.support_foot.is_some()).all(|s| s.grf_z >= -1e-6));
+        assert!(
+            out.iter()
+                .filter(|s| s.support_foot.is_some())
+                .all(|s| s.grf_z >= -1e-6)
+        );
     }
 }
 
@@ -100,19 +150,36 @@ fn hopping_repeats_short_supports() {
 
 #[test]
 fn running_is_periodic_with_zmp_inside_the_sole() {
-    for (body, model) in [(symmetric(), TwistFree), (unsymmetric(), TwistFree), (point_mass(), Paper)] {
+    for (body, model) in [
+        (symmetric(), TwistFree),
+        (unsymmetric(), TwistFree),
+        (point_mass(), Paper),
+    ] {
         {
-            let p = RunParams { model, ..RunParams::default() };
+            let p = RunParams {
+                model,
+                ..RunParams::default()
+            };
             let (plan, rep) = run::<32>(&body, &p).unwrap();
-            assert!(rep.liftoff_position_error < 1e-9 && rep.liftoff_velocity_error < 1e-9, "{rep:?}");
-            assert!(rep.stride_position_deviation < 1e-6 && rep.stride_velocity_deviation < 1e-6, "{rep:?}");
+            assert!(
+                rep.liftoff_position_error < 1e-9 && rep.liftoff_velocity_error < 1e-9,
+                "{rep:?}"
+            );
+            assert!(
+                rep.stride_position_deviation < 1e-6 && rep.stride_velocity_deviation < 1e-6,
+                "{rep:?}"
+            );
             let out = samples(&body, plan);
             assert_eq!(flights(&out).len(), p.strides);
             // Alternating feet, ZMP inside each sole, never clamped.
             let mut last = None;
             for s in &out {
                 if let (Some(f), Some(z)) = (s.support_foot, s.zmp) {
-                    let sole = if f == Foot::Right { p.sole } else { p.sole.mirrored() };
+                    let sole = if f == Foot::Right {
+                        p.sole
+                    } else {
+                        p.sole.mirrored()
+                    };
                     assert!(sole.contains(z) && !s.zmp_clamped);
                     if last != Some(f) {
                         assert_ne!(last, Some(f));
@@ -123,13 +190,19 @@ fn running_is_periodic_with_zmp_inside_the_sole() {
             assert_continuous(&out, p.dt);
             // Average speed = stride length / (T_s + T_f): CoM x advances strides × L.
             let dx = out.last().unwrap().com.p[0] - out[0].com.p[0];
-            assert!((dx - p.strides as f64 * p.stride_length).abs() < 1e-6, "dx {dx}");
+            assert!(
+                (dx - p.strides as f64 * p.stride_length).abs() < 1e-6,
+                "dx {dx}"
+            );
             // Each swing foot lands on its foothold: stride k's touchdown foot.
             for (k, &(_, j)) in flights(&out).iter().enumerate() {
                 let j = j.min(out.len() - 1);
                 let f = if k % 2 == 0 { Foot::Left } else { Foot::Right };
                 let want_x = (k + 1) as f64 * p.stride_length;
-                assert!((out[j].feet[f.index()][0] - want_x).abs() < 1e-9 && out[j].feet[f.index()][2].abs() < 1e-12);
+                assert!(
+                    (out[j].feet[f.index()][0] - want_x).abs() < 1e-9
+                        && out[j].feet[f.index()][2].abs() < 1e-12
+                );
             }
         }
     }
@@ -142,10 +215,16 @@ fn running_is_periodic_with_zmp_inside_the_sole() {
 #[test]
 fn paper_model_cannot_run_periodically_within_the_sole() {
     for body in [symmetric(), unsymmetric()] {
-        let p = RunParams { model: Paper, ..RunParams::default() };
+        let p = RunParams {
+            model: Paper,
+            ..RunParams::default()
+        };
         match run::<32>(&body, &p) {
             Err(ezr::core::gait::RunError::ZmpOutsidePolygon { stride: 0, zmp }) => {
-                assert!(!p.sole.contains(zmp) && zmp[0].hypot(zmp[1]) > 0.05, "{zmp:?}")
+                assert!(
+                    !p.sole.contains(zmp) && zmp[0].hypot(zmp[1]) > 0.05,
+                    "{zmp:?}"
+                )
             }
             other => panic!("expected ZmpOutsidePolygon, got {other:?}"),
         }
@@ -157,10 +236,25 @@ fn same_inputs_give_bit_identical_outputs() {
     let body = unsymmetric();
     let bits = |v: &[Sample]| -> Vec<u64> {
         v.iter()
-            .flat_map(|s| s.com.p.iter().chain(&s.com.v).chain(&s.com.a).chain(s.feet.iter().flatten()).chain(std::iter::once(&s.grf_z)).map(|x| x.to_bits()).collect::<Vec<_>>())
+            .flat_map(|s| {
+                s.com
+                    .p
+                    .iter()
+                    .chain(&s.com.v)
+                    .chain(&s.com.a)
+                    .chain(s.feet.iter().flatten())
+                    .chain(std::iter::once(&s.grf_z))
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>()
+            })
             .collect()
     };
-    let jump = || samples(&body, vertical_jumps::<16>(&body, &VerticalJumpParams::paper()).unwrap());
+    let jump = || {
+        samples(
+            &body,
+            vertical_jumps::<16>(&body, &VerticalJumpParams::paper()).unwrap(),
+        )
+    };
     assert_eq!(bits(&jump()), bits(&jump()));
     let running = || samples(&body, run::<32>(&body, &RunParams::default()).unwrap().0);
     let (a, b) = (running(), running());

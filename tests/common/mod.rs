@@ -8,7 +8,12 @@ pub const G: f64 = 9.81;
 
 /// A human-scale body with an unsymmetric tensor (URDF matrix elements, kg·m²).
 pub fn unsymmetric() -> RigidBody {
-    RigidBody::new(60.0, Inertia::from_urdf(5.2, -0.35, 0.42, 4.9, -0.28, 1.1), G).unwrap()
+    RigidBody::new(
+        60.0,
+        Inertia::from_urdf(5.2, -0.35, 0.42, 4.9, -0.28, 1.1),
+        G,
+    )
+    .unwrap()
 }
 
 /// The same moments, no products.
@@ -47,8 +52,15 @@ pub fn run_support(
 ) -> Result<Vec<Sample>, ezr::core::planner::FillError> {
     let mut plan = Plan::<1>::new(dt, model, init, 0.0, body.gravity()).unwrap();
     plan.push(Phase {
-        kind: PhaseKind::Support { foot: Foot::Right, foothold: [0.0; 3], phase },
-        feet: [FootMotion::Planted([0.0, 0.2, 0.0]), FootMotion::Planted([0.0; 3])],
+        kind: PhaseKind::Support {
+            foot: Foot::Right,
+            foothold: [0.0; 3],
+            phase,
+        },
+        feet: [
+            FootMotion::Planted([0.0, 0.2, 0.0]),
+            FootMotion::Planted([0.0; 3]),
+        ],
     })
     .unwrap();
     let mut p = Planner::new(*body, plan).unwrap();
@@ -66,8 +78,11 @@ pub fn euler_printed(body: &RigidBody, w: [f64; 3], wd: [f64; 3]) -> [f64; 3] {
     let (x, y, z) = (w[0], w[1], w[2]);
     let (xd, yd, zd) = (wd[0], wd[1], wd[2]);
     [
-        ixx * xd - (iyy - izz) * y * z - (y * y - z * z) * pyz - (x * y + zd) * pxz + (x * z - yd) * pxy,
-        iyy * yd - (izz - ixx) * z * x - (z * z - x * x) * pxz - (y * z + xd) * pxy + (y * x - zd) * pyz,
-        izz * zd - (ixx - iyy) * x * y - (x * x - y * y) * pxy - (z * x + yd) * pyz + (z * y - xd) * pxz,
+        ixx * xd - (iyy - izz) * y * z - (y * y - z * z) * pyz - (x * y + zd) * pxz
+            + (x * z - yd) * pxy,
+        iyy * yd - (izz - ixx) * z * x - (z * z - x * x) * pxz - (y * z + xd) * pxy
+            + (y * x - zd) * pyz,
+        izz * zd - (ixx - iyy) * x * y - (x * x - y * y) * pxy - (z * x + yd) * pyz
+            + (z * y - xd) * pxz,
     ]
 }

@@ -20,10 +20,10 @@
 //! angular-momentum rate is `L̇ = I ω̇ + ω × (I ω)` (Euler's equations (6) evaluated with the
 //! body axes aligned with the support frame).
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use core::fmt;
 use nalgebra::Matrix3;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// Inertia tensor about the centre of mass, kg·m², support-frame axes, matrix elements
 /// (see the [module documentation](self) for the sign convention).
@@ -44,13 +44,17 @@ impl Inertia {
 
     /// From URDF's six values (kg·m²): `ixy`, `ixz`, `iyz` are matrix elements.
     pub const fn from_urdf(ixx: f64, ixy: f64, ixz: f64, iyy: f64, iyz: f64, izz: f64) -> Self {
-        Inertia { m: [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]] }
+        Inertia {
+            m: [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]],
+        }
     }
 
     /// From the paper's moments and *products* of inertia (kg·m²): `pxy = ∫xy dm`, etc.
     /// The matrix elements are their negatives.
     pub const fn from_products(ixx: f64, iyy: f64, izz: f64, pxy: f64, pxz: f64, pyz: f64) -> Self {
-        Inertia { m: [[ixx, -pxy, -pxz], [-pxy, iyy, -pyz], [-pxz, -pyz, izz]] }
+        Inertia {
+            m: [[ixx, -pxy, -pxz], [-pxy, iyy, -pyz], [-pxz, -pyz, izz]],
+        }
     }
 
     /// Diagonal tensor (a body symmetric about its axes), kg·m².
@@ -67,7 +71,9 @@ impl Inertia {
         let b = mass * (lx * lx + lz * lz) / 12.0;
         let c = mass * (lx * lx + ly * ly) / 12.0;
         let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::z_axis(), yaw);
-        let i = r.matrix() * Matrix3::from_diagonal(&nalgebra::Vector3::new(a, b, c)) * r.matrix().transpose();
+        let i = r.matrix()
+            * Matrix3::from_diagonal(&nalgebra::Vector3::new(a, b, c))
+            * r.matrix().transpose();
         Inertia::from_matrix([
             [i[(0, 0)], i[(0, 1)], i[(0, 2)]],
             [i[(1, 0)], i[(1, 1)], i[(1, 2)]],
@@ -150,13 +156,20 @@ impl fmt::Display for BodyError {
                 write!(f, "gravity = {value} m/s^2: must be > 0 m/s^2")
             }
             BodyError::InertiaNotSymmetric { i, j } => {
-                write!(f, "inertia[{i}][{j}] differs from inertia[{j}][{i}]: the tensor must be symmetric")
+                write!(
+                    f,
+                    "inertia[{i}][{j}] differs from inertia[{j}][{i}]: the tensor must be symmetric"
+                )
             }
-            BodyError::InertiaNotPositiveDefinite { smallest_principal_moment } => write!(
+            BodyError::InertiaNotPositiveDefinite {
+                smallest_principal_moment,
+            } => write!(
                 f,
                 "inertia: smallest principal moment {smallest_principal_moment} kg*m^2, must be > 0 (positive definite)"
             ),
-            BodyError::InertiaTriangleInequality { principal_moments: p } => write!(
+            BodyError::InertiaTriangleInequality {
+                principal_moments: p,
+            } => write!(
                 f,
                 "inertia: principal moments {} {} {} kg*m^2 violate the triangle inequality I1 + I2 >= I3",
                 p[0], p[1], p[2]
@@ -211,24 +224,38 @@ impl RigidBody {
             s[i][j] = v;
             s[j][i] = v;
         }
-        let mat = Matrix3::new(s[0][0], s[0][1], s[0][2], s[1][0], s[1][1], s[1][2], s[2][0], s[2][1], s[2][2]);
+        let mat = Matrix3::new(
+            s[0][0], s[0][1], s[0][2], s[1][0], s[1][1], s[1][2], s[2][0], s[2][1], s[2][2],
+        );
         let ev = mat.symmetric_eigenvalues();
         let mut p = [ev[0], ev[1], ev[2]];
         p.sort_unstable_by(f64::total_cmp);
         if !(p[0] > 0.0) {
-            return Err(BodyError::InertiaNotPositiveDefinite { smallest_principal_moment: p[0] });
+            return Err(BodyError::InertiaNotPositiveDefinite {
+                smallest_principal_moment: p[0],
+            });
         }
         if p[0] + p[1] < p[2] - tol {
-            return Err(BodyError::InertiaTriangleInequality { principal_moments: p });
+            return Err(BodyError::InertiaTriangleInequality {
+                principal_moments: p,
+            });
         }
-        Ok(RigidBody { mass, inertia: Inertia { m: s }, gravity })
+        Ok(RigidBody {
+            mass,
+            inertia: Inertia { m: s },
+            gravity,
+        })
     }
 
     /// A point mass (zero inertia tensor): the angular-momentum rate about the CoM is zero.
     /// This is the model of the linear inverted pendulum and of planners that ignore `L̇`.
     pub fn point_mass(mass: f64, gravity: f64) -> Result<Self, BodyError> {
         Self::check_scalars(mass, gravity)?;
-        Ok(RigidBody { mass, inertia: Inertia::ZERO, gravity })
+        Ok(RigidBody {
+            mass,
+            inertia: Inertia::ZERO,
+            gravity,
+        })
     }
 
     fn check_scalars(mass: f64, gravity: f64) -> Result<(), BodyError> {
@@ -262,59 +289,4 @@ impl RigidBody {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rotated_box_products_follow_the_paper_sign() {
-        // A box longer along x, rotated 30° about z: mass spreads into the +x+y and
-        // −x−y quadrants, so ∫xy dm > 0 and the matrix element Ixy < 0.
-        let (m, lx, ly, lz, yaw) = (2.0, 0.6, 0.2, 0.1, 30f64.to_radians());
-        let i = Inertia::box_rotated_z(m, lx, ly, lz, yaw);
-        let a = m * (ly * ly + lz * lz) / 12.0;
-        let b = m * (lx * lx + lz * lz) / 12.0;
-        let pxy = (b - a) * yaw.sin() * yaw.cos();
-        assert!(pxy > 0.0);
-        assert!((i.products()[0] - pxy).abs() < 1e-15);
-        assert!((i.matrix()[0][1] + pxy).abs() < 1e-15);
-        // ∫xy dm by direct quadrature over the rotated box.
-        let n = 400;
-        let mut acc = 0.0;
-        for ix in 0..n {
-            for iy in 0..n {
-                let u = (ix as f64 + 0.5) / n as f64 * lx - lx / 2.0;
-                let v = (iy as f64 + 0.5) / n as f64 * ly - ly / 2.0;
-                let (x, y) = (u * yaw.cos() - v * yaw.sin(), u * yaw.sin() + v * yaw.cos());
-                acc += x * y * m / (n * n) as f64;
-            }
-        }
-        assert!((acc - pxy).abs() < 1e-5 * pxy, "{acc} vs {pxy}");
-        assert!(RigidBody::new(m, i, 9.81).is_ok());
-        let j = Inertia::from_products(i.matrix()[0][0], i.matrix()[1][1], i.matrix()[2][2], pxy, 0.0, 0.0);
-        assert!((j.matrix()[0][1] - i.matrix()[0][1]).abs() < 1e-15);
-    }
-
-    #[test]
-    fn every_body_error_class() {
-        let ok = Inertia::diagonal(1.0, 1.0, 1.0);
-        assert_eq!(RigidBody::new(f64::NAN, ok, 9.81), Err(BodyError::NonFinite { field: "mass" }));
-        assert_eq!(RigidBody::new(1.0, ok, f64::INFINITY), Err(BodyError::NonFinite { field: "gravity" }));
-        assert_eq!(RigidBody::new(0.0, ok, 9.81), Err(BodyError::MassNotPositive { value: 0.0 }));
-        assert_eq!(RigidBody::new(1.0, ok, -1.0), Err(BodyError::GravityNotPositive { value: -1.0 }));
-        let mut m = ok.matrix();
-        m[1][2] = f64::NAN;
-        assert_eq!(RigidBody::new(1.0, Inertia::from_matrix(m), 9.81), Err(BodyError::NonFinite { field: "inertia[1][2]" }));
-        let mut m = ok.matrix();
-        m[0][2] = 0.1;
-        assert_eq!(RigidBody::new(1.0, Inertia::from_matrix(m), 9.81), Err(BodyError::InertiaNotSymmetric { i: 0, j: 2 }));
-        assert!(matches!(
-            RigidBody::new(1.0, Inertia::diagonal(1.0, -1.0, 1.0), 9.81),
-            Err(BodyError::InertiaNotPositiveDefinite { .. })
-        ));
-        assert!(matches!(
-            RigidBody::new(1.0, Inertia::diagonal(1.0, 1.0, 3.0), 9.81),
-            Err(BodyError::InertiaTriangleInequality { .. })
-        ));
-        assert!(matches!(RigidBody::point_mass(-2.0, 9.81), Err(BodyError::MassNotPositive { .. })));
-    }
-}
+mod tests;

@@ -20,10 +20,10 @@
 //! symmetric about its axes, and by `Γ₂`: it is only defined where both are non-zero. It
 //! uses the paper's angular velocity (7). Prefer [`support::resolve`](crate::support::resolve).
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use crate::body::RigidBody;
 use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// Why the closed form is undefined at a state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,7 +55,10 @@ impl fmt::Display for ClosedFormError {
                 "closed form undefined: J_m = Iyz cos(phi) - Ixz sin(phi) = {jm} kg*m^2 must be non-zero (use the 2x2 solver)"
             ),
             ClosedFormError::Gamma2Zero { gamma2 } => {
-                write!(f, "closed form undefined: Gamma_2 = {gamma2} must be non-zero (use the 2x2 solver)")
+                write!(
+                    f,
+                    "closed form undefined: Gamma_2 = {gamma2} must be non-zero (use the 2x2 solver)"
+                )
             }
         }
     }
@@ -118,7 +121,8 @@ pub fn closed_form(
     let ta = tx * cp + ty * sp;
     let tb = tx * sp - ty * cp;
     let ra = pd * pd * jb - td * ja_dot + jg;
-    let rb = jm * (td * td - pd * pd) + td * pd * (2.0 * ja * mu2 + iyy + ixx - izz) + pd * ja_dot * mu1;
+    let rb =
+        jm * (td * td - pd * pd) + td * pd * (2.0 * ja * mu2 + iyy + ixx - izz) + pd * ja_dot * mu1;
     let scale = ixx.abs() + iyy.abs() + izz.abs();
     if !(jm.abs() > 1e-12 * scale) {
         return Err(ClosedFormError::JmZero { jm });

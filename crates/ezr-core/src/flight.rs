@@ -9,12 +9,12 @@
 //! its lift-off value to the value that puts the foot on its target at touchdown, and
 //! ψ̇ chosen so the foot's horizontal velocity is zero at both ends.
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use crate::quintic::{Boundary, Quintic, QuinticError};
 use crate::schedule::Schedule;
 use crate::spherical::Cartesian;
 use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// Capacity of a landing foot's height schedule (quintic segments).
 pub const FOOT_Z_SEGMENTS: usize = 2;
@@ -54,14 +54,20 @@ impl fmt::Display for FlightError {
         match self {
             FlightError::NonFinite { field } => write!(f, "{field} must be finite"),
             FlightError::NoUpwardSpeed { vz } => {
-                write!(f, "lift-off vertical speed {vz} m/s: a flight needs v_z > 0 m/s")
+                write!(
+                    f,
+                    "lift-off vertical speed {vz} m/s: a flight needs v_z > 0 m/s"
+                )
             }
             FlightError::FootNotBelowCom { clearance } => write!(
                 f,
                 "CoM height above the landing foot {clearance} m: eq. (23) needs z_CoM - z_foot > 0 m"
             ),
             FlightError::DurationNotPositive { duration } => {
-                write!(f, "flight duration = {duration} s: must be finite and > 0 s")
+                write!(
+                    f,
+                    "flight duration = {duration} s: must be finite and > 0 s"
+                )
             }
             FlightError::Psi(e) => write!(f, "psi trajectory: {e}"),
         }
@@ -75,7 +81,11 @@ pub fn projectile(lo: &Cartesian, gravity: f64, tau: f64) -> Cartesian {
     let [x, y, z] = lo.p;
     let [vx, vy, vz] = lo.v;
     Cartesian {
-        p: [x + vx * tau, y + vy * tau, z + vz * tau - 0.5 * gravity * tau * tau],
+        p: [
+            x + vx * tau,
+            y + vy * tau,
+            z + vz * tau - 0.5 * gravity * tau * tau,
+        ],
         v: [vx, vy, vz - gravity * tau],
         a: [0.0, 0.0, -gravity],
     }
@@ -94,7 +104,12 @@ pub struct Landing {
     z: FootZ,
 }
 
-fn psi_boundary(com: &Cartesian, foot_p: [f64; 3], foot_v: [f64; 3], axis: usize) -> Result<Boundary, FlightError> {
+fn psi_boundary(
+    com: &Cartesian,
+    foot_p: [f64; 3],
+    foot_v: [f64; 3],
+    axis: usize,
+) -> Result<Boundary, FlightError> {
     let dz = com.p[2] - foot_p[2];
     if !(dz > 0.0) {
         return Err(FlightError::FootNotBelowCom { clearance: dz });
@@ -120,7 +135,12 @@ impl Landing {
         target: [f64; 3],
         z: FootZ,
     ) -> Result<Landing, FlightError> {
-        for (v, n) in [(lo.v[2], "lift_off.v.z"), (target[0], "target.x"), (target[1], "target.y"), (target[2], "target.z")] {
+        for (v, n) in [
+            (lo.v[2], "lift_off.v.z"),
+            (target[0], "target.x"),
+            (target[1], "target.y"),
+            (target[2], "target.z"),
+        ] {
             if !v.is_finite() {
                 return Err(FlightError::NonFinite { field: n });
             }
@@ -161,28 +181,4 @@ impl Landing {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn landing_meets_target_with_zero_speed() {
-        let lo = Cartesian { p: [0.1, -0.05, 0.8], v: [0.5, 0.1, 0.6], a: [0.0, 0.0, -9.81] };
-        let t = 0.12;
-        let mut z = FootZ::new();
-        z.push(Quintic::new(t / 2.0, Boundary::rest(0.0), Boundary::rest(0.04)).unwrap()).unwrap();
-        z.push_to(t / 2.0, Boundary::rest(0.0)).unwrap();
-        let target = [0.2, 0.0, 0.0];
-        let l = Landing::plan(&lo, 9.81, t, [0.05, -0.05, 0.0], [0.0; 3], target, z).unwrap();
-        let (p0, v0) = l.foot(&lo, 0.0);
-        assert!((p0[0] - 0.05).abs() < 1e-12 && (p0[1] + 0.05).abs() < 1e-12);
-        assert!(v0[0].abs() < 1e-12 && v0[1].abs() < 1e-12);
-        let td = projectile(&lo, 9.81, t);
-        let (p1, v1) = l.foot(&td, t);
-        for i in 0..3 {
-            assert!((p1[i] - target[i]).abs() < 1e-12, "{i}");
-            assert!(v1[i].abs() < 1e-10, "{i}");
-        }
-        let bad = Cartesian { v: [0.0, 0.0, -0.1], ..lo };
-        assert_eq!(Landing::plan(&bad, 9.81, t, [0.0; 3], [0.0; 3], target, z), Err(FlightError::NoUpwardSpeed { vz: -0.1 }));
-    }
-}
+mod tests;

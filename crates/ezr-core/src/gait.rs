@@ -4,8 +4,6 @@
 //! World frame: x forward, y left, z up, ground at z = 0. CoM heights are given above the
 //! sole (the foothold).
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use crate::angular::AngularVelocityModel;
 use crate::body::RigidBody;
 use crate::flight::{FootZ, projectile};
@@ -13,9 +11,13 @@ use crate::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
 use crate::quintic::{Boundary, Quintic, QuinticError};
 use crate::schedule::ScheduleError;
 use crate::spherical::{Cartesian, Tilt, cartesian_from_tilt};
-use crate::support::{SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots};
+use crate::support::{
+    SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots,
+};
 use crate::zmp_reference::SupportPolygon;
 use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// A parameter outside its allowed range.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,12 +32,29 @@ pub struct InvalidParameter {
 
 impl fmt::Display for InvalidParameter {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {}: allowed {}", self.field, self.value, self.allowed)
+        write!(
+            f,
+            "{} = {}: allowed {}",
+            self.field, self.value, self.allowed
+        )
     }
 }
 
-fn check(field: &'static str, value: f64, ok: bool, allowed: &'static str) -> Result<(), InvalidParameter> {
-    if value.is_finite() && ok { Ok(()) } else { Err(InvalidParameter { field, value, allowed }) }
+fn check(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: &'static str,
+) -> Result<(), InvalidParameter> {
+    if value.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(InvalidParameter {
+            field,
+            value,
+            allowed,
+        })
+    }
 }
 
 /// How the support phase between two flights moves the CoM height.
@@ -88,7 +107,12 @@ pub struct VerticalJumpParams {
 }
 
 /// Sole of the default human-scale robot: 0.22 m × 0.12 m, centred.
-pub const DEFAULT_SOLE: SupportPolygon = SupportPolygon { x_min: -0.11, x_max: 0.11, y_min: -0.06, y_max: 0.06 };
+pub const DEFAULT_SOLE: SupportPolygon = SupportPolygon {
+    x_min: -0.11,
+    x_max: 0.11,
+    y_min: -0.06,
+    y_max: 0.06,
+};
 
 impl VerticalJumpParams {
     /// The paper's one-legged jumping experiment: `T_f = 0.12 s`, `T_s = 0.75 s`, 5 jumps
@@ -201,27 +225,58 @@ fn z_schedule(start: Boundary, pieces: &[(f64, Boundary)]) -> Result<ZSchedule, 
 /// Build repeated one-legged vertical jumps: crouch, push, then `cycles` × (flight,
 /// support), the last support rising back to standing. ZMP reference (0, 0) under the
 /// sole centre, as in the paper's experiment.
-pub fn vertical_jumps<const N: usize>(body: &RigidBody, p: &VerticalJumpParams) -> Result<Plan<N>, JumpError> {
+pub fn vertical_jumps<const N: usize>(
+    body: &RigidBody,
+    p: &VerticalJumpParams,
+) -> Result<Plan<N>, JumpError> {
     let g = body.gravity();
     check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
-    check("support_time", p.support_time, p.support_time > 0.0, "> 0 s")?;
+    check(
+        "support_time",
+        p.support_time,
+        p.support_time > 0.0,
+        "> 0 s",
+    )?;
     check("cycles", p.cycles as f64, p.cycles >= 1, ">= 1")?;
     check("z_stand", p.z_stand, p.z_stand > 0.0, "> 0 m")?;
-    check("crouch_depth", p.crouch_depth, p.crouch_depth > 0.0 && p.crouch_depth < p.z_stand, "in (0, z_stand) m")?;
+    check(
+        "crouch_depth",
+        p.crouch_depth,
+        p.crouch_depth > 0.0 && p.crouch_depth < p.z_stand,
+        "in (0, z_stand) m",
+    )?;
     check("crouch_time", p.crouch_time, p.crouch_time > 0.0, "> 0 s")?;
     check("rest_time", p.rest_time, p.rest_time >= 0.0, ">= 0 s")?;
     check("push_time", p.push_time, p.push_time > 0.0, "> 0 s")?;
     check("rise_time", p.rise_time, p.rise_time > 0.0, "> 0 s")?;
-    check("foot_clearance", p.foot_clearance, p.foot_clearance >= 0.0, ">= 0 m")?;
-    for (v, n) in p.foothold.iter().zip(["foothold.x", "foothold.y", "foothold.z"]) {
+    check(
+        "foot_clearance",
+        p.foot_clearance,
+        p.foot_clearance >= 0.0,
+        ">= 0 m",
+    )?;
+    for (v, n) in p
+        .foothold
+        .iter()
+        .zip(["foothold.x", "foothold.y", "foothold.z"])
+    {
         check(n, *v, true, "finite")?;
     }
-    for (v, n) in p.free_foot_offset.iter().zip(["free_foot_offset.x", "free_foot_offset.y", "free_foot_offset.z"]) {
+    for (v, n) in p.free_foot_offset.iter().zip([
+        "free_foot_offset.x",
+        "free_foot_offset.y",
+        "free_foot_offset.z",
+    ]) {
         check(n, *v, true, "finite")?;
     }
     let absorb = p.support_time - p.rest_time - p.push_time;
     if p.profile == SupportProfile::CrouchAndRest {
-        check("support_time", p.support_time, absorb > 0.0, "> rest_time + push_time")?;
+        check(
+            "support_time",
+            p.support_time,
+            absorb > 0.0,
+            "> rest_time + push_time",
+        )?;
     }
     let vz = 0.5 * g * p.flight_time;
     let (zs, zl) = (p.z_stand, p.z_stand - p.crouch_depth);
@@ -229,7 +284,11 @@ pub fn vertical_jumps<const N: usize>(body: &RigidBody, p: &VerticalJumpParams) 
     let land = Boundary::new(zs, -vz, -g);
     let bottom = Boundary::rest(zl);
     let zmp = ZmpKnots::constant(0.0, 0.0, &p.sole).map_err(|_| {
-        JumpError::Invalid(InvalidParameter { field: "sole", value: 0.0, allowed: "a polygon containing (0, 0)" })
+        JumpError::Invalid(InvalidParameter {
+            field: "sole",
+            value: 0.0,
+            allowed: "a polygon containing (0, 0)",
+        })
     })?;
     let mut plan = Plan::<N>::new(p.dt, p.model, SupportState::default(), 0.0, g)?;
     let jf = p.foot.index();
@@ -237,31 +296,72 @@ pub fn vertical_jumps<const N: usize>(body: &RigidBody, p: &VerticalJumpParams) 
     feet[jf] = FootMotion::Planted(p.foothold);
     let support = |plan: &mut Plan<N>, z: ZSchedule| -> Result<(), JumpError> {
         let index = plan.len();
-        let sp = SupportPhase::new(z.duration(), z, zmp, p.sole, g).map_err(|error| JumpError::Support { phase: index, error })?;
-        plan.push(Phase { kind: PhaseKind::Support { foot: p.foot, foothold: p.foothold, phase: sp }, feet })?;
+        let sp = SupportPhase::new(z.duration(), z, zmp, p.sole, g).map_err(|error| {
+            JumpError::Support {
+                phase: index,
+                error,
+            }
+        })?;
+        plan.push(Phase {
+            kind: PhaseKind::Support {
+                foot: p.foot,
+                foothold: p.foothold,
+                phase: sp,
+            },
+            feet,
+        })?;
         Ok(())
     };
-    support(&mut plan, z_schedule(Boundary::rest(zs), &[(p.crouch_time, bottom), (p.rest_time, bottom), (p.push_time, lift)])?)?;
+    support(
+        &mut plan,
+        z_schedule(
+            Boundary::rest(zs),
+            &[
+                (p.crouch_time, bottom),
+                (p.rest_time, bottom),
+                (p.push_time, lift),
+            ],
+        )?,
+    )?;
     let mut fz = FootZ::new();
     let (fh, half) = (p.foothold[2], 0.5 * p.flight_time);
-    fz.push(Quintic::new(half, Boundary::rest(fh), Boundary::rest(fh + p.foot_clearance))?)?;
+    fz.push(Quintic::new(
+        half,
+        Boundary::rest(fh),
+        Boundary::rest(fh + p.foot_clearance),
+    )?)?;
     fz.push_to(half, Boundary::rest(fh))?;
     let mut flight_feet = feet;
-    flight_feet[jf] = FootMotion::Landing { target: p.foothold, z: fz };
+    flight_feet[jf] = FootMotion::Landing {
+        target: p.foothold,
+        z: fz,
+    };
     for c in 0..p.cycles {
-        plan.push(Phase { kind: PhaseKind::Flight { duration: p.flight_time }, feet: flight_feet })?;
+        plan.push(Phase {
+            kind: PhaseKind::Flight {
+                duration: p.flight_time,
+            },
+            feet: flight_feet,
+        })?;
         let last = c + 1 == p.cycles;
         let z = match (p.profile, last) {
-            (SupportProfile::CrouchAndRest, false) => {
-                z_schedule(land, &[(absorb, bottom), (p.rest_time, bottom), (p.push_time, lift)])?
-            }
-            (SupportProfile::CrouchAndRest, true) => {
-                z_schedule(land, &[(absorb, bottom), (p.rest_time, bottom), (p.rise_time, Boundary::rest(zs))])?
-            }
+            (SupportProfile::CrouchAndRest, false) => z_schedule(
+                land,
+                &[(absorb, bottom), (p.rest_time, bottom), (p.push_time, lift)],
+            )?,
+            (SupportProfile::CrouchAndRest, true) => z_schedule(
+                land,
+                &[
+                    (absorb, bottom),
+                    (p.rest_time, bottom),
+                    (p.rise_time, Boundary::rest(zs)),
+                ],
+            )?,
             (SupportProfile::Bounce, false) => z_schedule(land, &[(p.support_time, lift)])?,
-            (SupportProfile::Bounce, true) => {
-                z_schedule(land, &[(p.support_time, bottom), (p.rise_time, Boundary::rest(zs))])?
-            }
+            (SupportProfile::Bounce, true) => z_schedule(
+                land,
+                &[(p.support_time, bottom), (p.rise_time, Boundary::rest(zs))],
+            )?,
         };
         support(&mut plan, z)?;
     }
@@ -356,9 +456,14 @@ impl fmt::Display for RunError {
             RunError::Invalid(p) => write!(f, "{p}"),
             RunError::Segment(e) => write!(f, "{e}"),
             RunError::Support { stride, error } => write!(f, "stride {stride}: {error}"),
-            RunError::NoPeriodicDesign => write!(f, "no periodic running design exists for these parameters"),
+            RunError::NoPeriodicDesign => {
+                write!(f, "no periodic running design exists for these parameters")
+            }
             RunError::ShootingFailed { stride, residual } => {
-                write!(f, "stride {stride}: shooting left a lift-off error of {residual} (m, m/s)")
+                write!(
+                    f,
+                    "stride {stride}: shooting left a lift-off error of {residual} (m, m/s)"
+                )
             }
             RunError::ZmpOutsidePolygon { stride, zmp } => write!(
                 f,
@@ -434,14 +539,24 @@ fn integrate_support(
 
 /// Support-frame CoM state `[x, y, ẋ, ẏ]` of a tilt state at height `zb`.
 fn rel_state(st: &SupportState, zb: Boundary) -> [f64; 4] {
-    let c = cartesian_from_tilt(&Tilt { s: st.s, sd: st.sd, sdd: [0.0; 2] }, zb.to_array());
+    let c = cartesian_from_tilt(
+        &Tilt {
+            s: st.s,
+            sd: st.sd,
+            sdd: [0.0; 2],
+        },
+        zb.to_array(),
+    );
     [c.p[0], c.p[1], c.v[0], c.v[1]]
 }
 
 /// Tilt state of a support-frame CoM state `[x, y, ẋ, ẏ]` at height `zb`.
 fn tilt_state(r: [f64; 4], zb: Boundary) -> SupportState {
     let s = [r[0] / zb.p, r[1] / zb.p];
-    SupportState { s, sd: [(r[2] - zb.v * s[0]) / zb.p, (r[3] - zb.v * s[1]) / zb.p] }
+    SupportState {
+        s,
+        sd: [(r[2] - zb.v * s[0]) / zb.p, (r[3] - zb.v * s[1]) / zb.p],
+    }
 }
 
 /// Build a periodic run. The support z(t) is one time-symmetric quintic from touchdown
@@ -451,29 +566,62 @@ fn tilt_state(r: [f64; 4], zb: Boundary) -> SupportState {
 /// stride's linear ZMP reference (4 numbers) is found by Newton shooting on the full
 /// support ODE (with this body's inertia) so that the stride's lift-off state matches the
 /// design, starting from the actual touchdown state of the previous stride.
-pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, RunReport), RunError> {
+pub fn run<const N: usize>(
+    body: &RigidBody,
+    p: &RunParams,
+) -> Result<(Plan<N>, RunReport), RunError> {
     let g = body.gravity();
     check("strides", p.strides as f64, p.strides >= 1, ">= 1")?;
-    check("stride_length", p.stride_length, p.stride_length >= 0.0, ">= 0 m")?;
-    check("support_time", p.support_time, p.support_time > 0.0, "> 0 s")?;
+    check(
+        "stride_length",
+        p.stride_length,
+        p.stride_length >= 0.0,
+        ">= 0 m",
+    )?;
+    check(
+        "support_time",
+        p.support_time,
+        p.support_time > 0.0,
+        "> 0 s",
+    )?;
     check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
     check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
-    check("lateral_offset", p.lateral_offset, p.lateral_offset >= 0.0, ">= 0 m")?;
+    check(
+        "lateral_offset",
+        p.lateral_offset,
+        p.lateral_offset >= 0.0,
+        ">= 0 m",
+    )?;
     check("z_nominal", p.z_nominal, p.z_nominal > 0.0, "> 0 m")?;
     check("dt", p.dt, p.dt > 0.0, "> 0 s")?;
-    let (ts, tf, zn, len, w) = (p.support_time, p.flight_time, p.z_nominal, p.stride_length, p.lateral_offset);
+    let (ts, tf, zn, len, w) = (
+        p.support_time,
+        p.flight_time,
+        p.z_nominal,
+        p.stride_length,
+        p.lateral_offset,
+    );
     let ticks = (ts / p.dt).round() as u64;
     let vz = 0.5 * g * tf;
     let zq = Quintic::new(ts, Boundary::new(zn, -vz, -g), Boundary::new(zn, vz, -g))?;
     let zs = ZSchedule::single(zq);
-    let wide = SupportPolygon { x_min: -1e3, x_max: 1e3, y_min: -1e3, y_max: 1e3 };
+    let wide = SupportPolygon {
+        x_min: -1e3,
+        x_max: 1e3,
+        y_min: -1e3,
+        y_max: 1e3,
+    };
     let zero = ZmpKnots::constant(0.0, 0.0, &wide).map_err(|_| RunError::NoPeriodicDesign)?;
-    let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g).map_err(|error| RunError::Support { stride: 0, error })?;
+    let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g)
+        .map_err(|error| RunError::Support { stride: 0, error })?;
     // Point-mass transition matrix of s'' = (g s − 2 ż ṡ)/z over the support (x axis).
     let pm = RigidBody::point_mass(body.mass(), g).map_err(|_| RunError::NoPeriodicDesign)?;
     let mut phi = [[0.0; 2]; 2];
     for (col, init) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
-        let st = SupportState { s: [init[0], 0.0], sd: [init[1], 0.0] };
+        let st = SupportState {
+            s: [init[0], 0.0],
+            sd: [init[1], 0.0],
+        };
         let (end, _) = integrate_support(&pm, p.model, &shoot_phase, st, p.dt, ticks)
             .map_err(|error| RunError::Support { stride: 0, error })?;
         phi[0][col] = end.s[0];
@@ -482,25 +630,44 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
     let zd = -vz;
     // Sagittal (odd): (Φ11 + 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = −L.
     // Lateral (even): (Φ11 − 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = w.
-    let solve2 = |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
-        let det = a11 * a22 - a12 * a21;
-        if !(det.abs() > 1e-12) {
-            return Err(RunError::NoPeriodicDesign);
-        }
-        Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
-    };
+    let solve2 =
+        |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
+            let det = a11 * a22 - a12 * a21;
+            if !(det.abs() > 1e-12) {
+                return Err(RunError::NoPeriodicDesign);
+            }
+            Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
+        };
     let fr = [2.0 * zn - zd * tf, -zn * tf];
     let [ax, bx] = solve2(phi[0][0] + 1.0, phi[0][1], fr[0], fr[1], 0.0, -len)?;
     let [ay, by] = solve2(phi[0][0] - 1.0, phi[0][1], fr[0], fr[1], 0.0, w)?;
     let z0 = zq.eval(0.0);
     let z1 = zq.eval(ts);
     // Designed states relative to the right foothold.
-    let td_right = rel_state(&SupportState { s: [ax, ay], sd: [bx, by] }, z0);
-    let lo_right = rel_state(&SupportState { s: [-ax, ay], sd: [bx, -by] }, z1);
+    let td_right = rel_state(
+        &SupportState {
+            s: [ax, ay],
+            sd: [bx, by],
+        },
+        z0,
+    );
+    let lo_right = rel_state(
+        &SupportState {
+            s: [-ax, ay],
+            sd: [bx, -by],
+        },
+        z1,
+    );
     let mirror = |r: [f64; 4]| [r[0], -r[1], r[2], -r[3]];
     let side = |f: Foot| if f == Foot::Right { -0.5 * w } else { 0.5 * w };
     let foothold = |k: usize, f: Foot| [k as f64 * len, side(f), 0.0];
-    let foot_of = |k: usize| if k % 2 == 0 { p.first_foot } else { p.first_foot.other() };
+    let foot_of = |k: usize| {
+        if k % 2 == 0 {
+            p.first_foot
+        } else {
+            p.first_foot.other()
+        }
+    };
     let design = |f: Foot, r: [f64; 4]| if f == Foot::Right { r } else { mirror(r) };
 
     // Swing foot: horizontal progress 2L and height h over (T_f + T_s), rest at both ends;
@@ -510,7 +677,11 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
     let lift = Quintic::new(tw, Boundary::rest(0.0), Boundary::rest(p.foot_height))?;
     let piece = |q: &Quintic, a: f64, b: f64, off: f64| -> Result<Quintic, QuinticError> {
         let (s, e) = (q.eval(a), q.eval(b));
-        Quintic::new(b - a, Boundary::new(s.p + off, s.v, s.a), Boundary::new(e.p + off, e.v, e.a))
+        Quintic::new(
+            b - a,
+            Boundary::new(s.p + off, s.v, s.a),
+            Boundary::new(e.p + off, e.v, e.a),
+        )
     };
     let swing = |from: [f64; 3], a: f64, b: f64| -> Result<FootMotion, QuinticError> {
         Ok(FootMotion::Swing {
@@ -520,12 +691,20 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
         })
     };
     let mut land_z = FootZ::new();
-    land_z.push(Quintic::new(tf, Boundary::rest(p.foot_height), Boundary::rest(0.0))?)?;
+    land_z.push(Quintic::new(
+        tf,
+        Boundary::rest(p.foot_height),
+        Boundary::rest(0.0),
+    )?)?;
 
     let f0 = foot_of(0);
     let init = tilt_state(design(f0, td_right), z0);
     let mut plan = Plan::<N>::new(p.dt, p.model, init, 0.0, g)?;
-    let mut report = RunReport { touchdown: td_right, speed: len / tw, ..RunReport::default() };
+    let mut report = RunReport {
+        touchdown: td_right,
+        speed: len / tw,
+        ..RunReport::default()
+    };
     let mut guess = [[0.0; 4]; 2];
     let mut jac: [Option<nalgebra::Matrix4<f64>>; 2] = [None, None];
     let mut st = init;
@@ -536,18 +715,36 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
         let target = design(f, lo_right);
         let td = design(f, rel_state(&st, z0));
         if let Some(prev) = prev_td {
-            report.stride_position_deviation = report.stride_position_deviation.max((td[0] - prev[0]).abs()).max((td[1] - prev[1]).abs());
-            report.stride_velocity_deviation = report.stride_velocity_deviation.max((td[2] - prev[2]).abs()).max((td[3] - prev[3]).abs());
+            report.stride_position_deviation = report
+                .stride_position_deviation
+                .max((td[0] - prev[0]).abs())
+                .max((td[1] - prev[1]).abs());
+            report.stride_velocity_deviation = report
+                .stride_velocity_deviation
+                .max((td[2] - prev[2]).abs())
+                .max((td[3] - prev[3]).abs());
         }
         prev_td = Some(td);
         // Residual of ZMP parameters q = [X0, Y0, X1, Y1] (support frame of foot f).
         let mut eval = |q: &[f64; 4]| -> Result<([f64; 4], SupportState), RunError> {
             report.integrations += 1;
-            let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &wide).map_err(|_| RunError::NoPeriodicDesign)?;
-            let ph = shoot_phase.with_zmp(zmp).map_err(|error| RunError::Support { stride: k, error })?;
-            let (end, _) = integrate_support(body, p.model, &ph, st, p.dt, ticks).map_err(|error| RunError::Support { stride: k, error })?;
+            let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &wide)
+                .map_err(|_| RunError::NoPeriodicDesign)?;
+            let ph = shoot_phase
+                .with_zmp(zmp)
+                .map_err(|error| RunError::Support { stride: k, error })?;
+            let (end, _) = integrate_support(body, p.model, &ph, st, p.dt, ticks)
+                .map_err(|error| RunError::Support { stride: k, error })?;
             let r = rel_state(&end, z1);
-            Ok(([r[0] - target[0], r[1] - target[1], r[2] - target[2], r[3] - target[3]], end))
+            Ok((
+                [
+                    r[0] - target[0],
+                    r[1] - target[1],
+                    r[2] - target[2],
+                    r[3] - target[3],
+                ],
+                end,
+            ))
         };
         let tol = 1e-10;
         let mut q = guess[fi];
@@ -557,7 +754,10 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
         while norm(&res) > tol {
             iter += 1;
             if iter > 12 || !(norm(&res).is_finite()) {
-                return Err(RunError::ShootingFailed { stride: k, residual: norm(&res) });
+                return Err(RunError::ShootingFailed {
+                    stride: k,
+                    residual: norm(&res),
+                });
             }
             if jac[fi].is_none() || iter > 4 {
                 let mut j = nalgebra::Matrix4::<f64>::zeros();
@@ -572,8 +772,13 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
                 }
                 jac[fi] = Some(j);
             }
-            let Some(j) = jac[fi] else { return Err(RunError::NoPeriodicDesign) };
-            let Some(dq) = j.lu().solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3])) else {
+            let Some(j) = jac[fi] else {
+                return Err(RunError::NoPeriodicDesign);
+            };
+            let Some(dq) = j
+                .lu()
+                .solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3]))
+            else {
                 return Err(RunError::NoPeriodicDesign);
             };
             for i in 0..4 {
@@ -582,17 +787,33 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
             (res, end) = eval(&q)?;
         }
         guess[fi] = q;
-        report.liftoff_position_error = report.liftoff_position_error.max(res[0].abs()).max(res[1].abs());
-        report.liftoff_velocity_error = report.liftoff_velocity_error.max(res[2].abs()).max(res[3].abs());
-        if f == Foot::Right { report.zmp_right = q } else { report.zmp_left = q }
-        let sole = if f == Foot::Right { p.sole } else { p.sole.mirrored() };
+        report.liftoff_position_error = report
+            .liftoff_position_error
+            .max(res[0].abs())
+            .max(res[1].abs());
+        report.liftoff_velocity_error = report
+            .liftoff_velocity_error
+            .max(res[2].abs())
+            .max(res[3].abs());
+        if f == Foot::Right {
+            report.zmp_right = q
+        } else {
+            report.zmp_left = q
+        }
+        let sole = if f == Foot::Right {
+            p.sole
+        } else {
+            p.sole.mirrored()
+        };
         for zmp in [[q[0], q[1]], [q[2], q[3]]] {
             if !sole.contains(zmp) {
                 return Err(RunError::ZmpOutsidePolygon { stride: k, zmp });
             }
         }
-        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &sole).map_err(|_| RunError::NoPeriodicDesign)?;
-        let sp = SupportPhase::new(ts, zs, zmp, sole, g).map_err(|error| RunError::Support { stride: k, error })?;
+        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &sole)
+            .map_err(|_| RunError::NoPeriodicDesign)?;
+        let sp = SupportPhase::new(ts, zs, zmp, sole, g)
+            .map_err(|error| RunError::Support { stride: k, error })?;
         // Feet: the stance foot is planted; the other one swings from mid-swing (it lifted
         // off at the foothold two strides back) to above its next foothold.
         let fh = foothold(k, f);
@@ -602,18 +823,38 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
         };
         let mut feet = [FootMotion::Planted(fh); 2];
         feet[f.other().index()] = swing(other_from, tf, tw)?;
-        plan.push(Phase { kind: PhaseKind::Support { foot: f, foothold: fh, phase: sp }, feet })?;
+        plan.push(Phase {
+            kind: PhaseKind::Support {
+                foot: f,
+                foothold: fh,
+                phase: sp,
+            },
+            feet,
+        })?;
         // Flight: the stance foot trails from its foothold; the other lands on its foothold.
         let next = foothold(k + 1, f.other());
         let mut ffeet = [FootMotion::Planted(fh); 2];
         ffeet[fi] = swing(fh, 0.0, tf)?;
-        ffeet[f.other().index()] = FootMotion::Landing { target: next, z: land_z };
-        plan.push(Phase { kind: PhaseKind::Flight { duration: tf }, feet: ffeet })?;
+        ffeet[f.other().index()] = FootMotion::Landing {
+            target: next,
+            z: land_z,
+        };
+        plan.push(Phase {
+            kind: PhaseKind::Flight { duration: tf },
+            feet: ffeet,
+        })?;
         // Touchdown state on the next foot, as the planner computes it.
         let lo = rel_state(&end, z1);
-        let com = Cartesian { p: [fh[0] + lo[0], fh[1] + lo[1], fh[2] + z1.p], v: [lo[2], lo[3], z1.v], a: [0.0; 3] };
+        let com = Cartesian {
+            p: [fh[0] + lo[0], fh[1] + lo[1], fh[2] + z1.p],
+            v: [lo[2], lo[3], z1.v],
+            a: [0.0; 3],
+        };
         let tdw = projectile(&com, g, tf);
-        st = tilt_state([tdw.p[0] - next[0], tdw.p[1] - next[1], tdw.v[0], tdw.v[1]], z0);
+        st = tilt_state(
+            [tdw.p[0] - next[0], tdw.p[1] - next[1], tdw.v[0], tdw.v[1]],
+            z0,
+        );
     }
     Ok((plan, report))
 }

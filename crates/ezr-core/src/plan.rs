@@ -6,13 +6,13 @@
 //! velocity are continuous by construction: each phase starts from the state the previous
 //! one ended in).
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use crate::angular::AngularVelocityModel;
 use crate::flight::FootZ;
 use crate::quintic::Quintic;
 use crate::support::{SupportPhase, SupportState};
 use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// A foot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -182,19 +182,33 @@ impl fmt::Display for PlanError {
             PlanError::StepNotPositive { dt } => write!(f, "dt = {dt} s: must be finite and > 0 s"),
             PlanError::NonFinite { field } => write!(f, "initial state {field} must be finite"),
             PlanError::Full { .. } => write!(f, "plan is full: no room for another phase"),
-            PlanError::DurationNotMultipleOfDt { index, duration, dt } => write!(
+            PlanError::DurationNotMultipleOfDt {
+                index,
+                duration,
+                dt,
+            } => write!(
                 f,
                 "phase {index}: duration {duration} s must be a whole number (>= 1) of ticks dt = {dt} s"
             ),
-            PlanError::FirstPhaseNotSupport => write!(f, "the first phase of a plan must be a support phase"),
+            PlanError::FirstPhaseNotSupport => {
+                write!(f, "the first phase of a plan must be a support phase")
+            }
             PlanError::ConsecutiveFlights { index } => {
-                write!(f, "phase {index}: a flight cannot follow a flight (merge them)")
+                write!(
+                    f,
+                    "phase {index}: a flight cannot follow a flight (merge them)"
+                )
             }
             PlanError::NoUpwardSpeed { index, vz } => write!(
                 f,
                 "phase {index}: flight after a support ending with vertical speed {vz} m/s; needs > 0 m/s"
             ),
-            PlanError::Discontinuous { index, quantity, previous_end, start } => write!(
+            PlanError::Discontinuous {
+                index,
+                quantity,
+                previous_end,
+                start,
+            } => write!(
                 f,
                 "phase {index}: CoM {quantity} starts at {start} but the previous phase ends at {previous_end} (tolerance 1e-9)"
             ),
@@ -223,7 +237,13 @@ pub struct Plan<const N: usize> {
 
 impl<const N: usize> Plan<N> {
     /// An empty plan. `gravity` (m/s²) must match the body the plan is run with.
-    pub fn new(dt: f64, model: AngularVelocityModel, initial: SupportState, phi0: f64, gravity: f64) -> Result<Self, PlanError> {
+    pub fn new(
+        dt: f64,
+        model: AngularVelocityModel,
+        initial: SupportState,
+        phi0: f64,
+        gravity: f64,
+    ) -> Result<Self, PlanError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(PlanError::StepNotPositive { dt });
         }
@@ -239,7 +259,16 @@ impl<const N: usize> Plan<N> {
                 return Err(PlanError::NonFinite { field: n });
             }
         }
-        Ok(Plan { phases: [None; N], ticks: [0; N], len: 0, dt, model, initial, phi0, gravity })
+        Ok(Plan {
+            phases: [None; N],
+            ticks: [0; N],
+            len: 0,
+            dt,
+            model,
+            initial,
+            phi0,
+            gravity,
+        })
     }
 
     /// Append a phase after checking it (see [`PlanError`]). On error the plan is unchanged.
@@ -251,9 +280,16 @@ impl<const N: usize> Plan<N> {
         let d = phase.duration();
         let k = (d / self.dt).round();
         if !(k >= 1.0 && (k * self.dt - d).abs() <= 1e-9) {
-            return Err(PlanError::DurationNotMultipleOfDt { index, duration: d, dt: self.dt });
+            return Err(PlanError::DurationNotMultipleOfDt {
+                index,
+                duration: d,
+                dt: self.dt,
+            });
         }
-        match (index.checked_sub(1).and_then(|i| self.phases[i]), &phase.kind) {
+        match (
+            index.checked_sub(1).and_then(|i| self.phases[i]),
+            &phase.kind,
+        ) {
             (None, PhaseKind::Flight { .. }) => return Err(PlanError::FirstPhaseNotSupport),
             (None, PhaseKind::Support { .. }) => {}
             (Some(prev), kind) => {
@@ -267,11 +303,23 @@ impl<const N: usize> Plan<N> {
                             return Err(PlanError::NoUpwardSpeed { index, vz });
                         }
                     }
-                    PhaseKind::Support { foothold, phase: sp, .. } => {
+                    PhaseKind::Support {
+                        foothold,
+                        phase: sp,
+                        ..
+                    } => {
                         let b = sp.z().eval(0.0);
-                        for (quantity, a, s) in [("height", h, foothold[2] + b.p), ("vertical velocity", vz, b.v)] {
+                        for (quantity, a, s) in [
+                            ("height", h, foothold[2] + b.p),
+                            ("vertical velocity", vz, b.v),
+                        ] {
                             if (a - s).abs() > PLAN_TOL {
-                                return Err(PlanError::Discontinuous { index, quantity, previous_end: a, start: s });
+                                return Err(PlanError::Discontinuous {
+                                    index,
+                                    quantity,
+                                    previous_end: a,
+                                    start: s,
+                                });
                             }
                         }
                     }
@@ -287,7 +335,9 @@ impl<const N: usize> Plan<N> {
     /// World CoM height (m) and vertical speed (m/s) at the end of phase `i`.
     fn end_height(&self, p: &Phase, i: usize) -> (f64, f64) {
         match &p.kind {
-            PhaseKind::Support { foothold, phase, .. } => {
+            PhaseKind::Support {
+                foothold, phase, ..
+            } => {
                 let b = phase.z().eval(phase.duration());
                 (foothold[2] + b.p, b.v)
             }
@@ -297,7 +347,10 @@ impl<const N: usize> Plan<N> {
                     Some(prev) => self.end_height(&prev, i - 1),
                     None => (0.0, 0.0),
                 };
-                (h0 + v0 * duration - 0.5 * self.gravity * duration * duration, v0 - self.gravity * duration)
+                (
+                    h0 + v0 * duration - 0.5 * self.gravity * duration * duration,
+                    v0 - self.gravity * duration,
+                )
             }
         }
     }

@@ -2,8 +2,6 @@
 //! in O(1) with no allocation, and accepts a ZMP correction each tick (the ZMP stabilizer's
 //! output). [`Planner::fill`] writes many samples into a caller's slice.
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use crate::angular::AngularVelocityModel;
 use crate::body::RigidBody;
 use crate::flight::{FlightError, Landing, projectile};
@@ -11,6 +9,8 @@ use crate::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan};
 use crate::spherical::{Angles, Cartesian, Tilt, angles_from_tilt, cartesian_from_tilt};
 use crate::support::{SupportError, SupportIntegrator, SupportState};
 use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// One control tick's output. World frame: x forward, y left, z up. Support frame: world
 /// axes, origin at the stance sole centre.
@@ -89,7 +89,10 @@ impl fmt::Display for StepError {
             StepError::NonFinite { field } => write!(f, "{field} must be finite"),
             StepError::Support { phase, error } => write!(f, "support phase {phase}: {error}"),
             StepError::Flight { phase, error } => write!(f, "flight phase {phase}: {error}"),
-            StepError::BadPlan => write!(f, "the plan is empty or was built for another gravity than the body's"),
+            StepError::BadPlan => write!(
+                f,
+                "the plan is empty or was built for another gravity than the body's"
+            ),
         }
     }
 }
@@ -113,8 +116,15 @@ impl core::error::Error for FillError {}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Mode {
-    Support { integ: SupportIntegrator, foothold: [f64; 3], foot: Foot },
-    Flight { lo: Cartesian, landing: [Option<Landing>; 2] },
+    Support {
+        integ: SupportIntegrator,
+        foothold: [f64; 3],
+        foot: Foot,
+    },
+    Flight {
+        lo: Cartesian,
+        landing: [Option<Landing>; 2],
+    },
 }
 
 /// Runs a [`Plan`] tick by tick for a [`RigidBody`]. Holds all its state inline (no
@@ -135,17 +145,30 @@ pub struct Planner<const N: usize> {
 
 fn support_of(phase: &Phase) -> Result<(&crate::support::SupportPhase, [f64; 3], Foot), StepError> {
     match &phase.kind {
-        PhaseKind::Support { foot, foothold, phase } => Ok((phase, *foothold, *foot)),
+        PhaseKind::Support {
+            foot,
+            foothold,
+            phase,
+        } => Ok((phase, *foothold, *foot)),
         PhaseKind::Flight { .. } => Err(StepError::BadPlan),
     }
 }
 
 /// Foot position and velocity (world) of `motion` at local time `tau` with CoM `com`.
-fn foot_state(motion: &FootMotion, landing: Option<&Landing>, com: &Cartesian, tau: f64) -> ([f64; 3], [f64; 3]) {
+fn foot_state(
+    motion: &FootMotion,
+    landing: Option<&Landing>,
+    com: &Cartesian,
+    tau: f64,
+) -> ([f64; 3], [f64; 3]) {
     match motion {
         FootMotion::Planted(p) => (*p, [0.0; 3]),
         FootMotion::Swing { x, y, z } => {
-            let (bx, by, bz) = (x.eval(tau.min(x.duration())), y.eval(tau.min(y.duration())), z.eval(tau.min(z.duration())));
+            let (bx, by, bz) = (
+                x.eval(tau.min(x.duration())),
+                y.eval(tau.min(y.duration())),
+                z.eval(tau.min(z.duration())),
+            );
             ([bx.p, by.p, bz.p], [bx.v, by.v, bz.v])
         }
         FootMotion::Landing { target, .. } => match landing {
@@ -172,7 +195,11 @@ impl<const N: usize> Planner<N> {
             phase: 0,
             tick_in_phase: 0,
             tick: 0,
-            mode: Mode::Support { integ, foothold, foot },
+            mode: Mode::Support {
+                integ,
+                foothold,
+                foot,
+            },
             phi_hint: plan.phi0(),
             finished: false,
             delivered: false,
@@ -205,15 +232,28 @@ impl<const N: usize> Planner<N> {
 
     fn com_world(&self, mode: &Mode, tick_in_phase: u64) -> Result<Cartesian, StepError> {
         match mode {
-            Mode::Support { integ, foothold, .. } => {
+            Mode::Support {
+                integ, foothold, ..
+            } => {
                 let phase = self.plan.phase(self.phase).ok_or(StepError::BadPlan)?;
                 let (sp, _, _) = support_of(phase)?;
                 let z = sp.z().eval(integ.time()).to_array();
                 let st = integ.state();
-                let rel = cartesian_from_tilt(&Tilt { s: st.s, sd: st.sd, sdd: integ.sdd() }, z);
+                let rel = cartesian_from_tilt(
+                    &Tilt {
+                        s: st.s,
+                        sd: st.sd,
+                        sdd: integ.sdd(),
+                    },
+                    z,
+                );
                 Ok(offset(&rel, foothold))
             }
-            Mode::Flight { lo, .. } => Ok(projectile(lo, self.body.gravity(), tick_in_phase as f64 * self.plan.dt())),
+            Mode::Flight { lo, .. } => Ok(projectile(
+                lo,
+                self.body.gravity(),
+                tick_in_phase as f64 * self.plan.dt(),
+            )),
         }
     }
 
@@ -233,14 +273,22 @@ impl<const N: usize> Planner<N> {
         };
         let mut landing = [None; 2];
         match &self.mode {
-            Mode::Support { integ, foothold, foot } => {
+            Mode::Support {
+                integ,
+                foothold,
+                foot,
+            } => {
                 let (sp, _, _) = match support_of(&phase) {
                     Ok(v) => v,
                     Err(_) => return s,
                 };
                 let zb = sp.z().eval(integ.time());
                 let st = integ.state();
-                let tilt = Tilt { s: st.s, sd: st.sd, sdd: integ.sdd() };
+                let tilt = Tilt {
+                    s: st.s,
+                    sd: st.sd,
+                    sdd: integ.sdd(),
+                };
                 let rel = cartesian_from_tilt(&tilt, zb.to_array());
                 let angles = angles_from_tilt(&tilt, self.phi_hint);
                 self.phi_hint = angles.phi;
@@ -265,29 +313,60 @@ impl<const N: usize> Planner<N> {
     }
 
     /// Enter phase `index` from world CoM state `com`, with the feet in `feet` (p, v).
-    fn enter(&self, index: usize, com: &Cartesian, feet: [([f64; 3], [f64; 3]); 2]) -> Result<Mode, StepError> {
+    fn enter(
+        &self,
+        index: usize,
+        com: &Cartesian,
+        feet: [([f64; 3], [f64; 3]); 2],
+    ) -> Result<Mode, StepError> {
         let phase = self.plan.phase(index).ok_or(StepError::BadPlan)?;
         match &phase.kind {
-            PhaseKind::Support { foot, foothold, phase: sp } => {
+            PhaseKind::Support {
+                foot,
+                foothold,
+                phase: sp,
+            } => {
                 let zb = sp.z().eval(0.0);
                 let mut st = SupportState::default();
                 for i in 0..2 {
                     st.s[i] = (com.p[i] - foothold[i]) / zb.p;
                     st.sd[i] = (com.v[i] - zb.v * st.s[i]) / zb.p;
                 }
-                let integ = SupportIntegrator::new(&self.body, self.plan.model(), sp, st, self.plan.dt())
-                    .map_err(|error| StepError::Support { phase: index, error })?;
-                Ok(Mode::Support { integ, foothold: *foothold, foot: *foot })
+                let integ =
+                    SupportIntegrator::new(&self.body, self.plan.model(), sp, st, self.plan.dt())
+                        .map_err(|error| StepError::Support {
+                        phase: index,
+                        error,
+                    })?;
+                Ok(Mode::Support {
+                    integ,
+                    foothold: *foothold,
+                    foot: *foot,
+                })
             }
             PhaseKind::Flight { duration } => {
                 if !(com.v[2] > 0.0) {
-                    return Err(StepError::Flight { phase: index, error: FlightError::NoUpwardSpeed { vz: com.v[2] } });
+                    return Err(StepError::Flight {
+                        phase: index,
+                        error: FlightError::NoUpwardSpeed { vz: com.v[2] },
+                    });
                 }
                 let mut landing = [None; 2];
                 for f in 0..2 {
                     if let FootMotion::Landing { target, z } = &phase.feet[f] {
-                        let l = Landing::plan(com, self.body.gravity(), *duration, feet[f].0, feet[f].1, *target, *z)
-                            .map_err(|error| StepError::Flight { phase: index, error })?;
+                        let l = Landing::plan(
+                            com,
+                            self.body.gravity(),
+                            *duration,
+                            feet[f].0,
+                            feet[f].1,
+                            *target,
+                            *z,
+                        )
+                        .map_err(|error| StepError::Flight {
+                            phase: index,
+                            error,
+                        })?;
                         landing[f] = Some(l);
                     }
                 }
@@ -303,10 +382,14 @@ impl<const N: usize> Planner<N> {
             return Err(StepError::Finished);
         }
         if !zmp_correction[0].is_finite() {
-            return Err(StepError::NonFinite { field: "zmp_correction.x" });
+            return Err(StepError::NonFinite {
+                field: "zmp_correction.x",
+            });
         }
         if !zmp_correction[1].is_finite() {
-            return Err(StepError::NonFinite { field: "zmp_correction.y" });
+            return Err(StepError::NonFinite {
+                field: "zmp_correction.y",
+            });
         }
         let phase = *self.plan.phase(self.phase).ok_or(StepError::BadPlan)?;
         let mut mode = self.mode;
@@ -315,11 +398,15 @@ impl<const N: usize> Planner<N> {
             let (sp, _, _) = support_of(&phase)?;
             clamped = integ
                 .step(&self.body, self.plan.model(), sp, zmp_correction)
-                .map_err(|error| StepError::Support { phase: self.phase, error })?;
+                .map_err(|error| StepError::Support {
+                    phase: self.phase,
+                    error,
+                })?;
         }
         let tip = self.tick_in_phase + 1;
         let end = tip == self.plan.phase_ticks(self.phase);
-        let (next_phase, next_tip, next_mode, finished) = if end && self.phase + 1 < self.plan.len() {
+        let (next_phase, next_tip, next_mode, finished) = if end && self.phase + 1 < self.plan.len()
+        {
             let com = self.com_world(&mode, tip)?;
             let tau = tip as f64 * self.plan.dt();
             let landing = match &mode {
@@ -327,7 +414,12 @@ impl<const N: usize> Planner<N> {
                 Mode::Support { .. } => [None; 2],
             };
             let feet = [0, 1].map(|f| foot_state(&phase.feet[f], landing[f].as_ref(), &com, tau));
-            (self.phase + 1, 0, self.enter(self.phase + 1, &com, feet)?, false)
+            (
+                self.phase + 1,
+                0,
+                self.enter(self.phase + 1, &com, feet)?,
+                false,
+            )
         } else {
             (self.phase, tip, mode, end)
         };
@@ -372,5 +464,9 @@ impl<const N: usize> Planner<N> {
 }
 
 fn offset(rel: &Cartesian, o: &[f64; 3]) -> Cartesian {
-    Cartesian { p: [rel.p[0] + o[0], rel.p[1] + o[1], rel.p[2] + o[2]], v: rel.v, a: rel.a }
+    Cartesian {
+        p: [rel.p[0] + o[0], rel.p[1] + o[1], rel.p[2] + o[2]],
+        v: rel.v,
+        a: rel.a,
+    }
 }

@@ -1,9 +1,9 @@
 //! Quintic polynomial segments: position, velocity and acceleration prescribed at both
 //! ends (used for z(t), foot height and the flight-phase angles ψ).
 
+use core::fmt;
 #[allow(unused_imports)]
 use nalgebra::{ComplexField, RealField};
-use core::fmt;
 
 /// Boundary condition or evaluated value: position, velocity, acceleration, in the units
 /// of the quantity (m, m/s, m/s² for heights; rad, rad/s, rad/s² for angles).
@@ -52,7 +52,10 @@ impl fmt::Display for QuinticError {
         match self {
             QuinticError::NonFinite { field } => write!(f, "quintic {field} must be finite"),
             QuinticError::DurationNotPositive { duration } => {
-                write!(f, "quintic duration = {duration} s: must be finite and > 0 s")
+                write!(
+                    f,
+                    "quintic duration = {duration} s: must be finite and > 0 s"
+                )
             }
         }
     }
@@ -69,7 +72,10 @@ pub struct Quintic {
 
 impl Quintic {
     /// The zero polynomial over zero duration (a placeholder for empty slots).
-    pub const ZERO: Quintic = Quintic { duration: 0.0, c: [0.0; 6] };
+    pub const ZERO: Quintic = Quintic {
+        duration: 0.0,
+        c: [0.0; 6],
+    };
 
     /// The unique quintic meeting `start` and `end` over `duration` seconds.
     pub fn new(duration: f64, start: Boundary, end: Boundary) -> Result<Self, QuinticError> {
@@ -93,10 +99,15 @@ impl Quintic {
         let (p0, v0, a0, p1, v1, a1) = (start.p, start.v, start.a, end.p, end.v, end.a);
         let t2 = t * t;
         let t3 = t2 * t;
-        let c3 = (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * t - (3.0 * a0 - a1) * t2) / (2.0 * t3);
-        let c4 = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * t + (3.0 * a0 - 2.0 * a1) * t2) / (2.0 * t3 * t);
+        let c3 =
+            (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * t - (3.0 * a0 - a1) * t2) / (2.0 * t3);
+        let c4 = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * t + (3.0 * a0 - 2.0 * a1) * t2)
+            / (2.0 * t3 * t);
         let c5 = (12.0 * (p1 - p0) - 6.0 * (v1 + v0) * t - (a0 - a1) * t2) / (2.0 * t3 * t2);
-        let q = Quintic { duration, c: [p0, v0, 0.5 * a0, c3, c4, c5] };
+        let q = Quintic {
+            duration,
+            c: [p0, v0, 0.5 * a0, c3, c4, c5],
+        };
         if q.c.iter().all(|c| c.is_finite()) {
             Ok(q)
         } else {
@@ -120,7 +131,8 @@ impl Quintic {
     pub fn eval(&self, tau: f64) -> Boundary {
         let c = &self.c;
         let p = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
-        let v = c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])));
+        let v =
+            c[1] + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])));
         let a = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]));
         Boundary { p, v, a }
     }
@@ -164,7 +176,11 @@ impl Quintic {
             }
             for _ in 0..80 {
                 let mid = 0.5 * (lo + hi);
-                if self.eval(mid).v <= 0.0 { lo = mid } else { hi = mid }
+                if self.eval(mid).v <= 0.0 {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
             }
             m = m.min(self.eval(lo).p).min(self.eval(hi).p);
         }
@@ -173,35 +189,4 @@ impl Quintic {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn meets_its_boundaries() {
-        let a = Boundary::new(0.74, 0.0, 0.0);
-        let b = Boundary::new(0.80, 0.59, -9.81);
-        let q = Quintic::new(0.35, a, b).unwrap();
-        let (s, e) = (q.eval(0.0), q.eval(0.35));
-        for (x, y) in [(s.p, a.p), (s.v, a.v), (s.a, a.a), (e.p, b.p), (e.v, b.v), (e.a, b.a)] {
-            assert!((x - y).abs() < 1e-11, "{x} vs {y}");
-        }
-        // min_acceleration is a lower bound of a dense sampling and is attained.
-        let dense = (0..=10_000).map(|i| q.eval(0.35 * i as f64 / 1e4).a).fold(f64::INFINITY, f64::min);
-        assert!((q.min_acceleration() - dense).abs() < 1e-6);
-        let dense_p = (0..=10_000).map(|i| q.eval(0.35 * i as f64 / 1e4).p).fold(f64::INFINITY, f64::min);
-        assert!((q.min_value() - dense_p).abs() < 1e-9, "{} vs {dense_p}", q.min_value());
-    }
-
-    #[test]
-    fn errors() {
-        assert_eq!(
-            Quintic::new(0.0, Boundary::rest(0.0), Boundary::rest(1.0)),
-            Err(QuinticError::DurationNotPositive { duration: 0.0 })
-        );
-        assert_eq!(
-            Quintic::new(1.0, Boundary::new(0.0, f64::NAN, 0.0), Boundary::rest(1.0)),
-            Err(QuinticError::NonFinite { field: "start.v" })
-        );
-        assert!(Quintic::new(1e-300, Boundary::rest(0.0), Boundary::rest(1.0)).is_err());
-    }
-}
+mod tests;

@@ -31,8 +31,15 @@ pub enum ScheduleError {
 impl fmt::Display for ScheduleError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ScheduleError::Full { .. } => write!(f, "schedule is full: no room for another segment"),
-            ScheduleError::Discontinuous { index, quantity, previous_end, new_start } => write!(
+            ScheduleError::Full { .. } => {
+                write!(f, "schedule is full: no room for another segment")
+            }
+            ScheduleError::Discontinuous {
+                index,
+                quantity,
+                previous_end,
+                new_start,
+            } => write!(
                 f,
                 "segment {index}: start {quantity} {new_start} differs from the previous end {previous_end} (allowed difference 1e-9)"
             ),
@@ -70,7 +77,12 @@ impl<const N: usize> Default for Schedule<N> {
 impl<const N: usize> Schedule<N> {
     /// An empty schedule.
     pub const fn new() -> Self {
-        Schedule { seg: [ZERO_Q; N], start: [0.0; N], len: 0, duration: 0.0 }
+        Schedule {
+            seg: [ZERO_Q; N],
+            start: [0.0; N],
+            len: 0,
+            duration: 0.0,
+        }
     }
 
     /// Append a segment; continuity with the previous one is checked. On failure the
@@ -85,7 +97,12 @@ impl<const N: usize> Schedule<N> {
             let s = q.eval(0.0);
             for (quantity, a, b) in [("position", e.p, s.p), ("velocity", e.v, s.v)] {
                 if (a - b).abs() > CONTINUITY_TOL {
-                    return Err(ScheduleError::Discontinuous { index: self.len, quantity, previous_end: a, new_start: b });
+                    return Err(ScheduleError::Discontinuous {
+                        index: self.len,
+                        quantity,
+                        previous_end: a,
+                        new_start: b,
+                    });
                 }
             }
         }
@@ -159,11 +176,17 @@ impl<const N: usize> Schedule<N> {
 
     /// Smallest second derivative over the whole schedule (exact per segment).
     pub fn min_acceleration(&self) -> f64 {
-        self.segments().iter().map(Quintic::min_acceleration).fold(f64::INFINITY, f64::min)
+        self.segments()
+            .iter()
+            .map(Quintic::min_acceleration)
+            .fold(f64::INFINITY, f64::min)
     }
     /// Smallest value over the whole schedule.
     pub fn min_value(&self) -> f64 {
-        self.segments().iter().map(Quintic::min_value).fold(f64::INFINITY, f64::min)
+        self.segments()
+            .iter()
+            .map(Quintic::min_value)
+            .fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -171,22 +194,4 @@ impl<const N: usize> Schedule<N> {
 const ZERO_Q: Quintic = Quintic::ZERO;
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn push_checks_continuity_and_capacity() {
-        let mut s: Schedule<2> = Schedule::new();
-        s.push(Quintic::new(0.5, Boundary::rest(0.8), Boundary::rest(0.74)).unwrap()).unwrap();
-        let bad = Quintic::new(0.3, Boundary::rest(0.75), Boundary::rest(0.8)).unwrap();
-        assert!(matches!(s.push(bad), Err(ScheduleError::Discontinuous { index: 1, quantity: "position", .. })));
-        s.push_to(0.3, Boundary::new(0.8, 0.59, -9.81)).unwrap();
-        assert!((s.duration() - 0.8).abs() < 1e-15);
-        let extra = Quintic::constant(0.1, 0.8).unwrap();
-        assert_eq!(s.push(extra), Err(ScheduleError::Full { rejected: extra }));
-        let mid = s.eval(0.5);
-        assert!((mid.p - 0.74).abs() < 1e-12 && mid.v.abs() < 1e-12);
-        assert!((s.eval(0.8).v - 0.59).abs() < 1e-10);
-        assert_eq!(s.eval(5.0), s.eval(0.8));
-    }
-}
+mod tests;

@@ -16,14 +16,13 @@
 //! `J_m`) and at θ = 0 (vertical jumps). θ̈ and φ̈ are recovered from `s̈`. The paper's own
 //! closed form (14)-(19), corrected, is in [`closed_form`](crate::closed_form).
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use crate::angular::{AngularVelocityModel, angular_terms};
 use crate::body::RigidBody;
-use crate::quintic::Boundary;
 use crate::schedule::Schedule;
 use crate::zmp_reference::{SupportPolygon, ZmpReference};
 use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// Largest zenith angle the planner accepts: 60° (π/3 rad). `tan θ ≤ √3`. Practical gaits
 /// stay below 20°; beyond 60° the leg geometry and the chart's `sec θ` make no sense.
@@ -110,27 +109,40 @@ impl fmt::Display for SupportError {
         match self {
             SupportError::NonFinite { field } => write!(f, "{field} must be finite"),
             SupportError::DurationNotPositive { duration } => {
-                write!(f, "support duration = {duration} s: must be finite and > 0 s")
+                write!(
+                    f,
+                    "support duration = {duration} s: must be finite and > 0 s"
+                )
             }
             SupportError::ScheduleDurationMismatch { schedule, phase } => write!(
                 f,
                 "z schedule lasts {schedule} s but the support phase lasts {phase} s: they must match within 1e-9 s"
             ),
-            SupportError::HeightNotPositive { z } => write!(f, "CoM height z reaches {z} m: must stay > 0 m"),
+            SupportError::HeightNotPositive { z } => {
+                write!(f, "CoM height z reaches {z} m: must stay > 0 m")
+            }
             SupportError::PullingForce { zdd_plus_g } => write!(
                 f,
                 "z'' + g reaches {zdd_plus_g} m/s^2 during support: must stay >= 0 (the ground cannot pull)"
             ),
             SupportError::ZmpOutsidePolygon { knot, zmp } => {
-                write!(f, "zmp knot {knot} at ({}, {}) m is outside the support polygon", zmp[0], zmp[1])
+                write!(
+                    f,
+                    "zmp knot {knot} at ({}, {}) m is outside the support polygon",
+                    zmp[0], zmp[1]
+                )
             }
             SupportError::ZenithLimit { t, theta } => write!(
                 f,
                 "zenith angle theta = {theta} rad at t = {t} s: must stay within [0, {MAX_ZENITH}] rad"
             ),
             SupportError::Singular { t } => write!(f, "support equations singular at t = {t} s"),
-            SupportError::Diverged { t } => write!(f, "support integration diverged (non-finite) at t = {t} s"),
-            SupportError::StepNotPositive { dt } => write!(f, "dt = {dt} s: must be finite and > 0 s"),
+            SupportError::Diverged { t } => {
+                write!(f, "support integration diverged (non-finite) at t = {t} s")
+            }
+            SupportError::StepNotPositive { dt } => {
+                write!(f, "dt = {dt} s: must be finite and > 0 s")
+            }
         }
     }
 }
@@ -159,7 +171,13 @@ pub struct SupportPhase {
 impl SupportPhase {
     /// Validate: the schedule covers `duration`, z > 0 m, `z̈ + g ≥ 0` (with `gravity` in
     /// m/s²), ZMP knots inside `polygon`.
-    pub fn new(duration: f64, z: ZSchedule, zmp: ZmpKnots, polygon: SupportPolygon, gravity: f64) -> Result<Self, SupportError> {
+    pub fn new(
+        duration: f64,
+        z: ZSchedule,
+        zmp: ZmpKnots,
+        polygon: SupportPolygon,
+        gravity: f64,
+    ) -> Result<Self, SupportError> {
         if !(duration.is_finite() && duration > 0.0) {
             return Err(SupportError::DurationNotPositive { duration });
         }
@@ -167,7 +185,10 @@ impl SupportPhase {
             return Err(SupportError::NonFinite { field: "gravity" });
         }
         if (z.duration() - duration).abs() > 1e-9 {
-            return Err(SupportError::ScheduleDurationMismatch { schedule: z.duration(), phase: duration });
+            return Err(SupportError::ScheduleDurationMismatch {
+                schedule: z.duration(),
+                phase: duration,
+            });
         }
         let zmin = z.min_value();
         if !(zmin > 0.0) {
@@ -179,10 +200,18 @@ impl SupportPhase {
         }
         for (k, kn) in zmp.knots().iter().enumerate() {
             if !polygon.contains([kn[1], kn[2]]) {
-                return Err(SupportError::ZmpOutsidePolygon { knot: k, zmp: [kn[1], kn[2]] });
+                return Err(SupportError::ZmpOutsidePolygon {
+                    knot: k,
+                    zmp: [kn[1], kn[2]],
+                });
             }
         }
-        Ok(SupportPhase { duration, z, zmp, polygon })
+        Ok(SupportPhase {
+            duration,
+            z,
+            zmp,
+            polygon,
+        })
     }
 
     /// Duration, s.
@@ -205,7 +234,10 @@ impl SupportPhase {
     pub fn with_zmp(mut self, zmp: ZmpKnots) -> Result<Self, SupportError> {
         for (k, kn) in zmp.knots().iter().enumerate() {
             if !self.polygon.contains([kn[1], kn[2]]) {
-                return Err(SupportError::ZmpOutsidePolygon { knot: k, zmp: [kn[1], kn[2]] });
+                return Err(SupportError::ZmpOutsidePolygon {
+                    knot: k,
+                    zmp: [kn[1], kn[2]],
+                });
             }
         }
         self.zmp = zmp;
@@ -301,14 +333,25 @@ impl SupportIntegrator {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SupportError::StepNotPositive { dt });
         }
-        for (v, n) in [(init.s[0], "s.x"), (init.s[1], "s.y"), (init.sd[0], "s_dot.x"), (init.sd[1], "s_dot.y")] {
+        for (v, n) in [
+            (init.s[0], "s.x"),
+            (init.s[1], "s.y"),
+            (init.sd[0], "s_dot.x"),
+            (init.sd[1], "s_dot.y"),
+        ] {
             if !v.is_finite() {
                 return Err(SupportError::NonFinite { field: n });
             }
         }
         let zmp = phase.zmp.eval(0.0);
         let sdd = resolve(body, model, phase.z.eval(0.0).to_array(), zmp, &init, 0.0)?;
-        Ok(SupportIntegrator { tick: 0, dt, state: init, sdd, last_zmp: zmp })
+        Ok(SupportIntegrator {
+            tick: 0,
+            dt,
+            state: init,
+            sdd,
+            last_zmp: zmp,
+        })
     }
 
     /// Local time, s.
@@ -354,7 +397,11 @@ impl SupportIntegrator {
         let zm = phase.z.eval(tm).to_array();
         let z1 = phase.z.eval(t1).to_array();
         let y = self.state;
-        let k1a = if zmp0 == self.last_zmp { self.sdd } else { resolve(body, model, z0, zmp0, &y, t0)? };
+        let k1a = if zmp0 == self.last_zmp {
+            self.sdd
+        } else {
+            resolve(body, model, z0, zmp0, &y, t0)?
+        };
         let k1v = y.sd;
         let y2 = advance(&y, k1v, k1a, 0.5 * h);
         let k2a = resolve(body, model, zm, zmpm, &y2, tm)?;
@@ -384,10 +431,8 @@ impl SupportIntegrator {
 
 #[inline]
 fn advance(y: &SupportState, v: [f64; 2], a: [f64; 2], h: f64) -> SupportState {
-    SupportState { s: [y.s[0] + h * v[0], y.s[1] + h * v[1]], sd: [y.sd[0] + h * a[0], y.sd[1] + h * a[1]] }
-}
-
-/// Convenience: the height at local time `t` as `[z, ż, z̈]`.
-pub fn height(phase: &SupportPhase, t: f64) -> Boundary {
-    phase.z.eval(t)
+    SupportState {
+        s: [y.s[0] + h * v[0], y.s[1] + h * v[1]],
+        sd: [y.sd[0] + h * a[0], y.sd[1] + h * a[1]],
+    }
 }

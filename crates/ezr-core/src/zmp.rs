@@ -5,11 +5,11 @@
 //! so `X = x − (z ẍ + L̇_y/m)/G`, `Y = y − (z ÿ − L̇_x/m)/G`. The torque form stays finite as
 //! `G → 0` (lift-off, touchdown); the ZMP itself is defined only for `G > 0`.
 
-#[allow(unused_imports)]
-use nalgebra::{ComplexField, RealField};
 use crate::body::RigidBody;
 use crate::spherical::Cartesian;
 use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
 
 /// The two sides of eq. (11) for a given motion: the ZMP torques (N·m) and the vertical
 /// ground reaction force `m (z̈ + g)` (N).
@@ -66,7 +66,11 @@ pub fn zmp_torques(body: &RigidBody, com: &Cartesian, ldot: [f64; 3]) -> ZmpTorq
 }
 
 /// Eq. (1)-(2): the ZMP `(X, Y)` in the support frame, m.
-pub fn forward_zmp(body: &RigidBody, com: &Cartesian, ldot: [f64; 3]) -> Result<[f64; 2], ZmpError> {
+pub fn forward_zmp(
+    body: &RigidBody,
+    com: &Cartesian,
+    ldot: [f64; 3],
+) -> Result<[f64; 2], ZmpError> {
     const P: [&str; 3] = ["com.p.x", "com.p.y", "com.p.z"];
     const V: [&str; 3] = ["com.v.x", "com.v.y", "com.v.z"];
     const A: [&str; 3] = ["com.a.x", "com.a.y", "com.a.z"];
@@ -80,36 +84,19 @@ pub fn forward_zmp(body: &RigidBody, com: &Cartesian, ldot: [f64; 3]) -> Result<
     }
     let t = zmp_torques(body, com, ldot);
     if !(t.normal_force > 0.0) {
-        return Err(ZmpError::NoNormalForce { normal_force: t.normal_force });
+        return Err(ZmpError::NoNormalForce {
+            normal_force: t.normal_force,
+        });
     }
     let x = t.tau_x / t.normal_force;
     let y = t.tau_y / t.normal_force;
     if !(x.is_finite() && y.is_finite()) {
-        return Err(ZmpError::NoNormalForce { normal_force: t.normal_force });
+        return Err(ZmpError::NoNormalForce {
+            normal_force: t.normal_force,
+        });
     }
     Ok([x, y])
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::body::Inertia;
-
-    #[test]
-    fn static_com_puts_zmp_under_it_and_errors_are_typed() {
-        let b = RigidBody::new(50.0, Inertia::diagonal(2.0, 2.0, 1.0), 9.81).unwrap();
-        let c = Cartesian { p: [0.03, -0.02, 0.8], ..Default::default() };
-        let z = forward_zmp(&b, &c, [0.0; 3]).unwrap();
-        assert!((z[0] - 0.03).abs() < 1e-15 && (z[1] + 0.02).abs() < 1e-15);
-        // A pitch torque L̇_y > 0 moves the ZMP backwards by L̇_y/(m g).
-        let z = forward_zmp(&b, &c, [0.0, 4.905, 0.0]).unwrap();
-        assert!((z[0] - (0.03 - 0.01)).abs() < 1e-12);
-        let mut free = c;
-        free.a[2] = -9.81;
-        assert!(matches!(forward_zmp(&b, &free, [0.0; 3]), Err(ZmpError::NoNormalForce { .. })));
-        assert!(zmp_torques(&b, &free, [0.0; 3]).tau_x.is_finite());
-        let mut nan = c;
-        nan.a[1] = f64::NAN;
-        assert_eq!(forward_zmp(&b, &nan, [0.0; 3]), Err(ZmpError::NonFinite { field: "com.a.y" }));
-    }
-}
+mod tests;

@@ -57,19 +57,38 @@ pub enum ZmpReferenceError {
 impl fmt::Display for ZmpReferenceError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ZmpReferenceError::NonFinite { field, knot: Some(k) } => write!(f, "zmp knot {k}: {field} must be finite"),
-            ZmpReferenceError::NonFinite { field, knot: None } => write!(f, "{field} must be finite"),
-            ZmpReferenceError::EmptyPolygon => write!(f, "support polygon is empty: need x_min < x_max and y_min < y_max"),
-            ZmpReferenceError::OutsidePolygon { knot, zmp, polygon: p } => write!(
+            ZmpReferenceError::NonFinite {
+                field,
+                knot: Some(k),
+            } => write!(f, "zmp knot {k}: {field} must be finite"),
+            ZmpReferenceError::NonFinite { field, knot: None } => {
+                write!(f, "{field} must be finite")
+            }
+            ZmpReferenceError::EmptyPolygon => write!(
+                f,
+                "support polygon is empty: need x_min < x_max and y_min < y_max"
+            ),
+            ZmpReferenceError::OutsidePolygon {
+                knot,
+                zmp,
+                polygon: p,
+            } => write!(
                 f,
                 "zmp knot {knot} at ({}, {}) m is outside the support polygon x in [{}, {}] m, y in [{}, {}] m",
                 zmp[0], zmp[1], p.x_min, p.x_max, p.y_min, p.y_max
             ),
             ZmpReferenceError::TimesNotIncreasing { knot, t } => {
-                write!(f, "zmp knot {knot}: t = {t} s; knot times must start at 0 s and increase strictly")
+                write!(
+                    f,
+                    "zmp knot {knot}: t = {t} s; knot times must start at 0 s and increase strictly"
+                )
             }
             ZmpReferenceError::Full { rejected } => {
-                write!(f, "too many zmp knots: no room for knot at t = {} s", rejected[0])
+                write!(
+                    f,
+                    "too many zmp knots: no room for knot at t = {} s",
+                    rejected[0]
+                )
             }
             ZmpReferenceError::Empty => write!(f, "zmp reference needs at least one knot"),
         }
@@ -80,15 +99,28 @@ impl core::error::Error for ZmpReferenceError {}
 impl SupportPolygon {
     /// A validated rectangle.
     pub fn new(x_min: f64, x_max: f64, y_min: f64, y_max: f64) -> Result<Self, ZmpReferenceError> {
-        for (v, n) in [(x_min, "polygon.x_min"), (x_max, "polygon.x_max"), (y_min, "polygon.y_min"), (y_max, "polygon.y_max")] {
+        for (v, n) in [
+            (x_min, "polygon.x_min"),
+            (x_max, "polygon.x_max"),
+            (y_min, "polygon.y_min"),
+            (y_max, "polygon.y_max"),
+        ] {
             if !v.is_finite() {
-                return Err(ZmpReferenceError::NonFinite { field: n, knot: None });
+                return Err(ZmpReferenceError::NonFinite {
+                    field: n,
+                    knot: None,
+                });
             }
         }
         if !(x_min < x_max && y_min < y_max) {
             return Err(ZmpReferenceError::EmptyPolygon);
         }
-        Ok(SupportPolygon { x_min, x_max, y_min, y_max })
+        Ok(SupportPolygon {
+            x_min,
+            x_max,
+            y_min,
+            y_max,
+        })
     }
 
     /// A sole of `length` (along x) by `width` (along y), m, centred on the support point.
@@ -105,12 +137,20 @@ impl SupportPolygon {
     /// The nearest point of the polygon to `p` (m).
     #[inline]
     pub fn clamp(&self, p: [f64; 2]) -> [f64; 2] {
-        [p[0].clamp(self.x_min, self.x_max), p[1].clamp(self.y_min, self.y_max)]
+        [
+            p[0].clamp(self.x_min, self.x_max),
+            p[1].clamp(self.y_min, self.y_max),
+        ]
     }
 
     /// Mirror across the x axis (y → −y): the polygon of the other foot.
     pub fn mirrored(&self) -> Self {
-        SupportPolygon { x_min: self.x_min, x_max: self.x_max, y_min: -self.y_max, y_max: -self.y_min }
+        SupportPolygon {
+            x_min: self.x_min,
+            x_max: self.x_max,
+            y_min: -self.y_max,
+            y_max: -self.y_min,
+        }
     }
 }
 
@@ -132,19 +172,33 @@ impl<const N: usize> ZmpReference<N> {
         if knots.len() > N {
             return Err(ZmpReferenceError::Full { rejected: knots[N] });
         }
-        let mut r = ZmpReference { knots: [[0.0; 3]; N], len: 0 };
+        let mut r = ZmpReference {
+            knots: [[0.0; 3]; N],
+            len: 0,
+        };
         for (k, kn) in knots.iter().enumerate() {
             for (v, n) in kn.iter().zip(["t", "x", "y"]) {
                 if !v.is_finite() {
-                    return Err(ZmpReferenceError::NonFinite { field: n, knot: Some(k) });
+                    return Err(ZmpReferenceError::NonFinite {
+                        field: n,
+                        knot: Some(k),
+                    });
                 }
             }
-            let ok_t = if k == 0 { kn[0] == 0.0 } else { kn[0] > knots[k - 1][0] };
+            let ok_t = if k == 0 {
+                kn[0] == 0.0
+            } else {
+                kn[0] > knots[k - 1][0]
+            };
             if !ok_t {
                 return Err(ZmpReferenceError::TimesNotIncreasing { knot: k, t: kn[0] });
             }
             if !polygon.contains([kn[1], kn[2]]) {
-                return Err(ZmpReferenceError::OutsidePolygon { knot: k, zmp: [kn[1], kn[2]], polygon: *polygon });
+                return Err(ZmpReferenceError::OutsidePolygon {
+                    knot: k,
+                    zmp: [kn[1], kn[2]],
+                    polygon: *polygon,
+                });
             }
             r.knots[k] = *kn;
         }
@@ -175,35 +229,12 @@ impl<const N: usize> ZmpReference<N> {
             return [k[i][1], k[i][2]];
         }
         let w = (t - k[i][0]) / (k[i + 1][0] - k[i][0]);
-        [k[i][1] + w * (k[i + 1][1] - k[i][1]), k[i][2] + w * (k[i + 1][2] - k[i][2])]
+        [
+            k[i][1] + w * (k[i + 1][1] - k[i][1]),
+            k[i][2] + w * (k[i + 1][2] - k[i][2]),
+        ]
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn interpolates_and_validates() {
-        let p = SupportPolygon::centered(0.2, 0.1).unwrap();
-        let r: ZmpReference<4> = ZmpReference::new(&[[0.0, -0.05, 0.0], [0.2, 0.05, 0.02]], &p).unwrap();
-        assert_eq!(r.eval(0.1), [0.0, 0.01]);
-        assert_eq!(r.eval(1.0), [0.05, 0.02]);
-        assert!(matches!(
-            ZmpReference::<4>::new(&[[0.0, 0.11, 0.0]], &p),
-            Err(ZmpReferenceError::OutsidePolygon { knot: 0, .. })
-        ));
-        assert!(matches!(
-            ZmpReference::<4>::new(&[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], &p),
-            Err(ZmpReferenceError::TimesNotIncreasing { knot: 1, .. })
-        ));
-        assert!(matches!(ZmpReference::<1>::new(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], &p), Err(ZmpReferenceError::Full { .. })));
-        assert_eq!(ZmpReference::<1>::new(&[], &p), Err(ZmpReferenceError::Empty));
-        assert!(matches!(
-            ZmpReference::<2>::new(&[[0.0, f64::NAN, 0.0]], &p),
-            Err(ZmpReferenceError::NonFinite { field: "x", knot: Some(0) })
-        ));
-        assert_eq!(SupportPolygon::centered(-0.1, 0.1), Err(ZmpReferenceError::EmptyPolygon));
-        assert_eq!(p.clamp([0.3, -0.3]), [0.1, -0.05]);
-    }
-}
+mod tests;
