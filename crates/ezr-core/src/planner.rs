@@ -259,7 +259,7 @@ impl<const N: usize> Planner<N> {
 
     fn make_sample(&mut self, zmp_clamped: bool) -> Sample {
         let dt = self.plan.dt();
-        let Some(phase) = self.plan.phase(self.phase).copied() else {
+        let Some(phase) = self.plan.phase(self.phase) else {
             return Sample::default();
         };
         let tau = self.tick_in_phase as f64 * dt;
@@ -278,7 +278,7 @@ impl<const N: usize> Planner<N> {
                 foothold,
                 foot,
             } => {
-                let (sp, _, _) = match support_of(&phase) {
+                let (sp, _, _) = match support_of(phase) {
                     Ok(v) => v,
                     Err(_) => return s,
                 };
@@ -391,42 +391,47 @@ impl<const N: usize> Planner<N> {
                 field: "zmp_correction.y",
             });
         }
-        let phase = *self.plan.phase(self.phase).ok_or(StepError::BadPlan)?;
-        let mut mode = self.mode;
+        let index = self.phase;
+        let phase = self.plan.phase(index).ok_or(StepError::BadPlan)?;
+        let tip = self.tick_in_phase + 1;
+        let end = tip == self.plan.phase_ticks(index);
+        // Only a phase change can fail after the integrator has advanced: keep a copy then,
+        // so that the planner is unchanged on error.
+        let backup = if end { Some(self.mode) } else { None };
         let mut clamped = false;
-        if let Mode::Support { integ, .. } = &mut mode {
-            let (sp, _, _) = support_of(&phase)?;
+        if let Mode::Support { integ, .. } = &mut self.mode {
+            let (sp, _, _) = support_of(phase)?;
             clamped = integ
                 .step(&self.body, self.plan.model(), sp, zmp_correction)
-                .map_err(|error| StepError::Support {
-                    phase: self.phase,
-                    error,
-                })?;
+                .map_err(|error| StepError::Support { phase: index, error })?;
         }
-        let tip = self.tick_in_phase + 1;
-        let end = tip == self.plan.phase_ticks(self.phase);
-        let (next_phase, next_tip, next_mode, finished) = if end && self.phase + 1 < self.plan.len()
-        {
-            let com = self.com_world(&mode, tip)?;
-            let tau = tip as f64 * self.plan.dt();
-            let landing = match &mode {
-                Mode::Flight { landing, .. } => *landing,
-                Mode::Support { .. } => [None; 2],
-            };
-            let feet = [0, 1].map(|f| foot_state(&phase.feet[f], landing[f].as_ref(), &com, tau));
-            (
-                self.phase + 1,
-                0,
-                self.enter(self.phase + 1, &com, feet)?,
-                false,
-            )
+        if end && index + 1 < self.plan.len() {
+            let entered = self.com_world(&self.mode, tip).and_then(|com| {
+                let tau = tip as f64 * self.plan.dt();
+                let landing = match &self.mode {
+                    Mode::Flight { landing, .. } => *landing,
+                    Mode::Support { .. } => [None; 2],
+                };
+                let feet = [0, 1].map(|f| foot_state(&phase.feet[f], landing[f].as_ref(), &com, tau));
+                self.enter(index + 1, &com, feet)
+            });
+            match entered {
+                Ok(mode) => {
+                    self.mode = mode;
+                    self.phase = index + 1;
+                    self.tick_in_phase = 0;
+                }
+                Err(e) => {
+                    if let Some(b) = backup {
+                        self.mode = b;
+                    }
+                    return Err(e);
+                }
+            }
         } else {
-            (self.phase, tip, mode, end)
-        };
-        self.phase = next_phase;
-        self.tick_in_phase = next_tip;
-        self.mode = next_mode;
-        self.finished = finished;
+            self.tick_in_phase = tip;
+            self.finished = end;
+        }
         self.tick += 1;
         self.current = self.make_sample(clamped);
         self.delivered = true;
