@@ -1,0 +1,540 @@
+//! Python bindings of the EZR planner: the extension module `ezr._ezr`, re-exported by the
+//! pure-Python package `ezr` (see `python/ezr`). numpy arrays in and out; planning runs
+//! with the GIL released; every core error becomes `ezr.EzrError`, a `ValueError`.
+#![forbid(unsafe_code)]
+
+use ezr_core::gait::{self, DEFAULT_SOLE, RunParams, VerticalJumpParams};
+use ezr_core::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan};
+use ezr_core::quintic::{Boundary, Quintic};
+use ezr_core::spherical::{Angles, tilt_from_angles};
+use ezr_core::support::{SupportPhase, SupportState, ZMP_KNOTS, ZSchedule, ZmpKnots};
+use ezr_core::zmp_reference::SupportPolygon;
+use ezr_core::{AngularVelocityModel, Inertia, Planner, RigidBody, Sample};
+use numpy::{AllowTypeChange, PyArray1, PyArrayLike2, PyArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+create_exception!(
+    ezr,
+    EzrError,
+    PyValueError,
+    "A planner input or state outside its allowed range; the message names the field."
+);
+
+fn err(e: impl std::fmt::Display) -> PyErr {
+    EzrError::new_err(e.to_string())
+}
+
+fn model(name: &str) -> PyResult<AngularVelocityModel> {
+    match name {
+        "twist_free" => Ok(AngularVelocityModel::TwistFree),
+        "paper" => Ok(AngularVelocityModel::Paper),
+        other => Err(err(format_args!(
+            "angular_velocity = {other:?}: allowed \"twist_free\" or \"paper\""
+        ))),
+    }
+}
+
+fn foot(name: &str) -> PyResult<Foot> {
+    match name {
+        "right" => Ok(Foot::Right),
+        "left" => Ok(Foot::Left),
+        other => Err(err(format_args!("foot = {other:?}: allowed \"right\" or \"left\""))),
+    }
+}
+
+/// The robot as one rigid body: mass (kg), 3×3 inertia matrix about the CoM (kg·m²,
+/// support-frame axes, off-diagonals are matrix elements as in URDF), gravity (m/s²).
+/// An all-zero inertia gives a point mass.
+#[pyclass(frozen, name = "RigidBody", module = "ezr")]
+#[derive(Clone, Copy)]
+struct PyRigidBody {
+    inner: RigidBody,
+}
+
+#[pymethods]
+impl PyRigidBody {
+    #[new]
+    #[pyo3(signature = (mass, inertia, gravity = 9.81))]
+    fn new(mass: f64, inertia: PyArrayLike2<'_, f64, AllowTypeChange>, gravity: f64) -> PyResult<Self> {
+        let a = inertia.as_array();
+        if a.shape() != [3, 3] {
+            return Err(err(format_args!("inertia must be a 3x3 matrix, got shape {:?}", a.shape())));
+        }
+        let mut m = [[0.0; 3]; 3];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = a[[i, j]];
+            }
+        }
+        let inner = if m.iter().flatten().all(|v| *v == 0.0) {
+            RigidBody::point_mass(mass, gravity)
+        } else {
+            RigidBody::new(mass, Inertia::from_matrix(m), gravity)
+        }
+        .map_err(err)?;
+        Ok(PyRigidBody { inner })
+    }
+
+    /// Mass, kg.
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.inner.mass()
+    }
+    /// Gravity, m/s².
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.inner.gravity()
+    }
+    /// Inertia matrix about the CoM, kg·m² (a new 3×3 array).
+    #[getter]
+    fn inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let m = self.inner.inertia().matrix();
+        let flat: Vec<f64> = m.iter().flatten().copied().collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([3, 3])?.into_any())
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "RigidBody(mass={}, inertia={:?}, gravity={})",
+            self.inner.mass(),
+            self.inner.inertia().matrix(),
+            self.inner.gravity()
+        )
+    }
+}
+
+/// Columns gathered while ticking, handed to numpy without copying.
+#[derive(Default)]
+struct Columns {
+    n: usize,
+    f: Vec<(&'static str, usize, Vec<f64>)>,
+    i8s: Vec<(&'static str, Vec<i8>)>,
+}
+
+/// Step a planner to its end and collect the named columns of every sample.
+fn collect<const N: usize>(
+    planner: &mut Planner<N>,
+    support_only: bool,
+) -> Result<Columns, ezr_core::planner::StepError> {
+    let n = planner.sample_count();
+    let plan = *planner.plan();
+    let mut t = Vec::with_capacity(n);
+    let mut phase = Vec::with_capacity(n);
+    let mut phase_index = Vec::with_capacity(n);
+    let mut support = Vec::with_capacity(n);
+    let mut ang = [(); 6].map(|_| Vec::with_capacity(n));
+    let mut rel = [(); 6].map(|_| Vec::with_capacity(n));
+    let mut com = Vec::with_capacity(3 * n);
+    let mut comv = Vec::with_capacity(3 * n);
+    let mut coma = Vec::with_capacity(3 * n);
+    let mut feet = [Vec::with_capacity(3 * n), Vec::with_capacity(3 * n)];
+    let mut swing = Vec::with_capacity(3 * n);
+    let mut zmp = Vec::with_capacity(2 * n);
+    let mut zmpw = Vec::with_capacity(2 * n);
+    let mut grf = Vec::with_capacity(n);
+    let mut push = |s: &Sample| {
+        t.push(s.t);
+        let a = s.angles.unwrap_or_default();
+        for (c, v) in ang.iter_mut().zip([a.theta, a.phi, a.theta_dot, a.phi_dot, a.theta_ddot, a.phi_ddot]) {
+            c.push(v);
+        }
+        let r = s.com_support.unwrap_or_default();
+        for (c, v) in rel.iter_mut().zip([r.p[0], r.p[1], r.p[2], r.v[0], r.v[1], r.v[2]]) {
+            c.push(v);
+        }
+        let z = s.zmp.unwrap_or_default();
+        grf.push(s.grf_z);
+        if support_only {
+            zmp.extend_from_slice(&z);
+            return;
+        }
+        phase.push(match s.phase {
+            Some(PhaseLabel::Flight) => 1i8,
+            _ => 0,
+        });
+        phase_index.push(s.phase_index as f64);
+        support.push(match s.support_foot {
+            None => -1i8,
+            Some(f) => f.index() as i8,
+        });
+        com.extend_from_slice(&s.com.p);
+        comv.extend_from_slice(&s.com.v);
+        coma.extend_from_slice(&s.com.a);
+        for f in 0..2 {
+            feet[f].extend_from_slice(&s.feet[f]);
+        }
+        // Swing foot: the non-stance foot in support; in flight the foot that lands next.
+        let sw = match s.support_foot {
+            Some(f) => f.other(),
+            None => match plan.phase(s.phase_index + 1).map(|p| &p.kind) {
+                Some(PhaseKind::Support { foot, .. }) => *foot,
+                _ => match plan.phase(s.phase_index.saturating_sub(1)).map(|p| &p.kind) {
+                    Some(PhaseKind::Support { foot, .. }) => *foot,
+                    _ => Foot::Right,
+                },
+            },
+        };
+        swing.extend_from_slice(&s.feet[sw.index()]);
+        zmp.extend_from_slice(&z);
+        let fh = match s.support_foot {
+            Some(f) => s.feet[f.index()],
+            None => [0.0; 3],
+        };
+        if s.zmp.is_some() {
+            zmpw.extend_from_slice(&[fh[0] + z[0], fh[1] + z[1]]);
+        } else {
+            zmpw.extend_from_slice(&[0.0, 0.0]);
+        }
+    };
+    push(planner.current());
+    while !planner.is_finished() {
+        let s = planner.step([0.0; 2])?;
+        push(&s);
+    }
+    let [theta, phi, theta_dot, phi_dot, theta_ddot, phi_ddot] = ang;
+    let [x, y, z, x_dot, y_dot, z_dot] = rel;
+    let mut c = Columns { n: t.len(), ..Columns::default() };
+    c.f.push(("t", 1, t));
+    for (name, v) in [
+        ("theta", theta),
+        ("phi", phi),
+        ("theta_dot", theta_dot),
+        ("phi_dot", phi_dot),
+        ("theta_ddot", theta_ddot),
+        ("phi_ddot", phi_ddot),
+        ("grf_z", grf),
+    ] {
+        c.f.push((name, 1, v));
+    }
+    if support_only {
+        for (name, v) in [("x", x), ("y", y), ("z", z), ("x_dot", x_dot), ("y_dot", y_dot), ("z_dot", z_dot)] {
+            c.f.push((name, 1, v));
+        }
+        let (zx, zy): (Vec<f64>, Vec<f64>) = zmp.chunks(2).map(|p| (p[0], p[1])).unzip();
+        c.f.push(("zmp_x", 1, zx));
+        c.f.push(("zmp_y", 1, zy));
+    } else {
+        let [fl, fr] = feet;
+        for (name, w, v) in [
+            ("phase_index", 1, phase_index),
+            ("com", 3, com),
+            ("com_velocity", 3, comv),
+            ("com_acceleration", 3, coma),
+            ("foot_left", 3, fl),
+            ("foot_right", 3, fr),
+            ("swing_foot", 3, swing),
+            ("zmp", 2, zmp),
+            ("zmp_world", 2, zmpw),
+        ] {
+            c.f.push((name, w, v));
+        }
+        c.i8s.push(("phase", phase));
+        c.i8s.push(("support_foot", support));
+    }
+    Ok(c)
+}
+
+/// Arrays of a planned phase or gait, as attributes (numpy float64 / int8 arrays, one row
+/// per control tick, t = 0 included).
+#[pyclass(name = "Trajectory", module = "ezr")]
+struct Trajectory {
+    arrays: Py<PyDict>,
+    report: Option<Py<PyDict>>,
+}
+
+#[pymethods]
+impl Trajectory {
+    fn __getattr__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
+        if name == "report" {
+            if let Some(r) = &self.report {
+                return Ok(r.clone_ref(py).into_any());
+            }
+        }
+        match self.arrays.bind(py).get_item(name)? {
+            Some(v) => Ok(v.unbind()),
+            None => Err(pyo3::exceptions::PyAttributeError::new_err(name.to_string())),
+        }
+    }
+    /// Names of the arrays.
+    fn keys(&self, py: Python<'_>) -> PyResult<Vec<String>> {
+        self.arrays.bind(py).keys().extract()
+    }
+    /// The arrays as a dict.
+    fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyDict>> {
+        Ok(self.arrays.bind(py).copy()?.unbind())
+    }
+    fn __len__(&self, py: Python<'_>) -> PyResult<usize> {
+        match self.arrays.bind(py).get_item("t")? {
+            Some(t) => t.len(),
+            None => Ok(0),
+        }
+    }
+    fn __dir__(&self, py: Python<'_>) -> PyResult<Vec<String>> {
+        let mut k = self.keys(py)?;
+        if self.report.is_some() {
+            k.push("report".into());
+        }
+        Ok(k)
+    }
+}
+
+fn to_py(py: Python<'_>, c: Columns, report: Option<Py<PyDict>>) -> PyResult<Trajectory> {
+    let d = PyDict::new(py);
+    for (name, w, v) in c.f {
+        let a = PyArray1::from_vec(py, v);
+        if w == 1 {
+            d.set_item(name, a)?;
+        } else {
+            d.set_item(name, a.reshape([c.n, w])?)?;
+        }
+    }
+    for (name, v) in c.i8s {
+        d.set_item(name, PyArray1::from_vec(py, v))?;
+    }
+    Ok(Trajectory { arrays: d.unbind(), report })
+}
+
+fn boundary(name: &'static str, v: (f64, f64, f64)) -> PyResult<Boundary> {
+    for (x, part) in [(v.0, "position"), (v.1, "velocity"), (v.2, "acceleration")] {
+        if !x.is_finite() {
+            return Err(err(format_args!("{name} {part} must be finite")));
+        }
+    }
+    Ok(Boundary::new(v.0, v.1, v.2))
+}
+
+/// One support phase; see the stub for the contract.
+#[pyfunction]
+#[pyo3(signature = (body, *, duration, dt, z_start, z_end, zmp, theta0, phi0, theta_dot0 = 0.0, phi_dot0 = 0.0, angular_velocity = "twist_free", polygon = None))]
+#[allow(clippy::too_many_arguments)]
+fn support_phase(
+    py: Python<'_>,
+    body: &PyRigidBody,
+    duration: f64,
+    dt: f64,
+    z_start: (f64, f64, f64),
+    z_end: (f64, f64, f64),
+    zmp: PyArrayLike2<'_, f64, AllowTypeChange>,
+    theta0: f64,
+    phi0: f64,
+    theta_dot0: f64,
+    phi_dot0: f64,
+    angular_velocity: &str,
+    polygon: Option<(f64, f64, f64, f64)>,
+) -> PyResult<Trajectory> {
+    let m = model(angular_velocity)?;
+    let knots = zmp.as_array();
+    if knots.ndim() != 2 || knots.shape()[1] != 3 {
+        return Err(err(format_args!("zmp must be a sequence of (t, x, y) knots, got shape {:?}", knots.shape())));
+    }
+    if knots.shape()[0] > ZMP_KNOTS {
+        return Err(err(format_args!("zmp has {} knots: at most {ZMP_KNOTS} allowed", knots.shape()[0])));
+    }
+    let k: Vec<[f64; 3]> = (0..knots.shape()[0]).map(|i| [knots[[i, 0]], knots[[i, 1]], knots[[i, 2]]]).collect();
+    let poly = match polygon {
+        Some((a, b, c, d)) => SupportPolygon::new(a, b, c, d).map_err(err)?,
+        None => DEFAULT_SOLE,
+    };
+    for (v, n) in [(theta0, "theta0"), (phi0, "phi0"), (theta_dot0, "theta_dot0"), (phi_dot0, "phi_dot0")] {
+        if !v.is_finite() {
+            return Err(err(format_args!("{n} must be finite")));
+        }
+    }
+    if !(0.0..=ezr_core::support::MAX_ZENITH).contains(&theta0) {
+        return Err(err(format_args!(
+            "theta0 = {theta0} rad: allowed [0, {}] rad",
+            ezr_core::support::MAX_ZENITH
+        )));
+    }
+    let (z0, z1) = (boundary("z_start", z_start)?, boundary("z_end", z_end)?);
+    let b = body.inner;
+    let cols = py.detach(move || -> Result<Columns, String> {
+        let q = Quintic::new(duration, z0, z1).map_err(|e| e.to_string())?;
+        let zmp = ZmpKnots::new(&k, &poly).map_err(|e| e.to_string())?;
+        let sp = SupportPhase::new(duration, ZSchedule::single(q), zmp, poly, b.gravity()).map_err(|e| e.to_string())?;
+        let tilt = tilt_from_angles(&Angles { theta: theta0, phi: phi0, theta_dot: theta_dot0, phi_dot: phi_dot0, ..Angles::default() });
+        let mut plan = Plan::<1>::new(dt, m, SupportState { s: tilt.s, sd: tilt.sd }, phi0, b.gravity()).map_err(|e| e.to_string())?;
+        plan.push(Phase {
+            kind: PhaseKind::Support { foot: Foot::Right, foothold: [0.0; 3], phase: sp },
+            feet: [FootMotion::Planted([0.0; 3]); 2],
+        })
+        .map_err(|e| e.to_string())?;
+        let mut p = Planner::new(b, plan).map_err(|e| e.to_string())?;
+        collect(&mut p, true).map_err(|e| e.to_string())
+    });
+    to_py(py, cols.map_err(err)?, None)
+}
+
+fn run_plan<const N: usize>(b: RigidBody, plan: Plan<N>) -> Result<Columns, String> {
+    let mut p = Planner::new(b, plan).map_err(|e| e.to_string())?;
+    collect(&mut p, false).map_err(|e| e.to_string())
+}
+
+fn jump_columns(b: RigidBody, p: VerticalJumpParams) -> Result<Columns, String> {
+    // Two capacities: small plans stay small (plans are copied by value).
+    if 2 * p.cycles + 1 <= 32 {
+        run_plan(b, gait::vertical_jumps::<32>(&b, &p).map_err(|e| e.to_string())?)
+    } else if 2 * p.cycles + 1 <= 256 {
+        run_plan(b, gait::vertical_jumps::<256>(&b, &p).map_err(|e| e.to_string())?)
+    } else {
+        Err(format!("cycles = {}: allowed 1 to 127", p.cycles))
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn jump_params(
+    base: VerticalJumpParams,
+    flight_time: Option<f64>,
+    support_time: Option<f64>,
+    cycles: Option<usize>,
+    dt: Option<f64>,
+    z_stand: Option<f64>,
+    crouch_depth: Option<f64>,
+    foot_clearance: Option<f64>,
+    support_foot: &str,
+    angular_velocity: &str,
+) -> PyResult<VerticalJumpParams> {
+    Ok(VerticalJumpParams {
+        flight_time: flight_time.unwrap_or(base.flight_time),
+        support_time: support_time.unwrap_or(base.support_time),
+        cycles: cycles.unwrap_or(base.cycles),
+        dt: dt.unwrap_or(base.dt),
+        z_stand: z_stand.unwrap_or(base.z_stand),
+        crouch_depth: crouch_depth.unwrap_or(base.crouch_depth),
+        foot_clearance: foot_clearance.unwrap_or(base.foot_clearance),
+        foot: foot(support_foot)?,
+        model: model(angular_velocity)?,
+        ..base
+    })
+}
+
+/// The paper's one-legged vertical jumping; see the stub.
+#[pyfunction]
+#[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, rest_time = None, push_time = None, support_foot = "right", angular_velocity = "twist_free"))]
+#[allow(clippy::too_many_arguments)]
+fn plan_jump(
+    py: Python<'_>,
+    body: &PyRigidBody,
+    flight_time: Option<f64>,
+    support_time: Option<f64>,
+    cycles: Option<usize>,
+    dt: Option<f64>,
+    z_stand: Option<f64>,
+    crouch_depth: Option<f64>,
+    foot_clearance: Option<f64>,
+    rest_time: Option<f64>,
+    push_time: Option<f64>,
+    support_foot: &str,
+    angular_velocity: &str,
+) -> PyResult<Trajectory> {
+    let base = VerticalJumpParams::paper();
+    let mut p = jump_params(base, flight_time, support_time, cycles, dt, z_stand, crouch_depth, foot_clearance, support_foot, angular_velocity)?;
+    p.rest_time = rest_time.unwrap_or(base.rest_time);
+    p.push_time = push_time.unwrap_or(base.push_time);
+    let b = body.inner;
+    let c = py.detach(move || jump_columns(b, p)).map_err(err)?;
+    to_py(py, c, None)
+}
+
+/// Hopping in place; see the stub.
+#[pyfunction]
+#[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, support_foot = "right", angular_velocity = "twist_free"))]
+#[allow(clippy::too_many_arguments)]
+fn plan_hop(
+    py: Python<'_>,
+    body: &PyRigidBody,
+    flight_time: Option<f64>,
+    support_time: Option<f64>,
+    cycles: Option<usize>,
+    dt: Option<f64>,
+    z_stand: Option<f64>,
+    crouch_depth: Option<f64>,
+    foot_clearance: Option<f64>,
+    support_foot: &str,
+    angular_velocity: &str,
+) -> PyResult<Trajectory> {
+    let p = jump_params(VerticalJumpParams::hopping(), flight_time, support_time, cycles, dt, z_stand, crouch_depth, foot_clearance, support_foot, angular_velocity)?;
+    let b = body.inner;
+    let c = py.detach(move || jump_columns(b, p)).map_err(err)?;
+    to_py(py, c, None)
+}
+
+/// Periodic running; see the stub.
+#[pyfunction]
+#[pyo3(signature = (body, *, strides = 10, stride_length = 0.30, flight_time = 0.08, support_time = 0.20, foot_height = 0.06, lateral_offset = 0.16, z_nominal = 0.78, first_foot = "right", dt = 0.001, angular_velocity = "twist_free"))]
+#[allow(clippy::too_many_arguments)]
+fn plan_run(
+    py: Python<'_>,
+    body: &PyRigidBody,
+    strides: usize,
+    stride_length: f64,
+    flight_time: f64,
+    support_time: f64,
+    foot_height: f64,
+    lateral_offset: f64,
+    z_nominal: f64,
+    first_foot: &str,
+    dt: f64,
+    angular_velocity: &str,
+) -> PyResult<Trajectory> {
+    let p = RunParams {
+        strides,
+        stride_length,
+        flight_time,
+        support_time,
+        foot_height,
+        lateral_offset,
+        z_nominal,
+        first_foot: foot(first_foot)?,
+        dt,
+        model: model(angular_velocity)?,
+        sole: DEFAULT_SOLE,
+    };
+    let b = body.inner;
+    let (c, rep) = py
+        .detach(move || -> Result<_, String> {
+            if strides <= 16 {
+                let (plan, rep) = gait::run::<32>(&b, &p).map_err(|e| e.to_string())?;
+                Ok((run_plan(b, plan)?, rep))
+            } else if strides <= 128 {
+                let (plan, rep) = gait::run::<256>(&b, &p).map_err(|e| e.to_string())?;
+                Ok((run_plan(b, plan)?, rep))
+            } else {
+                Err(format!("strides = {strides}: allowed 1 to 128"))
+            }
+        })
+        .map_err(err)?;
+    let d = PyDict::new(py);
+    d.set_item("liftoff_position_error_m", rep.liftoff_position_error)?;
+    d.set_item("liftoff_velocity_error_mps", rep.liftoff_velocity_error)?;
+    d.set_item("stride_position_deviation_m", rep.stride_position_deviation)?;
+    d.set_item("stride_velocity_deviation_mps", rep.stride_velocity_deviation)?;
+    d.set_item("speed_mps", rep.speed)?;
+    d.set_item("zmp_right", rep.zmp_right.to_vec())?;
+    d.set_item("zmp_left", rep.zmp_left.to_vec())?;
+    d.set_item("touchdown", rep.touchdown.to_vec())?;
+    d.set_item("integrations", rep.integrations)?;
+    to_py(py, c, Some(d.unbind()))
+}
+
+/// The default sole `(x_min, x_max, y_min, y_max)`, m.
+#[pyfunction]
+fn default_sole() -> (f64, f64, f64, f64) {
+    (DEFAULT_SOLE.x_min, DEFAULT_SOLE.x_max, DEFAULT_SOLE.y_min, DEFAULT_SOLE.y_max)
+}
+
+#[pymodule]
+fn _ezr(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRigidBody>()?;
+    m.add_class::<Trajectory>()?;
+    m.add("EzrError", m.py().get_type::<EzrError>())?;
+    m.add_function(wrap_pyfunction!(support_phase, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_jump, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_hop, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_run, m)?)?;
+    m.add_function(wrap_pyfunction!(default_sole, m)?)?;
+    m.add("MAX_ZENITH", ezr_core::support::MAX_ZENITH)?;
+    Ok(())
+}

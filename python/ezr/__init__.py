@@ -1,0 +1,45 @@
+"""EZR: Eulerian ZMP Resolution for bipedal running and jumping.
+
+Plans CoM and foot trajectories tick by tick (1 kHz by default) with the angular-momentum
+rate about the CoM from Euler's equations for an unsymmetrical body. SI units; world frame
+x forward, y left, z up; support frame: world axes at the stance sole centre.
+
+Every planner error is raised as :class:`EzrError`, a :class:`ValueError` whose message
+names the field and its allowed range.
+"""
+
+from ._ezr import (
+    MAX_ZENITH,
+    EzrError,
+    RigidBody,
+    Trajectory,
+    default_sole,
+    plan_hop,
+    plan_jump,
+    plan_run,
+    support_phase,
+)
+
+#: ``Trajectory.phase`` value of a support sample.
+SUPPORT = 0
+#: ``Trajectory.phase`` value of a flight sample.
+FLIGHT = 1
+#: ``Trajectory.support_foot`` values.
+NO_FOOT, LEFT, RIGHT = -1, 0, 1
+
+__all__ = [
+    "MAX_ZENITH",
+    "EzrError",
+    "RigidBody",
+    "Trajectory",
+    "default_sole",
+    "plan_hop",
+    "plan_jump",
+    "plan_run",
+    "support_phase",
+    "SUPPORT",
+    "FLIGHT",
+    "NO_FOOT",
+    "LEFT",
+    "RIGHT",
+]

@@ -1,0 +1,171 @@
+"""Type stubs of the compiled module ``ezr._ezr`` (re-exported by ``ezr``)."""
+
+from typing import Literal, Sequence, Any
+import numpy as np
+import numpy.typing as npt
+
+F64 = npt.NDArray[np.float64]
+I8 = npt.NDArray[np.int8]
+AngularVelocity = Literal["twist_free", "paper"]
+FootName = Literal["right", "left"]
+
+MAX_ZENITH: float
+"""Largest zenith angle the planner accepts, rad (π/3)."""
+
+class EzrError(ValueError):
+    """A planner input or state outside its allowed range; the message names the field."""
+
+class RigidBody:
+    """The robot as one rigid body.
+
+    mass: kg (> 0). inertia: 3×3 inertia matrix about the CoM, kg·m², support-frame axes;
+    off-diagonals are the matrix elements as in URDF (the paper's products of inertia are
+    their negatives). Must be symmetric positive definite and satisfy the triangle
+    inequalities; an all-zero matrix gives a point mass. gravity: m/s² (> 0).
+    """
+
+    def __init__(self, mass: float, inertia: npt.ArrayLike, gravity: float = 9.81) -> None: ...
+    @property
+    def mass(self) -> float:
+        """Mass, kg."""
+    @property
+    def gravity(self) -> float:
+        """Gravity, m/s²."""
+    @property
+    def inertia(self) -> F64:
+        """Inertia matrix about the CoM, kg·m², shape (3, 3)."""
+
+class Trajectory:
+    """Planned samples, one row per control tick, t = 0 included.
+
+    ``support_phase`` results carry: t (s); theta, phi (rad), theta_dot, phi_dot (rad/s),
+    theta_ddot, phi_ddot (rad/s²); x, y, z (m), x_dot, y_dot, z_dot (m/s): CoM in the support
+    frame; zmp_x, zmp_y (m): reference ZMP in the support frame; grf_z (N): expected vertical
+    ground reaction force m(z̈+g).
+
+    Gait results (``plan_jump``, ``plan_hop``, ``plan_run``) carry: t (s); phase (int8,
+    0 support / 1 flight); phase_index; support_foot (int8, -1 none / 0 left / 1 right);
+    com, com_velocity, com_acceleration (N×3, world, m, m/s, m/s²); foot_left, foot_right,
+    swing_foot (N×3, world sole centres, m; in flight the swing foot is the one landing
+    next); zmp (N×2, support frame, m; 0 in flight as in the paper's plots); zmp_world (N×2,
+    m; 0 in flight); theta, phi and rates (0 in flight); grf_z (N; 0 in flight).
+    ``plan_run`` adds ``report``: a dict of the periodicity figures.
+    """
+
+    t: F64
+    theta: F64
+    phi: F64
+    theta_dot: F64
+    phi_dot: F64
+    theta_ddot: F64
+    phi_ddot: F64
+    grf_z: F64
+    x: F64
+    y: F64
+    z: F64
+    x_dot: F64
+    y_dot: F64
+    z_dot: F64
+    zmp_x: F64
+    zmp_y: F64
+    phase: I8
+    phase_index: F64
+    support_foot: I8
+    com: F64
+    com_velocity: F64
+    com_acceleration: F64
+    foot_left: F64
+    foot_right: F64
+    swing_foot: F64
+    zmp: F64
+    zmp_world: F64
+    report: dict[str, Any]
+    def keys(self) -> list[str]: ...
+    def to_dict(self) -> dict[str, npt.NDArray[Any]]: ...
+    def __len__(self) -> int: ...
+    def __getattr__(self, name: str) -> Any: ...
+
+def support_phase(
+    body: RigidBody,
+    *,
+    duration: float,
+    dt: float,
+    z_start: tuple[float, float, float],
+    z_end: tuple[float, float, float],
+    zmp: npt.ArrayLike,
+    theta0: float,
+    phi0: float,
+    theta_dot0: float = 0.0,
+    phi_dot0: float = 0.0,
+    angular_velocity: AngularVelocity = "twist_free",
+    polygon: tuple[float, float, float, float] | None = None,
+) -> Trajectory:
+    """Resolve one support phase.
+
+    duration, dt: s (duration a whole number of ticks). z_start, z_end: (position m,
+    velocity m/s, acceleration m/s²) of the quintic CoM height above the sole. zmp: up to 8
+    knots (t s, x m, y m) in the support frame, t from 0 strictly increasing, interpolated
+    linearly and held after the last; each inside ``polygon`` (x_min, x_max, y_min, y_max),
+    m, default ``default_sole()``. theta0 (rad, 0 to MAX_ZENITH), phi0 (rad), rates rad/s.
+    angular_velocity: "twist_free" (default, bounded at the vertical) or "paper" (eq. 7).
+    Raises EzrError. Releases the GIL while planning.
+    """
+
+def plan_jump(
+    body: RigidBody,
+    *,
+    flight_time: float | None = None,
+    support_time: float | None = None,
+    cycles: int | None = None,
+    dt: float | None = None,
+    z_stand: float | None = None,
+    crouch_depth: float | None = None,
+    foot_clearance: float | None = None,
+    rest_time: float | None = None,
+    push_time: float | None = None,
+    support_foot: FootName = "right",
+    angular_velocity: AngularVelocity = "twist_free",
+) -> Trajectory:
+    """The paper's one-legged vertical jumping: crouch, push, then ``cycles`` × (flight,
+    support), rising to stand at the end. Defaults: flight_time 0.12 s, support_time 0.75 s,
+    cycles 5, dt 0.001 s, z_stand 0.80 m, crouch_depth 0.06 m, foot_clearance 0.02 m,
+    rest_time 0.35 s, push_time 0.20 s. ZMP reference (0, 0). Raises EzrError."""
+
+def plan_hop(
+    body: RigidBody,
+    *,
+    flight_time: float | None = None,
+    support_time: float | None = None,
+    cycles: int | None = None,
+    dt: float | None = None,
+    z_stand: float | None = None,
+    crouch_depth: float | None = None,
+    foot_clearance: float | None = None,
+    support_foot: FootName = "right",
+    angular_velocity: AngularVelocity = "twist_free",
+) -> Trajectory:
+    """Hopping in place: repeated one-legged hops with a short bouncing support. Defaults:
+    flight_time 0.12 s, support_time 0.25 s, cycles 8. Raises EzrError."""
+
+def plan_run(
+    body: RigidBody,
+    *,
+    strides: int = 10,
+    stride_length: float = 0.30,
+    flight_time: float = 0.08,
+    support_time: float = 0.20,
+    foot_height: float = 0.06,
+    lateral_offset: float = 0.16,
+    z_nominal: float = 0.78,
+    first_foot: FootName = "right",
+    dt: float = 0.001,
+    angular_velocity: AngularVelocity = "twist_free",
+) -> Trajectory:
+    """Periodic running with alternating feet. A stride is one support plus one flight;
+    stride_length (m) is the distance between consecutive footholds, lateral_offset (m)
+    between the feet's centre lines, foot_height (m) the swing apex, z_nominal (m) the CoM
+    height at touchdown and lift-off. ``report`` holds the lift-off error and the
+    stride-to-stride deviation. Raises EzrError (e.g. when the periodic ZMP leaves the sole)."""
+
+def default_sole() -> tuple[float, float, float, float]:
+    """The default sole (x_min, x_max, y_min, y_max), m: 0.22 m × 0.12 m, centred."""
