@@ -331,7 +331,7 @@ proptest! {
         }
         let rp = RunParams { strides: 3, flight_time: round(tf), support_time: round(ts), stride_length: len, lateral_offset: width, z_nominal: z, model, ..RunParams::default() };
         if let Ok((plan, rep)) = run::<8>(&body, &rp) {
-            prop_assert!(rep.liftoff_position_error.is_finite());
+            prop_assert!(rep.shooting_residual.is_finite());
             let mut p = Planner::new(body, plan).unwrap();
             while !p.is_finished() {
                 match p.step([0.0; 2]) {

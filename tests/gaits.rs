@@ -6,6 +6,7 @@ use ezr::core::AngularVelocityModel::{Paper, TwistFree};
 use ezr::core::flight::apex_and_flight_time;
 use ezr::core::gait::{RunParams, VerticalJumpParams, run, vertical_jumps};
 use ezr::core::plan::{Foot, PhaseLabel, Plan};
+use ezr::core::planner::OrbitStats;
 use ezr::core::{Planner, RigidBody, Sample};
 
 fn samples<const N: usize>(body: &RigidBody, plan: Plan<N>) -> Vec<Sample> {
@@ -15,6 +16,52 @@ fn samples<const N: usize>(body: &RigidBody, plan: Plan<N>) -> Vec<Sample> {
     assert_eq!(n, out.len());
     assert!(p.is_finished());
     out
+}
+
+fn samples_and_orbit<const N: usize>(body: &RigidBody, plan: Plan<N>) -> (Vec<Sample>, OrbitStats) {
+    let mut p = Planner::new(*body, plan).unwrap();
+    let mut out = vec![Sample::default(); p.sample_count()];
+    let n = p.fill(&mut out).unwrap();
+    out.truncate(n);
+    (out, *p.orbit_stats())
+}
+
+/// `[x, y, ẋ, ẏ]` of the CoM relative to the stance foot at every touchdown (first sample
+/// of each support phase), y mirrored for the left foot.
+fn touchdown_states(out: &[Sample]) -> Vec<[f64; 4]> {
+    let mut v = vec![];
+    for (i, s) in out.iter().enumerate() {
+        let starts = i == 0 || out[i - 1].support_foot != s.support_foot;
+        if let (true, Some(f), Some(c)) = (starts, s.support_foot, s.com_support) {
+            let m = if f == Foot::Left { -1.0 } else { 1.0 };
+            v.push([c.p[0], m * c.p[1], c.v[0], m * c.v[1]]);
+        }
+    }
+    v
+}
+
+#[test]
+fn running_stays_on_its_orbit_for_60_strides_and_after_a_push() {
+    let body = unsymmetric();
+    let p = RunParams { strides: 60, ..RunParams::default() };
+    let (plan, _) = run::<128>(&body, &p).unwrap();
+    let (out, stats) = samples_and_orbit(&body, plan);
+    assert!(stats.touchdown_position < 1e-6 && stats.liftoff_position < 1e-6, "{stats:?}");
+    let design = touchdown_states(&out);
+    // A 5 mm ZMP push held through stride 3 knocks the run off its orbit; the stride-level
+    // deadbeat correction brings it back (the open-loop stride map is unstable: without it
+    // the error would grow about twofold every stride).
+    let mut pl = Planner::new(body, plan).unwrap();
+    let mut all = vec![*pl.current()];
+    while !pl.is_finished() {
+        let push = if pl.current().phase_index == 6 { [0.005, -0.0025] } else { [0.0; 2] };
+        all.push(pl.step(push).unwrap());
+    }
+    let pushed = touchdown_states(&all);
+    let dev = |k: usize| pushed[k].iter().zip(&design[k]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(dev(4) > 1e-3, "the push had no effect: {}", dev(4));
+    assert!(dev(6) < 1e-4 * dev(4), "not corrected: {} then {}", dev(4), dev(6));
+    assert!(dev(59) < 1e-6, "still {} off the orbit at the last stride", dev(59));
 }
 
 /// Flight intervals `(start index, end index)` of the sample sequence.
@@ -161,15 +208,19 @@ fn running_is_periodic_with_zmp_inside_the_sole() {
                 ..RunParams::default()
             };
             let (plan, rep) = run::<32>(&body, &p).unwrap();
-            assert!(
-                rep.liftoff_position_error < 1e-9 && rep.liftoff_velocity_error < 1e-9,
-                "{rep:?}"
-            );
-            assert!(
-                rep.stride_position_deviation < 1e-6 && rep.stride_velocity_deviation < 1e-6,
-                "{rep:?}"
-            );
-            let out = samples(&body, plan);
+            assert!(rep.shooting_residual < 1e-12, "{rep:?}");
+            let (out, stats) = samples_and_orbit(&body, plan);
+            assert_eq!((stats.strides, stats.liftoffs), (p.strides, p.strides));
+            assert!(stats.liftoff_position < 1e-6 && stats.liftoff_velocity < 1e-6, "{stats:?}");
+            assert!(stats.touchdown_position < 1e-6 && stats.touchdown_velocity < 1e-6, "{stats:?}");
+            // Independently of the planner's own figures: the touchdown state relative to
+            // the foothold, mirrored for the left foot, is the same every stride.
+            let td = touchdown_states(&out);
+            assert_eq!(td.len(), p.strides);
+            for w in td.windows(2) {
+                let d = w[0].iter().zip(&w[1]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(d < 1e-6, "stride-to-stride deviation {d}");
+            }
             assert_eq!(flights(&out).len(), p.strides);
             // Alternating feet, ZMP inside each sole, never clamped.
             let mut last = None;

@@ -73,10 +73,11 @@ pub fn angular_terms(model: AngularVelocityModel, s: [f64; 2], sd: [f64; 2]) -> 
     let c2d = -c2 * c2 * q2d;
     let (gamma, gamma_d) = match model {
         AngularVelocityModel::TwistFree => {
+            // k = √(1+|s|²) = 1/cosθ; k̇ = (s·ṡ)/k = (s·ṡ) k c².
             let k = (1.0 + q2).sqrt();
-            let kd = sdot / k;
-            let den = k + 1.0;
-            (-c2 / den, -(c2d * den - c2 * kd) / (den * den))
+            let kd = sdot * k * c2;
+            let inv = 1.0 / (k + 1.0);
+            (-c2 * inv, -(c2d * (k + 1.0) - c2 * kd) * inv * inv)
         }
         AngularVelocityModel::Paper => {
             if q2 >= POLE_TAN * POLE_TAN {

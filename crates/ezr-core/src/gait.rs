@@ -6,13 +6,13 @@
 
 use crate::angular::AngularVelocityModel;
 use crate::body::RigidBody;
-use crate::flight::{FootZ, projectile};
+use crate::flight::FootZ;
 use crate::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
 use crate::quintic::{Boundary, Quintic, QuinticError};
 use crate::schedule::ScheduleError;
-use crate::spherical::{Cartesian, Tilt, cartesian_from_tilt};
+use crate::spherical::{Tilt, cartesian_from_tilt};
 use crate::support::{
-    SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots,
+    OrbitTarget, SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots,
 };
 use crate::zmp_reference::SupportPolygon;
 use core::fmt;
@@ -496,24 +496,21 @@ impl From<PlanError> for RunError {
     }
 }
 
-/// What the running builder measured.
+/// What the running builder designed and how well its shooting converged. How closely the
+/// run then follows the design is measured while ticking:
+/// [`Planner::orbit_stats`](crate::planner::Planner::orbit_stats).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RunReport {
-    /// Largest lift-off position error against the designed periodic state over all
-    /// strides, m (support frame).
-    pub liftoff_position_error: f64,
-    /// Largest lift-off velocity error, m/s.
-    pub liftoff_velocity_error: f64,
-    /// Largest stride-to-stride deviation of the touchdown state relative to the foothold
-    /// (mirrored for alternate feet; first stride excluded), position m.
-    pub stride_position_deviation: f64,
-    /// The same for the touchdown velocity, m/s.
-    pub stride_velocity_deviation: f64,
-    /// Support-phase integrations the shooting used.
+    /// Largest lift-off error left by the shooting (m and m/s, on the shooting grid of
+    /// [`SHOOTING_STEPS`] RK4 steps per support phase).
+    pub shooting_residual: f64,
+    /// Support-phase integrations the shooting used (on the shooting grid).
     pub integrations: usize,
     /// Designed touchdown CoM relative to the right foothold: `[x, y, ẋ, ẏ]`, m and m/s.
     pub touchdown: [f64; 4],
-    /// Designed ZMP at touchdown and lift-off of a right-foot stride, `[X0, Y0, X1, Y1]`, m.
+    /// Designed lift-off CoM relative to the right foothold: `[x, y, ẋ, ẏ]`, m and m/s.
+    pub liftoff: [f64; 4],
+    /// ZMP ramp of a right-foot stride on the designed orbit, `[X0, Y0, X1, Y1]`, m.
     pub zmp_right: [f64; 4],
     /// Same for the left foot, m.
     pub zmp_left: [f64; 4],
@@ -521,108 +518,152 @@ pub struct RunReport {
     pub speed: f64,
 }
 
-/// Lift-off tilt state after integrating `phase` from `init`.
+/// RK4 steps per support phase used by the running builder's shooting. The shooting only
+/// has to find the ZMP ramp and the stride sensitivities; the planner's deadbeat
+/// correction ([`OrbitTarget`]) removes the small difference to the control-rate
+/// integration at every touchdown.
+pub const SHOOTING_STEPS: u64 = 20;
+
+/// Lift-off tilt state after integrating `phase` from `init` in `steps` RK4 steps.
 fn integrate_support(
     body: &RigidBody,
     model: AngularVelocityModel,
     phase: &SupportPhase,
     init: SupportState,
-    dt: f64,
-    ticks: u64,
-) -> Result<(SupportState, [f64; 2]), SupportError> {
-    let mut it = SupportIntegrator::new(body, model, phase, init, dt)?;
-    for _ in 0..ticks {
+    steps: u64,
+) -> Result<SupportState, SupportError> {
+    let mut it = SupportIntegrator::new(body, model, phase, init, phase.duration() / steps as f64)?;
+    for _ in 0..steps {
         it.step(body, model, phase, [0.0; 2])?;
     }
-    Ok((*it.state(), it.sdd()))
+    Ok(*it.state())
 }
 
 /// Support-frame CoM state `[x, y, ẋ, ẏ]` of a tilt state at height `zb`.
 fn rel_state(st: &SupportState, zb: Boundary) -> [f64; 4] {
-    let c = cartesian_from_tilt(
-        &Tilt {
-            s: st.s,
-            sd: st.sd,
-            sdd: [0.0; 2],
-        },
-        zb.to_array(),
-    );
+    let c = cartesian_from_tilt(&Tilt { s: st.s, sd: st.sd, sdd: [0.0; 2] }, zb.to_array());
     [c.p[0], c.p[1], c.v[0], c.v[1]]
 }
 
 /// Tilt state of a support-frame CoM state `[x, y, ẋ, ẏ]` at height `zb`.
 fn tilt_state(r: [f64; 4], zb: Boundary) -> SupportState {
     let s = [r[0] / zb.p, r[1] / zb.p];
-    SupportState {
-        s,
-        sd: [(r[2] - zb.v * s[0]) / zb.p, (r[3] - zb.v * s[1]) / zb.p],
+    SupportState { s, sd: [(r[2] - zb.v * s[0]) / zb.p, (r[3] - zb.v * s[1]) / zb.p] }
+}
+
+fn sub4(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+}
+
+fn norm4(r: &[f64; 4]) -> f64 {
+    r.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// Shoot the ZMP ramp `q = [X0, Y0, X1, Y1]` of one support phase so that from the
+/// designed touchdown the lift-off state is the designed one; return `q` and the deadbeat
+/// gain `J⁻¹ Φ` (see [`OrbitTarget`]) and the residual.
+fn shoot(
+    body: &RigidBody,
+    model: AngularVelocityModel,
+    base: &SupportPhase,
+    z0: Boundary,
+    z1: Boundary,
+    td: [f64; 4],
+    lo: [f64; 4],
+    count: &mut usize,
+) -> Result<([f64; 4], [[f64; 4]; 4], f64), RunError> {
+    let ts = base.duration();
+    let wide = *base.polygon();
+    let mut eval = |q: &[f64; 4], td: &[f64; 4]| -> Result<[f64; 4], RunError> {
+        *count += 1;
+        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &wide).map_err(|_| RunError::NoPeriodicDesign)?;
+        let ph = base.with_zmp(zmp).map_err(|error| RunError::Support { stride: 0, error })?;
+        let end = integrate_support(body, model, &ph, tilt_state(*td, z0), SHOOTING_STEPS)
+            .map_err(|error| RunError::Support { stride: 0, error })?;
+        Ok(sub4(&rel_state(&end, z1), &lo))
+    };
+    let jacobian = |eval: &mut dyn FnMut(&[f64; 4], &[f64; 4]) -> Result<[f64; 4], RunError>,
+                    q: &[f64; 4],
+                    td: &[f64; 4],
+                    r0: &[f64; 4],
+                    wrt_q: bool|
+     -> Result<nalgebra::Matrix4<f64>, RunError> {
+        let mut j = nalgebra::Matrix4::<f64>::zeros();
+        let h = 1e-6;
+        for c in 0..4 {
+            let (mut qc, mut tc) = (*q, *td);
+            if wrt_q { qc[c] += h } else { tc[c] += h }
+            let rc = eval(&qc, &tc)?;
+            for r in 0..4 {
+                j[(r, c)] = (rc[r] - r0[r]) / h;
+            }
+        }
+        Ok(j)
+    };
+    let mut q = [0.0; 4];
+    let mut res = eval(&q, &td)?;
+    let mut jq = jacobian(&mut eval, &q, &td, &res, true)?;
+    let mut iter = 0;
+    while norm4(&res) > 1e-13 {
+        iter += 1;
+        if iter > 12 || !norm4(&res).is_finite() {
+            return Err(RunError::ShootingFailed { stride: 0, residual: norm4(&res) });
+        }
+        let Some(dq) = jq.lu().solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3])) else {
+            return Err(RunError::NoPeriodicDesign);
+        };
+        for i in 0..4 {
+            q[i] -= dq[i];
+        }
+        res = eval(&q, &td)?;
+        if iter == 4 {
+            jq = jacobian(&mut eval, &q, &td, &res, true)?;
+        }
     }
+    let phi = jacobian(&mut eval, &q, &td, &res, false)?;
+    let Some(jinv) = jq.try_inverse() else { return Err(RunError::NoPeriodicDesign) };
+    let k = jinv * phi;
+    let mut gain = [[0.0; 4]; 4];
+    for (r, row) in gain.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = k[(r, c)];
+        }
+    }
+    Ok((q, gain, norm4(&res)))
 }
 
 /// Build a periodic run. The support z(t) is one time-symmetric quintic from touchdown
 /// `(z_nominal, −v, −g)` to lift-off `(z_nominal, v, −g)` with `v = g T_f / 2`. The periodic
 /// touchdown and lift-off states are designed on the point-mass support dynamics with the
-/// ZMP at the sole centre (odd sagittal, even lateral motion about mid-stance); then each
-/// stride's linear ZMP reference (4 numbers) is found by Newton shooting on the full
-/// support ODE (with this body's inertia) so that the stride's lift-off state matches the
-/// design, starting from the actual touchdown state of the previous stride.
-pub fn run<const N: usize>(
-    body: &RigidBody,
-    p: &RunParams,
-) -> Result<(Plan<N>, RunReport), RunError> {
+/// ZMP at the sole centre (odd sagittal, even lateral motion about mid-stance). Then, for
+/// each foot, the linear ZMP ramp (4 numbers) that takes the full body (with its inertia)
+/// from the designed touchdown to the designed lift-off is found by Newton shooting, with
+/// the stride's sensitivities. Each support phase carries an [`OrbitTarget`]: at every
+/// touchdown the planner corrects the ramp by the deadbeat gain, so the strides stay on the
+/// designed orbit (measured by [`Planner::orbit_stats`](crate::planner::Planner::orbit_stats)).
+pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, RunReport), RunError> {
     let g = body.gravity();
     check("strides", p.strides as f64, p.strides >= 1, ">= 1")?;
-    check(
-        "stride_length",
-        p.stride_length,
-        p.stride_length >= 0.0,
-        ">= 0 m",
-    )?;
-    check(
-        "support_time",
-        p.support_time,
-        p.support_time > 0.0,
-        "> 0 s",
-    )?;
+    check("stride_length", p.stride_length, p.stride_length >= 0.0, ">= 0 m")?;
+    check("support_time", p.support_time, p.support_time > 0.0, "> 0 s")?;
     check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
     check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
-    check(
-        "lateral_offset",
-        p.lateral_offset,
-        p.lateral_offset >= 0.0,
-        ">= 0 m",
-    )?;
+    check("lateral_offset", p.lateral_offset, p.lateral_offset >= 0.0, ">= 0 m")?;
     check("z_nominal", p.z_nominal, p.z_nominal > 0.0, "> 0 m")?;
     check("dt", p.dt, p.dt > 0.0, "> 0 s")?;
-    let (ts, tf, zn, len, w) = (
-        p.support_time,
-        p.flight_time,
-        p.z_nominal,
-        p.stride_length,
-        p.lateral_offset,
-    );
-    let ticks = (ts / p.dt).round() as u64;
+    let (ts, tf, zn, len, w) = (p.support_time, p.flight_time, p.z_nominal, p.stride_length, p.lateral_offset);
     let vz = 0.5 * g * tf;
     let zq = Quintic::new(ts, Boundary::new(zn, -vz, -g), Boundary::new(zn, vz, -g))?;
     let zs = ZSchedule::single(zq);
-    let wide = SupportPolygon {
-        x_min: -1e3,
-        x_max: 1e3,
-        y_min: -1e3,
-        y_max: 1e3,
-    };
+    let wide = SupportPolygon { x_min: -1e3, x_max: 1e3, y_min: -1e3, y_max: 1e3 };
     let zero = ZmpKnots::constant(0.0, 0.0, &wide).map_err(|_| RunError::NoPeriodicDesign)?;
-    let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g)
-        .map_err(|error| RunError::Support { stride: 0, error })?;
+    let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g).map_err(|error| RunError::Support { stride: 0, error })?;
     // Point-mass transition matrix of s'' = (g s − 2 ż ṡ)/z over the support (x axis).
     let pm = RigidBody::point_mass(body.mass(), g).map_err(|_| RunError::NoPeriodicDesign)?;
     let mut phi = [[0.0; 2]; 2];
     for (col, init) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
-        let st = SupportState {
-            s: [init[0], 0.0],
-            sd: [init[1], 0.0],
-        };
-        let (end, _) = integrate_support(&pm, p.model, &shoot_phase, st, p.dt, ticks)
+        let st = SupportState { s: [init[0], 0.0], sd: [init[1], 0.0] };
+        let end = integrate_support(&pm, p.model, &shoot_phase, st, SHOOTING_STEPS)
             .map_err(|error| RunError::Support { stride: 0, error })?;
         phi[0][col] = end.s[0];
         phi[1][col] = end.sd[0];
@@ -630,45 +671,51 @@ pub fn run<const N: usize>(
     let zd = -vz;
     // Sagittal (odd): (Φ11 + 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = −L.
     // Lateral (even): (Φ11 − 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = w.
-    let solve2 =
-        |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
-            let det = a11 * a22 - a12 * a21;
-            if !(det.abs() > 1e-12) {
-                return Err(RunError::NoPeriodicDesign);
-            }
-            Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
-        };
+    let solve2 = |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
+        let det = a11 * a22 - a12 * a21;
+        if !(det.abs() > 1e-12) {
+            return Err(RunError::NoPeriodicDesign);
+        }
+        Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
+    };
     let fr = [2.0 * zn - zd * tf, -zn * tf];
     let [ax, bx] = solve2(phi[0][0] + 1.0, phi[0][1], fr[0], fr[1], 0.0, -len)?;
     let [ay, by] = solve2(phi[0][0] - 1.0, phi[0][1], fr[0], fr[1], 0.0, w)?;
     let z0 = zq.eval(0.0);
     let z1 = zq.eval(ts);
     // Designed states relative to the right foothold.
-    let td_right = rel_state(
-        &SupportState {
-            s: [ax, ay],
-            sd: [bx, by],
-        },
-        z0,
-    );
-    let lo_right = rel_state(
-        &SupportState {
-            s: [-ax, ay],
-            sd: [bx, -by],
-        },
-        z1,
-    );
+    let td_right = rel_state(&SupportState { s: [ax, ay], sd: [bx, by] }, z0);
+    let lo_right = rel_state(&SupportState { s: [-ax, ay], sd: [bx, -by] }, z1);
     let mirror = |r: [f64; 4]| [r[0], -r[1], r[2], -r[3]];
     let side = |f: Foot| if f == Foot::Right { -0.5 * w } else { 0.5 * w };
     let foothold = |k: usize, f: Foot| [k as f64 * len, side(f), 0.0];
-    let foot_of = |k: usize| {
-        if k % 2 == 0 {
-            p.first_foot
-        } else {
-            p.first_foot.other()
-        }
-    };
+    let foot_of = |k: usize| if k % 2 == 0 { p.first_foot } else { p.first_foot.other() };
     let design = |f: Foot, r: [f64; 4]| if f == Foot::Right { r } else { mirror(r) };
+
+    let mut report = RunReport { touchdown: td_right, liftoff: lo_right, speed: len / (tf + ts), ..RunReport::default() };
+    // The designed stride of each foot, with its deadbeat correction.
+    let mut phases = [None; 2];
+    for f in [p.first_foot, p.first_foot.other()] {
+        if p.strides == 1 && f != p.first_foot {
+            continue;
+        }
+        let (td, lo) = (design(f, td_right), design(f, lo_right));
+        let (q, gain, res) = shoot(body, p.model, &shoot_phase, z0, z1, td, lo, &mut report.integrations)?;
+        report.shooting_residual = report.shooting_residual.max(res);
+        if f == Foot::Right { report.zmp_right = q } else { report.zmp_left = q }
+        let sole = if f == Foot::Right { p.sole } else { p.sole.mirrored() };
+        for zmp in [[q[0], q[1]], [q[2], q[3]]] {
+            if !sole.contains(zmp) {
+                let stride = if f == p.first_foot { 0 } else { 1 };
+                return Err(RunError::ZmpOutsidePolygon { stride, zmp });
+            }
+        }
+        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &sole).map_err(|_| RunError::NoPeriodicDesign)?;
+        let sp = SupportPhase::new(ts, zs, zmp, sole, g)
+            .map_err(|error| RunError::Support { stride: 0, error })?
+            .with_orbit(OrbitTarget { touchdown: td, liftoff: lo, gain });
+        phases[f.index()] = Some(sp);
+    }
 
     // Swing foot: horizontal progress 2L and height h over (T_f + T_s), rest at both ends;
     // the flight part is the same quintic restricted to [0, T_f].
@@ -677,11 +724,7 @@ pub fn run<const N: usize>(
     let lift = Quintic::new(tw, Boundary::rest(0.0), Boundary::rest(p.foot_height))?;
     let piece = |q: &Quintic, a: f64, b: f64, off: f64| -> Result<Quintic, QuinticError> {
         let (s, e) = (q.eval(a), q.eval(b));
-        Quintic::new(
-            b - a,
-            Boundary::new(s.p + off, s.v, s.a),
-            Boundary::new(e.p + off, e.v, e.a),
-        )
+        Quintic::new(b - a, Boundary::new(s.p + off, s.v, s.a), Boundary::new(e.p + off, e.v, e.a))
     };
     let swing = |from: [f64; 3], a: f64, b: f64| -> Result<FootMotion, QuinticError> {
         Ok(FootMotion::Swing {
@@ -691,170 +734,25 @@ pub fn run<const N: usize>(
         })
     };
     let mut land_z = FootZ::new();
-    land_z.push(Quintic::new(
-        tf,
-        Boundary::rest(p.foot_height),
-        Boundary::rest(0.0),
-    )?)?;
+    land_z.push(Quintic::new(tf, Boundary::rest(p.foot_height), Boundary::rest(0.0))?)?;
 
-    let f0 = foot_of(0);
-    let init = tilt_state(design(f0, td_right), z0);
+    let init = tilt_state(design(p.first_foot, td_right), z0);
     let mut plan = Plan::<N>::new(p.dt, p.model, init, 0.0, g)?;
-    let mut report = RunReport {
-        touchdown: td_right,
-        speed: len / tw,
-        ..RunReport::default()
-    };
-    let mut guess = [[0.0; 4]; 2];
-    let mut jac: [Option<nalgebra::Matrix4<f64>>; 2] = [None, None];
-    let mut st = init;
-    let mut prev_td: Option<[f64; 4]> = None;
     for k in 0..p.strides {
         let f = foot_of(k);
-        let fi = f.index();
-        let target = design(f, lo_right);
-        let td = design(f, rel_state(&st, z0));
-        if let Some(prev) = prev_td {
-            report.stride_position_deviation = report
-                .stride_position_deviation
-                .max((td[0] - prev[0]).abs())
-                .max((td[1] - prev[1]).abs());
-            report.stride_velocity_deviation = report
-                .stride_velocity_deviation
-                .max((td[2] - prev[2]).abs())
-                .max((td[3] - prev[3]).abs());
-        }
-        prev_td = Some(td);
-        // Residual of ZMP parameters q = [X0, Y0, X1, Y1] (support frame of foot f).
-        let mut eval = |q: &[f64; 4]| -> Result<([f64; 4], SupportState), RunError> {
-            report.integrations += 1;
-            let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &wide)
-                .map_err(|_| RunError::NoPeriodicDesign)?;
-            let ph = shoot_phase
-                .with_zmp(zmp)
-                .map_err(|error| RunError::Support { stride: k, error })?;
-            let (end, _) = integrate_support(body, p.model, &ph, st, p.dt, ticks)
-                .map_err(|error| RunError::Support { stride: k, error })?;
-            let r = rel_state(&end, z1);
-            Ok((
-                [
-                    r[0] - target[0],
-                    r[1] - target[1],
-                    r[2] - target[2],
-                    r[3] - target[3],
-                ],
-                end,
-            ))
-        };
-        let tol = 1e-10;
-        let mut q = guess[fi];
-        let (mut res, mut end) = eval(&q)?;
-        let norm = |r: &[f64; 4]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let mut iter = 0;
-        while norm(&res) > tol {
-            iter += 1;
-            if iter > 12 || !(norm(&res).is_finite()) {
-                return Err(RunError::ShootingFailed {
-                    stride: k,
-                    residual: norm(&res),
-                });
-            }
-            if jac[fi].is_none() || iter > 4 {
-                let mut j = nalgebra::Matrix4::<f64>::zeros();
-                let h = 1e-5;
-                for c in 0..4 {
-                    let mut qc = q;
-                    qc[c] += h;
-                    let (rc, _) = eval(&qc)?;
-                    for r in 0..4 {
-                        j[(r, c)] = (rc[r] - res[r]) / h;
-                    }
-                }
-                jac[fi] = Some(j);
-            }
-            let Some(j) = jac[fi] else {
-                return Err(RunError::NoPeriodicDesign);
-            };
-            let Some(dq) = j
-                .lu()
-                .solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3]))
-            else {
-                return Err(RunError::NoPeriodicDesign);
-            };
-            for i in 0..4 {
-                q[i] -= dq[i];
-            }
-            (res, end) = eval(&q)?;
-        }
-        guess[fi] = q;
-        report.liftoff_position_error = report
-            .liftoff_position_error
-            .max(res[0].abs())
-            .max(res[1].abs());
-        report.liftoff_velocity_error = report
-            .liftoff_velocity_error
-            .max(res[2].abs())
-            .max(res[3].abs());
-        if f == Foot::Right {
-            report.zmp_right = q
-        } else {
-            report.zmp_left = q
-        }
-        let sole = if f == Foot::Right {
-            p.sole
-        } else {
-            p.sole.mirrored()
-        };
-        for zmp in [[q[0], q[1]], [q[2], q[3]]] {
-            if !sole.contains(zmp) {
-                return Err(RunError::ZmpOutsidePolygon { stride: k, zmp });
-            }
-        }
-        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &sole)
-            .map_err(|_| RunError::NoPeriodicDesign)?;
-        let sp = SupportPhase::new(ts, zs, zmp, sole, g)
-            .map_err(|error| RunError::Support { stride: k, error })?;
+        let Some(sp) = phases[f.index()] else { return Err(RunError::NoPeriodicDesign) };
         // Feet: the stance foot is planted; the other one swings from mid-swing (it lifted
         // off at the foothold two strides back) to above its next foothold.
         let fh = foothold(k, f);
-        let other_from = {
-            let nf = foothold(k + 1, f.other());
-            [nf[0] - 2.0 * len, nf[1], 0.0]
-        };
-        let mut feet = [FootMotion::Planted(fh); 2];
-        feet[f.other().index()] = swing(other_from, tf, tw)?;
-        plan.push(Phase {
-            kind: PhaseKind::Support {
-                foot: f,
-                foothold: fh,
-                phase: sp,
-            },
-            feet,
-        })?;
-        // Flight: the stance foot trails from its foothold; the other lands on its foothold.
         let next = foothold(k + 1, f.other());
+        let mut feet = [FootMotion::Planted(fh); 2];
+        feet[f.other().index()] = swing([next[0] - 2.0 * len, next[1], 0.0], tf, tw)?;
+        plan.push(Phase { kind: PhaseKind::Support { foot: f, foothold: fh, phase: sp }, feet })?;
+        // Flight: the stance foot trails from its foothold; the other lands on its foothold.
         let mut ffeet = [FootMotion::Planted(fh); 2];
-        ffeet[fi] = swing(fh, 0.0, tf)?;
-        ffeet[f.other().index()] = FootMotion::Landing {
-            target: next,
-            z: land_z,
-        };
-        plan.push(Phase {
-            kind: PhaseKind::Flight { duration: tf },
-            feet: ffeet,
-        })?;
-        // Touchdown state on the next foot, as the planner computes it.
-        let lo = rel_state(&end, z1);
-        let com = Cartesian {
-            p: [fh[0] + lo[0], fh[1] + lo[1], fh[2] + z1.p],
-            v: [lo[2], lo[3], z1.v],
-            a: [0.0; 3],
-        };
-        let tdw = projectile(&com, g, tf);
-        st = tilt_state(
-            [tdw.p[0] - next[0], tdw.p[1] - next[1], tdw.v[0], tdw.v[1]],
-            z0,
-        );
+        ffeet[f.index()] = swing(fh, 0.0, tf)?;
+        ffeet[f.other().index()] = FootMotion::Landing { target: next, z: land_z };
+        plan.push(Phase { kind: PhaseKind::Flight { duration: tf }, feet: ffeet })?;
     }
     Ok((plan, report))
 }

@@ -127,6 +127,59 @@ enum Mode {
     },
 }
 
+/// How far a periodic gait's strides strayed from their designed orbit
+/// ([`OrbitTarget`](crate::support::OrbitTarget)), measured while ticking: largest
+/// deviation of the touchdown and lift-off states (CoM relative to the support point,
+/// support frame) from the designed ones.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OrbitStats {
+    /// Support phases with a target entered so far.
+    pub strides: usize,
+    /// Largest touchdown position deviation, m.
+    pub touchdown_position: f64,
+    /// Largest touchdown velocity deviation, m/s.
+    pub touchdown_velocity: f64,
+    /// Lift-offs measured so far.
+    pub liftoffs: usize,
+    /// Largest lift-off position deviation, m.
+    pub liftoff_position: f64,
+    /// Largest lift-off velocity deviation, m/s.
+    pub liftoff_velocity: f64,
+}
+
+/// `[x, y, ẋ, ẏ]` of a tilt state at height `z = [z, ż, ·]`.
+fn rel4(st: &SupportState, z: [f64; 3]) -> [f64; 4] {
+    [z[0] * st.s[0], z[0] * st.s[1], z[1] * st.s[0] + z[0] * st.sd[0], z[1] * st.s[1] + z[0] * st.sd[1]]
+}
+
+fn deviation(a: &[f64; 4], b: &[f64; 4]) -> (f64, f64) {
+    ((a[0] - b[0]).abs().max((a[1] - b[1]).abs()), (a[2] - b[2]).abs().max((a[3] - b[3]).abs()))
+}
+
+/// The support integrator for `sp` from `st`, with the stride-level ZMP correction of its
+/// orbit target if it has one; and the touchdown deviation measured.
+fn start_support(
+    body: &RigidBody,
+    model: AngularVelocityModel,
+    sp: &crate::support::SupportPhase,
+    st: SupportState,
+    dt: f64,
+) -> Result<(SupportIntegrator, Option<(f64, f64)>), SupportError> {
+    match sp.orbit() {
+        None => Ok((SupportIntegrator::new(body, model, sp, st, dt)?, None)),
+        Some(o) => {
+            let td = rel4(&st, sp.z().eval(0.0).to_array());
+            let d = [td[0] - o.touchdown[0], td[1] - o.touchdown[1], td[2] - o.touchdown[2], td[3] - o.touchdown[3]];
+            let mut off = [0.0; 4];
+            for (r, row) in off.iter_mut().zip(&o.gain) {
+                *r = -(row[0] * d[0] + row[1] * d[1] + row[2] * d[2] + row[3] * d[3]);
+            }
+            let it = SupportIntegrator::with_offset(body, model, sp, st, dt, off)?;
+            Ok((it, Some(deviation(&td, &o.touchdown))))
+        }
+    }
+}
+
 /// Runs a [`Plan`] tick by tick for a [`RigidBody`]. Holds all its state inline (no
 /// allocation); `step` is O(1).
 #[derive(Clone, Copy, Debug)]
@@ -141,6 +194,7 @@ pub struct Planner<const N: usize> {
     finished: bool,
     delivered: bool,
     current: Sample,
+    orbit: OrbitStats,
 }
 
 fn support_of(phase: &Phase) -> Result<(&crate::support::SupportPhase, [f64; 3], Foot), StepError> {
@@ -187,8 +241,13 @@ impl<const N: usize> Planner<N> {
         }
         let first = plan.phase(0).ok_or(StepError::BadPlan)?;
         let (sp, foothold, foot) = support_of(first)?;
-        let integ = SupportIntegrator::new(&body, plan.model(), sp, plan.initial(), plan.dt())
+        let (integ, dev) = start_support(&body, plan.model(), sp, plan.initial(), plan.dt())
             .map_err(|error| StepError::Support { phase: 0, error })?;
+        let mut orbit = OrbitStats::default();
+        if let Some(d) = dev {
+            orbit.strides = 1;
+            (orbit.touchdown_position, orbit.touchdown_velocity) = d;
+        }
         let mut p = Planner {
             plan,
             body,
@@ -204,8 +263,9 @@ impl<const N: usize> Planner<N> {
             finished: false,
             delivered: false,
             current: Sample::default(),
+            orbit,
         };
-        p.current = p.make_sample(false);
+        p.update_sample(false);
         Ok(p)
     }
 
@@ -257,59 +317,56 @@ impl<const N: usize> Planner<N> {
         }
     }
 
-    fn make_sample(&mut self, zmp_clamped: bool) -> Sample {
-        let dt = self.plan.dt();
-        let Some(phase) = self.plan.phase(self.phase) else {
-            return Sample::default();
+    /// Write the sample of the current tick into `self.current`, in place.
+    fn update_sample(&mut self, zmp_clamped: bool) {
+        let Planner { plan, body, phase: index, tick_in_phase, tick, mode, phi_hint, current: s, .. } = self;
+        let dt = plan.dt();
+        let Some(phase) = plan.phase(*index) else {
+            *s = Sample::default();
+            return;
         };
-        let tau = self.tick_in_phase as f64 * dt;
-        let mut s = Sample {
-            t: self.tick as f64 * dt,
-            tick: self.tick,
-            phase_index: self.phase,
-            phase: Some(phase.label()),
-            zmp_clamped,
-            ..Sample::default()
-        };
-        let mut landing = [None; 2];
-        match &self.mode {
-            Mode::Support {
-                integ,
-                foothold,
-                foot,
-            } => {
-                let (sp, _, _) = match support_of(phase) {
-                    Ok(v) => v,
-                    Err(_) => return s,
+        let tau = *tick_in_phase as f64 * dt;
+        s.t = *tick as f64 * dt;
+        s.tick = *tick;
+        s.phase_index = *index;
+        s.phase = Some(phase.label());
+        s.zmp_clamped = zmp_clamped;
+        let landing: Option<&[Option<Landing>; 2]> = match &*mode {
+            Mode::Support { integ, foothold, foot } => {
+                let PhaseKind::Support { phase: sp, .. } = &phase.kind else {
+                    *s = Sample::default();
+                    return;
                 };
                 let zb = sp.z().eval(integ.time());
                 let st = integ.state();
-                let tilt = Tilt {
-                    s: st.s,
-                    sd: st.sd,
-                    sdd: integ.sdd(),
-                };
+                let tilt = Tilt { s: st.s, sd: st.sd, sdd: integ.sdd() };
                 let rel = cartesian_from_tilt(&tilt, zb.to_array());
-                let angles = angles_from_tilt(&tilt, self.phi_hint);
-                self.phi_hint = angles.phi;
+                let angles = angles_from_tilt(&tilt, *phi_hint);
+                *phi_hint = angles.phi;
                 s.support_foot = Some(*foot);
                 s.com = offset(&rel, foothold);
                 s.com_support = Some(rel);
                 s.angles = Some(angles);
                 s.zmp = Some(integ.zmp());
-                s.grf_z = self.body.mass() * (zb.a + self.body.gravity());
+                s.grf_z = body.mass() * (zb.a + body.gravity());
+                None
             }
-            Mode::Flight { lo, landing: l } => {
-                s.com = projectile(lo, self.body.gravity(), tau);
-                landing = *l;
+            Mode::Flight { lo, landing } => {
+                s.support_foot = None;
+                s.com = projectile(lo, body.gravity(), tau);
+                s.com_support = None;
+                s.angles = None;
+                s.zmp = None;
+                s.grf_z = 0.0;
+                Some(landing)
             }
-        }
+        };
         for f in 0..2 {
-            let (p, v) = foot_state(&phase.feet[f], landing[f].as_ref(), &s.com, tau);
+            let l = landing.and_then(|l| l[f].as_ref());
+            let (p, v) = foot_state(&phase.feet[f], l, &s.com, tau);
             s.feet[f] = p;
             s.feet_velocity[f] = v;
         }
-        s
     }
 
     /// Enter phase `index` from world CoM state `com`, with the feet in `feet` (p, v).
@@ -318,7 +375,7 @@ impl<const N: usize> Planner<N> {
         index: usize,
         com: &Cartesian,
         feet: [([f64; 3], [f64; 3]); 2],
-    ) -> Result<Mode, StepError> {
+    ) -> Result<(Mode, Option<(f64, f64)>), StepError> {
         let phase = self.plan.phase(index).ok_or(StepError::BadPlan)?;
         match &phase.kind {
             PhaseKind::Support {
@@ -332,17 +389,9 @@ impl<const N: usize> Planner<N> {
                     st.s[i] = (com.p[i] - foothold[i]) / zb.p;
                     st.sd[i] = (com.v[i] - zb.v * st.s[i]) / zb.p;
                 }
-                let integ =
-                    SupportIntegrator::new(&self.body, self.plan.model(), sp, st, self.plan.dt())
-                        .map_err(|error| StepError::Support {
-                        phase: index,
-                        error,
-                    })?;
-                Ok(Mode::Support {
-                    integ,
-                    foothold: *foothold,
-                    foot: *foot,
-                })
+                let (integ, dev) = start_support(&self.body, self.plan.model(), sp, st, self.plan.dt())
+                    .map_err(|error| StepError::Support { phase: index, error })?;
+                Ok((Mode::Support { integ, foothold: *foothold, foot: *foot }, dev))
             }
             PhaseKind::Flight { duration } => {
                 if !(com.v[2] > 0.0) {
@@ -370,14 +419,20 @@ impl<const N: usize> Planner<N> {
                         landing[f] = Some(l);
                     }
                 }
-                Ok(Mode::Flight { lo: *com, landing })
+                Ok((Mode::Flight { lo: *com, landing }, None))
             }
         }
     }
 
     /// Advance one control period with a ZMP correction (support frame, m; ignored in
     /// flight) and return the new sample. On error the planner is unchanged.
+    #[inline]
     pub fn step(&mut self, zmp_correction: [f64; 2]) -> Result<Sample, StepError> {
+        self.advance(zmp_correction).copied()
+    }
+
+    /// [`step`](Self::step) without copying the sample out: the new sample by reference.
+    pub fn advance(&mut self, zmp_correction: [f64; 2]) -> Result<&Sample, StepError> {
         if self.finished {
             return Err(StepError::Finished);
         }
@@ -405,6 +460,14 @@ impl<const N: usize> Planner<N> {
                 .step(&self.body, self.plan.model(), sp, zmp_correction)
                 .map_err(|error| StepError::Support { phase: index, error })?;
         }
+        // Lift-off of a support phase with an orbit target: measure its deviation.
+        let liftoff_dev = match (&self.mode, &phase.kind) {
+            (Mode::Support { integ, .. }, PhaseKind::Support { phase: sp, .. }) if end => sp.orbit().map(|o| {
+                let lo = rel4(integ.state(), sp.z().eval(sp.duration()).to_array());
+                deviation(&lo, &o.liftoff)
+            }),
+            _ => None,
+        };
         if end && index + 1 < self.plan.len() {
             let entered = self.com_world(&self.mode, tip).and_then(|com| {
                 let tau = tip as f64 * self.plan.dt();
@@ -416,7 +479,12 @@ impl<const N: usize> Planner<N> {
                 self.enter(index + 1, &com, feet)
             });
             match entered {
-                Ok(mode) => {
+                Ok((mode, dev)) => {
+                    if let Some((p, v)) = dev {
+                        self.orbit.strides += 1;
+                        self.orbit.touchdown_position = self.orbit.touchdown_position.max(p);
+                        self.orbit.touchdown_velocity = self.orbit.touchdown_velocity.max(v);
+                    }
                     self.mode = mode;
                     self.phase = index + 1;
                     self.tick_in_phase = 0;
@@ -432,10 +500,15 @@ impl<const N: usize> Planner<N> {
             self.tick_in_phase = tip;
             self.finished = end;
         }
+        if let Some((p, v)) = liftoff_dev {
+            self.orbit.liftoffs += 1;
+            self.orbit.liftoff_position = self.orbit.liftoff_position.max(p);
+            self.orbit.liftoff_velocity = self.orbit.liftoff_velocity.max(v);
+        }
         self.tick += 1;
-        self.current = self.make_sample(clamped);
+        self.update_sample(clamped);
         self.delivered = true;
-        Ok(self.current)
+        Ok(&self.current)
     }
 
     /// Write samples not yet delivered into `out`, starting with the initial sample, with no
@@ -451,15 +524,20 @@ impl<const N: usize> Planner<N> {
             }
         }
         while n < out.len() && !self.finished {
-            match self.step([0.0; 2]) {
+            match self.advance([0.0; 2]) {
                 Ok(s) => {
-                    out[n] = s;
+                    out[n] = *s;
                     n += 1;
                 }
                 Err(error) => return Err(FillError { written: n, error }),
             }
         }
         Ok(n)
+    }
+
+    /// Deviations from the designed orbit of a periodic gait, measured so far.
+    pub fn orbit_stats(&self) -> &OrbitStats {
+        &self.orbit
     }
 
     /// The angular velocity model in use.

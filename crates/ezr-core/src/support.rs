@@ -166,6 +166,27 @@ pub struct SupportPhase {
     z: ZSchedule,
     zmp: ZmpKnots,
     polygon: SupportPolygon,
+    orbit: Option<OrbitTarget>,
+}
+
+/// A periodic gait's target for one support phase, with the stride-level correction that
+/// keeps the gait on it (support frame, m and m/s; states are `[x, y, ẋ, ẏ]` of the CoM
+/// relative to the support point).
+///
+/// At touchdown the planner measures the deviation `δ` of the actual state from
+/// `touchdown` and offsets the phase's ZMP reference by the ramp `−gain · δ`, whose four
+/// entries are the offsets `[X₀, Y₀, X₁, Y₁]` at the start and end of the phase (m), linear
+/// in between. `gain = J⁻¹ Φ` is the deadbeat gain of the linearised stride map: `J` is the
+/// lift-off state's sensitivity to the ZMP ramp, `Φ` its sensitivity to the touchdown state.
+/// To first order the lift-off state then matches `liftoff` whatever the touchdown error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OrbitTarget {
+    /// Designed touchdown state `[x, y, ẋ, ẏ]`, m and m/s.
+    pub touchdown: [f64; 4],
+    /// Designed lift-off state `[x, y, ẋ, ẏ]`, m and m/s.
+    pub liftoff: [f64; 4],
+    /// Deadbeat gain, ZMP offsets (m) per unit of touchdown deviation (m, m/s).
+    pub gain: [[f64; 4]; 4],
 }
 
 impl SupportPhase {
@@ -207,6 +228,7 @@ impl SupportPhase {
             }
         }
         Ok(SupportPhase {
+            orbit: None,
             duration,
             z,
             zmp,
@@ -230,6 +252,16 @@ impl SupportPhase {
     pub fn polygon(&self) -> &SupportPolygon {
         &self.polygon
     }
+    /// The periodic-gait target, if any.
+    pub fn orbit(&self) -> Option<&OrbitTarget> {
+        self.orbit.as_ref()
+    }
+    /// Attach a periodic-gait target (see [`OrbitTarget`]).
+    pub fn with_orbit(mut self, orbit: OrbitTarget) -> Self {
+        self.orbit = Some(orbit);
+        self
+    }
+
     /// Replace the ZMP reference (validated against the polygon).
     pub fn with_zmp(mut self, zmp: ZmpKnots) -> Result<Self, SupportError> {
         for (k, kn) in zmp.knots().iter().enumerate() {
@@ -291,8 +323,9 @@ pub fn resolve(
     if !(det.abs() > 1e-12 * scale * scale) {
         return Err(SupportError::Singular { t });
     }
-    let x = (b1 * a22 - a12 * b2) / det;
-    let y = (a11 * b2 - a21 * b1) / det;
+    let inv = 1.0 / det;
+    let x = (b1 * a22 - a12 * b2) * inv;
+    let y = (a11 * b2 - a21 * b1) * inv;
     if !(x.is_finite() && y.is_finite()) {
         return Err(SupportError::Diverged { t });
     }
@@ -309,14 +342,21 @@ pub struct SupportIntegrator {
     /// s̈ at the current state with `last_zmp`.
     sdd: [f64; 2],
     last_zmp: [f64; 2],
+    /// ZMP offset ramp `[X₀, Y₀, X₁, Y₁]` over the phase, m.
+    offset: [f64; 4],
 }
 
-/// The ZMP actually used: reference plus correction, clamped to the polygon; and whether
-/// the clamp acted.
+/// The ZMP actually used at local time `t` (s): reference plus the offset ramp `offset`
+/// (`[X₀, Y₀, X₁, Y₁]`, m) plus `correction` (m), clamped to the polygon; and whether the
+/// clamp acted.
 #[inline]
-pub fn corrected_zmp(phase: &SupportPhase, t: f64, correction: [f64; 2]) -> ([f64; 2], bool) {
+pub fn corrected_zmp(phase: &SupportPhase, t: f64, offset: &[f64; 4], correction: [f64; 2]) -> ([f64; 2], bool) {
     let r = phase.zmp.eval(t);
-    let want = [r[0] + correction[0], r[1] + correction[1]];
+    let w = (t / phase.duration).clamp(0.0, 1.0);
+    let want = [
+        r[0] + offset[0] + w * (offset[2] - offset[0]) + correction[0],
+        r[1] + offset[1] + w * (offset[3] - offset[1]) + correction[1],
+    ];
     let got = phase.polygon.clamp(want);
     (got, got != want)
 }
@@ -351,7 +391,29 @@ impl SupportIntegrator {
             state: init,
             sdd,
             last_zmp: zmp,
+            offset: [0.0; 4],
         })
+    }
+
+    /// Start like [`new`](Self::new) with the ZMP offset ramp `offset` (`[X₀, Y₀, X₁, Y₁]`,
+    /// m) applied over the phase (the planner's stride-level correction).
+    pub fn with_offset(
+        body: &RigidBody,
+        model: AngularVelocityModel,
+        phase: &SupportPhase,
+        init: SupportState,
+        dt: f64,
+        offset: [f64; 4],
+    ) -> Result<Self, SupportError> {
+        if let Some(i) = offset.iter().position(|v| !v.is_finite()) {
+            return Err(SupportError::NonFinite { field: ["offset.x0", "offset.y0", "offset.x1", "offset.y1"][i] });
+        }
+        let mut it = Self::new(body, model, phase, init, dt)?;
+        let (zmp, _) = corrected_zmp(phase, 0.0, &offset, [0.0; 2]);
+        it.sdd = resolve(body, model, phase.z.eval(0.0).to_array(), zmp, &init, 0.0)?;
+        it.last_zmp = zmp;
+        it.offset = offset;
+        Ok(it)
     }
 
     /// Local time, s.
@@ -390,17 +452,16 @@ impl SupportIntegrator {
         let t0 = self.time();
         let t1 = (self.tick + 1) as f64 * h;
         let tm = 0.5 * (t0 + t1);
-        let (zmp0, c0) = corrected_zmp(phase, t0, correction);
-        let (zmpm, cm) = corrected_zmp(phase, tm, correction);
-        let (zmp1, c1) = corrected_zmp(phase, t1, correction);
-        let z0 = phase.z.eval(t0).to_array();
+        let (zmp0, c0) = corrected_zmp(phase, t0, &self.offset, correction);
+        let (zmpm, cm) = corrected_zmp(phase, tm, &self.offset, correction);
+        let (zmp1, c1) = corrected_zmp(phase, t1, &self.offset, correction);
         let zm = phase.z.eval(tm).to_array();
         let z1 = phase.z.eval(t1).to_array();
         let y = self.state;
         let k1a = if zmp0 == self.last_zmp {
             self.sdd
         } else {
-            resolve(body, model, z0, zmp0, &y, t0)?
+            resolve(body, model, phase.z.eval(t0).to_array(), zmp0, &y, t0)?
         };
         let k1v = y.sd;
         let y2 = advance(&y, k1v, k1a, 0.5 * h);

@@ -9,6 +9,7 @@ use ezr_core::quintic::{Boundary, Quintic};
 use ezr_core::spherical::{Angles, tilt_from_angles};
 use ezr_core::support::{SupportPhase, SupportState, ZMP_KNOTS, ZSchedule, ZmpKnots};
 use ezr_core::zmp_reference::SupportPolygon;
+use ezr_core::planner::OrbitStats;
 use ezr_core::{AngularVelocityModel, Inertia, Planner, RigidBody, Sample};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike2, PyArrayMethods};
 use pyo3::create_exception;
@@ -119,7 +120,16 @@ fn collect<const N: usize>(
     support_only: bool,
 ) -> Result<Columns, ezr_core::planner::StepError> {
     let n = planner.sample_count();
-    let plan = *planner.plan();
+    // The foot that lands at the end of each flight (the next support's foot), else the
+    // previous support's: the "swing foot" of flight samples.
+    let plan = planner.plan();
+    let support_foot_of = |i: usize| match plan.phase(i).map(|p| &p.kind) {
+        Some(PhaseKind::Support { foot, .. }) => Some(*foot),
+        _ => None,
+    };
+    let landing_foot: Vec<Foot> = (0..plan.len())
+        .map(|i| support_foot_of(i + 1).or(i.checked_sub(1).and_then(support_foot_of)).unwrap_or(Foot::Right))
+        .collect();
     let mut t = Vec::with_capacity(n);
     let mut phase = Vec::with_capacity(n);
     let mut phase_index = Vec::with_capacity(n);
@@ -168,13 +178,7 @@ fn collect<const N: usize>(
         // Swing foot: the non-stance foot in support; in flight the foot that lands next.
         let sw = match s.support_foot {
             Some(f) => f.other(),
-            None => match plan.phase(s.phase_index + 1).map(|p| &p.kind) {
-                Some(PhaseKind::Support { foot, .. }) => *foot,
-                _ => match plan.phase(s.phase_index.saturating_sub(1)).map(|p| &p.kind) {
-                    Some(PhaseKind::Support { foot, .. }) => *foot,
-                    _ => Foot::Right,
-                },
-            },
+            None => landing_foot.get(s.phase_index).copied().unwrap_or(Foot::Right),
         };
         swing.extend_from_slice(&s.feet[sw.index()]);
         zmp.extend_from_slice(&z);
@@ -190,8 +194,7 @@ fn collect<const N: usize>(
     };
     push(planner.current());
     while !planner.is_finished() {
-        let s = planner.step([0.0; 2])?;
-        push(&s);
+        push(planner.advance([0.0; 2])?);
     }
     let [theta, phi, theta_dot, phi_dot, theta_ddot, phi_ddot] = ang;
     let [x, y, z, x_dot, y_dot, z_dot] = rel;
@@ -368,8 +371,13 @@ fn support_phase(
 }
 
 fn run_plan<const N: usize>(b: RigidBody, plan: Plan<N>) -> Result<Columns, String> {
+    Ok(run_plan_orbit(b, plan)?.0)
+}
+
+fn run_plan_orbit<const N: usize>(b: RigidBody, plan: Plan<N>) -> Result<(Columns, OrbitStats), String> {
     let mut p = Planner::new(b, plan).map_err(|e| e.to_string())?;
-    collect(&mut p, false).map_err(|e| e.to_string())
+    let c = collect(&mut p, false).map_err(|e| e.to_string())?;
+    Ok((c, *p.orbit_stats()))
 }
 
 fn jump_columns(b: RigidBody, p: VerticalJumpParams) -> Result<Columns, String> {
@@ -493,28 +501,30 @@ fn plan_run(
         sole: DEFAULT_SOLE,
     };
     let b = body.inner;
-    let (c, rep) = py
+    let ((c, orbit), rep) = py
         .detach(move || -> Result<_, String> {
             if strides <= 16 {
                 let (plan, rep) = gait::run::<32>(&b, &p).map_err(|e| e.to_string())?;
-                Ok((run_plan(b, plan)?, rep))
+                Ok((run_plan_orbit(b, plan)?, rep))
             } else if strides <= 128 {
                 let (plan, rep) = gait::run::<256>(&b, &p).map_err(|e| e.to_string())?;
-                Ok((run_plan(b, plan)?, rep))
+                Ok((run_plan_orbit(b, plan)?, rep))
             } else {
                 Err(format!("strides = {strides}: allowed 1 to 128"))
             }
         })
         .map_err(err)?;
     let d = PyDict::new(py);
-    d.set_item("liftoff_position_error_m", rep.liftoff_position_error)?;
-    d.set_item("liftoff_velocity_error_mps", rep.liftoff_velocity_error)?;
-    d.set_item("stride_position_deviation_m", rep.stride_position_deviation)?;
-    d.set_item("stride_velocity_deviation_mps", rep.stride_velocity_deviation)?;
+    d.set_item("liftoff_position_error_m", orbit.liftoff_position)?;
+    d.set_item("liftoff_velocity_error_mps", orbit.liftoff_velocity)?;
+    d.set_item("touchdown_position_error_m", orbit.touchdown_position)?;
+    d.set_item("touchdown_velocity_error_mps", orbit.touchdown_velocity)?;
+    d.set_item("shooting_residual", rep.shooting_residual)?;
     d.set_item("speed_mps", rep.speed)?;
     d.set_item("zmp_right", rep.zmp_right.to_vec())?;
     d.set_item("zmp_left", rep.zmp_left.to_vec())?;
     d.set_item("touchdown", rep.touchdown.to_vec())?;
+    d.set_item("liftoff", rep.liftoff.to_vec())?;
     d.set_item("integrations", rep.integrations)?;
     to_py(py, c, Some(d.unbind()))
 }
