@@ -43,10 +43,16 @@ fn touchdown_states(out: &[Sample]) -> Vec<[f64; 4]> {
 #[test]
 fn running_stays_on_its_orbit_for_60_strides_and_after_a_push() {
     let body = unsymmetric();
-    let p = RunParams { strides: 60, ..RunParams::default() };
+    let p = RunParams {
+        strides: 60,
+        ..RunParams::default()
+    };
     let (plan, _) = run::<128>(&body, &p).unwrap();
     let (out, stats) = samples_and_orbit(&body, plan);
-    assert!(stats.touchdown_position < 1e-6 && stats.liftoff_position < 1e-6, "{stats:?}");
+    assert!(
+        stats.touchdown_position < 1e-6 && stats.liftoff_position < 1e-6,
+        "{stats:?}"
+    );
     let design = touchdown_states(&out);
     // A 5 mm ZMP push held through stride 3 knocks the run off its orbit; the stride-level
     // deadbeat correction brings it back (the open-loop stride map is unstable: without it
@@ -54,14 +60,32 @@ fn running_stays_on_its_orbit_for_60_strides_and_after_a_push() {
     let mut pl = Planner::new(body, plan).unwrap();
     let mut all = vec![*pl.current()];
     while !pl.is_finished() {
-        let push = if pl.current().phase_index == 6 { [0.005, -0.0025] } else { [0.0; 2] };
+        let push = if pl.current().phase_index == 6 {
+            [0.005, -0.0025]
+        } else {
+            [0.0; 2]
+        };
         all.push(pl.step(push).unwrap());
     }
     let pushed = touchdown_states(&all);
-    let dev = |k: usize| pushed[k].iter().zip(&design[k]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let dev = |k: usize| {
+        pushed[k]
+            .iter()
+            .zip(&design[k])
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+    };
     assert!(dev(4) > 1e-3, "the push had no effect: {}", dev(4));
-    assert!(dev(6) < 1e-4 * dev(4), "not corrected: {} then {}", dev(4), dev(6));
-    assert!(dev(59) < 1e-6, "still {} off the orbit at the last stride", dev(59));
+    assert!(
+        dev(6) < 1e-4 * dev(4),
+        "not corrected: {} then {}",
+        dev(4),
+        dev(6)
+    );
+    assert!(
+        dev(59) < 1e-6,
+        "still {} off the orbit at the last stride",
+        dev(59)
+    );
 }
 
 /// Flight intervals `(start index, end index)` of the sample sequence.
@@ -211,14 +235,23 @@ fn running_is_periodic_with_zmp_inside_the_sole() {
             assert!(rep.shooting_residual < 1e-12, "{rep:?}");
             let (out, stats) = samples_and_orbit(&body, plan);
             assert_eq!((stats.strides, stats.liftoffs), (p.strides, p.strides));
-            assert!(stats.liftoff_position < 1e-6 && stats.liftoff_velocity < 1e-6, "{stats:?}");
-            assert!(stats.touchdown_position < 1e-6 && stats.touchdown_velocity < 1e-6, "{stats:?}");
+            assert!(
+                stats.liftoff_position < 1e-6 && stats.liftoff_velocity < 1e-6,
+                "{stats:?}"
+            );
+            assert!(
+                stats.touchdown_position < 1e-6 && stats.touchdown_velocity < 1e-6,
+                "{stats:?}"
+            );
             // Independently of the planner's own figures: the touchdown state relative to
             // the foothold, mirrored for the left foot, is the same every stride.
             let td = touchdown_states(&out);
             assert_eq!(td.len(), p.strides);
             for w in td.windows(2) {
-                let d = w[0].iter().zip(&w[1]).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                let d = w[0]
+                    .iter()
+                    .zip(&w[1])
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
                 assert!(d < 1e-6, "stride-to-stride deviation {d}");
             }
             assert_eq!(flights(&out).len(), p.strides);

@@ -541,14 +541,24 @@ fn integrate_support(
 
 /// Support-frame CoM state `[x, y, ẋ, ẏ]` of a tilt state at height `zb`.
 fn rel_state(st: &SupportState, zb: Boundary) -> [f64; 4] {
-    let c = cartesian_from_tilt(&Tilt { s: st.s, sd: st.sd, sdd: [0.0; 2] }, zb.to_array());
+    let c = cartesian_from_tilt(
+        &Tilt {
+            s: st.s,
+            sd: st.sd,
+            sdd: [0.0; 2],
+        },
+        zb.to_array(),
+    );
     [c.p[0], c.p[1], c.v[0], c.v[1]]
 }
 
 /// Tilt state of a support-frame CoM state `[x, y, ẋ, ẏ]` at height `zb`.
 fn tilt_state(r: [f64; 4], zb: Boundary) -> SupportState {
     let s = [r[0] / zb.p, r[1] / zb.p];
-    SupportState { s, sd: [(r[2] - zb.v * s[0]) / zb.p, (r[3] - zb.v * s[1]) / zb.p] }
+    SupportState {
+        s,
+        sd: [(r[2] - zb.v * s[0]) / zb.p, (r[3] - zb.v * s[1]) / zb.p],
+    }
 }
 
 fn sub4(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
@@ -559,77 +569,117 @@ fn norm4(r: &[f64; 4]) -> f64 {
     r.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
-/// Shoot the ZMP ramp `q = [X0, Y0, X1, Y1]` of one support phase so that from the
-/// designed touchdown the lift-off state is the designed one; return `q` and the deadbeat
-/// gain `J⁻¹ Φ` (see [`OrbitTarget`]) and the residual.
-fn shoot(
-    body: &RigidBody,
+/// Shooting of one foot's support phase on the coarse grid: the lift-off state error as a
+/// function of the ZMP ramp `q = [X0, Y0, X1, Y1]` (m) and of the touchdown state.
+struct Shooter<'a> {
+    body: &'a RigidBody,
     model: AngularVelocityModel,
-    base: &SupportPhase,
+    base: &'a SupportPhase,
     z0: Boundary,
     z1: Boundary,
-    td: [f64; 4],
-    lo: [f64; 4],
-    count: &mut usize,
-) -> Result<([f64; 4], [[f64; 4]; 4], f64), RunError> {
-    let ts = base.duration();
-    let wide = *base.polygon();
-    let mut eval = |q: &[f64; 4], td: &[f64; 4]| -> Result<[f64; 4], RunError> {
-        *count += 1;
-        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &wide).map_err(|_| RunError::NoPeriodicDesign)?;
-        let ph = base.with_zmp(zmp).map_err(|error| RunError::Support { stride: 0, error })?;
-        let end = integrate_support(body, model, &ph, tilt_state(*td, z0), SHOOTING_STEPS)
+    liftoff: [f64; 4],
+    integrations: usize,
+}
+
+/// One foot's designed stride: its ZMP ramp, deadbeat gain and shooting residual.
+struct DesignedStride {
+    q: [f64; 4],
+    gain: [[f64; 4]; 4],
+    residual: f64,
+}
+
+impl Shooter<'_> {
+    /// Lift-off state minus the designed one, m and m/s.
+    fn residual(&mut self, q: &[f64; 4], td: &[f64; 4]) -> Result<[f64; 4], RunError> {
+        self.integrations += 1;
+        let ts = self.base.duration();
+        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], self.base.polygon())
+            .map_err(|_| RunError::NoPeriodicDesign)?;
+        let ph = self
+            .base
+            .with_zmp(zmp)
             .map_err(|error| RunError::Support { stride: 0, error })?;
-        Ok(sub4(&rel_state(&end, z1), &lo))
-    };
-    let jacobian = |eval: &mut dyn FnMut(&[f64; 4], &[f64; 4]) -> Result<[f64; 4], RunError>,
-                    q: &[f64; 4],
-                    td: &[f64; 4],
-                    r0: &[f64; 4],
-                    wrt_q: bool|
-     -> Result<nalgebra::Matrix4<f64>, RunError> {
+        let end = integrate_support(
+            self.body,
+            self.model,
+            &ph,
+            tilt_state(*td, self.z0),
+            SHOOTING_STEPS,
+        )
+        .map_err(|error| RunError::Support { stride: 0, error })?;
+        Ok(sub4(&rel_state(&end, self.z1), &self.liftoff))
+    }
+
+    /// Forward-difference Jacobian of the residual with respect to `q` or to `td`.
+    fn jacobian(
+        &mut self,
+        q: &[f64; 4],
+        td: &[f64; 4],
+        r0: &[f64; 4],
+        wrt_q: bool,
+    ) -> Result<nalgebra::Matrix4<f64>, RunError> {
         let mut j = nalgebra::Matrix4::<f64>::zeros();
         let h = 1e-6;
         for c in 0..4 {
             let (mut qc, mut tc) = (*q, *td);
-            if wrt_q { qc[c] += h } else { tc[c] += h }
-            let rc = eval(&qc, &tc)?;
+            if wrt_q {
+                qc[c] += h
+            } else {
+                tc[c] += h
+            }
+            let rc = self.residual(&qc, &tc)?;
             for r in 0..4 {
                 j[(r, c)] = (rc[r] - r0[r]) / h;
             }
         }
         Ok(j)
-    };
-    let mut q = [0.0; 4];
-    let mut res = eval(&q, &td)?;
-    let mut jq = jacobian(&mut eval, &q, &td, &res, true)?;
-    let mut iter = 0;
-    while norm4(&res) > 1e-13 {
-        iter += 1;
-        if iter > 12 || !norm4(&res).is_finite() {
-            return Err(RunError::ShootingFailed { stride: 0, residual: norm4(&res) });
+    }
+
+    /// Newton on `q` from the designed touchdown `td`, then the deadbeat gain `J⁻¹ Φ`.
+    fn design(&mut self, td: [f64; 4]) -> Result<DesignedStride, RunError> {
+        let mut q = [0.0; 4];
+        let mut res = self.residual(&q, &td)?;
+        let mut jq = self.jacobian(&q, &td, &res, true)?;
+        let mut iter = 0;
+        while norm4(&res) > 1e-13 {
+            iter += 1;
+            if iter > 12 || !norm4(&res).is_finite() {
+                return Err(RunError::ShootingFailed {
+                    stride: 0,
+                    residual: norm4(&res),
+                });
+            }
+            let Some(dq) = jq
+                .lu()
+                .solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3]))
+            else {
+                return Err(RunError::NoPeriodicDesign);
+            };
+            for i in 0..4 {
+                q[i] -= dq[i];
+            }
+            res = self.residual(&q, &td)?;
+            if iter == 4 {
+                jq = self.jacobian(&q, &td, &res, true)?;
+            }
         }
-        let Some(dq) = jq.lu().solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3])) else {
+        let phi = self.jacobian(&q, &td, &res, false)?;
+        let Some(jinv) = jq.try_inverse() else {
             return Err(RunError::NoPeriodicDesign);
         };
-        for i in 0..4 {
-            q[i] -= dq[i];
+        let k = jinv * phi;
+        let mut gain = [[0.0; 4]; 4];
+        for (r, row) in gain.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = k[(r, c)];
+            }
         }
-        res = eval(&q, &td)?;
-        if iter == 4 {
-            jq = jacobian(&mut eval, &q, &td, &res, true)?;
-        }
+        Ok(DesignedStride {
+            q,
+            gain,
+            residual: norm4(&res),
+        })
     }
-    let phi = jacobian(&mut eval, &q, &td, &res, false)?;
-    let Some(jinv) = jq.try_inverse() else { return Err(RunError::NoPeriodicDesign) };
-    let k = jinv * phi;
-    let mut gain = [[0.0; 4]; 4];
-    for (r, row) in gain.iter_mut().enumerate() {
-        for (c, v) in row.iter_mut().enumerate() {
-            *v = k[(r, c)];
-        }
-    }
-    Ok((q, gain, norm4(&res)))
 }
 
 /// Build a periodic run. The support z(t) is one time-symmetric quintic from touchdown
@@ -641,28 +691,61 @@ fn shoot(
 /// the stride's sensitivities. Each support phase carries an [`OrbitTarget`]: at every
 /// touchdown the planner corrects the ramp by the deadbeat gain, so the strides stay on the
 /// designed orbit (measured by [`Planner::orbit_stats`](crate::planner::Planner::orbit_stats)).
-pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, RunReport), RunError> {
+pub fn run<const N: usize>(
+    body: &RigidBody,
+    p: &RunParams,
+) -> Result<(Plan<N>, RunReport), RunError> {
     let g = body.gravity();
     check("strides", p.strides as f64, p.strides >= 1, ">= 1")?;
-    check("stride_length", p.stride_length, p.stride_length >= 0.0, ">= 0 m")?;
-    check("support_time", p.support_time, p.support_time > 0.0, "> 0 s")?;
+    check(
+        "stride_length",
+        p.stride_length,
+        p.stride_length >= 0.0,
+        ">= 0 m",
+    )?;
+    check(
+        "support_time",
+        p.support_time,
+        p.support_time > 0.0,
+        "> 0 s",
+    )?;
     check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
     check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
-    check("lateral_offset", p.lateral_offset, p.lateral_offset >= 0.0, ">= 0 m")?;
+    check(
+        "lateral_offset",
+        p.lateral_offset,
+        p.lateral_offset >= 0.0,
+        ">= 0 m",
+    )?;
     check("z_nominal", p.z_nominal, p.z_nominal > 0.0, "> 0 m")?;
     check("dt", p.dt, p.dt > 0.0, "> 0 s")?;
-    let (ts, tf, zn, len, w) = (p.support_time, p.flight_time, p.z_nominal, p.stride_length, p.lateral_offset);
+    let (ts, tf, zn, len, w) = (
+        p.support_time,
+        p.flight_time,
+        p.z_nominal,
+        p.stride_length,
+        p.lateral_offset,
+    );
     let vz = 0.5 * g * tf;
     let zq = Quintic::new(ts, Boundary::new(zn, -vz, -g), Boundary::new(zn, vz, -g))?;
     let zs = ZSchedule::single(zq);
-    let wide = SupportPolygon { x_min: -1e3, x_max: 1e3, y_min: -1e3, y_max: 1e3 };
+    let wide = SupportPolygon {
+        x_min: -1e3,
+        x_max: 1e3,
+        y_min: -1e3,
+        y_max: 1e3,
+    };
     let zero = ZmpKnots::constant(0.0, 0.0, &wide).map_err(|_| RunError::NoPeriodicDesign)?;
-    let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g).map_err(|error| RunError::Support { stride: 0, error })?;
+    let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g)
+        .map_err(|error| RunError::Support { stride: 0, error })?;
     // Point-mass transition matrix of s'' = (g s − 2 ż ṡ)/z over the support (x axis).
     let pm = RigidBody::point_mass(body.mass(), g).map_err(|_| RunError::NoPeriodicDesign)?;
     let mut phi = [[0.0; 2]; 2];
     for (col, init) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
-        let st = SupportState { s: [init[0], 0.0], sd: [init[1], 0.0] };
+        let st = SupportState {
+            s: [init[0], 0.0],
+            sd: [init[1], 0.0],
+        };
         let end = integrate_support(&pm, p.model, &shoot_phase, st, SHOOTING_STEPS)
             .map_err(|error| RunError::Support { stride: 0, error })?;
         phi[0][col] = end.s[0];
@@ -671,28 +754,52 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
     let zd = -vz;
     // Sagittal (odd): (Φ11 + 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = −L.
     // Lateral (even): (Φ11 − 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = w.
-    let solve2 = |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
-        let det = a11 * a22 - a12 * a21;
-        if !(det.abs() > 1e-12) {
-            return Err(RunError::NoPeriodicDesign);
-        }
-        Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
-    };
+    let solve2 =
+        |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
+            let det = a11 * a22 - a12 * a21;
+            if !(det.abs() > 1e-12) {
+                return Err(RunError::NoPeriodicDesign);
+            }
+            Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
+        };
     let fr = [2.0 * zn - zd * tf, -zn * tf];
     let [ax, bx] = solve2(phi[0][0] + 1.0, phi[0][1], fr[0], fr[1], 0.0, -len)?;
     let [ay, by] = solve2(phi[0][0] - 1.0, phi[0][1], fr[0], fr[1], 0.0, w)?;
     let z0 = zq.eval(0.0);
     let z1 = zq.eval(ts);
     // Designed states relative to the right foothold.
-    let td_right = rel_state(&SupportState { s: [ax, ay], sd: [bx, by] }, z0);
-    let lo_right = rel_state(&SupportState { s: [-ax, ay], sd: [bx, -by] }, z1);
+    let td_right = rel_state(
+        &SupportState {
+            s: [ax, ay],
+            sd: [bx, by],
+        },
+        z0,
+    );
+    let lo_right = rel_state(
+        &SupportState {
+            s: [-ax, ay],
+            sd: [bx, -by],
+        },
+        z1,
+    );
     let mirror = |r: [f64; 4]| [r[0], -r[1], r[2], -r[3]];
     let side = |f: Foot| if f == Foot::Right { -0.5 * w } else { 0.5 * w };
     let foothold = |k: usize, f: Foot| [k as f64 * len, side(f), 0.0];
-    let foot_of = |k: usize| if k % 2 == 0 { p.first_foot } else { p.first_foot.other() };
+    let foot_of = |k: usize| {
+        if k % 2 == 0 {
+            p.first_foot
+        } else {
+            p.first_foot.other()
+        }
+    };
     let design = |f: Foot, r: [f64; 4]| if f == Foot::Right { r } else { mirror(r) };
 
-    let mut report = RunReport { touchdown: td_right, liftoff: lo_right, speed: len / (tf + ts), ..RunReport::default() };
+    let mut report = RunReport {
+        touchdown: td_right,
+        liftoff: lo_right,
+        speed: len / (tf + ts),
+        ..RunReport::default()
+    };
     // The designed stride of each foot, with its deadbeat correction.
     let mut phases = [None; 2];
     for f in [p.first_foot, p.first_foot.other()] {
@@ -700,20 +807,43 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
             continue;
         }
         let (td, lo) = (design(f, td_right), design(f, lo_right));
-        let (q, gain, res) = shoot(body, p.model, &shoot_phase, z0, z1, td, lo, &mut report.integrations)?;
-        report.shooting_residual = report.shooting_residual.max(res);
-        if f == Foot::Right { report.zmp_right = q } else { report.zmp_left = q }
-        let sole = if f == Foot::Right { p.sole } else { p.sole.mirrored() };
+        let mut shooter = Shooter {
+            body,
+            model: p.model,
+            base: &shoot_phase,
+            z0,
+            z1,
+            liftoff: lo,
+            integrations: 0,
+        };
+        let DesignedStride { q, gain, residual } = shooter.design(td)?;
+        report.integrations += shooter.integrations;
+        report.shooting_residual = report.shooting_residual.max(residual);
+        if f == Foot::Right {
+            report.zmp_right = q
+        } else {
+            report.zmp_left = q
+        }
+        let sole = if f == Foot::Right {
+            p.sole
+        } else {
+            p.sole.mirrored()
+        };
         for zmp in [[q[0], q[1]], [q[2], q[3]]] {
             if !sole.contains(zmp) {
                 let stride = if f == p.first_foot { 0 } else { 1 };
                 return Err(RunError::ZmpOutsidePolygon { stride, zmp });
             }
         }
-        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &sole).map_err(|_| RunError::NoPeriodicDesign)?;
+        let zmp = ZmpKnots::new(&[[0.0, q[0], q[1]], [ts, q[2], q[3]]], &sole)
+            .map_err(|_| RunError::NoPeriodicDesign)?;
         let sp = SupportPhase::new(ts, zs, zmp, sole, g)
             .map_err(|error| RunError::Support { stride: 0, error })?
-            .with_orbit(OrbitTarget { touchdown: td, liftoff: lo, gain });
+            .with_orbit(OrbitTarget {
+                touchdown: td,
+                liftoff: lo,
+                gain,
+            });
         phases[f.index()] = Some(sp);
     }
 
@@ -724,7 +854,11 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
     let lift = Quintic::new(tw, Boundary::rest(0.0), Boundary::rest(p.foot_height))?;
     let piece = |q: &Quintic, a: f64, b: f64, off: f64| -> Result<Quintic, QuinticError> {
         let (s, e) = (q.eval(a), q.eval(b));
-        Quintic::new(b - a, Boundary::new(s.p + off, s.v, s.a), Boundary::new(e.p + off, e.v, e.a))
+        Quintic::new(
+            b - a,
+            Boundary::new(s.p + off, s.v, s.a),
+            Boundary::new(e.p + off, e.v, e.a),
+        )
     };
     let swing = |from: [f64; 3], a: f64, b: f64| -> Result<FootMotion, QuinticError> {
         Ok(FootMotion::Swing {
@@ -734,25 +868,44 @@ pub fn run<const N: usize>(body: &RigidBody, p: &RunParams) -> Result<(Plan<N>, 
         })
     };
     let mut land_z = FootZ::new();
-    land_z.push(Quintic::new(tf, Boundary::rest(p.foot_height), Boundary::rest(0.0))?)?;
+    land_z.push(Quintic::new(
+        tf,
+        Boundary::rest(p.foot_height),
+        Boundary::rest(0.0),
+    )?)?;
 
     let init = tilt_state(design(p.first_foot, td_right), z0);
     let mut plan = Plan::<N>::new(p.dt, p.model, init, 0.0, g)?;
     for k in 0..p.strides {
         let f = foot_of(k);
-        let Some(sp) = phases[f.index()] else { return Err(RunError::NoPeriodicDesign) };
+        let Some(sp) = phases[f.index()] else {
+            return Err(RunError::NoPeriodicDesign);
+        };
         // Feet: the stance foot is planted; the other one swings from mid-swing (it lifted
         // off at the foothold two strides back) to above its next foothold.
         let fh = foothold(k, f);
         let next = foothold(k + 1, f.other());
         let mut feet = [FootMotion::Planted(fh); 2];
         feet[f.other().index()] = swing([next[0] - 2.0 * len, next[1], 0.0], tf, tw)?;
-        plan.push(Phase { kind: PhaseKind::Support { foot: f, foothold: fh, phase: sp }, feet })?;
+        plan.push(Phase {
+            kind: PhaseKind::Support {
+                foot: f,
+                foothold: fh,
+                phase: sp,
+            },
+            feet,
+        })?;
         // Flight: the stance foot trails from its foothold; the other lands on its foothold.
         let mut ffeet = [FootMotion::Planted(fh); 2];
         ffeet[f.index()] = swing(fh, 0.0, tf)?;
-        ffeet[f.other().index()] = FootMotion::Landing { target: next, z: land_z };
-        plan.push(Phase { kind: PhaseKind::Flight { duration: tf }, feet: ffeet })?;
+        ffeet[f.other().index()] = FootMotion::Landing {
+            target: next,
+            z: land_z,
+        };
+        plan.push(Phase {
+            kind: PhaseKind::Flight { duration: tf },
+            feet: ffeet,
+        })?;
     }
     Ok((plan, report))
 }

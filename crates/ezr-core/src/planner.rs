@@ -149,11 +149,19 @@ pub struct OrbitStats {
 
 /// `[x, y, ẋ, ẏ]` of a tilt state at height `z = [z, ż, ·]`.
 fn rel4(st: &SupportState, z: [f64; 3]) -> [f64; 4] {
-    [z[0] * st.s[0], z[0] * st.s[1], z[1] * st.s[0] + z[0] * st.sd[0], z[1] * st.s[1] + z[0] * st.sd[1]]
+    [
+        z[0] * st.s[0],
+        z[0] * st.s[1],
+        z[1] * st.s[0] + z[0] * st.sd[0],
+        z[1] * st.s[1] + z[0] * st.sd[1],
+    ]
 }
 
 fn deviation(a: &[f64; 4], b: &[f64; 4]) -> (f64, f64) {
-    ((a[0] - b[0]).abs().max((a[1] - b[1]).abs()), (a[2] - b[2]).abs().max((a[3] - b[3]).abs()))
+    (
+        (a[0] - b[0]).abs().max((a[1] - b[1]).abs()),
+        (a[2] - b[2]).abs().max((a[3] - b[3]).abs()),
+    )
 }
 
 /// The support integrator for `sp` from `st`, with the stride-level ZMP correction of its
@@ -169,7 +177,12 @@ fn start_support(
         None => Ok((SupportIntegrator::new(body, model, sp, st, dt)?, None)),
         Some(o) => {
             let td = rel4(&st, sp.z().eval(0.0).to_array());
-            let d = [td[0] - o.touchdown[0], td[1] - o.touchdown[1], td[2] - o.touchdown[2], td[3] - o.touchdown[3]];
+            let d = [
+                td[0] - o.touchdown[0],
+                td[1] - o.touchdown[1],
+                td[2] - o.touchdown[2],
+                td[3] - o.touchdown[3],
+            ];
             let mut off = [0.0; 4];
             for (r, row) in off.iter_mut().zip(&o.gain) {
                 *r = -(row[0] * d[0] + row[1] * d[1] + row[2] * d[2] + row[3] * d[3]);
@@ -319,7 +332,17 @@ impl<const N: usize> Planner<N> {
 
     /// Write the sample of the current tick into `self.current`, in place.
     fn update_sample(&mut self, zmp_clamped: bool) {
-        let Planner { plan, body, phase: index, tick_in_phase, tick, mode, phi_hint, current: s, .. } = self;
+        let Planner {
+            plan,
+            body,
+            phase: index,
+            tick_in_phase,
+            tick,
+            mode,
+            phi_hint,
+            current: s,
+            ..
+        } = self;
         let dt = plan.dt();
         let Some(phase) = plan.phase(*index) else {
             *s = Sample::default();
@@ -332,14 +355,22 @@ impl<const N: usize> Planner<N> {
         s.phase = Some(phase.label());
         s.zmp_clamped = zmp_clamped;
         let landing: Option<&[Option<Landing>; 2]> = match &*mode {
-            Mode::Support { integ, foothold, foot } => {
+            Mode::Support {
+                integ,
+                foothold,
+                foot,
+            } => {
                 let PhaseKind::Support { phase: sp, .. } = &phase.kind else {
                     *s = Sample::default();
                     return;
                 };
                 let zb = sp.z().eval(integ.time());
                 let st = integ.state();
-                let tilt = Tilt { s: st.s, sd: st.sd, sdd: integ.sdd() };
+                let tilt = Tilt {
+                    s: st.s,
+                    sd: st.sd,
+                    sdd: integ.sdd(),
+                };
                 let rel = cartesian_from_tilt(&tilt, zb.to_array());
                 let angles = angles_from_tilt(&tilt, *phi_hint);
                 *phi_hint = angles.phi;
@@ -389,9 +420,21 @@ impl<const N: usize> Planner<N> {
                     st.s[i] = (com.p[i] - foothold[i]) / zb.p;
                     st.sd[i] = (com.v[i] - zb.v * st.s[i]) / zb.p;
                 }
-                let (integ, dev) = start_support(&self.body, self.plan.model(), sp, st, self.plan.dt())
-                    .map_err(|error| StepError::Support { phase: index, error })?;
-                Ok((Mode::Support { integ, foothold: *foothold, foot: *foot }, dev))
+                let (integ, dev) =
+                    start_support(&self.body, self.plan.model(), sp, st, self.plan.dt()).map_err(
+                        |error| StepError::Support {
+                            phase: index,
+                            error,
+                        },
+                    )?;
+                Ok((
+                    Mode::Support {
+                        integ,
+                        foothold: *foothold,
+                        foot: *foot,
+                    },
+                    dev,
+                ))
             }
             PhaseKind::Flight { duration } => {
                 if !(com.v[2] > 0.0) {
@@ -458,14 +501,19 @@ impl<const N: usize> Planner<N> {
             let (sp, _, _) = support_of(phase)?;
             clamped = integ
                 .step(&self.body, self.plan.model(), sp, zmp_correction)
-                .map_err(|error| StepError::Support { phase: index, error })?;
+                .map_err(|error| StepError::Support {
+                    phase: index,
+                    error,
+                })?;
         }
         // Lift-off of a support phase with an orbit target: measure its deviation.
         let liftoff_dev = match (&self.mode, &phase.kind) {
-            (Mode::Support { integ, .. }, PhaseKind::Support { phase: sp, .. }) if end => sp.orbit().map(|o| {
-                let lo = rel4(integ.state(), sp.z().eval(sp.duration()).to_array());
-                deviation(&lo, &o.liftoff)
-            }),
+            (Mode::Support { integ, .. }, PhaseKind::Support { phase: sp, .. }) if end => {
+                sp.orbit().map(|o| {
+                    let lo = rel4(integ.state(), sp.z().eval(sp.duration()).to_array());
+                    deviation(&lo, &o.liftoff)
+                })
+            }
             _ => None,
         };
         if end && index + 1 < self.plan.len() {
@@ -475,7 +523,8 @@ impl<const N: usize> Planner<N> {
                     Mode::Flight { landing, .. } => *landing,
                     Mode::Support { .. } => [None; 2],
                 };
-                let feet = [0, 1].map(|f| foot_state(&phase.feet[f], landing[f].as_ref(), &com, tau));
+                let feet =
+                    [0, 1].map(|f| foot_state(&phase.feet[f], landing[f].as_ref(), &com, tau));
                 self.enter(index + 1, &com, feet)
             });
             match entered {

@@ -350,7 +350,12 @@ pub struct SupportIntegrator {
 /// (`[X₀, Y₀, X₁, Y₁]`, m) plus `correction` (m), clamped to the polygon; and whether the
 /// clamp acted.
 #[inline]
-pub fn corrected_zmp(phase: &SupportPhase, t: f64, offset: &[f64; 4], correction: [f64; 2]) -> ([f64; 2], bool) {
+pub fn corrected_zmp(
+    phase: &SupportPhase,
+    t: f64,
+    offset: &[f64; 4],
+    correction: [f64; 2],
+) -> ([f64; 2], bool) {
     let r = phase.zmp.eval(t);
     let w = (t / phase.duration).clamp(0.0, 1.0);
     let want = [
@@ -406,7 +411,9 @@ impl SupportIntegrator {
         offset: [f64; 4],
     ) -> Result<Self, SupportError> {
         if let Some(i) = offset.iter().position(|v| !v.is_finite()) {
-            return Err(SupportError::NonFinite { field: ["offset.x0", "offset.y0", "offset.x1", "offset.y1"][i] });
+            return Err(SupportError::NonFinite {
+                field: ["offset.x0", "offset.y0", "offset.x1", "offset.y1"][i],
+            });
         }
         let mut it = Self::new(body, model, phase, init, dt)?;
         let (zmp, _) = corrected_zmp(phase, 0.0, &offset, [0.0; 2]);

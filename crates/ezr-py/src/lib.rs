@@ -5,11 +5,11 @@
 
 use ezr_core::gait::{self, DEFAULT_SOLE, RunParams, VerticalJumpParams};
 use ezr_core::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan};
+use ezr_core::planner::OrbitStats;
 use ezr_core::quintic::{Boundary, Quintic};
 use ezr_core::spherical::{Angles, tilt_from_angles};
 use ezr_core::support::{SupportPhase, SupportState, ZMP_KNOTS, ZSchedule, ZmpKnots};
 use ezr_core::zmp_reference::SupportPolygon;
-use ezr_core::planner::OrbitStats;
 use ezr_core::{AngularVelocityModel, Inertia, Planner, RigidBody, Sample};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike2, PyArrayMethods};
 use pyo3::create_exception;
@@ -42,7 +42,9 @@ fn foot(name: &str) -> PyResult<Foot> {
     match name {
         "right" => Ok(Foot::Right),
         "left" => Ok(Foot::Left),
-        other => Err(err(format_args!("foot = {other:?}: allowed \"right\" or \"left\""))),
+        other => Err(err(format_args!(
+            "foot = {other:?}: allowed \"right\" or \"left\""
+        ))),
     }
 }
 
@@ -59,10 +61,17 @@ struct PyRigidBody {
 impl PyRigidBody {
     #[new]
     #[pyo3(signature = (mass, inertia, gravity = 9.81))]
-    fn new(mass: f64, inertia: PyArrayLike2<'_, f64, AllowTypeChange>, gravity: f64) -> PyResult<Self> {
+    fn new(
+        mass: f64,
+        inertia: PyArrayLike2<'_, f64, AllowTypeChange>,
+        gravity: f64,
+    ) -> PyResult<Self> {
         let a = inertia.as_array();
         if a.shape() != [3, 3] {
-            return Err(err(format_args!("inertia must be a 3x3 matrix, got shape {:?}", a.shape())));
+            return Err(err(format_args!(
+                "inertia must be a 3x3 matrix, got shape {:?}",
+                a.shape()
+            )));
         }
         let mut m = [[0.0; 3]; 3];
         for (i, row) in m.iter_mut().enumerate() {
@@ -128,7 +137,11 @@ fn collect<const N: usize>(
         _ => None,
     };
     let landing_foot: Vec<Foot> = (0..plan.len())
-        .map(|i| support_foot_of(i + 1).or(i.checked_sub(1).and_then(support_foot_of)).unwrap_or(Foot::Right))
+        .map(|i| {
+            support_foot_of(i + 1)
+                .or(i.checked_sub(1).and_then(support_foot_of))
+                .unwrap_or(Foot::Right)
+        })
         .collect();
     let mut t = Vec::with_capacity(n);
     let mut phase = Vec::with_capacity(n);
@@ -147,11 +160,21 @@ fn collect<const N: usize>(
     let mut push = |s: &Sample| {
         t.push(s.t);
         let a = s.angles.unwrap_or_default();
-        for (c, v) in ang.iter_mut().zip([a.theta, a.phi, a.theta_dot, a.phi_dot, a.theta_ddot, a.phi_ddot]) {
+        for (c, v) in ang.iter_mut().zip([
+            a.theta,
+            a.phi,
+            a.theta_dot,
+            a.phi_dot,
+            a.theta_ddot,
+            a.phi_ddot,
+        ]) {
             c.push(v);
         }
         let r = s.com_support.unwrap_or_default();
-        for (c, v) in rel.iter_mut().zip([r.p[0], r.p[1], r.p[2], r.v[0], r.v[1], r.v[2]]) {
+        for (c, v) in rel
+            .iter_mut()
+            .zip([r.p[0], r.p[1], r.p[2], r.v[0], r.v[1], r.v[2]])
+        {
             c.push(v);
         }
         let z = s.zmp.unwrap_or_default();
@@ -172,13 +195,16 @@ fn collect<const N: usize>(
         com.extend_from_slice(&s.com.p);
         comv.extend_from_slice(&s.com.v);
         coma.extend_from_slice(&s.com.a);
-        for f in 0..2 {
-            feet[f].extend_from_slice(&s.feet[f]);
+        for (col, p) in feet.iter_mut().zip(&s.feet) {
+            col.extend_from_slice(p);
         }
         // Swing foot: the non-stance foot in support; in flight the foot that lands next.
         let sw = match s.support_foot {
             Some(f) => f.other(),
-            None => landing_foot.get(s.phase_index).copied().unwrap_or(Foot::Right),
+            None => landing_foot
+                .get(s.phase_index)
+                .copied()
+                .unwrap_or(Foot::Right),
         };
         swing.extend_from_slice(&s.feet[sw.index()]);
         zmp.extend_from_slice(&z);
@@ -198,7 +224,10 @@ fn collect<const N: usize>(
     }
     let [theta, phi, theta_dot, phi_dot, theta_ddot, phi_ddot] = ang;
     let [x, y, z, x_dot, y_dot, z_dot] = rel;
-    let mut c = Columns { n: t.len(), ..Columns::default() };
+    let mut c = Columns {
+        n: t.len(),
+        ..Columns::default()
+    };
     c.f.push(("t", 1, t));
     for (name, v) in [
         ("theta", theta),
@@ -212,7 +241,14 @@ fn collect<const N: usize>(
         c.f.push((name, 1, v));
     }
     if support_only {
-        for (name, v) in [("x", x), ("y", y), ("z", z), ("x_dot", x_dot), ("y_dot", y_dot), ("z_dot", z_dot)] {
+        for (name, v) in [
+            ("x", x),
+            ("y", y),
+            ("z", z),
+            ("x_dot", x_dot),
+            ("y_dot", y_dot),
+            ("z_dot", z_dot),
+        ] {
             c.f.push((name, 1, v));
         }
         let (zx, zy): (Vec<f64>, Vec<f64>) = zmp.chunks(2).map(|p| (p[0], p[1])).unzip();
@@ -257,7 +293,9 @@ impl Trajectory {
         }
         match self.arrays.bind(py).get_item(name)? {
             Some(v) => Ok(v.unbind()),
-            None => Err(pyo3::exceptions::PyAttributeError::new_err(name.to_string())),
+            None => Err(pyo3::exceptions::PyAttributeError::new_err(
+                name.to_string(),
+            )),
         }
     }
     /// Names of the arrays.
@@ -296,7 +334,10 @@ fn to_py(py: Python<'_>, c: Columns, report: Option<Py<PyDict>>) -> PyResult<Tra
     for (name, v) in c.i8s {
         d.set_item(name, PyArray1::from_vec(py, v))?;
     }
-    Ok(Trajectory { arrays: d.unbind(), report })
+    Ok(Trajectory {
+        arrays: d.unbind(),
+        report,
+    })
 }
 
 fn boundary(name: &'static str, v: (f64, f64, f64)) -> PyResult<Boundary> {
@@ -330,17 +371,30 @@ fn support_phase(
     let m = model(angular_velocity)?;
     let knots = zmp.as_array();
     if knots.ndim() != 2 || knots.shape()[1] != 3 {
-        return Err(err(format_args!("zmp must be a sequence of (t, x, y) knots, got shape {:?}", knots.shape())));
+        return Err(err(format_args!(
+            "zmp must be a sequence of (t, x, y) knots, got shape {:?}",
+            knots.shape()
+        )));
     }
     if knots.shape()[0] > ZMP_KNOTS {
-        return Err(err(format_args!("zmp has {} knots: at most {ZMP_KNOTS} allowed", knots.shape()[0])));
+        return Err(err(format_args!(
+            "zmp has {} knots: at most {ZMP_KNOTS} allowed",
+            knots.shape()[0]
+        )));
     }
-    let k: Vec<[f64; 3]> = (0..knots.shape()[0]).map(|i| [knots[[i, 0]], knots[[i, 1]], knots[[i, 2]]]).collect();
+    let k: Vec<[f64; 3]> = (0..knots.shape()[0])
+        .map(|i| [knots[[i, 0]], knots[[i, 1]], knots[[i, 2]]])
+        .collect();
     let poly = match polygon {
         Some((a, b, c, d)) => SupportPolygon::new(a, b, c, d).map_err(err)?,
         None => DEFAULT_SOLE,
     };
-    for (v, n) in [(theta0, "theta0"), (phi0, "phi0"), (theta_dot0, "theta_dot0"), (phi_dot0, "phi_dot0")] {
+    for (v, n) in [
+        (theta0, "theta0"),
+        (phi0, "phi0"),
+        (theta_dot0, "theta_dot0"),
+        (phi_dot0, "phi_dot0"),
+    ] {
         if !v.is_finite() {
             return Err(err(format_args!("{n} must be finite")));
         }
@@ -356,11 +410,32 @@ fn support_phase(
     let cols = py.detach(move || -> Result<Columns, String> {
         let q = Quintic::new(duration, z0, z1).map_err(|e| e.to_string())?;
         let zmp = ZmpKnots::new(&k, &poly).map_err(|e| e.to_string())?;
-        let sp = SupportPhase::new(duration, ZSchedule::single(q), zmp, poly, b.gravity()).map_err(|e| e.to_string())?;
-        let tilt = tilt_from_angles(&Angles { theta: theta0, phi: phi0, theta_dot: theta_dot0, phi_dot: phi_dot0, ..Angles::default() });
-        let mut plan = Plan::<1>::new(dt, m, SupportState { s: tilt.s, sd: tilt.sd }, phi0, b.gravity()).map_err(|e| e.to_string())?;
+        let sp = SupportPhase::new(duration, ZSchedule::single(q), zmp, poly, b.gravity())
+            .map_err(|e| e.to_string())?;
+        let tilt = tilt_from_angles(&Angles {
+            theta: theta0,
+            phi: phi0,
+            theta_dot: theta_dot0,
+            phi_dot: phi_dot0,
+            ..Angles::default()
+        });
+        let mut plan = Plan::<1>::new(
+            dt,
+            m,
+            SupportState {
+                s: tilt.s,
+                sd: tilt.sd,
+            },
+            phi0,
+            b.gravity(),
+        )
+        .map_err(|e| e.to_string())?;
         plan.push(Phase {
-            kind: PhaseKind::Support { foot: Foot::Right, foothold: [0.0; 3], phase: sp },
+            kind: PhaseKind::Support {
+                foot: Foot::Right,
+                foothold: [0.0; 3],
+                phase: sp,
+            },
             feet: [FootMotion::Planted([0.0; 3]); 2],
         })
         .map_err(|e| e.to_string())?;
@@ -374,7 +449,10 @@ fn run_plan<const N: usize>(b: RigidBody, plan: Plan<N>) -> Result<Columns, Stri
     Ok(run_plan_orbit(b, plan)?.0)
 }
 
-fn run_plan_orbit<const N: usize>(b: RigidBody, plan: Plan<N>) -> Result<(Columns, OrbitStats), String> {
+fn run_plan_orbit<const N: usize>(
+    b: RigidBody,
+    plan: Plan<N>,
+) -> Result<(Columns, OrbitStats), String> {
     let mut p = Planner::new(b, plan).map_err(|e| e.to_string())?;
     let c = collect(&mut p, false).map_err(|e| e.to_string())?;
     Ok((c, *p.orbit_stats()))
@@ -382,10 +460,17 @@ fn run_plan_orbit<const N: usize>(b: RigidBody, plan: Plan<N>) -> Result<(Column
 
 fn jump_columns(b: RigidBody, p: VerticalJumpParams) -> Result<Columns, String> {
     // Two capacities: small plans stay small (plans are copied by value).
-    if 2 * p.cycles + 1 <= 32 {
-        run_plan(b, gait::vertical_jumps::<32>(&b, &p).map_err(|e| e.to_string())?)
-    } else if 2 * p.cycles + 1 <= 256 {
-        run_plan(b, gait::vertical_jumps::<256>(&b, &p).map_err(|e| e.to_string())?)
+    let phases = 2 * p.cycles + 1;
+    if phases <= 32 {
+        run_plan(
+            b,
+            gait::vertical_jumps::<32>(&b, &p).map_err(|e| e.to_string())?,
+        )
+    } else if phases <= 256 {
+        run_plan(
+            b,
+            gait::vertical_jumps::<256>(&b, &p).map_err(|e| e.to_string())?,
+        )
     } else {
         Err(format!("cycles = {}: allowed 1 to 127", p.cycles))
     }
@@ -438,7 +523,18 @@ fn plan_jump(
     angular_velocity: &str,
 ) -> PyResult<Trajectory> {
     let base = VerticalJumpParams::paper();
-    let mut p = jump_params(base, flight_time, support_time, cycles, dt, z_stand, crouch_depth, foot_clearance, support_foot, angular_velocity)?;
+    let mut p = jump_params(
+        base,
+        flight_time,
+        support_time,
+        cycles,
+        dt,
+        z_stand,
+        crouch_depth,
+        foot_clearance,
+        support_foot,
+        angular_velocity,
+    )?;
     p.rest_time = rest_time.unwrap_or(base.rest_time);
     p.push_time = push_time.unwrap_or(base.push_time);
     let b = body.inner;
@@ -463,7 +559,18 @@ fn plan_hop(
     support_foot: &str,
     angular_velocity: &str,
 ) -> PyResult<Trajectory> {
-    let p = jump_params(VerticalJumpParams::hopping(), flight_time, support_time, cycles, dt, z_stand, crouch_depth, foot_clearance, support_foot, angular_velocity)?;
+    let p = jump_params(
+        VerticalJumpParams::hopping(),
+        flight_time,
+        support_time,
+        cycles,
+        dt,
+        z_stand,
+        crouch_depth,
+        foot_clearance,
+        support_foot,
+        angular_velocity,
+    )?;
     let b = body.inner;
     let c = py.detach(move || jump_columns(b, p)).map_err(err)?;
     to_py(py, c, None)
@@ -532,7 +639,12 @@ fn plan_run(
 /// The default sole `(x_min, x_max, y_min, y_max)`, m.
 #[pyfunction]
 fn default_sole() -> (f64, f64, f64, f64) {
-    (DEFAULT_SOLE.x_min, DEFAULT_SOLE.x_max, DEFAULT_SOLE.y_min, DEFAULT_SOLE.y_max)
+    (
+        DEFAULT_SOLE.x_min,
+        DEFAULT_SOLE.x_max,
+        DEFAULT_SOLE.y_min,
+        DEFAULT_SOLE.y_max,
+    )
 }
 
 #[pymodule]
