@@ -158,3 +158,9 @@ def test_stubs_cover_the_module():
                  "plan_run", "default_sole", "MAX_ZENITH"]:
         assert hasattr(ezr, name) and name in stub, name
     assert (pathlib.Path(ezr.__file__).parent / "py.typed").exists()
+
+
+def test_functions_carry_docstrings_with_units():
+    for f in [ezr.support_phase, ezr.plan_jump, ezr.plan_hop, ezr.plan_run]:
+        assert f.__doc__ and "EzrError" in f.__doc__ and " s" in f.__doc__, f.__name__
+    assert "kg" in ezr.RigidBody.__doc__

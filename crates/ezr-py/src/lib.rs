@@ -349,7 +349,16 @@ fn boundary(name: &'static str, v: (f64, f64, f64)) -> PyResult<Boundary> {
     Ok(Boundary::new(v.0, v.1, v.2))
 }
 
-/// One support phase; see the stub for the contract.
+/// Resolve one support phase.
+///
+/// duration, dt: s (duration a whole number of ticks). z_start, z_end: (position m,
+/// velocity m/s, acceleration m/s²) of the quintic CoM height above the sole. zmp: up to 8
+/// knots (t s, x m, y m) in the support frame, t from 0 strictly increasing, interpolated
+/// linearly and held after the last; each inside ``polygon`` (x_min, x_max, y_min, y_max),
+/// m, default ``default_sole()``. theta0 (rad, 0 to MAX_ZENITH), phi0 (rad), rates rad/s.
+/// angular_velocity: "twist_free" (default, bounded at the vertical) or "paper" (eq. 7).
+/// Raises EzrError. Releases the GIL while planning.
+///
 #[pyfunction]
 #[pyo3(signature = (body, *, duration, dt, z_start, z_end, zmp, theta0, phi0, theta_dot0 = 0.0, phi_dot0 = 0.0, angular_velocity = "twist_free", polygon = None))]
 #[allow(clippy::too_many_arguments)]
@@ -503,7 +512,10 @@ fn jump_params(
     })
 }
 
-/// The paper's one-legged vertical jumping; see the stub.
+/// The paper's one-legged vertical jumping: crouch, push, then ``cycles`` × (flight,
+/// support), rising to stand at the end. Defaults: flight_time 0.12 s, support_time 0.75 s,
+/// cycles 5, dt 0.001 s, z_stand 0.80 m, crouch_depth 0.06 m, foot_clearance 0.02 m,
+/// rest_time 0.35 s, push_time 0.20 s. ZMP reference (0, 0). Raises EzrError.
 #[pyfunction]
 #[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, rest_time = None, push_time = None, support_foot = "right", angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
@@ -542,7 +554,8 @@ fn plan_jump(
     to_py(py, c, None)
 }
 
-/// Hopping in place; see the stub.
+/// Hopping in place: repeated one-legged hops with a short bouncing support. Defaults:
+/// flight_time 0.12 s, support_time 0.25 s, cycles 8. Raises EzrError.
 #[pyfunction]
 #[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, support_foot = "right", angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
@@ -576,7 +589,11 @@ fn plan_hop(
     to_py(py, c, None)
 }
 
-/// Periodic running; see the stub.
+/// Periodic running with alternating feet. A stride is one support plus one flight;
+/// stride_length (m) is the distance between consecutive footholds, lateral_offset (m)
+/// between the feet's centre lines, foot_height (m) the swing apex, z_nominal (m) the CoM
+/// height at touchdown and lift-off. ``report`` holds the lift-off error and the
+/// stride-to-stride deviation. Raises EzrError (e.g. when the periodic ZMP leaves the sole).
 #[pyfunction]
 #[pyo3(signature = (body, *, strides = 10, stride_length = 0.30, flight_time = 0.08, support_time = 0.20, foot_height = 0.06, lateral_offset = 0.16, z_nominal = 0.78, first_foot = "right", dt = 0.001, angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
