@@ -7,3 +7,6 @@
 
 /// The no_std planner core.
 pub use ezr_core as core;
+
+/// The runtime: robot model from URDF, kinematics, inverse kinematics.
+pub use ezr_rt as rt;

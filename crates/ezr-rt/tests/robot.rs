@@ -1,0 +1,273 @@
+//! Robot model, kinematics and IK against hand-checkable closed forms.
+use ezr_rt::ik::{IkError, IkTarget, solve};
+use ezr_rt::kinematics::{KinematicsData, centroidal_inertia, com, forward, rigid_body, sole_pose};
+use ezr_rt::robot::{LoadError, RobotModel};
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+
+const ROLES: &str = r#"
+urdf = "unused.urdf"
+base_link = "base"
+[left]
+foot_link = "lf"
+sole_offset = [0.0, 0.0, -0.05]
+sole_size = [0.2, 0.1]
+[right]
+foot_link = "rf"
+sole_offset = [0.0, 0.0, -0.05]
+sole_size = [0.2, 0.1]
+"#;
+
+/// A minimal biped: a base and two legs of six revolute joints with massless links except
+/// the thigh (a 2 kg point-like box) and the foot; masses and offsets chosen to be checked
+/// by hand.
+fn tiny(extra_link: &str, knee_type: &str) -> String {
+    let leg = |p: &str, y: f64| {
+        let names = ["a", "b", "c", "d", "e"];
+        let axes = ["0 0 1", "1 0 0", "0 1 0", "0 1 0", "0 1 0", "1 0 0"];
+        let mut s = String::new();
+        let mut parent = "base".to_string();
+        for (k, ax) in axes.iter().enumerate() {
+            let child = if k == 5 {
+                format!("{p}f")
+            } else {
+                format!("{p}{}", names[k])
+            };
+            let (xyz, kind) = match k {
+                0 => (format!("0 {y} -0.1"), "revolute"),
+                3 => ("0 0 -0.4".to_string(), knee_type),
+                4 => ("0 0 -0.4".to_string(), "revolute"),
+                _ => ("0 0 0".to_string(), "revolute"),
+            };
+            let mass = if k == 2 {
+                2.0
+            } else if k == 5 {
+                1.0
+            } else {
+                0.0
+            };
+            let com = if k == 2 { "0 0 -0.2" } else { "0 0 0" };
+            let ii = if mass > 0.0 { 0.01 } else { 0.0 };
+            s += &format!(
+                r#"<link name="{child}"><inertial><origin xyz="{com}"/><mass value="{mass}"/><inertia ixx="{ii}" ixy="0" ixz="0" iyy="{ii}" iyz="0" izz="{ii}"/></inertial></link>
+<joint name="{child}_j" type="{kind}"><parent link="{parent}"/><child link="{child}"/><origin xyz="{xyz}"/><axis xyz="{ax}"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+"#
+            );
+            parent = child;
+        }
+        s
+    };
+    format!(
+        r#"<robot name="tiny"><link name="base"><inertial><origin xyz="0 0 0.1"/><mass value="10"/><inertia ixx="1" ixy="0.1" ixz="0" iyy="2" iyz="0" izz="1.5"/></inertial></link>
+{}{}{extra_link}</robot>"#,
+        leg("l", 0.1),
+        leg("r", -0.1)
+    )
+}
+
+#[test]
+fn com_and_composite_inertia_match_the_closed_form() {
+    let m = RobotModel::from_strings(&tiny("", "revolute"), ROLES).unwrap();
+    assert_eq!((m.nq, m.mass), (12, 16.0));
+    let mut d = KinematicsData::new(&m);
+    // Straight legs, base at the origin: masses at (0, 0, 0.1)·10, thighs (0, ±0.1, −0.3)·2,
+    // feet (0, ±0.1, −0.9)·1.
+    forward(&m, &mut d, &Isometry3::identity(), &[0.0; 12]);
+    let c = com(&m, &d);
+    let want = Vector3::new(0.0, 0.0, (10.0 * 0.1 + 4.0 * -0.3 + 2.0 * -0.9) / 16.0);
+    assert!((c - want).norm() < 1e-14, "{c} vs {want}");
+    // Parallel-axis theorem by hand.
+    let pts = [
+        (10.0, Vector3::new(0.0, 0.0, 0.1)),
+        (2.0, Vector3::new(0.0, 0.1, -0.3)),
+        (2.0, Vector3::new(0.0, -0.1, -0.3)),
+        (1.0, Vector3::new(0.0, 0.1, -0.9)),
+        (1.0, Vector3::new(0.0, -0.1, -0.9)),
+    ];
+    let mut i = Matrix3::new(1.0, 0.1, 0.0, 0.1, 2.0, 0.0, 0.0, 0.0, 1.5)
+        + Matrix3::from_diagonal_element(0.01) * 4.0;
+    for (mass, p) in pts {
+        let r = p - want;
+        i += mass * (Matrix3::identity() * r.dot(&r) - r * r.transpose());
+    }
+    assert!((centroidal_inertia(&m, &d) - i).norm() < 1e-12);
+    // Rotate the left hip pitch by 90°: the left thigh's CoM swings to (0.2, 0.1, −0.1) and
+    // the left foot (massless links below) to (0.8, 0.1, −0.1).
+    let mut q = [0.0; 12];
+    q[m.legs[0].q[2]] = -std::f64::consts::FRAC_PI_2;
+    forward(&m, &mut d, &Isometry3::identity(), &q);
+    let want: Vector3<f64> = (10.0 * Vector3::new(0.0, 0.0, 0.1)
+        + 2.0 * Vector3::new(0.2, 0.1, -0.1)
+        + 2.0 * Vector3::new(0.0, -0.1, -0.3)
+        + Vector3::new(0.8, 0.1, -0.1)
+        + Vector3::new(0.0, -0.1, -0.9))
+        / 16.0;
+    assert!(
+        (com(&m, &d) - want).norm() < 1e-12,
+        "{} vs {want}",
+        com(&m, &d)
+    );
+    let sole = sole_pose(&m, &d, 0);
+    assert!((sole.translation.vector - Vector3::new(0.85, 0.1, -0.1)).norm() < 1e-12);
+    // The composite tensor feeds a valid planner body.
+    assert!(rigid_body(&m, &d, 9.81).is_ok());
+}
+
+fn stand_target(m: &RobotModel, z: f64) -> IkTarget {
+    let half = m.legs[0].sole_size[1].max(0.09);
+    IkTarget {
+        com: Vector3::new(0.01, 0.0, z),
+        base_rotation: UnitQuaternion::identity(),
+        soles: [
+            Isometry3::translation(0.0, half, 0.0),
+            Isometry3::translation(0.0, -half, 0.0),
+        ],
+    }
+}
+
+#[test]
+fn ik_round_trip_on_both_shipped_robots() {
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
+    for (file, z) in [("ezr_biped.toml", 0.78), ("ezr_small.toml", 0.55)] {
+        let m = RobotModel::from_role_file(here.join(file)).unwrap();
+        assert_eq!(m.nq, 12);
+        let mut d = KinematicsData::new(&m);
+        let mut q = vec![0.0; m.nq];
+        for leg in &m.legs {
+            q[leg.q[2]] = -0.3;
+            q[leg.q[3]] = 0.6;
+            q[leg.q[4]] = -0.3;
+        }
+        let mut base = Vector3::new(0.0, 0.0, z);
+        // Stance, then a swing foot lifted 5 cm and moved 10 cm forward with a 3° yawed sole.
+        let mut t = stand_target(&m, z);
+        for step in 0..2 {
+            if step == 1 {
+                t.soles[0] = Isometry3::from_parts(
+                    Translation3::new(0.1, 0.1, 0.05),
+                    UnitQuaternion::from_euler_angles(0.0, 0.0, 0.05),
+                );
+                t.com.x = 0.03;
+            }
+            let sol = solve(&m, &mut d, &t, &mut base, &mut q).unwrap();
+            forward(&m, &mut d, &sol.base, &q);
+            assert!(
+                (com(&m, &d) - t.com).norm() < 1e-9,
+                "CoM error {}",
+                (com(&m, &d) - t.com).norm()
+            );
+            for leg in 0..2 {
+                let s = sole_pose(&m, &d, leg);
+                assert!((s.translation.vector - t.soles[leg].translation.vector).norm() < 1e-9);
+                assert!(s.rotation.angle_to(&t.soles[leg].rotation) < 1e-9);
+            }
+        }
+        // The composite inertia of the real robot has products of inertia.
+        let rb = rigid_body(&m, &d, 9.81).unwrap();
+        let p = rb.inertia().products();
+        assert!(p.iter().any(|v| v.abs() > 1e-4), "{p:?}");
+    }
+}
+
+#[test]
+fn ik_errors_name_the_problem() {
+    let m = RobotModel::default_robot().unwrap();
+    let mut d = KinematicsData::new(&m);
+    let mut q = vec![0.0; m.nq];
+    for leg in &m.legs {
+        q[leg.q[3]] = 0.5;
+    }
+    let mut base = Vector3::new(0.0, 0.0, 0.8);
+    let mut t = stand_target(&m, 0.8);
+    t.com.z = 1.5; // out of reach
+    assert!(matches!(
+        solve(&m, &mut d, &t, &mut base, &mut q),
+        Err(IkError::NotConverged { .. })
+    ));
+    let mut t = stand_target(&m, 0.8);
+    t.com.x = f64::NAN;
+    assert_eq!(
+        solve(&m, &mut d, &t, &mut base, &mut q).unwrap_err(),
+        IkError::NonFinite { field: "com" }
+    );
+    // A deep squat bends the knees past the 2.4 rad limit.
+    let mut q = vec![0.0; m.nq];
+    for leg in &m.legs {
+        q[leg.q[2]] = -1.0;
+        q[leg.q[3]] = 2.0;
+        q[leg.q[4]] = -1.0;
+    }
+    let mut base = Vector3::new(0.0, 0.0, 0.3);
+    let t = stand_target(&m, 0.22);
+    match solve(&m, &mut d, &t, &mut base, &mut q) {
+        Err(IkError::JointLimit {
+            joint,
+            value,
+            lower,
+            upper,
+        }) => {
+            assert!(
+                m.joints.iter().any(|j| j.name == joint) && (value > upper || value < lower),
+                "{joint} {value}"
+            )
+        }
+        other => panic!("expected a joint-limit error, got {other:?}"),
+    }
+}
+
+#[test]
+fn load_errors_name_the_element() {
+    let e = RobotModel::from_strings("<robot name='x'><link name='a'>", ROLES).unwrap_err();
+    assert!(matches!(e, LoadError::Urdf { .. }), "{e}");
+    let e = RobotModel::from_strings(&tiny("", "revolute"), &ROLES.replace("\"lf\"", "\"nope\""))
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("left.foot_link") && e.to_string().contains("nope"),
+        "{e}"
+    );
+    let e = RobotModel::from_strings(&tiny("", "fixed"), ROLES).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            LoadError::NotSixDofLeg {
+                leg: "left",
+                revolute: 5,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = RobotModel::from_strings(&tiny("", "prismatic"), ROLES).unwrap_err();
+    assert!(
+        e.to_string().contains("lc_j") || e.to_string().contains("ld_j"),
+        "{e}"
+    );
+    let e = RobotModel::from_strings(
+        &tiny("", "revolute"),
+        &ROLES.replace(
+            "sole_size = [0.2, 0.1]\n[right]",
+            "sole_size = [0.0, 0.1]\n[right]",
+        ),
+    )
+    .unwrap_err();
+    assert!(matches!(e, LoadError::BadSole { leg: "left" }), "{e}");
+    let e = RobotModel::from_strings(
+        &tiny("", "revolute"),
+        &ROLES.replace("base_link", "bass_link"),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, LoadError::Roles { .. }) && e.to_string().contains("bass_link"),
+        "{e}"
+    );
+    let bad = tiny(
+        r#"<link name="z"><inertial><mass value="-1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link><joint name="zj" type="fixed"><parent link="base"/><child link="z"/></joint>"#,
+        "revolute",
+    );
+    let e = RobotModel::from_strings(&bad, ROLES).unwrap_err();
+    assert!(
+        matches!(&e, LoadError::BadInertial { link } if link == "z"),
+        "{e}"
+    );
+    let e = RobotModel::from_role_file("/no/such/file.toml").unwrap_err();
+    assert!(matches!(e, LoadError::Io { .. }));
+}
