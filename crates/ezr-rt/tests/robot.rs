@@ -271,3 +271,13 @@ fn load_errors_name_the_element() {
     let e = RobotModel::from_role_file("/no/such/file.toml").unwrap_err();
     assert!(matches!(e, LoadError::Io { .. }));
 }
+
+/// The README states these figures.
+#[test]
+fn shipped_robots_have_the_documented_masses_and_feet() {
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
+    let big = RobotModel::default_robot().unwrap();
+    assert!((big.mass - 55.6).abs() < 1e-9 && big.legs[0].sole_size == [0.22, 0.12]);
+    let small = RobotModel::from_role_file(here.join("ezr_small.toml")).unwrap();
+    assert!((small.mass - 30.3).abs() < 1e-9 && small.legs[1].sole_size == [0.18, 0.10]);
+}
