@@ -106,7 +106,7 @@ ROBOTS = [
           foot=(0.22, 0.12), m_pelvis=8.0, m_torso=22.0, torso_com=(0.01, 0.0, 0.22),
           torso_inertia=(0.95, -0.03, 0.06, 0.82, -0.02, 0.36), m_hip=1.1, m_thigh=5.5,
           m_shin=3.0, m_ankle=0.5, m_foot=1.6),
-    # Smaller and lighter, other proportions: 30.3 kg.
+    # Smaller and lighter, other proportions: 30.9 kg.
     Biped("ezr_small", hip_width=0.14, hip_drop=0.04, thigh=0.26, shin=0.28, ankle_height=0.06,
           foot=(0.18, 0.10), m_pelvis=4.5, m_torso=12.0, torso_com=(-0.01, 0.005, 0.16),
           torso_inertia=(0.38, 0.015, -0.03, 0.33, 0.01, 0.14), m_hip=0.6, m_thigh=3.0,

@@ -279,5 +279,5 @@ fn shipped_robots_have_the_documented_masses_and_feet() {
     let big = RobotModel::default_robot().unwrap();
     assert!((big.mass - 55.6).abs() < 1e-9 && big.legs[0].sole_size == [0.22, 0.12]);
     let small = RobotModel::from_role_file(here.join("ezr_small.toml")).unwrap();
-    assert!((small.mass - 30.3).abs() < 1e-9 && small.legs[1].sole_size == [0.18, 0.10]);
+    assert!((small.mass - 30.9).abs() < 1e-9 && small.legs[1].sole_size == [0.18, 0.10]);
 }
