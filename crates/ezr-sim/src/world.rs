@@ -1,0 +1,437 @@
+//! Building and stepping the rapier world.
+
+use ezr_rt::kinematics::{KinematicsData, forward};
+use ezr_rt::robot::RobotModel;
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+use rapier3d_f64::prelude::*;
+use std::fmt;
+
+/// Joint position servo: `τ = kp (q_ref − q) − kd q̇`, clamped to ±`max_torque`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoGains {
+    /// Stiffness, N·m/rad.
+    pub kp: f64,
+    /// Damping, N·m·s/rad.
+    pub kd: f64,
+    /// Torque limit, N·m.
+    pub max_torque: f64,
+}
+
+impl Default for ServoGains {
+    /// Stiff servos of a human-scale robot: 3000 N·m/rad, 60 N·m·s/rad, 400 N·m.
+    fn default() -> Self {
+        ServoGains {
+            kp: 3000.0,
+            kd: 60.0,
+            max_torque: 400.0,
+        }
+    }
+}
+
+/// Why the simulation could not be built or stepped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// `dt` must be finite and > 0 s.
+    StepNotPositive {
+        /// The value given, s.
+        dt: f64,
+    },
+    /// A configuration vector has the wrong length.
+    WrongLength {
+        /// Expected length (the model's `nq`).
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+    /// A joint target is NaN or infinite.
+    NonFinite {
+        /// Index in `q`.
+        index: usize,
+    },
+    /// The physics engine refused a joint (a kinematic loop).
+    Joint {
+        /// The joint.
+        name: String,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::StepNotPositive { dt } => write!(f, "dt = {dt} s: must be finite and > 0 s"),
+            SimError::WrongLength { expected, got } => write!(
+                f,
+                "joint vector has {got} entries, the model needs {expected}"
+            ),
+            SimError::NonFinite { index } => write!(f, "joint target q[{index}] must be finite"),
+            SimError::Joint { name } => {
+                write!(f, "joint {name:?} could not be added to the multibody")
+            }
+        }
+    }
+}
+impl std::error::Error for SimError {}
+
+/// Contact of one foot with the ground this tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FootContact {
+    /// Vertical ground reaction force, N (0 when the foot is in the air).
+    pub force_z: f64,
+    /// Total contact force, world, N.
+    pub force: [f64; 3],
+    /// Centre of pressure (the foot's ZMP) on the ground, world, m; `None` without contact.
+    pub zmp: Option<[f64; 2]>,
+}
+
+/// What the simulation measured after a step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Measurement {
+    /// Simulated time, s.
+    pub t: f64,
+    /// `[left, right]` foot contacts.
+    pub feet: [FootContact; 2],
+    /// ZMP of both feet together (force-weighted centre of pressure), world, m.
+    pub zmp: Option<[f64; 2]>,
+    /// Base pose (position m, orientation as roll, pitch, yaw rad).
+    pub base_position: [f64; 3],
+    /// Base orientation, roll-pitch-yaw, rad.
+    pub base_rpy: [f64; 3],
+    /// Whole-body CoM, world, m.
+    pub com: [f64; 3],
+    /// Joint angles, rad (URDF order of revolute joints).
+    pub q: Vec<f64>,
+}
+
+struct LinkBody {
+    body: RigidBodyHandle,
+    /// Pose of the link frame in its body's frame (non-identity for merged fixed links).
+    in_body: Isometry3<f64>,
+}
+
+/// The robot in a rapier world on flat ground.
+pub struct SimRobot {
+    world: PhysicsWorld,
+    links: Vec<LinkBody>,
+    /// Multibody joint of each `q` index.
+    joints: Vec<MultibodyJointHandle>,
+    feet: [ColliderHandle; 2],
+    ground: ColliderHandle,
+    gains: ServoGains,
+    nq: usize,
+    t: f64,
+    masses: Vec<(f64, Vector3<f64>)>,
+}
+
+fn principal(m: &Matrix3<f64>) -> (Vector3<f64>, nalgebra::UnitQuaternion<f64>) {
+    let e = m.symmetric_eigen();
+    let mut v = e.eigenvectors;
+    if v.determinant() < 0.0 {
+        v.column_mut(2).neg_mut();
+    }
+    let r = nalgebra::Rotation3::from_matrix_unchecked(v);
+    (
+        e.eigenvalues.map(|x| x.max(1e-9)),
+        nalgebra::UnitQuaternion::from_rotation_matrix(&r),
+    )
+}
+
+fn to_pose(i: &Isometry3<f64>) -> Pose {
+    (*i).into()
+}
+
+impl SimRobot {
+    /// Build the world with the robot's base at `base` (world) and joints at `q` (rad).
+    pub fn new(
+        model: &RobotModel,
+        base: &Isometry3<f64>,
+        q: &[f64],
+        gains: ServoGains,
+        dt: f64,
+    ) -> Result<Self, SimError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SimError::StepNotPositive { dt });
+        }
+        if q.len() != model.nq {
+            return Err(SimError::WrongLength {
+                expected: model.nq,
+                got: q.len(),
+            });
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -ezr_core::body::STANDARD_GRAVITY);
+        world.integration_parameters.dt = dt;
+        world.integration_parameters.num_solver_iterations = 8;
+        let mut kin = KinematicsData::new(model);
+        forward(model, &mut kin, base, q);
+        // Bodies: one per link whose parent joint moves (and the base); fixed links merge.
+        let mut links: Vec<LinkBody> = Vec::with_capacity(model.links.len());
+        let mut mprops: Vec<MassProperties> = Vec::new();
+        let mut body_of_link_body: Vec<RigidBodyHandle> = Vec::new();
+        let mut joints = vec![None; model.nq];
+        for (i, l) in model.links.iter().enumerate() {
+            let merged = l
+                .parent_joint
+                .map(|j| model.joints[j].axis.is_none())
+                .unwrap_or(false);
+            let lb = if merged {
+                let j = &model.joints[l.parent_joint.unwrap_or(0)];
+                let parent = &links[j.parent];
+                LinkBody {
+                    body: parent.body,
+                    in_body: parent.in_body * j.origin,
+                }
+            } else {
+                let rb = RigidBodyBuilder::dynamic()
+                    .pose(to_pose(&kin.link_poses[i]))
+                    .can_sleep(false)
+                    .build();
+                let h = world.insert_body(rb);
+                body_of_link_body.push(h);
+                mprops.push(MassProperties::default());
+                LinkBody {
+                    body: h,
+                    in_body: Isometry3::identity(),
+                }
+            };
+            // Mass properties of the link in its body's frame.
+            let k = body_of_link_body
+                .iter()
+                .position(|b| *b == lb.body)
+                .unwrap_or(0);
+            if l.mass > 0.0 {
+                let r = lb.in_body.rotation.to_rotation_matrix();
+                let com = lb.in_body * Point3::from(l.com);
+                let (p, frame) = principal(&(r.matrix() * l.inertia * r.matrix().transpose()));
+                mprops[k] += MassProperties::with_principal_inertia_frame(
+                    Vector::new(com.x, com.y, com.z),
+                    l.mass,
+                    Vector::new(p.x, p.y, p.z),
+                    frame.into(),
+                );
+            }
+            links.push(lb);
+        }
+        for (h, mp) in body_of_link_body.iter().zip(&mprops) {
+            if let Some(b) = world.bodies.get_mut(*h) {
+                b.set_additional_mass_properties(*mp, true);
+            }
+        }
+        // Multibody joints for the revolute joints.
+        for j in &model.joints {
+            let (Some(axis), Some(qi)) = (&j.axis, j.q_index) else {
+                continue;
+            };
+            let parent = &links[j.parent];
+            let child = &links[j.child];
+            let frame1 = parent.in_body * j.origin;
+            let axis1 = frame1.rotation * axis.into_inner();
+            let mut rj = RevoluteJointBuilder::new(Vector::new(axis.x, axis.y, axis.z))
+                .local_anchor1(Vector::new(
+                    frame1.translation.x,
+                    frame1.translation.y,
+                    frame1.translation.z,
+                ))
+                .local_anchor2(Vector::ZERO)
+                .motor_model(MotorModel::ForceBased)
+                .motor_position(q[qi], gains.kp, gains.kd)
+                .motor_max_force(gains.max_torque)
+                .build();
+            rj.data
+                .set_local_axis1(Vector::new(axis1.x, axis1.y, axis1.z));
+            let h = world
+                .insert_multibody_joint(parent.body, child.body, rj)
+                .ok_or_else(|| SimError::Joint {
+                    name: j.name.clone(),
+                })?;
+            joints[qi] = Some(h);
+        }
+        let joints: Vec<MultibodyJointHandle> = joints.into_iter().flatten().collect();
+        if joints.len() != model.nq {
+            return Err(SimError::WrongLength {
+                expected: model.nq,
+                got: joints.len(),
+            });
+        }
+        // Start the multibody at q: joint coordinates, then poses from the root.
+        for (qi, h) in joints.iter().enumerate() {
+            if let Some((mb, id)) = world.multibody_joints.get_mut(*h) {
+                if let Some(link) = mb.link_mut(id) {
+                    link.joint.apply_displacement(&[q[qi]]);
+                }
+            }
+        }
+        if let Some(h) = joints.first() {
+            if let Some((mb, _)) = world.multibody_joints.get_mut(*h) {
+                mb.forward_kinematics(&world.bodies, true);
+                mb.update_rigid_bodies(&mut world.bodies, true);
+            }
+        }
+        // Ground and feet: feet collide with the ground only.
+        let ground_g =
+            InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
+        let foot_g =
+            InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
+        let ground = world.insert_collider(
+            ColliderBuilder::cuboid(50.0, 50.0, 0.5)
+                .translation(Vector::new(0.0, 0.0, -0.5))
+                .friction(1.0)
+                .collision_groups(ground_g),
+            None,
+        );
+        let mut feet = [ground; 2];
+        for (k, leg) in model.legs.iter().enumerate() {
+            let lb = &links[leg.foot_link];
+            let h = 0.02;
+            let c = lb.in_body * Point3::from(leg.sole_offset + Vector3::new(0.0, 0.0, h / 2.0));
+            let col =
+                ColliderBuilder::cuboid(leg.sole_size[0] / 2.0, leg.sole_size[1] / 2.0, h / 2.0)
+                    .position(to_pose(&Isometry3::from_parts(
+                        c.coords.into(),
+                        lb.in_body.rotation,
+                    )))
+                    .density(0.0)
+                    .friction(1.0)
+                    .collision_groups(foot_g);
+            feet[k] = world.insert_collider(col, Some(lb.body));
+        }
+        let masses = model.links.iter().map(|l| (l.mass, l.com)).collect();
+        Ok(SimRobot {
+            world,
+            links,
+            joints,
+            feet,
+            ground,
+            gains,
+            nq: model.nq,
+            t: 0.0,
+            masses,
+        })
+    }
+
+    /// Set the joint position targets (rad) and advance one step.
+    pub fn step(&mut self, q_ref: &[f64]) -> Result<(), SimError> {
+        if q_ref.len() != self.nq {
+            return Err(SimError::WrongLength {
+                expected: self.nq,
+                got: q_ref.len(),
+            });
+        }
+        if let Some(i) = q_ref.iter().position(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite { index: i });
+        }
+        let g = self.gains;
+        for (h, q) in self.joints.iter().zip(q_ref) {
+            if let Some((mb, id)) = self.world.multibody_joints.get_mut(*h) {
+                if let Some(link) = mb.link_mut(id) {
+                    link.joint
+                        .data
+                        .set_motor_position(JointAxis::AngX, *q, g.kp, g.kd);
+                }
+            }
+        }
+        self.world.step();
+        self.t += self.world.integration_parameters.dt;
+        Ok(())
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Joint angles, rad.
+    pub fn joint_angles(&self) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|h| {
+                self.world
+                    .multibody_joints
+                    .get(*h)
+                    .and_then(|(mb, id)| mb.link(id))
+                    .map_or(0.0, |l| l.joint.coords()[3])
+            })
+            .collect()
+    }
+
+    /// World pose of link `i`'s frame.
+    pub fn link_pose(&self, i: usize) -> Isometry3<f64> {
+        let lb = &self.links[i];
+        let p: Isometry3<f64> = self
+            .world
+            .bodies
+            .get(lb.body)
+            .map_or(Isometry3::identity(), |b| (*b.position()).into());
+        p * lb.in_body
+    }
+
+    /// Measure contacts, ZMP, base and CoM.
+    pub fn measure(&self) -> Measurement {
+        let dt = self.world.integration_parameters.dt;
+        let mut feet = [FootContact::default(); 2];
+        for (k, foot) in self.feet.iter().enumerate() {
+            let Some(pair) = self.world.narrow_phase.contact_pair(*foot, self.ground) else {
+                continue;
+            };
+            let c1 = pair.collider1;
+            let sign = if c1 == *foot { -1.0 } else { 1.0 }; // normal points from collider1 to collider2
+            let pose1: Isometry3<f64> = self
+                .world
+                .colliders
+                .get(c1)
+                .map_or(Isometry3::identity(), |c| (*c.position()).into());
+            let (mut f, mut fx, mut fy, mut fv) = (0.0, 0.0, 0.0, Vector3::zeros());
+            for m in pair.solver_manifolds() {
+                let n = Vector3::new(m.data.normal.x, m.data.normal.y, m.data.normal.z) * sign;
+                for pt in &m.points {
+                    let fi = pt.data.impulse / dt;
+                    if fi <= 0.0 {
+                        continue;
+                    }
+                    let lp = Point3::new(pt.local_p1.x, pt.local_p1.y, pt.local_p1.z);
+                    let w = pose1 * lp;
+                    let fz = fi * n.z;
+                    f += fz;
+                    fx += fz * w.x;
+                    fy += fz * w.y;
+                    fv += fi * n;
+                }
+            }
+            if f > 1e-6 {
+                feet[k] = FootContact {
+                    force_z: f,
+                    force: [fv.x, fv.y, fv.z],
+                    zmp: Some([fx / f, fy / f]),
+                };
+            }
+        }
+        let total: f64 = feet.iter().map(|c| c.force_z).sum();
+        let zmp = (total > 1e-6).then(|| {
+            let mut z = [0.0; 2];
+            for c in &feet {
+                if let Some(p) = c.zmp {
+                    z[0] += c.force_z * p[0] / total;
+                    z[1] += c.force_z * p[1] / total;
+                }
+            }
+            z
+        });
+        let base = self.link_pose(0);
+        let (r, p, y) = base.rotation.euler_angles();
+        let mut com = Vector3::zeros();
+        let mut m = 0.0;
+        for (i, (mass, c)) in self.masses.iter().enumerate() {
+            com += *mass * (self.link_pose(i) * Point3::from(*c)).coords;
+            m += mass;
+        }
+        com /= m;
+        Measurement {
+            t: self.t,
+            feet,
+            zmp,
+            base_position: [base.translation.x, base.translation.y, base.translation.z],
+            base_rpy: [r, p, y],
+            com: [com.x, com.y, com.z],
+            q: self.joint_angles(),
+        }
+    }
+}
