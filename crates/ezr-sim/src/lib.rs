@@ -10,6 +10,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod scenario;
 mod world;
 
 pub use world::{FootContact, Measurement, ServoGains, SimError, SimRobot};

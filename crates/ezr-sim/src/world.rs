@@ -18,11 +18,11 @@ pub struct ServoGains {
 }
 
 impl Default for ServoGains {
-    /// Stiff servos of a human-scale robot: 3000 N·m/rad, 60 N·m·s/rad, 400 N·m.
+    /// Stiff servos of a human-scale robot: 20000 N·m/rad, 200 N·m·s/rad, 400 N·m.
     fn default() -> Self {
         ServoGains {
-            kp: 3000.0,
-            kd: 60.0,
+            kp: 20000.0,
+            kd: 200.0,
             max_torque: 400.0,
         }
     }
@@ -332,6 +332,22 @@ impl SimRobot {
         self.world.step();
         self.t += self.world.integration_parameters.dt;
         Ok(())
+    }
+
+    /// Servo gains from the next step on (a joint command carries its gains).
+    pub fn set_gains(&mut self, gains: ServoGains) {
+        if gains != self.gains {
+            for h in &self.joints {
+                if let Some((mb, id)) = self.world.multibody_joints.get_mut(*h) {
+                    if let Some(link) = mb.link_mut(id) {
+                        link.joint
+                            .data
+                            .set_motor_max_force(JointAxis::AngX, gains.max_torque);
+                    }
+                }
+            }
+        }
+        self.gains = gains;
     }
 
     /// Simulated time, s.

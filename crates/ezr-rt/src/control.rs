@@ -1,0 +1,255 @@
+//! The support-phase control block of the paper's Fig. 4, as library code: ZMP stabilizer →
+//! EZR tick → angular-trajectory stabilizer → spherical to Cartesian → inverse kinematics →
+//! joint position references. Open loop in flight.
+
+use crate::ik::{IkError, IkTarget, solve};
+use crate::kinematics::KinematicsData;
+use crate::robot::RobotModel;
+use ezr_core::planner::{Planner, Sample, StepError};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use std::fmt;
+
+/// ZMP stabilizer: corrects the EZR ZMP reference by `gain · (reference − measured)`
+/// (support frame, m), each component clamped to ±`limit` m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ZmpStabilizer {
+    /// Dimensionless gain (0 disables).
+    pub gain: f64,
+    /// Largest correction, m.
+    pub limit: f64,
+}
+
+/// Angular-trajectory stabilizer: commands the CoM at `reference + gain · (reference −
+/// measured)` in the zenith/azimuth tilt (`tan θ (cos φ, sin φ)`, support frame), so that a
+/// CoM lagging behind its planned angle is pushed back onto it. Clamped to ±`limit` in tilt.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngularStabilizer {
+    /// Dimensionless gain (0 disables).
+    pub gain: f64,
+    /// Largest tilt correction (tan θ units).
+    pub limit: f64,
+}
+
+/// Stabilizer gains of the support phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlGains {
+    /// ZMP stabilizer.
+    pub zmp: ZmpStabilizer,
+    /// Angular-trajectory stabilizer.
+    pub angular: AngularStabilizer,
+}
+
+impl Default for ControlGains {
+    /// Angular-trajectory stabilizer on (gain 0.5); ZMP stabilizer off. Measured: with the
+    /// planner run open loop, a ZMP correction is integrated by the unstable support
+    /// dynamics and the reference drifts away (gain 0.1 already lost the third jump of the
+    /// paper's scenario), so it stays off until the planner's state is fed back.
+    fn default() -> Self {
+        ControlGains {
+            zmp: ZmpStabilizer {
+                gain: 0.0,
+                limit: 0.03,
+            },
+            angular: AngularStabilizer {
+                gain: 0.5,
+                limit: 0.05,
+            },
+        }
+    }
+}
+
+/// What the robot measured this tick (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Feedback {
+    /// Measured ZMP of the stance foot, world, m (`None` without contact).
+    pub zmp: Option<[f64; 2]>,
+    /// Measured whole-body CoM, world, m.
+    pub com: [f64; 3],
+    /// Measured base orientation (IMU), world.
+    pub base_rotation: UnitQuaternion<f64>,
+    /// Measured sole poses `[left, right]`, world (from the joint encoders and the base
+    /// pose); the IK places the stance foot where it really is.
+    pub soles: [Isometry3<f64>; 2],
+    /// Vertical ground reaction force of each foot `[left, right]`, N.
+    pub foot_force: [f64; 2],
+}
+
+/// Vertical force (N) above which a foot counts as on the ground.
+pub const CONTACT_FORCE: f64 = 20.0;
+
+/// Why a control tick failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControlError {
+    /// The planner failed.
+    Plan(StepError),
+    /// The inverse kinematics failed.
+    Ik(IkError),
+    /// A measurement is NaN or infinite.
+    NonFinite {
+        /// `"zmp"` or `"com"`.
+        field: &'static str,
+    },
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControlError::Plan(e) => write!(f, "planner: {e}"),
+            ControlError::Ik(e) => write!(f, "{e}"),
+            ControlError::NonFinite { field } => write!(f, "measured {field} must be finite"),
+        }
+    }
+}
+impl std::error::Error for ControlError {}
+
+/// One control tick's output.
+#[derive(Clone, Copy, Debug)]
+pub struct Command {
+    /// The planner's sample this tick.
+    pub sample: Sample,
+    /// The CoM target given to the IK, world, m.
+    pub com_target: [f64; 3],
+    /// The ZMP correction fed to the planner, support frame, m.
+    pub zmp_correction: [f64; 2],
+    /// The IK target was slightly out of reach (residual below [`IK_SATURATION_TOL`]); the
+    /// closest posture was commanded.
+    pub ik_saturated: bool,
+}
+
+/// Largest IK residual (m, rad) the controller accepts as "closest reachable posture".
+pub const IK_SATURATION_TOL: f64 = 0.01;
+
+/// The control block: owns the planner and the IK workspace; `tick` writes joint
+/// references into a caller's buffer.
+pub struct Controller<const N: usize> {
+    /// The planner.
+    pub planner: Planner<N>,
+    gains: ControlGains,
+    data: KinematicsData,
+    base: Vector3<f64>,
+    correction: [f64; 2],
+}
+
+impl<const N: usize> Controller<N> {
+    /// A controller starting from the IK solution `base` (base position, m) of the plan's
+    /// first sample.
+    pub fn new(
+        model: &RobotModel,
+        planner: Planner<N>,
+        gains: ControlGains,
+        base: Vector3<f64>,
+    ) -> Self {
+        Controller {
+            planner,
+            gains,
+            data: KinematicsData::new(model),
+            base,
+            correction: [0.0; 2],
+        }
+    }
+
+    /// The IK target of a planner sample plus a CoM offset (world, m).
+    pub fn target(sample: &Sample, com_offset: [f64; 2]) -> IkTarget {
+        IkTarget {
+            com: Vector3::new(
+                sample.com.p[0] + com_offset[0],
+                sample.com.p[1] + com_offset[1],
+                sample.com.p[2],
+            ),
+            base_rotation: UnitQuaternion::identity(),
+            soles: [0, 1].map(|f| {
+                let p = sample.feet[f];
+                Isometry3::translation(p[0], p[1], p[2])
+            }),
+        }
+    }
+
+    /// One control period: stabilizers from `feedback`, one planner tick, IK into `q`
+    /// (rad, in: last references as the initial guess; out: new references).
+    pub fn tick(
+        &mut self,
+        model: &RobotModel,
+        feedback: &Feedback,
+        q: &mut [f64],
+    ) -> Result<Command, ControlError> {
+        if !feedback.com.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFinite { field: "com" });
+        }
+        let cur = *self.planner.current();
+        // ZMP stabilizer (support only): reference − measured, in the support frame.
+        let mut corr = [0.0; 2];
+        if let (Some(f), Some(zref), Some(zm)) = (cur.support_foot, cur.zmp, feedback.zmp) {
+            if !zm.iter().all(|v| v.is_finite()) {
+                return Err(ControlError::NonFinite { field: "zmp" });
+            }
+            let o = cur.feet[f.index()];
+            let g = self.gains.zmp;
+            for i in 0..2 {
+                corr[i] = (g.gain * (zref[i] - (zm[i] - o[i]))).clamp(-g.limit, g.limit);
+            }
+        }
+        self.correction = corr;
+        let s = *self.planner.advance(corr).map_err(ControlError::Plan)?;
+        // Angular-trajectory stabilizer (support only): in tilt coordinates about the foot.
+        let mut off = [0.0; 2];
+        if let Some(f) = s.support_foot {
+            let o = s.feet[f.index()];
+            let z_ref = s.com.p[2] - o[2];
+            let z_meas = feedback.com[2] - o[2];
+            if z_ref > 0.0 && z_meas > 0.0 {
+                let g = self.gains.angular;
+                for i in 0..2 {
+                    let t_ref = (s.com.p[i] - o[i]) / z_ref;
+                    let t_meas = (feedback.com[i] - o[i]) / z_meas;
+                    off[i] = z_ref * (g.gain * (t_ref - t_meas)).clamp(-g.limit, g.limit);
+                }
+            }
+        }
+        let mut target = Self::target(&s, off);
+        if let Some(f) = s.support_foot {
+            // Stance: keep the planned CoM relative to the planned foothold, but about the
+            // stance sole where it really is (a foot that slipped or yawed stays put).
+            let planned = s.feet[f.index()];
+            let real = feedback.soles[f.index()];
+            let yaw = real.rotation.euler_angles().2;
+            let shift = real.translation.vector - Vector3::new(planned[0], planned[1], planned[2]);
+            target.com += Vector3::new(shift.x, shift.y, 0.0);
+            target.soles[f.index()] = Isometry3::from_parts(
+                real.translation,
+                UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+            );
+            let o = f.other().index();
+            target.soles[o].translation.vector += Vector3::new(shift.x, shift.y, 0.0);
+            target.soles[o].rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            target.base_rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            // Planned support but the foot has not touched down yet (the robot flew higher
+            // or longer than planned): reach for the ground under the real CoM instead of
+            // pulling the foot up into the planned absorption.
+            if feedback.foot_force[f.index()] < CONTACT_FORCE {
+                target.com.z = target.com.z.max(feedback.com[2]);
+            }
+        } else {
+            // Flight: the base attitude is free. Solve with the measured one so that the
+            // feet are commanded level, and let the feet follow the base's yaw: commanding a
+            // world yaw would spin the body the other way (angular momentum is conserved).
+            let (_, _, yaw) = feedback.base_rotation.euler_angles();
+            target.base_rotation = feedback.base_rotation;
+            for sole in &mut target.soles {
+                sole.rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            }
+        }
+        // A target a hair out of reach (a leg at full stretch at lift-off) keeps the closest
+        // posture the damped Newton reached; anything worse is an error.
+        let ik_saturated = match solve(model, &mut self.data, &target, &mut self.base, q) {
+            Ok(_) => false,
+            Err(IkError::NotConverged { residual, .. }) if residual < IK_SATURATION_TOL => true,
+            Err(e) => return Err(ControlError::Ik(e)),
+        };
+        Ok(Command {
+            sample: s,
+            com_target: [target.com.x, target.com.y, target.com.z],
+            zmp_correction: corr,
+            ik_saturated,
+        })
+    }
+}

@@ -1,0 +1,470 @@
+//! Scenarios: plan a gait for the robot, run it in physics with the control block in the
+//! loop, and measure what the paper measures (flights, ZMP in the sole, torso angles,
+//! drift per jump, falls).
+
+use crate::world::{Measurement, ServoGains, SimError, SimRobot};
+use ezr_core::gait::{RunParams, VerticalJumpParams, run, vertical_jumps};
+use ezr_core::plan::{Foot, PhaseLabel, Plan};
+use ezr_core::{Planner, RigidBody};
+use ezr_rt::control::{ControlError, ControlGains, Controller, Feedback};
+use ezr_rt::ik::{IkError, solve};
+use ezr_rt::kinematics::{KinematicsData, forward, rigid_body};
+use ezr_rt::robot::RobotModel;
+use nalgebra::Vector3;
+use std::fmt;
+
+/// Contact points of the physics engine may lie this far (m) outside a box's faces (its
+/// contact skin and prediction distance); a ZMP within it of the sole's edge counts as on
+/// the edge, i.e. inside the (closed) support polygon.
+pub const CONTACT_SKIN: f64 = 0.002;
+
+/// `mass × leg length` of the default robot (kg·m), the reference of [`Config::for_robot`].
+const DEFAULT_MASS_LEG: f64 = 55.6 * 0.85;
+
+/// Hip-to-sole length of the straight leg, m.
+pub fn leg_length(model: &RobotModel) -> f64 {
+    let mut data = KinematicsData::new(model);
+    forward(
+        model,
+        &mut data,
+        &nalgebra::Isometry3::identity(),
+        &vec![0.0; model.nq],
+    );
+    -ezr_rt::kinematics::sole_pose(model, &data, 1).translation.z
+}
+
+/// Which gait.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scenario {
+    /// The paper's one-legged vertical jump: T_f = 0.12 s, T_s = 0.75 s, 5 cycles.
+    Jump,
+    /// Hopping in place: repeated one-legged hops with a short support.
+    Hop,
+    /// A 10-stride run.
+    Run,
+}
+
+/// Which planner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlannerKind {
+    /// EZR with the robot's composite inertia (angular-momentum rate included).
+    Ezr,
+    /// The baseline: the same planner with a point mass (L̇ = 0).
+    PointMass,
+}
+
+/// A scenario run's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config {
+    /// The gait.
+    pub scenario: Scenario,
+    /// The planner.
+    pub planner: PlannerKind,
+    /// Stabilizer gains.
+    pub control: ControlGains,
+    /// Joint servos.
+    pub servo: ServoGains,
+    /// Softer joint servos for the first [`Config::landing_time`] seconds after each
+    /// planned touchdown (absorbs the impact instead of bouncing).
+    pub landing_servo: ServoGains,
+    /// Duration of the landing servo gains, s.
+    pub landing_time: f64,
+    /// Control and physics period, s.
+    pub dt: f64,
+    /// Ticks the joint references lead the physics: compensates the servos' phase lag
+    /// (the planner runs this many ticks ahead).
+    pub lead_ticks: usize,
+}
+
+impl Config {
+    /// Defaults for a scenario on `model`: EZR, 1 kHz, servo gains scaled from the default
+    /// robot's by the ratio of `mass × leg length` (a lighter, shorter robot gets softer
+    /// servos).
+    pub fn for_robot(scenario: Scenario, model: &RobotModel) -> Self {
+        let mut c = Self::new(scenario);
+        let k = (model.mass * leg_length(model)) / DEFAULT_MASS_LEG;
+        for g in [&mut c.servo, &mut c.landing_servo] {
+            g.kp *= k;
+            g.kd *= k;
+            g.max_torque *= k;
+        }
+        c
+    }
+
+    /// Defaults for a scenario on the default robot: EZR, default gains, 1 kHz.
+    pub fn new(scenario: Scenario) -> Self {
+        Config {
+            scenario,
+            planner: PlannerKind::Ezr,
+            control: ControlGains::default(),
+            servo: ServoGains::default(),
+            landing_servo: ServoGains {
+                kp: 6000.0,
+                kd: 300.0,
+                max_torque: 400.0,
+            },
+            landing_time: 0.1,
+            dt: 0.001,
+            lead_ticks: 0,
+        }
+    }
+}
+
+/// Why a scenario could not run (a fall is not an error: see [`Metrics::fell`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScenarioError {
+    /// The initial posture is out of the robot's reach.
+    InitialPose(IkError),
+    /// The gait could not be planned for this robot.
+    Plan(String),
+    /// The simulation refused a command.
+    Sim(SimError),
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ScenarioError::InitialPose(e) => write!(f, "initial posture: {e}"),
+            ScenarioError::Plan(e) => write!(f, "planning: {e}"),
+            ScenarioError::Sim(e) => write!(f, "simulation: {e}"),
+        }
+    }
+}
+impl std::error::Error for ScenarioError {}
+
+/// One tick's planned and measured signals (world frame, SI units).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Record {
+    /// Time, s.
+    pub t: f64,
+    /// Planned phase (support or flight).
+    pub phase: Option<PhaseLabel>,
+    /// Planned stance foot.
+    pub support_foot: Option<Foot>,
+    /// Planned stance sole centre, m.
+    pub stance_sole: Option<[f64; 3]>,
+    /// Measured sole centres `[left, right]` (from the simulated foot links), m.
+    pub soles: [[f64; 3]; 2],
+    /// Planned CoM, m.
+    pub com_ref: [f64; 3],
+    /// Planned ZMP (world), m; `None` in flight.
+    pub zmp_ref: Option<[f64; 2]>,
+    /// Planned vertical GRF, N.
+    pub grf_ref: f64,
+    /// Joint references, rad.
+    pub q_ref: Vec<f64>,
+    /// What the simulation measured.
+    pub measured: Measurement,
+}
+
+/// The paper's evidence, measured.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Metrics {
+    /// The robot fell (base below half its start height, or torso tilted beyond 35°).
+    pub fell: bool,
+    /// Flights detected (total vertical GRF below 5 N for at least 10 ms).
+    pub flights: usize,
+    /// Flights planned.
+    pub flights_planned: usize,
+    /// Measured flight durations, s.
+    pub flight_durations: Vec<f64>,
+    /// Largest |measured − planned| flight duration, s (infinite when the counts differ).
+    pub flight_time_error_max_s: f64,
+    /// Fraction of loaded support samples with the measured ZMP inside the stance sole.
+    pub zmp_inside_fraction: f64,
+    /// Peak |torso roll| relative to the start, degrees.
+    pub torso_roll_peak_deg: f64,
+    /// Peak |torso pitch| relative to the start, degrees.
+    pub torso_pitch_peak_deg: f64,
+    /// Largest backward CoM displacement over one jump (lift-off to the end of the next
+    /// support), m, positive backwards.
+    pub backward_drift_per_jump_m: f64,
+    /// Largest lateral CoM displacement over one jump, m.
+    pub lateral_drift_per_jump_m: f64,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Why the run stopped early, if it did.
+    pub stop_reason: Option<String>,
+}
+
+fn plan<const N: usize>(
+    scenario: Scenario,
+    body: &RigidBody,
+    dt: f64,
+    stance_y: f64,
+    free: [f64; 3],
+    z_stand: f64,
+) -> Result<Plan<N>, ScenarioError> {
+    match scenario {
+        Scenario::Jump | Scenario::Hop => {
+            let base = if scenario == Scenario::Jump {
+                VerticalJumpParams::paper()
+            } else {
+                VerticalJumpParams::hopping()
+            };
+            let p = VerticalJumpParams {
+                foothold: [0.0, stance_y, 0.0],
+                free_foot_offset: free,
+                dt,
+                z_stand,
+                ..base
+            };
+            vertical_jumps::<N>(body, &p).map_err(|e| ScenarioError::Plan(e.to_string()))
+        }
+        Scenario::Run => {
+            let p = RunParams {
+                dt,
+                lateral_offset: -2.0 * stance_y,
+                z_nominal: z_stand,
+                ..RunParams::default()
+            };
+            run::<N>(body, &p)
+                .map(|(p, _)| p)
+                .map_err(|e| ScenarioError::Plan(e.to_string()))
+        }
+    }
+}
+
+/// Run a scenario on `model`: returns the metrics and the per-tick records.
+pub fn simulate(model: &RobotModel, cfg: &Config) -> Result<(Metrics, Vec<Record>), ScenarioError> {
+    let half = (model.legs[0].sole_size[1] / 2.0 + 0.03).max(0.08);
+    let stance_y = -half;
+    // The robot's composite inertia in a standing posture over its right foot.
+    let mut data = KinematicsData::new(model);
+    let mut q = vec![0.0; model.nq];
+    for leg in &model.legs {
+        q[leg.q[2]] = -0.3;
+        q[leg.q[3]] = 0.6;
+        q[leg.q[4]] = -0.3;
+    }
+    let leg_len = leg_length(model);
+    let z_stand = 0.90 * leg_len;
+    let free = [0.0, 2.0 * half, -(z_stand - 0.15)];
+    // Plan once with a provisional body to get the first sample, solve its posture, then
+    // plan with the body's composite inertia at that posture.
+    let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
+        .map_err(|e| ScenarioError::Plan(e.to_string()))?;
+    let first = Planner::new(
+        provisional,
+        plan::<64>(cfg.scenario, &provisional, cfg.dt, stance_y, free, z_stand)?,
+    )
+    .map_err(|e| ScenarioError::Plan(e.to_string()))?;
+    let s0 = *first.current();
+    let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
+    let target = Controller::<64>::target(&s0, [0.0; 2]);
+    solve(model, &mut data, &target, &mut base, &mut q).map_err(ScenarioError::InitialPose)?;
+    let body = match cfg.planner {
+        PlannerKind::Ezr => {
+            let b =
+                nalgebra::Isometry3::from_parts(base.into(), nalgebra::UnitQuaternion::identity());
+            forward(model, &mut data, &b, &q);
+            rigid_body(model, &data, ezr_core::body::STANDARD_GRAVITY)
+                .map_err(|e| ScenarioError::Plan(e.to_string()))?
+        }
+        PlannerKind::PointMass => provisional,
+    };
+    let mut planner = Planner::new(
+        body,
+        plan::<64>(cfg.scenario, &body, cfg.dt, stance_y, free, z_stand)?,
+    )
+    .map_err(|e| ScenarioError::Plan(e.to_string()))?;
+    let flights_planned = (0..planner.plan().len())
+        .filter(|&i| planner.plan().phase(i).map(|p| p.label()) == Some(PhaseLabel::Flight))
+        .count();
+    let planned_flight = (0..planner.plan().len())
+        .find_map(|i| {
+            planner
+                .plan()
+                .phase(i)
+                .filter(|p| p.label() == PhaseLabel::Flight)
+                .map(|p| p.duration())
+        })
+        .unwrap_or(0.0);
+    for _ in 0..cfg.lead_ticks {
+        if planner.is_finished() {
+            break;
+        }
+        planner
+            .advance([0.0; 2])
+            .map_err(|e| ScenarioError::Plan(e.to_string()))?;
+    }
+    let base_pose =
+        nalgebra::Isometry3::from_parts(base.into(), nalgebra::UnitQuaternion::identity());
+    let mut sim =
+        SimRobot::new(model, &base_pose, &q, cfg.servo, cfg.dt).map_err(ScenarioError::Sim)?;
+    let mut ctl = Controller::new(model, planner, cfg.control, base);
+    let mut records = Vec::with_capacity(ctl.planner.sample_count());
+    let mut meas = sim.measure();
+    let start_rpy = meas.base_rpy;
+    let start_z = meas.base_position[2];
+    let mut fell = false;
+    let mut stop = None;
+    let mut last_phase = ctl.planner.current().phase;
+    let mut since_touchdown = f64::INFINITY;
+    while !ctl.planner.is_finished() {
+        let [r0, p0, y0] = meas.base_rpy;
+        let soles = [0, 1].map(|leg| {
+            let l = &model.legs[leg];
+            sim.link_pose(l.foot_link) * nalgebra::Translation3::from(l.sole_offset)
+        });
+        let fb = Feedback {
+            zmp: meas.zmp,
+            com: meas.com,
+            base_rotation: nalgebra::UnitQuaternion::from_euler_angles(r0, p0, y0),
+            soles,
+            foot_force: [meas.feet[0].force_z, meas.feet[1].force_z],
+        };
+        let cmd = match ctl.tick(model, &fb, &mut q) {
+            Ok(c) => c,
+            Err(e @ (ControlError::Ik(_) | ControlError::NonFinite { .. })) => {
+                fell = true;
+                stop = Some(format!("t = {:.3} s: {e}", meas.t));
+                break;
+            }
+            Err(ControlError::Plan(e)) => return Err(ScenarioError::Plan(e.to_string())),
+        };
+        if last_phase == Some(PhaseLabel::Flight) && cmd.sample.phase == Some(PhaseLabel::Support) {
+            since_touchdown = 0.0;
+        }
+        last_phase = cmd.sample.phase;
+        since_touchdown += cfg.dt;
+        sim.set_gains(if since_touchdown <= cfg.landing_time {
+            cfg.landing_servo
+        } else {
+            cfg.servo
+        });
+        sim.step(&q).map_err(ScenarioError::Sim)?;
+        meas = sim.measure();
+        let s = cmd.sample;
+        let zmp_ref = match (s.support_foot, s.zmp) {
+            (Some(f), Some(z)) => Some([s.feet[f.index()][0] + z[0], s.feet[f.index()][1] + z[1]]),
+            _ => None,
+        };
+        let tilted = (meas.base_rpy[0] - start_rpy[0])
+            .abs()
+            .max((meas.base_rpy[1] - start_rpy[1]).abs())
+            > 35f64.to_radians();
+        records.push(Record {
+            t: s.t,
+            phase: s.phase,
+            support_foot: s.support_foot,
+            stance_sole: s.support_foot.map(|f| s.feet[f.index()]),
+            soles: soles.map(|p| [p.translation.x, p.translation.y, p.translation.z]),
+            com_ref: s.com.p,
+            zmp_ref,
+            grf_ref: s.grf_z,
+            q_ref: q.clone(),
+            measured: meas.clone(),
+        });
+        if meas.base_position[2] < 0.5 * start_z || tilted {
+            fell = true;
+            stop = Some(format!(
+                "t = {:.3} s: fell (base height {:.3} m, roll/pitch {:.1?} deg)",
+                meas.t,
+                meas.base_position[2],
+                [meas.base_rpy[0].to_degrees(), meas.base_rpy[1].to_degrees()]
+            ));
+            break;
+        }
+    }
+    let mut m = metrics(
+        model,
+        &records,
+        fell,
+        flights_planned,
+        planned_flight,
+        start_rpy,
+    );
+    m.stop_reason = stop;
+    Ok((m, records))
+}
+
+fn metrics(
+    model: &RobotModel,
+    r: &[Record],
+    fell: bool,
+    flights_planned: usize,
+    planned_flight: f64,
+    start_rpy: [f64; 3],
+) -> Metrics {
+    let mut m = Metrics {
+        fell,
+        flights_planned,
+        duration_s: r.last().map_or(0.0, |x| x.t),
+        ..Metrics::default()
+    };
+    // Flights: total vertical GRF below 5 N for at least 10 ms.
+    let air: Vec<bool> = r
+        .iter()
+        .map(|x| x.measured.feet[0].force_z + x.measured.feet[1].force_z < 5.0)
+        .collect();
+    let mut i = 0;
+    let mut spans = vec![];
+    while i < air.len() {
+        if air[i] {
+            let j = i + air[i..].iter().position(|a| !a).unwrap_or(air.len() - i);
+            if r[j.min(r.len() - 1)].t - r[i].t >= 0.010 {
+                spans.push((i, j.min(r.len() - 1)));
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    m.flights = spans.len();
+    m.flight_durations = spans.iter().map(|&(a, b)| r[b].t - r[a].t).collect();
+    m.flight_time_error_max_s = if m.flights == flights_planned {
+        m.flight_durations
+            .iter()
+            .map(|d| (d - planned_flight).abs())
+            .fold(0.0, f64::max)
+    } else {
+        f64::INFINITY
+    };
+    // ZMP inside the stance sole (loaded support samples).
+    let weight = model.mass * ezr_core::body::STANDARD_GRAVITY;
+    let (mut inside, mut total) = (0usize, 0usize);
+    for x in r {
+        let (Some(f), Some(z)) = (x.support_foot, x.measured.zmp) else {
+            continue;
+        };
+        let fz = x.measured.feet[0].force_z + x.measured.feet[1].force_z;
+        if fz < 0.1 * weight {
+            continue;
+        }
+        total += 1;
+        let leg = &model.legs[f.index()];
+        // The stance sole where it really is (a foot may slide a little).
+        let c = x.soles[f.index()];
+        if (z[0] - c[0]).abs() <= leg.sole_size[0] / 2.0 + CONTACT_SKIN
+            && (z[1] - c[1]).abs() <= leg.sole_size[1] / 2.0 + CONTACT_SKIN
+        {
+            inside += 1;
+        }
+    }
+    m.zmp_inside_fraction = if total > 0 {
+        inside as f64 / total as f64
+    } else {
+        0.0
+    };
+    for x in r {
+        m.torso_roll_peak_deg = m
+            .torso_roll_peak_deg
+            .max((x.measured.base_rpy[0] - start_rpy[0]).abs().to_degrees());
+        m.torso_pitch_peak_deg = m
+            .torso_pitch_peak_deg
+            .max((x.measured.base_rpy[1] - start_rpy[1]).abs().to_degrees());
+    }
+    // Drift per jump: CoM from one lift-off to the next (or to the end).
+    let starts: Vec<usize> = spans.iter().map(|s| s.0).collect();
+    for (k, &a) in starts.iter().enumerate() {
+        let b = starts.get(k + 1).copied().unwrap_or(r.len() - 1);
+        let d = [
+            r[b].measured.com[0] - r[a].measured.com[0],
+            r[b].measured.com[1] - r[a].measured.com[1],
+        ];
+        m.backward_drift_per_jump_m = m.backward_drift_per_jump_m.max(-d[0]);
+        m.lateral_drift_per_jump_m = m.lateral_drift_per_jump_m.max(d[1].abs());
+    }
+    m
+}

@@ -1,0 +1,85 @@
+//! The paper's one-legged vertical jump in physics, on both shipped robots, with the checks
+//! of the paper's evidence: a flight every cycle, flight time close to planned, ZMP inside
+//! the sole, small backward drift, no fall.
+use ezr_rt::robot::RobotModel;
+use ezr_sim::scenario::{Config, PlannerKind, Scenario, simulate};
+
+fn robot(file: &str) -> RobotModel {
+    RobotModel::from_role_file(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../robots")
+            .join(file),
+    )
+    .unwrap()
+}
+
+fn assert_paper_checks(file: &str) {
+    let m = robot(file);
+    let (me, rec) = simulate(&m, &Config::for_robot(Scenario::Jump, &m)).unwrap();
+    assert!(!me.fell, "{file}: fell: {me:?}");
+    assert_eq!((me.flights, me.flights_planned), (5, 5), "{file}: {me:?}");
+    assert!(
+        me.flight_time_error_max_s <= 0.020,
+        "{file}: flight time error {} s",
+        me.flight_time_error_max_s
+    );
+    assert!(
+        me.zmp_inside_fraction >= 0.95,
+        "{file}: ZMP inside {}",
+        me.zmp_inside_fraction
+    );
+    assert!(
+        me.backward_drift_per_jump_m < 0.037,
+        "{file}: backward drift {} m",
+        me.backward_drift_per_jump_m
+    );
+    // Independent of the metrics code: the planned flights are really airborne in physics.
+    let airborne = rec
+        .iter()
+        .filter(|r| r.measured.feet[0].force_z + r.measured.feet[1].force_z == 0.0)
+        .count();
+    assert!(
+        airborne as f64 * 0.001 > 0.8 * 5.0 * 0.12,
+        "{file}: only {airborne} airborne ticks"
+    );
+}
+
+#[test]
+fn paper_jump_on_the_default_robot() {
+    assert_paper_checks("ezr_biped.toml");
+}
+
+#[test]
+fn paper_jump_on_the_second_robot() {
+    assert_paper_checks("ezr_small.toml");
+}
+
+/// Measured, not a bug: a vertical jump with a zero ZMP reference keeps θ = 0 for the whole
+/// support, where the angular-momentum rate is zero, so EZR and the point-mass planner
+/// produce the same plan and the same physics to the bit.
+#[test]
+fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
+    let m = robot("ezr_small.toml");
+    let a = simulate(
+        &m,
+        &Config {
+            planner: PlannerKind::Ezr,
+            ..Config::for_robot(Scenario::Jump, &m)
+        },
+    )
+    .unwrap();
+    let b = simulate(
+        &m,
+        &Config {
+            planner: PlannerKind::PointMass,
+            ..Config::for_robot(Scenario::Jump, &m)
+        },
+    )
+    .unwrap();
+    assert_eq!(a.0, b.0);
+    assert!(
+        a.1.iter()
+            .zip(&b.1)
+            .all(|(x, y)| x.com_ref == y.com_ref && x.measured.com == y.measured.com)
+    );
+}
