@@ -227,6 +227,15 @@ fn plan<const N: usize>(
 
 /// Run a scenario on `model`: returns the metrics and the per-tick records.
 pub fn simulate(model: &RobotModel, cfg: &Config) -> Result<(Metrics, Vec<Record>), ScenarioError> {
+    simulate_with_progress(model, cfg, &mut |_| {})
+}
+
+/// [`simulate`], calling `progress` with the fraction done (0 to 1) every 100 ticks.
+pub fn simulate_with_progress(
+    model: &RobotModel,
+    cfg: &Config,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(Metrics, Vec<Record>), ScenarioError> {
     let half = (model.legs[0].sole_size[1] / 2.0 + 0.03).max(0.08);
     let stance_y = -half;
     // The robot's composite inertia in a standing posture over its right foot.
@@ -294,6 +303,7 @@ pub fn simulate(model: &RobotModel, cfg: &Config) -> Result<(Metrics, Vec<Record
         SimRobot::new(model, &base_pose, &q, cfg.servo, cfg.dt).map_err(ScenarioError::Sim)?;
     let mut ctl = Controller::new(model, planner, cfg.control, base);
     let mut records = Vec::with_capacity(ctl.planner.sample_count());
+    let total_ticks = ctl.planner.sample_count().max(1) as f64;
     let mut meas = sim.measure();
     let start_rpy = meas.base_rpy;
     let start_z = meas.base_position[2];
@@ -356,6 +366,9 @@ pub fn simulate(model: &RobotModel, cfg: &Config) -> Result<(Metrics, Vec<Record
             q_ref: q.clone(),
             measured: meas.clone(),
         });
+        if records.len() % 100 == 0 {
+            progress(records.len() as f64 / total_ticks);
+        }
         if meas.base_position[2] < 0.5 * start_z || tilted {
             fell = true;
             stop = Some(format!(

@@ -1,0 +1,166 @@
+//! `ezr-sim`: plan a gait with EZR, run it in physics on a biped, print the metrics.
+//!
+//! ```text
+//! ezr-sim jump                      # the paper's one-legged jump on the shipped robot
+//! ezr-sim hop --robot robots/ezr_small.toml --planner point-mass --out hop.mcap
+//! ```
+//! Exit status: 0 when the robot did not fall, 1 when it fell, 2 on errors.
+
+use clap::{Parser, ValueEnum};
+use ezr_rt::robot::RobotModel;
+use ezr_sim::log::write_mcap;
+use ezr_sim::scenario::{Config, Metrics, PlannerKind, Scenario, simulate_with_progress};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Gait {
+    /// The paper's one-legged vertical jump (T_f = 0.12 s, T_s = 0.75 s, 5 cycles).
+    Jump,
+    /// Hopping in place: repeated one-legged hops with a short support.
+    Hop,
+    /// A 10-stride run.
+    Run,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum PlannerArg {
+    /// EZR with the robot's composite inertia.
+    Ezr,
+    /// The baseline: a point mass (angular-momentum rate ignored).
+    PointMass,
+    /// Both, side by side.
+    Both,
+}
+
+/// Plan a gait with Eulerian ZMP Resolution and run it in rapier physics.
+#[derive(Parser)]
+#[command(name = "ezr-sim", version)]
+struct Args {
+    /// The gait to run.
+    scenario: Gait,
+    /// Robot role file (TOML naming the URDF); default: the shipped robots/ezr_biped.toml.
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Planner.
+    #[arg(long, value_enum, default_value = "both")]
+    planner: PlannerArg,
+    /// Write an MCAP log here (with `--planner both`, the EZR run).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn row(name: &str, m: &Metrics) -> String {
+    format!(
+        "| {name:<10} | {:>5} | {:>4}/{:<4} | {:>8.1} | {:>6.1} % | {:>6.2} | {:>6.2} | {:>7.2} | {:>7.2} |",
+        if m.fell { "yes" } else { "no" },
+        m.flights,
+        m.flights_planned,
+        if m.flight_time_error_max_s.is_finite() {
+            m.flight_time_error_max_s * 1e3
+        } else {
+            f64::NAN
+        },
+        m.zmp_inside_fraction * 100.0,
+        m.torso_roll_peak_deg,
+        m.torso_pitch_peak_deg,
+        m.backward_drift_per_jump_m * 100.0,
+        m.lateral_drift_per_jump_m * 100.0,
+    )
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let model = match &args.robot {
+        Some(p) => RobotModel::from_role_file(p),
+        None => RobotModel::default_robot(),
+    };
+    let model = match model {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("ezr-sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let scenario = match args.scenario {
+        Gait::Jump => Scenario::Jump,
+        Gait::Hop => Scenario::Hop,
+        Gait::Run => Scenario::Run,
+    };
+    let planners: Vec<(&str, PlannerKind)> = match args.planner {
+        PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
+        PlannerArg::PointMass => vec![("point mass", PlannerKind::PointMass)],
+        PlannerArg::Both => vec![
+            ("EZR", PlannerKind::Ezr),
+            ("point mass", PlannerKind::PointMass),
+        ],
+    };
+    println!(
+        "robot {} ({:.1} kg), scenario {:?}",
+        model.name, model.mass, scenario
+    );
+    let mut rows = vec![];
+    let mut fell = false;
+    for (k, (name, kind)) in planners.iter().enumerate() {
+        let cfg = Config {
+            planner: *kind,
+            ..Config::for_robot(scenario, &model)
+        };
+        let bar = if args.quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(1000)
+        };
+        bar.set_style(
+            ProgressStyle::with_template("{msg:>12} [{bar:40}] {percent:>3}% {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.set_message(name.to_string());
+        let result =
+            simulate_with_progress(&model, &cfg, &mut |f| bar.set_position((f * 1000.0) as u64));
+        bar.finish_and_clear();
+        let (metrics, records) = match result {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("ezr-sim: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        if let (Some(out), 0) = (&args.out, k) {
+            let names: Vec<String> = model
+                .joints
+                .iter()
+                .filter(|j| j.q_index.is_some())
+                .map(|j| j.name.clone())
+                .collect();
+            if let Err(e) = write_mcap(out, &records, &names) {
+                eprintln!("ezr-sim: {e}");
+                return ExitCode::from(2);
+            }
+            println!("log written to {}", out.display());
+        }
+        if let Some(why) = &metrics.stop_reason {
+            println!("{name}: stopped at {why}");
+        }
+        fell |= metrics.fell;
+        rows.push(row(name, &metrics));
+    }
+    println!(
+        "| planner    | fell  | flights   | ft err ms | ZMP in   | roll ° | pitch ° | back cm | lat cm  |"
+    );
+    println!(
+        "|------------|-------|-----------|----------|----------|--------|--------|---------|---------|"
+    );
+    for r in rows {
+        println!("{r}");
+    }
+    if fell {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
