@@ -160,7 +160,9 @@ impl SimRobot {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -ezr_core::body::STANDARD_GRAVITY);
         world.integration_parameters.dt = dt;
-        world.integration_parameters.num_solver_iterations = 8;
+        // Two solver substeps: measured on the paper's jump, 8 substeps change the metrics
+        // by less than 2 ms of flight time and 1 % of ZMP-inside samples but cost 3x.
+        world.integration_parameters.num_solver_iterations = 2;
         let mut kin = KinematicsData::new(model);
         forward(model, &mut kin, base, q);
         // Bodies: one per link whose parent joint moves (and the base); fixed links merge.

@@ -14,10 +14,18 @@ fn robot(file: &str) -> RobotModel {
 }
 
 fn assert_paper_checks(file: &str) {
+    assert_checks(file, Scenario::Jump, 5, 0.12);
+}
+
+fn assert_checks(file: &str, scenario: Scenario, flights: usize, flight_time: f64) {
     let m = robot(file);
-    let (me, rec) = simulate(&m, &Config::for_robot(Scenario::Jump, &m)).unwrap();
+    let (me, rec) = simulate(&m, &Config::for_robot(scenario, &m)).unwrap();
     assert!(!me.fell, "{file}: fell: {me:?}");
-    assert_eq!((me.flights, me.flights_planned), (5, 5), "{file}: {me:?}");
+    assert_eq!(
+        (me.flights, me.flights_planned),
+        (flights, flights),
+        "{file}: {me:?}"
+    );
     assert!(
         me.flight_time_error_max_s <= 0.020,
         "{file}: flight time error {} s",
