@@ -47,9 +47,14 @@ fn assert_checks(file: &str, scenario: Scenario, flights: usize, flight_time: f6
         .filter(|r| r.measured.feet[0].force_z + r.measured.feet[1].force_z == 0.0)
         .count();
     assert!(
-        airborne as f64 * 0.001 > 0.8 * 5.0 * 0.12,
+        airborne as f64 * 0.001 > 0.8 * flights as f64 * flight_time,
         "{file}: only {airborne} airborne ticks"
     );
+}
+
+#[test]
+fn hopping_in_place_on_the_default_robot() {
+    assert_checks("ezr_biped.toml", Scenario::Hop, 8, 0.12);
 }
 
 #[test]
