@@ -10,3 +10,6 @@ pub use ezr_core as core;
 
 /// The runtime: robot model from URDF, kinematics, inverse kinematics.
 pub use ezr_rt as rt;
+
+/// The rapier physics simulation and its scenarios.
+pub use ezr_sim as sim;

@@ -96,3 +96,25 @@ fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
             .all(|(x, y)| x.com_ref == y.com_ref && x.measured.com == y.measured.com)
     );
 }
+
+/// The README's metrics table is what `ezr-sim jump` prints: recompute its EZR row.
+#[test]
+fn readme_metrics_table_is_true() {
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    let block = readme.split("<!-- metrics:jump -->").nth(1).unwrap();
+    let row = block.lines().find(|l| l.starts_with("| EZR")).unwrap();
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    let m = RobotModel::default_robot().unwrap();
+    let (me, _) = simulate(&m, &Config::for_robot(Scenario::Jump, &m)).unwrap();
+    assert_eq!(cells[2], if me.fell { "yes" } else { "no" });
+    assert_eq!(cells[3], format!("{}/{}", me.flights, me.flights_planned));
+    assert_eq!(cells[4], format!("{:.1}", me.flight_time_error_max_s * 1e3));
+    assert_eq!(cells[5], format!("{:.1} %", me.zmp_inside_fraction * 100.0));
+    assert_eq!(
+        cells[8],
+        format!("{:.2}", me.backward_drift_per_jump_m * 100.0)
+    );
+}
