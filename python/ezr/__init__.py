@@ -17,6 +17,7 @@ from ._ezr import (
     plan_hop,
     plan_jump,
     plan_run,
+    simulate,
     support_phase,
 )
 
@@ -37,6 +38,7 @@ __all__ = [
     "plan_jump",
     "plan_run",
     "support_phase",
+    "simulate",
     "SUPPORT",
     "FLIGHT",
     "NO_FOOT",

@@ -80,6 +80,17 @@ class Trajectory:
     zmp: F64
     zmp_world: F64
     report: dict[str, Any]
+    metrics: dict[str, Any]
+    com_ref: F64
+    zmp_ref: F64
+    zmp_valid: npt.NDArray[np.bool_]
+    zmp_ref_valid: npt.NDArray[np.bool_]
+    grf: F64
+    grf_ref: F64
+    base_rpy: F64
+    q_ref: F64
+    q: F64
+    soles: F64
     def keys(self) -> list[str]: ...
     def to_dict(self) -> dict[str, npt.NDArray[Any]]: ...
     def __len__(self) -> int: ...
@@ -169,3 +180,22 @@ def plan_run(
 
 def default_sole() -> tuple[float, float, float, float]:
     """The default sole (x_min, x_max, y_min, y_max), m: 0.22 m × 0.12 m, centred."""
+
+def simulate(
+    scenario: Literal["jump", "hop", "run"],
+    robot: str | None = None,
+    planner: Literal["ezr", "point_mass"] = "ezr",
+    log: str | None = None,
+) -> Trajectory:
+    """Run a scenario in rapier physics with the control block in the loop.
+
+    robot: a role file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr"
+    or "point_mass" (the baseline ignoring the angular-momentum rate). log: write an MCAP
+    file there (channels /ezr/plan, /ezr/measured, /ezr/joints). Per-tick arrays: t (s);
+    phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
+    undefined) with zmp_ref_valid, zmp_valid; grf (N×2, N, [left, right]); grf_ref (N, N);
+    base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m). ``metrics``: fell, flights,
+    flights_planned, flight_durations_s, flight_time_error_max_s, zmp_inside_fraction,
+    torso_roll_peak_deg, torso_pitch_peak_deg, backward_drift_per_jump_m,
+    lateral_drift_per_jump_m, duration_s, stop_reason. Raises EzrError. Releases the GIL.
+    """

@@ -1,8 +1,10 @@
 """Figures like the paper's Fig. 5-9 for the paper's jump and a run.
 
-Usage: ``python -m ezr.figures OUTDIR`` (needs matplotlib: ``pip install .[plot]``).
-Writes ``jump_grf_com_z.png`` (Fig. 8), ``jump_zmp.png`` (Fig. 9), ``run_com.png`` (Fig. 6),
-``run_zmp.png`` (Fig. 7) and ``run_grf.png`` (Fig. 5a) into OUTDIR.
+Usage: ``python -m ezr.figures OUTDIR [--log FILE.mcap | --simulate]`` (needs matplotlib:
+``pip install .[plot]``; logs need ``mcap``). Writes ``jump_grf_com_z.png`` (Fig. 8),
+``jump_zmp.png`` (Fig. 9), ``run_com.png`` (Fig. 6), ``run_zmp.png`` (Fig. 7) and
+``run_grf.png`` (Fig. 5a) into OUTDIR; with a simulation log also ``sim_grf_torso.png``,
+``sim_com.png`` and ``sim_zmp.png``.
 """
 
 from __future__ import annotations
@@ -133,6 +135,8 @@ def run_figures(body, out: pathlib.Path, plt) -> list[pathlib.Path]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m ezr.figures", description=__doc__.splitlines()[0])
     p.add_argument("outdir", type=pathlib.Path, help="directory for the PNG files (created)")
+    p.add_argument("--log", type=pathlib.Path, help="also plot this ezr-sim MCAP log (needs mcap)")
+    p.add_argument("--simulate", action="store_true", help="run ezr.simulate('jump'), log it to OUTDIR/sim_jump.mcap and plot it")
     args = p.parse_args(argv)
     try:
         import matplotlib
@@ -144,9 +148,112 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     args.outdir.mkdir(parents=True, exist_ok=True)
     body = ezr.RigidBody(60.0, DEFAULT_INERTIA)
-    for f in jump_figures(body, args.outdir, plt) + run_figures(body, args.outdir, plt):
+    files = jump_figures(body, args.outdir, plt) + run_figures(body, args.outdir, plt)
+    log = args.log
+    if args.simulate:
+        log = args.outdir / "sim_jump.mcap"
+        ezr.simulate("jump", log=str(log))
+    if log is not None:
+        try:
+            files += sim_figures(log, args.outdir, plt)
+        except ImportError:
+            print("sim figures need the mcap package: pip install '.[logs]'", file=sys.stderr)
+            return 2
+    for f in files:
         print(f)
     return 0
+
+
+
+def read_log(path: pathlib.Path) -> dict[str, dict[str, np.ndarray]]:
+    """Read an ezr-sim MCAP log into arrays per topic (needs ``pip install mcap``)."""
+    import json
+
+    from mcap.reader import make_reader
+
+    cols: dict[str, dict[str, list]] = {}
+    with open(path, "rb") as f:
+        for _schema, channel, message in make_reader(f).iter_messages():
+            msg = json.loads(message.data)
+            topic = cols.setdefault(channel.topic, {})
+            for k, v in msg.items():
+                topic.setdefault(k, []).append(v)
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for topic, c in cols.items():
+        out[topic] = {}
+        for k, v in c.items():
+            if k in ("zmp", "foot_zmp", "support_foot", "phase", "names"):
+                out[topic][k] = v  # may contain None or strings
+            else:
+                out[topic][k] = np.asarray(v, dtype=float)
+    return out
+
+
+def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pathlib.Path]:
+    """Figures from a simulation log: GRF (Fig. 5a/8a), torso roll and pitch (Fig. 5b), CoM
+    reference against measured (Fig. 6), measured ZMP with the stance sole (Fig. 7/9)."""
+    d = read_log(log)
+    plan, meas = d["/ezr/plan"], d["/ezr/measured"]
+    t = plan["t"]
+    phase = np.array([1 if p == "flight" else 0 for p in plan["phase"]])
+    files = []
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    _shade_flights(a, t, phase)
+    a.plot(t, meas["grf_z"][:, 1], color="tab:red", label="right foot, measured")
+    a.plot(t, meas["grf_z"][:, 0], color="tab:green", label="left foot, measured")
+    a.plot(t, plan["grf_z"], color="k", ls=":", lw=1, label="planned m(z̈+g)")
+    a.set_ylabel("vertical GRF [N]")
+    a.legend(loc="upper right", fontsize=8)
+    a.set_title(f"Simulation: ground reaction force ({log.name}, planned flights shaded)")
+    _shade_flights(b, t, phase)
+    b.plot(t, np.degrees(meas["base_rpy"][:, 0]), label="roll")
+    b.plot(t, np.degrees(meas["base_rpy"][:, 1]), label="pitch")
+    b.set_ylabel("torso angle [deg]")
+    b.set_xlabel("time [s]")
+    b.legend(loc="upper right", fontsize=8)
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    files.append(out / "sim_grf_torso.png")
+    fig.tight_layout()
+    fig.savefig(files[-1], dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
+    for k, (ax, name) in enumerate(zip(axes, "xyz")):
+        _shade_flights(ax, t, phase)
+        ax.plot(t, plan["com"][:, k], color="k", ls=":", label="reference")
+        ax.plot(t, meas["com"][:, k], color="tab:blue", label="measured")
+        ax.set_ylabel(f"CoM {name} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].set_title("Simulation: CoM reference and measured")
+    axes[2].set_xlabel("time [s]")
+    files.append(out / "sim_com.png")
+    fig.tight_layout()
+    fig.savefig(files[-1], dpi=120)
+    plt.close(fig)
+
+    x0, x1, y0, y1 = sole or ezr.default_sole()
+    zm = np.array([z if z is not None else [np.nan, np.nan] for z in meas["zmp"]], dtype=float)
+    zr = np.array([z if z is not None else [np.nan, np.nan] for z in plan["zmp"]], dtype=float)
+    fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for k, (ax, lo, hi, name) in enumerate([(axes[0], x0, x1, "x"), (axes[1], y0, y1, "y")]):
+        _shade_flights(ax, t, phase)
+        centre = np.nanmean(zr[:, k])
+        ax.plot(t, zm[:, k], color="tab:red", lw=0.8, label="measured")
+        ax.plot(t, zr[:, k], color="tab:green", ls=":", label="reference")
+        ax.axhline(centre + lo, color="k", ls=":", lw=1, label="stance sole")
+        ax.axhline(centre + hi, color="k", ls=":", lw=1)
+        ax.set_ylabel(f"ZMP {name}, world [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].set_title("Simulation: ZMP and the support polygon")
+    axes[1].set_xlabel("time [s]")
+    files.append(out / "sim_zmp.png")
+    fig.tight_layout()
+    fig.savefig(files[-1], dpi=120)
+    plt.close(fig)
+    return files
 
 
 if __name__ == "__main__":

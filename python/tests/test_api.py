@@ -155,7 +155,7 @@ def test_stubs_cover_the_module():
     import pathlib
     stub = (pathlib.Path(ezr.__file__).parent / "_ezr.pyi").read_text()
     for name in ["RigidBody", "Trajectory", "EzrError", "support_phase", "plan_jump", "plan_hop",
-                 "plan_run", "default_sole", "MAX_ZENITH"]:
+                 "plan_run", "default_sole", "MAX_ZENITH", "simulate"]:
         assert hasattr(ezr, name) and name in stub, name
     assert (pathlib.Path(ezr.__file__).parent / "py.typed").exists()
 

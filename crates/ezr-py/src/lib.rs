@@ -280,14 +280,15 @@ fn collect<const N: usize>(
 #[pyclass(name = "Trajectory", module = "ezr")]
 struct Trajectory {
     arrays: Py<PyDict>,
-    report: Option<Py<PyDict>>,
+    /// A named dict of scalar results (`report` of plans, `metrics` of simulations).
+    report: Option<(&'static str, Py<PyDict>)>,
 }
 
 #[pymethods]
 impl Trajectory {
     fn __getattr__(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
-        if name == "report" {
-            if let Some(r) = &self.report {
+        if let Some((key, r)) = &self.report {
+            if name == *key {
                 return Ok(r.clone_ref(py).into_any());
             }
         }
@@ -314,14 +315,18 @@ impl Trajectory {
     }
     fn __dir__(&self, py: Python<'_>) -> PyResult<Vec<String>> {
         let mut k = self.keys(py)?;
-        if self.report.is_some() {
-            k.push("report".into());
+        if let Some((key, _)) = &self.report {
+            k.push((*key).into());
         }
         Ok(k)
     }
 }
 
-fn to_py(py: Python<'_>, c: Columns, report: Option<Py<PyDict>>) -> PyResult<Trajectory> {
+fn to_py(
+    py: Python<'_>,
+    c: Columns,
+    report: Option<(&'static str, Py<PyDict>)>,
+) -> PyResult<Trajectory> {
     let d = PyDict::new(py);
     for (name, w, v) in c.f {
         let a = PyArray1::from_vec(py, v);
@@ -650,7 +655,151 @@ fn plan_run(
     d.set_item("touchdown", rep.touchdown.to_vec())?;
     d.set_item("liftoff", rep.liftoff.to_vec())?;
     d.set_item("integrations", rep.integrations)?;
-    to_py(py, c, Some(d.unbind()))
+    to_py(py, c, Some(("report", d.unbind())))
+}
+
+/// Run a scenario in rapier physics with the control block in the loop.
+///
+/// scenario: "jump" (the paper's one-legged vertical jump), "hop" or "run". robot: a role
+/// file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr" or
+/// "point_mass" (the baseline that ignores the angular-momentum rate). log: write an MCAP
+/// file there. Returns a Trajectory with, per tick: t (s); phase (int8, planned 0 support /
+/// 1 flight); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
+/// planned and measured CoM, world, m); zmp_ref, zmp (N×2, planned and measured ZMP,
+/// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); grf (N×2, measured
+/// vertical force per foot [left, right], N); grf_ref (N, planned, N); base_rpy (N×3,
+/// rad); q_ref, q (N×nq, rad); soles (N×2×3, measured sole centres, m). ``metrics`` is a
+/// dict: fell, flights, flights_planned, flight_durations_s, flight_time_error_max_s,
+/// zmp_inside_fraction, torso_roll_peak_deg, torso_pitch_peak_deg,
+/// backward_drift_per_jump_m (largest over the jumps, positive backwards),
+/// lateral_drift_per_jump_m, duration_s, stop_reason. Raises EzrError for a bad robot file
+/// or scenario, OSError when the log cannot be written. Releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None))]
+fn simulate(
+    py: Python<'_>,
+    scenario: &str,
+    robot: Option<std::path::PathBuf>,
+    planner: &str,
+    log: Option<std::path::PathBuf>,
+) -> PyResult<Trajectory> {
+    use ezr_sim::scenario::{Config, PlannerKind, Scenario};
+    let sc = match scenario {
+        "jump" => Scenario::Jump,
+        "hop" => Scenario::Hop,
+        "run" => Scenario::Run,
+        other => {
+            return Err(err(format_args!(
+                "scenario = {other:?}: allowed \"jump\", \"hop\" or \"run\""
+            )));
+        }
+    };
+    let pk = match planner {
+        "ezr" => PlannerKind::Ezr,
+        "point_mass" => PlannerKind::PointMass,
+        other => {
+            return Err(err(format_args!(
+                "planner = {other:?}: allowed \"ezr\" or \"point_mass\""
+            )));
+        }
+    };
+    let out = py.detach(move || -> Result<_, String> {
+        let model = match &robot {
+            Some(p) => ezr_rt::robot::RobotModel::from_role_file(p),
+            None => ezr_rt::robot::RobotModel::default_robot(),
+        }
+        .map_err(|e| e.to_string())?;
+        let cfg = Config {
+            planner: pk,
+            ..Config::for_robot(sc, &model)
+        };
+        let (m, recs) = ezr_sim::scenario::simulate(&model, &cfg).map_err(|e| e.to_string())?;
+        let log_result = log.as_ref().map(|path| {
+            let names: Vec<String> = model
+                .joints
+                .iter()
+                .filter(|j| j.q_index.is_some())
+                .map(|j| j.name.clone())
+                .collect();
+            ezr_sim::log::write_mcap(path, &recs, &names).map_err(|e| e.to_string())
+        });
+        Ok((m, recs, model.nq, log_result))
+    });
+    let (m, recs, nq, log_result) = out.map_err(err)?;
+    if let Some(Err(e)) = log_result {
+        return Err(pyo3::exceptions::PyOSError::new_err(e));
+    }
+    let n = recs.len();
+    let mut c = Columns {
+        n,
+        ..Columns::default()
+    };
+    let col = |f: &dyn Fn(&ezr_sim::scenario::Record) -> Vec<f64>| -> Vec<f64> {
+        recs.iter().flat_map(f).collect()
+    };
+    c.f.push(("t", 1, col(&|r| vec![r.t])));
+    c.f.push(("com_ref", 3, col(&|r| r.com_ref.to_vec())));
+    c.f.push(("com", 3, col(&|r| r.measured.com.to_vec())));
+    c.f.push((
+        "zmp_ref",
+        2,
+        col(&|r| r.zmp_ref.unwrap_or_default().to_vec()),
+    ));
+    c.f.push((
+        "zmp",
+        2,
+        col(&|r| r.measured.zmp.unwrap_or_default().to_vec()),
+    ));
+    c.f.push((
+        "grf",
+        2,
+        col(&|r| vec![r.measured.feet[0].force_z, r.measured.feet[1].force_z]),
+    ));
+    c.f.push(("grf_ref", 1, col(&|r| vec![r.grf_ref])));
+    c.f.push(("base_rpy", 3, col(&|r| r.measured.base_rpy.to_vec())));
+    c.f.push(("q_ref", nq, col(&|r| r.q_ref.clone())));
+    c.f.push(("q", nq, col(&|r| r.measured.q.clone())));
+    c.f.push((
+        "soles",
+        6,
+        col(&|r| r.soles.iter().flatten().copied().collect()),
+    ));
+    c.i8s.push((
+        "phase",
+        recs.iter()
+            .map(|r| i8::from(r.phase == Some(PhaseLabel::Flight)))
+            .collect(),
+    ));
+    c.i8s.push((
+        "support_foot",
+        recs.iter()
+            .map(|r| r.support_foot.map_or(-1, |f| f.index() as i8))
+            .collect(),
+    ));
+    let d = PyDict::new(py);
+    d.set_item("fell", m.fell)?;
+    d.set_item("flights", m.flights)?;
+    d.set_item("flights_planned", m.flights_planned)?;
+    d.set_item("flight_durations_s", m.flight_durations.clone())?;
+    d.set_item("flight_time_error_max_s", m.flight_time_error_max_s)?;
+    d.set_item("zmp_inside_fraction", m.zmp_inside_fraction)?;
+    d.set_item("torso_roll_peak_deg", m.torso_roll_peak_deg)?;
+    d.set_item("torso_pitch_peak_deg", m.torso_pitch_peak_deg)?;
+    d.set_item("backward_drift_per_jump_m", m.backward_drift_per_jump_m)?;
+    d.set_item("lateral_drift_per_jump_m", m.lateral_drift_per_jump_m)?;
+    d.set_item("duration_s", m.duration_s)?;
+    d.set_item("stop_reason", m.stop_reason.clone())?;
+    let t = to_py(py, c, Some(("metrics", d.unbind())))?;
+    // Boolean validity masks and the soles as N×2×3.
+    let arrays = t.arrays.bind(py);
+    let zr: Vec<bool> = recs.iter().map(|r| r.zmp_ref.is_some()).collect();
+    let zm: Vec<bool> = recs.iter().map(|r| r.measured.zmp.is_some()).collect();
+    arrays.set_item("zmp_ref_valid", PyArray1::from_vec(py, zr))?;
+    arrays.set_item("zmp_valid", PyArray1::from_vec(py, zm))?;
+    if let Some(s) = arrays.get_item("soles")? {
+        arrays.set_item("soles", s.call_method1("reshape", ((n, 2, 3),))?)?;
+    }
+    Ok(t)
 }
 
 /// The default sole `(x_min, x_max, y_min, y_max)`, m.
@@ -674,6 +823,7 @@ fn _ezr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_hop, m)?)?;
     m.add_function(wrap_pyfunction!(plan_run, m)?)?;
     m.add_function(wrap_pyfunction!(default_sole, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("MAX_ZENITH", ezr_core::support::MAX_ZENITH)?;
     Ok(())
 }

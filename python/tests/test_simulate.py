@@ -1,0 +1,79 @@
+"""ezr.simulate: the paper's jump in physics through Python, its log and figures."""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import ezr
+
+ROBOTS = pathlib.Path(__file__).resolve().parents[2] / "robots"
+
+
+@pytest.fixture(scope="module")
+def jump(tmp_path_factory):
+    log = tmp_path_factory.mktemp("sim") / "jump.mcap"
+    return ezr.simulate("jump", log=str(log)), log
+
+
+def test_jump_meets_the_papers_checks(jump):
+    s, _ = jump
+    m = s.metrics
+    for k in ["fell", "flights", "flight_time_error_max_s", "zmp_inside_fraction", "torso_roll_peak_deg",
+              "torso_pitch_peak_deg", "backward_drift_per_jump_m", "lateral_drift_per_jump_m"]:
+        assert k in m, k
+    assert m["fell"] is False and m["flights"] == m["flights_planned"] == 5
+    assert m["flight_time_error_max_s"] <= 0.020
+    assert m["zmp_inside_fraction"] >= 0.95
+    assert m["backward_drift_per_jump_m"] < 0.037
+    n = len(s.t)
+    assert s.com.shape == (n, 3) and s.q.shape[0] == n and s.soles.shape == (n, 2, 3)
+    assert s.zmp_valid.dtype == np.bool_ and s.grf.shape == (n, 2)
+    # Recomputed from the arrays, independently of the metrics code: the robot was airborne
+    # (zero force on both feet) for most of the planned 5 × 0.12 s of flight.
+    assert np.sum(s.grf.sum(axis=1) == 0.0) * 0.001 > 0.8 * 5 * 0.12
+
+
+def test_log_is_readable_by_the_mcap_package(jump):
+    mcap_reader = pytest.importorskip("mcap.reader")
+    s, log = jump
+    counts, first = {}, {}
+    with open(log, "rb") as f:
+        for _schema, channel, message in mcap_reader.make_reader(f).iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            first.setdefault(channel.topic, json.loads(message.data))
+    assert counts == {"/ezr/plan": len(s.t), "/ezr/measured": len(s.t), "/ezr/joints": len(s.t)}
+    assert set(first["/ezr/measured"]) >= {"com", "zmp", "grf_z", "base_rpy"}
+    np.testing.assert_allclose(first["/ezr/measured"]["com"], s.com[0])
+
+
+def test_point_mass_baseline_and_second_robot():
+    b = ezr.simulate("jump", planner="point_mass")
+    assert b.metrics["flights"] == 5 and not b.metrics["fell"]
+    small = ezr.simulate("jump", robot=str(ROBOTS / "ezr_small.toml"))
+    assert small.metrics["flights"] == 5 and not small.metrics["fell"]
+
+
+def test_simulate_errors(tmp_path):
+    with pytest.raises(ezr.EzrError, match="scenario"):
+        ezr.simulate("dance")
+    with pytest.raises(ezr.EzrError, match="planner"):
+        ezr.simulate("jump", planner="lipm")
+    with pytest.raises(ezr.EzrError, match="no_such.toml"):
+        ezr.simulate("jump", robot=str(tmp_path / "no_such.toml"))
+    with pytest.raises(OSError):
+        ezr.simulate("jump", log=str(tmp_path / "no" / "dir" / "x.mcap"))
+
+
+def test_sim_figures_from_a_log(jump, tmp_path):
+    pytest.importorskip("matplotlib")
+    pytest.importorskip("mcap")
+    _, log = jump
+    out = subprocess.run([sys.executable, "-m", "ezr.figures", str(tmp_path), "--log", str(log)],
+                         capture_output=True, text=True, check=True).stdout
+    for n in ["sim_grf_torso.png", "sim_com.png", "sim_zmp.png"]:
+        p = tmp_path / n
+        assert p.read_bytes()[:4] == b"\x89PNG" and p.stat().st_size > 20_000 and str(p) in out
