@@ -221,7 +221,9 @@ impl<const N: usize> Controller<N> {
             let o = f.other().index();
             target.soles[o].translation.vector += Vector3::new(shift.x, shift.y, 0.0);
             target.soles[o].rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
-            target.base_rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            // Stance: bring the torso back to the world heading (the hip yaw joint absorbs
+            // the foot's yaw).
+            target.base_rotation = UnitQuaternion::identity();
             // Planned support but the foot has not touched down yet (the robot flew higher
             // or longer than planned): reach for the ground under the real CoM instead of
             // pulling the foot up into the planned absorption.

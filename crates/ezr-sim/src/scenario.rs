@@ -71,9 +71,6 @@ pub struct Config {
     pub landing_time: f64,
     /// Control and physics period, s.
     pub dt: f64,
-    /// Ticks the joint references lead the physics: compensates the servos' phase lag
-    /// (the planner runs this many ticks ahead).
-    pub lead_ticks: usize,
 }
 
 impl Config {
@@ -105,7 +102,6 @@ impl Config {
             },
             landing_time: 0.1,
             dt: 0.001,
-            lead_ticks: 0,
         }
     }
 }
@@ -253,11 +249,26 @@ pub fn simulate_with_progress(
     // plan with the body's composite inertia at that posture.
     let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
         .map_err(|e| ScenarioError::Plan(e.to_string()))?;
-    let first = Planner::new(
+    let mut first = Planner::new(
         provisional,
         plan::<64>(cfg.scenario, &provisional, cfg.dt, stance_y, free, z_stand)?,
     )
     .map_err(|e| ScenarioError::Plan(e.to_string()))?;
+    // A run is planned on its periodic orbit; a robot cannot stand still on it. Start the
+    // physics in the middle of the first flight, where the whole robot moves as one body
+    // with the CoM's velocity (jumps and hops start at rest, at tick 0).
+    let start_ticks = match cfg.scenario {
+        Scenario::Run => {
+            let p = first.plan();
+            (p.phase_ticks(0) + p.phase_ticks(1) / 2) as usize
+        }
+        _ => 0,
+    };
+    for _ in 0..start_ticks {
+        first
+            .advance([0.0; 2])
+            .map_err(|e| ScenarioError::Plan(e.to_string()))?;
+    }
     let s0 = *first.current();
     let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
     let target = Controller::<64>::target(&s0, [0.0; 2]);
@@ -289,10 +300,7 @@ pub fn simulate_with_progress(
                 .map(|p| p.duration())
         })
         .unwrap_or(0.0);
-    for _ in 0..cfg.lead_ticks {
-        if planner.is_finished() {
-            break;
-        }
+    for _ in 0..start_ticks {
         planner
             .advance([0.0; 2])
             .map_err(|e| ScenarioError::Plan(e.to_string()))?;
@@ -301,6 +309,9 @@ pub fn simulate_with_progress(
         nalgebra::Isometry3::from_parts(base.into(), nalgebra::UnitQuaternion::identity());
     let mut sim =
         SimRobot::new(model, &base_pose, &q, cfg.servo, cfg.dt).map_err(ScenarioError::Sim)?;
+    // A run starts in the air on its orbit: launch the robot with the CoM's velocity (a
+    // jump or a hop starts at rest and this is zero).
+    sim.set_base_velocity(s0.com.v);
     let mut ctl = Controller::new(model, planner, cfg.control, base);
     let mut records = Vec::with_capacity(ctl.planner.sample_count());
     let total_ticks = ctl.planner.sample_count().max(1) as f64;

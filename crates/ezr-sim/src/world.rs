@@ -336,6 +336,24 @@ impl SimRobot {
         Ok(())
     }
 
+    /// Give the whole robot the linear velocity `v` (world, m/s): the root joint's
+    /// generalized velocity. Used to start a scenario in motion (a run on its orbit).
+    pub fn set_base_velocity(&mut self, v: [f64; 3]) {
+        if let Some(h) = self.joints.first() {
+            if let Some((mb, _)) = self.world.multibody_joints.get_mut(*h) {
+                let mut gv = mb.generalized_velocity_mut();
+                for (i, x) in v.iter().enumerate() {
+                    gv[i] = *x;
+                }
+            }
+        }
+        for lb in &self.links {
+            if let Some(b) = self.world.bodies.get_mut(lb.body) {
+                b.set_linvel(Vector::new(v[0], v[1], v[2]), true);
+            }
+        }
+    }
+
     /// Servo gains from the next step on (a joint command carries its gains).
     pub fn set_gains(&mut self, gains: ServoGains) {
         if gains != self.gains {
