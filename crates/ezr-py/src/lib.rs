@@ -715,12 +715,7 @@ fn simulate(
         };
         let (m, recs) = ezr_sim::scenario::simulate(&model, &cfg).map_err(|e| e.to_string())?;
         let log_result = log.as_ref().map(|path| {
-            let names: Vec<String> = model
-                .joints
-                .iter()
-                .filter(|j| j.q_index.is_some())
-                .map(|j| j.name.clone())
-                .collect();
+            let names = model.joint_names();
             ezr_sim::log::write_mcap(path, &recs, &names).map_err(|e| e.to_string())
         });
         Ok((m, recs, model.nq, log_result))

@@ -439,6 +439,17 @@ impl RobotModel {
         })
     }
 
+    /// Names of the revolute joints in `q` order.
+    pub fn joint_names(&self) -> Vec<String> {
+        let mut names = vec![String::new(); self.nq];
+        for j in &self.joints {
+            if let Some(i) = j.q_index {
+                names[i] = j.name.clone();
+            }
+        }
+        names
+    }
+
     /// The shipped default robot (`robots/ezr_biped.toml`).
     pub fn default_robot() -> Result<Self, LoadError> {
         Self::from_strings(

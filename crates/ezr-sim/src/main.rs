@@ -131,12 +131,7 @@ fn main() -> ExitCode {
             }
         };
         if let (Some(out), 0) = (&args.out, k) {
-            let names: Vec<String> = model
-                .joints
-                .iter()
-                .filter(|j| j.q_index.is_some())
-                .map(|j| j.name.clone())
-                .collect();
+            let names = model.joint_names();
             if let Err(e) = write_mcap(out, &records, &names) {
                 eprintln!("ezr-sim: {e}");
                 return ExitCode::from(2);
