@@ -342,3 +342,60 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn state_observer_blends_towards_the_measured_state() {
+    use ezr::core::spherical::Cartesian;
+    let body = unsymmetric();
+    let mut p = Planner::new(
+        body,
+        vertical_jumps::<16>(&body, &VerticalJumpParams::paper()).unwrap(),
+    )
+    .unwrap();
+    let before = *p.current();
+    // Gain 0: nothing moves; gain 1: the planner takes the measured state.
+    p.blend_com(
+        &Cartesian {
+            p: [0.05, 0.02, 0.8],
+            v: [0.1, 0.0, 0.0],
+            a: [0.0; 3],
+        },
+        0.0,
+    )
+    .unwrap();
+    assert_eq!(p.current().com.p, before.com.p);
+    p.blend_com(
+        &Cartesian {
+            p: [0.05, 0.02, 0.8],
+            v: [0.1, 0.0, 0.0],
+            a: [0.0; 3],
+        },
+        1.0,
+    )
+    .unwrap();
+    let c = p.current().com;
+    assert!(
+        (c.p[0] - 0.05).abs() < 1e-12
+            && (c.p[1] - 0.02).abs() < 1e-12
+            && (c.v[0] - 0.1).abs() < 1e-12
+    );
+    // The new state is resolved: the next tick starts from it with its own accelerations.
+    assert!(c.a[0] != 0.0);
+    let e = p
+        .blend_com(
+            &Cartesian {
+                p: [0.0, 0.0, 0.8],
+                ..Default::default()
+            },
+            1.5,
+        )
+        .unwrap_err();
+    assert!(matches!(
+        e,
+        StepError::Support {
+            error: SupportError::GainOutOfRange { gain: 1.5 },
+            ..
+        }
+    ));
+    assert_eq!(p.current().com.p, c.p, "a refused blend changes nothing");
+}

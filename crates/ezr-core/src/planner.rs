@@ -584,6 +584,38 @@ impl<const N: usize> Planner<N> {
         Ok(n)
     }
 
+    /// State observer for the support phase: move the planner's CoM state a fraction `gain`
+    /// (0 to 1) of the way towards the measured CoM `com` (world position m, velocity m/s),
+    /// so that the plan cannot wander away from the robot. No effect in flight. On error the
+    /// planner is unchanged.
+    pub fn blend_com(&mut self, com: &Cartesian, gain: f64) -> Result<(), StepError> {
+        let index = self.phase;
+        let Mode::Support {
+            integ, foothold, ..
+        } = &mut self.mode
+        else {
+            return Ok(());
+        };
+        let Some(PhaseKind::Support { phase: sp, .. }) = self.plan.phase(index).map(|p| &p.kind)
+        else {
+            return Err(StepError::BadPlan);
+        };
+        let zb = sp.z().eval(integ.time());
+        let mut st = SupportState::default();
+        for i in 0..2 {
+            st.s[i] = (com.p[i] - foothold[i]) / zb.p;
+            st.sd[i] = (com.v[i] - zb.v * st.s[i]) / zb.p;
+        }
+        integ
+            .blend_state(&self.body, self.plan.model(), sp, &st, gain)
+            .map_err(|error| StepError::Support {
+                phase: index,
+                error,
+            })?;
+        self.update_sample(false);
+        Ok(())
+    }
+
     /// Deviations from the designed orbit of a periodic gait, measured so far.
     pub fn orbit_stats(&self) -> &OrbitStats {
         &self.orbit

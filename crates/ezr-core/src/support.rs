@@ -97,6 +97,11 @@ pub enum SupportError {
         /// Local time in the phase, s.
         t: f64,
     },
+    /// A blending gain must lie in [0, 1].
+    GainOutOfRange {
+        /// The value given.
+        gain: f64,
+    },
     /// `dt` must be finite and > 0 s.
     StepNotPositive {
         /// The value given, s.
@@ -140,6 +145,7 @@ impl fmt::Display for SupportError {
             SupportError::Diverged { t } => {
                 write!(f, "support integration diverged (non-finite) at t = {t} s")
             }
+            SupportError::GainOutOfRange { gain } => write!(f, "gain = {gain}: allowed [0, 1]"),
             SupportError::StepNotPositive { dt } => {
                 write!(f, "dt = {dt} s: must be finite and > 0 s")
             }
@@ -431,6 +437,49 @@ impl SupportIntegrator {
     pub fn ticks(&self) -> u64 {
         self.tick
     }
+    /// Move the state a fraction `gain` (0 to 1) of the way towards `measured` and re-solve
+    /// the accelerations there: the planner's state observer. `gain` outside [0, 1] or a
+    /// non-finite state is refused and nothing changes.
+    pub fn blend_state(
+        &mut self,
+        body: &RigidBody,
+        model: AngularVelocityModel,
+        phase: &SupportPhase,
+        measured: &SupportState,
+        gain: f64,
+    ) -> Result<(), SupportError> {
+        if !(0.0..=1.0).contains(&gain) {
+            return Err(SupportError::GainOutOfRange { gain });
+        }
+        for (v, n) in [
+            (measured.s[0], "s.x"),
+            (measured.s[1], "s.y"),
+            (measured.sd[0], "s_dot.x"),
+            (measured.sd[1], "s_dot.y"),
+        ] {
+            if !v.is_finite() {
+                return Err(SupportError::NonFinite { field: n });
+            }
+        }
+        let mut n = self.state;
+        for i in 0..2 {
+            n.s[i] += gain * (measured.s[i] - n.s[i]);
+            n.sd[i] += gain * (measured.sd[i] - n.sd[i]);
+        }
+        let t = self.time();
+        let sdd = resolve(
+            body,
+            model,
+            phase.z.eval(t).to_array(),
+            self.last_zmp,
+            &n,
+            t,
+        )?;
+        self.state = n;
+        self.sdd = sdd;
+        Ok(())
+    }
+
     /// Current state.
     pub fn state(&self) -> &SupportState {
         &self.state

@@ -35,6 +35,11 @@ pub struct AngularStabilizer {
 pub struct ControlGains {
     /// ZMP stabilizer.
     pub zmp: ZmpStabilizer,
+    /// State observer: each support tick the planner's CoM state moves this fraction (0 to
+    /// 1) of the way towards the measured one (0 runs the planner open loop). Measured on
+    /// the paper's jump: 0.02 already lets the plan follow the robot's drift and the robot
+    /// falls after three jumps (with or without the ZMP stabilizer), so it is off by default.
+    pub observer: f64,
     /// Angular-trajectory stabilizer.
     pub angular: AngularStabilizer,
 }
@@ -54,6 +59,7 @@ impl Default for ControlGains {
                 gain: 0.5,
                 limit: 0.05,
             },
+            observer: 0.0,
         }
     }
 }
@@ -65,6 +71,8 @@ pub struct Feedback {
     pub zmp: Option<[f64; 2]>,
     /// Measured whole-body CoM, world, m.
     pub com: [f64; 3],
+    /// Measured whole-body CoM velocity, world, m/s.
+    pub com_velocity: [f64; 3],
     /// Measured base orientation (IMU), world.
     pub base_rotation: UnitQuaternion<f64>,
     /// Measured sole poses `[left, right]`, world (from the joint encoders and the base
@@ -174,6 +182,16 @@ impl<const N: usize> Controller<N> {
     ) -> Result<Command, ControlError> {
         if !feedback.com.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFinite { field: "com" });
+        }
+        if self.gains.observer > 0.0 && self.planner.current().support_foot.is_some() {
+            let c = ezr_core::spherical::Cartesian {
+                p: feedback.com,
+                v: feedback.com_velocity,
+                a: [0.0; 3],
+            };
+            self.planner
+                .blend_com(&c, self.gains.observer)
+                .map_err(ControlError::Plan)?;
         }
         let cur = *self.planner.current();
         // ZMP stabilizer (support only): reference − measured, in the support frame.

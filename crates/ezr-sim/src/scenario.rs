@@ -317,6 +317,11 @@ pub fn simulate_with_progress(
     let total_ticks = ctl.planner.sample_count().max(1) as f64;
     let mut meas = sim.measure();
     let start_rpy = meas.base_rpy;
+    let mut prev_com = [
+        meas.com[0] - s0.com.v[0] * cfg.dt,
+        meas.com[1] - s0.com.v[1] * cfg.dt,
+        meas.com[2] - s0.com.v[2] * cfg.dt,
+    ];
     let start_z = meas.base_position[2];
     let mut fell = false;
     let mut stop = None;
@@ -331,6 +336,7 @@ pub fn simulate_with_progress(
         let fb = Feedback {
             zmp: meas.zmp,
             com: meas.com,
+            com_velocity: [0, 1, 2].map(|i| (meas.com[i] - prev_com[i]) / cfg.dt),
             base_rotation: nalgebra::UnitQuaternion::from_euler_angles(r0, p0, y0),
             soles,
             foot_force: [meas.feet[0].force_z, meas.feet[1].force_z],
@@ -355,6 +361,7 @@ pub fn simulate_with_progress(
             cfg.servo
         });
         sim.step(&q).map_err(ScenarioError::Sim)?;
+        prev_com = meas.com;
         meas = sim.measure();
         let s = cmd.sample;
         let zmp_ref = match (s.support_foot, s.zmp) {
