@@ -35,10 +35,11 @@ pub struct AngularStabilizer {
 pub struct ControlGains {
     /// ZMP stabilizer.
     pub zmp: ZmpStabilizer,
-    /// State observer: each support tick the planner's CoM state moves this fraction (0 to
-    /// 1) of the way towards the measured one (0 runs the planner open loop). Measured on
-    /// the paper's jump: 0.02 already lets the plan follow the robot's drift and the robot
-    /// falls after three jumps (with or without the ZMP stabilizer), so it is off by default.
+    /// State observer: each support tick the planner's CoM state moves this fraction, from
+    /// 0 to 1, of the way towards the measured one; 0 runs the planner open loop. Measured
+    /// on the paper's jump: 0.02 already lets the plan follow the robot's drift and the
+    /// robot falls after three jumps (with or without the ZMP stabilizer), so it is off by
+    /// default.
     pub observer: f64,
     /// Angular-trajectory stabilizer.
     pub angular: AngularStabilizer,
