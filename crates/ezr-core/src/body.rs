@@ -96,6 +96,16 @@ impl Inertia {
         self.m[0][1] == 0.0 && self.m[0][2] == 0.0 && self.m[1][2] == 0.0
     }
 
+    /// The x and y rows of `I v` (what the ZMP equations use).
+    #[inline]
+    pub fn mul_xy(&self, v: [f64; 3]) -> [f64; 2] {
+        let m = &self.m;
+        [
+            m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+            m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+        ]
+    }
+
     /// `I v`.
     #[inline]
     pub fn mul(&self, v: [f64; 3]) -> [f64; 3] {

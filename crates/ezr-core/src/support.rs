@@ -311,11 +311,12 @@ pub fn resolve(
     let inertia = body.inertia();
     let iw = inertia.mul(at.omega);
     let w = at.omega;
-    let iwd0 = inertia.mul(at.omega_dot0);
+    // Only the x and y rows of I ω̇ enter the ZMP equations.
+    let iwd0 = inertia.mul_xy(at.omega_dot0);
     let hx = iwd0[0] + w[1] * iw[2] - w[2] * iw[1];
     let hy = iwd0[1] + w[2] * iw[0] - w[0] * iw[2];
-    let i1 = inertia.mul(at.w_sx);
-    let i2 = inertia.mul(at.w_sy);
+    let i1 = inertia.mul_xy(at.w_sx);
+    let i2 = inertia.mul_xy(at.w_sy);
     let mz = m * z[0];
     let mz2 = mz * z[0];
     let b1 = m * (z[0] * s[0] - zmp[0]) * gz - mz * (z[2] * s[0] + 2.0 * z[1] * sd[0]) - hy;
