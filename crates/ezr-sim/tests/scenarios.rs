@@ -118,3 +118,32 @@ fn readme_metrics_table_is_true() {
         format!("{:.2}", me.backward_drift_per_jump_m * 100.0)
     );
 }
+
+/// The README's sentence on hopping and the second robot quotes these figures.
+#[test]
+fn readme_hop_and_second_robot_figures_are_true() {
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    let text = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    let m = RobotModel::default_robot().unwrap();
+    let (hop, _) = simulate(&m, &Config::for_robot(Scenario::Hop, &m)).unwrap();
+    let want = format!(
+        "({} hops, {:.0} ms, {:.1} %, {:.1} cm)",
+        hop.flights,
+        hop.flight_time_error_max_s * 1e3,
+        hop.zmp_inside_fraction * 100.0,
+        hop.backward_drift_per_jump_m * 100.0
+    );
+    assert!(text.contains(&want), "README should quote {want}");
+    let s = robot("ezr_small.toml");
+    let (j, _) = simulate(&s, &Config::for_robot(Scenario::Jump, &s)).unwrap();
+    let want = format!(
+        "({:.0} ms, {:.1} %, {:.1} cm)",
+        j.flight_time_error_max_s * 1e3,
+        j.zmp_inside_fraction * 100.0,
+        j.backward_drift_per_jump_m * 100.0
+    );
+    assert!(text.contains(&want), "README should quote {want}");
+}
