@@ -6,7 +6,7 @@
 //! - [`AngularVelocityModel::Paper`], eq. (7)-(8): `ω = (−θ̇ sinφ, θ̇ cosφ, φ̇)`, the angular
 //!   velocity of `R = Rz(φ) Ry(θ)`. The body yaws with the azimuth, so near the vertical
 //!   (θ → 0) `ω_z = φ̇ ≈ v/ρ` grows without bound. At the pole itself (tanθ <
-//!   [`POLE_TAN`](crate::spherical::POLE_TAN)) `φ̇` is undefined and is taken as 0.
+//!   [`POLE_TAN`]) `φ̇` is undefined and is taken as 0.
 //! - [`AngularVelocityModel::TwistFree`] (the default): `R = Rz(φ) Ry(θ) Rz(−φ)`, the
 //!   minimal rotation tilting +z onto the CoM direction; `ω = ω₍₇₎ − φ̇ u` with the radial unit
 //!   vector `u`. Bounded at the pole; same point-mass limit; reproduces the paper's
