@@ -21,6 +21,13 @@ import ezr
 DEFAULT_INERTIA = [[5.2, -0.35, 0.42], [-0.35, 4.9, -0.28], [0.42, -0.28, 1.1]]
 
 
+def _save(fig, path: pathlib.Path, plt) -> pathlib.Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def _shade_flights(ax, t, phase):
     flight = phase == ezr.FLIGHT
     edges = np.flatnonzero(np.diff(np.r_[0, flight.astype(int), 0]))
@@ -49,10 +56,7 @@ def jump_figures(body, out: pathlib.Path, plt) -> list[pathlib.Path]:
     b.set_xlabel("time [s]")
     for ax in (a, b):
         ax.grid(alpha=0.3)
-    files.append(out / "jump_grf_com_z.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "jump_grf_com_z.png", plt))
 
     x0, x1, y0, y1 = ezr.default_sole()
     z = _support_frame_zmp(j)
@@ -68,10 +72,7 @@ def jump_figures(body, out: pathlib.Path, plt) -> list[pathlib.Path]:
         ax.legend(loc="upper right", fontsize=8)
     axes[0].set_title("One-legged jumping: ZMP in the sole frame (undefined in flight)")
     axes[1].set_xlabel("time [s]")
-    files.append(out / "jump_zmp.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "jump_zmp.png", plt))
     return files
 
 
@@ -89,10 +90,7 @@ def run_figures(body, out: pathlib.Path, plt) -> list[pathlib.Path]:
     a.legend(loc="upper right", fontsize=8)
     a.set_title(f"Running: 10 strides of 0.30 m, {r.report['speed_mps']:.2f} m/s (flights shaded)")
     b.set_xlabel("time [s]")
-    files.append(out / "run_com.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "run_com.png", plt))
 
     x0, x1, y0, y1 = ezr.default_sole()
     z = _support_frame_zmp(r)
@@ -111,10 +109,7 @@ def run_figures(body, out: pathlib.Path, plt) -> list[pathlib.Path]:
     axes[0].legend(loc="upper right", fontsize=8)
     axes[0].set_title("Running: ZMP reference in each stance sole's frame")
     axes[1].set_xlabel("time [s]")
-    files.append(out / "run_zmp.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "run_zmp.png", plt))
 
     fig, ax = plt.subplots(figsize=(7, 3.5))
     _shade_flights(ax, r.t, r.phase)
@@ -125,10 +120,7 @@ def run_figures(body, out: pathlib.Path, plt) -> list[pathlib.Path]:
     ax.set_title("Running: planned vertical GRF per leg (zero in the shaded flights)")
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
-    files.append(out / "run_grf.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "run_grf.png", plt))
     return files
 
 
@@ -213,10 +205,7 @@ def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pa
     b.legend(loc="upper right", fontsize=8)
     for ax in (a, b):
         ax.grid(alpha=0.3)
-    files.append(out / "sim_grf_torso.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "sim_grf_torso.png", plt))
 
     fig, axes = plt.subplots(3, 1, figsize=(7, 7.5), sharex=True)
     for k, (ax, name) in enumerate(zip(axes, "xyz")):
@@ -228,10 +217,7 @@ def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pa
     axes[0].legend(loc="upper right", fontsize=8)
     axes[0].set_title("Simulation: CoM reference and measured")
     axes[2].set_xlabel("time [s]")
-    files.append(out / "sim_com.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "sim_com.png", plt))
 
     x0, x1, y0, y1 = sole or ezr.default_sole()
     zm = np.array([z if z is not None else [np.nan, np.nan] for z in meas["zmp"]], dtype=float)
@@ -249,10 +235,7 @@ def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pa
     axes[0].legend(loc="upper right", fontsize=8)
     axes[0].set_title("Simulation: ZMP and the support polygon")
     axes[1].set_xlabel("time [s]")
-    files.append(out / "sim_zmp.png")
-    fig.tight_layout()
-    fig.savefig(files[-1], dpi=120)
-    plt.close(fig)
+    files.append(_save(fig, out / "sim_zmp.png", plt))
     return files
 
 
