@@ -195,7 +195,8 @@ def simulate(
     phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
     undefined) with zmp_ref_valid, zmp_valid; grf (N×2, N, [left, right]); grf_ref (N, N);
     base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m). ``metrics``: fell, flights,
-    flights_planned, flight_durations_s, flight_time_error_max_s, zmp_inside_fraction,
+    flights_planned, flight_durations_s, flight_time_error_max_s (None when the detected and
+    planned flight counts differ), zmp_inside_fraction,
     torso_roll_peak_deg, torso_pitch_peak_deg, backward_drift_per_jump_m,
     lateral_drift_per_jump_m, duration_s, stop_reason. Raises EzrError. Releases the GIL.
     """

@@ -77,3 +77,14 @@ def test_sim_figures_from_a_log(jump, tmp_path):
     for n in ["sim_grf_torso.png", "sim_com.png", "sim_zmp.png"]:
         p = tmp_path / n
         assert p.read_bytes()[:4] == b"\x89PNG" and p.stat().st_size > 20_000 and str(p) in out
+
+
+def test_unpaired_flights_have_no_flight_time_error():
+    # A run in physics does not yet complete its strides: its flights cannot be paired
+    # with the planned ones, and the error is None rather than an infinity.
+    m = ezr.simulate("run").metrics
+    if m["flights"] == m["flights_planned"]:
+        assert m["flight_time_error_max_s"] >= 0.0
+    else:
+        assert m["flight_time_error_max_s"] is None
+    assert all(np.isfinite(v) for k, v in m.items() if isinstance(v, float))

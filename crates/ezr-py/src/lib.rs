@@ -669,7 +669,8 @@ fn plan_run(
 /// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); grf (N×2, measured
 /// vertical force per foot [left, right], N); grf_ref (N, planned, N); base_rpy (N×3,
 /// rad); q_ref, q (N×nq, rad); soles (N×2×3, measured sole centres, m). ``metrics`` is a
-/// dict: fell, flights, flights_planned, flight_durations_s, flight_time_error_max_s,
+/// dict: fell, flights, flights_planned, flight_durations_s, flight_time_error_max_s (None
+/// when the detected and planned flight counts differ),
 /// zmp_inside_fraction, torso_roll_peak_deg, torso_pitch_peak_deg,
 /// backward_drift_per_jump_m (largest over the jumps, positive backwards),
 /// lateral_drift_per_jump_m, duration_s, stop_reason. Raises EzrError for a bad robot file

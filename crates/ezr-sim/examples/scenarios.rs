@@ -15,7 +15,7 @@ fn main() {
                     },
                 ) {
                     Ok((me, _)) => println!(
-                        "{robot} {sc:?} {pk:?}: wall {:.2}s sim {:.2}s fell {} flights {}/{} ft_err {:.3} zmp_in {:.3} roll {:.1} pitch {:.1} back {:.4} lat {:.4} {:?}",
+                        "{robot} {sc:?} {pk:?}: wall {:.2}s sim {:.2}s fell {} flights {}/{} ft_err {:?} zmp_in {:.3} roll {:.1} pitch {:.1} back {:.4} lat {:.4} {:?}",
                         t.elapsed().as_secs_f64(),
                         me.duration_s,
                         me.fell,

@@ -56,15 +56,13 @@ struct Args {
 
 fn row(name: &str, m: &Metrics) -> String {
     format!(
-        "| {name:<10} | {:>5} | {:>4}/{:<4} | {:>8.1} | {:>6.1} % | {:>6.2} | {:>6.2} | {:>7.2} | {:>7.2} |",
+        "| {name:<10} | {:>5} | {:>4}/{:<4} | {:>8} | {:>6.1} % | {:>6.2} | {:>6.2} | {:>7.2} | {:>7.2} |",
         if m.fell { "yes" } else { "no" },
         m.flights,
         m.flights_planned,
-        if m.flight_time_error_max_s.is_finite() {
-            m.flight_time_error_max_s * 1e3
-        } else {
-            f64::NAN
-        },
+        // No figure when the flights cannot be paired with the planned ones.
+        m.flight_time_error_max_s
+            .map_or_else(|| "-".to_string(), |e| format!("{:.1}", e * 1e3)),
         m.zmp_inside_fraction * 100.0,
         m.torso_roll_peak_deg,
         m.torso_pitch_peak_deg,

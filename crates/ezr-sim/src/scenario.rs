@@ -164,8 +164,9 @@ pub struct Metrics {
     pub flights_planned: usize,
     /// Measured flight durations, s.
     pub flight_durations: Vec<f64>,
-    /// Largest |measured − planned| flight duration, s (infinite when the counts differ).
-    pub flight_time_error_max_s: f64,
+    /// Largest |measured − planned| flight duration, s; `None` when the numbers of detected
+    /// and planned flights differ (the flights cannot be paired).
+    pub flight_time_error_max_s: Option<f64>,
     /// Fraction of loaded support samples with the measured ZMP inside the stance sole.
     pub zmp_inside_fraction: f64,
     /// Peak |torso roll| relative to the start, degrees.
@@ -444,14 +445,12 @@ fn metrics(
     }
     m.flights = spans.len();
     m.flight_durations = spans.iter().map(|&(a, b)| r[b].t - r[a].t).collect();
-    m.flight_time_error_max_s = if m.flights == flights_planned {
+    m.flight_time_error_max_s = (m.flights == flights_planned).then(|| {
         m.flight_durations
             .iter()
             .map(|d| (d - planned_flight).abs())
             .fold(0.0, f64::max)
-    } else {
-        f64::INFINITY
-    };
+    });
     // ZMP inside the stance sole (loaded support samples).
     let weight = model.mass * ezr_core::body::STANDARD_GRAVITY;
     let (mut inside, mut total) = (0usize, 0usize);

@@ -27,8 +27,8 @@ fn assert_checks(file: &str, scenario: Scenario, flights: usize, flight_time: f6
         "{file}: {me:?}"
     );
     assert!(
-        me.flight_time_error_max_s <= 0.020,
-        "{file}: flight time error {} s",
+        me.flight_time_error_max_s.is_some_and(|e| e <= 0.020),
+        "{file}: flight time error {:?} s",
         me.flight_time_error_max_s
     );
     assert!(
@@ -111,7 +111,8 @@ fn readme_metrics_table_is_true() {
     let (me, _) = simulate(&m, &Config::for_robot(Scenario::Jump, &m)).unwrap();
     assert_eq!(cells[2], if me.fell { "yes" } else { "no" });
     assert_eq!(cells[3], format!("{}/{}", me.flights, me.flights_planned));
-    assert_eq!(cells[4], format!("{:.1}", me.flight_time_error_max_s * 1e3));
+    let err = me.flight_time_error_max_s.expect("flights paired");
+    assert_eq!(cells[4], format!("{:.1}", err * 1e3));
     assert_eq!(cells[5], format!("{:.1} %", me.zmp_inside_fraction * 100.0));
     assert_eq!(
         cells[8],
@@ -132,7 +133,7 @@ fn readme_hop_and_second_robot_figures_are_true() {
     let want = format!(
         "({} hops, {:.0} ms, {:.1} %, {:.1} cm)",
         hop.flights,
-        hop.flight_time_error_max_s * 1e3,
+        hop.flight_time_error_max_s.expect("hops paired") * 1e3,
         hop.zmp_inside_fraction * 100.0,
         hop.backward_drift_per_jump_m * 100.0
     );
@@ -141,9 +142,40 @@ fn readme_hop_and_second_robot_figures_are_true() {
     let (j, _) = simulate(&s, &Config::for_robot(Scenario::Jump, &s)).unwrap();
     let want = format!(
         "({:.0} ms, {:.1} %, {:.1} cm)",
-        j.flight_time_error_max_s * 1e3,
+        j.flight_time_error_max_s.expect("jumps paired") * 1e3,
         j.zmp_inside_fraction * 100.0,
         j.backward_drift_per_jump_m * 100.0
     );
     assert!(text.contains(&want), "README should quote {want}");
+}
+
+/// Regression: a run whose detected flights could not be paired with the planned ones
+/// reported an infinite flight-time error (printed as NaN). Whatever a scenario does, its
+/// metrics are finite numbers, and the flight-time error exists exactly when the counts
+/// match.
+#[test]
+fn metrics_are_finite_even_when_flights_cannot_be_paired() {
+    let m = robot("ezr_biped.toml");
+    for sc in [Scenario::Run, Scenario::Jump] {
+        let (me, _) = simulate(&m, &Config::for_robot(sc, &m)).unwrap();
+        assert_eq!(
+            me.flight_time_error_max_s.is_some(),
+            me.flights == me.flights_planned,
+            "{sc:?}: {me:?}"
+        );
+        for v in [
+            me.flight_time_error_max_s.unwrap_or(0.0),
+            me.zmp_inside_fraction,
+            me.torso_roll_peak_deg,
+            me.torso_pitch_peak_deg,
+            me.backward_drift_per_jump_m,
+            me.lateral_drift_per_jump_m,
+            me.duration_s,
+        ]
+        .iter()
+        .chain(&me.flight_durations)
+        {
+            assert!(v.is_finite(), "{sc:?}: {me:?}");
+        }
+    }
 }
