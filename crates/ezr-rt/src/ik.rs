@@ -2,8 +2,9 @@
 //! poses to the base position and the twelve leg joint angles.
 //!
 //! Newton iterations on the 15 unknowns (base position, 6 + 6 leg joints) against 15
-//! residuals (each sole's position and orientation, the CoM position), with a
-//! finite-difference Jacobian and light damping. Joints off the legs keep their values.
+//! residuals (each sole's position and orientation, the CoM position), with the analytic
+//! Jacobian (joint axes crossed with lever arms, the SO(3) logarithm's differential for the
+//! orientations) and light damping. Joints off the legs keep their values.
 
 use crate::kinematics::{KinematicsData, com, forward, sole_pose};
 use crate::robot::RobotModel;
@@ -114,6 +115,72 @@ fn residual(
     r
 }
 
+/// Inverse of the SO(3) left Jacobian at the rotation vector `phi`: the differential of
+/// `log(exp(ε) R)` in `ε` at `ε = 0`, where `log R = phi`.
+fn log_differential(phi: &Vector3<f64>) -> nalgebra::Matrix3<f64> {
+    let t = phi.norm();
+    let k = phi.cross_matrix();
+    // (1/θ² − (1 + cos θ) / (2 θ sin θ)), with its series near θ = 0.
+    let c = if t < 1e-4 {
+        1.0 / 12.0 + t * t / 720.0
+    } else {
+        1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    nalgebra::Matrix3::identity() - 0.5 * k + c * k * k
+}
+
+/// The Jacobian of [`residual`] in (base position, `vars`), at the configuration whose link
+/// poses `data` holds (the last `residual` call), with `r` that call's value.
+fn jacobian(
+    model: &RobotModel,
+    data: &KinematicsData,
+    target: &IkTarget,
+    vars: &[usize; 12],
+    r: &V15,
+) -> SMatrix<f64, 15, 15> {
+    let mut j = SMatrix::<f64, 15, 15>::zeros();
+    let soles = [0, 1].map(|leg| sole_pose(model, data, leg).translation.vector);
+    let logd = [0, 1].map(|leg| {
+        let dr = Vector3::new(r[6 * leg + 3], r[6 * leg + 4], r[6 * leg + 5]);
+        log_differential(&dr) * target.soles[leg].rotation.inverse().to_rotation_matrix().matrix()
+    });
+    // The base translates the whole robot: soles and CoM move with it, no rotation.
+    for k in 0..3 {
+        j[(k, k)] = 1.0;
+        j[(6 + k, k)] = 1.0;
+        j[(12 + k, k)] = 1.0;
+    }
+    for (c, &qi) in vars.iter().enumerate() {
+        let ji = model.q_joints[qi];
+        let jt = &model.joints[ji];
+        let subtree = &model.subtrees[ji];
+        let Some(axis) = jt.axis else { continue };
+        let frame = data.link_poses[jt.parent] * jt.origin;
+        let a = frame.rotation * axis.into_inner();
+        let p = frame.translation.vector;
+        for leg in 0..2 {
+            if subtree.binary_search(&model.legs[leg].foot_link).is_ok() {
+                let dp = a.cross(&(soles[leg] - p));
+                let dr = logd[leg] * a;
+                for k in 0..3 {
+                    j[(6 * leg + k, 3 + c)] = dp[k];
+                    j[(6 * leg + 3 + k, 3 + c)] = dr[k];
+                }
+            }
+        }
+        let mut dc = Vector3::zeros();
+        for &li in subtree {
+            let (l, pose) = (&model.links[li], &data.link_poses[li]);
+            dc += l.mass * a.cross(&((pose * nalgebra::Point3::from(l.com)).coords - p));
+        }
+        dc /= model.mass;
+        for k in 0..3 {
+            j[(12 + k, 3 + c)] = dc[k];
+        }
+    }
+    j
+}
+
 /// Solve for the base position (in/out, m) and the leg joints of `q` (in/out, rad; the
 /// inputs are the initial guess). Converges to a residual below `1e-10` (m, rad).
 pub fn solve(
@@ -140,7 +207,9 @@ pub fn solve(
     }) {
         return Err(IkError::NonFinite { field: "soles" });
     }
-    let vars: Vec<usize> = model.legs.iter().flat_map(|l| l.q).collect();
+    let mut vars = [0usize; 12];
+    vars[..6].copy_from_slice(&model.legs[0].q);
+    vars[6..].copy_from_slice(&model.legs[1].q);
     let mut r = residual(model, data, target, base_position, q);
     let mut it = 0;
     while r.amax() > 1e-10 {
@@ -151,23 +220,7 @@ pub fn solve(
             });
         }
         it += 1;
-        let mut j = SMatrix::<f64, 15, 15>::zeros();
-        let h = 1e-7;
-        for c in 0..15 {
-            let rc = if c < 3 {
-                let mut b = *base_position;
-                b[c] += h;
-                residual(model, data, target, &b, q)
-            } else {
-                let i = vars[c - 3];
-                let old = q[i];
-                q[i] = old + h;
-                let rc = residual(model, data, target, base_position, q);
-                q[i] = old;
-                rc
-            };
-            j.set_column(c, &((rc - r) / h));
-        }
+        let j = jacobian(model, data, target, &vars, &r);
         // Damped least squares keeps the step bounded near singular configurations.
         let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-12;
         let Some(dx) = a.lu().solve(&(j.transpose() * r)) else {
@@ -207,4 +260,59 @@ pub fn solve(
         residual: r.amax(),
         iterations: it,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The analytic Jacobian against central differences of the residual, on the default
+    /// robot at a bent, yawed, off-target posture (non-zero orientation residuals).
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        let model = RobotModel::default_robot().unwrap();
+        let mut data = KinematicsData::new(&model);
+        let mut q = vec![0.0; model.nq];
+        for (k, v) in q.iter_mut().enumerate() {
+            *v = 0.1 + 0.05 * (k as f64).sin();
+        }
+        let target = IkTarget {
+            com: Vector3::new(0.02, -0.01, 0.75),
+            base_rotation: UnitQuaternion::from_euler_angles(0.05, -0.1, 0.2),
+            soles: [
+                Isometry3::from_parts(
+                    nalgebra::Translation3::new(0.1, 0.1, 0.05),
+                    UnitQuaternion::from_euler_angles(0.0, 0.1, 0.3),
+                ),
+                Isometry3::from_parts(
+                    nalgebra::Translation3::new(-0.05, -0.09, 0.0),
+                    UnitQuaternion::from_euler_angles(0.0, 0.0, -0.2),
+                ),
+            ],
+        };
+        let mut vars = [0usize; 12];
+        vars[..6].copy_from_slice(&model.legs[0].q);
+        vars[6..].copy_from_slice(&model.legs[1].q);
+        let base = Vector3::new(0.0, 0.0, 0.8);
+        let r = residual(&model, &mut data, &target, &base, &q);
+        assert!(r.amax() > 0.05, "the posture is off target");
+        let j = jacobian(&model, &data, &target, &vars, &r);
+        let h = 1e-6;
+        for c in 0..15 {
+            let (mut bp, mut bm) = (base, base);
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            if c < 3 {
+                bp[c] += h;
+                bm[c] -= h;
+            } else {
+                qp[vars[c - 3]] += h;
+                qm[vars[c - 3]] -= h;
+            }
+            let fd = (residual(&model, &mut data, &target, &bp, &qp)
+                - residual(&model, &mut data, &target, &bm, &qm))
+                / (2.0 * h);
+            let err = (fd - j.column(c)).amax();
+            assert!(err < 1e-7, "column {c}: error {err}");
+        }
+    }
 }

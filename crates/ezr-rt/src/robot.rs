@@ -214,6 +214,11 @@ pub struct RobotModel {
     pub nq: usize,
     /// Total mass, kg.
     pub mass: f64,
+    /// For each joint (same order as `joints`), the links it moves: its child and every
+    /// link below it, in increasing index order.
+    pub subtrees: Vec<Vec<usize>>,
+    /// For each `q` index, the index in `joints` of its revolute joint.
+    pub q_joints: Vec<usize>,
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -429,6 +434,32 @@ impl RobotModel {
             leg("right", rfoot_u, &roles.right)?,
         ];
         let mass = links.iter().map(|l| l.mass).sum();
+        let subtrees = joints
+            .iter()
+            .map(|j| {
+                (0..links.len())
+                    .filter(|&l| {
+                        // Walk up from `l`; the tree is finite and acyclic (validated above).
+                        let mut k = l;
+                        loop {
+                            if k == j.child {
+                                return true;
+                            }
+                            match links[k].parent_joint {
+                                Some(pj) => k = joints[pj].parent,
+                                None => return false,
+                            }
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut q_joints = vec![0; nq];
+        for (ji, j) in joints.iter().enumerate() {
+            if let Some(qi) = j.q_index {
+                q_joints[qi] = ji;
+            }
+        }
         Ok(RobotModel {
             name: robot.name.clone(),
             links,
@@ -436,6 +467,8 @@ impl RobotModel {
             legs,
             nq,
             mass,
+            subtrees,
+            q_joints,
         })
     }
 
