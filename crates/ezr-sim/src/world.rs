@@ -160,9 +160,15 @@ impl SimRobot {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -ezr_core::body::STANDARD_GRAVITY);
         world.integration_parameters.dt = dt;
-        // Two solver substeps: measured on the paper's jump, 8 substeps change the metrics
-        // by less than 2 ms of flight time and 1 % of ZMP-inside samples but cost 3x.
-        world.integration_parameters.num_solver_iterations = 2;
+        // One substep with four PGS iterations: the multibody's mass matrix (most of the
+        // cost) is built once per substep, the iterations only re-solve the constraints.
+        // Measured on the jump and the hop against 2 substeps x 1 iteration (the previous
+        // setting): same flights, flight-time error 7 vs 9 ms and 17 vs 17 ms, ZMP inside
+        // 99.9 vs 99.2 % and 99.0 vs 96.8 %, and about 1.5x faster. Neither setting is
+        // converged: with 8 substeps the jump is unchanged but the hop falls (it is sensitive
+        // to the contact solver).
+        world.integration_parameters.num_solver_iterations = 1;
+        world.integration_parameters.num_internal_pgs_iterations = 4;
         let mut kin = KinematicsData::new(model);
         forward(model, &mut kin, base, q);
         // Bodies: one per link whose parent joint moves (and the base); fixed links merge.
