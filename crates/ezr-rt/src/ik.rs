@@ -142,7 +142,12 @@ fn jacobian(
     let soles = [0, 1].map(|leg| sole_pose(model, data, leg).translation.vector);
     let logd = [0, 1].map(|leg| {
         let dr = Vector3::new(r[6 * leg + 3], r[6 * leg + 4], r[6 * leg + 5]);
-        log_differential(&dr) * target.soles[leg].rotation.inverse().to_rotation_matrix().matrix()
+        log_differential(&dr)
+            * target.soles[leg]
+                .rotation
+                .inverse()
+                .to_rotation_matrix()
+                .matrix()
     });
     // The base translates the whole robot: soles and CoM move with it, no rotation.
     for k in 0..3 {
@@ -262,6 +267,61 @@ pub fn solve(
     })
 }
 
+/// Rates of an IK target (world frame): how fast its CoM and soles move. The base keeps
+/// its orientation and the soles theirs (zero angular velocity).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkVelocity {
+    /// CoM velocity, m/s.
+    pub com: Vector3<f64>,
+    /// Sole-centre velocities `[left, right]`, m/s.
+    pub soles: [Vector3<f64>; 2],
+}
+
+/// Joint rates (rad/s) that move the solved posture `(base_position, q)` of `target` along
+/// `velocity`: the differential IK `J [ḃ; q̇] = [ṡ_L; 0; ṡ_R; 0; ċ]` with the Jacobian of
+/// [`solve`], damped by `1e-6` so that a stretched leg gets bounded rates. Writes the leg
+/// joints of `qd` (rad/s; other entries untouched) and returns the base velocity (m/s).
+pub fn rates(
+    model: &RobotModel,
+    data: &mut KinematicsData,
+    target: &IkTarget,
+    velocity: &IkVelocity,
+    base_position: &Vector3<f64>,
+    q: &[f64],
+    qd: &mut [f64],
+) -> Result<Vector3<f64>, IkError> {
+    if !(velocity.com.iter().chain(velocity.soles.iter().flatten())).all(|v| v.is_finite()) {
+        return Err(IkError::NonFinite { field: "velocity" });
+    }
+    let mut vars = [0usize; 12];
+    vars[..6].copy_from_slice(&model.legs[0].q);
+    vars[6..].copy_from_slice(&model.legs[1].q);
+    let r = residual(model, data, target, base_position, q);
+    let j = jacobian(model, data, target, &vars, &r);
+    let mut rhs = V15::zeros();
+    for k in 0..3 {
+        rhs[k] = velocity.soles[0][k];
+        rhs[6 + k] = velocity.soles[1][k];
+        rhs[12 + k] = velocity.com[k];
+    }
+    let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-6;
+    let Some(x) = a.lu().solve(&(j.transpose() * rhs)) else {
+        return Err(IkError::NotConverged {
+            residual: r.amax(),
+            iterations: 0,
+        });
+    };
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(IkError::NonFinite { field: "rates" });
+    }
+    for (c, &i) in vars.iter().enumerate() {
+        if let Some(v) = qd.get_mut(i) {
+            *v = x[3 + c];
+        }
+    }
+    Ok(Vector3::new(x[0], x[1], x[2]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -314,5 +374,50 @@ mod tests {
             let err = (fd - j.column(c)).amax();
             assert!(err < 1e-7, "column {c}: error {err}");
         }
+    }
+
+    /// The rates against a finite difference of two IK solutions along the velocity: the
+    /// CoM and a foot move for 1 ms, the re-solved posture changes by `q̇ dt`.
+    #[test]
+    fn rates_match_the_difference_of_two_solutions() {
+        let model = RobotModel::default_robot().unwrap();
+        let mut data = KinematicsData::new(&model);
+        let mut q = vec![0.0; model.nq];
+        for leg in &model.legs {
+            q[leg.q[2]] = -0.4;
+            q[leg.q[3]] = 0.8;
+            q[leg.q[4]] = -0.4;
+        }
+        let mut base = Vector3::new(0.0, 0.0, 0.75);
+        let mut target = IkTarget {
+            com: Vector3::new(0.01, -0.02, 0.72),
+            base_rotation: UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1),
+            soles: [
+                Isometry3::translation(0.05, 0.09, 0.03),
+                Isometry3::translation(0.0, -0.09, 0.0),
+            ],
+        };
+        solve(&model, &mut data, &target, &mut base, &mut q).unwrap();
+        let v = IkVelocity {
+            com: Vector3::new(0.8, -0.1, -0.3),
+            soles: [Vector3::new(1.5, 0.0, 0.4), Vector3::zeros()],
+        };
+        let mut qd = vec![0.0; model.nq];
+        let bd = rates(&model, &mut data, &target, &v, &base, &q, &mut qd).unwrap();
+        let dt = 1e-5;
+        let (mut b2, mut q2) = (base, q.clone());
+        target.com += v.com * dt;
+        target.soles[0].translation.vector += v.soles[0] * dt;
+        solve(&model, &mut data, &target, &mut b2, &mut q2).unwrap();
+        for i in 0..model.nq {
+            let fd = (q2[i] - q[i]) / dt;
+            assert!(
+                (fd - qd[i]).abs() < 1e-3 * (1.0 + fd.abs()),
+                "q[{i}]: {fd} vs {}",
+                qd[i]
+            );
+        }
+        assert!(((b2 - base) / dt - bd).amax() < 1e-3);
+        assert!(qd.iter().any(|v| v.abs() > 0.5), "the legs move");
     }
 }
