@@ -1,8 +1,9 @@
 //! The support-phase control block of the paper's Fig. 4, as library code: ZMP stabilizer →
 //! EZR tick → angular-trajectory stabilizer → spherical to Cartesian → inverse kinematics →
-//! joint position references. Open loop in flight.
+//! joint position references, their rates, and the feedforward torques with which the
+//! stance leg carries the planned ground reaction force. Open loop in flight.
 
-use crate::ik::{IkError, IkTarget, solve};
+use crate::ik::{IkError, IkTarget, IkVelocity, rates, solve};
 use crate::kinematics::KinematicsData;
 use crate::robot::RobotModel;
 use ezr_core::planner::{Planner, Sample, StepError};
@@ -83,6 +84,30 @@ pub struct Feedback {
     pub foot_force: [f64; 2],
 }
 
+/// Joint torques (N·m, into the leg's entries of `tau`) with which leg `leg` carries the
+/// ground reaction force `force` (world, N) applied at `point` (world, m), quasi-statically
+/// (the leg's own inertia neglected): `τ_j = −a_j · ((point − p_j) × force)` for each joint
+/// of axis `a_j` through `p_j`, at the posture whose link poses `data` holds.
+pub fn stance_torques(
+    model: &RobotModel,
+    data: &KinematicsData,
+    leg: usize,
+    point: &Vector3<f64>,
+    force: &Vector3<f64>,
+    tau: &mut [f64],
+) {
+    let Some(l) = model.legs.get(leg) else { return };
+    for &qi in &l.q {
+        let jt = &model.joints[model.q_joints[qi]];
+        let Some(axis) = jt.axis else { continue };
+        let frame = data.link_poses[jt.parent] * jt.origin;
+        let a = frame.rotation * axis.into_inner();
+        if let Some(t) = tau.get_mut(qi) {
+            *t = -a.dot(&(point - frame.translation.vector).cross(force));
+        }
+    }
+}
+
 /// Vertical force (N) above which a foot counts as on the ground.
 pub const CONTACT_FORCE: f64 = 20.0;
 
@@ -98,6 +123,15 @@ pub enum ControlError {
         /// `"zmp"` or `"com"`.
         field: &'static str,
     },
+    /// An output buffer does not have the model's `nq` entries.
+    WrongLength {
+        /// `"q"`, `"qd"` or `"tau"`.
+        field: &'static str,
+        /// The model's `nq`.
+        expected: usize,
+        /// The buffer's length.
+        got: usize,
+    },
 }
 
 impl fmt::Display for ControlError {
@@ -106,6 +140,11 @@ impl fmt::Display for ControlError {
             ControlError::Plan(e) => write!(f, "planner: {e}"),
             ControlError::Ik(e) => write!(f, "{e}"),
             ControlError::NonFinite { field } => write!(f, "measured {field} must be finite"),
+            ControlError::WrongLength {
+                field,
+                expected,
+                got,
+            } => write!(f, "{field} has {got} entries, the model needs {expected}"),
         }
     }
 }
@@ -137,6 +176,8 @@ pub struct Controller<const N: usize> {
     data: KinematicsData,
     base: Vector3<f64>,
     correction: [f64; 2],
+    /// The stance sole's yaw (rad) when it was first loaded in the current support phase.
+    stance_yaw: Option<f64>,
 }
 
 impl<const N: usize> Controller<N> {
@@ -154,6 +195,7 @@ impl<const N: usize> Controller<N> {
             data: KinematicsData::new(model),
             base,
             correction: [0.0; 2],
+            stance_yaw: None,
         }
     }
 
@@ -174,13 +216,28 @@ impl<const N: usize> Controller<N> {
     }
 
     /// One control period: stabilizers from `feedback`, one planner tick, IK into `q`
-    /// (rad, in: last references as the initial guess; out: new references).
+    /// (rad, in: last references as the initial guess; out: new references) and the
+    /// references' rates into `qd` (rad/s: the planned CoM and foot velocities through the
+    /// differential IK, for a servo that damps towards the reference's rate), and the
+    /// feedforward joint torques into `tau` (N·m; zero but for the loaded stance leg, which
+    /// carries the planned ground reaction force: see [`stance_torques`]).
     pub fn tick(
         &mut self,
         model: &RobotModel,
         feedback: &Feedback,
         q: &mut [f64],
+        qd: &mut [f64],
+        tau: &mut [f64],
     ) -> Result<Command, ControlError> {
+        for (field, got) in [("q", q.len()), ("qd", qd.len()), ("tau", tau.len())] {
+            if got != model.nq {
+                return Err(ControlError::WrongLength {
+                    field,
+                    expected: model.nq,
+                    got,
+                });
+            }
+        }
         if !feedback.com.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFinite { field: "com" });
         }
@@ -225,12 +282,22 @@ impl<const N: usize> Controller<N> {
             }
         }
         let mut target = Self::target(&s, off);
+        if cur.phase != s.phase {
+            self.stance_yaw = None;
+        }
         if let Some(f) = s.support_foot {
             // Stance: keep the planned CoM relative to the planned foothold, but about the
-            // stance sole where it really is (a foot that slipped or yawed stays put).
+            // stance sole where it really is (a foot that slipped stays put).
             let planned = s.feet[f.index()];
             let real = feedback.soles[f.index()];
-            let yaw = real.rotation.euler_angles().2;
+            let measured_yaw = real.rotation.euler_angles().2;
+            // The sole's heading is taken once, when it is first loaded: following the live
+            // measurement let a foot that twisted on the ground drag the hip-yaw reference
+            // with it, a positive feedback that wound the joint up to its limit in running.
+            if self.stance_yaw.is_none() && feedback.foot_force[f.index()] >= CONTACT_FORCE {
+                self.stance_yaw = Some(measured_yaw);
+            }
+            let yaw = self.stance_yaw.unwrap_or(measured_yaw);
             let shift = real.translation.vector - Vector3::new(planned[0], planned[1], planned[2]);
             target.com += Vector3::new(shift.x, shift.y, 0.0);
             target.soles[f.index()] = Isometry3::from_parts(
@@ -266,6 +333,32 @@ impl<const N: usize> Controller<N> {
             Err(IkError::NotConverged { residual, .. }) if residual < IK_SATURATION_TOL => true,
             Err(e) => return Err(ControlError::Ik(e)),
         };
+        let v = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
+        let mut velocity = IkVelocity {
+            com: v(s.com.v),
+            soles: [v(s.feet_velocity[0]), v(s.feet_velocity[1])],
+        };
+        if let Some(f) = s.support_foot {
+            velocity.soles[f.index()] = Vector3::zeros();
+        }
+        rates(model, &mut self.data, &target, &velocity, &self.base, q, qd)
+            .map_err(ControlError::Ik)?;
+        tau.iter_mut().for_each(|t| *t = 0.0);
+        if let (Some(f), Some(z)) = (s.support_foot, s.zmp) {
+            if feedback.foot_force[f.index()] >= CONTACT_FORCE {
+                // The planned ground reaction force m (a + g), at the planned ZMP.
+                let body = self.planner.body();
+                let m = body.mass();
+                let force = Vector3::new(
+                    m * s.com.a[0],
+                    m * s.com.a[1],
+                    m * (s.com.a[2] + body.gravity()),
+                );
+                let sole = target.soles[f.index()].translation.vector;
+                let point = sole + Vector3::new(z[0], z[1], 0.0);
+                stance_torques(model, &self.data, f.index(), &point, &force, tau);
+            }
+        }
         Ok(Command {
             sample: s,
             com_target: [target.com.x, target.com.y, target.com.z],

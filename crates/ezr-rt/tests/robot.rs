@@ -281,3 +281,85 @@ fn shipped_robots_have_the_documented_masses_and_feet() {
     let small = RobotModel::from_role_file(here.join("ezr_small.toml")).unwrap();
     assert!((small.mass - 30.9).abs() < 1e-9 && small.legs[1].sole_size == [0.18, 0.10]);
 }
+
+/// The stance-leg feedforward against virtual work: for a force `F` at a point fixed in the
+/// foot, the torque of joint `j` is `−(∂p/∂q_j) · F` (finite difference of that point's
+/// position with the base held), on both shipped robots and both legs.
+#[test]
+fn stance_torques_are_the_virtual_work_of_the_ground_force() {
+    use ezr_rt::control::stance_torques;
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let mut d = KinematicsData::new(&m);
+        let mut q = vec![0.0; m.nq];
+        for (k, v) in q.iter_mut().enumerate() {
+            *v = 0.2 * ((k as f64) * 1.7).sin();
+        }
+        let base = Isometry3::from_parts(
+            Translation3::new(0.1, -0.05, 0.8),
+            UnitQuaternion::from_euler_angles(0.05, -0.1, 0.3),
+        );
+        let force = Vector3::new(-120.0, 45.0, 900.0);
+        for leg in 0..2 {
+            forward(&m, &mut d, &base, &q);
+            let foot = d.link_poses[m.legs[leg].foot_link];
+            let local = nalgebra::Point3::new(0.04, -0.02, -0.06);
+            let point = (foot * local).coords;
+            let mut tau = vec![0.0; m.nq];
+            stance_torques(&m, &d, leg, &point, &force, &mut tau);
+            let h = 1e-7;
+            for &j in &m.legs[leg].q {
+                let mut qp = q.clone();
+                qp[j] += h;
+                forward(&m, &mut d, &base, &qp);
+                let moved = (d.link_poses[m.legs[leg].foot_link] * local).coords;
+                let expected = -((moved - point) / h).dot(&force);
+                assert!(
+                    (tau[j] - expected).abs() < 1e-4 * (1.0 + expected.abs()),
+                    "{file} leg {leg} q[{j}]: {} vs {expected}",
+                    tau[j]
+                );
+            }
+            let other = &m.legs[1 - leg].q;
+            assert!(other.iter().all(|&j| tau[j] == 0.0), "only the stance leg");
+            assert!(m.legs[leg].q.iter().any(|&j| tau[j].abs() > 10.0));
+        }
+    }
+}
+
+fn robot(file: &str) -> RobotModel {
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots");
+    RobotModel::from_role_file(here.join(file)).unwrap()
+}
+
+/// The control block checks its output buffers against the model and names the bad one.
+#[test]
+fn controller_refuses_buffers_of_the_wrong_length() {
+    use ezr_core::gait::{VerticalJumpParams, vertical_jumps};
+    use ezr_core::{Planner, RigidBody};
+    use ezr_rt::control::{ControlError, ControlGains, Controller, Feedback};
+    let m = robot("ezr_biped.toml");
+    let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
+    let plan = vertical_jumps::<16>(&body, &VerticalJumpParams::paper()).unwrap();
+    let planner = Planner::new(body, plan).unwrap();
+    let mut ctl = Controller::new(&m, planner, ControlGains::default(), Vector3::zeros());
+    let fb = Feedback {
+        zmp: None,
+        com: [0.0, 0.0, 0.8],
+        com_velocity: [0.0; 3],
+        base_rotation: UnitQuaternion::identity(),
+        soles: [Isometry3::identity(); 2],
+        foot_force: [0.0; 2],
+    };
+    let (mut q, mut qd, mut tau) = (vec![0.0; m.nq], vec![0.0; m.nq - 1], vec![0.0; m.nq]);
+    let e = ctl.tick(&m, &fb, &mut q, &mut qd, &mut tau).unwrap_err();
+    assert_eq!(
+        e,
+        ControlError::WrongLength {
+            field: "qd",
+            expected: m.nq,
+            got: m.nq - 1
+        }
+    );
+    assert!(e.to_string().contains("qd has 11 entries"), "{e}");
+}

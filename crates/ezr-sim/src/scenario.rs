@@ -99,6 +99,8 @@ impl Config {
                 kp: 6000.0,
                 kd: 300.0,
                 max_torque: 400.0,
+                // Half the reference's rate: the other half damps the impact.
+                rate_feedforward: 0.5,
             },
             landing_time: 0.1,
             dt: 0.001,
@@ -115,6 +117,8 @@ pub enum ScenarioError {
     Plan(String),
     /// The simulation refused a command.
     Sim(SimError),
+    /// The control block refused its buffers (a model inconsistent with itself).
+    Control(ControlError),
 }
 
 impl fmt::Display for ScenarioError {
@@ -123,6 +127,7 @@ impl fmt::Display for ScenarioError {
             ScenarioError::InitialPose(e) => write!(f, "initial posture: {e}"),
             ScenarioError::Plan(e) => write!(f, "planning: {e}"),
             ScenarioError::Sim(e) => write!(f, "simulation: {e}"),
+            ScenarioError::Control(e) => write!(f, "control: {e}"),
         }
     }
 }
@@ -160,12 +165,14 @@ pub struct Metrics {
     pub fell: bool,
     /// Flights detected (total vertical GRF below 5 N for at least 10 ms).
     pub flights: usize,
-    /// Flights planned.
+    /// Flights in the whole plan.
     pub flights_planned: usize,
     /// Measured flight durations, s.
     pub flight_durations: Vec<f64>,
-    /// Largest |measured − planned| flight duration, s; `None` when the numbers of detected
-    /// and planned flights differ (the flights cannot be paired).
+    /// Largest |measured − planned| flight duration, s, pairing the detected flights in order
+    /// with the planned flights of the simulated span (a run starts in the middle of its
+    /// first flight: that one is planned shorter); `None` when their numbers differ (the
+    /// flights cannot be paired).
     pub flight_time_error_max_s: Option<f64>,
     /// Fraction of loaded support samples with the measured ZMP inside the stance sole.
     pub zmp_inside_fraction: f64,
@@ -292,15 +299,6 @@ pub fn simulate_with_progress(
     let flights_planned = (0..planner.plan().len())
         .filter(|&i| planner.plan().phase(i).map(|p| p.label()) == Some(PhaseLabel::Flight))
         .count();
-    let planned_flight = (0..planner.plan().len())
-        .find_map(|i| {
-            planner
-                .plan()
-                .phase(i)
-                .filter(|p| p.label() == PhaseLabel::Flight)
-                .map(|p| p.duration())
-        })
-        .unwrap_or(0.0);
     for _ in 0..start_ticks {
         planner
             .advance([0.0; 2])
@@ -312,8 +310,21 @@ pub fn simulate_with_progress(
         SimRobot::new(model, &base_pose, &q, cfg.servo, cfg.dt).map_err(ScenarioError::Sim)?;
     // A run starts in the air on its orbit: launch the robot with the CoM's velocity (a
     // jump or a hop starts at rest and this is zero).
-    sim.set_base_velocity(s0.com.v);
+    // The legs move too (the swing foot, the trailing foot): start the joints at the
+    // planned rates and the base at the velocity that gives the planned CoM velocity.
+    let mut qd0 = vec![0.0; model.nq];
+    let v3 = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
+    let v0 = ezr_rt::ik::IkVelocity {
+        com: v3(s0.com.v),
+        soles: [v3(s0.feet_velocity[0]), v3(s0.feet_velocity[1])],
+    };
+    let base_v = ezr_rt::ik::rates(model, &mut data, &target, &v0, &base, &q, &mut qd0)
+        .map_err(ScenarioError::InitialPose)?;
+    sim.set_base_velocity([base_v.x, base_v.y, base_v.z]);
+    sim.set_joint_velocities(&qd0);
     let mut ctl = Controller::new(model, planner, cfg.control, base);
+    let mut qd = vec![0.0; model.nq];
+    let mut tau = vec![0.0; model.nq];
     let mut records = Vec::with_capacity(ctl.planner.sample_count());
     let total_ticks = ctl.planner.sample_count().max(1) as f64;
     let mut meas = sim.measure();
@@ -342,7 +353,7 @@ pub fn simulate_with_progress(
             soles,
             foot_force: [meas.feet[0].force_z, meas.feet[1].force_z],
         };
-        let cmd = match ctl.tick(model, &fb, &mut q) {
+        let cmd = match ctl.tick(model, &fb, &mut q, &mut qd, &mut tau) {
             Ok(c) => c,
             Err(e @ (ControlError::Ik(_) | ControlError::NonFinite { .. })) => {
                 fell = true;
@@ -350,18 +361,30 @@ pub fn simulate_with_progress(
                 break;
             }
             Err(ControlError::Plan(e)) => return Err(ScenarioError::Plan(e.to_string())),
+            Err(e @ ControlError::WrongLength { .. }) => return Err(ScenarioError::Control(e)),
         };
         if last_phase == Some(PhaseLabel::Flight) && cmd.sample.phase == Some(PhaseLabel::Support) {
             since_touchdown = 0.0;
         }
         last_phase = cmd.sample.phase;
         since_touchdown += cfg.dt;
-        sim.set_gains(if since_touchdown <= cfg.landing_time {
-            cfg.landing_servo
-        } else {
-            cfg.servo
-        });
-        sim.step(&q).map_err(ScenarioError::Sim)?;
+        // Soft servos absorb the impact in the stance leg only: a soft swing leg sags
+        // under its own weight and drags its foot (the running stance is short).
+        sim.set_gains(cfg.servo);
+        for (leg, l) in model.legs.iter().enumerate() {
+            let stance = cmd.sample.support_foot.map(|f| f.index()) == Some(leg);
+            // A foot still on the ground after its planned lift-off keeps the soft servo
+            // until it leaves: stiffening a loaded leg kicks the robot up.
+            let soft = (stance && since_touchdown <= cfg.landing_time)
+                || (!stance && meas.feet[leg].force_z >= ezr_rt::control::CONTACT_FORCE);
+            if soft {
+                for &j in &l.q {
+                    sim.set_joint_gains(j, cfg.landing_servo);
+                }
+            }
+        }
+        sim.step_with(&q, Some(&qd), Some(&tau))
+            .map_err(ScenarioError::Sim)?;
         prev_com = meas.com;
         meas = sim.measure();
         let s = cmd.sample;
@@ -399,16 +422,29 @@ pub fn simulate_with_progress(
             break;
         }
     }
-    let mut m = metrics(
-        model,
-        &records,
-        fell,
-        flights_planned,
-        planned_flight,
-        start_rpy,
-    );
+    let mut m = metrics(model, &records, fell, flights_planned, start_rpy);
     m.stop_reason = stop;
     Ok((m, records))
+}
+
+/// The spans `(first, end)` of consecutive records where `on` holds that last at least
+/// `min` seconds (`end` is the first record after the span, or the last record).
+fn runs(r: &[Record], on: &[bool], min: f64) -> Vec<(usize, usize)> {
+    let mut spans = vec![];
+    let mut i = 0;
+    while i < on.len() {
+        if on[i] {
+            let j = i + on[i..].iter().position(|a| !a).unwrap_or(on.len() - i);
+            let end = j.min(r.len() - 1);
+            if r[end].t - r[i].t >= min && end > i {
+                spans.push((i, end));
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    spans
 }
 
 fn metrics(
@@ -416,13 +452,12 @@ fn metrics(
     r: &[Record],
     fell: bool,
     flights_planned: usize,
-    planned_flight: f64,
     start_rpy: [f64; 3],
 ) -> Metrics {
     let mut m = Metrics {
         fell,
         flights_planned,
-        duration_s: r.last().map_or(0.0, |x| x.t),
+        duration_s: r.last().map_or(0.0, |x| x.measured.t),
         ..Metrics::default()
     };
     // Flights: total vertical GRF below 5 N for at least 10 ms.
@@ -430,25 +465,20 @@ fn metrics(
         .iter()
         .map(|x| x.measured.feet[0].force_z + x.measured.feet[1].force_z < 5.0)
         .collect();
-    let mut i = 0;
-    let mut spans = vec![];
-    while i < air.len() {
-        if air[i] {
-            let j = i + air[i..].iter().position(|a| !a).unwrap_or(air.len() - i);
-            if r[j.min(r.len() - 1)].t - r[i].t >= 0.010 {
-                spans.push((i, j.min(r.len() - 1)));
-            }
-            i = j;
-        } else {
-            i += 1;
-        }
-    }
+    let spans = runs(r, &air, 0.010);
     m.flights = spans.len();
     m.flight_durations = spans.iter().map(|&(a, b)| r[b].t - r[a].t).collect();
-    m.flight_time_error_max_s = (m.flights == flights_planned).then(|| {
-        m.flight_durations
+    // The planned flights of the simulated span, measured the same way.
+    let planned: Vec<bool> = r
+        .iter()
+        .map(|x| x.phase == Some(PhaseLabel::Flight))
+        .collect();
+    let planned = runs(r, &planned, 0.0);
+    m.flight_time_error_max_s = (m.flights == planned.len()).then(|| {
+        spans
             .iter()
-            .map(|d| (d - planned_flight).abs())
+            .zip(&planned)
+            .map(|(&(a, b), &(c, d))| ((r[b].t - r[a].t) - (r[d].t - r[c].t)).abs())
             .fold(0.0, f64::max)
     });
     // ZMP inside the stance sole (loaded support samples).

@@ -15,15 +15,21 @@ pub struct ServoGains {
     pub kd: f64,
     /// Torque limit, N·m.
     pub max_torque: f64,
+    /// Share (0 to 1) of the reference's rate that the damping tracks: 1 damps towards the
+    /// reference's motion (no lag behind a moving reference), 0 towards rest (a damper that
+    /// also absorbs impacts, but lags by `kd / kp` seconds).
+    pub rate_feedforward: f64,
 }
 
 impl Default for ServoGains {
-    /// Stiff servos of a human-scale robot: 20000 N·m/rad, 200 N·m·s/rad, 400 N·m.
+    /// Stiff servos of a human-scale robot: 20000 N·m/rad, 200 N·m·s/rad, 400 N·m, damping
+    /// towards the reference's rate.
     fn default() -> Self {
         ServoGains {
             kp: 20000.0,
             kd: 200.0,
             max_torque: 400.0,
+            rate_feedforward: 1.0,
         }
     }
 }
@@ -116,7 +122,8 @@ pub struct SimRobot {
     joints: Vec<MultibodyJointHandle>,
     feet: [ColliderHandle; 2],
     ground: ColliderHandle,
-    gains: ServoGains,
+    /// Servo gains of each `q` index.
+    gains: Vec<ServoGains>,
     nq: usize,
     t: f64,
     masses: Vec<(f64, Vector3<f64>)>,
@@ -162,11 +169,10 @@ impl SimRobot {
         world.integration_parameters.dt = dt;
         // One substep with four PGS iterations: the multibody's mass matrix (most of the
         // cost) is built once per substep, the iterations only re-solve the constraints.
-        // Measured on the jump and the hop against 2 substeps x 1 iteration (the previous
-        // setting): same flights, flight-time error 7 vs 9 ms and 17 vs 17 ms, ZMP inside
-        // 99.9 vs 99.2 % and 99.0 vs 96.8 %, and about 1.5x faster. Neither setting is
-        // converged: with 8 substeps the jump is unchanged but the hop falls (it is sensitive
-        // to the contact solver).
+        // Measured on the default robot against 2 substeps x 1 iteration: the same flights,
+        // flight-time error 10 vs 12 ms (jump) and 14 vs 14 ms (hop), ZMP inside 98.8 vs
+        // 98.4 % and 98.7 vs 94.4 %, about 1.5x faster. With 8 substeps nothing falls
+        // either, but the hop bounces (12 flights for 8): contact is not converged.
         world.integration_parameters.num_solver_iterations = 1;
         world.integration_parameters.num_internal_pgs_iterations = 4;
         let mut kin = KinematicsData::new(model);
@@ -309,31 +315,50 @@ impl SimRobot {
             joints,
             feet,
             ground,
-            gains,
+            gains: vec![gains; model.nq],
             nq: model.nq,
             t: 0.0,
             masses,
         })
     }
 
-    /// Set the joint position targets (rad) and advance one step.
+    /// Set the joint position targets (rad), at rest, and advance one step.
     pub fn step(&mut self, q_ref: &[f64]) -> Result<(), SimError> {
-        if q_ref.len() != self.nq {
-            return Err(SimError::WrongLength {
-                expected: self.nq,
-                got: q_ref.len(),
-            });
+        self.step_with(q_ref, None, None)
+    }
+
+    /// Set the joint position targets (rad), their rates (rad/s; `None`: at rest) and
+    /// feedforward torques (N·m; `None`: zero) and advance one step. The servo damps
+    /// towards the reference's rate and adds the feedforward torque (as an offset of
+    /// `τ / kp` on the position target, within the torque limit).
+    pub fn step_with(
+        &mut self,
+        q_ref: &[f64],
+        qd_ref: Option<&[f64]>,
+        tau_ff: Option<&[f64]>,
+    ) -> Result<(), SimError> {
+        for v in [Some(q_ref), qd_ref, tau_ff].into_iter().flatten() {
+            if v.len() != self.nq {
+                return Err(SimError::WrongLength {
+                    expected: self.nq,
+                    got: v.len(),
+                });
+            }
+            if let Some(i) = v.iter().position(|v| !v.is_finite()) {
+                return Err(SimError::NonFinite { index: i });
+            }
         }
-        if let Some(i) = q_ref.iter().position(|v| !v.is_finite()) {
-            return Err(SimError::NonFinite { index: i });
-        }
-        let g = self.gains;
-        for (h, q) in self.joints.iter().zip(q_ref) {
+        for (i, ((h, q), g)) in self.joints.iter().zip(q_ref).zip(&self.gains).enumerate() {
+            let rate = g.rate_feedforward * qd_ref.map_or(0.0, |r| r[i]);
+            let tau = tau_ff
+                .map_or(0.0, |t| t[i])
+                .clamp(-g.max_torque, g.max_torque);
+            let q = &(*q + if g.kp > 0.0 { tau / g.kp } else { 0.0 });
             if let Some((mb, id)) = self.world.multibody_joints.get_mut(*h) {
                 if let Some(link) = mb.link_mut(id) {
                     link.joint
                         .data
-                        .set_motor_position(JointAxis::AngX, *q, g.kp, g.kd);
+                        .set_motor(JointAxis::AngX, *q, rate, g.kp, g.kd);
                 }
             }
         }
@@ -360,20 +385,45 @@ impl SimRobot {
         }
     }
 
-    /// Servo gains from the next step on (a joint command carries its gains).
-    pub fn set_gains(&mut self, gains: ServoGains) {
-        if gains != self.gains {
-            for h in &self.joints {
-                if let Some((mb, id)) = self.world.multibody_joints.get_mut(*h) {
-                    if let Some(link) = mb.link_mut(id) {
-                        link.joint
-                            .data
-                            .set_motor_max_force(JointAxis::AngX, gains.max_torque);
-                    }
+    /// Give the joints the rates `qd` (rad/s, `q` order; extra entries ignored): with
+    /// [`SimRobot::set_base_velocity`], starts the robot in motion.
+    pub fn set_joint_velocities(&mut self, qd: &[f64]) {
+        for (h, v) in self.joints.iter().zip(qd) {
+            if let Some((mb, id)) = self.world.multibody_joints.get_mut(*h) {
+                let Some(aid) = mb.link(id).map(|l| l.assembly_id()) else {
+                    continue;
+                };
+                let mut gv = mb.generalized_velocity_mut();
+                if aid < gv.len() {
+                    gv[aid] = *v;
                 }
             }
         }
-        self.gains = gains;
+    }
+
+    /// Servo gains of every joint from the next step on (a joint command carries its gains).
+    pub fn set_gains(&mut self, gains: ServoGains) {
+        for i in 0..self.nq {
+            self.set_joint_gains(i, gains);
+        }
+    }
+
+    /// Servo gains of joint `q[index]` from the next step on; an index past the model's
+    /// `nq` is ignored.
+    pub fn set_joint_gains(&mut self, index: usize, gains: ServoGains) {
+        let (Some(g), Some(h)) = (self.gains.get_mut(index), self.joints.get(index)) else {
+            return;
+        };
+        if g.max_torque != gains.max_torque {
+            if let Some((mb, id)) = self.world.multibody_joints.get_mut(*h) {
+                if let Some(link) = mb.link_mut(id) {
+                    link.joint
+                        .data
+                        .set_motor_max_force(JointAxis::AngX, gains.max_torque);
+                }
+            }
+        }
+        *g = gains;
     }
 
     /// Simulated time, s.

@@ -58,6 +58,11 @@ fn hopping_in_place_on_the_default_robot() {
 }
 
 #[test]
+fn hopping_in_place_on_the_second_robot() {
+    assert_checks("ezr_small.toml", Scenario::Hop, 8, 0.12);
+}
+
+#[test]
 fn paper_jump_on_the_default_robot() {
     assert_paper_checks("ezr_biped.toml");
 }
@@ -139,6 +144,15 @@ fn readme_hop_and_second_robot_figures_are_true() {
     );
     assert!(text.contains(&want), "README should quote {want}");
     let s = robot("ezr_small.toml");
+    let (hop, _) = simulate(&s, &Config::for_robot(Scenario::Hop, &s)).unwrap();
+    let want = format!(
+        "({} hops, {:.0} ms, {:.1} %, {:.1} cm)",
+        hop.flights,
+        hop.flight_time_error_max_s.expect("hops paired") * 1e3,
+        hop.zmp_inside_fraction * 100.0,
+        hop.backward_drift_per_jump_m * 100.0
+    );
+    assert!(text.contains(&want), "README should quote {want}");
     let (j, _) = simulate(&s, &Config::for_robot(Scenario::Jump, &s)).unwrap();
     let want = format!(
         "({:.0} ms, {:.1} %, {:.1} cm)",
@@ -151,18 +165,15 @@ fn readme_hop_and_second_robot_figures_are_true() {
 
 /// Regression: a run whose detected flights could not be paired with the planned ones
 /// reported an infinite flight-time error (printed as NaN). Whatever a scenario does, its
-/// metrics are finite numbers, and the flight-time error exists exactly when the counts
-/// match.
+/// metrics are finite numbers; a scenario that flies every planned flight has an error.
 #[test]
 fn metrics_are_finite_even_when_flights_cannot_be_paired() {
     let m = robot("ezr_biped.toml");
     for sc in [Scenario::Run, Scenario::Jump] {
         let (me, _) = simulate(&m, &Config::for_robot(sc, &m)).unwrap();
-        assert_eq!(
-            me.flight_time_error_max_s.is_some(),
-            me.flights == me.flights_planned,
-            "{sc:?}: {me:?}"
-        );
+        if !me.fell && me.flights == me.flights_planned {
+            assert!(me.flight_time_error_max_s.is_some(), "{sc:?}: {me:?}");
+        }
         for v in [
             me.flight_time_error_max_s.unwrap_or(0.0),
             me.zmp_inside_fraction,
