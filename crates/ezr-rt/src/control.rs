@@ -10,14 +10,20 @@ use ezr_core::planner::{Planner, Sample, StepError};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::fmt;
 
-/// ZMP stabilizer: corrects the EZR ZMP reference by `gain · (reference − measured)`
-/// (support frame, m), each component clamped to ±`limit` m.
+/// ZMP stabilizer: corrects the EZR ZMP reference by `gain · (reference − measured) +
+/// (1 + dcm_gain) · Δξ` (support frame, m), each component clamped to ±`limit` m. The
+/// second term holds the corrected plan near the uncorrected one (see `dcm_gain`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ZmpStabilizer {
     /// Dimensionless gain (0 disables).
     pub gain: f64,
     /// Largest correction, m.
     pub limit: f64,
+    /// Divergent-component feedback gain `k` (dimensionless, ≥ 0): the correction also
+    /// carries `(1 + k) Δξ`, where `Δξ = Δx + Δẋ/ω` is the corrected plan's CoM divergent
+    /// component minus the uncorrected plan's. Without it the support dynamics integrate
+    /// every correction and the plan runs away; with it the deviation decays at `k ω`.
+    pub dcm_gain: f64,
 }
 
 /// Angular-trajectory stabilizer: commands the CoM at `reference + gain · (reference −
@@ -38,24 +44,26 @@ pub struct ControlGains {
     pub zmp: ZmpStabilizer,
     /// State observer: each support tick the planner's CoM state moves this fraction, from
     /// 0 to 1, of the way towards the measured one; 0 runs the planner open loop. Measured
-    /// on the paper's jump: 0.02 already lets the plan follow the robot's drift and the
-    /// robot falls after three jumps (with or without the ZMP stabilizer), so it is off by
-    /// default.
+    /// on the paper's jump and the hop, both robots: 0.02 already lets the plan follow the
+    /// robot's drift and the robot falls after one to four jumps (with or without the ZMP
+    /// stabilizer), so it is off by default.
     pub observer: f64,
     /// Angular-trajectory stabilizer.
     pub angular: AngularStabilizer,
 }
 
 impl Default for ControlGains {
-    /// Angular-trajectory stabilizer on (gain 0.5); ZMP stabilizer off. Measured: with the
-    /// planner run open loop, a ZMP correction is integrated by the unstable support
-    /// dynamics and the reference drifts away (gain 0.1 already lost the third jump of the
-    /// paper's scenario), so it stays off until the planner's state is fed back.
+    /// Angular-trajectory stabilizer gain 0.5; ZMP stabilizer gain 0.2 with divergent-
+    /// component gain 1. Measured on the jump and the hop, both robots: ZMP gains 0.1 to
+    /// 0.3 keep every scenario passing, 0.5 loses the hop, 1.0 the jump. Without the
+    /// divergent-component term any gain from 0.05 lost the jump: the support dynamics
+    /// integrated the corrections and the plan ran away.
     fn default() -> Self {
         ControlGains {
             zmp: ZmpStabilizer {
-                gain: 0.0,
+                gain: 0.2,
                 limit: 0.03,
+                dcm_gain: 1.0,
             },
             angular: AngularStabilizer {
                 gain: 0.5,
@@ -176,6 +184,8 @@ pub struct Controller<const N: usize> {
     data: KinematicsData,
     base: Vector3<f64>,
     correction: [f64; 2],
+    /// The same plan run without corrections: the reference the ZMP stabilizer returns to.
+    nominal: Planner<N>,
     /// The stance sole's yaw (rad) when it was first loaded in the current support phase.
     stance_yaw: Option<f64>,
 }
@@ -195,6 +205,7 @@ impl<const N: usize> Controller<N> {
             data: KinematicsData::new(model),
             base,
             correction: [0.0; 2],
+            nominal: planner,
             stance_yaw: None,
         }
     }
@@ -260,12 +271,19 @@ impl<const N: usize> Controller<N> {
             }
             let o = cur.feet[f.index()];
             let g = self.gains.zmp;
+            let nominal = self.nominal.current();
+            let height = (cur.com.p[2] - o[2]).max(0.1);
+            let omega = (self.planner.body().gravity() / height).sqrt();
             for i in 0..2 {
-                corr[i] = (g.gain * (zref[i] - (zm[i] - o[i]))).clamp(-g.limit, g.limit);
+                let dxi =
+                    (cur.com.p[i] - nominal.com.p[i]) + (cur.com.v[i] - nominal.com.v[i]) / omega;
+                corr[i] = (g.gain * (zref[i] - (zm[i] - o[i])) + (1.0 + g.dcm_gain) * dxi)
+                    .clamp(-g.limit, g.limit);
             }
         }
         self.correction = corr;
         let s = *self.planner.advance(corr).map_err(ControlError::Plan)?;
+        self.nominal.advance([0.0; 2]).map_err(ControlError::Plan)?;
         // Angular-trajectory stabilizer (support only): in tilt coordinates about the foot.
         let mut off = [0.0; 2];
         if let Some(f) = s.support_foot {

@@ -73,33 +73,35 @@ fn paper_jump_on_the_second_robot() {
 }
 
 /// Measured, not a bug: a vertical jump with a zero ZMP reference keeps θ = 0 for the whole
-/// support, where the angular-momentum rate is zero, so EZR and the point-mass planner
-/// produce the same plan and the same physics to the bit.
+/// support, where the angular-momentum rate is zero, so with the ZMP stabilizer off EZR and
+/// the point-mass planner produce the same plan and the same physics to the bit. With the
+/// stabilizer on (the default) its corrections move the ZMP off the pole and the plans
+/// differ.
 #[test]
 fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
     let m = robot("ezr_small.toml");
-    let a = simulate(
-        &m,
-        &Config {
-            planner: PlannerKind::Ezr,
+    let run = |planner, zmp_gain| {
+        let mut cfg = Config {
+            planner,
             ..Config::for_robot(Scenario::Jump, &m)
-        },
-    )
-    .unwrap();
-    let b = simulate(
-        &m,
-        &Config {
-            planner: PlannerKind::PointMass,
-            ..Config::for_robot(Scenario::Jump, &m)
-        },
-    )
-    .unwrap();
+        };
+        cfg.control.zmp.gain = zmp_gain;
+        simulate(&m, &cfg).unwrap()
+    };
+    let a = run(PlannerKind::Ezr, 0.0);
+    let b = run(PlannerKind::PointMass, 0.0);
     assert_eq!(a.0, b.0);
     assert!(
         a.1.iter()
             .zip(&b.1)
             .all(|(x, y)| x.com_ref == y.com_ref && x.measured.com == y.measured.com)
     );
+    let gain = ezr_rt::control::ControlGains::default().zmp.gain;
+    assert!(gain > 0.0);
+    let c = run(PlannerKind::Ezr, gain);
+    let d = run(PlannerKind::PointMass, gain);
+    assert!(c.1.iter().zip(&d.1).any(|(x, y)| x.com_ref != y.com_ref));
+    assert!(!c.0.fell && !d.0.fell);
 }
 
 /// The README's metrics table is what `ezr-sim jump` prints: recompute its EZR row.
