@@ -10,7 +10,7 @@ use clap::{Parser, ValueEnum};
 use ezr_rt::robot::RobotModel;
 use ezr_sim::log::write_mcap;
 use ezr_sim::scenario::{Config, Metrics, PlannerKind, Scenario, simulate_with_progress};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -101,30 +101,50 @@ fn main() -> ExitCode {
         "robot {} ({:.1} kg), scenario {:?}",
         model.name, model.mass, scenario
     );
+    // The planners' runs are independent: one thread each (the machine's cores are the
+    // limit; the physics itself is serial).
+    let multi = if args.quiet {
+        MultiProgress::with_draw_target(ProgressDrawTarget::hidden())
+    } else {
+        MultiProgress::new()
+    };
+    let results: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = planners
+            .iter()
+            .map(|&(name, kind)| {
+                let cfg = Config {
+                    planner: kind,
+                    ..Config::for_robot(scenario, &model)
+                };
+                let bar = multi.add(ProgressBar::new(1000));
+                bar.set_style(
+                    ProgressStyle::with_template("{msg:>12} [{bar:40}] {percent:>3}% {elapsed}")
+                        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                );
+                bar.set_message(name.to_string());
+                let model = &model;
+                scope.spawn(move || {
+                    let r = simulate_with_progress(model, &cfg, &mut |f| {
+                        bar.set_position((f * 1000.0) as u64)
+                    });
+                    bar.finish_and_clear();
+                    r
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join()).collect()
+    });
     let mut rows = vec![];
     let mut fell = false;
-    for (k, (name, kind)) in planners.iter().enumerate() {
-        let cfg = Config {
-            planner: *kind,
-            ..Config::for_robot(scenario, &model)
-        };
-        let bar = if args.quiet {
-            ProgressBar::hidden()
-        } else {
-            ProgressBar::new(1000)
-        };
-        bar.set_style(
-            ProgressStyle::with_template("{msg:>12} [{bar:40}] {percent:>3}% {elapsed}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar.set_message(name.to_string());
-        let result =
-            simulate_with_progress(&model, &cfg, &mut |f| bar.set_position((f * 1000.0) as u64));
-        bar.finish_and_clear();
+    for (k, ((name, _), result)) in planners.iter().zip(results).enumerate() {
         let (metrics, records) = match result {
-            Ok(r) => r,
-            Err(e) => {
+            Ok(Ok(r)) => r,
+            Ok(Err(e)) => {
                 eprintln!("ezr-sim: {e}");
+                return ExitCode::from(2);
+            }
+            Err(_) => {
+                eprintln!("ezr-sim: the {name} simulation thread panicked");
                 return ExitCode::from(2);
             }
         };
