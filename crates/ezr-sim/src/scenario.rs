@@ -64,8 +64,10 @@ pub struct Config {
     pub control: ControlGains,
     /// Joint servos.
     pub servo: ServoGains,
-    /// Softer joint servos for the first [`Config::landing_time`] seconds after each
-    /// planned touchdown (absorbs the impact instead of bouncing).
+    /// Softer servos of the stance leg for the first [`Config::landing_time`] seconds after
+    /// each planned touchdown (absorbs the impact instead of bouncing), and of any other leg
+    /// whose foot is on the ground (a foot still loaded after its planned lift-off, or one
+    /// that touches down early).
     pub landing_servo: ServoGains,
     /// Duration of the landing servo gains, s.
     pub landing_time: f64,
