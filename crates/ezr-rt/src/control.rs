@@ -50,11 +50,18 @@ pub struct ControlGains {
     pub observer: f64,
     /// Angular-trajectory stabilizer.
     pub angular: AngularStabilizer,
+    /// Share (0 to 1) of the torso's measured roll and pitch that the stance IK keeps
+    /// instead of commanding the torso upright. At 0 the hip servos right a tilted torso at
+    /// once, and their reaction tips the stance foot onto its edge (the references put the
+    /// sole at the torso's tilt); at 1 nothing rights the torso. Measured on the jump and
+    /// the hop, both robots: 0.2 to 0.7 all pass, with 99.0-99.9 % of the ZMP inside the
+    /// sole against 98.8-99.3 % at 0; 1 falls.
+    pub torso_compliance: f64,
 }
 
 impl Default for ControlGains {
-    /// Angular-trajectory stabilizer gain 0.5; ZMP stabilizer gain 0.2 with divergent-
-    /// component gain 1. Measured on the jump and the hop, both robots: ZMP gains 0.1 to
+    /// Angular-trajectory stabilizer gain 0.5; torso compliance 0.5; ZMP stabilizer gain 0.2
+    /// with divergent-component gain 1. Measured on the jump and the hop, both robots: ZMP gains 0.1 to
     /// 0.3 keep every scenario passing, 0.5 loses the hop, 1.0 the jump. Without the
     /// divergent-component term any gain from 0.05 lost the jump: the support dynamics
     /// integrated the corrections and the plan ran away.
@@ -70,6 +77,7 @@ impl Default for ControlGains {
                 limit: 0.05,
             },
             observer: 0.0,
+            torso_compliance: 0.5,
         }
     }
 }
@@ -327,7 +335,12 @@ impl<const N: usize> Controller<N> {
             target.soles[o].rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
             // Stance: bring the torso back to the world heading (the hip yaw joint absorbs
             // the foot's yaw).
-            target.base_rotation = UnitQuaternion::identity();
+            // The torso towards upright and the world heading, keeping a share of its
+            // measured roll and pitch (see `ControlGains::torso_compliance`).
+            let keep = self.gains.torso_compliance.clamp(0.0, 1.0);
+            let (roll, pitch, _) = feedback.base_rotation.euler_angles();
+            target.base_rotation =
+                UnitQuaternion::from_euler_angles(keep * roll, keep * pitch, 0.0);
             // Planned support but the foot has not touched down yet (the robot flew higher
             // or longer than planned): reach for the ground under the real CoM instead of
             // pulling the foot up into the planned absorption.

@@ -169,10 +169,9 @@ impl SimRobot {
         world.integration_parameters.dt = dt;
         // One substep with four PGS iterations: the multibody's mass matrix (most of the
         // cost) is built once per substep, the iterations only re-solve the constraints.
-        // Measured on the default robot against 2 substeps x 1 iteration: the same flights,
-        // flight-time error 10 vs 12 ms (jump) and 14 vs 14 ms (hop), ZMP inside 98.8 vs
-        // 98.4 % and 98.7 vs 94.4 %, about 1.5x faster. With 8 substeps nothing falls
-        // either, but the hop bounces (12 flights for 8): contact is not converged.
+        // Measured on the jump and the hop, both robots: all checks pass with this, with
+        // 2 substeps x 1 iteration and with 8 x 1 (flight-time errors within 1-6 ms of each
+        // other, ZMP inside 99.4-99.8 % here against 96-99.8 %); this is 1.5x faster than 2.
         world.integration_parameters.num_solver_iterations = 1;
         world.integration_parameters.num_internal_pgs_iterations = 4;
         let mut kin = KinematicsData::new(model);
