@@ -1,0 +1,96 @@
+use super::*;
+
+/// The analytic Jacobian against central differences of the residual, on the default
+/// robot at a bent, yawed, off-target posture (non-zero orientation residuals).
+#[test]
+fn analytic_jacobian_matches_finite_differences() {
+    let model = RobotModel::default_robot().unwrap();
+    let mut data = KinematicsData::new(&model);
+    let mut q = vec![0.0; model.nq];
+    for (k, v) in q.iter_mut().enumerate() {
+        *v = 0.1 + 0.05 * (k as f64).sin();
+    }
+    let target = IkTarget {
+        com: Vector3::new(0.02, -0.01, 0.75),
+        base_rotation: UnitQuaternion::from_euler_angles(0.05, -0.1, 0.2),
+        soles: [
+            Isometry3::from_parts(
+                nalgebra::Translation3::new(0.1, 0.1, 0.05),
+                UnitQuaternion::from_euler_angles(0.0, 0.1, 0.3),
+            ),
+            Isometry3::from_parts(
+                nalgebra::Translation3::new(-0.05, -0.09, 0.0),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, -0.2),
+            ),
+        ],
+    };
+    let mut vars = [0usize; 12];
+    vars[..6].copy_from_slice(&model.legs[0].q);
+    vars[6..].copy_from_slice(&model.legs[1].q);
+    let base = Vector3::new(0.0, 0.0, 0.8);
+    let r = residual(&model, &mut data, &target, &base, &q);
+    assert!(r.amax() > 0.05, "the posture is off target");
+    let j = jacobian(&model, &data, &target, &vars, &r);
+    let h = 1e-6;
+    for c in 0..15 {
+        let (mut bp, mut bm) = (base, base);
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        if c < 3 {
+            bp[c] += h;
+            bm[c] -= h;
+        } else {
+            qp[vars[c - 3]] += h;
+            qm[vars[c - 3]] -= h;
+        }
+        let fd = (residual(&model, &mut data, &target, &bp, &qp)
+            - residual(&model, &mut data, &target, &bm, &qm))
+            / (2.0 * h);
+        let err = (fd - j.column(c)).amax();
+        assert!(err < 1e-7, "column {c}: error {err}");
+    }
+}
+
+/// The rates against a finite difference of two IK solutions along the velocity: the
+/// CoM and a foot move for 1 ms, the re-solved posture changes by `q̇ dt`.
+#[test]
+fn rates_match_the_difference_of_two_solutions() {
+    let model = RobotModel::default_robot().unwrap();
+    let mut data = KinematicsData::new(&model);
+    let mut q = vec![0.0; model.nq];
+    for leg in &model.legs {
+        q[leg.q[2]] = -0.4;
+        q[leg.q[3]] = 0.8;
+        q[leg.q[4]] = -0.4;
+    }
+    let mut base = Vector3::new(0.0, 0.0, 0.75);
+    let mut target = IkTarget {
+        com: Vector3::new(0.01, -0.02, 0.72),
+        base_rotation: UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1),
+        soles: [
+            Isometry3::translation(0.05, 0.09, 0.03),
+            Isometry3::translation(0.0, -0.09, 0.0),
+        ],
+    };
+    solve(&model, &mut data, &target, &mut base, &mut q).unwrap();
+    let v = IkVelocity {
+        com: Vector3::new(0.8, -0.1, -0.3),
+        soles: [Vector3::new(1.5, 0.0, 0.4), Vector3::zeros()],
+    };
+    let mut qd = vec![0.0; model.nq];
+    let bd = rates(&model, &mut data, &target, &v, &base, &q, &mut qd).unwrap();
+    let dt = 1e-5;
+    let (mut b2, mut q2) = (base, q.clone());
+    target.com += v.com * dt;
+    target.soles[0].translation.vector += v.soles[0] * dt;
+    solve(&model, &mut data, &target, &mut b2, &mut q2).unwrap();
+    for i in 0..model.nq {
+        let fd = (q2[i] - q[i]) / dt;
+        assert!(
+            (fd - qd[i]).abs() < 1e-3 * (1.0 + fd.abs()),
+            "q[{i}]: {fd} vs {}",
+            qd[i]
+        );
+    }
+    assert!(((b2 - base) / dt - bd).amax() < 1e-3);
+    assert!(qd.iter().any(|v| v.abs() > 0.5), "the legs move");
+}
