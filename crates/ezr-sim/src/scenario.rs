@@ -310,10 +310,9 @@ pub fn simulate_with_progress(
         nalgebra::Isometry3::from_parts(base.into(), nalgebra::UnitQuaternion::identity());
     let mut sim =
         SimRobot::new(model, &base_pose, &q, cfg.servo, cfg.dt).map_err(ScenarioError::Sim)?;
-    // A run starts in the air on its orbit: launch the robot with the CoM's velocity (a
-    // jump or a hop starts at rest and this is zero).
-    // The legs move too (the swing foot, the trailing foot): start the joints at the
-    // planned rates and the base at the velocity that gives the planned CoM velocity.
+    // A run starts in the air on its orbit, its legs moving (a jump or a hop starts at
+    // rest, and all this is zero): the joints start at their planned rates and the base at
+    // the velocity that gives the planned CoM velocity.
     let mut qd0 = vec![0.0; model.nq];
     let v3 = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
     let v0 = ezr_rt::ik::IkVelocity {

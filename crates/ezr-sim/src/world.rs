@@ -49,9 +49,11 @@ pub enum SimError {
         /// Given length.
         got: usize,
     },
-    /// A joint target is NaN or infinite.
+    /// A joint target, rate or feedforward torque is NaN or infinite.
     NonFinite {
-        /// Index in `q`.
+        /// `"q_ref"`, `"qd_ref"` or `"tau_ff"`.
+        field: &'static str,
+        /// Index in `q` order.
         index: usize,
     },
     /// The physics engine refused a joint (a kinematic loop).
@@ -69,7 +71,7 @@ impl fmt::Display for SimError {
                 f,
                 "joint vector has {got} entries, the model needs {expected}"
             ),
-            SimError::NonFinite { index } => write!(f, "joint target q[{index}] must be finite"),
+            SimError::NonFinite { field, index } => write!(f, "{field}[{index}] must be finite"),
             SimError::Joint { name } => {
                 write!(f, "joint {name:?} could not be added to the multibody")
             }
@@ -336,15 +338,20 @@ impl SimRobot {
         qd_ref: Option<&[f64]>,
         tau_ff: Option<&[f64]>,
     ) -> Result<(), SimError> {
-        for v in [Some(q_ref), qd_ref, tau_ff].into_iter().flatten() {
+        for (field, v) in [
+            ("q_ref", Some(q_ref)),
+            ("qd_ref", qd_ref),
+            ("tau_ff", tau_ff),
+        ] {
+            let Some(v) = v else { continue };
             if v.len() != self.nq {
                 return Err(SimError::WrongLength {
                     expected: self.nq,
                     got: v.len(),
                 });
             }
-            if let Some(i) = v.iter().position(|v| !v.is_finite()) {
-                return Err(SimError::NonFinite { index: i });
+            if let Some(index) = v.iter().position(|v| !v.is_finite()) {
+                return Err(SimError::NonFinite { field, index });
             }
         }
         for (i, ((h, q), g)) in self.joints.iter().zip(q_ref).zip(&self.gains).enumerate() {
@@ -352,12 +359,12 @@ impl SimRobot {
             let tau = tau_ff
                 .map_or(0.0, |t| t[i])
                 .clamp(-g.max_torque, g.max_torque);
-            let q = &(*q + if g.kp > 0.0 { tau / g.kp } else { 0.0 });
+            let target = *q + if g.kp > 0.0 { tau / g.kp } else { 0.0 };
             if let Some((mb, id)) = self.world.multibody_joints.get_mut(*h) {
                 if let Some(link) = mb.link_mut(id) {
                     link.joint
                         .data
-                        .set_motor(JointAxis::AngX, *q, rate, g.kp, g.kd);
+                        .set_motor(JointAxis::AngX, target, rate, g.kp, g.kd);
                 }
             }
         }

@@ -92,3 +92,18 @@ fn joint_velocities_start_the_robot_in_motion() {
     let moved = sim.joint_angles()[knee] - q[knee];
     assert!((moved - 0.010).abs() < 0.001, "moved {moved} rad");
 }
+
+/// Bad commands are refused with the array and the index named, and the robot is not
+/// stepped.
+#[test]
+fn non_finite_commands_name_the_array_and_the_index() {
+    let (m, mut sim, q) = falling(ServoGains::default());
+    let t0 = sim.time();
+    let mut tau = vec![0.0; m.nq];
+    tau[3] = f64::NAN;
+    let e = sim.step_with(&q, None, Some(&tau)).unwrap_err();
+    assert_eq!(e.to_string(), "tau_ff[3] must be finite");
+    let e = sim.step_with(&q, Some(&[0.0; 2]), None).unwrap_err();
+    assert!(e.to_string().contains("2 entries"), "{e}");
+    assert_eq!(sim.time(), t0);
+}
