@@ -66,6 +66,18 @@ def test_simulate_errors(tmp_path):
         ezr.simulate("jump", robot=str(tmp_path / "no_such.toml"))
     with pytest.raises(OSError):
         ezr.simulate("jump", log=str(tmp_path / "no" / "dir" / "x.mcap"))
+    with pytest.raises(ezr.EzrError, match="zmp_gain = -0.1: allowed 0 to 1"):
+        ezr.simulate("jump", zmp_gain=-0.1)
+
+
+def test_zmp_gain_zero_keeps_the_jump_on_the_pole():
+    # On the pole the angular-momentum rate is zero: EZR and the point mass coincide.
+    a = ezr.simulate("jump", zmp_gain=0.0)
+    b = ezr.simulate("jump", planner="point_mass", zmp_gain=0.0)
+    assert a.metrics == b.metrics
+    np.testing.assert_array_equal(a.com_ref, b.com_ref)
+    c = ezr.simulate("jump")
+    assert not np.array_equal(a.com_ref, c.com_ref)
 
 
 def test_sim_figures_from_a_log(jump, tmp_path):

@@ -674,16 +674,24 @@ fn plan_run(
 /// zmp_inside_fraction, torso_roll_peak_deg, torso_pitch_peak_deg,
 /// backward_drift_per_jump_m (largest over the jumps, positive backwards),
 /// lateral_drift_per_jump_m, duration_s, stop_reason. Raises EzrError for a bad robot file
-/// or scenario, OSError when the log cannot be written. Releases the GIL.
+/// or scenario, OSError when the log cannot be written. Releases the GIL. ``zmp_gain``
+/// (0 to 1, None: the control block's default 0.2) sets the ZMP stabilizer's gain; with 0
+/// a vertical jump stays on the pole, where EZR and the point-mass baseline coincide.
 #[pyfunction]
-#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None))]
+#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None))]
 fn simulate(
     py: Python<'_>,
     scenario: &str,
     robot: Option<std::path::PathBuf>,
     planner: &str,
     log: Option<std::path::PathBuf>,
+    zmp_gain: Option<f64>,
 ) -> PyResult<Trajectory> {
+    if let Some(g) = zmp_gain {
+        if !(0.0..=1.0).contains(&g) {
+            return Err(err(format_args!("zmp_gain = {g}: allowed 0 to 1")));
+        }
+    }
     use ezr_sim::scenario::{Config, PlannerKind, Scenario};
     let sc = match scenario {
         "jump" => Scenario::Jump,
@@ -710,10 +718,13 @@ fn simulate(
             None => ezr_rt::robot::RobotModel::default_robot(),
         }
         .map_err(|e| e.to_string())?;
-        let cfg = Config {
+        let mut cfg = Config {
             planner: pk,
             ..Config::for_robot(sc, &model)
         };
+        if let Some(g) = zmp_gain {
+            cfg.control.zmp.gain = g;
+        }
         let (m, recs) = ezr_sim::scenario::simulate(&model, &cfg).map_err(|e| e.to_string())?;
         let log_result = log.as_ref().map(|path| {
             let names = model.joint_names();

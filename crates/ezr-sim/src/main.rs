@@ -49,9 +49,20 @@ struct Args {
     /// Write an MCAP log here (with `--planner both`, the EZR run).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// ZMP stabilizer gain, 0 to 1 (default: the control block's, 0.2). With 0 a vertical
+    /// jump stays on the pole, where EZR and the point-mass baseline coincide.
+    #[arg(long, value_parser = zmp_gain)]
+    zmp_gain: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+fn zmp_gain(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(g) if (0.0..=1.0).contains(&g) => Ok(g),
+        _ => Err(format!("{s:?}: allowed a number from 0 to 1")),
+    }
 }
 
 fn row(name: &str, m: &Metrics) -> String {
@@ -112,10 +123,13 @@ fn main() -> ExitCode {
         let handles: Vec<_> = planners
             .iter()
             .map(|&(name, kind)| {
-                let cfg = Config {
+                let mut cfg = Config {
                     planner: kind,
                     ..Config::for_robot(scenario, &model)
                 };
+                if let Some(g) = args.zmp_gain {
+                    cfg.control.zmp.gain = g;
+                }
                 let bar = multi.add(ProgressBar::new(1000));
                 bar.set_style(
                     ProgressStyle::with_template("{msg:>12} [{bar:40}] {percent:>3}% {elapsed}")

@@ -1,0 +1,47 @@
+//! The `ezr-sim` binary as a user runs it.
+use std::process::Command;
+
+fn ezr_sim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The metric cells of a planner's row of the printed table.
+fn cells(out: &str, planner: &str) -> Vec<String> {
+    let row = out
+        .lines()
+        .find(|l| l.starts_with(&format!("| {planner}")))
+        .unwrap_or_else(|| panic!("no {planner} row in {out}"));
+    row.split('|')
+        .skip(2)
+        .map(|c| c.trim().to_string())
+        .collect()
+}
+
+/// With the ZMP stabilizer off the jump stays on the pole, and the two planners print the
+/// same metrics; with the default gain they do not, and neither falls (exit status 0).
+#[test]
+fn zmp_gain_zero_makes_ezr_and_the_point_mass_coincide() {
+    let off = ezr_sim(&["jump", "--quiet", "--zmp-gain", "0"]);
+    assert!(off.status.success(), "{off:?}");
+    let text = String::from_utf8_lossy(&off.stdout);
+    assert_eq!(cells(&text, "EZR"), cells(&text, "point mass"));
+    let on = ezr_sim(&["jump", "--quiet"]);
+    assert!(on.status.success(), "{on:?}");
+    let text = String::from_utf8_lossy(&on.stdout);
+    assert_ne!(cells(&text, "EZR"), cells(&text, "point mass"));
+}
+
+/// A gain out of range is refused before anything runs, naming the option and the range.
+#[test]
+fn zmp_gain_out_of_range_is_refused() {
+    let out = ezr_sim(&["jump", "--quiet", "--zmp-gain", "1.5"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--zmp-gain") && err.contains("from 0 to 1"),
+        "{err}"
+    );
+}
