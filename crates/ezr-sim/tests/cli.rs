@@ -45,3 +45,29 @@ fn zmp_gain_out_of_range_is_refused() {
         "{err}"
     );
 }
+
+/// The README's main-job block is exactly what `ezr-sim jump` prints (both planners' rows,
+/// every column).
+#[test]
+fn readme_main_job_block_is_what_the_binary_prints() {
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    let block = readme
+        .split("<!-- metrics:jump -->")
+        .nth(1)
+        .and_then(|b| b.split("```text").nth(1))
+        .and_then(|b| b.split("```").next())
+        .unwrap();
+    let out = ezr_sim(&["jump", "--quiet"]);
+    assert!(out.status.success(), "{out:?}");
+    let printed = String::from_utf8_lossy(&out.stdout);
+    let want: Vec<&str> = block
+        .lines()
+        .map(str::trim_end)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let got: Vec<&str> = printed.lines().map(str::trim_end).collect();
+    assert_eq!(got, want);
+}
