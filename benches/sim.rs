@@ -15,12 +15,7 @@ fn sim(c: &mut Criterion) {
     let m = RobotModel::default_robot().unwrap();
     let mut g = c.benchmark_group("sim");
     g.sample_size(10);
-    let mut q = vec![0.0; m.nq];
-    for leg in &m.legs {
-        q[leg.q[2]] = -0.3;
-        q[leg.q[3]] = 0.6;
-        q[leg.q[4]] = -0.3;
-    }
+    let q = m.flexed_knees(0.6);
     let base = Isometry3::from_parts(
         Vector3::new(0.0, 0.0, 0.79).into(),
         UnitQuaternion::identity(),

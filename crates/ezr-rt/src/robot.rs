@@ -472,6 +472,20 @@ impl RobotModel {
         })
     }
 
+    /// A symmetric flexed-knee posture (rad, length `nq`): every leg's knee (the fourth
+    /// joint of its chain) at `knee`, the third and fifth (hip and ankle pitch) at `−knee/2`
+    /// so that the sole stays parallel to the pelvis; all other joints at zero. The usual
+    /// initial guess of the IK for standing and crouching.
+    pub fn flexed_knees(&self, knee: f64) -> Vec<f64> {
+        let mut q = vec![0.0; self.nq];
+        for leg in &self.legs {
+            q[leg.q[2]] = -0.5 * knee;
+            q[leg.q[3]] = knee;
+            q[leg.q[4]] = -0.5 * knee;
+        }
+        q
+    }
+
     /// Names of the revolute joints in `q` order.
     pub fn joint_names(&self) -> Vec<String> {
         let mut names = vec![String::new(); self.nq];

@@ -131,12 +131,7 @@ fn ik_round_trip_on_both_shipped_robots() {
         let m = RobotModel::from_role_file(here.join(file)).unwrap();
         assert_eq!(m.nq, 12);
         let mut d = KinematicsData::new(&m);
-        let mut q = vec![0.0; m.nq];
-        for leg in &m.legs {
-            q[leg.q[2]] = -0.3;
-            q[leg.q[3]] = 0.6;
-            q[leg.q[4]] = -0.3;
-        }
+        let mut q = m.flexed_knees(0.6);
         let mut base = Vector3::new(0.0, 0.0, z);
         // Stance, then a swing foot lifted 5 cm and moved 10 cm forward with a 3° yawed sole.
         let mut t = stand_target(&m, z);
@@ -190,12 +185,7 @@ fn ik_errors_name_the_problem() {
         IkError::NonFinite { field: "com" }
     );
     // A deep squat bends the knees past the 2.4 rad limit.
-    let mut q = vec![0.0; m.nq];
-    for leg in &m.legs {
-        q[leg.q[2]] = -1.0;
-        q[leg.q[3]] = 2.0;
-        q[leg.q[4]] = -1.0;
-    }
+    let mut q = m.flexed_knees(2.0);
     let mut base = Vector3::new(0.0, 0.0, 0.3);
     let t = stand_target(&m, 0.22);
     match solve(&m, &mut d, &t, &mut base, &mut q) {
@@ -391,12 +381,7 @@ fn zmp_stabilizer_keeps_the_plan_near_the_uncorrected_one() {
         gains.zmp.dcm_gain = dcm_gain;
         let s0 = *nominal.current();
         let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
-        let mut q = vec![0.0; m.nq];
-        for leg in &m.legs {
-            q[leg.q[2]] = -0.3;
-            q[leg.q[3]] = 0.6;
-            q[leg.q[4]] = -0.3;
-        }
+        let mut q = m.flexed_knees(0.6);
         let mut d = KinematicsData::new(&m);
         solve(
             &m,
@@ -432,4 +417,24 @@ fn zmp_stabilizer_keeps_the_plan_near_the_uncorrected_one() {
     let ran_away = drift(-1.0);
     assert!(held < 0.005, "with the term: {held} m");
     assert!(ran_away > 0.02, "without: {ran_away} m");
+}
+
+/// The flexed-knee posture keeps both soles parallel to the pelvis and shortens the legs.
+#[test]
+fn flexed_knees_keep_the_soles_level() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let mut d = KinematicsData::new(&m);
+        forward(&m, &mut d, &Isometry3::identity(), &vec![0.0; m.nq]);
+        let straight = sole_pose(&m, &d, 0).translation.z;
+        forward(&m, &mut d, &Isometry3::identity(), &m.flexed_knees(0.8));
+        for leg in 0..2 {
+            let s = sole_pose(&m, &d, leg);
+            assert!(s.rotation.angle() < 1e-12, "{file} leg {leg}");
+            assert!(
+                s.translation.z > straight + 0.02,
+                "{file}: the leg is shorter"
+            );
+        }
+    }
 }

@@ -246,12 +246,7 @@ pub fn simulate_with_progress(
     let stance_y = -half;
     // The robot's composite inertia in a standing posture over its right foot.
     let mut data = KinematicsData::new(model);
-    let mut q = vec![0.0; model.nq];
-    for leg in &model.legs {
-        q[leg.q[2]] = -0.3;
-        q[leg.q[3]] = 0.6;
-        q[leg.q[4]] = -0.3;
-    }
+    let mut q = model.flexed_knees(0.6);
     let leg_len = leg_length(model);
     let z_stand = 0.90 * leg_len;
     let free = [0.0, 2.0 * half, -(z_stand - 0.15)];

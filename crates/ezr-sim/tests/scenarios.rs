@@ -135,34 +135,25 @@ fn readme_hop_and_second_robot_figures_are_true() {
     )
     .unwrap();
     let text = readme.split_whitespace().collect::<Vec<_>>().join(" ");
-    let m = RobotModel::default_robot().unwrap();
-    let (hop, _) = simulate(&m, &Config::for_robot(Scenario::Hop, &m)).unwrap();
-    let want = format!(
-        "({} hops, {:.0} ms, {:.1} %, {:.1} cm)",
-        hop.flights,
-        hop.flight_time_error_max_s.expect("hops paired") * 1e3,
-        hop.zmp_inside_fraction * 100.0,
-        hop.backward_drift_per_jump_m * 100.0
-    );
-    assert!(text.contains(&want), "README should quote {want}");
-    let s = robot("ezr_small.toml");
-    let (hop, _) = simulate(&s, &Config::for_robot(Scenario::Hop, &s)).unwrap();
-    let want = format!(
-        "({} hops, {:.0} ms, {:.1} %, {:.1} cm)",
-        hop.flights,
-        hop.flight_time_error_max_s.expect("hops paired") * 1e3,
-        hop.zmp_inside_fraction * 100.0,
-        hop.backward_drift_per_jump_m * 100.0
-    );
-    assert!(text.contains(&want), "README should quote {want}");
-    let (j, _) = simulate(&s, &Config::for_robot(Scenario::Jump, &s)).unwrap();
-    let want = format!(
-        "({:.0} ms, {:.1} %, {:.1} cm)",
-        j.flight_time_error_max_s.expect("jumps paired") * 1e3,
-        j.zmp_inside_fraction * 100.0,
-        j.backward_drift_per_jump_m * 100.0
-    );
-    assert!(text.contains(&want), "README should quote {want}");
+    // "(8 hops, 16 ms, 99.4 %, 1.6 cm)" for a hop, "(2 ms, 99.7 %, 0.9 cm)" for a jump.
+    let quote = |file: &str, scenario: Scenario| {
+        let m = robot(file);
+        let (me, _) = simulate(&m, &Config::for_robot(scenario, &m)).unwrap();
+        let hops = match scenario {
+            Scenario::Hop => format!("{} hops, ", me.flights),
+            _ => String::new(),
+        };
+        let want = format!(
+            "({hops}{:.0} ms, {:.1} %, {:.1} cm)",
+            me.flight_time_error_max_s.expect("flights paired") * 1e3,
+            me.zmp_inside_fraction * 100.0,
+            me.backward_drift_per_jump_m * 100.0
+        );
+        assert!(text.contains(&want), "README should quote {want}");
+    };
+    quote("ezr_biped.toml", Scenario::Hop);
+    quote("ezr_small.toml", Scenario::Hop);
+    quote("ezr_small.toml", Scenario::Jump);
 }
 
 /// Regression: a run whose detected flights could not be paired with the planned ones

@@ -9,12 +9,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 fn standing_still_keeps_zmp_at_the_com_projection_and_grf_at_the_weight() {
     let m = RobotModel::default_robot().unwrap();
     let mut d = KinematicsData::new(&m);
-    let mut q = vec![0.0; m.nq];
-    for leg in &m.legs {
-        q[leg.q[2]] = -0.3;
-        q[leg.q[3]] = 0.6;
-        q[leg.q[4]] = -0.3;
-    }
+    let mut q = m.flexed_knees(0.6);
     let mut base = Vector3::new(0.0, 0.0, 0.8);
     let target = IkTarget {
         com: Vector3::new(0.01, 0.0, 0.78),

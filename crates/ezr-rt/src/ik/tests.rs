@@ -56,12 +56,7 @@ fn analytic_jacobian_matches_finite_differences() {
 fn rates_match_the_difference_of_two_solutions() {
     let model = RobotModel::default_robot().unwrap();
     let mut data = KinematicsData::new(&model);
-    let mut q = vec![0.0; model.nq];
-    for leg in &model.legs {
-        q[leg.q[2]] = -0.4;
-        q[leg.q[3]] = 0.8;
-        q[leg.q[4]] = -0.4;
-    }
+    let mut q = model.flexed_knees(0.8);
     let mut base = Vector3::new(0.0, 0.0, 0.75);
     let mut target = IkTarget {
         com: Vector3::new(0.01, -0.02, 0.72),
