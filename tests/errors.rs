@@ -252,6 +252,13 @@ fn gait_builder_errors() {
     assert!(
         matches!(run::<32>(&body, &neg), Err(RunError::Invalid(p)) if p.field == "foot_height")
     );
+    let up = RunParams {
+        touchdown_speed: -0.1,
+        ..RunParams::default()
+    };
+    assert!(
+        matches!(run::<32>(&body, &up), Err(RunError::Invalid(p)) if p.field == "touchdown_speed")
+    );
 }
 
 #[test]

@@ -345,3 +345,140 @@ fn same_inputs_give_bit_identical_outputs() {
     assert_eq!(bits(&a), bits(&b));
     assert_eq!(format!("{:?}", a.last()), format!("{:?}", b.last()));
 }
+
+/// The running swing foot, from the samples: it never goes below the ground, lifts about
+/// `foot_height`, lands on its foothold with no horizontal speed and at `touchdown_speed`
+/// downwards (differenced from the positions, not read from the velocity field), and the
+/// trailing foot leaves the ground at once (8 mm up 30 ms after lift-off, where a height
+/// that starts at rest with no acceleration, `s³`, is 2 mm up).
+#[test]
+fn running_swing_foot_lands_at_its_touchdown_speed() {
+    let body = unsymmetric();
+    for v in [0.0, 0.3, 0.5] {
+        let p = RunParams {
+            touchdown_speed: v,
+            ..RunParams::default()
+        };
+        let (plan, _) = run::<32>(&body, &p).unwrap();
+        let out = samples(&body, plan);
+        let dt = p.dt;
+        let t_swing = p.support_time + 2.0 * p.flight_time;
+        let mut apex: f64 = 0.0;
+        for s in &out {
+            for f in s.feet {
+                assert!(f[2] >= -1e-12, "below the ground: {f:?}");
+                apex = apex.max(f[2]);
+            }
+        }
+        assert!(
+            apex >= 0.99 * p.foot_height && apex <= p.foot_height + 0.15 * v * t_swing,
+            "apex {apex} for v = {v}"
+        );
+        let mut landings = 0;
+        for i in 2..out.len() {
+            let (a, b) = (&out[i - 1], &out[i]);
+            let (Some(f), None) = (b.support_foot, a.support_foot) else {
+                continue;
+            };
+            // `b` is the first support sample: its foot came down over the last flight tick.
+            let k = f.index();
+            let speed = (out[i - 2].feet[k][2] - a.feet[k][2]) / dt;
+            let horizontal = ((a.feet[k][0] - out[i - 2].feet[k][0]) / dt).abs();
+            assert!(
+                (speed - v).abs() < 0.02,
+                "landing at {speed} m/s, planned {v}"
+            );
+            assert!(horizontal < 0.01, "sliding in at {horizontal} m/s");
+            assert!((a.feet[k][0] - b.feet[k][0]).abs() < 1e-3);
+            landings += 1;
+            // The other foot lifted off one flight before: 30 ms later it is 8 mm up.
+            let j = f.other().index();
+            let lo = (0..i)
+                .rev()
+                .find(|&n| out[n].support_foot.is_none() && out[n - 1].support_foot.is_some());
+            if let Some(lo) = lo {
+                let n = lo + (0.03 / dt) as usize;
+                assert!(
+                    out[n].feet[j][2] > 0.008,
+                    "trailing foot at {} m",
+                    out[n].feet[j][2]
+                );
+            }
+        }
+        assert!(landings >= 9, "{landings} landings");
+    }
+}
+
+/// `Planner::touchdown_from`: restarting a support phase from its own planned state changes
+/// nothing; from a CoM 5 mm behind, the phase's deadbeat correction brings the lift-off back
+/// onto the designed orbit (to second order in the offset); it does nothing mid-phase, and
+/// refuses a non-finite state.
+#[test]
+fn touchdown_from_a_measured_state_is_corrected_within_the_stride() {
+    use ezr::core::planner::StepError;
+    let body = unsymmetric();
+    let (plan, _) = run::<32>(&body, &RunParams::default()).unwrap();
+    let reference = samples(&body, plan);
+    // Run to the first tick of the third support phase (index 4).
+    let mut p = Planner::new(body, plan).unwrap();
+    while p.current().phase_index != 4 {
+        p.step([0.0; 2]).unwrap();
+    }
+    let i = p.current().tick as usize;
+    let mut same = p;
+    let c = same.current().com;
+    assert!(same.touchdown_from(&c).unwrap());
+    let mut behind = p;
+    let mut c1 = c;
+    c1.p[0] -= 0.005;
+    assert!(behind.touchdown_from(&c1).unwrap());
+    assert!((behind.current().com.p[0] - c1.p[0]).abs() < 1e-12);
+    // Lift-off of this support: CoM relative to its foot, both ways.
+    let liftoff = |pl: &mut Planner<32>| {
+        let mut last = *pl.current();
+        while pl.current().phase_index == 4 {
+            last = *pl.current();
+            pl.step([0.0; 2]).unwrap();
+        }
+        last.com_support.unwrap()
+    };
+    let (a, b) = (liftoff(&mut same), liftoff(&mut behind));
+    let r = reference[i..]
+        .iter()
+        .take_while(|s| s.phase_index == 4)
+        .last()
+        .unwrap()
+        .com_support
+        .unwrap();
+    for k in 0..2 {
+        assert!((a.p[k] - r.p[k]).abs() < 1e-9 && (a.v[k] - r.v[k]).abs() < 1e-9);
+        // Second order in the offset: 5 mm leaves under 5 µm (a 1 cm offset needs more ZMP
+        // than the sole has, and the clamped correction leaves 1.7 mm).
+        assert!(
+            (b.p[k] - r.p[k]).abs() < 5e-6,
+            "lift-off {k}: {} vs {}",
+            b.p[k],
+            r.p[k]
+        );
+        assert!(
+            (b.v[k] - r.v[k]).abs() < 5e-5,
+            "lift-off rate {k}: {} vs {}",
+            b.v[k],
+            r.v[k]
+        );
+    }
+    // Not at a touchdown: nothing happens.
+    let mut mid = p;
+    mid.step([0.0; 2]).unwrap();
+    let before = *mid.current();
+    assert!(!mid.touchdown_from(&c1).unwrap());
+    assert_eq!(*mid.current(), before);
+    let mut bad = c;
+    bad.v[2] = f64::NAN;
+    let mut q = p;
+    assert_eq!(
+        q.touchdown_from(&bad),
+        Err(StepError::NonFinite { field: "com.v.z" })
+    );
+    assert_eq!(*q.current(), *p.current());
+}

@@ -166,6 +166,7 @@ def plan_run(
     flight_time: float = 0.08,
     support_time: float = 0.20,
     foot_height: float = 0.06,
+    touchdown_speed: float = 0.3,
     lateral_offset: float = 0.16,
     z_nominal: float = 0.78,
     first_foot: FootName = "right",

@@ -105,6 +105,7 @@ def test_support_phase_errors(unsym, kw, needle):
     (lambda b: ezr.plan_run(b, stride_length=1.2), "leaves the support polygon"),
     (lambda b: ezr.plan_run(b, strides=0), "strides"),
     (lambda b: ezr.plan_run(b, foot_height=float("nan")), "foot_height"),
+    (lambda b: ezr.plan_run(b, touchdown_speed=-0.1), "touchdown_speed"),
     (lambda b: ezr.plan_run(b, angular_velocity="paper"), "leaves the support polygon"),
 ])
 def test_gait_errors(unsym, call, needle):

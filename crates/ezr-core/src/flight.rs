@@ -124,8 +124,9 @@ fn psi_boundary(
 impl Landing {
     /// Plan the landing foot over a flight of `duration` s starting from lift-off CoM state
     /// `lo` (world), with the foot at `foot_p` (m) moving at `foot_v` (m/s) and landing on
-    /// `target` (m) at rest; `z` is the foot's height schedule over the flight (its start
-    /// and end must be the foot's start and target heights, the caller's contract).
+    /// `target` (m) with no horizontal speed; `z` is the foot's height schedule over the
+    /// flight (its start and end must be the foot's start and target heights, the caller's
+    /// contract; its end speed is the landing's vertical speed).
     pub fn plan(
         lo: &Cartesian,
         gravity: f64,
@@ -152,10 +153,12 @@ impl Landing {
             return Err(FlightError::NoUpwardSpeed { vz: lo.v[2] });
         }
         let td = projectile(lo, gravity, duration);
+        // The foot lands with no horizontal speed and the height schedule's vertical one.
+        let land_v = [0.0, 0.0, z.eval(duration).v];
         let mut psi = [Quintic::ZERO; 2];
         for (axis, q) in psi.iter_mut().enumerate() {
             let b0 = psi_boundary(lo, foot_p, foot_v, axis)?;
-            let b1 = psi_boundary(&td, target, [0.0; 3], axis)?;
+            let b1 = psi_boundary(&td, target, land_v, axis)?;
             *q = Quintic::new(duration, b0, b1).map_err(FlightError::Psi)?;
         }
         Ok(Landing { psi, z })

@@ -380,8 +380,15 @@ pub struct RunParams {
     pub support_time: f64,
     /// Flight time per stride, s (> 0). Cadence = 1/(support_time + flight_time) strides/s.
     pub flight_time: f64,
-    /// Highest lift of the swing foot's sole, m (> 0).
+    /// Lift of the swing foot's sole, m (> 0): the apex of the height profile without the
+    /// touchdown speed's share, which adds at most `0.15 × touchdown_speed × (support_time
+    /// + 2 flight_time)`.
     pub foot_height: f64,
+    /// Downward speed of the landing sole when it meets the ground at the planned
+    /// touchdown, m/s (≥ 0). A sole planned to arrive at rest hovers millimetres above the
+    /// ground for tens of ms, so any height error of the real foot turns into that much
+    /// timing error; at 0.3 m/s a 3 mm error is 10 ms.
+    pub touchdown_speed: f64,
     /// Lateral distance between the left and right footholds' centre lines, m (≥ 0).
     pub lateral_offset: f64,
     /// CoM height above the sole at touchdown and lift-off, m (> 0).
@@ -405,6 +412,7 @@ impl Default for RunParams {
             support_time: 0.20,
             flight_time: 0.08,
             foot_height: 0.06,
+            touchdown_speed: 0.3,
             lateral_offset: 0.16,
             z_nominal: 0.78,
             first_foot: Foot::Right,
@@ -712,6 +720,12 @@ pub fn run<const N: usize>(
     check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
     check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
     check(
+        "touchdown_speed",
+        p.touchdown_speed,
+        p.touchdown_speed >= 0.0,
+        ">= 0 m/s",
+    )?;
+    check(
         "lateral_offset",
         p.lateral_offset,
         p.lateral_offset >= 0.0,
@@ -847,11 +861,31 @@ pub fn run<const N: usize>(
         phases[f.index()] = Some(sp);
     }
 
-    // Swing foot: horizontal progress 2L and height h over (T_f + T_s), rest at both ends;
-    // the flight part is the same quintic restricted to [0, T_f].
+    // Swing foot, from lift-off to touchdown (T = T_f + T_s + T_f):
+    // - horizontal progress 2L along one quintic, at rest at both ends. The trailing flight and the support are
+    //   pieces of it, and the landing flight takes the foot from where the support left it
+    //   (moving forward) to the foothold at rest (eq. (23)). So in every flight one foot
+    //   speeds up and the other slows down: their reactions on the body cancel, where a foot
+    //   already at rest over its foothold before the flight left the trailing leg's reaction
+    //   to pitch the body forward in the air.
+    // - height `h s²(1 − s)³ / max + v T s²(1 − s)` (s = t/T, v = `touchdown_speed`): it
+    //   leaves the ground quickly (a trailing foot that hugs the ground is pushed into it as
+    //   the body rises faster than planned), peaks near h at s ≈ 0.4 and lands at v.
     let tw = tf + ts;
-    let prog = Quintic::new(tw, Boundary::rest(0.0), Boundary::rest(2.0 * len))?;
-    let lift = Quintic::new(tw, Boundary::rest(0.0), Boundary::rest(p.foot_height))?;
+    let t_swing = tw + tf;
+    let prog = Quintic::new(t_swing, Boundary::rest(0.0), Boundary::rest(2.0 * len))?;
+    let v_td = p.touchdown_speed;
+    let height = |t: f64| -> Boundary {
+        let s = (t / t_swing).clamp(0.0, 1.0);
+        let r = 1.0 - s;
+        // h · s²(1 − s)³ / max + v_td T s²(1 − s), with its first two derivatives in s.
+        let c = p.foot_height * 3125.0 / 108.0;
+        let d = v_td * t_swing;
+        let f = c * s * s * r * r * r + d * s * s * r;
+        let f1 = c * (2.0 * s * r * r * r - 3.0 * s * s * r * r) + d * (2.0 * s - 3.0 * s * s);
+        let f2 = c * (2.0 * r * r * r - 12.0 * s * r * r + 6.0 * s * s * r) + d * (2.0 - 6.0 * s);
+        Boundary::new(f, f1 / t_swing, f2 / (t_swing * t_swing))
+    };
     let piece = |q: &Quintic, a: f64, b: f64, off: f64| -> Result<Quintic, QuinticError> {
         let (s, e) = (q.eval(a), q.eval(b));
         Quintic::new(
@@ -861,18 +895,19 @@ pub fn run<const N: usize>(
         )
     };
     let swing = |from: [f64; 3], a: f64, b: f64| -> Result<FootMotion, QuinticError> {
+        let (za, zb) = (height(a), height(b));
         Ok(FootMotion::Swing {
             x: piece(&prog, a, b, from[0])?,
             y: Quintic::constant(b - a, from[1])?,
-            z: piece(&lift, a, b, from[2])?,
+            z: Quintic::new(
+                b - a,
+                Boundary::new(za.p + from[2], za.v, za.a),
+                Boundary::new(zb.p + from[2], zb.v, zb.a),
+            )?,
         })
     };
     let mut land_z = FootZ::new();
-    land_z.push(Quintic::new(
-        tf,
-        Boundary::rest(p.foot_height),
-        Boundary::rest(0.0),
-    )?)?;
+    land_z.push(Quintic::new(tf, height(tw), height(t_swing))?)?;
 
     let init = tilt_state(design(p.first_foot, td_right), z0);
     let mut plan = Plan::<N>::new(p.dt, p.model, init, 0.0, g)?;

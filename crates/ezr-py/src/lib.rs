@@ -596,11 +596,12 @@ fn plan_hop(
 
 /// Periodic running with alternating feet. A stride is one support plus one flight;
 /// stride_length (m) is the distance between consecutive footholds, lateral_offset (m)
-/// between the feet's centre lines, foot_height (m) the swing apex, z_nominal (m) the CoM
-/// height at touchdown and lift-off. ``report`` holds the lift-off error and the
+/// between the feet's centre lines, foot_height (m) the swing lift, touchdown_speed (m/s) the
+/// landing sole's downward speed at touchdown, z_nominal (m) the CoM height at touchdown and
+/// lift-off. ``report`` holds the lift-off error and the
 /// stride-to-stride deviation. Raises EzrError (e.g. when the periodic ZMP leaves the sole).
 #[pyfunction]
-#[pyo3(signature = (body, *, strides = 10, stride_length = 0.30, flight_time = 0.08, support_time = 0.20, foot_height = 0.06, lateral_offset = 0.16, z_nominal = 0.78, first_foot = "right", dt = 0.001, angular_velocity = "twist_free"))]
+#[pyo3(signature = (body, *, strides = 10, stride_length = 0.30, flight_time = 0.08, support_time = 0.20, foot_height = 0.06, touchdown_speed = 0.3, lateral_offset = 0.16, z_nominal = 0.78, first_foot = "right", dt = 0.001, angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
 fn plan_run(
     py: Python<'_>,
@@ -610,6 +611,7 @@ fn plan_run(
     flight_time: f64,
     support_time: f64,
     foot_height: f64,
+    touchdown_speed: f64,
     lateral_offset: f64,
     z_nominal: f64,
     first_foot: &str,
@@ -622,6 +624,7 @@ fn plan_run(
         flight_time,
         support_time,
         foot_height,
+        touchdown_speed,
         lateral_offset,
         z_nominal,
         first_foot: foot(first_foot)?,
