@@ -61,7 +61,8 @@ pub enum StepError {
     Finished,
     /// The ZMP correction must be finite; `field` names the component.
     NonFinite {
-        /// `"zmp_correction.x"` or `"zmp_correction.y"`.
+        /// `"zmp_correction.x"` or `"zmp_correction.y"` ([`Planner::step`]), or `"com.p.x"`
+        /// to `"com.v.z"` ([`Planner::touchdown_from`]).
         field: &'static str,
     },
     /// The support phase `phase` failed.
@@ -614,6 +615,44 @@ impl<const N: usize> Planner<N> {
             })?;
         self.update_sample(false);
         Ok(())
+    }
+
+    /// Touchdown from a measured state: at the first tick of a support phase, restart the
+    /// phase from the CoM state `com` (world position m, velocity m/s; the caller maps the
+    /// robot's CoM relative to its real stance sole onto the planned foothold) instead of
+    /// the end of the planned flight. A phase with an orbit target then takes its deadbeat
+    /// correction (see [`OrbitTarget`](crate::support::OrbitTarget)) from the measured
+    /// deviation, so the stride-to-stride stabilisation acts on the robot, not only on the
+    /// plan; the deviation also enters [`Planner::orbit_stats`]. Returns `Ok(false)` and
+    /// changes nothing elsewhere (later ticks, flight). On error the planner is unchanged.
+    pub fn touchdown_from(&mut self, com: &Cartesian) -> Result<bool, StepError> {
+        if self.tick_in_phase != 0 || !matches!(self.mode, Mode::Support { .. }) {
+            return Ok(false);
+        }
+        for (v, field) in [
+            (com.p[0], "com.p.x"),
+            (com.p[1], "com.p.y"),
+            (com.p[2], "com.p.z"),
+            (com.v[0], "com.v.x"),
+            (com.v[1], "com.v.y"),
+            (com.v[2], "com.v.z"),
+        ] {
+            if !v.is_finite() {
+                return Err(StepError::NonFinite { field });
+            }
+        }
+        let feet = [
+            (self.current.feet[0], self.current.feet_velocity[0]),
+            (self.current.feet[1], self.current.feet_velocity[1]),
+        ];
+        let (mode, dev) = self.enter(self.phase, com, feet)?;
+        if let Some((p, v)) = dev {
+            self.orbit.touchdown_position = self.orbit.touchdown_position.max(p);
+            self.orbit.touchdown_velocity = self.orbit.touchdown_velocity.max(v);
+        }
+        self.mode = mode;
+        self.update_sample(false);
+        Ok(true)
     }
 
     /// Deviations from the designed orbit of a periodic gait, measured so far.
