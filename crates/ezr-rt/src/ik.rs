@@ -37,11 +37,12 @@ pub enum IkError {
         /// Iterations used.
         iterations: usize,
     },
-    /// The solution puts a joint outside its URDF limits.
+    /// The target needs a joint beyond its URDF limits: the iterations stopped with the
+    /// joint held at its limit.
     JointLimit {
         /// The joint.
         joint: String,
-        /// The angle found, rad.
+        /// The angle the last iteration asked for, rad.
         value: f64,
         /// Lower limit, rad.
         lower: f64,
@@ -68,7 +69,7 @@ impl fmt::Display for IkError {
                 upper,
             } => write!(
                 f,
-                "IK puts joint {joint:?} at {value} rad, outside its limits [{lower}, {upper}] rad"
+                "IK target needs joint {joint:?} at {value} rad, outside its limits [{lower}, {upper}] rad"
             ),
         }
     }
@@ -215,10 +216,31 @@ pub fn solve(
     let mut vars = [0usize; 12];
     vars[..6].copy_from_slice(&model.legs[0].q);
     vars[6..].copy_from_slice(&model.legs[1].q);
+    // Iterates stay within the joint limits: a step that would cross one stops at it (a
+    // nearly straight knee pushed through zero would otherwise converge on the mirror,
+    // backward-bent solution). `pinned` keeps the last joint held at a limit and the value
+    // the step wanted for it.
+    let limits = vars.map(|i| {
+        model
+            .joints
+            .iter()
+            .find(|j| j.q_index == Some(i))
+            .map_or((f64::NEG_INFINITY, f64::INFINITY), |j| j.limits)
+    });
+    let mut pinned: Option<(usize, f64)> = None;
     let mut r = residual(model, data, target, base_position, q);
     let mut it = 0;
     while r.amax() > 1e-10 {
         if it == 40 || !r.amax().is_finite() {
+            if let Some((c, value)) = pinned {
+                let ji = model.q_joints[vars[c]];
+                return Err(IkError::JointLimit {
+                    joint: model.joints[ji].name.clone(),
+                    value,
+                    lower: limits[c].0,
+                    upper: limits[c].1,
+                });
+            }
             return Err(IkError::NotConverged {
                 residual: r.amax(),
                 iterations: it,
@@ -239,22 +261,16 @@ pub fn solve(
         for k in 0..3 {
             base_position[k] -= dx[k] / scale;
         }
+        pinned = None;
         for (c, &i) in vars.iter().enumerate() {
-            q[i] -= dx[3 + c] / scale;
-        }
-        r = residual(model, data, target, base_position, q);
-    }
-    for &i in &vars {
-        if let Some(jt) = model.joints.iter().find(|j| j.q_index == Some(i)) {
-            if q[i] < jt.limits.0 || q[i] > jt.limits.1 {
-                return Err(IkError::JointLimit {
-                    joint: jt.name.clone(),
-                    value: q[i],
-                    lower: jt.limits.0,
-                    upper: jt.limits.1,
-                });
+            let wanted = q[i] - dx[3 + c] / scale;
+            let (lo, hi) = limits[c];
+            q[i] = wanted.clamp(lo, hi);
+            if q[i] != wanted {
+                pinned = Some((c, wanted));
             }
         }
+        r = residual(model, data, target, base_position, q);
     }
     let base = Isometry3::from_parts(
         nalgebra::Translation3::from(*base_position),

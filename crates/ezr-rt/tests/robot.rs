@@ -173,11 +173,26 @@ fn ik_errors_name_the_problem() {
     }
     let mut base = Vector3::new(0.0, 0.0, 0.8);
     let mut t = stand_target(&m, 0.8);
-    t.com.z = 1.5; // out of reach
-    assert!(matches!(
-        solve(&m, &mut d, &t, &mut base, &mut q),
-        Err(IkError::NotConverged { .. })
-    ));
+    t.com.z = 1.5; // out of reach: the legs straighten until a joint stops at its limit
+    match solve(&m, &mut d, &t, &mut base, &mut q) {
+        Err(IkError::JointLimit {
+            joint,
+            value,
+            lower,
+            upper,
+        }) => assert!(
+            m.joints.iter().any(|j| j.name == joint) && (value < lower || value > upper),
+            "{joint} {value}"
+        ),
+        other => panic!("expected a joint at its limit, got {other:?}"),
+    }
+    // The iterations never leave the limits (a nearly straight knee pushed through zero
+    // used to end on the backward-bent mirror solution): even the failed solve's last
+    // iterate is a posture the robot can take.
+    for (i, &v) in q.iter().enumerate() {
+        let jt = m.joints.iter().find(|j| j.q_index == Some(i)).unwrap();
+        assert!(v >= jt.limits.0 && v <= jt.limits.1, "{} {v}", jt.name);
+    }
     let mut t = stand_target(&m, 0.8);
     t.com.x = f64::NAN;
     assert_eq!(
