@@ -7,6 +7,7 @@ use crate::ik::{IkError, IkTarget, IkVelocity, rates, solve};
 use crate::kinematics::KinematicsData;
 use crate::robot::RobotModel;
 use ezr_core::planner::{Planner, Sample, StepError};
+use ezr_core::quintic::{Boundary, Quintic};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::fmt;
 
@@ -37,6 +38,24 @@ pub struct AngularStabilizer {
     pub limit: f64,
 }
 
+/// Ground-force control of the stance leg: the commanded CoM height moves by `Δz` (m),
+/// `Δż = −rate · (F_measured − F_planned) / m − Δz / time_constant`, where the forces (N)
+/// are the vertical ground reaction force measured under both feet and the plan's
+/// `m (z̈ + g)`, and `m` the body's mass (kg): the error is an acceleration, so one setting
+/// suits robots of any mass. A stiff position-servoed leg turns any mismatch between the
+/// real and the planned vertical motion (a touchdown a few ms early) into a force spike and
+/// a bounce; with this the leg yields to a force above the plan and pushes where the force
+/// falls short, so the stance delivers the planned impulse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForceControl {
+    /// Height rate per unit of acceleration error, s (m/s per m/s²; 0 disables).
+    pub rate: f64,
+    /// Time constant of the return to the planned height, s (> 0).
+    pub time_constant: f64,
+    /// Largest height offset, m.
+    pub limit: f64,
+}
+
 /// Stabilizer gains of the support phase.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlGains {
@@ -55,16 +74,36 @@ pub struct ControlGains {
     /// once, and their reaction tips the stance foot onto its edge (the references put the
     /// sole at the torso's tilt); at 1 nothing rights the torso. Measured on the jump and
     /// the hop, both robots: 0.2 to 0.7 all pass, with 99.0-99.9 % of the ZMP inside the
-    /// sole against 98.8-99.3 % at 0; 1 falls.
+    /// sole against 98.8-99.3 % at 0; 1 falls. With the run: 0.2 to 0.5 pass everything,
+    /// 0.7 loses the second robot's run (92.9 % ZMP inside).
     pub torso_compliance: f64,
+    /// Vertical ground-force control of the stance leg.
+    pub force: ForceControl,
+    /// Start each support phase of a periodic gait (one with an orbit target: running)
+    /// from the measured CoM state, so that the planner's deadbeat stride correction acts
+    /// on the robot (see `Planner::touchdown_from`).
+    pub touchdown_reset: bool,
+    /// Share (≥ 0) of a swing sole's height error, measured last tick, added to its target.
+    /// Measured: 1 to 3 pass everything; at 0 the runs land 22 ms early.
+    pub swing_feedback: f64,
+    /// Start each support phase's commanded CoM height from the robot's real height and
+    /// vertical speed at touchdown, returning to the plan by lift-off along a quintic.
+    pub touchdown_reshoot: bool,
 }
 
 impl Default for ControlGains {
     /// Angular-trajectory stabilizer gain 0.5; torso compliance 0.5; ZMP stabilizer gain 0.2
-    /// with divergent-component gain 1. Measured on the jump and the hop, both robots: ZMP gains 0.1 to
-    /// 0.3 keep every scenario passing, 0.5 loses the hop, 1.0 the jump. Without the
-    /// divergent-component term any gain from 0.05 lost the jump: the support dynamics
-    /// integrated the corrections and the plan ran away.
+    /// with divergent-component gain 1; ground-force control 0.07 s, 25 ms, ±3 cm; swing
+    /// feedback 2; touchdown restart and re-shoot on.
+    ///
+    /// Measured on the six scenarios (jump, hop, run, on both shipped robots), one setting
+    /// moved at a time, everything else default. Every check passes with: ZMP gain 0.1 to
+    /// 0.3 (0 loses the run; before the run passed, 0.5 lost the hop and 1.0 the jump);
+    /// angular gain 0.3 to 0.7; force rate 0.05 to 0.1 s and time constant 20 to 30 ms
+    /// (0.04 s or 15 ms bring back bounces in the hop); landing servo time 0.08 to 0.12 s.
+    /// Without the touchdown restart the runs fall; without the re-shoot they still pass.
+    /// Without the divergent-component term any ZMP gain from 0.05 lost the jump: the
+    /// support dynamics integrated the corrections and the plan ran away.
     fn default() -> Self {
         ControlGains {
             zmp: ZmpStabilizer {
@@ -78,6 +117,14 @@ impl Default for ControlGains {
             },
             observer: 0.0,
             torso_compliance: 0.5,
+            touchdown_reset: true,
+            touchdown_reshoot: true,
+            swing_feedback: 2.0,
+            force: ForceControl {
+                rate: 0.07,
+                time_constant: 0.025,
+                limit: 0.03,
+            },
         }
     }
 }
@@ -175,16 +222,24 @@ pub struct Command {
     pub com_target: [f64; 3],
     /// The ZMP correction fed to the planner, support frame, m.
     pub zmp_correction: [f64; 2],
-    /// The IK target was slightly out of reach (residual below [`IK_SATURATION_TOL`]); the
-    /// closest posture was commanded.
+    /// The IK target was out of reach: the closest posture was commanded (residual below
+    /// [`IK_SATURATION_TOL`]) or the CoM target was lowered (at most [`IK_REACH_MAX`]).
     pub ik_saturated: bool,
 }
 
 /// Largest IK residual (m, rad) the controller accepts as "closest reachable posture".
 pub const IK_SATURATION_TOL: f64 = 0.01;
 
+/// Step (m) by which the controller lowers an unreachable CoM target.
+pub const IK_REACH_STEP: f64 = 0.005;
+
+/// Largest lowering (m) of an unreachable CoM target before the tick fails.
+pub const IK_REACH_MAX: f64 = 0.03;
+
 /// The control block: owns the planner and the IK workspace; `tick` writes joint
-/// references into a caller's buffer.
+/// references into a caller's buffer. A clone continues from the same state (to try a
+/// tick two ways).
+#[derive(Clone, Debug)]
 pub struct Controller<const N: usize> {
     /// The planner.
     pub planner: Planner<N>,
@@ -196,6 +251,17 @@ pub struct Controller<const N: usize> {
     nominal: Planner<N>,
     /// The stance sole's yaw (rad) when it was first loaded in the current support phase.
     stance_yaw: Option<f64>,
+    /// Ground-force control's CoM height offset, m.
+    force_dz: f64,
+    /// The joint references before this tick's IK (the retry's initial guess), rad.
+    q_start: Vec<f64>,
+    /// Each swing sole's planned height last tick, m (`None` on the stance foot).
+    swing_ref: [Option<f64>; 2],
+    /// The CoM height offset (m) from this support phase's touchdown to its lift-off, and
+    /// the time since touchdown (s).
+    touchdown_offset: Option<(Quintic, f64)>,
+    /// The rate (m/s) of this tick's touchdown blend.
+    com_rate_offset: f64,
 }
 
 impl<const N: usize> Controller<N> {
@@ -215,6 +281,11 @@ impl<const N: usize> Controller<N> {
             correction: [0.0; 2],
             nominal: planner,
             stance_yaw: None,
+            force_dz: 0.0,
+            q_start: vec![0.0; model.nq],
+            swing_ref: [None; 2],
+            touchdown_offset: None,
+            com_rate_offset: 0.0,
         }
     }
 
@@ -290,9 +361,40 @@ impl<const N: usize> Controller<N> {
             }
         }
         self.correction = corr;
-        let s = *self.planner.advance(corr).map_err(ControlError::Plan)?;
+        let mut s = *self.planner.advance(corr).map_err(ControlError::Plan)?;
         self.nominal.advance([0.0; 2]).map_err(ControlError::Plan)?;
-        // Angular-trajectory stabilizer (support only): in tilt coordinates about the foot.
+        // Touchdown of a periodic gait: the support phase starts from the measured CoM
+        // position (relative to the real stance sole, mapped onto the planned foothold), so
+        // that the planner's stride-to-stride correction acts on the robot's deviation.
+        // Without it the robot fell behind a plan that stayed on its orbit, 2-3 cm per
+        // stride. The velocity stays the plan's: differenced through the touchdown impact,
+        // the measured one is no estimate (with it the run fell in four strides).
+        if let (true, Some(f)) = (cur.phase != s.phase, s.support_foot) {
+            let periodic = match self.planner.plan().phase(s.phase_index).map(|p| &p.kind) {
+                Some(ezr_core::plan::PhaseKind::Support { phase, .. }) => phase.orbit().is_some(),
+                _ => false,
+            };
+            if periodic && self.gains.touchdown_reset {
+                let dt = self.planner.plan().dt();
+                let (o, real) = (s.feet[f.index()], feedback.soles[f.index()].translation);
+                let c = ezr_core::spherical::Cartesian {
+                    p: [0, 1, 2].map(|i| feedback.com[i] + s.com.v[i] * dt - real.vector[i] + o[i]),
+                    v: s.com.v,
+                    a: [0.0; 3],
+                };
+                self.planner
+                    .touchdown_from(&c)
+                    .map_err(ControlError::Plan)?;
+                self.nominal
+                    .touchdown_from(&c)
+                    .map_err(ControlError::Plan)?;
+                s = *self.planner.current();
+            }
+        }
+        // Angular-trajectory stabilizer (support only): in tilt coordinates about the planned
+        // foothold. Measured about the real stance sole instead, the jump drifted back 2.2 cm
+        // per jump instead of 0.9 and the run fell: about the foothold the stabilizer also
+        // holds the robot near where the plan puts it.
         let mut off = [0.0; 2];
         if let Some(f) = s.support_foot {
             let o = s.feet[f.index()];
@@ -310,6 +412,9 @@ impl<const N: usize> Controller<N> {
         let mut target = Self::target(&s, off);
         if cur.phase != s.phase {
             self.stance_yaw = None;
+            if s.support_foot.is_some() {
+                self.force_dz = 0.0;
+            }
         }
         if let Some(f) = s.support_foot {
             // Stance: keep the planned CoM relative to the planned foothold, but about the
@@ -324,8 +429,44 @@ impl<const N: usize> Controller<N> {
                 self.stance_yaw = Some(measured_yaw);
             }
             let yaw = self.stance_yaw.unwrap_or(measured_yaw);
+            let dt = self.planner.plan().dt();
+            // Ground-force control: the leg yields to a force above the plan.
+            let fc = self.gains.force;
+            let f_err = feedback.foot_force[0] + feedback.foot_force[1] - s.grf_z;
+            let decay = (dt / fc.time_constant.max(dt)).min(1.0);
+            let m = self.planner.body().mass();
+            self.force_dz = (self.force_dz - dt * fc.rate * f_err / m - decay * self.force_dz)
+                .clamp(-fc.limit, fc.limit);
+            // Touchdown: the commanded height starts from the robot's real height and
+            // vertical speed (relative to its sole) and returns to the plan by lift-off along
+            // a quintic that ends at rest, so the lift-off state, hence the flight, stays the
+            // plan's. A foot that met the ground early has already braked the body, and a
+            // plan still falling at free-fall speed pulled the leg up and the foot off the
+            // ground for 10-30 ms.
+            if cur.phase != s.phase {
+                let e0 = (feedback.com[2] - real.translation.z) - (s.com.p[2] - planned[2]);
+                let ed0 = feedback.com_velocity[2] - s.com.v[2];
+                let ts = self
+                    .planner
+                    .plan()
+                    .phase(s.phase_index)
+                    .map_or(0.0, |p| p.duration());
+                self.touchdown_offset = match self.gains.touchdown_reshoot {
+                    true => Quintic::new(ts, Boundary::new(e0, ed0, 0.0), Boundary::rest(0.0))
+                        .ok()
+                        .map(|q| (q, 0.0)),
+                    false => None,
+                };
+            }
+            let mut blend = (0.0, 0.0);
+            if let Some((q, t)) = self.touchdown_offset.as_mut() {
+                let b = q.eval(t.min(q.duration()));
+                blend = (b.p, b.v);
+                *t += dt;
+            }
+            self.com_rate_offset = blend.1;
             let shift = real.translation.vector - Vector3::new(planned[0], planned[1], planned[2]);
-            target.com += Vector3::new(shift.x, shift.y, 0.0);
+            target.com += Vector3::new(shift.x, shift.y, self.force_dz + blend.0);
             target.soles[f.index()] = Isometry3::from_parts(
                 real.translation,
                 UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
@@ -343,26 +484,67 @@ impl<const N: usize> Controller<N> {
                 UnitQuaternion::from_euler_angles(keep * roll, keep * pitch, 0.0);
             // Planned support but the foot has not touched down yet (the robot flew higher
             // or longer than planned): reach for the ground under the real CoM instead of
-            // pulling the foot up into the planned absorption.
-            if feedback.foot_force[f.index()] < CONTACT_FORCE {
+            // pulling the foot up into the planned absorption. Once down, it counts as down
+            // for the rest of the phase: switching on each tick's load made the leg stretch
+            // and retract on alternate ticks, a contact chatter at half the control rate.
+            if self.stance_yaw.is_none() {
                 target.com.z = target.com.z.max(feedback.com[2]);
             }
         } else {
             // Flight: the base attitude is free. Solve with the measured one so that the
             // feet are commanded level, and let the feet follow the base's yaw: commanding a
             // world yaw would spin the body the other way (angular momentum is conserved).
+            // The CoM height is the measured one: the legs cannot move the CoM in the air,
+            // and solving for the planned height put the landing foot as far below its
+            // planned height as the robot flew below its plan (a few mm after a weak
+            // push-off), so it met the ground tens of ms early. The planned horizontal CoM
+            // is kept: the feet land where planned relative to the body.
+            target.com.z = feedback.com[2] + feedback.com_velocity[2] * self.planner.plan().dt();
             let (_, _, yaw) = feedback.base_rotation.euler_angles();
             target.base_rotation = feedback.base_rotation;
             for sole in &mut target.soles {
                 sole.rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
             }
         }
-        // A target a hair out of reach (a leg at full stretch at lift-off) keeps the closest
-        // posture the damped Newton reached; anything worse is an error.
-        let ik_saturated = match solve(model, &mut self.data, &target, &mut self.base, q) {
-            Ok(_) => false,
-            Err(IkError::NotConverged { residual, .. }) if residual < IK_SATURATION_TOL => true,
-            Err(e) => return Err(ControlError::Ik(e)),
+        // Swing feet: the servos lag a leg that accelerates (a few mm at the foot, enough to
+        // meet the ground 10-20 ms early); the height error measured last tick is added to
+        // the target, `swing_feedback` times.
+        let k = self.gains.swing_feedback;
+        for leg in 0..2 {
+            if s.support_foot.map(|f| f.index()) == Some(leg) {
+                self.swing_ref[leg] = None;
+                continue;
+            }
+            let planned = target.soles[leg].translation.z;
+            if let Some(prev) = self.swing_ref[leg] {
+                let e = prev - feedback.soles[leg].translation.z;
+                target.soles[leg].translation.z += k * e;
+            }
+            self.swing_ref[leg] = Some(planned);
+        }
+        // A target out of reach (a leg at full stretch at lift-off, or a trailing foot still
+        // planned on the ground while the body rises faster than planned) is reached with
+        // the CoM lowered, in steps of `IK_REACH_STEP` up to `IK_REACH_MAX`: the stretched
+        // leg then stays stretched, as a real one would. A target a hair out of reach keeps
+        // the closest posture the damped Newton reached. Anything worse is an error.
+        self.q_start.copy_from_slice(q);
+        let start_base = self.base;
+        let mut lowered = 0.0;
+        let ik_saturated = loop {
+            let e = match solve(model, &mut self.data, &target, &mut self.base, q) {
+                Ok(_) => break lowered > 0.0,
+                Err(IkError::NotConverged { residual, .. }) if residual < IK_SATURATION_TOL => {
+                    break true;
+                }
+                Err(e) => e,
+            };
+            if matches!(e, IkError::NonFinite { .. }) || lowered >= IK_REACH_MAX - 1e-12 {
+                return Err(ControlError::Ik(e));
+            }
+            lowered += IK_REACH_STEP;
+            target.com.z -= IK_REACH_STEP;
+            q.copy_from_slice(&self.q_start);
+            self.base = start_base;
         };
         let v = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
         let mut velocity = IkVelocity {
@@ -371,12 +553,13 @@ impl<const N: usize> Controller<N> {
         };
         if let Some(f) = s.support_foot {
             velocity.soles[f.index()] = Vector3::zeros();
+            velocity.com.z += self.com_rate_offset;
         }
         rates(model, &mut self.data, &target, &velocity, &self.base, q, qd)
             .map_err(ControlError::Ik)?;
         tau.iter_mut().for_each(|t| *t = 0.0);
         if let (Some(f), Some(z)) = (s.support_foot, s.zmp) {
-            if feedback.foot_force[f.index()] >= CONTACT_FORCE {
+            if self.stance_yaw.is_some() {
                 // The planned ground reaction force m (a + g), at the planned ZMP.
                 let body = self.planner.body();
                 let m = body.mass();

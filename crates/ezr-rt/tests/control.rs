@@ -1,0 +1,384 @@
+//! The support-phase control block, tick by tick against closed forms: ground-force
+//! control, the touchdown re-shoot of the CoM height, the measured CoM height in flight,
+//! swing-foot height feedback, the contact latch, the lowered CoM of an unreachable target
+//! and the touchdown restart of a periodic gait.
+use ezr_core::gait::{RunParams, VerticalJumpParams, run, vertical_jumps};
+use ezr_core::plan::PhaseLabel;
+use ezr_core::{Planner, RigidBody, Sample};
+use ezr_rt::control::{
+    Command, ControlError, ControlGains, Controller, Feedback, IK_REACH_MAX, IK_REACH_STEP,
+};
+use ezr_rt::ik::solve;
+use ezr_rt::kinematics::{KinematicsData, com, forward, sole_pose};
+use ezr_rt::robot::RobotModel;
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+
+const DT: f64 = 0.001;
+
+fn robot() -> RobotModel {
+    RobotModel::default_robot().unwrap()
+}
+
+/// The shipped robot on the paper's jump (right foot at y = −9 cm), a point-mass planner.
+fn jump() -> Planner<16> {
+    let m = robot();
+    let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
+    let params = VerticalJumpParams {
+        foothold: [0.0, -0.09, 0.0],
+        free_foot_offset: [0.0, 0.18, -0.57],
+        z_stand: 0.72,
+        ..VerticalJumpParams::paper()
+    };
+    Planner::new(body, vertical_jumps::<16>(&body, &params).unwrap()).unwrap()
+}
+
+struct Rig {
+    m: RobotModel,
+    ctl: Controller<16>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+impl Rig {
+    fn new(planner: Planner<16>, gains: ControlGains) -> Rig {
+        let m = robot();
+        let s0 = *planner.current();
+        let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
+        let mut q = m.flexed_knees(0.6);
+        let mut d = KinematicsData::new(&m);
+        solve(
+            &m,
+            &mut d,
+            &Controller::<16>::target(&s0, [0.0; 2]),
+            &mut base,
+            &mut q,
+        )
+        .unwrap();
+        let ctl = Controller::new(&m, planner, gains, base);
+        let n = m.nq;
+        Rig {
+            m,
+            ctl,
+            q,
+            qd: vec![0.0; n],
+            tau: vec![0.0; n],
+        }
+    }
+
+    fn tick(&mut self, fb: &Feedback) -> Result<Command, ControlError> {
+        self.ctl
+            .tick(&self.m, fb, &mut self.q, &mut self.qd, &mut self.tau)
+    }
+
+    /// Sole heights (m) of the commanded posture, with the base at the attitude `r` placed
+    /// so that the whole-body CoM is at `com` (the IK's own constraint).
+    fn sole_heights(&self, r: UnitQuaternion<f64>, com_at: [f64; 3]) -> [f64; 2] {
+        let mut d = KinematicsData::new(&self.m);
+        forward(
+            &self.m,
+            &mut d,
+            &Isometry3::from_parts(Vector3::zeros().into(), r),
+            &self.q,
+        );
+        let c = com(&self.m, &d);
+        [0, 1].map(|leg| sole_pose(&self.m, &d, leg).translation.z + com_at[2] - c.z)
+    }
+}
+
+/// The robot exactly where `s` plans it, with foot forces `force` (N, `[left, right]`).
+fn exact(s: &Sample, force: [f64; 2]) -> Feedback {
+    Feedback {
+        zmp: s
+            .support_foot
+            .zip(s.zmp)
+            .map(|(f, z)| [s.feet[f.index()][0] + z[0], s.feet[f.index()][1] + z[1]]),
+        com: s.com.p,
+        com_velocity: s.com.v,
+        base_rotation: UnitQuaternion::identity(),
+        soles: s.feet.map(|p| Isometry3::translation(p[0], p[1], p[2])),
+        foot_force: force,
+    }
+}
+
+/// Ground-force control against its recursion: with the measured force 300 N above the
+/// plan, the commanded CoM height leaves the plan by `Δz ← (1 − dt/T) Δz − dt · rate ·
+/// e / m` each tick (downwards: the leg yields), to 1e-12 m.
+#[test]
+fn ground_force_control_yields_by_its_closed_form() {
+    let gains = ControlGains {
+        touchdown_reshoot: false,
+        ..ControlGains::default()
+    };
+    let fc = gains.force;
+    let mut rig = Rig::new(jump(), gains);
+    let mass = rig.ctl.planner.body().mass();
+    let (mut dz, mut prev) = (0.0f64, *rig.ctl.planner.current());
+    for _ in 0..150 {
+        let measured = prev.grf_z + 300.0;
+        let cmd = rig.tick(&exact(&prev, [0.0, measured])).unwrap();
+        let e = measured - cmd.sample.grf_z;
+        dz = ((1.0 - DT / fc.time_constant) * dz - DT * fc.rate * e / mass)
+            .clamp(-fc.limit, fc.limit);
+        let got = cmd.com_target[2] - cmd.sample.com.p[2];
+        assert!((got - dz).abs() < 1e-12, "{got} vs {dz}");
+        prev = cmd.sample;
+    }
+    assert!(dz < -0.005, "the leg should have yielded: {dz}");
+}
+
+/// Drive `rig` with exact feedback (the stance foot loaded with the planned force) until
+/// the tick that lands; returns the sample before it.
+fn to_touchdown(rig: &mut Rig) -> Sample {
+    let mut prev = *rig.ctl.planner.current();
+    let mut seen_flight = false;
+    loop {
+        let next_is_support = seen_flight && prev.phase == Some(PhaseLabel::Flight) && {
+            let mut p = rig.ctl.planner;
+            p.step([0.0; 2]).unwrap().phase == Some(PhaseLabel::Support)
+        };
+        if next_is_support {
+            return prev;
+        }
+        let force = match prev.support_foot {
+            Some(f) if f.index() == 1 => [0.0, prev.grf_z.max(30.0)],
+            Some(_) => [prev.grf_z.max(30.0), 0.0],
+            None => [0.0; 2],
+        };
+        let cmd = rig.tick(&exact(&prev, force)).unwrap();
+        seen_flight |= cmd.sample.phase == Some(PhaseLabel::Flight);
+        prev = cmd.sample;
+    }
+}
+
+/// Touchdown re-shoot: a robot landing 4 mm higher and 0.1 m/s slower downwards than
+/// planned gets a commanded height that starts at its own (offset e0 exactly) and is back
+/// on the plan, at rest relative to it, at lift-off.
+#[test]
+fn touchdown_reshoot_starts_at_the_real_height_and_ends_on_the_plan() {
+    let mut gains = ControlGains::default();
+    gains.force.rate = 0.0;
+    let mut rig = Rig::new(jump(), gains);
+    let prev = to_touchdown(&mut rig);
+    let mut fb = exact(&prev, [0.0, 200.0]);
+    fb.com[2] += 0.004;
+    fb.com_velocity[2] += 0.1;
+    let cmd = rig.tick(&fb).unwrap();
+    let s = cmd.sample;
+    let o = s.feet[1];
+    // Relative to the sole where it is (the feedback's) against the planned foothold.
+    let e0 = (fb.com[2] - fb.soles[1].translation.z) - (s.com.p[2] - o[2]);
+    assert!((cmd.com_target[2] - s.com.p[2] - e0).abs() < 1e-12);
+    assert!(e0 > 0.003, "{e0}");
+    // The offset at the support's last tick (one tick before lift-off): on the plan.
+    let mut prev = s;
+    let mut offset = f64::NAN;
+    loop {
+        let cmd = rig
+            .tick(&exact(&prev, [0.0, prev.grf_z.max(30.0)]))
+            .unwrap();
+        if cmd.sample.phase != Some(PhaseLabel::Support) {
+            break;
+        }
+        offset = cmd.com_target[2] - cmd.sample.com.p[2];
+        prev = cmd.sample;
+    }
+    assert!(offset.abs() < 1e-6, "{offset}");
+}
+
+/// In the air the IK holds the measured CoM height (predicted one tick on), not the
+/// planned one: the legs cannot move the CoM, and the feet must be placed relative to the
+/// ground where the body really is.
+#[test]
+fn flight_commands_the_measured_com_height() {
+    let mut rig = Rig::new(jump(), ControlGains::default());
+    let mut prev = *rig.ctl.planner.current();
+    while prev.phase != Some(PhaseLabel::Flight) || rig.ctl.planner.current().tick < 10 {
+        let f = if prev.support_foot.is_some() {
+            prev.grf_z.max(30.0)
+        } else {
+            0.0
+        };
+        prev = rig.tick(&exact(&prev, [0.0, f])).unwrap().sample;
+        if prev.phase == Some(PhaseLabel::Flight) {
+            break;
+        }
+    }
+    let mut fb = exact(&prev, [0.0; 2]);
+    fb.com[2] -= 0.003;
+    let cmd = rig.tick(&fb).unwrap();
+    assert_eq!(cmd.sample.phase, Some(PhaseLabel::Flight));
+    let want = fb.com[2] + fb.com_velocity[2] * DT;
+    assert!((cmd.com_target[2] - want).abs() < 1e-12);
+    assert!((cmd.com_target[2] - cmd.sample.com.p[2]).abs() > 0.002);
+}
+
+/// Swing-foot height feedback: a swing sole measured 2 mm below its planned height gets a
+/// target `swing_feedback × 2 mm` higher, and the commanded posture puts it there (FK of
+/// the references, against the same tick with exact feedback); the other sole is
+/// unchanged.
+#[test]
+fn swing_sole_height_error_raises_its_target() {
+    let gains = ControlGains::default();
+    let k = gains.swing_feedback;
+    assert!(k > 0.0);
+    let mut rig = Rig::new(jump(), gains);
+    let mut prev = *rig.ctl.planner.current();
+    // Into the flight, a few ticks.
+    let mut n = 0;
+    while n < 20 {
+        let f = if prev.support_foot.is_some() {
+            prev.grf_z.max(30.0)
+        } else {
+            0.0
+        };
+        prev = rig.tick(&exact(&prev, [0.0, f])).unwrap().sample;
+        if prev.phase == Some(PhaseLabel::Flight) {
+            n += 1;
+        }
+    }
+    let mut other = Rig {
+        m: robot(),
+        ctl: rig.ctl.clone(),
+        q: rig.q.clone(),
+        qd: rig.qd.clone(),
+        tau: rig.tau.clone(),
+    };
+    let fb = exact(&prev, [0.0; 2]);
+    let mut low = fb;
+    low.soles[1].translation.z -= 0.002;
+    let a = rig.tick(&fb).unwrap();
+    let b = other.tick(&low).unwrap();
+    assert_eq!(a.com_target, b.com_target);
+    let (ha, hb) = (
+        rig.sole_heights(fb.base_rotation, a.com_target),
+        other.sole_heights(fb.base_rotation, b.com_target),
+    );
+    assert!((hb[1] - ha[1] - k * 0.002).abs() < 1e-6, "{ha:?} {hb:?}");
+    assert!((hb[0] - ha[0]).abs() < 1e-6, "{ha:?} {hb:?}");
+}
+
+/// Regression (contact chatter): once the stance foot has touched down, a tick on which it
+/// reads unloaded keeps the stance feedforward torques and does not stretch the leg for
+/// the ground. Switching both on each tick's load made the leg stretch and retract on
+/// alternate ticks in running, a 500 Hz contact chatter with ±4 kN of friction.
+#[test]
+fn a_foot_that_touched_down_stays_down_for_the_phase() {
+    let mut gains = ControlGains::default();
+    gains.force.rate = 0.0;
+    let mut rig = Rig::new(jump(), gains);
+    let mut prev = *rig.ctl.planner.current();
+    for _ in 0..50 {
+        prev = rig.tick(&exact(&prev, [0.0, prev.grf_z])).unwrap().sample;
+    }
+    let loaded_tau = rig.tau.clone();
+    let mut fb = exact(&prev, [0.0, 0.0]);
+    fb.com[2] += 0.01; // the body higher than planned: a stretch would show
+    let cmd = rig.tick(&fb).unwrap();
+    assert!(rig.tau.iter().any(|t| t.abs() > 1.0), "{:?}", rig.tau);
+    assert!(loaded_tau.iter().any(|t| t.abs() > 1.0));
+    assert!((cmd.com_target[2] - cmd.sample.com.p[2]).abs() < 1e-9);
+}
+
+/// An unreachable CoM target is lowered in steps of `IK_REACH_STEP` (at most
+/// `IK_REACH_MAX`): the real stance sole lower than planned at the end of the push-off asks
+/// for more than a straight leg. The commanded posture then has its CoM at the lowered
+/// target and its joints within their limits; a drop beyond what lowering covers is an
+/// error.
+#[test]
+fn an_unreachable_com_target_is_lowered_until_the_leg_reaches() {
+    let base = {
+        let mut rig = Rig::new(jump(), ControlGains::default());
+        let mut prev = *rig.ctl.planner.current();
+        // To 5 ticks before lift-off.
+        loop {
+            let mut p = rig.ctl.planner;
+            let mut left = 0;
+            while p.current().phase == Some(PhaseLabel::Support) && left < 6 {
+                p.step([0.0; 2]).unwrap();
+                left += 1;
+            }
+            if left < 6 {
+                break;
+            }
+            prev = rig.tick(&exact(&prev, [0.0, prev.grf_z])).unwrap().sample;
+        }
+        (rig, prev)
+    };
+    let mut lowered_seen = false;
+    let mut failed_seen = false;
+    for k in 0..40 {
+        let drop = 0.005 * k as f64;
+        let mut rig = Rig {
+            m: robot(),
+            ctl: base.0.ctl.clone(),
+            q: base.0.q.clone(),
+            qd: base.0.qd.clone(),
+            tau: base.0.tau.clone(),
+        };
+        let mut fb = exact(&base.1, [0.0, base.1.grf_z]);
+        fb.soles[1].translation.z -= drop;
+        match rig.tick(&fb) {
+            Ok(cmd) => {
+                let below = cmd.sample.com.p[2] - cmd.com_target[2];
+                let steps = (below / IK_REACH_STEP).round();
+                if cmd.ik_saturated && steps > 0.0 {
+                    lowered_seen = true;
+                    assert!(steps * IK_REACH_STEP <= IK_REACH_MAX + 1e-12);
+                }
+                for (i, &v) in rig.q.iter().enumerate() {
+                    let jt = rig.m.joints.iter().find(|j| j.q_index == Some(i)).unwrap();
+                    assert!(v >= jt.limits.0 && v <= jt.limits.1, "{} {v}", jt.name);
+                }
+            }
+            Err(ControlError::Ik(_)) => {
+                failed_seen = true;
+                break;
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    assert!(lowered_seen, "no drop needed a lowered CoM");
+    assert!(failed_seen, "no drop was beyond reach");
+}
+
+/// Touchdown restart of a periodic gait: a robot whose CoM lands 5 mm further behind its
+/// foot than planned starts the support phase there (the planner's sample follows the
+/// measurement, mapped onto the planned foothold); on the jump (no orbit target) the plan
+/// is left alone.
+#[test]
+fn running_touchdown_restarts_the_plan_from_the_measured_com() {
+    let m = robot();
+    let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
+    let p = RunParams {
+        lateral_offset: 0.18,
+        z_nominal: 0.76,
+        ..RunParams::default()
+    };
+    let (plan, _) = run::<16>(&body, &RunParams { strides: 3, ..p }).unwrap();
+    let planner = Planner::new(body, plan).unwrap();
+    for (planner, periodic) in [(planner, true), (jump(), false)] {
+        let mut rig = Rig::new(planner, ControlGains::default());
+        let prev = to_touchdown(&mut rig);
+        let mut fb = exact(&prev, [0.0; 2]);
+        fb.com[0] -= 0.005;
+        let planned_next = {
+            let mut p = rig.ctl.planner;
+            p.step([0.0; 2]).unwrap()
+        };
+        let cmd = rig.tick(&fb).unwrap();
+        assert_eq!(cmd.sample.phase, Some(PhaseLabel::Support));
+        let f = planned_next.support_foot.unwrap().index();
+        let want = fb.com[0] + planned_next.com.v[0] * DT - fb.soles[f].translation.x
+            + planned_next.feet[f][0];
+        if periodic {
+            assert!(
+                (cmd.sample.com.p[0] - want).abs() < 1e-9,
+                "{} vs {want}",
+                cmd.sample.com.p[0]
+            );
+        } else {
+            assert_eq!(cmd.sample.com.p, planned_next.com.p);
+        }
+    }
+}
