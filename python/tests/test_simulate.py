@@ -91,10 +91,12 @@ def test_sim_figures_from_a_log(jump, tmp_path):
         assert p.read_bytes()[:4] == b"\x89PNG" and p.stat().st_size > 20_000 and str(p) in out
 
 
-def test_unpaired_flights_have_no_flight_time_error():
-    # A run in physics does not yet complete its strides: when its flights cannot be
-    # paired with the planned ones, the error is None rather than an infinity.
+def test_ten_stride_run_completes_in_physics():
+    # The 10-stride run from Python: every planned flight flown, paired with its plan, the
+    # flight times within 20 ms, the ZMP inside the sole, every metric a finite number.
     m = ezr.simulate("run").metrics
+    assert m["fell"] is False and m["flights"] == 10
     e = m["flight_time_error_max_s"]
-    assert e is None or 0.0 <= e < 1.0
+    assert e is not None and 0.0 <= e <= 0.020
+    assert m["zmp_inside_fraction"] >= 0.95
     assert all(np.isfinite(v) for k, v in m.items() if isinstance(v, float))

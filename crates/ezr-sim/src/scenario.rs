@@ -182,10 +182,14 @@ pub struct Metrics {
     pub torso_roll_peak_deg: f64,
     /// Peak |torso pitch| relative to the start, degrees.
     pub torso_pitch_peak_deg: f64,
-    /// Largest backward CoM displacement over one jump (lift-off to the end of the next
-    /// support), m, positive backwards.
+    /// Largest backward CoM displacement over one jump (from a lift-off to the next), m,
+    /// positive backwards, less the planned CoM's over the same jump. For jumps and hops in
+    /// place the plan does not move: this is the paper's backward drift. For a run it is how
+    /// much further the robot fell behind its plan in that stride (the plan restarts at
+    /// each touchdown from the robot's CoM relative to its real sole, placed on the planned
+    /// foothold, so its lead is the robot's lag behind the planned footholds).
     pub backward_drift_per_jump_m: f64,
-    /// Largest lateral CoM displacement over one jump, m.
+    /// Largest lateral CoM displacement over one jump less the planned CoM's, m.
     pub lateral_drift_per_jump_m: f64,
     /// Simulated time, s.
     pub duration_s: f64,
@@ -511,14 +515,14 @@ fn metrics(
             .torso_pitch_peak_deg
             .max((x.measured.base_rpy[1] - start_rpy[1]).abs().to_degrees());
     }
-    // Drift per jump: CoM from one lift-off to the next (or to the end).
+    // Drift per jump: the CoM's move from one lift-off to the next (or to the end) less the
+    // planned CoM's (none in place; a stride in a run).
     let starts: Vec<usize> = spans.iter().map(|s| s.0).collect();
     for (k, &a) in starts.iter().enumerate() {
         let b = starts.get(k + 1).copied().unwrap_or(r.len() - 1);
-        let d = [
-            r[b].measured.com[0] - r[a].measured.com[0],
-            r[b].measured.com[1] - r[a].measured.com[1],
-        ];
+        let d = [0, 1].map(|i| {
+            (r[b].measured.com[i] - r[a].measured.com[i]) - (r[b].com_ref[i] - r[a].com_ref[i])
+        });
         m.backward_drift_per_jump_m = m.backward_drift_per_jump_m.max(-d[0]);
         m.lateral_drift_per_jump_m = m.lateral_drift_per_jump_m.max(d[1].abs());
     }

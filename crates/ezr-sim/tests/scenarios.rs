@@ -1,6 +1,6 @@
-//! The paper's one-legged vertical jump in physics, on both shipped robots, with the checks
-//! of the paper's evidence: a flight every cycle, flight time close to planned, ZMP inside
-//! the sole, small backward drift, no fall.
+//! The paper's one-legged vertical jump, hopping in place and a 10-stride run in physics, on
+//! both shipped robots, with the checks of the paper's evidence: a flight every cycle,
+//! flight time close to planned, ZMP inside the sole, small backward drift, no fall.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, PlannerKind, Scenario, simulate};
 
@@ -14,10 +14,10 @@ fn robot(file: &str) -> RobotModel {
 }
 
 fn assert_paper_checks(file: &str) {
-    assert_checks(file, Scenario::Jump, 5, 0.12);
+    assert_checks(file, Scenario::Jump, 5);
 }
 
-fn assert_checks(file: &str, scenario: Scenario, flights: usize, flight_time: f64) {
+fn assert_checks(file: &str, scenario: Scenario, flights: usize) {
     let m = robot(file);
     let (me, rec) = simulate(&m, &Config::for_robot(scenario, &m)).unwrap();
     assert!(!me.fell, "{file}: fell: {me:?}");
@@ -46,20 +46,34 @@ fn assert_checks(file: &str, scenario: Scenario, flights: usize, flight_time: f6
         .iter()
         .filter(|r| r.measured.feet[0].force_z + r.measured.feet[1].force_z == 0.0)
         .count();
+    let planned = rec
+        .iter()
+        .filter(|r| r.phase == Some(ezr_core::plan::PhaseLabel::Flight))
+        .count();
     assert!(
-        airborne as f64 * 0.001 > 0.8 * flights as f64 * flight_time,
-        "{file}: only {airborne} airborne ticks"
+        airborne as f64 > 0.8 * planned as f64,
+        "{file}: only {airborne} airborne ticks of {planned} planned"
     );
 }
 
 #[test]
+fn ten_stride_run_on_the_default_robot() {
+    assert_checks("ezr_biped.toml", Scenario::Run, 10);
+}
+
+#[test]
+fn ten_stride_run_on_the_second_robot() {
+    assert_checks("ezr_small.toml", Scenario::Run, 10);
+}
+
+#[test]
 fn hopping_in_place_on_the_default_robot() {
-    assert_checks("ezr_biped.toml", Scenario::Hop, 8, 0.12);
+    assert_checks("ezr_biped.toml", Scenario::Hop, 8);
 }
 
 #[test]
 fn hopping_in_place_on_the_second_robot() {
-    assert_checks("ezr_small.toml", Scenario::Hop, 8, 0.12);
+    assert_checks("ezr_small.toml", Scenario::Hop, 8);
 }
 
 #[test]
@@ -127,7 +141,7 @@ fn readme_metrics_table_is_true() {
     );
 }
 
-/// The README's sentence on hopping and the second robot quotes these figures.
+/// The README's sentences on hopping, running and the second robot quote these figures.
 #[test]
 fn readme_hop_and_second_robot_figures_are_true() {
     let readme = std::fs::read_to_string(
@@ -135,13 +149,15 @@ fn readme_hop_and_second_robot_figures_are_true() {
     )
     .unwrap();
     let text = readme.split_whitespace().collect::<Vec<_>>().join(" ");
-    // "(8 hops, 16 ms, 99.4 %, 1.6 cm)" for a hop, "(2 ms, 99.7 %, 0.9 cm)" for a jump.
+    // "(8 hops, 10 ms, 100.0 %, 0.8 cm)" for a hop, "(10 flights, 12 ms, 97.5 %, 2.7 cm)"
+    // for a run, "(10 ms, 100.0 %, 0.5 cm)" for a jump.
     let quote = |file: &str, scenario: Scenario| {
         let m = robot(file);
         let (me, _) = simulate(&m, &Config::for_robot(scenario, &m)).unwrap();
         let hops = match scenario {
             Scenario::Hop => format!("{} hops, ", me.flights),
-            _ => String::new(),
+            Scenario::Run => format!("{} flights, ", me.flights),
+            Scenario::Jump => String::new(),
         };
         let want = format!(
             "({hops}{:.0} ms, {:.1} %, {:.1} cm)",
@@ -154,6 +170,8 @@ fn readme_hop_and_second_robot_figures_are_true() {
     quote("ezr_biped.toml", Scenario::Hop);
     quote("ezr_small.toml", Scenario::Hop);
     quote("ezr_small.toml", Scenario::Jump);
+    quote("ezr_biped.toml", Scenario::Run);
+    quote("ezr_small.toml", Scenario::Run);
 }
 
 /// Regression: a run whose detected flights could not be paired with the planned ones
