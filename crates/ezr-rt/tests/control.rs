@@ -101,6 +101,55 @@ fn exact(s: &Sample, force: [f64; 2]) -> Feedback {
     }
 }
 
+/// Drive `rig` with exact feedback (the stance foot loaded with the planned force, at
+/// least 30 N) until `n` ticks into the first flight; returns the last sample.
+fn fly(rig: &mut Rig, n: usize) -> Sample {
+    let mut prev = *rig.ctl.planner.current();
+    let mut airborne = 0;
+    while airborne < n {
+        let f = if prev.support_foot.is_some() {
+            prev.grf_z.max(30.0)
+        } else {
+            0.0
+        };
+        prev = rig.tick(&exact(&prev, [0.0, f])).unwrap().sample;
+        if prev.phase == Some(PhaseLabel::Flight) {
+            airborne += 1;
+        }
+    }
+    prev
+}
+
+/// Regression: a ZMP stabilizer that only adds `gain · (reference − measured)` to the
+/// planner's ZMP lets the support dynamics integrate the corrections, and the plan runs
+/// away from the uncorrected one (the jump fell within two cycles in physics). The
+/// divergent-component term holds it: with a measured ZMP stuck 1 cm ahead of the
+/// reference through the first support, the corrected plan's CoM stays within 5 mm of
+/// the uncorrected plan's with the term, and leaves it by more than 2 cm without.
+#[test]
+fn zmp_stabilizer_keeps_the_plan_near_the_uncorrected_one() {
+    let drift = |dcm_gain: f64| {
+        let mut gains = ControlGains::default();
+        gains.zmp.dcm_gain = dcm_gain;
+        let mut rig = Rig::new(jump(), gains);
+        let mut reference = jump();
+        let mut worst: f64 = 0.0;
+        while rig.ctl.planner.current().phase == Some(PhaseLabel::Support) {
+            let s = *rig.ctl.planner.current();
+            let mut fb = exact(&s, [0.0, 500.0]);
+            fb.zmp = fb.zmp.map(|z| [z[0] + 0.01, z[1]]);
+            rig.tick(&fb).unwrap();
+            let r = reference.step([0.0; 2]).unwrap();
+            worst = worst.max((rig.ctl.planner.current().com.p[0] - r.com.p[0]).abs());
+        }
+        worst
+    };
+    let held = drift(1.0);
+    let ran_away = drift(-1.0);
+    assert!(held < 0.005, "with the term: {held} m");
+    assert!(ran_away > 0.02, "without: {ran_away} m");
+}
+
 /// Ground-force control against its recursion: with the measured force 300 N above the
 /// plan, the commanded CoM height leaves the plan by `Δz ← (1 − dt/T) Δz − dt · rate ·
 /// e / m` each tick (downwards: the leg yields), to 1e-12 m.
@@ -192,18 +241,7 @@ fn touchdown_reshoot_starts_at_the_real_height_and_ends_on_the_plan() {
 #[test]
 fn flight_commands_the_measured_com_height() {
     let mut rig = Rig::new(jump(), ControlGains::default());
-    let mut prev = *rig.ctl.planner.current();
-    while prev.phase != Some(PhaseLabel::Flight) || rig.ctl.planner.current().tick < 10 {
-        let f = if prev.support_foot.is_some() {
-            prev.grf_z.max(30.0)
-        } else {
-            0.0
-        };
-        prev = rig.tick(&exact(&prev, [0.0, f])).unwrap().sample;
-        if prev.phase == Some(PhaseLabel::Flight) {
-            break;
-        }
-    }
+    let prev = fly(&mut rig, 1);
     let mut fb = exact(&prev, [0.0; 2]);
     fb.com[2] -= 0.003;
     let cmd = rig.tick(&fb).unwrap();
@@ -223,20 +261,7 @@ fn swing_sole_height_error_raises_its_target() {
     let k = gains.swing_feedback;
     assert!(k > 0.0);
     let mut rig = Rig::new(jump(), gains);
-    let mut prev = *rig.ctl.planner.current();
-    // Into the flight, a few ticks.
-    let mut n = 0;
-    while n < 20 {
-        let f = if prev.support_foot.is_some() {
-            prev.grf_z.max(30.0)
-        } else {
-            0.0
-        };
-        prev = rig.tick(&exact(&prev, [0.0, f])).unwrap().sample;
-        if prev.phase == Some(PhaseLabel::Flight) {
-            n += 1;
-        }
-    }
+    let prev = fly(&mut rig, 20);
     let mut other = Rig {
         m: robot(),
         ctl: rig.ctl.clone(),

@@ -163,18 +163,9 @@ fn ik_round_trip_on_both_shipped_robots() {
     }
 }
 
-#[test]
-fn ik_errors_name_the_problem() {
-    let m = RobotModel::default_robot().unwrap();
-    let mut d = KinematicsData::new(&m);
-    let mut q = vec![0.0; m.nq];
-    for leg in &m.legs {
-        q[leg.q[3]] = 0.5;
-    }
-    let mut base = Vector3::new(0.0, 0.0, 0.8);
-    let mut t = stand_target(&m, 0.8);
-    t.com.z = 1.5; // out of reach: the legs straighten until a joint stops at its limit
-    match solve(&m, &mut d, &t, &mut base, &mut q) {
+/// `r` is a joint-limit error naming one of the model's joints with a value past a limit.
+fn assert_joint_limit(m: &RobotModel, r: Result<ezr_rt::ik::IkSolution, IkError>) {
+    match r {
         Err(IkError::JointLimit {
             joint,
             value,
@@ -186,6 +177,20 @@ fn ik_errors_name_the_problem() {
         ),
         other => panic!("expected a joint at its limit, got {other:?}"),
     }
+}
+
+#[test]
+fn ik_errors_name_the_problem() {
+    let m = RobotModel::default_robot().unwrap();
+    let mut d = KinematicsData::new(&m);
+    let mut q = vec![0.0; m.nq];
+    for leg in &m.legs {
+        q[leg.q[3]] = 0.5;
+    }
+    let mut base = Vector3::new(0.0, 0.0, 0.8);
+    let mut t = stand_target(&m, 0.8);
+    t.com.z = 1.5; // out of reach: the legs straighten until a joint stops at its limit
+    assert_joint_limit(&m, solve(&m, &mut d, &t, &mut base, &mut q));
     // The iterations never leave the limits (a nearly straight knee pushed through zero
     // used to end on the backward-bent mirror solution): even the failed solve's last
     // iterate is a posture the robot can take.
@@ -203,20 +208,7 @@ fn ik_errors_name_the_problem() {
     let mut q = m.flexed_knees(2.0);
     let mut base = Vector3::new(0.0, 0.0, 0.3);
     let t = stand_target(&m, 0.22);
-    match solve(&m, &mut d, &t, &mut base, &mut q) {
-        Err(IkError::JointLimit {
-            joint,
-            value,
-            lower,
-            upper,
-        }) => {
-            assert!(
-                m.joints.iter().any(|j| j.name == joint) && (value > upper || value < lower),
-                "{joint} {value}"
-            )
-        }
-        other => panic!("expected a joint-limit error, got {other:?}"),
-    }
+    assert_joint_limit(&m, solve(&m, &mut d, &t, &mut base, &mut q));
 }
 
 #[test]
@@ -367,71 +359,6 @@ fn controller_refuses_buffers_of_the_wrong_length() {
         }
     );
     assert!(e.to_string().contains("qd has 11 entries"), "{e}");
-}
-
-/// Regression: a ZMP stabilizer that only adds `gain · (reference − measured)` to the
-/// planner's ZMP lets the support dynamics integrate the corrections, and the plan runs
-/// away from the uncorrected one (the jump fell within two cycles in physics). The
-/// divergent-component term holds it: with a measured ZMP stuck 1 cm ahead of the
-/// reference through the first support, the corrected plan's CoM stays within 5 mm of
-/// the uncorrected plan's with the term, and leaves it by more than 2 cm without.
-#[test]
-fn zmp_stabilizer_keeps_the_plan_near_the_uncorrected_one() {
-    use ezr_core::gait::{VerticalJumpParams, vertical_jumps};
-    use ezr_core::plan::PhaseLabel;
-    use ezr_core::{Planner, RigidBody};
-    use ezr_rt::control::{ControlGains, Controller, Feedback};
-    let m = robot("ezr_biped.toml");
-    let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
-    let params = VerticalJumpParams {
-        foothold: [0.0, -0.09, 0.0],
-        free_foot_offset: [0.0, 0.18, -0.57],
-        z_stand: 0.72,
-        ..VerticalJumpParams::paper()
-    };
-    let plan = vertical_jumps::<16>(&body, &params).unwrap();
-    let nominal = Planner::new(body, plan).unwrap();
-    let drift = |dcm_gain: f64| {
-        let mut gains = ControlGains::default();
-        gains.zmp.dcm_gain = dcm_gain;
-        let s0 = *nominal.current();
-        let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
-        let mut q = m.flexed_knees(0.6);
-        let mut d = KinematicsData::new(&m);
-        solve(
-            &m,
-            &mut d,
-            &Controller::<16>::target(&s0, [0.0; 2]),
-            &mut base,
-            &mut q,
-        )
-        .unwrap();
-        let mut ctl = Controller::new(&m, nominal, gains, base);
-        let mut reference = nominal;
-        let (mut qd, mut tau) = (vec![0.0; m.nq], vec![0.0; m.nq]);
-        let mut worst: f64 = 0.0;
-        while ctl.planner.current().phase == Some(PhaseLabel::Support) {
-            let s = *ctl.planner.current();
-            let o = s.feet[1];
-            let z = s.zmp.unwrap();
-            let fb = Feedback {
-                zmp: Some([o[0] + z[0] + 0.01, o[1] + z[1]]),
-                com: s.com.p,
-                com_velocity: s.com.v,
-                base_rotation: UnitQuaternion::identity(),
-                soles: s.feet.map(|p| Isometry3::translation(p[0], p[1], p[2])),
-                foot_force: [0.0, 500.0],
-            };
-            ctl.tick(&m, &fb, &mut q, &mut qd, &mut tau).unwrap();
-            let r = reference.step([0.0; 2]).unwrap();
-            worst = worst.max((ctl.planner.current().com.p[0] - r.com.p[0]).abs());
-        }
-        worst
-    };
-    let held = drift(1.0);
-    let ran_away = drift(-1.0);
-    assert!(held < 0.005, "with the term: {held} m");
-    assert!(ran_away > 0.02, "without: {ran_away} m");
 }
 
 /// The flexed-knee posture keeps both soles parallel to the pelvis and shortens the legs.
