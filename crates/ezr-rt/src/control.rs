@@ -101,7 +101,9 @@ impl Default for ControlGains {
     /// 0.3 (0 loses the run; before the run passed, 0.5 lost the hop and 1.0 the jump);
     /// angular gain 0.3 to 0.7; force rate 0.05 to 0.1 s and time constant 20 to 30 ms
     /// (0.04 s or 15 ms bring back bounces in the hop); landing servo time 0.08 to 0.12 s.
-    /// Without the touchdown restart the runs fall; without the re-shoot they still pass.
+    /// Without the touchdown restart the runs fall. Without the re-shoot everything still
+    /// passes at the defaults, but the force-control range shrinks: a rate of 0.05 s or a
+    /// time constant of 20 ms brings back bounces in the jump and the hop.
     /// Without the divergent-component term any ZMP gain from 0.05 lost the jump: the
     /// support dynamics integrated the corrections and the plan ran away.
     fn default() -> Self {
@@ -183,7 +185,7 @@ pub enum ControlError {
     Ik(IkError),
     /// A measurement is NaN or infinite.
     NonFinite {
-        /// `"zmp"` or `"com"`.
+        /// `"zmp"`, `"com"`, `"com_velocity"` or `"foot_force"`.
         field: &'static str,
     },
     /// An output buffer does not have the model's `nq` entries.
@@ -328,8 +330,20 @@ impl<const N: usize> Controller<N> {
                 });
             }
         }
-        if !feedback.com.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFinite { field: "com" });
+        for (field, ok) in [
+            ("com", feedback.com.iter().all(|v| v.is_finite())),
+            (
+                "com_velocity",
+                feedback.com_velocity.iter().all(|v| v.is_finite()),
+            ),
+            (
+                "foot_force",
+                feedback.foot_force.iter().all(|v| v.is_finite()),
+            ),
+        ] {
+            if !ok {
+                return Err(ControlError::NonFinite { field });
+            }
         }
         if self.gains.observer > 0.0 && self.planner.current().support_foot.is_some() {
             let c = ezr_core::spherical::Cartesian {
@@ -438,7 +452,8 @@ impl<const N: usize> Controller<N> {
             self.force_dz = (self.force_dz - dt * fc.rate * f_err / m - decay * self.force_dz)
                 .clamp(-fc.limit, fc.limit);
             // Touchdown: the commanded height starts from the robot's real height and
-            // vertical speed (relative to its sole) and returns to the plan by lift-off along
+            // vertical speed (relative to its sole; vertically the measured speed is what
+            // the leg has to take up, impact included) and returns to the plan by lift-off along
             // a quintic that ends at rest, so the lift-off state, hence the flight, stays the
             // plan's. A foot that met the ground early has already braked the body, and a
             // plan still falling at free-fall speed pulled the leg up and the foot off the

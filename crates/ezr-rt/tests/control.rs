@@ -407,3 +407,35 @@ fn running_touchdown_restarts_the_plan_from_the_measured_com() {
         }
     }
 }
+
+/// A non-finite measurement is refused with the field's name, before anything moves.
+#[test]
+fn non_finite_feedback_is_refused_by_name() {
+    let mut rig = Rig::new(jump(), ControlGains::default());
+    let s = *rig.ctl.planner.current();
+    let q0 = rig.q.clone();
+    for (field, fb) in [
+        ("com", {
+            let mut f = exact(&s, [0.0, 500.0]);
+            f.com[1] = f64::NAN;
+            f
+        }),
+        ("com_velocity", {
+            let mut f = exact(&s, [0.0, 500.0]);
+            f.com_velocity[2] = f64::INFINITY;
+            f
+        }),
+        ("foot_force", {
+            let mut f = exact(&s, [0.0, 500.0]);
+            f.foot_force[1] = f64::NAN;
+            f
+        }),
+    ] {
+        assert_eq!(
+            rig.tick(&fb).unwrap_err(),
+            ControlError::NonFinite { field }
+        );
+        assert_eq!(rig.q, q0);
+        assert_eq!(rig.ctl.planner.current().tick, s.tick);
+    }
+}
