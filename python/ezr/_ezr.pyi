@@ -188,6 +188,10 @@ def simulate(
     planner: Literal["ezr", "point_mass"] = "ezr",
     log: str | None = None,
     zmp_gain: float | None = None,
+    strides: int | None = None,
+    stride_length: float | None = None,
+    support_time: float | None = None,
+    flight_time: float | None = None,
 ) -> Trajectory:
     """Run a scenario in rapier physics with the control block in the loop.
 
@@ -195,7 +199,9 @@ def simulate(
     or "point_mass" (the baseline ignoring the angular-momentum rate). log: write an MCAP
     file there (channels /ezr/plan, /ezr/measured, /ezr/joints). zmp_gain: the ZMP
     stabilizer's gain, 0 to 1 (None: the default 0.2; with 0 a vertical jump stays on the
-    pole, where EZR and the point-mass baseline coincide). Per-tick arrays: t (s);
+    pole, where EZR and the point-mass baseline coincide). strides (1 to 32), stride_length
+    (m), support_time and flight_time (s) shape the run (None: 10, 0.30, 0.20, 0.08); given
+    for another scenario, EzrError. Per-tick arrays: t (s);
     phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
     undefined) with zmp_ref_valid, zmp_valid; grf (N×2, N, [left, right]); grf_ref (N, N);
     base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m). ``metrics``: fell, flights,

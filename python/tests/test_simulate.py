@@ -100,3 +100,14 @@ def test_ten_stride_run_completes_in_physics():
     assert e is not None and 0.0 <= e <= 0.020
     assert m["zmp_inside_fraction"] >= 0.95
     assert all(np.isfinite(v) for k, v in m.items() if isinstance(v, float))
+
+
+def test_run_shape_from_python():
+    # A shorter, slower run: 3 strides of 0.20 m with 0.25 s of support fly all three
+    # planned flights; the shape is refused for the jump and a bad value names its field.
+    m = ezr.simulate("run", strides=3, stride_length=0.2, support_time=0.25).metrics
+    assert m["fell"] is False and m["flights"] == 3 == m["flights_planned"]
+    with pytest.raises(ezr.EzrError, match="run"):
+        ezr.simulate("jump", strides=3)
+    with pytest.raises(ezr.EzrError, match="flight_time"):
+        ezr.simulate("run", flight_time=-0.1)

@@ -680,8 +680,11 @@ fn plan_run(
 /// or scenario, OSError when the log cannot be written. Releases the GIL. ``zmp_gain``
 /// (0 to 1, None: the control block's default 0.2) sets the ZMP stabilizer's gain; with 0
 /// a vertical jump stays on the pole, where EZR and the point-mass baseline coincide.
+/// ``strides`` (1 to 32), ``stride_length`` (m), ``support_time`` and ``flight_time`` (s)
+/// shape the run (None: 10, 0.30, 0.20, 0.08); given for another scenario, EzrError.
 #[pyfunction]
-#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None))]
+#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None))]
+#[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
     scenario: &str,
@@ -689,13 +692,17 @@ fn simulate(
     planner: &str,
     log: Option<std::path::PathBuf>,
     zmp_gain: Option<f64>,
+    strides: Option<usize>,
+    stride_length: Option<f64>,
+    support_time: Option<f64>,
+    flight_time: Option<f64>,
 ) -> PyResult<Trajectory> {
     if let Some(g) = zmp_gain {
         if !(0.0..=1.0).contains(&g) {
             return Err(err(format_args!("zmp_gain = {g}: allowed 0 to 1")));
         }
     }
-    use ezr_sim::scenario::{Config, PlannerKind, Scenario};
+    use ezr_sim::scenario::{Config, PlannerKind, RunShape, Scenario};
     let sc = match scenario {
         "jump" => Scenario::Jump,
         "hop" => Scenario::Hop,
@@ -706,6 +713,29 @@ fn simulate(
             )));
         }
     };
+    let mut shape = RunShape::default();
+    for (name, given, slot) in [
+        ("stride_length", stride_length, &mut shape.stride_length),
+        ("support_time", support_time, &mut shape.support_time),
+        ("flight_time", flight_time, &mut shape.flight_time),
+    ] {
+        if let Some(v) = given {
+            if sc != Scenario::Run {
+                return Err(err(format_args!(
+                    "{name} applies to the \"run\" scenario only"
+                )));
+            }
+            *slot = v;
+        }
+    }
+    if let Some(n) = strides {
+        if sc != Scenario::Run {
+            return Err(err(format_args!(
+                "strides applies to the \"run\" scenario only"
+            )));
+        }
+        shape.strides = n;
+    }
     let pk = match planner {
         "ezr" => PlannerKind::Ezr,
         "point_mass" => PlannerKind::PointMass,
@@ -723,6 +753,7 @@ fn simulate(
         .map_err(|e| e.to_string())?;
         let mut cfg = Config {
             planner: pk,
+            run: shape,
             ..Config::for_robot(sc, &model)
         };
         if let Some(g) = zmp_gain {

@@ -3,13 +3,14 @@
 //! ```text
 //! ezr-sim jump                      # the paper's one-legged jump on the shipped robot
 //! ezr-sim hop --robot robots/ezr_small.toml --planner point-mass --out hop.mcap
+//! ezr-sim run --stride-length 0.25 --support-time 0.22   # another run
 //! ```
 //! Exit status: 0 when the robot did not fall, 1 when it fell, 2 on errors.
 
 use clap::{Parser, ValueEnum};
 use ezr_rt::robot::RobotModel;
 use ezr_sim::log::write_mcap;
-use ezr_sim::scenario::{Config, Metrics, PlannerKind, Scenario, simulate_with_progress};
+use ezr_sim::scenario::{Config, Metrics, PlannerKind, RunShape, Scenario, simulate_with_progress};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -53,6 +54,18 @@ struct Args {
     /// jump stays on the pole, where EZR and the point-mass baseline coincide.
     #[arg(long, value_parser = zmp_gain)]
     zmp_gain: Option<f64>,
+    /// Run only: number of strides (1 to 32; default 10).
+    #[arg(long)]
+    strides: Option<usize>,
+    /// Run only: distance between consecutive footholds, m (default 0.30).
+    #[arg(long)]
+    stride_length: Option<f64>,
+    /// Run only: support time per stride, s (default 0.20).
+    #[arg(long)]
+    support_time: Option<f64>,
+    /// Run only: flight time per stride, s (default 0.08).
+    #[arg(long)]
+    flight_time: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -100,6 +113,31 @@ fn main() -> ExitCode {
         Gait::Hop => Scenario::Hop,
         Gait::Run => Scenario::Run,
     };
+    let mut shape = RunShape::default();
+    for (name, given, slot) in [
+        (
+            "--stride-length",
+            args.stride_length,
+            &mut shape.stride_length,
+        ),
+        ("--support-time", args.support_time, &mut shape.support_time),
+        ("--flight-time", args.flight_time, &mut shape.flight_time),
+    ] {
+        if let Some(v) = given {
+            if scenario != Scenario::Run {
+                eprintln!("ezr-sim: {name} applies to the run only");
+                return ExitCode::from(2);
+            }
+            *slot = v;
+        }
+    }
+    if let Some(n) = args.strides {
+        if scenario != Scenario::Run {
+            eprintln!("ezr-sim: --strides applies to the run only");
+            return ExitCode::from(2);
+        }
+        shape.strides = n;
+    }
     let planners: Vec<(&str, PlannerKind)> = match args.planner {
         PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
         PlannerArg::PointMass => vec![("point mass", PlannerKind::PointMass)],
@@ -125,6 +163,7 @@ fn main() -> ExitCode {
             .map(|&(name, kind)| {
                 let mut cfg = Config {
                     planner: kind,
+                    run: shape,
                     ..Config::for_robot(scenario, &model)
                 };
                 if let Some(g) = args.zmp_gain {

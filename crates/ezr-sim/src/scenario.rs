@@ -53,11 +53,43 @@ pub enum PlannerKind {
     PointMass,
 }
 
+/// The run's shape (the rest of [`RunParams`] follows the robot: CoM height, lateral
+/// distance between the feet).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunShape {
+    /// Number of strides (≥ 1).
+    pub strides: usize,
+    /// Distance between consecutive footholds, m (≥ 0).
+    pub stride_length: f64,
+    /// Support time per stride, s (> 0, a whole number of ticks).
+    pub support_time: f64,
+    /// Flight time per stride, s (> 0, a whole number of ticks).
+    pub flight_time: f64,
+}
+
+impl Default for RunShape {
+    /// [`RunParams::default`]'s: 10 strides of 0.30 m, 0.20 s support, 0.08 s flight
+    /// (1.07 m/s). Measured on both robots: strides of 0.20-0.35 m, supports of
+    /// 0.18-0.24 s and flights of 0.06 s pass every check too; 0.10 s flights land 21-23 ms
+    /// early.
+    fn default() -> Self {
+        let d = RunParams::default();
+        RunShape {
+            strides: d.strides,
+            stride_length: d.stride_length,
+            support_time: d.support_time,
+            flight_time: d.flight_time,
+        }
+    }
+}
+
 /// A scenario run's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
     /// The gait.
     pub scenario: Scenario,
+    /// The run's shape ([`Scenario::Run`] only).
+    pub run: RunShape,
     /// The planner.
     pub planner: PlannerKind,
     /// Stabilizer gains.
@@ -94,6 +126,7 @@ impl Config {
     pub fn new(scenario: Scenario) -> Self {
         Config {
             scenario,
+            run: RunShape::default(),
             planner: PlannerKind::Ezr,
             control: ControlGains::default(),
             servo: ServoGains::default(),
@@ -199,6 +232,7 @@ pub struct Metrics {
 
 fn plan<const N: usize>(
     scenario: Scenario,
+    shape: &RunShape,
     body: &RigidBody,
     dt: f64,
     stance_y: f64,
@@ -222,10 +256,22 @@ fn plan<const N: usize>(
             vertical_jumps::<N>(body, &p).map_err(|e| ScenarioError::Plan(e.to_string()))
         }
         Scenario::Run => {
+            // Two phases per stride in a plan of N phases.
+            if shape.strides > N / 2 {
+                return Err(ScenarioError::Plan(format!(
+                    "strides {}: allowed 1 to {}",
+                    shape.strides,
+                    N / 2
+                )));
+            }
             let p = RunParams {
                 dt,
                 lateral_offset: -2.0 * stance_y,
                 z_nominal: z_stand,
+                strides: shape.strides,
+                stride_length: shape.stride_length,
+                support_time: shape.support_time,
+                flight_time: shape.flight_time,
                 ..RunParams::default()
             };
             run::<N>(body, &p)
@@ -260,7 +306,15 @@ pub fn simulate_with_progress(
         .map_err(|e| ScenarioError::Plan(e.to_string()))?;
     let mut first = Planner::new(
         provisional,
-        plan::<64>(cfg.scenario, &provisional, cfg.dt, stance_y, free, z_stand)?,
+        plan::<64>(
+            cfg.scenario,
+            &cfg.run,
+            &provisional,
+            cfg.dt,
+            stance_y,
+            free,
+            z_stand,
+        )?,
     )
     .map_err(|e| ScenarioError::Plan(e.to_string()))?;
     // A run is planned on its periodic orbit; a robot cannot stand still on it. Start the
@@ -294,7 +348,15 @@ pub fn simulate_with_progress(
     };
     let mut planner = Planner::new(
         body,
-        plan::<64>(cfg.scenario, &body, cfg.dt, stance_y, free, z_stand)?,
+        plan::<64>(
+            cfg.scenario,
+            &cfg.run,
+            &body,
+            cfg.dt,
+            stance_y,
+            free,
+            z_stand,
+        )?,
     )
     .map_err(|e| ScenarioError::Plan(e.to_string()))?;
     let flights_planned = (0..planner.plan().len())

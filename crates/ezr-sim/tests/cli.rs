@@ -71,3 +71,36 @@ fn readme_main_job_block_is_what_the_binary_prints() {
     let got: Vec<&str> = printed.lines().map(str::trim_end).collect();
     assert_eq!(got, want);
 }
+
+/// Another run from the command line: 3 strides of 0.20 m with 0.25 s of support fly all
+/// three planned flights; the options are refused for the jump, and a bad value is
+/// refused naming the field and its range (exit status 2).
+#[test]
+fn run_shape_options_plan_another_run() {
+    let out = ezr_sim(&[
+        "run",
+        "--quiet",
+        "--planner",
+        "ezr",
+        "--strides",
+        "3",
+        "--stride-length",
+        "0.2",
+        "--support-time",
+        "0.25",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let c = cells(&text, "EZR");
+    assert_eq!((c[0].as_str(), c[1].as_str()), ("no", "3/3"), "{text}");
+    let jump = ezr_sim(&["jump", "--quiet", "--strides", "3"]);
+    assert_eq!(jump.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&jump.stderr).contains("--strides applies to the run only"));
+    let bad = ezr_sim(&["run", "--quiet", "--flight-time=-0.1"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("flight_time") && err.contains("> 0 s"),
+        "{err}"
+    );
+}

@@ -19,7 +19,11 @@ fn assert_paper_checks(file: &str) {
 
 fn assert_checks(file: &str, scenario: Scenario, flights: usize) {
     let m = robot(file);
-    let (me, rec) = simulate(&m, &Config::for_robot(scenario, &m)).unwrap();
+    assert_config_checks(file, &m, &Config::for_robot(scenario, &m), flights);
+}
+
+fn assert_config_checks(file: &str, m: &RobotModel, cfg: &Config, flights: usize) {
+    let (me, rec) = simulate(m, cfg).unwrap();
     assert!(!me.fell, "{file}: fell: {me:?}");
     assert_eq!(
         (me.flights, me.flights_planned),
@@ -64,6 +68,45 @@ fn ten_stride_run_on_the_default_robot() {
 #[test]
 fn ten_stride_run_on_the_second_robot() {
     assert_checks("ezr_small.toml", Scenario::Run, 10);
+}
+
+/// The README's other runs: shorter and longer strides, shorter and longer supports, a
+/// shorter flight, one change at a time, on both robots.
+#[test]
+fn other_runs_pass_the_same_checks() {
+    use ezr_sim::scenario::RunShape;
+    let d = RunShape::default();
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        for shape in [
+            RunShape {
+                stride_length: 0.20,
+                ..d
+            },
+            RunShape {
+                stride_length: 0.35,
+                ..d
+            },
+            RunShape {
+                support_time: 0.18,
+                ..d
+            },
+            RunShape {
+                support_time: 0.24,
+                ..d
+            },
+            RunShape {
+                flight_time: 0.06,
+                ..d
+            },
+        ] {
+            let cfg = Config {
+                run: shape,
+                ..Config::for_robot(Scenario::Run, &m)
+            };
+            assert_config_checks(&format!("{file} {shape:?}"), &m, &cfg, 10);
+        }
+    }
 }
 
 #[test]
