@@ -862,12 +862,12 @@ pub fn run<const N: usize>(
     }
 
     // Swing foot, from lift-off to touchdown (T = T_f + T_s + T_f):
-    // - horizontal progress 2L along one quintic, at rest at both ends. The trailing flight and the support are
-    //   pieces of it, and the landing flight takes the foot from where the support left it
-    //   (moving forward) to the foothold at rest (eq. (23)). So in every flight one foot
-    //   speeds up and the other slows down: their reactions on the body cancel, where a foot
-    //   already at rest over its foothold before the flight left the trailing leg's reaction
-    //   to pitch the body forward in the air.
+    // - horizontal progress 2L along one quintic, at rest at both ends. The trailing flight
+    //   and the support are pieces of it, and the landing flight takes the foot from where
+    //   the support left it (moving forward) to the foothold with no horizontal speed
+    //   (eq. (23)). So in every flight one foot speeds up and the other slows down: their
+    //   reactions on the body cancel, where a foot already at rest over its foothold before
+    //   the flight left the trailing leg's reaction to pitch the body forward in the air.
     // - height `h s²(1 − s)³ / max + v T s²(1 − s)` (s = t/T, v = `touchdown_speed`): it
     //   leaves the ground quickly (a trailing foot that hugs the ground is pushed into it as
     //   the body rises faster than planned), peaks near h at s ≈ 0.4 and lands at v.
