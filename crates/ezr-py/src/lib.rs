@@ -713,29 +713,9 @@ fn simulate(
             )));
         }
     };
-    let mut shape = RunShape::default();
-    for (name, given, slot) in [
-        ("stride_length", stride_length, &mut shape.stride_length),
-        ("support_time", support_time, &mut shape.support_time),
-        ("flight_time", flight_time, &mut shape.flight_time),
-    ] {
-        if let Some(v) = given {
-            if sc != Scenario::Run {
-                return Err(err(format_args!(
-                    "{name} applies to the \"run\" scenario only"
-                )));
-            }
-            *slot = v;
-        }
-    }
-    if let Some(n) = strides {
-        if sc != Scenario::Run {
-            return Err(err(format_args!(
-                "strides applies to the \"run\" scenario only"
-            )));
-        }
-        shape.strides = n;
-    }
+    let shape = RunShape::default()
+        .with(sc, strides, stride_length, support_time, flight_time)
+        .map_err(|name| err(format_args!("{name} applies to the \"run\" scenario only")))?;
     let pk = match planner {
         "ezr" => PlannerKind::Ezr,
         "point_mass" => PlannerKind::PointMass,

@@ -113,31 +113,22 @@ fn main() -> ExitCode {
         Gait::Hop => Scenario::Hop,
         Gait::Run => Scenario::Run,
     };
-    let mut shape = RunShape::default();
-    for (name, given, slot) in [
-        (
-            "--stride-length",
-            args.stride_length,
-            &mut shape.stride_length,
-        ),
-        ("--support-time", args.support_time, &mut shape.support_time),
-        ("--flight-time", args.flight_time, &mut shape.flight_time),
-    ] {
-        if let Some(v) = given {
-            if scenario != Scenario::Run {
-                eprintln!("ezr-sim: {name} applies to the run only");
-                return ExitCode::from(2);
-            }
-            *slot = v;
-        }
-    }
-    if let Some(n) = args.strides {
-        if scenario != Scenario::Run {
-            eprintln!("ezr-sim: --strides applies to the run only");
+    let shape = match RunShape::default().with(
+        scenario,
+        args.strides,
+        args.stride_length,
+        args.support_time,
+        args.flight_time,
+    ) {
+        Ok(s) => s,
+        Err(name) => {
+            eprintln!(
+                "ezr-sim: --{} applies to the run only",
+                name.replace('_', "-")
+            );
             return ExitCode::from(2);
         }
-        shape.strides = n;
-    }
+    };
     let planners: Vec<(&str, PlannerKind)> = match args.planner {
         PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
         PlannerArg::PointMass => vec![("point mass", PlannerKind::PointMass)],

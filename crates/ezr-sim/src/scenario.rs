@@ -83,6 +83,39 @@ impl Default for RunShape {
     }
 }
 
+impl RunShape {
+    /// This shape with the values given replacing its own, for `scenario`. Any value given
+    /// for a scenario other than [`Scenario::Run`] is refused: `Err` holds its field name
+    /// (`"strides"`, `"stride_length"`, `"support_time"` or `"flight_time"`). The values
+    /// themselves are checked by the gait builder when the run is planned.
+    pub fn with(
+        self,
+        scenario: Scenario,
+        strides: Option<usize>,
+        stride_length: Option<f64>,
+        support_time: Option<f64>,
+        flight_time: Option<f64>,
+    ) -> Result<RunShape, &'static str> {
+        let given = [
+            ("strides", strides.is_some()),
+            ("stride_length", stride_length.is_some()),
+            ("support_time", support_time.is_some()),
+            ("flight_time", flight_time.is_some()),
+        ];
+        if scenario != Scenario::Run {
+            if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
+                return Err(name);
+            }
+        }
+        Ok(RunShape {
+            strides: strides.unwrap_or(self.strides),
+            stride_length: stride_length.unwrap_or(self.stride_length),
+            support_time: support_time.unwrap_or(self.support_time),
+            flight_time: flight_time.unwrap_or(self.flight_time),
+        })
+    }
+}
+
 /// A scenario run's settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
