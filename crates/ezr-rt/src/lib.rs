@@ -16,3 +16,4 @@ pub mod control;
 pub mod ik;
 pub mod kinematics;
 pub mod robot;
+pub mod task;

@@ -2,179 +2,22 @@
 //! loop, and measure what the paper measures (flights, ZMP in the sole, torso angles,
 //! drift per jump, falls).
 
-use crate::world::{Measurement, ServoGains, SimError, SimRobot};
-use ezr_core::gait::{RunParams, VerticalJumpParams, run, vertical_jumps};
-use ezr_core::plan::{Foot, PhaseLabel, Plan};
-use ezr_core::{Planner, RigidBody};
-use ezr_rt::control::{ControlError, ControlGains, Controller, Feedback};
-use ezr_rt::ik::{IkError, solve};
-use ezr_rt::kinematics::{KinematicsData, forward, rigid_body};
+use crate::world::{Measurement, SimError, SimRobot};
+use ezr_core::plan::{Foot, PhaseLabel};
+use ezr_rt::control::{ControlError, Feedback};
+use ezr_rt::ik::IkError;
 use ezr_rt::robot::RobotModel;
-use nalgebra::Vector3;
+use ezr_rt::task::{TaskError, prepare, soft_legs};
 use std::fmt;
+
+// The task (gait, robot start, gains) is shared with the real-time loop; its types are
+// re-exported here, where the simulation's users have always found them.
+pub use ezr_rt::task::{Config, PlannerKind, RunShape, Scenario, leg_length};
 
 /// Contact points of the physics engine may lie this far (m) outside a box's faces (its
 /// contact skin and prediction distance); a ZMP within it of the sole's edge counts as on
 /// the edge, i.e. inside the (closed) support polygon.
 pub const CONTACT_SKIN: f64 = 0.002;
-
-/// `mass × leg length` of the default robot (kg·m), the reference of [`Config::for_robot`].
-const DEFAULT_MASS_LEG: f64 = 55.6 * 0.85;
-
-/// Hip-to-sole length of the straight leg, m.
-pub fn leg_length(model: &RobotModel) -> f64 {
-    let mut data = KinematicsData::new(model);
-    forward(
-        model,
-        &mut data,
-        &nalgebra::Isometry3::identity(),
-        &vec![0.0; model.nq],
-    );
-    -ezr_rt::kinematics::sole_pose(model, &data, 1).translation.z
-}
-
-/// Which gait.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Scenario {
-    /// The paper's one-legged vertical jump: T_f = 0.12 s, T_s = 0.75 s, 5 cycles.
-    Jump,
-    /// Hopping in place: repeated one-legged hops with a short support.
-    Hop,
-    /// A 10-stride run.
-    Run,
-}
-
-/// Which planner.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PlannerKind {
-    /// EZR with the robot's composite inertia (angular-momentum rate included).
-    Ezr,
-    /// The baseline: the same planner with a point mass (L̇ = 0).
-    PointMass,
-}
-
-/// The run's shape (the rest of [`RunParams`] follows the robot: CoM height, lateral
-/// distance between the feet).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RunShape {
-    /// Number of strides (≥ 1).
-    pub strides: usize,
-    /// Distance between consecutive footholds, m (≥ 0).
-    pub stride_length: f64,
-    /// Support time per stride, s (> 0, a whole number of ticks).
-    pub support_time: f64,
-    /// Flight time per stride, s (> 0, a whole number of ticks).
-    pub flight_time: f64,
-}
-
-impl Default for RunShape {
-    /// [`RunParams::default`]'s: 10 strides of 0.30 m, 0.20 s support, 0.08 s flight
-    /// (1.07 m/s). Measured on both robots: strides of 0.20-0.35 m, supports of
-    /// 0.18-0.24 s and flights of 0.06 s pass every check too; 0.10 s flights land 21-23 ms
-    /// early.
-    fn default() -> Self {
-        let d = RunParams::default();
-        RunShape {
-            strides: d.strides,
-            stride_length: d.stride_length,
-            support_time: d.support_time,
-            flight_time: d.flight_time,
-        }
-    }
-}
-
-impl RunShape {
-    /// This shape with the values given replacing its own, for `scenario`. Any value given
-    /// for a scenario other than [`Scenario::Run`] is refused: `Err` holds its field name
-    /// (`"strides"`, `"stride_length"`, `"support_time"` or `"flight_time"`). The values
-    /// themselves are checked by the gait builder when the run is planned.
-    pub fn with(
-        self,
-        scenario: Scenario,
-        strides: Option<usize>,
-        stride_length: Option<f64>,
-        support_time: Option<f64>,
-        flight_time: Option<f64>,
-    ) -> Result<RunShape, &'static str> {
-        let given = [
-            ("strides", strides.is_some()),
-            ("stride_length", stride_length.is_some()),
-            ("support_time", support_time.is_some()),
-            ("flight_time", flight_time.is_some()),
-        ];
-        if scenario != Scenario::Run {
-            if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
-                return Err(name);
-            }
-        }
-        Ok(RunShape {
-            strides: strides.unwrap_or(self.strides),
-            stride_length: stride_length.unwrap_or(self.stride_length),
-            support_time: support_time.unwrap_or(self.support_time),
-            flight_time: flight_time.unwrap_or(self.flight_time),
-        })
-    }
-}
-
-/// A scenario run's settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Config {
-    /// The gait.
-    pub scenario: Scenario,
-    /// The run's shape ([`Scenario::Run`] only).
-    pub run: RunShape,
-    /// The planner.
-    pub planner: PlannerKind,
-    /// Stabilizer gains.
-    pub control: ControlGains,
-    /// Joint servos.
-    pub servo: ServoGains,
-    /// Softer servos of the stance leg for the first [`Config::landing_time`] seconds after
-    /// each planned touchdown (absorbs the impact instead of bouncing), and of any other leg
-    /// whose foot is on the ground (a foot still loaded after its planned lift-off, or one
-    /// that touches down early).
-    pub landing_servo: ServoGains,
-    /// Duration of the landing servo gains, s.
-    pub landing_time: f64,
-    /// Control and physics period, s.
-    pub dt: f64,
-}
-
-impl Config {
-    /// Defaults for a scenario on `model`: EZR, 1 kHz, servo gains scaled from the default
-    /// robot's by the ratio of `mass × leg length` (a lighter, shorter robot gets softer
-    /// servos).
-    pub fn for_robot(scenario: Scenario, model: &RobotModel) -> Self {
-        let mut c = Self::new(scenario);
-        let k = (model.mass * leg_length(model)) / DEFAULT_MASS_LEG;
-        for g in [&mut c.servo, &mut c.landing_servo] {
-            g.kp *= k;
-            g.kd *= k;
-            g.max_torque *= k;
-        }
-        c
-    }
-
-    /// Defaults for a scenario on the default robot: EZR, default gains, 1 kHz.
-    pub fn new(scenario: Scenario) -> Self {
-        Config {
-            scenario,
-            run: RunShape::default(),
-            planner: PlannerKind::Ezr,
-            control: ControlGains::default(),
-            servo: ServoGains::default(),
-            landing_servo: ServoGains {
-                kp: 6000.0,
-                kd: 300.0,
-                max_torque: 400.0,
-                // Half the reference's rate: the other half damps the impact.
-                rate_feedforward: 0.5,
-            },
-            landing_time: 0.1,
-            dt: 0.001,
-        }
-    }
-}
 
 /// Why a scenario could not run (a fall is not an error: see [`Metrics::fell`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -200,6 +43,15 @@ impl fmt::Display for ScenarioError {
     }
 }
 impl std::error::Error for ScenarioError {}
+
+impl From<TaskError> for ScenarioError {
+    fn from(e: TaskError) -> Self {
+        match e {
+            TaskError::InitialPose(e) => ScenarioError::InitialPose(e),
+            TaskError::Plan(e) => ScenarioError::Plan(e),
+        }
+    }
+}
 
 /// One tick's planned and measured signals (world frame, SI units).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -263,57 +115,6 @@ pub struct Metrics {
     pub stop_reason: Option<String>,
 }
 
-fn plan<const N: usize>(
-    scenario: Scenario,
-    shape: &RunShape,
-    body: &RigidBody,
-    dt: f64,
-    stance_y: f64,
-    free: [f64; 3],
-    z_stand: f64,
-) -> Result<Plan<N>, ScenarioError> {
-    match scenario {
-        Scenario::Jump | Scenario::Hop => {
-            let base = if scenario == Scenario::Jump {
-                VerticalJumpParams::paper()
-            } else {
-                VerticalJumpParams::hopping()
-            };
-            let p = VerticalJumpParams {
-                foothold: [0.0, stance_y, 0.0],
-                free_foot_offset: free,
-                dt,
-                z_stand,
-                ..base
-            };
-            vertical_jumps::<N>(body, &p).map_err(|e| ScenarioError::Plan(e.to_string()))
-        }
-        Scenario::Run => {
-            // Two phases per stride in a plan of N phases.
-            if shape.strides > N / 2 {
-                return Err(ScenarioError::Plan(format!(
-                    "strides {}: allowed 1 to {}",
-                    shape.strides,
-                    N / 2
-                )));
-            }
-            let p = RunParams {
-                dt,
-                lateral_offset: -2.0 * stance_y,
-                z_nominal: z_stand,
-                strides: shape.strides,
-                stride_length: shape.stride_length,
-                support_time: shape.support_time,
-                flight_time: shape.flight_time,
-                ..RunParams::default()
-            };
-            run::<N>(body, &p)
-                .map(|(p, _)| p)
-                .map_err(|e| ScenarioError::Plan(e.to_string()))
-        }
-    }
-}
-
 /// Run a scenario on `model`: returns the metrics and the per-tick records.
 pub fn simulate(model: &RobotModel, cfg: &Config) -> Result<(Metrics, Vec<Record>), ScenarioError> {
     simulate_with_progress(model, cfg, &mut |_| {})
@@ -325,99 +126,16 @@ pub fn simulate_with_progress(
     cfg: &Config,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(Metrics, Vec<Record>), ScenarioError> {
-    let half = (model.legs[0].sole_size[1] / 2.0 + 0.03).max(0.08);
-    let stance_y = -half;
-    // The robot's composite inertia in a standing posture over its right foot.
-    let mut data = KinematicsData::new(model);
-    let mut q = model.flexed_knees(0.6);
-    let leg_len = leg_length(model);
-    let z_stand = 0.90 * leg_len;
-    let free = [0.0, 2.0 * half, -(z_stand - 0.15)];
-    // Plan once with a provisional body to get the first sample, solve its posture, then
-    // plan with the body's composite inertia at that posture.
-    let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
-        .map_err(|e| ScenarioError::Plan(e.to_string()))?;
-    let mut first = Planner::new(
-        provisional,
-        plan::<64>(
-            cfg.scenario,
-            &cfg.run,
-            &provisional,
-            cfg.dt,
-            stance_y,
-            free,
-            z_stand,
-        )?,
-    )
-    .map_err(|e| ScenarioError::Plan(e.to_string()))?;
-    // A run is planned on its periodic orbit; a robot cannot stand still on it. Start the
-    // physics in the middle of the first flight, where the whole robot moves as one body
-    // with the CoM's velocity (jumps and hops start at rest, at tick 0).
-    let start_ticks = match cfg.scenario {
-        Scenario::Run => {
-            let p = first.plan();
-            (p.phase_ticks(0) + p.phase_ticks(1) / 2) as usize
-        }
-        _ => 0,
-    };
-    for _ in 0..start_ticks {
-        first
-            .advance([0.0; 2])
-            .map_err(|e| ScenarioError::Plan(e.to_string()))?;
-    }
-    let s0 = *first.current();
-    let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
-    let target = Controller::<64>::target(&s0, [0.0; 2]);
-    solve(model, &mut data, &target, &mut base, &mut q).map_err(ScenarioError::InitialPose)?;
-    let body = match cfg.planner {
-        PlannerKind::Ezr => {
-            let b =
-                nalgebra::Isometry3::from_parts(base.into(), nalgebra::UnitQuaternion::identity());
-            forward(model, &mut data, &b, &q);
-            rigid_body(model, &data, ezr_core::body::STANDARD_GRAVITY)
-                .map_err(|e| ScenarioError::Plan(e.to_string()))?
-        }
-        PlannerKind::PointMass => provisional,
-    };
-    let mut planner = Planner::new(
-        body,
-        plan::<64>(
-            cfg.scenario,
-            &cfg.run,
-            &body,
-            cfg.dt,
-            stance_y,
-            free,
-            z_stand,
-        )?,
-    )
-    .map_err(|e| ScenarioError::Plan(e.to_string()))?;
-    let flights_planned = (0..planner.plan().len())
-        .filter(|&i| planner.plan().phase(i).map(|p| p.label()) == Some(PhaseLabel::Flight))
-        .count();
-    for _ in 0..start_ticks {
-        planner
-            .advance([0.0; 2])
-            .map_err(|e| ScenarioError::Plan(e.to_string()))?;
-    }
-    let base_pose =
-        nalgebra::Isometry3::from_parts(base.into(), nalgebra::UnitQuaternion::identity());
-    let mut sim =
-        SimRobot::new(model, &base_pose, &q, cfg.servo, cfg.dt).map_err(ScenarioError::Sim)?;
-    // A run starts in the air on its orbit, its legs moving (a jump or a hop starts at
-    // rest, and all this is zero): the joints start at their planned rates and the base at
-    // the velocity that gives the planned CoM velocity.
-    let mut qd0 = vec![0.0; model.nq];
-    let v3 = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
-    let v0 = ezr_rt::ik::IkVelocity {
-        com: v3(s0.com.v),
-        soles: [v3(s0.feet_velocity[0]), v3(s0.feet_velocity[1])],
-    };
-    let base_v = ezr_rt::ik::rates(model, &mut data, &target, &v0, &base, &q, &mut qd0)
-        .map_err(ScenarioError::InitialPose)?;
-    sim.set_base_velocity([base_v.x, base_v.y, base_v.z]);
-    sim.set_joint_velocities(&qd0);
-    let mut ctl = Controller::new(model, planner, cfg.control, base);
+    let start = prepare(model, cfg).map_err(ScenarioError::from)?;
+    let flights_planned = start.flights_planned;
+    let s0 = start.sample;
+    let mut q = start.q.clone();
+    let mut sim = SimRobot::new(model, &start.base_pose(), &q, cfg.servo, cfg.dt)
+        .map_err(ScenarioError::Sim)?;
+    let v = start.base_velocity;
+    sim.set_base_velocity([v.x, v.y, v.z]);
+    sim.set_joint_velocities(&start.qd);
+    let mut ctl = start.controller(model, cfg.control);
     let mut qd = vec![0.0; model.nq];
     let mut tau = vec![0.0; model.nq];
     let mut records = Vec::with_capacity(ctl.planner.sample_count());
@@ -463,19 +181,17 @@ pub fn simulate_with_progress(
         }
         last_phase = cmd.sample.phase;
         since_touchdown += cfg.dt;
-        // Soft servos absorb the impact in the stance leg only: a soft swing leg sags
-        // under its own weight and drags its foot (the running stance is short).
+        // Soft servos absorb the impact in the stance leg only.
         sim.set_gains(cfg.servo);
-        for (leg, l) in model.legs.iter().enumerate() {
-            let stance = cmd.sample.support_foot.map(|f| f.index()) == Some(leg);
-            // A foot still on the ground after its planned lift-off keeps the soft servo
-            // until it leaves: stiffening a loaded leg kicks the robot up.
-            let soft = (stance && since_touchdown <= cfg.landing_time)
-                || (!stance && meas.feet[leg].force_z >= ezr_rt::control::CONTACT_FORCE);
-            if soft {
-                for &j in &l.q {
-                    sim.set_joint_gains(j, cfg.landing_servo);
-                }
+        let soft = soft_legs(
+            cfg,
+            &cmd.sample,
+            since_touchdown,
+            [meas.feet[0].force_z, meas.feet[1].force_z],
+        );
+        for (l, _) in model.legs.iter().zip(soft).filter(|(_, s)| *s) {
+            for &j in &l.q {
+                sim.set_joint_gains(j, cfg.landing_servo);
             }
         }
         sim.step_with(&q, Some(&qd), Some(&tau))

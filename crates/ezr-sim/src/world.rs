@@ -2,37 +2,10 @@
 
 use ezr_rt::kinematics::{KinematicsData, forward};
 use ezr_rt::robot::RobotModel;
+pub use ezr_rt::task::ServoGains;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use rapier3d_f64::prelude::*;
 use std::fmt;
-
-/// Joint position servo: `τ = kp (q_ref − q) − kd q̇`, clamped to ±`max_torque`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ServoGains {
-    /// Stiffness, N·m/rad.
-    pub kp: f64,
-    /// Damping, N·m·s/rad.
-    pub kd: f64,
-    /// Torque limit, N·m.
-    pub max_torque: f64,
-    /// Share (0 to 1) of the reference's rate that the damping tracks: 1 damps towards the
-    /// reference's motion (no lag behind a moving reference), 0 towards rest (a damper that
-    /// also absorbs impacts, but lags by `kd / kp` seconds).
-    pub rate_feedforward: f64,
-}
-
-impl Default for ServoGains {
-    /// Stiff servos of a human-scale robot: 20000 N·m/rad, 200 N·m·s/rad, 400 N·m, damping
-    /// towards the reference's rate.
-    fn default() -> Self {
-        ServoGains {
-            kp: 20000.0,
-            kd: 200.0,
-            max_torque: 400.0,
-            rate_feedforward: 1.0,
-        }
-    }
-}
 
 /// Why the simulation could not be built or stepped.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,0 +1,404 @@
+//! The job the servo loop runs: which gait, planned for which robot, from which posture,
+//! with which control and servo gains. Shared by the in-process simulation (`ezr-sim`) and
+//! the real-time loop ([`crate::servo`]): both start from the same [`Start`].
+//!
+//! World frame: x forward, y left, z up, the ground at z = 0; the stance foot of the first
+//! support is the right foot at y = −(half the sole width + 3 cm, at least 8 cm).
+
+use crate::control::{ControlGains, Controller};
+use crate::ik::{IkError, IkVelocity, rates, solve};
+use crate::kinematics::{KinematicsData, forward, rigid_body};
+use crate::robot::RobotModel;
+use ezr_core::gait::{RunParams, VerticalJumpParams, run, vertical_jumps};
+use ezr_core::plan::{PhaseLabel, Plan};
+use ezr_core::{Planner, RigidBody, Sample};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use std::fmt;
+
+/// Phases a scenario's plan may hold (a run of up to 32 strides).
+pub const PLAN_PHASES: usize = 64;
+
+/// Joint position servo: `τ = kp (q_ref − q) − kd q̇`, clamped to ±`max_torque`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoGains {
+    /// Stiffness, N·m/rad.
+    pub kp: f64,
+    /// Damping, N·m·s/rad.
+    pub kd: f64,
+    /// Torque limit, N·m.
+    pub max_torque: f64,
+    /// Share (0 to 1) of the reference's rate that the damping tracks: 1 damps towards the
+    /// reference's motion (no lag behind a moving reference), 0 towards rest (a damper that
+    /// also absorbs impacts, but lags by `kd / kp` seconds).
+    pub rate_feedforward: f64,
+}
+
+impl Default for ServoGains {
+    /// Stiff servos of a human-scale robot: 20000 N·m/rad, 200 N·m·s/rad, 400 N·m, damping
+    /// towards the reference's rate.
+    fn default() -> Self {
+        ServoGains {
+            kp: 20000.0,
+            kd: 200.0,
+            max_torque: 400.0,
+            rate_feedforward: 1.0,
+        }
+    }
+}
+
+
+/// `mass × leg length` of the default robot (kg·m), the reference of [`Config::for_robot`].
+const DEFAULT_MASS_LEG: f64 = 55.6 * 0.85;
+
+/// Hip-to-sole length of the straight leg, m.
+pub fn leg_length(model: &RobotModel) -> f64 {
+    let mut data = KinematicsData::new(model);
+    forward(
+        model,
+        &mut data,
+        &nalgebra::Isometry3::identity(),
+        &vec![0.0; model.nq],
+    );
+    -crate::kinematics::sole_pose(model, &data, 1).translation.z
+}
+
+/// Which gait.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scenario {
+    /// The paper's one-legged vertical jump: T_f = 0.12 s, T_s = 0.75 s, 5 cycles.
+    Jump,
+    /// Hopping in place: repeated one-legged hops with a short support.
+    Hop,
+    /// A 10-stride run.
+    Run,
+}
+
+/// Which planner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlannerKind {
+    /// EZR with the robot's composite inertia (angular-momentum rate included).
+    Ezr,
+    /// The baseline: the same planner with a point mass (L̇ = 0).
+    PointMass,
+}
+
+/// The run's shape (the rest of [`RunParams`] follows the robot: CoM height, lateral
+/// distance between the feet).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunShape {
+    /// Number of strides (≥ 1).
+    pub strides: usize,
+    /// Distance between consecutive footholds, m (≥ 0).
+    pub stride_length: f64,
+    /// Support time per stride, s (> 0, a whole number of ticks).
+    pub support_time: f64,
+    /// Flight time per stride, s (> 0, a whole number of ticks).
+    pub flight_time: f64,
+}
+
+impl Default for RunShape {
+    /// [`RunParams::default`]'s: 10 strides of 0.30 m, 0.20 s support, 0.08 s flight
+    /// (1.07 m/s). Measured on both robots: strides of 0.20-0.35 m, supports of
+    /// 0.18-0.24 s and flights of 0.06 s pass every check too; 0.10 s flights land 21-23 ms
+    /// early.
+    fn default() -> Self {
+        let d = RunParams::default();
+        RunShape {
+            strides: d.strides,
+            stride_length: d.stride_length,
+            support_time: d.support_time,
+            flight_time: d.flight_time,
+        }
+    }
+}
+
+impl RunShape {
+    /// This shape with the values given replacing its own, for `scenario`. Any value given
+    /// for a scenario other than [`Scenario::Run`] is refused: `Err` holds its field name
+    /// (`"strides"`, `"stride_length"`, `"support_time"` or `"flight_time"`). The values
+    /// themselves are checked by the gait builder when the run is planned.
+    pub fn with(
+        self,
+        scenario: Scenario,
+        strides: Option<usize>,
+        stride_length: Option<f64>,
+        support_time: Option<f64>,
+        flight_time: Option<f64>,
+    ) -> Result<RunShape, &'static str> {
+        let given = [
+            ("strides", strides.is_some()),
+            ("stride_length", stride_length.is_some()),
+            ("support_time", support_time.is_some()),
+            ("flight_time", flight_time.is_some()),
+        ];
+        if scenario != Scenario::Run {
+            if let Some((name, _)) = given.iter().find(|(_, g)| *g) {
+                return Err(name);
+            }
+        }
+        Ok(RunShape {
+            strides: strides.unwrap_or(self.strides),
+            stride_length: stride_length.unwrap_or(self.stride_length),
+            support_time: support_time.unwrap_or(self.support_time),
+            flight_time: flight_time.unwrap_or(self.flight_time),
+        })
+    }
+}
+
+/// A scenario run's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config {
+    /// The gait.
+    pub scenario: Scenario,
+    /// The run's shape ([`Scenario::Run`] only).
+    pub run: RunShape,
+    /// The planner.
+    pub planner: PlannerKind,
+    /// Stabilizer gains.
+    pub control: ControlGains,
+    /// Joint servos.
+    pub servo: ServoGains,
+    /// Softer servos of the stance leg for the first [`Config::landing_time`] seconds after
+    /// each planned touchdown (absorbs the impact instead of bouncing), and of any other leg
+    /// whose foot is on the ground (a foot still loaded after its planned lift-off, or one
+    /// that touches down early).
+    pub landing_servo: ServoGains,
+    /// Duration of the landing servo gains, s.
+    pub landing_time: f64,
+    /// Control and physics period, s.
+    pub dt: f64,
+}
+
+impl Config {
+    /// Defaults for a scenario on `model`: EZR, 1 kHz, servo gains scaled from the default
+    /// robot's by the ratio of `mass × leg length` (a lighter, shorter robot gets softer
+    /// servos).
+    pub fn for_robot(scenario: Scenario, model: &RobotModel) -> Self {
+        let mut c = Self::new(scenario);
+        let k = (model.mass * leg_length(model)) / DEFAULT_MASS_LEG;
+        for g in [&mut c.servo, &mut c.landing_servo] {
+            g.kp *= k;
+            g.kd *= k;
+            g.max_torque *= k;
+        }
+        c
+    }
+
+    /// Defaults for a scenario on the default robot: EZR, default gains, 1 kHz.
+    pub fn new(scenario: Scenario) -> Self {
+        Config {
+            scenario,
+            run: RunShape::default(),
+            planner: PlannerKind::Ezr,
+            control: ControlGains::default(),
+            servo: ServoGains::default(),
+            landing_servo: ServoGains {
+                kp: 6000.0,
+                kd: 300.0,
+                max_torque: 400.0,
+                // Half the reference's rate: the other half damps the impact.
+                rate_feedforward: 0.5,
+            },
+            landing_time: 0.1,
+            dt: 0.001,
+        }
+    }
+}
+
+
+/// The scenario's gait for `body`: the feet `-stance_y`... see [`prepare`].
+fn plan<const N: usize>(
+    scenario: Scenario,
+    shape: &RunShape,
+    body: &RigidBody,
+    dt: f64,
+    stance_y: f64,
+    free: [f64; 3],
+    z_stand: f64,
+) -> Result<Plan<N>, TaskError> {
+    match scenario {
+        Scenario::Jump | Scenario::Hop => {
+            let base = if scenario == Scenario::Jump {
+                VerticalJumpParams::paper()
+            } else {
+                VerticalJumpParams::hopping()
+            };
+            let p = VerticalJumpParams {
+                foothold: [0.0, stance_y, 0.0],
+                free_foot_offset: free,
+                dt,
+                z_stand,
+                ..base
+            };
+            vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
+        }
+        Scenario::Run => {
+            // Two phases per stride in a plan of N phases.
+            if shape.strides > N / 2 {
+                return Err(TaskError::Plan(format!(
+                    "strides {}: allowed 1 to {}",
+                    shape.strides,
+                    N / 2
+                )));
+            }
+            let p = RunParams {
+                dt,
+                lateral_offset: -2.0 * stance_y,
+                z_nominal: z_stand,
+                strides: shape.strides,
+                stride_length: shape.stride_length,
+                support_time: shape.support_time,
+                flight_time: shape.flight_time,
+                ..RunParams::default()
+            };
+            run::<N>(body, &p)
+                .map(|(p, _)| p)
+                .map_err(|e| TaskError::Plan(e.to_string()))
+        }
+    }
+}
+
+
+/// Why a task could not be prepared.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TaskError {
+    /// The initial posture is out of the robot's reach.
+    InitialPose(IkError),
+    /// The gait could not be planned for this robot (the planner's message, which names
+    /// the parameter and its allowed range).
+    Plan(String),
+}
+
+impl fmt::Display for TaskError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TaskError::InitialPose(e) => write!(f, "initial posture: {e}"),
+            TaskError::Plan(e) => write!(f, "planning: {e}"),
+        }
+    }
+}
+impl std::error::Error for TaskError {}
+
+/// Where a task starts: the planner at its first control tick and the robot's state there.
+#[derive(Clone, Debug)]
+pub struct Start {
+    /// The planner, advanced to the first tick the robot runs (a run starts in the middle
+    /// of its first flight; jumps and hops at tick 0).
+    pub planner: Planner<PLAN_PHASES>,
+    /// The planner's current sample (the start's targets).
+    pub sample: Sample,
+    /// Joint angles of the start posture (IK of the first sample), rad, `q` order.
+    pub q: Vec<f64>,
+    /// Joint rates of the start, rad/s (zero for jumps and hops).
+    pub qd: Vec<f64>,
+    /// Base position of the start posture, world, m (base orientation: identity).
+    pub base: Vector3<f64>,
+    /// Base linear velocity of the start, world, m/s.
+    pub base_velocity: Vector3<f64>,
+    /// Flights in the whole plan.
+    pub flights_planned: usize,
+}
+
+impl Start {
+    /// The start's base pose (orientation identity), world.
+    pub fn base_pose(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(self.base.into(), UnitQuaternion::identity())
+    }
+
+    /// A controller for this start.
+    pub fn controller(&self, model: &RobotModel, gains: ControlGains) -> Controller<PLAN_PHASES> {
+        Controller::new(model, self.planner, gains, self.base)
+    }
+}
+
+/// Plan `cfg`'s scenario for `model` and solve its start posture. With
+/// [`PlannerKind::Ezr`] the plan uses the robot's composite inertia at that posture.
+pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
+    let half = (model.legs[0].sole_size[1] / 2.0 + 0.03).max(0.08);
+    let stance_y = -half;
+    let mut data = KinematicsData::new(model);
+    let mut q = model.flexed_knees(0.6);
+    let z_stand = 0.90 * leg_length(model);
+    let free = [0.0, 2.0 * half, -(z_stand - 0.15)];
+    let plan_err = |e: &dyn fmt::Display| TaskError::Plan(e.to_string());
+    // Plan once with a provisional body to get the first sample, solve its posture, then
+    // plan with the body's composite inertia at that posture.
+    let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
+        .map_err(|e| plan_err(&e))?;
+    let mut first = Planner::new(
+        provisional,
+        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &provisional, cfg.dt, stance_y, free, z_stand)?,
+    )
+    .map_err(|e| plan_err(&e))?;
+    // A run is planned on its periodic orbit; a robot cannot stand still on it. Start in
+    // the middle of the first flight, where the whole robot moves as one body with the
+    // CoM's velocity (jumps and hops start at rest, at tick 0).
+    let start_ticks = match cfg.scenario {
+        Scenario::Run => {
+            let p = first.plan();
+            (p.phase_ticks(0) + p.phase_ticks(1) / 2) as usize
+        }
+        _ => 0,
+    };
+    for _ in 0..start_ticks {
+        first.advance([0.0; 2]).map_err(|e| plan_err(&e))?;
+    }
+    let s0 = *first.current();
+    let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
+    let target = Controller::<PLAN_PHASES>::target(&s0, [0.0; 2]);
+    solve(model, &mut data, &target, &mut base, &mut q).map_err(TaskError::InitialPose)?;
+    let body = match cfg.planner {
+        PlannerKind::Ezr => {
+            let b = Isometry3::from_parts(base.into(), UnitQuaternion::identity());
+            forward(model, &mut data, &b, &q);
+            rigid_body(model, &data, ezr_core::body::STANDARD_GRAVITY).map_err(|e| plan_err(&e))?
+        }
+        PlannerKind::PointMass => provisional,
+    };
+    let mut planner = Planner::new(
+        body,
+        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &body, cfg.dt, stance_y, free, z_stand)?,
+    )
+    .map_err(|e| plan_err(&e))?;
+    let flights_planned = (0..planner.plan().len())
+        .filter(|&i| planner.plan().phase(i).map(|p| p.label()) == Some(PhaseLabel::Flight))
+        .count();
+    for _ in 0..start_ticks {
+        planner.advance([0.0; 2]).map_err(|e| plan_err(&e))?;
+    }
+    // A run starts in the air on its orbit, its legs moving (a jump or a hop starts at
+    // rest, and all this is zero): the joints at their planned rates and the base at the
+    // velocity that gives the planned CoM velocity.
+    let mut qd = vec![0.0; model.nq];
+    let v3 = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
+    let v0 = IkVelocity {
+        com: v3(s0.com.v),
+        soles: [v3(s0.feet_velocity[0]), v3(s0.feet_velocity[1])],
+    };
+    let base_velocity =
+        rates(model, &mut data, &target, &v0, &base, &q, &mut qd).map_err(TaskError::InitialPose)?;
+    Ok(Start {
+        sample: *planner.current(),
+        planner,
+        q,
+        qd,
+        base,
+        base_velocity,
+        flights_planned,
+    })
+}
+
+/// Which legs get [`Config::landing_servo`] this tick, `[left, right]`: the stance leg for
+/// the first [`Config::landing_time`] seconds after a planned touchdown (`since_touchdown`,
+/// s), and any other leg whose foot carries at least
+/// [`CONTACT_FORCE`](crate::control::CONTACT_FORCE) (`foot_force`, vertical, N): a foot
+/// still on the ground after its planned lift-off keeps the soft servo until it leaves
+/// (stiffening a loaded leg kicks the robot up). The others get [`Config::servo`]: a soft
+/// swing leg sags under its own weight and drags its foot.
+pub fn soft_legs(cfg: &Config, sample: &Sample, since_touchdown: f64, foot_force: [f64; 2]) -> [bool; 2] {
+    [0, 1].map(|leg| {
+        let stance = sample.support_foot.map(|f| f.index()) == Some(leg);
+        (stance && since_touchdown <= cfg.landing_time)
+            || (!stance && foot_force[leg] >= crate::control::CONTACT_FORCE)
+    })
+}
