@@ -4,10 +4,18 @@
 //! - [`kinematics`]: forward kinematics, whole-body CoM, composite inertia → `RigidBody`.
 //! - [`ik`]: leg inverse kinematics from CoM, base orientation and sole poses.
 //! - [`control`]: the support-phase control block (ZMP and angular stabilizers, IK).
+//! - [`task`]: the job a loop runs (gait, start posture, gains), shared with the simulation.
+//! - [`msg`]: the driver interface's messages (`#[repr(C)]`, zero-copy, versioned).
+//! - [`servo`]: one servo tick (frame checks, feedback, control, command, safe state).
+//! - [`timing`]: the absolute-deadline schedule and the latency histogram.
+//! - [`ipc`]: the iceoryx2 ports and the real-time loop around [`servo::Servo`].
+//! - [`driver`]: a minimal mock driver (kinematic echo), for tests and bring-up.
+//! - [`os`]: the loop's OS calls (clock, sleep, mlock, real-time priority).
 //!
 //! Pinocchio style: an immutable [`robot::RobotModel`], a preallocated
 //! [`kinematics::KinematicsData`], algorithms `f(&model, &mut data, input)`.
-#![forbid(unsafe_code)]
+// `unsafe` only in `os` (libc calls of the real-time loop).
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 // `!(a <= b)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -17,3 +25,9 @@ pub mod ik;
 pub mod kinematics;
 pub mod robot;
 pub mod task;
+pub mod msg;
+pub mod servo;
+pub mod timing;
+pub mod ipc;
+pub mod driver;
+pub mod os;

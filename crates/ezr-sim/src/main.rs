@@ -4,11 +4,14 @@
 //! ezr-sim jump                      # the paper's one-legged jump on the shipped robot
 //! ezr-sim hop --robot robots/ezr_small.toml --planner point-mass --out hop.mcap
 //! ezr-sim run --stride-length 0.25 --support-time 0.22   # another run
+//! ezr-sim jump --driver & ezr-rt loop jump    # the same jump, the loop in its own process
 //! ```
 //! Exit status: 0 when the robot did not fall, 1 when it fell, 2 on errors.
 
 use clap::{Parser, ValueEnum};
 use ezr_rt::robot::RobotModel;
+use ezr_rt::msg::Services;
+use ezr_sim::driver::{DriverOptions, run_driver};
 use ezr_sim::log::write_mcap;
 use ezr_sim::scenario::{Config, Metrics, PlannerKind, RunShape, Scenario, simulate_with_progress};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -69,6 +72,15 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Be the robot's driver over iceoryx2 instead of running the control in-process:
+    /// serve `ezr-rt loop` (started with the same scenario, robot and planner) on the
+    /// services `{prefix}/*`, one physics step per command. Takes the first planner of
+    /// `--planner` (EZR for `both`).
+    #[arg(long)]
+    driver: bool,
+    /// Service-name prefix with `--driver`.
+    #[arg(long, default_value = "ezr")]
+    prefix: String,
 }
 
 fn zmp_gain(s: &str) -> Result<f64, String> {
@@ -129,7 +141,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let planners: Vec<(&str, PlannerKind)> = match args.planner {
+    let mut planners: Vec<(&str, PlannerKind)> = match args.planner {
         PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
         PlannerArg::PointMass => vec![("point mass", PlannerKind::PointMass)],
         PlannerArg::Both => vec![
@@ -137,6 +149,9 @@ fn main() -> ExitCode {
             ("point mass", PlannerKind::PointMass),
         ],
     };
+    if args.driver {
+        planners.truncate(1);
+    }
     println!(
         "robot {} ({:.1} kg), scenario {:?}",
         model.name, model.mass, scenario
@@ -167,10 +182,20 @@ fn main() -> ExitCode {
                 );
                 bar.set_message(name.to_string());
                 let model = &model;
+                let (driver, prefix) = (args.driver, &args.prefix);
                 scope.spawn(move || {
-                    let r = simulate_with_progress(model, &cfg, &mut |f| {
-                        bar.set_position((f * 1000.0) as u64)
-                    });
+                    let r = if driver {
+                        bar.finish_and_clear();
+                        let services = Services::with_prefix(prefix);
+                        println!("driver: waiting for `ezr-rt loop` on {prefix}/*");
+                        run_driver(model, &cfg, &services, &DriverOptions::default())
+                            .map_err(|e| e.to_string())
+                    } else {
+                        simulate_with_progress(model, &cfg, &mut |f| {
+                            bar.set_position((f * 1000.0) as u64)
+                        })
+                        .map_err(|e| e.to_string())
+                    };
                     bar.finish_and_clear();
                     r
                 })

@@ -258,7 +258,7 @@ fn runs(r: &[Record], on: &[bool], min: f64) -> Vec<(usize, usize)> {
     spans
 }
 
-fn metrics(
+pub(crate) fn metrics(
     model: &RobotModel,
     r: &[Record],
     fell: bool,

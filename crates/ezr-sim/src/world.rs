@@ -410,6 +410,37 @@ impl SimRobot {
         self.t
     }
 
+    /// Joint velocities, rad/s (`q` order).
+    pub fn joint_velocities(&self) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|h| {
+                self.world
+                    .multibody_joints
+                    .get(*h)
+                    .and_then(|(mb, id)| {
+                        let aid = mb.link(id)?.assembly_id();
+                        mb.generalized_velocity().get(aid).copied()
+                    })
+                    .unwrap_or(0.0)
+            })
+            .collect()
+    }
+
+    /// The base link frame's linear velocity (world, m/s) and angular velocity (world,
+    /// rad/s).
+    pub fn base_velocity(&self) -> ([f64; 3], [f64; 3]) {
+        let origin = self.link_pose(0).translation.vector;
+        self.links
+            .first()
+            .and_then(|lb| self.world.bodies.get(lb.body))
+            .map_or(([0.0; 3], [0.0; 3]), |b| {
+                let v = b.velocity_at_point(Vector::new(origin.x, origin.y, origin.z));
+                let w = b.angvel();
+                ([v.x, v.y, v.z], [w.x, w.y, w.z])
+            })
+    }
+
     /// Joint angles, rad.
     pub fn joint_angles(&self) -> Vec<f64> {
         self.joints

@@ -1,0 +1,123 @@
+//! A minimal mock driver: a kinematic echo of the commands, for tests and for bringing up
+//! a loop without hardware. Its joints reach each command's references at once, its base
+//! is left to the loop's leg odometry (`base_valid = 0`), and its right foot carries the
+//! robot's weight at the sole centre. Faults can be injected (see [`MockFaults`]).
+//!
+//! Like a real force sensor, its force reading is never exactly constant: it carries a
+//! deterministic dither of a few mN, so only an injected freeze looks frozen to the loop.
+
+use crate::ipc::{DriverPorts, receive_newest, send};
+use crate::msg::{CommandMode, INTERFACE_VERSION, JointCommand, SensorFrame};
+use crate::os;
+use crate::robot::RobotModel;
+use crate::task::Start;
+
+/// Share of the remaining error each joint closes per command (a first-order servo; a
+/// perfect echo would make the loop's swing-height feedback, tuned for real servos' lag,
+/// oscillate).
+pub const SERVO_LAG: f64 = 0.3;
+
+/// Faults the mock driver injects, counted in frames published (`None`: never).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MockFaults {
+    /// Stop publishing (but keep running) after this many frames.
+    pub stop_after: Option<u64>,
+    /// Publish NaN joint positions from this frame on.
+    pub nan_after: Option<u64>,
+    /// Repeat the same values (new sequence numbers) from this frame on.
+    pub freeze_after: Option<u64>,
+    /// Publish this interface version instead of [`INTERFACE_VERSION`].
+    pub version: Option<u32>,
+}
+
+/// The mock driver's state.
+#[derive(Clone, Debug)]
+pub struct MockDriver {
+    frame: SensorFrame,
+    frozen: Option<SensorFrame>,
+    faults: MockFaults,
+    published: u64,
+    weight: f64,
+    /// Commands applied.
+    pub commands: u64,
+    /// The last command applied.
+    pub last_command: JointCommand,
+}
+
+impl MockDriver {
+    /// A driver standing at `start`'s posture.
+    pub fn new(model: &RobotModel, start: &Start, faults: MockFaults) -> Self {
+        let mut frame = SensorFrame {
+            joint_count: model.nq as u32,
+            driver_pid: os::pid(),
+            ..SensorFrame::default()
+        };
+        frame.q[..model.nq].copy_from_slice(&start.q);
+        MockDriver {
+            frame,
+            frozen: None,
+            faults,
+            published: 0,
+            weight: model.mass * ezr_core::body::STANDARD_GRAVITY,
+            commands: 0,
+            last_command: JointCommand::default(),
+        }
+    }
+
+    /// Apply a command: the joints take its references (not in [`CommandMode::Off`]).
+    pub fn apply(&mut self, cmd: &JointCommand) {
+        self.commands += 1;
+        self.last_command = *cmd;
+        if CommandMode::from_u32(cmd.mode).is_some_and(|m| m != CommandMode::Off) {
+            let n = self.frame.joint_count as usize;
+            for i in 0..n {
+                let step = SERVO_LAG * (cmd.q_ref[i] - self.frame.q[i]);
+                self.frame.q[i] += step;
+                self.frame.qd[i] = cmd.qd_ref[i];
+            }
+        }
+    }
+
+    /// The next frame to publish at `stamp_ns`, or `None` once publishing stopped.
+    pub fn next_frame(&mut self, stamp_ns: u64) -> Option<SensorFrame> {
+        let k = self.published;
+        if self.faults.stop_after.is_some_and(|s| k >= s) {
+            return None;
+        }
+        self.published += 1;
+        let mut f = self.frame;
+        f.sequence = k + 1;
+        f.stamp_ns = stamp_ns;
+        f.version = self.faults.version.unwrap_or(INTERFACE_VERSION);
+        f.foot_wrench = [[0.0; 6]; 2];
+        f.foot_wrench[1][2] = self.weight + 1e-3 * (k % 7) as f64;
+        if self.faults.freeze_after.is_some_and(|s| k >= s) {
+            let held = *self.frozen.get_or_insert(f);
+            f = SensorFrame {
+                sequence: k + 1,
+                stamp_ns,
+                ..held
+            };
+        }
+        if self.faults.nan_after.is_some_and(|s| k >= s) {
+            f.q[0] = f64::NAN;
+        }
+        Some(f)
+    }
+
+    /// Frames published.
+    pub fn published(&self) -> u64 {
+        self.published
+    }
+
+    /// One driver period on `ports`: apply the newest command, publish the next frame.
+    pub fn cycle(&mut self, ports: &DriverPorts, stamp_ns: u64) {
+        let mut cmd = self.last_command;
+        if receive_newest(&ports.commands, &mut cmd) {
+            self.apply(&cmd);
+        }
+        if let Some(f) = self.next_frame(stamp_ns) {
+            send(&ports.sensors, &f);
+        }
+    }
+}

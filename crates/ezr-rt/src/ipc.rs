@@ -1,0 +1,503 @@
+//! The iceoryx2 side: the loop's and the driver's ports on the [`msg`](crate::msg)
+//! services, and the real-time loop ([`ServoLoop`]) that runs a [`Servo`] on an absolute
+//! deadline schedule.
+//!
+//! Each period the loop wakes at its deadline (`clock_nanosleep`, `TIMER_ABSTIME`,
+//! `CLOCK_MONOTONIC`), takes the newest sensor frame (older ones in the buffer are
+//! dropped), asks whether the driver still lives when no frame came, runs
+//! [`Servo::tick`], and writes the command, the plan telemetry and the status once each
+//! into loaned shared-memory samples. It records the wake-up latency (actual wake-up less
+//! the deadline) and the compute time (wake-up to last send) of every tick in two
+//! [`Histogram`]s, and counts missed deadlines (see [`Deadline`]).
+//!
+//! Services are opened or created by whichever side comes first, with the same settings:
+//! the driver and the loop may start in either order. iceoryx2 removes the resources of a
+//! dead process when the next node is created (its default), so a driver killed with
+//! SIGKILL can be restarted without cleaning shared memory by hand.
+
+use crate::msg::{
+    JointCommand, LoopState, PlanTelemetry, SafeReason, SensorFrame, Services, Status,
+};
+use crate::os;
+use crate::servo::Servo;
+use crate::timing::{Deadline, Histogram};
+use iceoryx2::node::Node;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use std::fmt;
+use std::fmt::Debug;
+
+/// Samples a subscriber buffers (the loop reads the newest).
+const BUFFER: usize = 4;
+
+/// Why ports could not connect.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConnectError {
+    /// A service or node name is not valid for iceoryx2.
+    Name {
+        /// The name.
+        name: String,
+    },
+    /// The iceoryx2 node could not be created (no `/dev/shm`, no write access to its
+    /// root folder, ...).
+    Node {
+        /// iceoryx2's error.
+        reason: String,
+    },
+    /// The service exists with another payload type or size: the peer was built against
+    /// another version or layout of the interface.
+    IncompatibleLayout {
+        /// The service's name.
+        service: String,
+        /// The payload type this side expects (its iceoryx2 type name).
+        expected: &'static str,
+        /// Its size, bytes.
+        size: usize,
+    },
+    /// The service could not be opened or created for another reason.
+    Service {
+        /// The service's name.
+        service: String,
+        /// iceoryx2's error.
+        reason: String,
+    },
+    /// A port could not be created (for example: all of the service's publisher slots
+    /// are taken).
+    Port {
+        /// The service's name.
+        service: String,
+        /// iceoryx2's error.
+        reason: String,
+    },
+}
+
+impl fmt::Display for ConnectError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConnectError::Name { name } => write!(f, "{name:?} is not a valid iceoryx2 name"),
+            ConnectError::Node { reason } => write!(f, "iceoryx2 node: {reason}"),
+            ConnectError::IncompatibleLayout {
+                service,
+                expected,
+                size,
+            } => write!(
+                f,
+                "service {service:?} carries another message layout or interface version \
+                 than {expected} ({size} bytes): rebuild the peer against the same \
+                 ezr-rt interface version"
+            ),
+            ConnectError::Service { service, reason } => {
+                write!(f, "service {service:?}: {reason}")
+            }
+            ConnectError::Port { service, reason } => write!(f, "port on {service:?}: {reason}"),
+        }
+    }
+}
+impl std::error::Error for ConnectError {}
+
+/// The iceoryx2 node type used by the loop and the drivers (inter-process, single
+/// threaded ports).
+pub type IpcNode = Node<ipc::Service>;
+
+/// A node named `name` that leaves SIGINT and SIGTERM to the program.
+pub fn node(name: &str) -> Result<IpcNode, ConnectError> {
+    // iceoryx2 warns on stderr that it runs on its default configuration: expected here.
+    set_log_level(LogLevel::Error);
+    let n = NodeName::new(name).map_err(|_| ConnectError::Name { name: name.into() })?;
+    NodeBuilder::new()
+        .name(&n)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| ConnectError::Node {
+            reason: format!("{e:?}"),
+        })
+}
+
+/// Open or create the publish-subscribe service `name` for `T`.
+pub fn service<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &IpcNode,
+    name: &str,
+) -> Result<PortFactory<ipc::Service, T, ()>, ConnectError> {
+    let sn = ServiceName::new(name).map_err(|_| ConnectError::Name { name: name.into() })?;
+    node.service_builder(&sn)
+        .publish_subscribe::<T>()
+        .subscriber_max_buffer_size(BUFFER)
+        .history_size(1)
+        .max_publishers(4)
+        .max_subscribers(8)
+        .max_nodes(16)
+        .open_or_create()
+        .map_err(|e| match e {
+            PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+                PublishSubscribeOpenError::IncompatibleTypes,
+            ) => ConnectError::IncompatibleLayout {
+                service: name.into(),
+                expected: type_name::<T>(),
+                size: size_of::<T>(),
+            },
+            e => ConnectError::Service {
+                service: name.into(),
+                reason: format!("{e:?}"),
+            },
+        })
+}
+
+/// The iceoryx2 type name of a message (`"ezr.SensorFrame.v1"`, ...).
+pub fn type_name<T: ZeroCopySend>() -> &'static str {
+    // The derive macro's `type_name` is an `unsafe fn` only because a hand-written impl
+    // could lie about its type; ours are generated.
+    #[allow(unsafe_code)]
+    // SAFETY: returns a static string, no other effect.
+    unsafe {
+        <T as ZeroCopySend>::type_name()
+    }
+}
+
+fn port_err(service: &str) -> impl Fn(&dyn Debug) -> ConnectError + '_ {
+    move |e| ConnectError::Port {
+        service: service.into(),
+        reason: format!("{e:?}"),
+    }
+}
+
+fn publisher<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &IpcNode,
+    name: &str,
+) -> Result<(PortFactory<ipc::Service, T, ()>, Publisher<ipc::Service, T, ()>), ConnectError> {
+    let f = service::<T>(node, name)?;
+    let p = f
+        .publisher_builder()
+        .create()
+        .map_err(|e| port_err(name)(&e))?;
+    Ok((f, p))
+}
+
+fn subscriber<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &IpcNode,
+    name: &str,
+) -> Result<(PortFactory<ipc::Service, T, ()>, Subscriber<ipc::Service, T, ()>), ConnectError> {
+    let f = service::<T>(node, name)?;
+    let s = f
+        .subscriber_builder()
+        .buffer_size(BUFFER)
+        .create()
+        .map_err(|e| port_err(name)(&e))?;
+    Ok((f, s))
+}
+
+/// Copy the newest sample waiting on `sub` into `into`; `false` when none was waiting or
+/// the subscriber failed.
+pub fn receive_newest<T: Debug + ZeroCopySend + Copy + 'static>(
+    sub: &Subscriber<ipc::Service, T, ()>,
+    into: &mut T,
+) -> bool {
+    let mut got = false;
+    while let Ok(Some(s)) = sub.receive() {
+        *into = *s;
+        got = true;
+    }
+    got
+}
+
+/// Write `value` into a loaned shared-memory sample and send it; `false` on failure.
+pub fn send<T: Debug + ZeroCopySend + Copy + 'static>(
+    publisher: &Publisher<ipc::Service, T, ()>,
+    value: &T,
+) -> bool {
+    match publisher.loan_uninit() {
+        Ok(s) => s.write_payload(*value).send().is_ok(),
+        Err(_) => false,
+    }
+}
+
+/// The loop's ports: sensors in; commands, status and plan telemetry out.
+pub struct LoopPorts {
+    /// Sensor frames from the driver.
+    pub sensors: Subscriber<ipc::Service, SensorFrame, ()>,
+    /// Joint commands to the driver.
+    pub commands: Publisher<ipc::Service, JointCommand, ()>,
+    /// Loop health.
+    pub status: Publisher<ipc::Service, Status, ()>,
+    /// What the plan asked for.
+    pub plan: Publisher<ipc::Service, PlanTelemetry, ()>,
+    _services: (
+        PortFactory<ipc::Service, SensorFrame, ()>,
+        PortFactory<ipc::Service, JointCommand, ()>,
+        PortFactory<ipc::Service, Status, ()>,
+        PortFactory<ipc::Service, PlanTelemetry, ()>,
+    ),
+    _node: IpcNode,
+}
+
+impl LoopPorts {
+    /// Connect the loop's side of `services` (node `name`).
+    pub fn connect(services: &Services, name: &str) -> Result<Self, ConnectError> {
+        let node = node(name)?;
+        let (f0, sensors) = subscriber::<SensorFrame>(&node, &services.sensors)?;
+        let (f1, commands) = publisher::<JointCommand>(&node, &services.commands)?;
+        let (f2, status) = publisher::<Status>(&node, &services.status)?;
+        let (f3, plan) = publisher::<PlanTelemetry>(&node, &services.plan)?;
+        Ok(LoopPorts {
+            sensors,
+            commands,
+            status,
+            plan,
+            _services: (f0, f1, f2, f3),
+            _node: node,
+        })
+    }
+}
+
+/// A driver's ports: sensors out; commands, status and plan telemetry in.
+pub struct DriverPorts {
+    /// Sensor frames to the loop.
+    pub sensors: Publisher<ipc::Service, SensorFrame, ()>,
+    /// Joint commands from the loop.
+    pub commands: Subscriber<ipc::Service, JointCommand, ()>,
+    /// Loop health.
+    pub status: Subscriber<ipc::Service, Status, ()>,
+    /// What the plan asked for.
+    pub plan: Subscriber<ipc::Service, PlanTelemetry, ()>,
+    _services: (
+        PortFactory<ipc::Service, SensorFrame, ()>,
+        PortFactory<ipc::Service, JointCommand, ()>,
+        PortFactory<ipc::Service, Status, ()>,
+        PortFactory<ipc::Service, PlanTelemetry, ()>,
+    ),
+    _node: IpcNode,
+}
+
+impl DriverPorts {
+    /// Connect a driver's side of `services` (node `name`).
+    pub fn connect(services: &Services, name: &str) -> Result<Self, ConnectError> {
+        let node = node(name)?;
+        let (f0, sensors) = publisher::<SensorFrame>(&node, &services.sensors)?;
+        let (f1, commands) = subscriber::<JointCommand>(&node, &services.commands)?;
+        let (f2, status) = subscriber::<Status>(&node, &services.status)?;
+        let (f3, plan) = subscriber::<PlanTelemetry>(&node, &services.plan)?;
+        Ok(DriverPorts {
+            sensors,
+            commands,
+            status,
+            plan,
+            _services: (f0, f1, f2, f3),
+            _node: node,
+        })
+    }
+}
+
+/// How the loop runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopOptions {
+    /// Period, ns (default 1 000 000: 1 kHz). Must equal the task's `dt`.
+    pub period_ns: u64,
+    /// Try `mlockall` and `SCHED_FIFO` (warns on stderr when not permitted).
+    pub realtime: bool,
+    /// `SCHED_FIFO` priority (1 to 99, default 80).
+    pub priority: i32,
+    /// Ticks the loop keeps running once the plan finished or the loop went safe, before
+    /// it returns (default 500; a driver served with hold commands meanwhile).
+    pub linger_ticks: u64,
+    /// Stop after this many ticks in any state (`None`: no limit).
+    pub max_ticks: Option<u64>,
+    /// Return while still waiting for a driver after this many ticks (`None`: wait for
+    /// ever).
+    pub wait_ticks: Option<u64>,
+    /// Fault injection: make some ticks slow (`None`: none).
+    pub stall: Option<Stall>,
+}
+
+/// Slow ticks on purpose (to test and measure the overrun handling): ticks `from` to
+/// `from + count − 1` (counted from 1) busy-wait `extra_ns` after their work.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Stall {
+    /// First slow tick.
+    pub from: u64,
+    /// Number of slow ticks.
+    pub count: u64,
+    /// Extra time per slow tick, ns.
+    pub extra_ns: u64,
+}
+
+impl Default for LoopOptions {
+    fn default() -> Self {
+        LoopOptions {
+            period_ns: 1_000_000,
+            realtime: true,
+            priority: 80,
+            linger_ticks: 500,
+            max_ticks: None,
+            wait_ticks: None,
+            stall: None,
+        }
+    }
+}
+
+/// What a loop run measured.
+#[derive(Clone, Debug)]
+pub struct LoopReport {
+    /// The state the loop ended in.
+    pub state: LoopState,
+    /// Why it went safe, if it did.
+    pub reason: SafeReason,
+    /// The final status (counters).
+    pub status: Status,
+    /// Compute time per tick, wake-up to last send, ns.
+    pub compute: Histogram,
+    /// Wake-up latency per tick, actual wake-up less the deadline, ns.
+    pub wake: Histogram,
+    /// Ticks whose command, status or telemetry could not be sent.
+    pub send_failures: u64,
+    /// Warnings from the real-time set-up (memory lock, priority).
+    pub warnings: Vec<String>,
+    /// The control block's error, when it made the loop safe.
+    pub control_error: Option<String>,
+    /// Whether the plan ran to its end.
+    pub completed: bool,
+}
+
+impl fmt::Display for LoopReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = &self.status;
+        writeln!(
+            f,
+            "state {:?} (reason {:?}) after {} ticks, plan time {:.3} s, plan {}",
+            self.state,
+            self.reason,
+            s.tick,
+            s.plan_time,
+            if self.completed { "completed" } else { "not completed" }
+        )?;
+        if let Some(e) = &self.control_error {
+            writeln!(f, "control failed: {e}")?;
+        }
+        writeln!(f, "compute: {}", self.compute.summary())?;
+        writeln!(f, "wake-up latency: {}", self.wake.summary())?;
+        write!(
+            f,
+            "deadline misses {}, frames received {}, rejected {}, ticks without a frame {}, \
+             send failures {}",
+            s.deadline_misses,
+            s.frames_received,
+            s.frames_rejected,
+            s.ticks_without_frame,
+            self.send_failures
+        )
+    }
+}
+
+/// The real-time loop: a [`Servo`] on [`LoopPorts`].
+pub struct ServoLoop {
+    /// The servo tick and its state.
+    pub servo: Servo,
+    ports: LoopPorts,
+    frame: SensorFrame,
+    compute: Histogram,
+    wake: Histogram,
+    send_failures: u64,
+}
+
+impl ServoLoop {
+    /// A loop for `servo` on `ports`.
+    pub fn new(servo: Servo, ports: LoopPorts) -> Self {
+        ServoLoop {
+            servo,
+            ports,
+            frame: SensorFrame::default(),
+            compute: Histogram::default(),
+            wake: Histogram::default(),
+            send_failures: 0,
+        }
+    }
+
+    /// One tick at `now_ns`: receive, tick, send. Does not allocate.
+    pub fn tick_once(&mut self, now_ns: u64) {
+        let fresh = receive_newest(&self.ports.sensors, &mut self.frame);
+        let alive = fresh || os::process_alive(self.frame.driver_pid);
+        self.servo
+            .tick(fresh.then_some(&self.frame), alive, now_ns);
+        let ok = send(&self.ports.commands, self.servo.command())
+            & send(&self.ports.plan, self.servo.plan_telemetry())
+            & send(&self.ports.status, self.servo.status());
+        if !ok {
+            self.send_failures += 1;
+        }
+    }
+
+    /// Run on the absolute-deadline schedule until the plan is done or the loop is safe
+    /// (plus [`LoopOptions::linger_ticks`]), a tick limit, or SIGINT/SIGTERM (with
+    /// [`os::catch_termination`]).
+    pub fn run(&mut self, opts: &LoopOptions) -> LoopReport {
+        let mut warnings = vec![];
+        if opts.realtime {
+            if let Err(e) = os::lock_memory() {
+                warnings.push(format!("memory not locked (mlockall: {e}); running unlocked"));
+            }
+            if let Err(e) = os::realtime_priority(opts.priority) {
+                warnings.push(format!(
+                    "no real-time priority (SCHED_FIFO {}: {e}); running under the default \
+                     scheduler",
+                    opts.priority
+                ));
+            }
+        }
+        let mut deadline = Deadline::new(os::now_ns() + opts.period_ns, opts.period_ns);
+        let mut ended_at: Option<u64> = None;
+        let mut ticks = 0u64;
+        loop {
+            let due = deadline.next();
+            os::sleep_until(due);
+            let woke = os::now_ns();
+            self.wake.record(woke.saturating_sub(due));
+            self.tick_once(woke);
+            ticks += 1;
+            if let Some(st) = opts.stall {
+                if ticks >= st.from && ticks < st.from + st.count {
+                    let until = os::now_ns() + st.extra_ns;
+                    while os::now_ns() < until {
+                        std::hint::spin_loop();
+                    }
+                }
+            }
+            let done = os::now_ns();
+            self.compute.record(done.saturating_sub(woke));
+            let w = deadline.after_tick(done);
+            self.servo.note_misses(w.missed);
+            let state = self.servo.state();
+            if matches!(state, LoopState::Finished | LoopState::Safe) && ended_at.is_none() {
+                ended_at = Some(ticks);
+            }
+            let lingered = ended_at.is_some_and(|t| ticks - t >= opts.linger_ticks);
+            let waited_out = state == LoopState::Waiting
+                && opts.wait_ticks.is_some_and(|w| ticks >= w);
+            if lingered
+                || waited_out
+                || opts.max_ticks.is_some_and(|m| ticks >= m)
+                || os::terminate_requested()
+            {
+                break;
+            }
+        }
+        self.report(warnings)
+    }
+
+    /// The report so far.
+    pub fn report(&self, warnings: Vec<String>) -> LoopReport {
+        LoopReport {
+            state: self.servo.state(),
+            reason: self.servo.reason(),
+            status: *self.servo.status(),
+            compute: self.compute.clone(),
+            wake: self.wake.clone(),
+            send_failures: self.send_failures,
+            warnings,
+            control_error: self.servo.control_error().map(|e| e.to_string()),
+            completed: self.servo.completed(),
+        }
+    }
+}

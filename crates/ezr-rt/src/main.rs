@@ -1,0 +1,237 @@
+//! `ezr-rt`: the real-time servo loop as a process, and a mock driver.
+//!
+//! ```text
+//! ezr-rt loop jump                   # serve the jump to whichever driver publishes on ezr/*
+//! ezr-rt loop hop --prefix robot2 --rate 1000 --stale-periods 5
+//! ezr-rt mock-driver jump --frames 3000       # kinematic echo, for bring-up and tests
+//! ```
+//! `ezr-sim jump --driver` is the simulated robot as a driver. Exit status of `loop`: 0 when
+//! the plan ran to its end (or a tick limit was reached), 3 when the loop went safe before,
+//! 4 when no driver came (`--wait-ticks`), 2 on errors.
+
+use clap::{Args as ClapArgs, Parser, Subcommand, ValueEnum};
+use ezr_rt::driver::{MockDriver, MockFaults};
+use ezr_rt::ipc::{DriverPorts, LoopOptions, LoopPorts, ServoLoop, Stall};
+use ezr_rt::msg::{LoopState, Services};
+use ezr_rt::os;
+use ezr_rt::robot::RobotModel;
+use ezr_rt::servo::{Servo, ServoConfig};
+use ezr_rt::task::{Config, PlannerKind, Scenario};
+use ezr_rt::timing::Deadline;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Gait {
+    /// The paper's one-legged vertical jump.
+    Jump,
+    /// Hopping in place.
+    Hop,
+    /// A 10-stride run.
+    Run,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PlannerArg {
+    /// EZR with the robot's composite inertia.
+    Ezr,
+    /// The point-mass baseline.
+    PointMass,
+}
+
+#[derive(ClapArgs)]
+struct Common {
+    /// The gait.
+    scenario: Gait,
+    /// Robot role file (TOML naming the URDF); default: the shipped robots/ezr_biped.toml.
+    #[arg(long)]
+    robot: Option<PathBuf>,
+    /// Planner.
+    #[arg(long, value_enum, default_value = "ezr")]
+    planner: PlannerArg,
+    /// Service-name prefix: services `{prefix}/sensors`, `/commands`, `/status`, `/plan`.
+    #[arg(long, default_value = "ezr")]
+    prefix: String,
+    /// Rate, Hz (the control period is its inverse).
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+}
+
+#[derive(ClapArgs)]
+struct LoopArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Ticks without a new sensor frame before the safe state.
+    #[arg(long, default_value_t = 3)]
+    stale_periods: u32,
+    /// Consecutive rejected frames before the safe state.
+    #[arg(long, default_value_t = 3)]
+    reject_limit: u32,
+    /// Identical frames in a row that count as frozen.
+    #[arg(long, default_value_t = 20)]
+    frozen_frames: u32,
+    /// Consecutive missed deadlines before the safe state.
+    #[arg(long, default_value_t = 10)]
+    miss_limit: u32,
+    /// Ticks to keep serving hold commands once finished or safe.
+    #[arg(long, default_value_t = 500)]
+    linger_ticks: u64,
+    /// Give up after this many ticks without a driver.
+    #[arg(long)]
+    wait_ticks: Option<u64>,
+    /// Do not try mlockall and SCHED_FIFO.
+    #[arg(long)]
+    no_realtime: bool,
+    /// Fault injection: slow ticks from this tick on (with --stall-ticks, --stall-us).
+    #[arg(long, default_value_t = 0)]
+    stall_from: u64,
+    /// Fault injection: number of slow ticks.
+    #[arg(long, default_value_t = 0)]
+    stall_ticks: u64,
+    /// Fault injection: extra time per slow tick, µs.
+    #[arg(long, default_value_t = 0)]
+    stall_us: u64,
+}
+
+#[derive(ClapArgs)]
+struct MockArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Exit after this many periods.
+    #[arg(long, default_value_t = 10_000)]
+    periods: u64,
+    /// Fault: stop publishing after this many frames.
+    #[arg(long)]
+    stop_after: Option<u64>,
+    /// Fault: NaN joint positions from this frame on.
+    #[arg(long)]
+    nan_after: Option<u64>,
+    /// Fault: frozen values from this frame on.
+    #[arg(long)]
+    freeze_after: Option<u64>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the servo loop.
+    Loop(LoopArgs),
+    /// Run the mock driver (joints echo the commands).
+    MockDriver(MockArgs),
+}
+
+/// The EZR real-time servo loop over iceoryx2.
+#[derive(Parser)]
+#[command(name = "ezr-rt", version)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+fn task(c: &Common) -> Result<(RobotModel, Config), String> {
+    let model = match &c.robot {
+        Some(p) => RobotModel::from_role_file(p),
+        None => RobotModel::default_robot(),
+    }
+    .map_err(|e| format!("robot: {e}"))?;
+    let scenario = match c.scenario {
+        Gait::Jump => Scenario::Jump,
+        Gait::Hop => Scenario::Hop,
+        Gait::Run => Scenario::Run,
+    };
+    if !(c.rate.is_finite() && (10.0..=20_000.0).contains(&c.rate)) {
+        return Err(format!("--rate {}: allowed 10 to 20000 Hz", c.rate));
+    }
+    let mut cfg = Config::for_robot(scenario, &model);
+    cfg.dt = 1.0 / c.rate;
+    cfg.planner = match c.planner {
+        PlannerArg::Ezr => PlannerKind::Ezr,
+        PlannerArg::PointMass => PlannerKind::PointMass,
+    };
+    Ok((model, cfg))
+}
+
+fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
+    let (model, cfg) = task(&a.common)?;
+    let scfg = ServoConfig {
+        stale_periods: a.stale_periods,
+        reject_limit: a.reject_limit,
+        frozen_frames: a.frozen_frames,
+        miss_limit: a.miss_limit,
+        ..ServoConfig::default()
+    };
+    let servo = Servo::new(model, cfg, scfg).map_err(|e| e.to_string())?;
+    let services = Services::with_prefix(&a.common.prefix);
+    let ports = LoopPorts::connect(&services, "ezr_rt_loop").map_err(|e| e.to_string())?;
+    os::catch_termination();
+    let opts = LoopOptions {
+        period_ns: (1e9 / a.common.rate).round() as u64,
+        realtime: !a.no_realtime,
+        linger_ticks: a.linger_ticks,
+        wait_ticks: a.wait_ticks,
+        stall: (a.stall_ticks > 0).then_some(Stall {
+            from: a.stall_from,
+            count: a.stall_ticks,
+            extra_ns: a.stall_us * 1000,
+        }),
+        ..LoopOptions::default()
+    };
+    eprintln!(
+        "ezr-rt: serving {:?} at {} Hz on {}/*",
+        cfg.scenario, a.common.rate, a.common.prefix
+    );
+    let mut lp = ServoLoop::new(servo, ports);
+    let report = lp.run(&opts);
+    for w in &report.warnings {
+        eprintln!("ezr-rt: warning: {w}");
+    }
+    println!("{report}");
+    Ok(ExitCode::from(match report.state {
+        _ if report.completed => 0,
+        LoopState::Waiting => 4,
+        LoopState::Safe => 3,
+        LoopState::Finished | LoopState::Running => 0,
+    }))
+}
+
+fn run_mock(a: &MockArgs) -> Result<ExitCode, String> {
+    let (model, cfg) = task(&a.common)?;
+    let start = ezr_rt::task::prepare(&model, &cfg).map_err(|e| e.to_string())?;
+    let services = Services::with_prefix(&a.common.prefix);
+    let ports = DriverPorts::connect(&services, "ezr_mock_driver").map_err(|e| e.to_string())?;
+    os::catch_termination();
+    let faults = MockFaults {
+        stop_after: a.stop_after,
+        nan_after: a.nan_after,
+        freeze_after: a.freeze_after,
+        version: None,
+    };
+    let mut d = MockDriver::new(&model, &start, faults);
+    let period = (1e9 / a.common.rate).round() as u64;
+    let mut deadline = Deadline::new(os::now_ns(), period);
+    for _ in 0..a.periods {
+        os::sleep_until(deadline.next());
+        d.cycle(&ports, os::now_ns());
+        deadline.after_tick(os::now_ns());
+        if os::terminate_requested() {
+            break;
+        }
+    }
+    println!(
+        "mock driver: {} frames published, {} commands applied",
+        d.published(),
+        d.commands
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let r = match &args.command {
+        Command::Loop(a) => run_loop(a),
+        Command::MockDriver(a) => run_mock(a),
+    };
+    r.unwrap_or_else(|e| {
+        eprintln!("ezr-rt: {e}");
+        ExitCode::from(2)
+    })
+}
