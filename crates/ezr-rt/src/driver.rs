@@ -105,6 +105,12 @@ impl MockDriver {
         Some(f)
     }
 
+    /// The driver's present state as a frame (the values its next frame carries, before
+    /// faults).
+    pub fn last_frame(&self) -> &SensorFrame {
+        &self.frame
+    }
+
     /// Frames published.
     pub fn published(&self) -> u64 {
         self.published

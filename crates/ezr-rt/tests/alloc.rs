@@ -1,0 +1,149 @@
+//! Heap allocations per servo tick, counted by a global allocator over 10⁵ ticks.
+//!
+//! - The servo tick (frame checks, kinematics, EZR tick, stabilizers, IK, command) and the
+//!   iceoryx2 receive allocate nothing.
+//! - iceoryx2 0.10 itself allocates one small block per loaned sample (`Rc::new` of the
+//!   sample's shared state in `SampleMutUninit::new`, freed on send), so the whole loop
+//!   tick, which sends three messages, allocates exactly three blocks: pinned here, with a
+//!   bare iceoryx2 send as the witness, so that any allocation of ours fails the test.
+
+use ezr_rt::driver::{MockDriver, MockFaults};
+use ezr_rt::ipc::{DriverPorts, LoopPorts, ServoLoop};
+use ezr_rt::msg::{LoopState, Services};
+use ezr_rt::robot::RobotModel;
+use ezr_rt::servo::{Servo, ServoConfig};
+use ezr_rt::task::{Config, Scenario};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    // Per thread: the tests run in parallel.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    // try_with: the thread-locals may be gone while a thread shuts down.
+    if COUNTING.try_with(|c| c.get()).unwrap_or(false) {
+        let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(p, l, n) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations counted while `f` runs on this thread.
+fn counted<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let before = ALLOCS.with(|a| a.get());
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    (r, ALLOCS.with(|a| a.get()) - before)
+}
+
+#[test]
+fn the_servo_tick_allocates_nothing_over_a_hundred_thousand_ticks() {
+    let model = RobotModel::default_robot().unwrap();
+    let task = Config::for_robot(Scenario::Jump, &model);
+    let (mut ticks, mut running, mut allocs) = (0u64, 0u64, 0);
+    while ticks < 100_000 {
+        let mut s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
+        let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+        while s.state() != LoopState::Finished {
+            ticks += 1;
+            let f = d.next_frame(ticks * 1_000_000);
+            allocs += counted(|| s.tick(f.as_ref(), true, ticks * 1_000_000)).1;
+            d.apply(s.command());
+            match s.state() {
+                LoopState::Running => running += 1,
+                LoopState::Finished => {}
+                st => panic!("tick {ticks}: {st:?} {:?}", s.reason()),
+            }
+        }
+    }
+    assert!(running > 99_000, "{running} running ticks");
+    assert_eq!(allocs, 0, "allocations in {ticks} servo ticks");
+}
+
+#[test]
+fn a_bare_iceoryx2_send_allocates_one_block_and_a_receive_none() {
+    use ezr_rt::ipc::{receive_newest, send};
+    use ezr_rt::msg::SensorFrame;
+    let services = Services::with_prefix(&format!("ezr_test_alloc_bare_{}", std::process::id()));
+    let dp = DriverPorts::connect(&services, "bare_driver").unwrap();
+    let lp = LoopPorts::connect(&services, "bare_loop").unwrap();
+    let mut f = SensorFrame::default();
+    send(&dp.sensors, &f); // the first send sets up the connection
+    receive_newest(&lp.sensors, &mut f);
+    for k in 0..1000 {
+        f.sequence = k;
+        let (ok, a) = counted(|| send(&dp.sensors, &f));
+        assert!(ok);
+        assert_eq!(a, 1, "iceoryx2 send {k}");
+        let (got, a) = counted(|| receive_newest(&lp.sensors, &mut f));
+        assert!(got);
+        assert_eq!(a, 0, "iceoryx2 receive {k}");
+    }
+}
+
+#[test]
+fn a_loop_tick_allocates_only_iceoryx2s_three_sample_blocks() {
+    let model = RobotModel::default_robot().unwrap();
+    let task = Config::for_robot(Scenario::Jump, &model);
+    let services = Services::with_prefix(&format!("ezr_test_alloc_{}", std::process::id()));
+    let driver_ports = DriverPorts::connect(&services, "alloc_driver").unwrap();
+    let loop_ports = LoopPorts::connect(&services, "alloc_loop").unwrap();
+    let servo = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
+    let mut lp = ServoLoop::new(servo, loop_ports);
+    let (mut ticks, mut running, mut jumps, mut allocs) = (0u64, 0u64, 0, 0);
+    let mut now = 0u64;
+    while ticks < 100_000 {
+        // A fresh jump (set-up allocates; it is not a tick).
+        lp.servo = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
+        let mut d = MockDriver::new(&model, lp.servo.start(), MockFaults::default());
+        jumps += 1;
+        loop {
+            now += 1_000_000;
+            d.cycle(&driver_ports, now);
+            allocs += counted(|| lp.tick_once(now)).1;
+            ticks += 1;
+            match lp.servo.state() {
+                LoopState::Running => running += 1,
+                LoopState::Finished => break,
+                s => panic!("jump {jumps} tick {ticks}: {s:?} {:?}", lp.servo.reason()),
+            }
+        }
+    }
+    assert!(running > 99_000, "{running} running ticks");
+    // Command, plan telemetry and status: one iceoryx2 sample block each.
+    assert_eq!(allocs, 3 * ticks, "allocations in {ticks} loop ticks");
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    // The instrument itself: a tick-sized Vec is counted.
+    let (v, a) = counted(|| std::hint::black_box(vec![0u8; 64]));
+    drop(v);
+    assert_eq!(a, 1);
+}
+
