@@ -165,7 +165,8 @@ fn port_err(service: &str) -> impl Fn(&dyn Debug) -> ConnectError + '_ {
     }
 }
 
-fn publisher<T: Debug + ZeroCopySend + Copy + 'static>(
+/// A publisher on `name` (the service opened or created for `T`).
+pub fn publisher<T: Debug + ZeroCopySend + Copy + 'static>(
     node: &IpcNode,
     name: &str,
 ) -> Result<(PortFactory<ipc::Service, T, ()>, Publisher<ipc::Service, T, ()>), ConnectError> {
@@ -177,7 +178,8 @@ fn publisher<T: Debug + ZeroCopySend + Copy + 'static>(
     Ok((f, p))
 }
 
-fn subscriber<T: Debug + ZeroCopySend + Copy + 'static>(
+/// A subscriber on `name` (the service opened or created for `T`).
+pub fn subscriber<T: Debug + ZeroCopySend + Copy + 'static>(
     node: &IpcNode,
     name: &str,
 ) -> Result<(PortFactory<ipc::Service, T, ()>, Subscriber<ipc::Service, T, ()>), ConnectError> {

@@ -1,0 +1,278 @@
+//! The loop over iceoryx2 with a mock driver in another process: a killed driver, a
+//! restarted one, start-up in either order, overruns, and a layout mismatch at connect.
+//! No timing is asserted: counts of ticks and deadlines only.
+
+use ezr_rt::ipc::{
+    ConnectError, LoopOptions, LoopPorts, LoopReport, ServoLoop, Stall, receive_newest,
+    subscriber,
+};
+use ezr_rt::msg::{LoopState, SafeReason, Services, Status};
+use ezr_rt::os;
+use ezr_rt::robot::RobotModel;
+use ezr_rt::servo::{Servo, ServoConfig};
+use ezr_rt::task::{Config, Scenario};
+use iceoryx2::prelude::ZeroCopySend;
+use std::process::{Child, Command, Stdio};
+use std::thread::{JoinHandle, sleep};
+use std::time::Duration;
+
+fn prefix(test: &str) -> String {
+    format!("ezr_test_{test}_{}", std::process::id())
+}
+
+fn mock_driver(prefix: &str, periods: u64) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_ezr-rt"))
+        .args(["mock-driver", "jump", "--prefix", prefix, "--periods"])
+        .arg(periods.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+fn start_loop(prefix: &str, cfg: ServoConfig, opts: LoopOptions) -> JoinHandle<LoopReport> {
+    let services = Services::with_prefix(prefix);
+    std::thread::spawn(move || {
+        let model = RobotModel::default_robot().unwrap();
+        let task = Config::for_robot(Scenario::Jump, &model);
+        let servo = Servo::new(model, task, cfg).unwrap();
+        let ports = LoopPorts::connect(&services, "test_loop").unwrap();
+        ServoLoop::new(servo, ports).run(&opts)
+    })
+}
+
+fn quiet() -> LoopOptions {
+    LoopOptions {
+        realtime: false,
+        ..LoopOptions::default()
+    }
+}
+
+/// A status monitor on `prefix`.
+struct Monitor {
+    sub: iceoryx2::port::subscriber::Subscriber<iceoryx2::prelude::ipc::Service, Status, ()>,
+    last: Status,
+    _f: Box<dyn std::any::Any>,
+    _n: ezr_rt::ipc::IpcNode,
+}
+
+impl Monitor {
+    fn new(prefix: &str) -> Self {
+        let n = ezr_rt::ipc::node("test_monitor").unwrap();
+        let (f, sub) = subscriber::<Status>(&n, &Services::with_prefix(prefix).status).unwrap();
+        Monitor {
+            sub,
+            last: Status::default(),
+            _f: Box::new(f),
+            _n: n,
+        }
+    }
+    /// Statuses until `pred` holds (each one checked), or `None` after `secs` seconds.
+    fn until(&mut self, secs: f64, mut pred: impl FnMut(&Status) -> bool) -> Option<Status> {
+        let end = os::now_ns() + (secs * 1e9) as u64;
+        while os::now_ns() < end {
+            while let Ok(Some(s)) = self.sub.receive() {
+                self.last = *s;
+                if pred(&self.last) {
+                    return Some(self.last);
+                }
+            }
+            sleep(Duration::from_micros(100));
+        }
+        None
+    }
+    fn newest(&mut self) -> Status {
+        receive_newest(&self.sub, &mut self.last);
+        self.last
+    }
+}
+
+fn state(s: &Status) -> LoopState {
+    LoopState::from_u32(s.state).unwrap()
+}
+
+#[test]
+fn a_driver_killed_mid_jump_is_caught_within_two_ticks_and_a_restarted_one_reconnects() {
+    let p = prefix("kill");
+    let mut mon = Monitor::new(&p);
+    let lp = start_loop(
+        &p,
+        // Staleness out of the way: only the liveness check may catch the kill.
+        ServoConfig {
+            stale_periods: 100_000,
+            ..ServoConfig::default()
+        },
+        LoopOptions {
+            linger_ticks: 3000,
+            ..quiet()
+        },
+    );
+    let mut d = mock_driver(&p, 100_000);
+    // Mid-jump: well into the first support phase.
+    mon.until(20.0, |s| state(s) == LoopState::Running && s.plan_time > 0.4)
+        .expect("the jump runs");
+    d.kill().unwrap();
+    d.wait().unwrap(); // reaped: the process is gone
+    let seen = mon.newest().tick;
+    let safe = mon
+        .until(5.0, |s| state(s) == LoopState::Safe)
+        .expect("went safe");
+    assert_eq!(SafeReason::from_u32(safe.reason), Some(SafeReason::DriverDead));
+    // One tick may still be in flight and one may drain the dead driver's last frame.
+    assert!(safe.tick <= seen + 2, "safe at tick {} after {seen}", safe.tick);
+    // A restarted driver connects without any clean-up of the shared memory, and is
+    // served hold commands.
+    let received = safe.frames_received;
+    let d2 = mock_driver(&p, 300);
+    mon.until(20.0, |s| s.frames_received > received + 100)
+        .expect("the loop receives the restarted driver's frames");
+    let out = d2.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let applied: u64 = text
+        .split(" commands applied")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("driver output: {text}"));
+    assert!(applied > 100, "{text}");
+    let r = lp.join().unwrap();
+    assert_eq!(r.state, LoopState::Safe);
+    assert_eq!(r.reason, SafeReason::DriverDead);
+    assert!(!r.completed);
+}
+
+#[test]
+fn start_up_converges_with_the_loop_first() {
+    let p = prefix("loop_first");
+    let mut mon = Monitor::new(&p);
+    let lp = start_loop(
+        &p,
+        ServoConfig::default(),
+        LoopOptions {
+            max_ticks: Some(1500),
+            ..quiet()
+        },
+    );
+    mon.until(10.0, |s| s.tick > 300).expect("the loop ticks");
+    assert_eq!(state(&mon.newest()), LoopState::Waiting);
+    let mut d = mock_driver(&p, 100_000);
+    mon.until(20.0, |s| state(s) == LoopState::Running && s.frames_received > 200)
+        .expect("the plan starts once the driver comes");
+    let r = lp.join().unwrap();
+    d.kill().unwrap();
+    d.wait().unwrap();
+    assert!(r.status.frames_received > 200);
+    assert_ne!(r.state, LoopState::Waiting);
+}
+
+#[test]
+fn start_up_converges_with_the_driver_first() {
+    let p = prefix("driver_first");
+    let mut d = mock_driver(&p, 100_000);
+    sleep(Duration::from_millis(300));
+    let mut mon = Monitor::new(&p);
+    let lp = start_loop(
+        &p,
+        ServoConfig::default(),
+        LoopOptions {
+            max_ticks: Some(1000),
+            ..quiet()
+        },
+    );
+    mon.until(20.0, |s| state(s) == LoopState::Running && s.frames_received > 200)
+        .expect("the plan starts");
+    let r = lp.join().unwrap();
+    d.kill().unwrap();
+    d.wait().unwrap();
+    assert!(r.status.frames_received > 200);
+}
+
+#[test]
+fn one_long_tick_is_counted_and_the_loop_rephases_without_a_burst() {
+    let p = prefix("long_tick");
+    let mut d = mock_driver(&p, 100_000);
+    let ticks = 800;
+    let t0 = os::now_ns();
+    let r = start_loop(
+        &p,
+        ServoConfig {
+            stale_periods: 100,
+            ..ServoConfig::default()
+        },
+        LoopOptions {
+            max_ticks: Some(ticks),
+            stall: Some(Stall {
+                from: 400,
+                count: 1,
+                extra_ns: 3_500_000,
+            }),
+            ..quiet()
+        },
+    )
+    .join()
+    .unwrap();
+    let elapsed = os::now_ns() - t0;
+    d.kill().unwrap();
+    d.wait().unwrap();
+    assert!(r.status.deadline_misses >= 3, "{r}");
+    assert_ne!(r.state, LoopState::Safe, "{r}");
+    // Every tick and every missed deadline took a period of its own: no catch-up burst.
+    let slots = ticks + r.status.deadline_misses - 1;
+    assert!(elapsed >= slots * 1_000_000, "{elapsed} ns for {slots} periods");
+}
+
+#[test]
+fn a_sustained_slow_period_goes_safe_after_the_miss_limit() {
+    let p = prefix("slow_period");
+    let mut d = mock_driver(&p, 100_000);
+    let r = start_loop(
+        &p,
+        ServoConfig {
+            stale_periods: 100,
+            ..ServoConfig::default()
+        },
+        LoopOptions {
+            linger_ticks: 10,
+            max_ticks: Some(2000),
+            stall: Some(Stall {
+                from: 300,
+                count: 15,
+                extra_ns: 1_500_000,
+            }),
+            ..quiet()
+        },
+    )
+    .join()
+    .unwrap();
+    d.kill().unwrap();
+    d.wait().unwrap();
+    assert_eq!(r.state, LoopState::Safe, "{r}");
+    assert_eq!(r.reason, SafeReason::Overruns, "{r}");
+    assert!(r.status.deadline_misses >= 10, "{r}");
+}
+
+/// The sensor frame of an older interface: another type name and size.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("ezr.SensorFrame.v0")]
+struct OldFrame {
+    sequence: u64,
+    q: [f64; 12],
+}
+
+#[test]
+fn a_peer_with_another_message_layout_is_refused_at_connect() {
+    let p = prefix("layout");
+    let services = Services::with_prefix(&p);
+    let n = ezr_rt::ipc::node("old_driver").unwrap();
+    let _old = ezr_rt::ipc::publisher::<OldFrame>(&n, &services.sensors).unwrap();
+    let e = LoopPorts::connect(&services, "new_loop").err().expect("refused");
+    match &e {
+        ConnectError::IncompatibleLayout { service, expected, .. } => {
+            assert_eq!(service, &services.sensors);
+            assert_eq!(*expected, "ezr.SensorFrame.v1");
+        }
+        e => panic!("{e}"),
+    }
+    assert!(e.to_string().contains("interface version"), "{e}");
+}
