@@ -1,0 +1,57 @@
+//! End to end: the simulated robot as a driver process (`ezr-sim jump --driver`) and the
+//! servo loop as another (`ezr-rt loop jump`) complete the one-legged jump over iceoryx2,
+//! with the in-process simulation's checks: every flight detected, the ZMP inside the
+//! sole, no fall, flight times within 20 ms of the plan.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+/// `ezr-rt`, built beside `ezr-sim` by `cargo test --workspace`.
+fn ezr_rt() -> PathBuf {
+    let sim = PathBuf::from(env!("CARGO_BIN_EXE_ezr-sim"));
+    let p = sim.with_file_name(format!("ezr-rt{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        p.exists(),
+        "{} is missing: build the workspace's binaries (cargo test --workspace)",
+        p.display()
+    );
+    p
+}
+
+#[test]
+fn the_jump_runs_over_iceoryx2_between_two_processes() {
+    let prefix = format!("ezr_test_e2e_{}", std::process::id());
+    let driver = Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
+        .args(["jump", "--driver", "--quiet", "--prefix", &prefix])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // This shared CI machine is no real-time system: a late frame now and then must not
+    // stop the jump, so the stale limit is 50 periods here (default 3).
+    let lp = Command::new(ezr_rt())
+        .args(["loop", "jump", "--no-realtime", "--stale-periods", "50"])
+        .args(["--linger-ticks", "100", "--prefix", &prefix])
+        .output()
+        .unwrap();
+    let out = driver.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let loop_text = String::from_utf8_lossy(&lp.stdout);
+    assert!(lp.status.success(), "loop: {loop_text}\ndriver: {text}");
+    assert!(loop_text.contains("plan completed"), "{loop_text}");
+    assert!(out.status.success(), "driver: {text}{}", String::from_utf8_lossy(&out.stderr));
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("| EZR"))
+        .unwrap_or_else(|| panic!("no metrics row: {text}"));
+    let cols: Vec<&str> = row.split('|').map(str::trim).collect();
+    // | planner | fell | flights | ft err ms | ZMP in | roll | pitch | back | lat |
+    assert_eq!(cols[2], "no", "{row}");
+    assert_eq!(cols[3], "5/5", "{row}");
+    let ft_err: f64 = cols[4].parse().unwrap();
+    assert!(ft_err <= 20.0, "{row}");
+    let zmp_in: f64 = cols[5].trim_end_matches('%').trim().parse().unwrap();
+    assert!(zmp_in >= 95.0, "{row}");
+    let back: f64 = cols[8].parse().unwrap();
+    assert!(back < 3.7, "backward drift per jump {back} cm, the paper's EZR figure is 3.7: {row}");
+}
