@@ -417,7 +417,14 @@ impl ServoLoop {
         }
     }
 
-    /// One tick at `now_ns`: receive, tick, send. Does not allocate.
+    /// Whether a sensor frame is waiting (for a loop driven by arrivals, as in the
+    /// round-trip benchmark, instead of the clock).
+    pub fn frame_waiting(&self) -> bool {
+        self.ports.sensors.has_samples().unwrap_or(false)
+    }
+
+    /// One tick at `now_ns`: receive, tick, send. Allocates nothing of its own (iceoryx2
+    /// 0.10 allocates one small block per sent sample: see `tests/alloc.rs`).
     pub fn tick_once(&mut self, now_ns: u64) {
         let fresh = receive_newest(&self.ports.sensors, &mut self.frame);
         let alive = fresh || os::process_alive(self.frame.driver_pid);
