@@ -248,13 +248,22 @@ pub fn solve(
         }
         it += 1;
         let j = jacobian(model, data, target, &vars, &r);
-        // Damped least squares keeps the step bounded near singular configurations.
-        let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-12;
-        let Some(dx) = a.lu().solve(&(j.transpose() * r)) else {
-            return Err(IkError::NotConverged {
-                residual: r.amax(),
-                iterations: it,
-            });
+        // The system is square (15 residuals, 15 unknowns): a Newton step from the LU of J
+        // itself, and damped least squares, which keeps the step bounded, where J is
+        // (nearly) singular.
+        let newton = j.lu().solve(&r).filter(|dx| dx.amax() < 1.0);
+        let dx = match newton {
+            Some(dx) => dx,
+            None => {
+                let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-12;
+                let Some(dx) = a.lu().solve(&(j.transpose() * r)) else {
+                    return Err(IkError::NotConverged {
+                        residual: r.amax(),
+                        iterations: it,
+                    });
+                };
+                dx
+            }
         };
         // Limit the step: at most 0.3 rad per joint, 0.1 m for the base.
         let scale = (dx.amax() / 0.3).max(1.0);

@@ -413,12 +413,7 @@ impl Servo {
         }
         match self.state {
             LoopState::Waiting => self.command_off(),
-            LoopState::Running => {
-                if fresh {
-                    self.update_estimate();
-                }
-                self.control();
-            }
+            LoopState::Running => self.control(fresh),
             LoopState::Finished => {}
             LoopState::Safe => self.command_hold(),
         }
@@ -458,55 +453,58 @@ impl Servo {
         c.max_torque[..n].fill(g.max_torque);
     }
 
-    /// The base position and CoM velocity from the newest frame.
-    fn update_estimate(&mut self) {
+    /// Forward kinematics of the last good frame at the estimated base pose (into
+    /// `self.data`): the base position from the frame's estimate or, without one, from
+    /// leg odometry (in support the stance sole stays where the plan put it; in flight the
+    /// base keeps the planned CoM). A new frame also updates the CoM velocity (difference
+    /// of the CoM over the frames' stamps).
+    fn kinematics(&mut self, fresh: bool) -> UnitQuaternion<f64> {
         let n = self.model.nq;
         let f = &self.frame;
         let [w, x, y, z] = f.imu_orientation;
         let rot = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
-        if f.base_valid != 0 {
-            self.base_position = f.base_position;
-        } else {
-            // Leg odometry: in support the stance sole stays where the plan put it; in
-            // flight the base keeps its last estimate's offset to the planned CoM.
-            let s = self.ctl.planner.current();
-            let probe = Isometry3::from_parts(Translation3::identity(), rot);
-            forward(&self.model, &mut self.data, &probe, &f.q[..n]);
-            let shift = match s.support_foot {
-                Some(foot) => {
-                    let sole = sole_pose(&self.model, &self.data, foot.index()).translation.vector;
-                    Vector3::from(s.feet[foot.index()]) - sole
-                }
-                None => Vector3::from(s.com.p) - com(&self.model, &self.data),
-            };
-            self.base_position = [shift.x, shift.y, shift.z];
+        if fresh {
+            if f.base_valid != 0 {
+                self.base_position = f.base_position;
+            } else {
+                let s = self.ctl.planner.current();
+                let probe = Isometry3::from_parts(Translation3::identity(), rot);
+                forward(&self.model, &mut self.data, &probe, &f.q[..n]);
+                let shift = match s.support_foot {
+                    Some(foot) => {
+                        let sole =
+                            sole_pose(&self.model, &self.data, foot.index()).translation.vector;
+                        Vector3::from(s.feet[foot.index()]) - sole
+                    }
+                    None => Vector3::from(s.com.p) - com(&self.model, &self.data),
+                };
+                self.base_position = [shift.x, shift.y, shift.z];
+            }
         }
         let b = self.base_position;
         let pose = Isometry3::from_parts(Translation3::new(b[0], b[1], b[2]), rot);
         forward(&self.model, &mut self.data, &pose, &f.q[..n]);
-        let c = com(&self.model, &self.data);
-        let c = [c.x, c.y, c.z];
-        if let Some((p, stamp)) = self.prev_com {
-            let dt = if f.stamp_ns > stamp {
-                (f.stamp_ns - stamp) as f64 * 1e-9
-            } else {
-                self.task.dt
-            };
-            self.com_velocity = [0, 1, 2].map(|i| (c[i] - p[i]) / dt);
+        if fresh {
+            let c = com(&self.model, &self.data);
+            let c = [c.x, c.y, c.z];
+            if let Some((p, stamp)) = self.prev_com {
+                let dt = if f.stamp_ns > stamp {
+                    (f.stamp_ns - stamp) as f64 * 1e-9
+                } else {
+                    self.task.dt
+                };
+                self.com_velocity = [0, 1, 2].map(|i| (c[i] - p[i]) / dt);
+            }
+            self.prev_com = Some((c, f.stamp_ns));
         }
-        self.prev_com = Some((c, f.stamp_ns));
+        rot
     }
 
     /// The control block's input from the last good frame (forward kinematics at the
     /// estimated base pose, ZMP from the foot wrenches).
-    fn feedback(&mut self) -> Feedback {
-        let n = self.model.nq;
+    fn feedback(&mut self, fresh: bool) -> Feedback {
+        let rot = self.kinematics(fresh);
         let f = &self.frame;
-        let [w, x, y, z] = f.imu_orientation;
-        let rot = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
-        let b = self.base_position;
-        let pose = Isometry3::from_parts(Translation3::new(b[0], b[1], b[2]), rot);
-        forward(&self.model, &mut self.data, &pose, &f.q[..n]);
         let soles = [0, 1].map(|leg| sole_pose(&self.model, &self.data, leg));
         let c = com(&self.model, &self.data);
         let mut foot_force = [0.0; 2];
@@ -533,8 +531,8 @@ impl Servo {
         }
     }
 
-    fn control(&mut self) {
-        let fb = self.feedback();
+    fn control(&mut self, fresh: bool) {
+        let fb = self.feedback(fresh);
         let out = self
             .ctl
             .tick(&self.model, &fb, &mut self.q, &mut self.qd, &mut self.tau);

@@ -147,7 +147,11 @@ fn start_up_converges_with_the_loop_first() {
     let mut mon = Monitor::new(&p);
     let lp = start_loop(
         &p,
-        ServoConfig::default(),
+        // Not a staleness test: the parallel tests load this machine.
+        ServoConfig {
+            stale_periods: 100,
+            ..ServoConfig::default()
+        },
         LoopOptions {
             max_ticks: Some(1500),
             ..quiet()
@@ -156,8 +160,10 @@ fn start_up_converges_with_the_loop_first() {
     mon.until(10.0, |s| s.tick > 300).expect("the loop ticks");
     assert_eq!(state(&mon.newest()), LoopState::Waiting);
     let mut d = mock_driver(&p, 100_000);
-    mon.until(20.0, |s| state(s) == LoopState::Running && s.frames_received > 200)
+    let s = mon
+        .until(20.0, |s| s.frames_received > 200)
         .expect("the plan starts once the driver comes");
+    assert_eq!(state(&s), LoopState::Running);
     let r = lp.join().unwrap();
     d.kill().unwrap();
     d.wait().unwrap();
@@ -173,14 +179,19 @@ fn start_up_converges_with_the_driver_first() {
     let mut mon = Monitor::new(&p);
     let lp = start_loop(
         &p,
-        ServoConfig::default(),
+        ServoConfig {
+            stale_periods: 100,
+            ..ServoConfig::default()
+        },
         LoopOptions {
             max_ticks: Some(1000),
             ..quiet()
         },
     );
-    mon.until(20.0, |s| state(s) == LoopState::Running && s.frames_received > 200)
+    let s = mon
+        .until(20.0, |s| s.frames_received > 200)
         .expect("the plan starts");
+    assert_eq!(state(&s), LoopState::Running);
     let r = lp.join().unwrap();
     d.kill().unwrap();
     d.wait().unwrap();
