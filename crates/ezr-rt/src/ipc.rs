@@ -19,6 +19,7 @@ use crate::msg::{
     JointCommand, LoopState, PlanTelemetry, SafeReason, SensorFrame, Services, Status,
 };
 use crate::os;
+use crate::runlog::{LogEntry, LogError, LogSink, LogSummary};
 use crate::servo::Servo;
 use crate::timing::{Deadline, Histogram};
 use iceoryx2::node::Node;
@@ -402,6 +403,7 @@ pub struct ServoLoop {
     compute: Histogram,
     wake: Histogram,
     send_failures: u64,
+    log: Option<LogSink>,
 }
 
 impl ServoLoop {
@@ -414,7 +416,18 @@ impl ServoLoop {
             compute: Histogram::default(),
             wake: Histogram::default(),
             send_failures: 0,
+            log: None,
         }
+    }
+
+    /// Log every tick to `sink` (see [`crate::runlog`]).
+    pub fn log_to(&mut self, sink: LogSink) {
+        self.log = Some(sink);
+    }
+
+    /// Stop logging: the writer finishes the file.
+    pub fn finish_log(&mut self) -> Option<Result<LogSummary, LogError>> {
+        self.log.take().map(LogSink::finish)
     }
 
     /// Whether a sensor frame is waiting (for a loop driven by arrivals, as in the
@@ -435,6 +448,14 @@ impl ServoLoop {
             & send(&self.ports.status, self.servo.status());
         if !ok {
             self.send_failures += 1;
+        }
+        if let Some(log) = &mut self.log {
+            log.push(&LogEntry {
+                frame: self.frame,
+                command: *self.servo.command(),
+                plan: *self.servo.plan_telemetry(),
+                status: *self.servo.status(),
+            });
         }
     }
 

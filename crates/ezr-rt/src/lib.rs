@@ -9,6 +9,7 @@
 //! - [`servo`]: one servo tick (frame checks, feedback, control, command, safe state).
 //! - [`timing`]: the absolute-deadline schedule and the latency histogram.
 //! - [`ipc`]: the iceoryx2 ports and the real-time loop around [`servo::Servo`].
+//! - [`runlog`]: the loop's MCAP log, written by a thread of its own.
 //! - [`driver`]: a minimal mock driver (kinematic echo), for tests and bring-up.
 //! - [`os`]: the loop's OS calls (clock, sleep, mlock, real-time priority).
 //!
@@ -30,4 +31,5 @@ pub mod servo;
 pub mod timing;
 pub mod ipc;
 pub mod driver;
+pub mod runlog;
 pub mod os;

@@ -14,6 +14,7 @@ use ezr_rt::driver::{MockDriver, MockFaults};
 use ezr_rt::ipc::{DriverPorts, LoopOptions, LoopPorts, ServoLoop, Stall};
 use ezr_rt::msg::{LoopState, Services};
 use ezr_rt::os;
+use ezr_rt::runlog::LogSink;
 use ezr_rt::robot::RobotModel;
 use ezr_rt::servo::{Servo, ServoConfig};
 use ezr_rt::task::{Config, PlannerKind, Scenario};
@@ -82,6 +83,9 @@ struct LoopArgs {
     /// Do not try mlockall and SCHED_FIFO.
     #[arg(long)]
     no_realtime: bool,
+    /// Write an MCAP log of every tick here (by a thread of its own).
+    #[arg(long)]
+    log: Option<PathBuf>,
     /// Fault injection: slow ticks from this tick on (with --stall-ticks, --stall-us).
     #[arg(long, default_value_t = 0)]
     stall_from: u64,
@@ -179,12 +183,25 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
         "ezr-rt: serving {:?} at {} Hz on {}/*",
         cfg.scenario, a.common.rate, a.common.prefix
     );
+    let names = servo.model().joint_names();
     let mut lp = ServoLoop::new(servo, ports);
+    if let Some(path) = &a.log {
+        lp.log_to(LogSink::create(path, names).map_err(|e| e.to_string())?);
+    }
     let report = lp.run(&opts);
     for w in &report.warnings {
         eprintln!("ezr-rt: warning: {w}");
     }
     println!("{report}");
+    if let (Some(summary), Some(path)) = (lp.finish_log(), &a.log) {
+        let s = summary.map_err(|e| e.to_string())?;
+        println!(
+            "log: {} ticks written to {}, {} dropped",
+            s.written,
+            path.display(),
+            s.dropped
+        );
+    }
     Ok(ExitCode::from(match report.state {
         _ if report.completed => 0,
         LoopState::Waiting => 4,

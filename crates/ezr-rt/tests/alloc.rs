@@ -115,6 +115,9 @@ fn a_loop_tick_allocates_only_iceoryx2s_three_sample_blocks() {
     let loop_ports = LoopPorts::connect(&services, "alloc_loop").unwrap();
     let servo = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
     let mut lp = ServoLoop::new(servo, loop_ports);
+    // With the MCAP log on: handing entries to its writer thread allocates nothing.
+    let log = std::env::temp_dir().join(format!("ezr_alloc_{}.mcap", std::process::id()));
+    lp.log_to(ezr_rt::runlog::LogSink::create(&log, model.joint_names()).unwrap());
     let (mut ticks, mut running, mut jumps, mut allocs) = (0u64, 0u64, 0, 0);
     let mut now = 0u64;
     while ticks < 100_000 {
@@ -137,6 +140,9 @@ fn a_loop_tick_allocates_only_iceoryx2s_three_sample_blocks() {
     assert!(running > 99_000, "{running} running ticks");
     // Command, plan telemetry and status: one iceoryx2 sample block each.
     assert_eq!(allocs, 3 * ticks, "allocations in {ticks} loop ticks");
+    let summary = lp.finish_log().unwrap().unwrap();
+    assert_eq!(summary.written + summary.dropped, ticks);
+    std::fs::remove_file(&log).ok();
 }
 
 #[test]

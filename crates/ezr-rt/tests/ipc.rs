@@ -262,6 +262,59 @@ fn a_sustained_slow_period_goes_safe_after_the_miss_limit() {
     assert!(r.status.deadline_misses >= 10, "{r}");
 }
 
+#[test]
+fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
+    let p = prefix("mcap");
+    let mut d = mock_driver(&p, 100_000);
+    let path = std::env::temp_dir().join(format!("{p}.mcap"));
+    let services = Services::with_prefix(&p);
+    let path2 = path.clone();
+    let (report, summary) = std::thread::spawn(move || {
+        let model = RobotModel::default_robot().unwrap();
+        let task = Config::for_robot(Scenario::Jump, &model);
+        let names = model.joint_names();
+        let servo = Servo::new(model, task, ServoConfig { stale_periods: 100, ..ServoConfig::default() }).unwrap();
+        let ports = LoopPorts::connect(&services, "test_loop").unwrap();
+        let mut lp = ServoLoop::new(servo, ports);
+        lp.log_to(ezr_rt::runlog::LogSink::create(&path2, names).unwrap());
+        let r = lp.run(&LoopOptions {
+            max_ticks: Some(600),
+            ..quiet()
+        });
+        (r, lp.finish_log().unwrap().unwrap())
+    })
+    .join()
+    .unwrap();
+    d.kill().unwrap();
+    d.wait().unwrap();
+    assert_eq!(summary.written + summary.dropped, 600);
+    assert_eq!(summary.dropped, 0);
+    let bytes = std::fs::read(&path).unwrap();
+    let mut per_topic = std::collections::BTreeMap::<String, Vec<serde_json::Value>>::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        per_topic
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push(serde_json::from_slice(&m.data).unwrap());
+    }
+    let topics: Vec<&str> = per_topic.keys().map(String::as_str).collect();
+    assert_eq!(topics, ["/ezr/rt/command", "/ezr/rt/plan", "/ezr/rt/sensors", "/ezr/rt/status"]);
+    for v in per_topic.values() {
+        assert_eq!(v.len(), 600);
+    }
+    // The status is the report's, tick by tick.
+    let status = &per_topic["/ezr/rt/status"];
+    for (k, s) in status.iter().enumerate() {
+        assert_eq!(s["tick"], k as u64 + 1);
+    }
+    assert_eq!(status[599]["frames_received"], report.status.frames_received);
+    // The commands carry the model's 12 joints; the plan runs.
+    assert_eq!(per_topic["/ezr/rt/command"][599]["q_ref"].as_array().unwrap().len(), 12);
+    assert!(per_topic["/ezr/rt/plan"][599]["t"].as_f64().unwrap() > 0.3);
+    std::fs::remove_file(&path).ok();
+}
+
 /// The sensor frame of an older interface: another type name and size.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[repr(C)]

@@ -151,7 +151,9 @@ pub fn run_driver(
             if os::now_ns() - waiting_since > timeout_ns {
                 return Err(DriverError::LoopSilent { t: sim.time() });
             }
-            std::thread::sleep(std::time::Duration::from_micros(20));
+            // Poll without sleeping: a sleep of a few µs can take milliseconds on a busy
+            // machine, and a late frame is stale feedback for the loop.
+            std::thread::yield_now();
             continue;
         }
         waiting_since = os::now_ns();

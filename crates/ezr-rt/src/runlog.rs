@@ -1,0 +1,206 @@
+//! The loop's MCAP log, written off the real-time thread.
+//!
+//! Each tick the loop hands a copy of its messages ([`LogEntry`]: the frame it used, the
+//! command, the plan telemetry and the status) to a bounded channel allocated up front
+//! ([`LogSink::push`]: no allocation, never blocks; when the writer falls behind the entry
+//! is dropped and counted). A writer thread serializes them into an MCAP file, JSON
+//! messages with JSON schemas (Foxglove and Python's `mcap` read them):
+//!
+//! | topic | schema | content |
+//! |---|---|---|
+//! | `/ezr/rt/sensors` | `ezr.SensorFrame` | the frame the tick used ([`SensorFrame`]) |
+//! | `/ezr/rt/command` | `ezr.JointCommand` | the command sent ([`JointCommand`]) |
+//! | `/ezr/rt/plan` | `ezr.PlanTelemetry` | what the plan asked for ([`PlanTelemetry`]) |
+//! | `/ezr/rt/status` | `ezr.Status` | the loop's health ([`Status`]) |
+//!
+//! Field names and units are those of [`crate::msg`]; joint arrays carry the
+//! `joint_count` used entries only. `log_time` is the loop's monotonic clock, ns.
+
+use crate::msg::{JointCommand, PlanTelemetry, SensorFrame, Status};
+use std::collections::BTreeMap;
+use std::fmt;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::thread::JoinHandle;
+
+/// Entries the channel holds (about 3.6 MB, at 1 kHz 2 s of the writer's lag).
+pub const LOG_CAPACITY: usize = 2048;
+
+/// One tick's messages.
+#[derive(Clone, Copy, Debug)]
+pub struct LogEntry {
+    /// The frame the tick used.
+    pub frame: SensorFrame,
+    /// The command sent.
+    pub command: JointCommand,
+    /// The plan telemetry sent.
+    pub plan: PlanTelemetry,
+    /// The status sent.
+    pub status: Status,
+}
+
+/// Why the log could not be written.
+#[derive(Debug)]
+pub enum LogError {
+    /// The file could not be created or written.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        error: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    Mcap(String),
+    /// The writer thread could not start or panicked.
+    Writer,
+}
+
+impl fmt::Display for LogError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LogError::Io { path, error } => write!(f, "log file {}: {error}", path.display()),
+            LogError::Mcap(e) => write!(f, "MCAP: {e}"),
+            LogError::Writer => write!(f, "the log writer thread failed"),
+        }
+    }
+}
+impl std::error::Error for LogError {}
+
+/// The real-time side of the log.
+pub struct LogSink {
+    tx: Option<SyncSender<LogEntry>>,
+    writer: Option<JoinHandle<Result<u64, LogError>>>,
+    dropped: u64,
+}
+
+/// What the writer did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LogSummary {
+    /// Ticks written.
+    pub written: u64,
+    /// Ticks dropped because the writer fell behind.
+    pub dropped: u64,
+}
+
+impl LogSink {
+    /// Create `path` and start the writer thread; `joint_names` label the joints.
+    pub fn create(path: &Path, joint_names: Vec<String>) -> Result<Self, LogError> {
+        let file = File::create(path).map_err(|error| LogError::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        let (tx, rx) = sync_channel(LOG_CAPACITY);
+        let writer = std::thread::Builder::new()
+            .name("ezr-log".into())
+            .spawn(move || write(BufWriter::new(file), rx, &joint_names))
+            .map_err(|_| LogError::Writer)?;
+        Ok(LogSink {
+            tx: Some(tx),
+            writer: Some(writer),
+            dropped: 0,
+        })
+    }
+
+    /// Hand one tick's messages to the writer. Never blocks, never allocates.
+    pub fn push(&mut self, entry: &LogEntry) {
+        let Some(tx) = &self.tx else { return };
+        match tx.try_send(*entry) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.dropped += 1,
+        }
+    }
+
+    /// Close the channel, wait for the writer to finish the file.
+    pub fn finish(mut self) -> Result<LogSummary, LogError> {
+        self.tx = None;
+        let written = match self.writer.take().map(|h| h.join()) {
+            Some(Ok(r)) => r?,
+            _ => return Err(LogError::Writer),
+        };
+        Ok(LogSummary {
+            written,
+            dropped: self.dropped,
+        })
+    }
+}
+
+fn schema(title: &str) -> String {
+    format!(
+        r#"{{"type":"object","title":"{title}","description":"ezr-rt {title} (fields and units: ezr_rt::msg)"}}"#
+    )
+}
+
+fn write(
+    out: BufWriter<File>,
+    rx: Receiver<LogEntry>,
+    names: &[String],
+) -> Result<u64, LogError> {
+    let mcap_err = |e: mcap::McapError| LogError::Mcap(e.to_string());
+    let mut w = mcap::WriteOptions::new().create(out).map_err(mcap_err)?;
+    let meta = BTreeMap::new();
+    let mut ch = [0u16; 4];
+    for (k, (title, topic)) in [
+        ("ezr.SensorFrame", "/ezr/rt/sensors"),
+        ("ezr.JointCommand", "/ezr/rt/command"),
+        ("ezr.PlanTelemetry", "/ezr/rt/plan"),
+        ("ezr.Status", "/ezr/rt/status"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let s = w
+            .add_schema(title, "jsonschema", schema(title).as_bytes())
+            .map_err(mcap_err)?;
+        ch[k] = w.add_channel(s, topic, "json", &meta).map_err(mcap_err)?;
+    }
+    let mut n = 0u64;
+    for e in rx {
+        let j = e.frame.joint_count.min(e.frame.q.len() as u32) as usize;
+        let c = e.command.joint_count.min(e.command.q_ref.len() as u32) as usize;
+        let (f, m, p, s) = (&e.frame, &e.command, &e.plan, &e.status);
+        let msgs = [
+            serde_json::json!({
+                "sequence": f.sequence, "stamp_ns": f.stamp_ns, "q": &f.q[..j],
+                "qd": &f.qd[..j], "foot_wrench": f.foot_wrench,
+                "imu_orientation": f.imu_orientation,
+                "imu_angular_velocity": f.imu_angular_velocity,
+                "imu_linear_acceleration": f.imu_linear_acceleration,
+                "base_valid": f.base_valid, "base_position": f.base_position,
+                "base_velocity": f.base_velocity, "names": names,
+            }),
+            serde_json::json!({
+                "sequence": m.sequence, "sensor_sequence": m.sensor_sequence, "mode": m.mode,
+                "q_ref": &m.q_ref[..c], "qd_ref": &m.qd_ref[..c], "tau_ff": &m.tau_ff[..c],
+                "kp": &m.kp[..c], "kd": &m.kd[..c], "max_torque": &m.max_torque[..c],
+            }),
+            serde_json::json!({
+                "t": p.t, "phase": p.phase, "support_foot": p.support_foot,
+                "com_ref": p.com_ref,
+                "zmp_ref": (p.zmp_valid != 0).then_some(p.zmp_ref),
+                "stance_sole": (p.zmp_valid != 0).then_some(p.stance_sole),
+                "grf_ref": p.grf_ref,
+            }),
+            serde_json::json!({
+                "tick": s.tick, "state": s.state, "reason": s.reason,
+                "frames_received": s.frames_received, "frames_rejected": s.frames_rejected,
+                "ticks_without_frame": s.ticks_without_frame,
+                "deadline_misses": s.deadline_misses, "plan_time": s.plan_time,
+            }),
+        ];
+        for (id, msg) in ch.iter().zip(msgs) {
+            let header = mcap::records::MessageHeader {
+                channel_id: *id,
+                sequence: n as u32,
+                log_time: s.stamp_ns,
+                publish_time: s.stamp_ns,
+            };
+            w.write_to_known_channel(&header, msg.to_string().as_bytes())
+                .map_err(mcap_err)?;
+        }
+        n += 1;
+    }
+    w.finish().map_err(mcap_err)?;
+    Ok(n)
+}
