@@ -3,7 +3,7 @@
 //! joint position references, their rates, and the feedforward torques with which the
 //! stance leg carries the planned ground reaction force. Open loop in flight.
 
-use crate::ik::{IkError, IkTarget, IkVelocity, rates, solve};
+use crate::ik::{IkError, IkTarget, IkVelocity, rates_after_solve, solve};
 use crate::kinematics::KinematicsData;
 use crate::robot::RobotModel;
 use ezr_core::planner::{Planner, Sample, StepError};
@@ -570,8 +570,8 @@ impl<const N: usize> Controller<N> {
             velocity.soles[f.index()] = Vector3::zeros();
             velocity.com.z += self.com_rate_offset;
         }
-        rates(model, &mut self.data, &target, &velocity, &self.base, q, qd)
-            .map_err(ControlError::Ik)?;
+        // `solve` left the forward kinematics of (self.base, q) in `self.data`.
+        rates_after_solve(model, &self.data, &target, &velocity, qd).map_err(ControlError::Ik)?;
         tau.iter_mut().for_each(|t| *t = 0.0);
         if let (Some(f), Some(z)) = (s.support_foot, s.zmp) {
             if self.stance_yaw.is_some() {

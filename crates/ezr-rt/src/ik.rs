@@ -98,6 +98,11 @@ fn residual(
 ) -> V15 {
     let base = Isometry3::from_parts(nalgebra::Translation3::from(*base_p), target.base_rotation);
     forward(model, data, &base, q);
+    residual_of(model, data, target)
+}
+
+/// The residual of the posture whose forward kinematics `data` holds.
+fn residual_of(model: &RobotModel, data: &KinematicsData, target: &IkTarget) -> V15 {
     let mut r = V15::zeros();
     for leg in 0..2 {
         let s = sole_pose(model, data, leg);
@@ -174,12 +179,13 @@ fn jacobian(
                 }
             }
         }
-        let mut dc = Vector3::zeros();
+        // Σ mᵢ a × (cᵢ − p) over the links the joint moves = a × (Σ mᵢ cᵢ − (Σ mᵢ) p).
+        let (mut moment, mut mass) = (Vector3::zeros(), 0.0);
         for &li in subtree {
-            let (l, pose) = (&model.links[li], &data.link_poses[li]);
-            dc += l.mass * a.cross(&((pose * nalgebra::Point3::from(l.com)).coords - p));
+            moment += data.link_moments[li];
+            mass += model.links[li].mass;
         }
-        dc /= model.mass;
+        let dc = a.cross(&(moment - mass * p)) / model.mass;
         for k in 0..3 {
             j[(12 + k, 3 + c)] = dc[k];
         }
@@ -230,6 +236,9 @@ pub fn solve(
     let mut pinned: Option<(usize, f64)> = None;
     let mut r = residual(model, data, target, base_position, q);
     let mut it = 0;
+    let mut factor: Option<(SMatrix<f64, 15, 15>, nalgebra::LU<f64, nalgebra::U15, nalgebra::U15>)> =
+        None;
+    let mut last = f64::INFINITY;
     while r.amax() > 1e-10 {
         if it == 40 || !r.amax().is_finite() {
             if let Some((c, value)) = pinned {
@@ -247,14 +256,32 @@ pub fn solve(
             });
         }
         it += 1;
-        let j = jacobian(model, data, target, &vars, &r);
         // The system is square (15 residuals, 15 unknowns): a Newton step from the LU of J
-        // itself, and damped least squares, which keeps the step bounded, where J is
-        // (nearly) singular.
-        let newton = j.lu().solve(&r).filter(|dx| dx.amax() < 1.0);
-        let dx = match newton {
-            Some(dx) => dx,
-            None => {
+        // itself. While the steps converge fast (the residual fell tenfold), the last
+        // factorization is reused (the chord method: the Jacobian hardly changes over a
+        // sub-millimetre step). Where J is (nearly) singular, damped least squares keeps
+        // the step bounded.
+        let rn = r.amax();
+        if !(factor.is_some() && rn < 0.1 * last) {
+            let j = jacobian(model, data, target, &vars, &r);
+            factor = Some((j, j.lu()));
+        }
+        last = rn;
+        let newton = factor
+            .as_ref()
+            .and_then(|(_, lu)| lu.solve(&r))
+            .filter(|dx| dx.amax() < 1.0);
+        let dx = match (newton, &factor) {
+            (Some(dx), _) => dx,
+            (None, None) => {
+                return Err(IkError::NotConverged {
+                    residual: rn,
+                    iterations: it,
+                });
+            }
+            (None, Some((j, _))) => {
+                let j = *j;
+                factor = None;
                 let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-12;
                 let Some(dx) = a.lu().solve(&(j.transpose() * r)) else {
                     return Err(IkError::NotConverged {
@@ -318,11 +345,39 @@ pub fn rates(
     if !(velocity.com.iter().chain(velocity.soles.iter().flatten())).all(|v| v.is_finite()) {
         return Err(IkError::NonFinite { field: "velocity" });
     }
+    let r = residual(model, data, target, base_position, q);
+    rates_from(model, data, target, velocity, &r, qd)
+}
+
+/// [`rates`] of the posture [`solve`] left in `data` (whatever its outcome: `data` holds
+/// the forward kinematics of its last iterate, the `base_position` and `q` it wrote): the
+/// same result without recomputing the forward kinematics.
+pub fn rates_after_solve(
+    model: &RobotModel,
+    data: &KinematicsData,
+    target: &IkTarget,
+    velocity: &IkVelocity,
+    qd: &mut [f64],
+) -> Result<Vector3<f64>, IkError> {
+    if !(velocity.com.iter().chain(velocity.soles.iter().flatten())).all(|v| v.is_finite()) {
+        return Err(IkError::NonFinite { field: "velocity" });
+    }
+    let r = residual_of(model, data, target);
+    rates_from(model, data, target, velocity, &r, qd)
+}
+
+fn rates_from(
+    model: &RobotModel,
+    data: &KinematicsData,
+    target: &IkTarget,
+    velocity: &IkVelocity,
+    r: &V15,
+    qd: &mut [f64],
+) -> Result<Vector3<f64>, IkError> {
     let mut vars = [0usize; 12];
     vars[..6].copy_from_slice(&model.legs[0].q);
     vars[6..].copy_from_slice(&model.legs[1].q);
-    let r = residual(model, data, target, base_position, q);
-    let j = jacobian(model, data, target, &vars, &r);
+    let j = jacobian(model, data, target, &vars, r);
     let mut rhs = V15::zeros();
     for k in 0..3 {
         rhs[k] = velocity.soles[0][k];

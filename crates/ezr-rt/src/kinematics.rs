@@ -12,6 +12,8 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Vector3};
 pub struct KinematicsData {
     /// World pose of each link frame (same order as `RobotModel::links`).
     pub link_poses: Vec<Isometry3<f64>>,
+    /// Each link's mass times the world position of its CoM, kg·m (same order).
+    pub link_moments: Vec<Vector3<f64>>,
 }
 
 impl KinematicsData {
@@ -19,11 +21,13 @@ impl KinematicsData {
     pub fn new(model: &RobotModel) -> Self {
         KinematicsData {
             link_poses: vec![Isometry3::identity(); model.links.len()],
+            link_moments: vec![Vector3::zeros(); model.links.len()],
         }
     }
 }
 
-/// Link poses for base pose `base` (world) and joint angles `q` (rad, length `model.nq`).
+/// Link poses (and link CoM moments) for base pose `base` (world) and joint angles `q`
+/// (rad, length `model.nq`).
 pub fn forward(model: &RobotModel, data: &mut KinematicsData, base: &Isometry3<f64>, q: &[f64]) {
     data.link_poses[0] = *base;
     for j in &model.joints {
@@ -33,13 +37,21 @@ pub fn forward(model: &RobotModel, data: &mut KinematicsData, base: &Isometry3<f
         }
         data.link_poses[j.child] = t;
     }
+    for ((m, l), p) in data
+        .link_moments
+        .iter_mut()
+        .zip(&model.links)
+        .zip(&data.link_poses)
+    {
+        *m = l.mass * (p * nalgebra::Point3::from(l.com)).coords;
+    }
 }
 
 /// Whole-body CoM, world, m (after [`forward`]).
 pub fn com(model: &RobotModel, data: &KinematicsData) -> Vector3<f64> {
     let mut c = Vector3::zeros();
-    for (l, p) in model.links.iter().zip(&data.link_poses) {
-        c += l.mass * (p * nalgebra::Point3::from(l.com)).coords;
+    for m in &data.link_moments {
+        c += m;
     }
     c / model.mass
 }
