@@ -5,8 +5,10 @@
 //!   jump, fed by the mock driver; `servo/planner_step` is the EZR tick alone (baseline).
 //! - `roundtrip/through_loop`: a sensor frame sent, received by a thread running
 //!   `ServoLoop::tick_once` (receive, tick, three sends), and its command received back;
-//!   `roundtrip/bare_pingpong`: the same two threads, the other one answering each frame
-//!   with a command at once (baseline). Both threads busy-poll.
+//!   `roundtrip/through_loop_hold`: the same with the loop in its safe state, where the
+//!   tick only checks the frame and holds (the loop's transport and bookkeeping without
+//!   the control chain); `roundtrip/bare_pingpong`: the same two threads, the other one
+//!   answering each frame with a command at once (baseline). Both threads busy-poll.
 //! - After criterion, the wake-up latency of the loop's schedule (`clock_nanosleep` to an
 //!   absolute deadline, then a servo tick) against a bare `clock_nanosleep` loop, 5000
 //!   periods of 1 ms each, run one after the other in the same process: p50, p99, p99.9,
@@ -61,12 +63,35 @@ fn ticks(c: &mut Criterion) {
     g.finish();
 }
 
+#[derive(Clone, Copy, PartialEq)]
+enum Responder {
+    Bare,
+    Loop,
+    LoopHold,
+}
+
 /// A thread on `services` that answers each frame: through a `ServoLoop`, or at once.
-fn responder(services: Services, through_loop: bool, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
+fn responder(services: Services, how: Responder, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let (model, cfg) = task();
         let ports = LoopPorts::connect(&services, "bench_loop").unwrap();
-        if through_loop {
+        if how == Responder::LoopHold {
+            let mut servo = Servo::new(model.clone(), cfg, ServoConfig::default()).unwrap();
+            // Start, then lose the driver: the safe state.
+            let mut d = MockDriver::new(&model, servo.start(), MockFaults::default());
+            servo.tick(d.next_frame(0).as_ref(), true, 0);
+            servo.tick(None, false, 1);
+            assert_eq!(servo.state(), LoopState::Safe);
+            let mut lp = ServoLoop::new(servo, ports);
+            let mut now = 0;
+            while !stop.load(Ordering::Relaxed) {
+                if lp.frame_waiting() {
+                    now += 1_000_000;
+                    lp.tick_once(now);
+                }
+                std::hint::spin_loop();
+            }
+        } else if how == Responder::Loop {
             let servo = Servo::new(model.clone(), cfg, ServoConfig {
                 // The bench stops and starts; a pause is not a failure here.
                 stale_periods: u32::MAX,
@@ -109,11 +134,15 @@ fn responder(services: Services, through_loop: bool, stop: Arc<AtomicBool>) -> s
 fn roundtrip(c: &mut Criterion) {
     let (model, cfg) = task();
     let mut g = c.benchmark_group("roundtrip");
-    for (name, through) in [("bare_pingpong", false), ("through_loop", true)] {
+    for (name, how) in [
+        ("bare_pingpong", Responder::Bare),
+        ("through_loop", Responder::Loop),
+        ("through_loop_hold", Responder::LoopHold),
+    ] {
         let services = Services::with_prefix(&format!("ezr_bench_{name}_{}", std::process::id()));
         let dp = DriverPorts::connect(&services, "bench_driver").unwrap();
         let stop = Arc::new(AtomicBool::new(false));
-        let h = responder(services, through, stop.clone());
+        let h = responder(services, how, stop.clone());
         std::thread::sleep(std::time::Duration::from_millis(200));
         let start = ezr::rt::task::prepare(&model, &cfg).unwrap();
         let mut d = MockDriver::new(&model, &start, MockFaults::default());
@@ -133,7 +162,7 @@ fn roundtrip(c: &mut Criterion) {
                     std::hint::spin_loop();
                 }
                 seq_seen = cmd.sensor_sequence;
-                if !through || cmd.mode == CommandMode::Track as u32 {
+                if how != Responder::Loop || cmd.mode == CommandMode::Track as u32 {
                     tracked += 1;
                     d.apply(&cmd);
                 } else {
