@@ -3,7 +3,8 @@
 //! - The servo tick (frame checks, kinematics, EZR tick, stabilizers, IK, command) and the
 //!   iceoryx2 receive allocate nothing.
 //! - iceoryx2 0.10 itself allocates one small block per loaned sample (`Rc::new` of the
-//!   sample's shared state in `SampleMutUninit::new`, freed on send), so the whole loop
+//!   sample's shared state in `SampleMutUninit::new`, freed on send; upstream issue
+//!   eclipse-iceoryx/iceoryx2#101, "Introduce `Rc` with custom allocator"), so the whole loop
 //!   tick, which sends three messages, allocates exactly three blocks: pinned here, with a
 //!   bare iceoryx2 send as the witness, so that any allocation of ours fails the test.
 
