@@ -315,6 +315,39 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
     std::fs::remove_file(&path).ok();
 }
 
+#[test]
+fn real_time_set_up_takes_effect_or_warns_by_name() {
+    // No driver: the loop waits, ticks 30 times and returns. Its thread must run under
+    // SCHED_FIFO unless the report says why not.
+    let p = prefix("realtime");
+    let services = Services::with_prefix(&p);
+    let (r, policy) = std::thread::spawn(move || {
+        let model = RobotModel::default_robot().unwrap();
+        let task = Config::for_robot(Scenario::Jump, &model);
+        let servo = Servo::new(model, task, ServoConfig::default()).unwrap();
+        let ports = LoopPorts::connect(&services, "test_loop").unwrap();
+        let r = ServoLoop::new(servo, ports).run(&LoopOptions {
+            max_ticks: Some(30),
+            priority: 10,
+            ..LoopOptions::default()
+        });
+        #[allow(unsafe_code)]
+        // SAFETY: queries the calling thread's policy, no arguments.
+        let policy = unsafe { libc::sched_getscheduler(0) };
+        (r, policy)
+    })
+    .join()
+    .unwrap();
+    assert_eq!(r.state, LoopState::Waiting);
+    assert_eq!(r.status.tick, 30);
+    for w in &r.warnings {
+        assert!(w.contains("mlockall") || w.contains("SCHED_FIFO"), "{w}");
+    }
+    if !r.warnings.iter().any(|w| w.contains("SCHED_FIFO")) {
+        assert_eq!(policy, libc::SCHED_FIFO, "no warning, yet not real-time");
+    }
+}
+
 /// The sensor frame of an older interface: another type name and size.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[repr(C)]
