@@ -313,6 +313,12 @@ pub struct LoopOptions {
     pub wait_ticks: Option<u64>,
     /// Fault injection: make some ticks slow (`None`: none).
     pub stall: Option<Stall>,
+    /// At most this long (ns) a running tick that wakes without a new frame polls for one
+    /// before it runs on the last frame (default 0: never). For a driver that answers each
+    /// command with a frame (the simulation): a tick that woke late leaves it less than a
+    /// period, and the next tick would find no frame. Bounded: the tick still ends in its
+    /// period.
+    pub frame_wait_ns: u64,
 }
 
 /// Slow ticks on purpose (to test and measure the overrun handling): ticks `from` to
@@ -337,6 +343,7 @@ impl Default for LoopOptions {
             max_ticks: None,
             wait_ticks: None,
             stall: None,
+            frame_wait_ns: 0,
         }
     }
 }
@@ -350,12 +357,16 @@ pub struct LoopReport {
     pub reason: SafeReason,
     /// The final status (counters).
     pub status: Status,
-    /// Compute time per tick, wake-up to last send, ns.
+    /// Compute time per tick, from the wake-up (or the end of a frame wait) to the last
+    /// send, ns.
     pub compute: Histogram,
     /// Wake-up latency per tick, actual wake-up less the deadline, ns.
     pub wake: Histogram,
     /// Ticks whose command, status or telemetry could not be sent.
     pub send_failures: u64,
+    /// Ticks that woke without a new frame and polled for one
+    /// ([`LoopOptions::frame_wait_ns`]).
+    pub frame_waits: u64,
     /// Warnings from the real-time set-up (memory lock, priority).
     pub warnings: Vec<String>,
     /// The control block's error, when it made the loop safe.
@@ -384,11 +395,12 @@ impl fmt::Display for LoopReport {
         write!(
             f,
             "deadline misses {}, frames received {}, rejected {}, ticks without a frame {}, \
-             send failures {}",
+             frame waits {}, send failures {}",
             s.deadline_misses,
             s.frames_received,
             s.frames_rejected,
             s.ticks_without_frame,
+            self.frame_waits,
             self.send_failures
         )
     }
@@ -403,6 +415,7 @@ pub struct ServoLoop {
     compute: Histogram,
     wake: Histogram,
     send_failures: u64,
+    frame_waits: u64,
     log: Option<LogSink>,
 }
 
@@ -416,6 +429,7 @@ impl ServoLoop {
             compute: Histogram::default(),
             wake: Histogram::default(),
             send_failures: 0,
+            frame_waits: 0,
             log: None,
         }
     }
@@ -482,8 +496,20 @@ impl ServoLoop {
         loop {
             let due = deadline.next();
             os::sleep_until(due);
-            let woke = os::now_ns();
+            let mut woke = os::now_ns();
             self.wake.record(woke.saturating_sub(due));
+            // Only while the plan runs: a finished or safe loop has nothing to wait for.
+            if opts.frame_wait_ns > 0
+                && self.servo.state() == LoopState::Running
+                && !self.frame_waiting()
+            {
+                let until = woke + opts.frame_wait_ns;
+                while !self.frame_waiting() && os::now_ns() < until {
+                    std::hint::spin_loop();
+                }
+                self.frame_waits += 1;
+                woke = os::now_ns();
+            }
             self.tick_once(woke);
             ticks += 1;
             if let Some(st) = opts.stall {
@@ -525,6 +551,7 @@ impl ServoLoop {
             compute: self.compute.clone(),
             wake: self.wake.clone(),
             send_failures: self.send_failures,
+            frame_waits: self.frame_waits,
             warnings,
             control_error: self.servo.control_error().map(|e| e.to_string()),
             completed: self.servo.completed(),

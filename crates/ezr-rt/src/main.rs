@@ -80,6 +80,10 @@ struct LoopArgs {
     /// Give up after this many ticks without a driver.
     #[arg(long)]
     wait_ticks: Option<u64>,
+    /// A tick that wakes without a new frame polls this long (µs) for one (for a driver
+    /// that answers each command with a frame, as the simulation does; 0: never).
+    #[arg(long, default_value_t = 0)]
+    frame_wait_us: u64,
     /// Do not try mlockall and SCHED_FIFO.
     #[arg(long)]
     no_realtime: bool,
@@ -172,6 +176,7 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
         realtime: !a.no_realtime,
         linger_ticks: a.linger_ticks,
         wait_ticks: a.wait_ticks,
+        frame_wait_ns: a.frame_wait_us.min(1_000_000) * 1000,
         stall: (a.stall_ticks > 0).then_some(Stall {
             from: a.stall_from,
             count: a.stall_ticks,

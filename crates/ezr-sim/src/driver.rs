@@ -25,7 +25,7 @@ use std::fmt;
 
 /// Most physics steps run for one command (when the driver fell this many ticks behind
 /// the loop, the rest are dropped).
-const MAX_CATCH_UP: u64 = 20;
+const MAX_CATCH_UP: u64 = 1000;
 
 /// Why the simulated driver stopped with an error (a fall is not one: see
 /// [`Metrics::fell`]).
@@ -136,7 +136,7 @@ pub fn run_driver(
     let mut meas = sim.measure();
     let start_rpy = meas.base_rpy;
     let start_z = meas.base_position[2];
-    let mut records: Vec<Record> = Vec::new();
+    let mut records: Vec<Record> = Vec::with_capacity(start.planner.sample_count());
     let mut cmd = JointCommand::default();
     let mut last_cmd = 0;
     let mut plan = PlanTelemetry::default();
@@ -145,6 +145,7 @@ pub fn run_driver(
     let mut stop = None;
     let timeout_ns = (opts.timeout_s.max(0.001) * 1e9) as u64;
     let mut waiting_since = os::now_ns();
+    let mut answer = ezr_rt::timing::Histogram::default();
     let (mut q_ref, mut qd_ref, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     loop {
         if !receive_newest(&ports.commands, &mut cmd) || cmd.sequence <= last_cmd {
@@ -157,6 +158,7 @@ pub fn run_driver(
             continue;
         }
         waiting_since = os::now_ns();
+        let got_at = waiting_since;
         // Ticks the loop ran since the last command taken (more than one when this driver
         // fell behind): the physics runs them all, as a real robot's would, under the
         // newest command.
@@ -205,6 +207,7 @@ pub fn run_driver(
         }
         seq += 1;
         send(&ports.sensors, &frame(model, &sim, seq));
+        answer.record(os::now_ns() - got_at);
         meas = sim.measure();
         receive_newest(&ports.plan, &mut plan);
         let support_foot = match plan.support_foot {
@@ -247,5 +250,6 @@ pub fn run_driver(
     }
     let mut m = metrics(model, &records, fell, start.flights_planned, start_rpy);
     m.stop_reason = stop;
+    eprintln!("driver: command to next frame {}", answer.summary());
     Ok((m, records))
 }

@@ -27,10 +27,14 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // This shared CI machine is no real-time system: a late frame now and then must not
-    // stop the jump, so the stale limit is 50 periods here (default 3).
+    // This shared CI machine is no real-time system: it stalls a process for up to ~0.1 s
+    // now and then. As in scripts/servo-sim, a tick that finds no frame waits up to 0.2 s
+    // for the simulation's (so the loop follows the simulation through such stalls), and
+    // the stale limit (200 periods, default 3) and the miss limit (1000 ticks, default 10)
+    // let the late ticks pass.
     let lp = Command::new(ezr_rt())
-        .args(["loop", "jump", "--no-realtime", "--stale-periods", "50"])
+        .args(["loop", "jump", "--no-realtime", "--stale-periods", "200"])
+        .args(["--miss-limit", "1000", "--frame-wait-us", "200000"])
         .args(["--linger-ticks", "100", "--prefix", &prefix])
         .output()
         .unwrap();
@@ -58,4 +62,13 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     assert!(zmp_in >= 95.0, "{row}");
     let back: f64 = cols[8].parse().unwrap();
     assert!(back < 3.7, "backward drift per jump {back} cm, the paper's EZR figure is 3.7: {row}");
+    // A second method: the same jump with the control in-process. The loop over iceoryx2
+    // computes the same ticks from the same frames, so the metrics agree.
+    let model = ezr_rt::robot::RobotModel::default_robot().unwrap();
+    let cfg = ezr_sim::scenario::Config::for_robot(ezr_sim::scenario::Scenario::Jump, &model);
+    let (m, _) = ezr_sim::scenario::simulate(&model, &cfg).unwrap();
+    assert_eq!(cols[3], format!("{}/{}", m.flights, m.flights_planned), "{row}");
+    assert!((ft_err - m.flight_time_error_max_s.unwrap() * 1e3).abs() <= 1.0, "{row} vs {m:?}");
+    assert!((zmp_in - m.zmp_inside_fraction * 100.0).abs() <= 0.5, "{row} vs {m:?}");
+    assert!((back - m.backward_drift_per_jump_m * 100.0).abs() <= 0.1, "{row} vs {m:?}");
 }
