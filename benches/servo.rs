@@ -36,13 +36,13 @@ fn ticks(c: &mut Criterion) {
     let (model, cfg) = task();
     let mut g = c.benchmark_group("servo");
     let mut s = Servo::new(model.clone(), cfg, ServoConfig::default()).unwrap();
-    let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
     let mut k = 0u64;
     g.bench_function("tick_whole_chain", |b| {
         b.iter(|| {
             if s.state() != LoopState::Running && k > 0 {
                 s = Servo::new(model.clone(), cfg, ServoConfig::default()).unwrap();
-                d = MockDriver::new(&model, s.start(), MockFaults::default());
+                d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
             }
             k += 1;
             let f = d.next_frame(k * 1_000_000);
@@ -78,7 +78,7 @@ fn responder(services: Services, how: Responder, stop: Arc<AtomicBool>) -> std::
         if how == Responder::LoopHold {
             let mut servo = Servo::new(model.clone(), cfg, ServoConfig::default()).unwrap();
             // Start, then lose the driver: the safe state.
-            let mut d = MockDriver::new(&model, servo.start(), MockFaults::default());
+            let mut d = MockDriver::new(&model, servo.start(), MockFaults::default()).unwrap();
             servo.tick(d.next_frame(0).as_ref(), true, 0);
             servo.tick(None, false, 1);
             assert_eq!(servo.state(), LoopState::Safe);
@@ -145,7 +145,7 @@ fn roundtrip(c: &mut Criterion) {
         let h = responder(services, how, stop.clone());
         std::thread::sleep(std::time::Duration::from_millis(200));
         let start = ezr::rt::task::prepare(&model, &cfg).unwrap();
-        let mut d = MockDriver::new(&model, &start, MockFaults::default());
+        let mut d = MockDriver::new(&model, &start, MockFaults::default()).unwrap();
         let mut cmd = JointCommand::default();
         let mut seq_seen = 0;
         let (mut k, mut tracked) = (0u64, 0u64);
@@ -166,7 +166,7 @@ fn roundtrip(c: &mut Criterion) {
                     tracked += 1;
                     d.apply(&cmd);
                 } else {
-                    d = MockDriver::new(&model, &start, MockFaults::default());
+                    d = MockDriver::new(&model, &start, MockFaults::default()).unwrap();
                 }
             })
         });
@@ -198,7 +198,7 @@ fn jitter() {
     let n = 5000;
     let bare = wake_latency(n, 1_000_000, |_| {});
     let mut s = Servo::new(model.clone(), cfg, ServoConfig::default()).unwrap();
-    let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
     let servo = wake_latency(n, 1_000_000, |now| {
         let f = d.next_frame(now);
         s.tick(f.as_ref(), true, now);

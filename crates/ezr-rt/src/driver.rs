@@ -1,5 +1,6 @@
 //! A minimal mock driver: a kinematic echo of the commands, for tests and for bringing up
-//! a loop without hardware. Its joints reach each command's references at once, its base
+//! a loop without hardware. Its joints close [`SERVO_LAG`] of the error to each command's
+//! references per command (a first-order servo), its base
 //! is left to the loop's leg odometry (`base_valid = 0`), and its right foot carries the
 //! robot's weight at the sole centre. Faults can be injected (see [`MockFaults`]).
 //!
@@ -7,7 +8,8 @@
 //! deterministic dither of a few mN, so only an injected freeze looks frozen to the loop.
 
 use crate::ipc::{DriverPorts, receive_newest, send};
-use crate::msg::{CommandMode, INTERFACE_VERSION, JointCommand, SensorFrame};
+use crate::msg::{CommandMode, INTERFACE_VERSION, JointCommand, MAX_JOINTS, SensorFrame};
+use std::fmt;
 use crate::os;
 use crate::robot::RobotModel;
 use crate::task::Start;
@@ -30,6 +32,30 @@ pub struct MockFaults {
     pub version: Option<u32>,
 }
 
+/// Why a mock driver could not be built.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum MockError {
+    /// The model has more joints than the messages carry (or a start posture of another
+    /// length).
+    TooManyJoints {
+        /// The model's `nq`.
+        nq: usize,
+        /// [`MAX_JOINTS`].
+        max: usize,
+    },
+}
+
+impl fmt::Display for MockError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MockError::TooManyJoints { nq, max } => {
+                write!(f, "the model has {nq} joints, the messages carry at most {max}")
+            }
+        }
+    }
+}
+impl std::error::Error for MockError {}
+
 /// The mock driver's state.
 #[derive(Clone, Debug)]
 pub struct MockDriver {
@@ -45,15 +71,22 @@ pub struct MockDriver {
 }
 
 impl MockDriver {
-    /// A driver standing at `start`'s posture.
-    pub fn new(model: &RobotModel, start: &Start, faults: MockFaults) -> Self {
+    /// A driver standing at `start`'s posture. Refuses a model with more joints than the
+    /// messages carry.
+    pub fn new(model: &RobotModel, start: &Start, faults: MockFaults) -> Result<Self, MockError> {
+        if model.nq > MAX_JOINTS || start.q.len() != model.nq {
+            return Err(MockError::TooManyJoints {
+                nq: model.nq,
+                max: MAX_JOINTS,
+            });
+        }
         let mut frame = SensorFrame {
             joint_count: model.nq as u32,
             driver_pid: os::pid(),
             ..SensorFrame::default()
         };
         frame.q[..model.nq].copy_from_slice(&start.q);
-        MockDriver {
+        Ok(MockDriver {
             frame,
             frozen: None,
             faults,
@@ -61,7 +94,7 @@ impl MockDriver {
             weight: model.mass * ezr_core::body::STANDARD_GRAVITY,
             commands: 0,
             last_command: JointCommand::default(),
-        }
+        })
     }
 
     /// Apply a command: the joints take its references (not in [`CommandMode::Off`]).
@@ -69,7 +102,7 @@ impl MockDriver {
         self.commands += 1;
         self.last_command = *cmd;
         if CommandMode::from_u32(cmd.mode).is_some_and(|m| m != CommandMode::Off) {
-            let n = self.frame.joint_count as usize;
+            let n = (self.frame.joint_count as usize).min(MAX_JOINTS);
             for i in 0..n {
                 let step = SERVO_LAG * (cmd.q_ref[i] - self.frame.q[i]);
                 self.frame.q[i] += step;

@@ -316,8 +316,9 @@ pub struct LoopOptions {
     /// At most this long (ns) a running tick that wakes without a new frame polls for one
     /// before it runs on the last frame (default 0: never). For a driver that answers each
     /// command with a frame (the simulation): a tick that woke late leaves it less than a
-    /// period, and the next tick would find no frame. Bounded: the tick still ends in its
-    /// period.
+    /// period, and the next tick would find no frame. Bounded by this value only: a wait
+    /// longer than the period makes the loop miss deadlines (counted, and re-phased), which
+    /// lets a lockstep simulation's loop follow it through a stalled process.
     pub frame_wait_ns: u64,
 }
 
@@ -373,7 +374,34 @@ pub struct LoopReport {
     pub control_error: Option<String>,
     /// Whether the plan ran to its end.
     pub completed: bool,
+    /// Whether SIGINT or SIGTERM ended the run.
+    pub interrupted: bool,
 }
+
+/// Why the loop would not run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunError {
+    /// [`LoopOptions::period_ns`] is not the task's control period.
+    PeriodMismatch {
+        /// The period asked for, ns.
+        period_ns: u64,
+        /// The task's `dt`, s.
+        dt: f64,
+    },
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::PeriodMismatch { period_ns, dt } => write!(
+                f,
+                "period_ns {period_ns}: allowed only the task's control period, {} ns",
+                (dt * 1e9).round()
+            ),
+        }
+    }
+}
+impl std::error::Error for RunError {}
 
 impl fmt::Display for LoopReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -465,7 +493,7 @@ impl ServoLoop {
         }
         if let Some(log) = &mut self.log {
             log.push(&LogEntry {
-                frame: self.frame,
+                frame: *self.servo.last_good_frame(),
                 command: *self.servo.command(),
                 plan: *self.servo.plan_telemetry(),
                 status: *self.servo.status(),
@@ -475,8 +503,15 @@ impl ServoLoop {
 
     /// Run on the absolute-deadline schedule until the plan is done or the loop is safe
     /// (plus [`LoopOptions::linger_ticks`]), a tick limit, or SIGINT/SIGTERM (with
-    /// [`os::catch_termination`]).
-    pub fn run(&mut self, opts: &LoopOptions) -> LoopReport {
+    /// [`os::catch_termination`]). Refuses a period other than the task's `dt`.
+    pub fn run(&mut self, opts: &LoopOptions) -> Result<LoopReport, RunError> {
+        let dt = self.servo.task().dt;
+        if opts.period_ns == 0 || ((opts.period_ns as f64) * 1e-9 - dt).abs() > 1e-9 {
+            return Err(RunError::PeriodMismatch {
+                period_ns: opts.period_ns,
+                dt,
+            });
+        }
         let mut warnings = vec![];
         if opts.realtime {
             if let Err(e) = os::lock_memory() {
@@ -492,6 +527,7 @@ impl ServoLoop {
         }
         let mut deadline = Deadline::new(os::now_ns() + opts.period_ns, opts.period_ns);
         let mut ended_at: Option<u64> = None;
+        let mut interrupted = false;
         let mut ticks = 0u64;
         loop {
             let due = deadline.next();
@@ -503,7 +539,7 @@ impl ServoLoop {
                 && self.servo.state() == LoopState::Running
                 && !self.frame_waiting()
             {
-                let until = woke + opts.frame_wait_ns;
+                let until = woke.saturating_add(opts.frame_wait_ns);
                 while !self.frame_waiting() && os::now_ns() < until {
                     std::hint::spin_loop();
                 }
@@ -513,8 +549,8 @@ impl ServoLoop {
             self.tick_once(woke);
             ticks += 1;
             if let Some(st) = opts.stall {
-                if ticks >= st.from && ticks < st.from + st.count {
-                    let until = os::now_ns() + st.extra_ns;
+                if ticks >= st.from && ticks < st.from.saturating_add(st.count) {
+                    let until = os::now_ns().saturating_add(st.extra_ns);
                     while os::now_ns() < until {
                         std::hint::spin_loop();
                     }
@@ -531,15 +567,17 @@ impl ServoLoop {
             let lingered = ended_at.is_some_and(|t| ticks - t >= opts.linger_ticks);
             let waited_out = state == LoopState::Waiting
                 && opts.wait_ticks.is_some_and(|w| ticks >= w);
-            if lingered
-                || waited_out
-                || opts.max_ticks.is_some_and(|m| ticks >= m)
-                || os::terminate_requested()
-            {
+            if os::terminate_requested() {
+                interrupted = true;
+                break;
+            }
+            if lingered || waited_out || opts.max_ticks.is_some_and(|m| ticks >= m) {
                 break;
             }
         }
-        self.report(warnings)
+        let mut r = self.report(warnings);
+        r.interrupted = interrupted;
+        Ok(r)
     }
 
     /// The report so far.
@@ -555,6 +593,7 @@ impl ServoLoop {
             warnings,
             control_error: self.servo.control_error().map(|e| e.to_string()),
             completed: self.servo.completed(),
+            interrupted: false,
         }
     }
 }

@@ -3,11 +3,11 @@
 //! ```text
 //! ezr-rt loop jump                   # serve the jump to whichever driver publishes on ezr/*
 //! ezr-rt loop hop --prefix robot2 --rate 1000 --stale-periods 5
-//! ezr-rt mock-driver jump --frames 3000       # kinematic echo, for bring-up and tests
+//! ezr-rt mock-driver jump --periods 3000      # kinematic echo, for bring-up and tests
 //! ```
 //! `ezr-sim jump --driver` is the simulated robot as a driver. Exit status of `loop`: 0 when
-//! the plan ran to its end (or a tick limit was reached), 3 when the loop went safe before,
-//! 4 when no driver came (`--wait-ticks`), 2 on errors.
+//! the plan ran to its end, 3 when the loop went safe before, 4 when no driver came
+//! (`--wait-ticks`), 5 when SIGINT or SIGTERM stopped a plan before its end, 2 on errors.
 
 use clap::{Args as ClapArgs, Parser, Subcommand, ValueEnum};
 use ezr_rt::driver::{MockDriver, MockFaults};
@@ -180,7 +180,7 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
         stall: (a.stall_ticks > 0).then_some(Stall {
             from: a.stall_from,
             count: a.stall_ticks,
-            extra_ns: a.stall_us * 1000,
+            extra_ns: a.stall_us.saturating_mul(1000),
         }),
         ..LoopOptions::default()
     };
@@ -193,7 +193,7 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
     if let Some(path) = &a.log {
         lp.log_to(LogSink::create(path, names).map_err(|e| e.to_string())?);
     }
-    let report = lp.run(&opts);
+    let report = lp.run(&opts).map_err(|e| e.to_string())?;
     for w in &report.warnings {
         eprintln!("ezr-rt: warning: {w}");
     }
@@ -209,6 +209,7 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
     }
     Ok(ExitCode::from(match report.state {
         _ if report.completed => 0,
+        _ if report.interrupted => 5,
         LoopState::Waiting => 4,
         LoopState::Safe => 3,
         LoopState::Finished | LoopState::Running => 0,
@@ -227,7 +228,7 @@ fn run_mock(a: &MockArgs) -> Result<ExitCode, String> {
         freeze_after: a.freeze_after,
         version: None,
     };
-    let mut d = MockDriver::new(&model, &start, faults);
+    let mut d = MockDriver::new(&model, &start, faults).map_err(|e| e.to_string())?;
     let period = (1e9 / a.common.rate).round() as u64;
     let mut deadline = Deadline::new(os::now_ns(), period);
     for _ in 0..a.periods {

@@ -217,11 +217,12 @@ pub enum SafeReason {
     /// periods.
     Stale = 1,
     /// [`ServoConfig::reject_limit`](crate::servo::ServoConfig) consecutive frames were
-    /// rejected (non-finite, frozen, wrong version or joint count).
+    /// rejected (non-finite, non-unit quaternion, frozen, wrong version or joint count).
     Rejected = 2,
     /// The driver's process is gone.
     DriverDead = 3,
-    /// [`ServoConfig::miss_limit`](crate::servo::ServoConfig) consecutive deadlines missed.
+    /// [`ServoConfig::miss_limit`](crate::servo::ServoConfig) consecutive ticks each missed
+    /// at least one deadline.
     Overruns = 4,
     /// The control block failed (target out of reach, planner error).
     ControlFailed = 5,
@@ -261,7 +262,8 @@ pub struct Status {
     pub stamp_ns: u64,
     /// Valid sensor frames received.
     pub frames_received: u64,
-    /// Sensor frames rejected (non-finite, frozen, wrong version or joint count).
+    /// Sensor frames rejected (non-finite, non-unit quaternion, frozen, wrong version or
+    /// joint count).
     pub frames_rejected: u64,
     /// Ticks that found no new sensor frame.
     pub ticks_without_frame: u64,

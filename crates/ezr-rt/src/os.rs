@@ -1,7 +1,8 @@
 //! The few operating-system calls the real-time loop needs (Linux, POSIX): the monotonic
 //! clock, absolute sleeps, memory locking, real-time scheduling, process liveness and a
-//! termination flag. The only `unsafe` code of the crate, each call a plain libc call
-//! whose arguments are checked here.
+//! termination flag. Each call is a plain libc call whose arguments are checked here. The
+//! crate's only other `unsafe` is reading a message's iceoryx2 type name
+//! ([`crate::ipc::type_name`]).
 #![allow(unsafe_code)]
 
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,6 +1,6 @@
 //! The loop's MCAP log, written off the real-time thread.
 //!
-//! Each tick the loop hands a copy of its messages ([`LogEntry`]: the frame it used, the
+//! Each tick the loop hands a copy of its messages ([`LogEntry`]: the last good frame, the
 //! command, the plan telemetry and the status) to a bounded channel allocated up front
 //! ([`LogSink::push`]: no allocation, never blocks; when the writer falls behind the entry
 //! is dropped and counted). A writer thread serializes them into an MCAP file, JSON
@@ -8,7 +8,7 @@
 //!
 //! | topic | schema | content |
 //! |---|---|---|
-//! | `/ezr/rt/sensors` | `ezr.SensorFrame` | the frame the tick used ([`SensorFrame`]) |
+//! | `/ezr/rt/sensors` | `ezr.SensorFrame` | the last frame the checks accepted, the one the tick's feedback came from ([`SensorFrame`]) |
 //! | `/ezr/rt/command` | `ezr.JointCommand` | the command sent ([`JointCommand`]) |
 //! | `/ezr/rt/plan` | `ezr.PlanTelemetry` | what the plan asked for ([`PlanTelemetry`]) |
 //! | `/ezr/rt/status` | `ezr.Status` | the loop's health ([`Status`]) |
@@ -25,13 +25,13 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
-/// Entries the channel holds (about 3.6 MB, at 1 kHz 2 s of the writer's lag).
+/// Entries the channel holds (2.5 kB each, about 5.2 MB; at 1 kHz 2 s of the writer's lag).
 pub const LOG_CAPACITY: usize = 2048;
 
 /// One tick's messages.
 #[derive(Clone, Copy, Debug)]
 pub struct LogEntry {
-    /// The frame the tick used.
+    /// The last frame the checks accepted (the tick's feedback came from it).
     pub frame: SensorFrame,
     /// The command sent.
     pub command: JointCommand,

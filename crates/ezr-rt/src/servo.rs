@@ -21,7 +21,7 @@
 //! run again (a restarted driver is still served, with hold commands).
 //!
 //! Every buffer is allocated in [`Servo::new`]; a tick does not allocate (tested with a
-//! counting allocator over 10⁵ ticks in `tests/servo_loop.rs`).
+//! counting allocator over 10⁵ ticks in `crates/ezr-rt/tests/alloc.rs`).
 
 use crate::control::{ControlError, Controller, Feedback};
 use crate::kinematics::{KinematicsData, com, forward, sole_pose};
@@ -303,16 +303,25 @@ impl Servo {
         &self.command
     }
 
+    /// The last frame the checks accepted (the one the feedback is built from).
+    pub fn last_good_frame(&self) -> &SensorFrame {
+        &self.frame
+    }
+
     /// The plan telemetry of the last tick.
     pub fn plan_telemetry(&self) -> &PlanTelemetry {
         &self.plan
     }
 
-    /// The loop's last tick missed `missed` deadlines (0: it ended in time).
+    /// The loop's last tick missed `missed` deadlines (0: it ended in time). Counted in
+    /// every state; only a running or finished loop goes safe on them (a waiting one has
+    /// nothing to hold).
     pub fn note_misses(&mut self, missed: u64) {
-        self.status.deadline_misses += missed;
-        if missed > 0 {
-            self.consecutive_misses += 1;
+        self.status.deadline_misses = self.status.deadline_misses.saturating_add(missed);
+        if self.state == LoopState::Waiting {
+            self.consecutive_misses = 0;
+        } else if missed > 0 {
+            self.consecutive_misses = self.consecutive_misses.saturating_add(1);
             if self.consecutive_misses >= self.cfg.miss_limit {
                 self.go_safe(SafeReason::Overruns);
             }
@@ -345,7 +354,7 @@ impl Servo {
             return Err(FrameFault::Orientation);
         }
         if self.have_frame && frame_values_equal(f, &self.frame, n) {
-            self.frozen_run += 1;
+            self.frozen_run = self.frozen_run.saturating_add(1);
             if self.frozen_run >= self.cfg.frozen_frames {
                 return Err(FrameFault::Frozen);
             }
@@ -361,7 +370,7 @@ impl Servo {
     /// plan telemetry to publish are then in [`Servo::command`] and
     /// [`Servo::plan_telemetry`], the health in [`Servo::status`].
     pub fn tick(&mut self, frame: Option<&SensorFrame>, driver_alive: bool, now_ns: u64) {
-        self.status.tick += 1;
+        self.status.tick = self.status.tick.saturating_add(1);
         self.status.stamp_ns = now_ns;
         let mut fresh = false;
         match frame {
@@ -369,15 +378,15 @@ impl Servo {
                 Ok(()) => {
                     self.frame = *f;
                     self.have_frame = true;
-                    self.status.frames_received += 1;
+                    self.status.frames_received = self.status.frames_received.saturating_add(1);
                     self.consecutive_rejects = 0;
                     self.stale_ticks = 0;
                     fresh = true;
                 }
                 Err(fault) => {
                     self.last_fault = Some(fault);
-                    self.status.frames_rejected += 1;
-                    self.consecutive_rejects += 1;
+                    self.status.frames_rejected = self.status.frames_rejected.saturating_add(1);
+                    self.consecutive_rejects = self.consecutive_rejects.saturating_add(1);
                     if self.consecutive_rejects >= self.cfg.reject_limit
                         && self.state != LoopState::Waiting
                     {
@@ -386,9 +395,9 @@ impl Servo {
                 }
             },
             None => {
-                self.status.ticks_without_frame += 1;
+                self.status.ticks_without_frame = self.status.ticks_without_frame.saturating_add(1);
                 if self.state != LoopState::Waiting {
-                    self.stale_ticks += 1;
+                    self.stale_ticks = self.stale_ticks.saturating_add(1);
                     if !driver_alive {
                         self.go_safe(SafeReason::DriverDead);
                     } else if self.stale_ticks >= self.cfg.stale_periods {

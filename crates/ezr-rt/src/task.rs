@@ -18,7 +18,8 @@ use std::fmt;
 /// Phases a scenario's plan may hold (a run of up to 32 strides).
 pub const PLAN_PHASES: usize = 64;
 
-/// Joint position servo: `τ = kp (q_ref − q) − kd q̇`, clamped to ±`max_torque`.
+/// Joint position servo: `τ = kp (q_ref − q) + kd (f q̇_ref − q̇) + τ_ff`, clamped to
+/// ±`max_torque`, with `f` the [`ServoGains::rate_feedforward`] share.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ServoGains {
     /// Stiffness, N·m/rad.

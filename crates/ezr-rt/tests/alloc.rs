@@ -69,7 +69,7 @@ fn the_servo_tick_allocates_nothing_over_a_hundred_thousand_ticks() {
     let (mut ticks, mut running, mut allocs) = (0u64, 0u64, 0);
     while ticks < 100_000 {
         let mut s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
-        let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+        let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
         while s.state() != LoopState::Finished {
             ticks += 1;
             let f = d.next_frame(ticks * 1_000_000);
@@ -124,7 +124,7 @@ fn a_loop_tick_allocates_only_iceoryx2s_three_sample_blocks() {
     while ticks < 100_000 {
         // A fresh jump (set-up allocates; it is not a tick).
         lp.servo = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
-        let mut d = MockDriver::new(&model, lp.servo.start(), MockFaults::default());
+        let mut d = MockDriver::new(&model, lp.servo.start(), MockFaults::default()).unwrap();
         jumps += 1;
         loop {
             now += 1_000_000;

@@ -37,7 +37,7 @@ fn start_loop(prefix: &str, cfg: ServoConfig, opts: LoopOptions) -> JoinHandle<L
         let task = Config::for_robot(Scenario::Jump, &model);
         let servo = Servo::new(model, task, cfg).unwrap();
         let ports = LoopPorts::connect(&services, "test_loop").unwrap();
-        ServoLoop::new(servo, ports).run(&opts)
+        ServoLoop::new(servo, ports).run(&opts).unwrap()
     })
 }
 
@@ -280,7 +280,7 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
         let r = lp.run(&LoopOptions {
             max_ticks: Some(600),
             ..quiet()
-        });
+        }).unwrap();
         (r, lp.finish_log().unwrap().unwrap())
     })
     .join()
@@ -316,6 +316,23 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
 }
 
 #[test]
+fn a_period_other_than_the_tasks_is_refused() {
+    let p = prefix("period");
+    let model = RobotModel::default_robot().unwrap();
+    let task = Config::for_robot(Scenario::Jump, &model);
+    let servo = Servo::new(model, task, ServoConfig::default()).unwrap();
+    let ports = LoopPorts::connect(&Services::with_prefix(&p), "test_loop").unwrap();
+    let e = ServoLoop::new(servo, ports)
+        .run(&LoopOptions {
+            period_ns: 2_000_000,
+            ..quiet()
+        })
+        .unwrap_err();
+    assert!(e.to_string().contains("period_ns 2000000"), "{e}");
+    assert!(e.to_string().contains("1000000 ns"), "{e}");
+}
+
+#[test]
 fn real_time_set_up_takes_effect_or_warns_by_name() {
     // No driver: the loop waits, ticks 30 times and returns. Its thread must run under
     // SCHED_FIFO unless the report says why not.
@@ -330,7 +347,7 @@ fn real_time_set_up_takes_effect_or_warns_by_name() {
             max_ticks: Some(30),
             priority: 10,
             ..LoopOptions::default()
-        });
+        }).unwrap();
         #[allow(unsafe_code)]
         // SAFETY: queries the calling thread's policy, no arguments.
         let policy = unsafe { libc::sched_getscheduler(0) };

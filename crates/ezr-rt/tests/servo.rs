@@ -32,7 +32,7 @@ fn run(s: &mut Servo, d: &mut MockDriver, ticks: u64) -> Option<u64> {
 #[test]
 fn the_mock_driver_runs_the_whole_jump_in_lockstep() {
     let (model, mut s) = servo(ServoConfig::default());
-    let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
     assert_eq!(run(&mut s, &mut d, 7000), None, "{:?}", s.control_error());
     assert_eq!(s.state(), LoopState::Finished);
     assert!(s.completed());
@@ -54,7 +54,7 @@ fn stale_data_goes_safe_after_the_configured_periods_and_holds_the_posture() {
                 stop_after: Some(400),
                 ..MockFaults::default()
             },
-        );
+        ).unwrap();
         let mut last_sent = None;
         let mut at = None;
         for k in 1..=1000 {
@@ -95,7 +95,7 @@ fn stale_data_goes_safe_after_the_configured_periods_and_holds_the_posture() {
 #[test]
 fn a_dead_driver_is_caught_at_the_first_tick_without_a_frame() {
     let (model, mut s) = servo(ServoConfig::default());
-    let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
     assert_eq!(run(&mut s, &mut d, 300), None);
     s.tick(None, false, 301 * MS);
     assert_eq!(s.state(), LoopState::Safe);
@@ -112,7 +112,7 @@ fn non_finite_frames_are_rejected_counted_and_go_safe_past_the_limit() {
             nan_after: Some(500),
             ..MockFaults::default()
         },
-    );
+    ).unwrap();
     let at = run(&mut s, &mut d, 1000).expect("went safe");
     assert_eq!(at, 503, "three rejected frames, the third one trips");
     assert_eq!(s.reason(), SafeReason::Rejected);
@@ -126,7 +126,7 @@ fn non_finite_frames_are_rejected_counted_and_go_safe_past_the_limit() {
 #[test]
 fn a_single_bad_frame_is_rejected_without_going_safe() {
     let (model, mut s) = servo(ServoConfig::default());
-    let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
     assert_eq!(run(&mut s, &mut d, 200), None);
     let mut bad = d.next_frame(201 * MS).unwrap();
     bad.foot_wrench[1][2] = f64::INFINITY;
@@ -146,7 +146,7 @@ fn frozen_values_count_as_rejected_after_the_frozen_run() {
             freeze_after: Some(300),
             ..MockFaults::default()
         },
-    );
+    ).unwrap();
     let at = run(&mut s, &mut d, 1000).expect("went safe");
     // Frame 301 (mock index 300) is the first to repeat frame 301's values; repeats are
     // counted from frame 302 on, the 20th repeat (frame 321) is the first rejected and
@@ -166,7 +166,7 @@ fn a_frame_of_another_interface_version_or_joint_count_is_rejected() {
             version: Some(2),
             ..MockFaults::default()
         },
-    );
+    ).unwrap();
     assert_eq!(run(&mut s, &mut d, 50), None, "no safe state before the start");
     assert_eq!(s.state(), LoopState::Waiting);
     assert_eq!(s.last_fault(), Some(FrameFault::Version));
@@ -182,7 +182,7 @@ fn a_frame_of_another_interface_version_or_joint_count_is_rejected() {
 #[test]
 fn the_plan_waits_for_a_frame_at_the_start_posture() {
     let (model, mut s) = servo(ServoConfig::default());
-    let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
     let mut f = d.next_frame(MS).unwrap();
     f.q[3] += 0.2; // a knee 0.2 rad off
     s.tick(Some(&f), true, MS);
@@ -201,7 +201,7 @@ fn the_plan_waits_for_a_frame_at_the_start_posture() {
 #[test]
 fn consecutive_missed_deadlines_go_safe_isolated_ones_do_not() {
     let (model, mut s) = servo(ServoConfig::default());
-    let mut d = MockDriver::new(&model, s.start(), MockFaults::default());
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
     assert_eq!(run(&mut s, &mut d, 100), None);
     // Nine misses in a row, then an on-time tick, repeatedly: never safe.
     for _ in 0..5 {
@@ -243,4 +243,15 @@ fn the_servo_refuses_bad_settings_by_name() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("start_tolerance"), "{e}");
+}
+
+#[test]
+fn missed_deadlines_before_the_start_are_counted_but_do_not_go_safe() {
+    let (_, mut s) = servo(ServoConfig::default());
+    for k in 1..=50 {
+        s.tick(None, true, k * MS);
+        s.note_misses(3);
+    }
+    assert_eq!(s.state(), LoopState::Waiting);
+    assert_eq!(s.status().deadline_misses, 150);
 }

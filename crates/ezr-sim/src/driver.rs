@@ -4,10 +4,13 @@
 //! The driver publishes a [`SensorFrame`] (joint encoders, foot wrenches in the sole
 //! frames, the base's orientation and angular velocity as an IMU, and the base pose and
 //! velocity as a perfect state estimate), waits for the loop's next [`JointCommand`],
-//! applies its servo law for one physics step, and publishes the next frame: the simulation
-//! advances one step per command (lockstep), so simulated time follows the loop's ticks
-//! whatever the machine's speed. It records the plan telemetry with each step and measures
-//! the same metrics as the in-process simulation.
+//! applies its servo law, and publishes the next frame: the simulation advances one physics
+//! step per loop tick (the command's sequence number counts the ticks), so simulated time
+//! follows the loop's ticks whatever the machine's speed. When the driver falls behind
+//! (the loop ran k ticks since the command it took last), it runs k steps under the newest
+//! command, as a real robot would have moved meanwhile. It records the plan telemetry with
+//! each command, measures the same metrics as the in-process simulation, and reports on
+//! stderr how long it took from a command to the next frame.
 
 use crate::scenario::{Metrics, Record, ScenarioError, metrics};
 use crate::world::{ServoGains, SimRobot};
@@ -40,7 +43,13 @@ pub enum DriverError {
         /// Simulated time when it happened, s.
         t: f64,
     },
-    /// A command's `joint_count` is not the model's `nq`, or its mode is unknown.
+    /// The model has more joints than the messages carry.
+    TooManyJoints {
+        /// The model's `nq`.
+        nq: usize,
+    },
+    /// A command's `joint_count` is not the model's `nq`, its mode is unknown, or a gain
+    /// or torque limit is not finite and ≥ 0.
     BadCommand {
         /// What is wrong.
         what: &'static str,
@@ -55,6 +64,11 @@ impl fmt::Display for DriverError {
             DriverError::LoopSilent { t } => {
                 write!(f, "no command from the loop (simulated time {t:.3} s)")
             }
+            DriverError::TooManyJoints { nq } => write!(
+                f,
+                "the model has {nq} joints, the messages carry at most {}",
+                ezr_rt::msg::MAX_JOINTS
+            ),
             DriverError::BadCommand { what } => write!(f, "command refused: {what}"),
         }
     }
@@ -123,6 +137,9 @@ pub fn run_driver(
     services: &Services,
     opts: &DriverOptions,
 ) -> Result<(Metrics, Vec<Record>), DriverError> {
+    if model.nq > ezr_rt::msg::MAX_JOINTS {
+        return Err(DriverError::TooManyJoints { nq: model.nq });
+    }
     let start = prepare(model, cfg).map_err(|e| DriverError::Scenario(e.into()))?;
     let mut sim = SimRobot::new(model, &start.base_pose(), &start.q, cfg.servo, cfg.dt)
         .map_err(|e| DriverError::Scenario(ScenarioError::Sim(e)))?;
@@ -181,6 +198,14 @@ pub fn run_driver(
             seq += 1;
             send(&ports.sensors, &frame(model, &sim, seq));
             continue;
+        }
+        let gains_ok = [&cmd.kp, &cmd.kd, &cmd.max_torque]
+            .iter()
+            .all(|g| g[..n].iter().all(|v| v.is_finite() && *v >= 0.0));
+        if !gains_ok {
+            return Err(DriverError::BadCommand {
+                what: "kp, kd and max_torque must be finite and >= 0",
+            });
         }
         for i in 0..n {
             sim.set_joint_gains(
