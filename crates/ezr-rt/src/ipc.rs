@@ -218,6 +218,14 @@ pub fn send<T: Debug + ZeroCopySend + Copy + 'static>(
     }
 }
 
+/// The four services' port factories (kept open as long as the ports).
+type Factories = (
+    PortFactory<ipc::Service, SensorFrame, ()>,
+    PortFactory<ipc::Service, JointCommand, ()>,
+    PortFactory<ipc::Service, Status, ()>,
+    PortFactory<ipc::Service, PlanTelemetry, ()>,
+);
+
 /// The loop's ports: sensors in; commands, status and plan telemetry out.
 pub struct LoopPorts {
     /// Sensor frames from the driver.
@@ -228,12 +236,7 @@ pub struct LoopPorts {
     pub status: Publisher<ipc::Service, Status, ()>,
     /// What the plan asked for.
     pub plan: Publisher<ipc::Service, PlanTelemetry, ()>,
-    _services: (
-        PortFactory<ipc::Service, SensorFrame, ()>,
-        PortFactory<ipc::Service, JointCommand, ()>,
-        PortFactory<ipc::Service, Status, ()>,
-        PortFactory<ipc::Service, PlanTelemetry, ()>,
-    ),
+    _services: Factories,
     _node: IpcNode,
 }
 
@@ -266,12 +269,7 @@ pub struct DriverPorts {
     pub status: Subscriber<ipc::Service, Status, ()>,
     /// What the plan asked for.
     pub plan: Subscriber<ipc::Service, PlanTelemetry, ()>,
-    _services: (
-        PortFactory<ipc::Service, SensorFrame, ()>,
-        PortFactory<ipc::Service, JointCommand, ()>,
-        PortFactory<ipc::Service, Status, ()>,
-        PortFactory<ipc::Service, PlanTelemetry, ()>,
-    ),
+    _services: Factories,
     _node: IpcNode,
 }
 
