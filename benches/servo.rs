@@ -75,49 +75,7 @@ fn responder(services: Services, how: Responder, stop: Arc<AtomicBool>) -> std::
     std::thread::spawn(move || {
         let (model, cfg) = task();
         let ports = LoopPorts::connect(&services, "bench_loop").unwrap();
-        if how == Responder::LoopHold {
-            let mut servo = Servo::new(model.clone(), cfg, ServoConfig::default()).unwrap();
-            // Start, then lose the driver: the safe state.
-            let mut d = MockDriver::new(&model, servo.start(), MockFaults::default()).unwrap();
-            servo.tick(d.next_frame(0).as_ref(), true, 0);
-            servo.tick(None, false, 1);
-            assert_eq!(servo.state(), LoopState::Safe);
-            let mut lp = ServoLoop::new(servo, ports);
-            let mut now = 0;
-            while !stop.load(Ordering::Relaxed) {
-                if lp.frame_waiting() {
-                    now += 1_000_000;
-                    lp.tick_once(now);
-                }
-                std::hint::spin_loop();
-            }
-        } else if how == Responder::Loop {
-            let servo = Servo::new(model.clone(), cfg, ServoConfig {
-                // The bench stops and starts; a pause is not a failure here.
-                stale_periods: u32::MAX,
-                ..ServoConfig::default()
-            })
-            .unwrap();
-            let mut lp = ServoLoop::new(servo, ports);
-            let mut now = 0;
-            while !stop.load(Ordering::Relaxed) {
-                if lp.frame_waiting() {
-                    now += 1_000_000;
-                    lp.tick_once(now);
-                    // A finished (or failed) jump starts again: the driver side resets
-                    // its mock when it sees a command that is not a tracking one.
-                    if matches!(lp.servo.state(), LoopState::Finished | LoopState::Safe) {
-                        lp.servo = Servo::new(model.clone(), cfg, ServoConfig {
-                            stale_periods: u32::MAX,
-                            ..ServoConfig::default()
-                        })
-                        .unwrap();
-                    }
-                }
-                std::hint::spin_loop();
-            }
-            assert_eq!(lp.servo.status().frames_rejected, 0);
-        } else {
+        if how == Responder::Bare {
             let mut f = SensorFrame::default();
             let mut cmd = JointCommand::default();
             while !stop.load(Ordering::Relaxed) {
@@ -127,7 +85,40 @@ fn responder(services: Services, how: Responder, stop: Arc<AtomicBool>) -> std::
                 }
                 std::hint::spin_loop();
             }
+            return;
         }
+        // The bench stops and starts; a pause is not a failure here.
+        let fresh = || {
+            let c = ServoConfig {
+                stale_periods: u32::MAX,
+                ..ServoConfig::default()
+            };
+            Servo::new(model.clone(), cfg, c).unwrap()
+        };
+        let mut servo = fresh();
+        if how == Responder::LoopHold {
+            // Start, then lose the driver: the safe state.
+            let mut d = MockDriver::new(&model, servo.start(), MockFaults::default()).unwrap();
+            servo.tick(d.next_frame(0).as_ref(), true, 0);
+            servo.tick(None, false, 1);
+            assert_eq!(servo.state(), LoopState::Safe);
+        }
+        let mut lp = ServoLoop::new(servo, ports);
+        let mut now = 0;
+        while !stop.load(Ordering::Relaxed) {
+            if lp.frame_waiting() {
+                now += 1_000_000;
+                lp.tick_once(now);
+                // A finished (or failed) jump starts again: the driver side resets its
+                // mock when it sees a command that is not a tracking one.
+                let ended = matches!(lp.servo.state(), LoopState::Finished | LoopState::Safe);
+                if how == Responder::Loop && ended {
+                    lp.servo = fresh();
+                }
+            }
+            std::hint::spin_loop();
+        }
+        assert_eq!(lp.servo.status().frames_rejected, 0);
     })
 }
 

@@ -30,12 +30,17 @@ fn mock_driver(prefix: &str, periods: u64) -> Child {
         .unwrap()
 }
 
+/// The jump on the default robot.
+fn jump_servo(cfg: ServoConfig) -> Servo {
+    let model = RobotModel::default_robot().unwrap();
+    let task = Config::for_robot(Scenario::Jump, &model);
+    Servo::new(model, task, cfg).unwrap()
+}
+
 fn start_loop(prefix: &str, cfg: ServoConfig, opts: LoopOptions) -> JoinHandle<LoopReport> {
     let services = Services::with_prefix(prefix);
     std::thread::spawn(move || {
-        let model = RobotModel::default_robot().unwrap();
-        let task = Config::for_robot(Scenario::Jump, &model);
-        let servo = Servo::new(model, task, cfg).unwrap();
+        let servo = jump_servo(cfg);
         let ports = LoopPorts::connect(&services, "test_loop").unwrap();
         ServoLoop::new(servo, ports).run(&opts).unwrap()
     })
@@ -270,10 +275,11 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
     let services = Services::with_prefix(&p);
     let path2 = path.clone();
     let (report, summary) = std::thread::spawn(move || {
-        let model = RobotModel::default_robot().unwrap();
-        let task = Config::for_robot(Scenario::Jump, &model);
-        let names = model.joint_names();
-        let servo = Servo::new(model, task, ServoConfig { stale_periods: 100, ..ServoConfig::default() }).unwrap();
+        let servo = jump_servo(ServoConfig {
+            stale_periods: 100,
+            ..ServoConfig::default()
+        });
+        let names = servo.model().joint_names();
         let ports = LoopPorts::connect(&services, "test_loop").unwrap();
         let mut lp = ServoLoop::new(servo, ports);
         lp.log_to(ezr_rt::runlog::LogSink::create(&path2, names).unwrap());
@@ -318,9 +324,7 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
 #[test]
 fn a_period_other_than_the_tasks_is_refused() {
     let p = prefix("period");
-    let model = RobotModel::default_robot().unwrap();
-    let task = Config::for_robot(Scenario::Jump, &model);
-    let servo = Servo::new(model, task, ServoConfig::default()).unwrap();
+    let servo = jump_servo(ServoConfig::default());
     let ports = LoopPorts::connect(&Services::with_prefix(&p), "test_loop").unwrap();
     let e = ServoLoop::new(servo, ports)
         .run(&LoopOptions {
@@ -339,9 +343,7 @@ fn real_time_set_up_takes_effect_or_warns_by_name() {
     let p = prefix("realtime");
     let services = Services::with_prefix(&p);
     let (r, policy) = std::thread::spawn(move || {
-        let model = RobotModel::default_robot().unwrap();
-        let task = Config::for_robot(Scenario::Jump, &model);
-        let servo = Servo::new(model, task, ServoConfig::default()).unwrap();
+        let servo = jump_servo(ServoConfig::default());
         let ports = LoopPorts::connect(&services, "test_loop").unwrap();
         let r = ServoLoop::new(servo, ports).run(&LoopOptions {
             max_ticks: Some(30),

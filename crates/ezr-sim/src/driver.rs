@@ -12,7 +12,7 @@
 //! each command, measures the same metrics as the in-process simulation, and reports on
 //! stderr how long it took from a command to the next frame.
 
-use crate::scenario::{Metrics, Record, ScenarioError, metrics};
+use crate::scenario::{Metrics, Record, ScenarioError, fall, metrics};
 use crate::world::{ServoGains, SimRobot};
 use ezr_core::plan::{Foot, PhaseLabel};
 use ezr_rt::ipc::{ConnectError, DriverPorts, receive_newest, send};
@@ -116,8 +116,7 @@ fn frame(model: &RobotModel, sim: &SimRobot, seq: u64) -> SensorFrame {
     for leg in 0..2 {
         let c = meas.feet[leg];
         let Some(cop) = c.zmp else { continue };
-        let l = &model.legs[leg];
-        let sole = sim.link_pose(l.foot_link) * nalgebra::Translation3::from(l.sole_offset);
+        let sole = sim.sole_pose(model, leg);
         let force = Vector3::from(c.force);
         // The contact forces act at the centre of pressure on the ground (z = 0).
         let arm = Point3::new(cop[0], cop[1], 0.0) - Point3::from(sole.translation.vector);
@@ -222,9 +221,8 @@ pub fn run_driver(
             tau[i] = cmd.tau_ff[i];
         }
         let soles = [0, 1].map(|leg| {
-            let l = &model.legs[leg];
-            let p = sim.link_pose(l.foot_link) * nalgebra::Translation3::from(l.sole_offset);
-            [p.translation.x, p.translation.y, p.translation.z]
+            let p = sim.sole_pose(model, leg).translation;
+            [p.x, p.y, p.z]
         });
         for _ in 0..ticks {
             sim.step_with(&q_ref, Some(&qd_ref), Some(&tau))
@@ -258,13 +256,9 @@ pub fn run_driver(
                 measured: meas.clone(),
             });
         }
-        let tilted = (meas.base_rpy[0] - start_rpy[0])
-            .abs()
-            .max((meas.base_rpy[1] - start_rpy[1]).abs())
-            > 35f64.to_radians();
-        if meas.base_position[2] < 0.5 * start_z || tilted {
+        if let Some(why) = fall(&meas, start_rpy, start_z) {
             fell = true;
-            stop = Some(format!("t = {:.3} s: fell", meas.t));
+            stop = Some(why);
             break;
         }
         if mode == CommandMode::Hold {

@@ -154,10 +154,7 @@ pub fn simulate_with_progress(
     let mut since_touchdown = f64::INFINITY;
     while !ctl.planner.is_finished() {
         let [r0, p0, y0] = meas.base_rpy;
-        let soles = [0, 1].map(|leg| {
-            let l = &model.legs[leg];
-            sim.link_pose(l.foot_link) * nalgebra::Translation3::from(l.sole_offset)
-        });
+        let soles = [0, 1].map(|leg| sim.sole_pose(model, leg));
         let fb = Feedback {
             zmp: meas.zmp,
             com: meas.com,
@@ -203,10 +200,6 @@ pub fn simulate_with_progress(
             (Some(f), Some(z)) => Some([s.feet[f.index()][0] + z[0], s.feet[f.index()][1] + z[1]]),
             _ => None,
         };
-        let tilted = (meas.base_rpy[0] - start_rpy[0])
-            .abs()
-            .max((meas.base_rpy[1] - start_rpy[1]).abs())
-            > 35f64.to_radians();
         records.push(Record {
             t: s.t,
             phase: s.phase,
@@ -222,20 +215,33 @@ pub fn simulate_with_progress(
         if records.len() % 100 == 0 {
             progress(records.len() as f64 / total_ticks);
         }
-        if meas.base_position[2] < 0.5 * start_z || tilted {
+        if let Some(why) = fall(&meas, start_rpy, start_z) {
             fell = true;
-            stop = Some(format!(
-                "t = {:.3} s: fell (base height {:.3} m, roll/pitch {:.1?} deg)",
-                meas.t,
-                meas.base_position[2],
-                [meas.base_rpy[0].to_degrees(), meas.base_rpy[1].to_degrees()]
-            ));
+            stop = Some(why);
             break;
         }
     }
     let mut m = metrics(model, &records, fell, flights_planned, start_rpy);
     m.stop_reason = stop;
     Ok((m, records))
+}
+
+/// Why the robot counts as fallen in `meas` (see [`Metrics::fell`]): the base below half
+/// its start height `start_z` (m), or the torso's roll or pitch more than 35° from the
+/// start's `start_rpy` (rad); `None` while it stands.
+pub(crate) fn fall(meas: &Measurement, start_rpy: [f64; 3], start_z: f64) -> Option<String> {
+    let tilted = (meas.base_rpy[0] - start_rpy[0])
+        .abs()
+        .max((meas.base_rpy[1] - start_rpy[1]).abs())
+        > 35f64.to_radians();
+    (meas.base_position[2] < 0.5 * start_z || tilted).then(|| {
+        format!(
+            "t = {:.3} s: fell (base height {:.3} m, roll/pitch {:.1?} deg)",
+            meas.t,
+            meas.base_position[2],
+            [meas.base_rpy[0].to_degrees(), meas.base_rpy[1].to_degrees()]
+        )
+    })
 }
 
 /// The spans `(first, end)` of consecutive records where `on` holds that last at least

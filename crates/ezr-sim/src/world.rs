@@ -455,6 +455,13 @@ impl SimRobot {
             .collect()
     }
 
+    /// World pose of leg `leg`'s sole frame (sole centre on its bottom face), from the
+    /// simulated foot link.
+    pub fn sole_pose(&self, model: &RobotModel, leg: usize) -> Isometry3<f64> {
+        let l = &model.legs[leg.min(1)];
+        self.link_pose(l.foot_link) * nalgebra::Translation3::from(l.sole_offset)
+    }
+
     /// World pose of link `i`'s frame.
     pub fn link_pose(&self, i: usize) -> Isometry3<f64> {
         let lb = &self.links[i];
