@@ -739,17 +739,20 @@ fn simulate(
         if let Some(g) = zmp_gain {
             cfg.control.zmp.gain = g;
         }
-        let (m, recs) = ezr_sim::scenario::simulate(&model, &cfg).map_err(|e| e.to_string())?;
-        let log_result = log.as_ref().map(|path| {
-            let names = model.joint_names();
-            ezr_sim::log::write_mcap(path, &recs, &names).map_err(|e| e.to_string())
-        });
-        Ok((m, recs, model.nq, log_result))
+        let opts = ezr_sim::scenario::RunOptions {
+            log,
+            ..Default::default()
+        };
+        match ezr_sim::scenario::simulate_with(&model, &cfg, &opts, &mut |_| {}) {
+            Ok((m, recs)) => Ok(Ok((m, recs, model.nq))),
+            // The log's file could not be created or written: an OSError naming the path.
+            Err(ezr_sim::scenario::ScenarioError::Log(e)) => Ok(Err(e)),
+            Err(e) => Err(e.to_string()),
+        }
     });
-    let (m, recs, nq, log_result) = out.map_err(err)?;
-    if let Some(Err(e)) = log_result {
-        return Err(pyo3::exceptions::PyOSError::new_err(e));
-    }
+    let (m, recs, nq) = out
+        .map_err(err)?
+        .map_err(pyo3::exceptions::PyOSError::new_err)?;
     let n = recs.len();
     let mut c = Columns {
         n,

@@ -3,6 +3,7 @@
 //! joint position references, their rates, and the feedforward torques with which the
 //! stance leg carries the planned ground reaction force. Open loop in flight.
 
+use crate::contact::FOOT_LOADED_FORCE;
 use crate::ik::{IkError, IkTarget, IkVelocity, rates_after_solve, solve};
 use crate::kinematics::KinematicsData;
 use crate::robot::RobotModel;
@@ -172,9 +173,6 @@ pub fn stance_torques(
         }
     }
 }
-
-/// Vertical force (N) above which a foot counts as on the ground.
-pub const CONTACT_FORCE: f64 = 20.0;
 
 /// Why a control tick failed.
 #[derive(Clone, Debug, PartialEq)]
@@ -439,7 +437,7 @@ impl<const N: usize> Controller<N> {
             // The sole's heading is taken once, when it is first loaded: following the live
             // measurement let a foot that twisted on the ground drag the hip-yaw reference
             // with it, a positive feedback that wound the joint up to its limit in running.
-            if self.stance_yaw.is_none() && feedback.foot_force[f.index()] >= CONTACT_FORCE {
+            if self.stance_yaw.is_none() && feedback.foot_force[f.index()] >= FOOT_LOADED_FORCE {
                 self.stance_yaw = Some(measured_yaw);
             }
             let yaw = self.stance_yaw.unwrap_or(measured_yaw);

@@ -1,14 +1,19 @@
 //! A minimal mock driver: a kinematic echo of the commands, for tests and for bringing up
 //! a loop without hardware. Its joints close [`SERVO_LAG`] of the error to each command's
 //! references per command (a first-order servo), its base
-//! is left to the loop's leg odometry (`base_valid = 0`), and its right foot carries the
-//! robot's weight at the sole centre. Faults can be injected (see [`MockFaults`]).
+//! is left to the loop's leg odometry (`base_valid = 0`), and the foot the plan stands on
+//! (from the loop's plan telemetry; the start's stance foot before the plan runs) carries
+//! the robot's weight at the sole centre; in a planned flight neither foot does. Faults can be injected (see [`MockFaults`]).
 //!
 //! Like a real force sensor, its force reading is never exactly constant: it carries a
 //! deterministic dither of a few mN, so only an injected freeze looks frozen to the loop.
 
+#[cfg(feature = "ipc")]
 use crate::ipc::{DriverPorts, receive_newest, send};
-use crate::msg::{CommandMode, INTERFACE_VERSION, JointCommand, MAX_JOINTS, SensorFrame};
+use crate::link::DriverLink;
+use crate::msg::{
+    CommandMode, INTERFACE_VERSION, JointCommand, MAX_JOINTS, PlanTelemetry, SensorFrame, Status,
+};
 use std::fmt;
 use crate::os;
 use crate::robot::RobotModel;
@@ -64,6 +69,8 @@ pub struct MockDriver {
     faults: MockFaults,
     published: u64,
     weight: f64,
+    /// The loaded foot (`None`: a planned flight, no load).
+    stance: Option<usize>,
     /// Commands applied.
     pub commands: u64,
     /// The last command applied.
@@ -92,6 +99,7 @@ impl MockDriver {
             faults,
             published: 0,
             weight: model.mass * ezr_core::body::STANDARD_GRAVITY,
+            stance: Some(start.sample.support_foot.map_or(1, |f| f.index())),
             commands: 0,
             last_command: JointCommand::default(),
         })
@@ -111,6 +119,17 @@ impl MockDriver {
         }
     }
 
+    /// Take the plan's stance foot from the loop's telemetry: the next frames load it (in a
+    /// planned flight, no foot); a telemetry without a phase (before the start, after the
+    /// end) keeps the foot loaded so far.
+    pub fn note_plan(&mut self, plan: &PlanTelemetry) {
+        match plan.phase {
+            1 => self.stance = usize::try_from(plan.support_foot).ok().filter(|&f| f < 2),
+            2 => self.stance = None,
+            _ => {}
+        }
+    }
+
     /// The next frame to publish at `stamp_ns`, or `None` once publishing stopped.
     pub fn next_frame(&mut self, stamp_ns: u64) -> Option<SensorFrame> {
         let k = self.published;
@@ -123,7 +142,9 @@ impl MockDriver {
         f.stamp_ns = stamp_ns;
         f.version = self.faults.version.unwrap_or(INTERFACE_VERSION);
         f.foot_wrench = [[0.0; 6]; 2];
-        f.foot_wrench[1][2] = self.weight + 1e-3 * (k % 7) as f64;
+        if let Some(leg) = self.stance {
+            f.foot_wrench[leg][2] = self.weight + 1e-3 * (k % 7) as f64;
+        }
         if self.faults.freeze_after.is_some_and(|s| k >= s) {
             let held = *self.frozen.get_or_insert(f);
             f = SensorFrame {
@@ -149,14 +170,39 @@ impl MockDriver {
         self.published
     }
 
+    #[cfg(feature = "ipc")]
     /// One driver period on `ports`: apply the newest command, publish the next frame.
     pub fn cycle(&mut self, ports: &DriverPorts, stamp_ns: u64) {
         let mut cmd = self.last_command;
         if receive_newest(&ports.commands, &mut cmd) {
             self.apply(&cmd);
         }
+        let mut plan = PlanTelemetry::default();
+        if receive_newest(&ports.plan, &mut plan) {
+            self.note_plan(&plan);
+        }
         if let Some(f) = self.next_frame(stamp_ns) {
             send(&ports.sensors, &f);
         }
+    }
+}
+
+/// Lockstep: a received frame is the mock's next one (stamped with the loop's clock), and
+/// the tick's command and plan are applied at once.
+impl DriverLink for MockDriver {
+    fn receive(&mut self, now_ns: u64, frame: &mut SensorFrame) -> bool {
+        match self.next_frame(now_ns) {
+            Some(f) => {
+                *frame = f;
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn send(&mut self, command: &JointCommand, plan: &PlanTelemetry, _status: &Status) -> bool {
+        self.apply(command);
+        self.note_plan(plan);
+        true
     }
 }

@@ -18,6 +18,7 @@
 use crate::msg::{
     JointCommand, LoopState, PlanTelemetry, SafeReason, SensorFrame, Services, Status,
 };
+use crate::link::DriverLink;
 use crate::os;
 use crate::runlog::{LogEntry, LogError, LogSink, LogSummary};
 use crate::servo::Servo;
@@ -259,6 +260,20 @@ impl LoopPorts {
     }
 }
 
+impl DriverLink for LoopPorts {
+    fn receive(&mut self, _now_ns: u64, frame: &mut SensorFrame) -> bool {
+        receive_newest(&self.sensors, frame)
+    }
+
+    fn driver_alive(&self, last: &SensorFrame) -> bool {
+        os::process_alive(last.driver_pid)
+    }
+
+    fn send(&mut self, command: &JointCommand, plan: &PlanTelemetry, status: &Status) -> bool {
+        send(&self.commands, command) & send(&self.plan, plan) & send(&self.status, status)
+    }
+}
+
 /// A driver's ports: sensors out; commands, status and plan telemetry in.
 pub struct DriverPorts {
     /// Sensor frames to the loop.
@@ -437,7 +452,6 @@ pub struct ServoLoop {
     /// The servo tick and its state.
     pub servo: Servo,
     ports: LoopPorts,
-    frame: SensorFrame,
     compute: Histogram,
     wake: Histogram,
     send_failures: u64,
@@ -451,7 +465,6 @@ impl ServoLoop {
         ServoLoop {
             servo,
             ports,
-            frame: SensorFrame::default(),
             compute: Histogram::default(),
             wake: Histogram::default(),
             send_failures: 0,
@@ -479,14 +492,7 @@ impl ServoLoop {
     /// One tick at `now_ns`: receive, tick, send. Allocates nothing of its own (iceoryx2
     /// 0.10 allocates one small block per sent sample: see `tests/alloc.rs`).
     pub fn tick_once(&mut self, now_ns: u64) {
-        let fresh = receive_newest(&self.ports.sensors, &mut self.frame);
-        let alive = fresh || os::process_alive(self.frame.driver_pid);
-        self.servo
-            .tick(fresh.then_some(&self.frame), alive, now_ns);
-        let ok = send(&self.ports.commands, self.servo.command())
-            & send(&self.ports.plan, self.servo.plan_telemetry())
-            & send(&self.ports.status, self.servo.status());
-        if !ok {
+        if !self.servo.cycle(&mut self.ports, now_ns) {
             self.send_failures += 1;
         }
         if let Some(log) = &mut self.log {
@@ -495,6 +501,7 @@ impl ServoLoop {
                 command: *self.servo.command(),
                 plan: *self.servo.plan_telemetry(),
                 status: *self.servo.status(),
+                truth: None,
             });
         }
     }

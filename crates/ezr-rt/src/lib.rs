@@ -6,9 +6,12 @@
 //! - [`control`]: the support-phase control block (ZMP and angular stabilizers, IK).
 //! - [`task`]: the job a loop runs (gait, start posture, gains), shared with the simulation.
 //! - [`msg`]: the driver interface's messages (`#[repr(C)]`, zero-copy, versioned).
+//! - [`link`]: the trait through which the servo tick talks to any driver.
+//! - [`contact`]: the force thresholds that decide contact, each named once.
 //! - [`servo`]: one servo tick (frame checks, feedback, control, command, safe state).
 //! - [`timing`]: the absolute-deadline schedule and the latency histogram.
-//! - [`ipc`]: the iceoryx2 ports and the real-time loop around [`servo::Servo`].
+//! - `ipc` (feature `ipc`, on by default): the iceoryx2 ports and the real-time loop
+//!   around [`servo::Servo`].
 //! - [`runlog`]: the loop's MCAP log, written by a thread of its own.
 //! - [`driver`]: a minimal mock driver (kinematic echo), for tests and bring-up.
 //! - [`os`]: the loop's OS calls (clock, sleep, mlock, real-time priority).
@@ -28,7 +31,10 @@ pub mod robot;
 pub mod task;
 pub mod msg;
 pub mod servo;
+pub mod link;
+pub mod contact;
 pub mod timing;
+#[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod driver;
 pub mod runlog;

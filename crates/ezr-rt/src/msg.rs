@@ -28,6 +28,7 @@
 //! | `ezr/status` | [`Status`] | the loop | monitors, the driver |
 //! | `ezr/plan` | [`PlanTelemetry`] | the loop | monitors, the simulation |
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this interface; bumped whenever a message's layout or meaning changes.
@@ -37,9 +38,9 @@ pub const INTERFACE_VERSION: u32 = 1;
 pub const MAX_JOINTS: usize = 32;
 
 /// One sensor reading of the whole robot, published by the driver once per servo period.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.SensorFrame.v1"))]
 #[repr(C)]
-#[type_name("ezr.SensorFrame.v1")]
 pub struct SensorFrame {
     /// [`INTERFACE_VERSION`].
     pub version: u32,
@@ -128,9 +129,9 @@ impl CommandMode {
 ///
 /// Servo law, per joint `i`, that the driver applies until the next command:
 /// `τ = clamp(kp·(q_ref − q) + kd·(qd_ref − q̇) + tau_ff, −max_torque, max_torque)`.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.JointCommand.v1"))]
 #[repr(C)]
-#[type_name("ezr.JointCommand.v1")]
 pub struct JointCommand {
     /// [`INTERFACE_VERSION`].
     pub version: u32,
@@ -244,9 +245,9 @@ impl SafeReason {
 }
 
 /// The loop's health, published every tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.Status.v1"))]
 #[repr(C)]
-#[type_name("ezr.Status.v1")]
 pub struct Status {
     /// [`INTERFACE_VERSION`].
     pub version: u32,
@@ -276,9 +277,9 @@ pub struct Status {
 
 /// What the plan asked for this tick, published by the loop after each tick (for monitors
 /// and for the simulation's metrics).
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.PlanTelemetry.v1"))]
 #[repr(C)]
-#[type_name("ezr.PlanTelemetry.v1")]
 pub struct PlanTelemetry {
     /// [`INTERFACE_VERSION`].
     pub version: u32,

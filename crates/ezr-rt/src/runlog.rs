@@ -12,6 +12,11 @@
 //! | `/ezr/rt/command` | `ezr.JointCommand` | the command sent ([`JointCommand`]) |
 //! | `/ezr/rt/plan` | `ezr.PlanTelemetry` | what the plan asked for ([`PlanTelemetry`]) |
 //! | `/ezr/rt/status` | `ezr.Status` | the loop's health ([`Status`]) |
+//! | `/ezr/truth` | `ezr.Truth` | only where the driver knows it (the simulation): what really happened, [`Truth`] |
+//!
+//! The same writer logs the real-time loop (`ezr-rt loop --log`) and the simulation
+//! (`ezr-sim --out`, `ezr.simulate(log=...)`): a simulation log is a loop log plus the
+//! `/ezr/truth` topic.
 //!
 //! Field names and units are those of [`crate::msg`]; joint arrays carry the
 //! `joint_count` used entries only. `log_time` is the loop's monotonic clock, ns.
@@ -28,6 +33,29 @@ use std::thread::JoinHandle;
 /// Entries the channel holds (2.5 kB each, about 5.2 MB; at 1 kHz 2 s of the writer's lag).
 pub const LOG_CAPACITY: usize = 2048;
 
+/// What really happened at a tick, from a source outside the robot's own sensors (the
+/// simulator's state; a motion-capture system). World frame, SI units.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Truth {
+    /// The source's time, s.
+    pub t: f64,
+    /// Whole-body CoM, m.
+    pub com: [f64; 3],
+    /// ZMP of both feet together (centre of pressure of the contact forces), m; `None`
+    /// without contact.
+    pub zmp: Option<[f64; 2]>,
+    /// Vertical ground reaction force `[left, right]`, N.
+    pub grf_z: [f64; 2],
+    /// Each foot's centre of pressure `[left, right]`, m.
+    pub foot_zmp: [Option<[f64; 2]>; 2],
+    /// Base link origin, m.
+    pub base_position: [f64; 3],
+    /// Base orientation as roll, pitch, yaw, rad.
+    pub base_rpy: [f64; 3],
+    /// Sole centres `[left, right]` when the command was applied, m.
+    pub soles: [[f64; 3]; 2],
+}
+
 /// One tick's messages.
 #[derive(Clone, Copy, Debug)]
 pub struct LogEntry {
@@ -39,6 +67,8 @@ pub struct LogEntry {
     pub plan: PlanTelemetry,
     /// The status sent.
     pub status: Status,
+    /// What really happened (written to `/ezr/truth`), where the driver knows it.
+    pub truth: Option<Truth>,
 }
 
 /// Why the log could not be written.
@@ -112,6 +142,19 @@ impl LogSink {
         }
     }
 
+    /// Hand one tick's messages to the writer, waiting while its channel is full: for a
+    /// run that is not real time (the in-process simulation), which must log every tick.
+    /// Returns `false` when the writer has stopped (its error comes with
+    /// [`LogSink::finish`]).
+    pub fn push_wait(&mut self, entry: &LogEntry) -> bool {
+        let Some(tx) = &self.tx else { return false };
+        let ok = tx.send(*entry).is_ok();
+        if !ok {
+            self.dropped += 1;
+        }
+        ok
+    }
+
     /// Close the channel, wait for the writer to finish the file.
     pub fn finish(mut self) -> Result<LogSummary, LogError> {
         self.tx = None;
@@ -140,12 +183,13 @@ fn write(
     let mcap_err = |e: mcap::McapError| LogError::Mcap(e.to_string());
     let mut w = mcap::WriteOptions::new().create(out).map_err(mcap_err)?;
     let meta = BTreeMap::new();
-    let mut ch = [0u16; 4];
+    let mut ch = [0u16; 5];
     for (k, (title, topic)) in [
         ("ezr.SensorFrame", "/ezr/rt/sensors"),
         ("ezr.JointCommand", "/ezr/rt/command"),
         ("ezr.PlanTelemetry", "/ezr/rt/plan"),
         ("ezr.Status", "/ezr/rt/status"),
+        ("ezr.Truth", "/ezr/truth"),
     ]
     .into_iter()
     .enumerate()
@@ -189,7 +233,14 @@ fn write(
                 "deadline_misses": s.deadline_misses, "plan_time": s.plan_time,
             }),
         ];
-        for (id, msg) in ch.iter().zip(msgs) {
+        let truth = e.truth.map(|t| {
+            serde_json::json!({
+                "t": t.t, "com": t.com, "zmp": t.zmp, "grf_z": t.grf_z, "foot_zmp": t.foot_zmp,
+                "base_position": t.base_position, "base_rpy": t.base_rpy, "soles": t.soles,
+            })
+        });
+        for (id, msg) in ch.iter().zip(msgs.into_iter().map(Some).chain([truth])) {
+            let Some(msg) = msg else { continue };
             let header = mcap::records::MessageHeader {
                 channel_id: *id,
                 sequence: n as u32,

@@ -24,6 +24,8 @@
 //! counting allocator over 10⁵ ticks in `crates/ezr-rt/tests/alloc.rs`).
 
 use crate::control::{ControlError, Controller, Feedback};
+use crate::contact::COP_MIN_FORCE;
+use crate::link::DriverLink;
 use crate::kinematics::{KinematicsData, com, forward, sole_pose};
 use crate::msg::{
     CommandMode, INTERFACE_VERSION, JointCommand, LoopState, MAX_JOINTS, PlanTelemetry,
@@ -34,9 +36,6 @@ use crate::task::{Config, PLAN_PHASES, Start, TaskError, prepare, soft_legs};
 use ezr_core::plan::PhaseLabel;
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use std::fmt;
-
-/// Vertical force (N) below which a foot's wrench gives no centre of pressure.
-pub const ZMP_MIN_FORCE: f64 = 1.0;
 
 /// The safety settings of the loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -155,6 +154,8 @@ pub struct Servo {
     tau: Vec<f64>,
     /// The last good frame.
     frame: SensorFrame,
+    /// The last frame received from a [`DriverLink`] (checked or not).
+    rx: SensorFrame,
     have_frame: bool,
     /// The last good frame's CoM (world, m) and stamp (ns).
     prev_com: Option<([f64; 3], u64)>,
@@ -224,6 +225,7 @@ impl Servo {
             task,
             cfg,
             frame: SensorFrame::default(),
+            rx: SensorFrame::default(),
             have_frame: false,
             prev_com: None,
             com_velocity: [0.0; 3],
@@ -362,6 +364,18 @@ impl Servo {
             self.frozen_run = 0;
         }
         Ok(())
+    }
+
+    /// One whole loop tick against `link` at `now_ns` (the loop's monotonic clock): take
+    /// the newest frame, ask whether the driver lives when none came, [`Servo::tick`], and
+    /// hand the command, the plan telemetry and the status to the link. Returns whether the
+    /// link delivered them. Allocates nothing of its own.
+    pub fn cycle<L: DriverLink + ?Sized>(&mut self, link: &mut L, now_ns: u64) -> bool {
+        let fresh = link.receive(now_ns, &mut self.rx);
+        let alive = fresh || link.driver_alive(&self.rx);
+        let rx = self.rx;
+        self.tick(fresh.then_some(&rx), alive, now_ns);
+        link.send(&self.command, &self.plan, &self.status)
     }
 
     /// One tick at `now_ns` (the loop's monotonic clock). `frame`: the newest sensor frame
@@ -522,7 +536,7 @@ impl Servo {
             let [fx, fy, fz, tx, ty, _] = f.foot_wrench[leg];
             let world = soles[leg].rotation * Vector3::new(fx, fy, fz);
             foot_force[leg] = world.z;
-            if fz > ZMP_MIN_FORCE && world.z > ZMP_MIN_FORCE {
+            if fz > COP_MIN_FORCE && world.z > COP_MIN_FORCE {
                 // Centre of pressure in the sole frame, on its bottom face.
                 let cop = soles[leg] * Point3::new(-ty / fz, tx / fz, 0.0);
                 zx += world.z * cop.x;

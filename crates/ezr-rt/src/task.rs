@@ -392,7 +392,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
 /// Which legs get [`Config::landing_servo`] this tick, `[left, right]`: the stance leg for
 /// the first [`Config::landing_time`] seconds after a planned touchdown (`since_touchdown`,
 /// s), and any other leg whose foot carries at least
-/// [`CONTACT_FORCE`](crate::control::CONTACT_FORCE) (`foot_force`, vertical, N): a foot
+/// [`FOOT_LOADED_FORCE`](crate::contact::FOOT_LOADED_FORCE) (`foot_force`, vertical, N): a foot
 /// still on the ground after its planned lift-off keeps the soft servo until it leaves
 /// (stiffening a loaded leg kicks the robot up). The others get [`Config::servo`]: a soft
 /// swing leg sags under its own weight and drags its foot.
@@ -400,6 +400,6 @@ pub fn soft_legs(cfg: &Config, sample: &Sample, since_touchdown: f64, foot_force
     [0, 1].map(|leg| {
         let stance = sample.support_foot.map(|f| f.index()) == Some(leg);
         (stance && since_touchdown <= cfg.landing_time)
-            || (!stance && foot_force[leg] >= crate::control::CONTACT_FORCE)
+            || (!stance && foot_force[leg] >= crate::contact::FOOT_LOADED_FORCE)
     })
 }

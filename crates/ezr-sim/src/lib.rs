@@ -11,7 +11,6 @@
 #![deny(missing_docs)]
 
 pub mod driver;
-pub mod log;
 pub mod scenario;
 mod world;
 

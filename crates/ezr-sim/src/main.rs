@@ -12,8 +12,8 @@ use clap::{Parser, ValueEnum};
 use ezr_rt::robot::RobotModel;
 use ezr_rt::msg::Services;
 use ezr_sim::driver::{DriverOptions, run_driver};
-use ezr_sim::log::write_mcap;
-use ezr_sim::scenario::{Config, Metrics, PlannerKind, RunShape, Scenario, simulate_with_progress};
+use ezr_rt::runlog::LogSink;
+use ezr_sim::scenario::{Config, Metrics, PlannerKind, RunOptions, RunShape, Scenario, simulate_with};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -166,7 +166,8 @@ fn main() -> ExitCode {
     let results: Vec<_> = std::thread::scope(|scope| {
         let handles: Vec<_> = planners
             .iter()
-            .map(|&(name, kind)| {
+            .enumerate()
+            .map(|(k, &(name, kind))| {
                 let mut cfg = Config {
                     planner: kind,
                     run: shape,
@@ -183,15 +184,35 @@ fn main() -> ExitCode {
                 bar.set_message(name.to_string());
                 let model = &model;
                 let (driver, prefix) = (args.driver, &args.prefix);
+                // The log is of the first planner's run; its file is created before the
+                // run, so a bad path fails at once.
+                let log = if k == 0 { args.out.clone() } else { None };
                 scope.spawn(move || {
                     let r = if driver {
                         bar.finish_and_clear();
                         let services = Services::with_prefix(prefix);
+                        let sink = match &log {
+                            Some(p) => Some(
+                                LogSink::create(p, model.joint_names()).map_err(|e| e.to_string())?,
+                            ),
+                            None => None,
+                        };
                         println!("driver: waiting for `ezr-rt loop` on {prefix}/*");
-                        run_driver(model, &cfg, &services, &DriverOptions::default())
-                            .map_err(|e| e.to_string())
+                        let r = run_driver(model, &cfg, &services, &DriverOptions::default(), sink)
+                            .map_err(|e| e.to_string());
+                        if let Ok((m, _)) = &r {
+                            // Every figure to the bit (Rust's `{:?}` of an f64 reads back
+                            // as the same f64): comparable with an in-process run.
+                            println!("driver applied {}", m.commands);
+                            println!("driver metrics {m:?}");
+                        }
+                        r
                     } else {
-                        simulate_with_progress(model, &cfg, &mut |f| {
+                        let opts = RunOptions {
+                            log,
+                            ..RunOptions::default()
+                        };
+                        simulate_with(model, &cfg, &opts, &mut |f| {
                             bar.set_position((f * 1000.0) as u64)
                         })
                         .map_err(|e| e.to_string())
@@ -206,7 +227,7 @@ fn main() -> ExitCode {
     let mut rows = vec![];
     let mut fell = false;
     for (k, ((name, _), result)) in planners.iter().zip(results).enumerate() {
-        let (metrics, records) = match result {
+        let (metrics, _records) = match result {
             Ok(Ok(r)) => r,
             Ok(Err(e)) => {
                 eprintln!("ezr-sim: {e}");
@@ -218,11 +239,6 @@ fn main() -> ExitCode {
             }
         };
         if let (Some(out), 0) = (&args.out, k) {
-            let names = model.joint_names();
-            if let Err(e) = write_mcap(out, &records, &names) {
-                eprintln!("ezr-sim: {e}");
-                return ExitCode::from(2);
-            }
             println!("log written to {}", out.display());
         }
         if let Some(why) = &metrics.stop_reason {

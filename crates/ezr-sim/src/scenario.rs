@@ -2,22 +2,25 @@
 //! loop, and measure what the paper measures (flights, ZMP in the sole, torso angles,
 //! drift per jump, falls).
 
-use crate::world::{Measurement, SimError, SimRobot};
+use crate::driver::{CommandDigest, DriverError, SimDriver};
+use crate::world::{Measurement, SimError};
 use ezr_core::plan::{Foot, PhaseLabel};
-use ezr_rt::control::{ControlError, Feedback};
+use ezr_rt::contact::{
+    AIRBORNE_FORCE, CONTACT_SKIN, FLIGHT_MIN_DURATION, LOADED_SUPPORT_SHARE,
+};
+use ezr_rt::control::ControlError;
 use ezr_rt::ik::IkError;
+use ezr_rt::msg::LoopState;
 use ezr_rt::robot::RobotModel;
-use ezr_rt::task::{TaskError, prepare, soft_legs};
+use ezr_rt::runlog::LogSink;
+use ezr_rt::servo::{Servo, ServoConfig, ServoError};
+use ezr_rt::task::TaskError;
 use std::fmt;
+use std::path::PathBuf;
 
 // The task (gait, robot start, gains) is shared with the real-time loop; its types are
 // re-exported here, where the simulation's users have always found them.
 pub use ezr_rt::task::{Config, PlannerKind, RunShape, Scenario, leg_length};
-
-/// Contact points of the physics engine may lie this far (m) outside a box's faces (its
-/// contact skin and prediction distance); a ZMP within it of the sole's edge counts as on
-/// the edge, i.e. inside the (closed) support polygon.
-pub const CONTACT_SKIN: f64 = 0.002;
 
 /// Why a scenario could not run (a fall is not an error: see [`Metrics::fell`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +33,8 @@ pub enum ScenarioError {
     Sim(SimError),
     /// The control block refused its buffers (a model inconsistent with itself).
     Control(ControlError),
+    /// The MCAP log could not be created or written (the message names the file).
+    Log(String),
 }
 
 impl fmt::Display for ScenarioError {
@@ -39,6 +44,7 @@ impl fmt::Display for ScenarioError {
             ScenarioError::Plan(e) => write!(f, "planning: {e}"),
             ScenarioError::Sim(e) => write!(f, "simulation: {e}"),
             ScenarioError::Control(e) => write!(f, "control: {e}"),
+            ScenarioError::Log(e) => write!(f, "{e}"),
         }
     }
 }
@@ -83,7 +89,8 @@ pub struct Record {
 pub struct Metrics {
     /// The robot fell (base below half its start height, or torso tilted beyond 35°).
     pub fell: bool,
-    /// Flights detected (total vertical GRF below 5 N for at least 10 ms).
+    /// Flights detected (total vertical GRF below
+    /// [`AIRBORNE_FORCE`] for at least [`FLIGHT_MIN_DURATION`]).
     pub flights: usize,
     /// Flights in the whole plan.
     pub flights_planned: usize,
@@ -113,11 +120,25 @@ pub struct Metrics {
     pub duration_s: f64,
     /// Why the run stopped early, if it did.
     pub stop_reason: Option<String>,
+    /// The commands the simulated robot applied (count and fingerprint): equal between
+    /// the in-process run and the same run over iceoryx2.
+    pub commands: CommandDigest,
+}
+
+/// How an in-process run is set up beyond its [`Config`].
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Write the MCAP log of every tick here (the loop's topics plus `/ezr/truth`, see
+    /// `ezr_rt::runlog`). The file is created before the run starts, so a bad path fails
+    /// at once.
+    pub log: Option<PathBuf>,
+    /// The servo's safety settings (default: the real-time loop's).
+    pub servo: ServoConfig,
 }
 
 /// Run a scenario on `model`: returns the metrics and the per-tick records.
 pub fn simulate(model: &RobotModel, cfg: &Config) -> Result<(Metrics, Vec<Record>), ScenarioError> {
-    simulate_with_progress(model, cfg, &mut |_| {})
+    simulate_with(model, cfg, &RunOptions::default(), &mut |_| {})
 }
 
 /// [`simulate`], calling `progress` with the fraction done (0 to 1) every 100 ticks.
@@ -126,103 +147,83 @@ pub fn simulate_with_progress(
     cfg: &Config,
     progress: &mut dyn FnMut(f64),
 ) -> Result<(Metrics, Vec<Record>), ScenarioError> {
-    let start = prepare(model, cfg).map_err(ScenarioError::from)?;
-    let flights_planned = start.flights_planned;
-    let s0 = start.sample;
-    let mut q = start.q.clone();
-    let mut sim = SimRobot::new(model, &start.base_pose(), &q, cfg.servo, cfg.dt)
-        .map_err(ScenarioError::Sim)?;
-    let v = start.base_velocity;
-    sim.set_base_velocity([v.x, v.y, v.z]);
-    sim.set_joint_velocities(&start.qd);
-    let mut ctl = start.controller(model, cfg.control);
-    let mut qd = vec![0.0; model.nq];
-    let mut tau = vec![0.0; model.nq];
-    let mut records = Vec::with_capacity(ctl.planner.sample_count());
-    let total_ticks = ctl.planner.sample_count().max(1) as f64;
-    let mut meas = sim.measure();
-    let start_rpy = meas.base_rpy;
-    let mut prev_com = [
-        meas.com[0] - s0.com.v[0] * cfg.dt,
-        meas.com[1] - s0.com.v[1] * cfg.dt,
-        meas.com[2] - s0.com.v[2] * cfg.dt,
-    ];
-    let start_z = meas.base_position[2];
-    let mut fell = false;
+    simulate_with(model, cfg, &RunOptions::default(), progress)
+}
+
+/// Run a scenario in process: the servo tick that `ezr-rt loop` runs
+/// ([`Servo::cycle`]) drives the simulated robot ([`SimDriver`]) in lockstep, one physics
+/// step per tick, until the plan ends, the robot falls or the servo goes safe. A control
+/// failure (the IK refusing its target) counts as a fall. `progress` gets the fraction
+/// done (0 to 1) every 100 ticks.
+pub fn simulate_with(
+    model: &RobotModel,
+    cfg: &Config,
+    opts: &RunOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(Metrics, Vec<Record>), ScenarioError> {
+    let sink = match &opts.log {
+        Some(path) => Some(
+            LogSink::create(path, model.joint_names()).map_err(|e| ScenarioError::Log(e.to_string()))?,
+        ),
+        None => None,
+    };
+    let mut servo = Servo::new(model.clone(), *cfg, opts.servo).map_err(|e| match e {
+        ServoError::Task(t) => ScenarioError::from(t),
+        other => ScenarioError::Plan(other.to_string()),
+    })?;
+    let start = servo.start().clone();
+    let mut drv = SimDriver::new(model, cfg, &start).map_err(|e| match e {
+        DriverError::Scenario(s) => s,
+        other => ScenarioError::Plan(other.to_string()),
+    })?;
+    if let Some(sink) = sink {
+        drv.log_to(sink);
+    }
+    let total_ticks = start.planner.sample_count().max(1) as f64;
     let mut stop = None;
-    let mut last_phase = ctl.planner.current().phase;
-    let mut since_touchdown = f64::INFINITY;
-    while !ctl.planner.is_finished() {
-        let [r0, p0, y0] = meas.base_rpy;
-        let soles = [0, 1].map(|leg| sim.sole_pose(model, leg));
-        let fb = Feedback {
-            zmp: meas.zmp,
-            com: meas.com,
-            com_velocity: [0, 1, 2].map(|i| (meas.com[i] - prev_com[i]) / cfg.dt),
-            base_rotation: nalgebra::UnitQuaternion::from_euler_angles(r0, p0, y0),
-            soles,
-            foot_force: [meas.feet[0].force_z, meas.feet[1].force_z],
-        };
-        let cmd = match ctl.tick(model, &fb, &mut q, &mut qd, &mut tau) {
-            Ok(c) => c,
-            Err(e @ (ControlError::Ik(_) | ControlError::NonFinite { .. })) => {
-                fell = true;
-                stop = Some(format!("t = {:.3} s: {e}", meas.t));
-                break;
-            }
-            Err(ControlError::Plan(e)) => return Err(ScenarioError::Plan(e.to_string())),
-            Err(e @ ControlError::WrongLength { .. }) => return Err(ScenarioError::Control(e)),
-        };
-        if last_phase == Some(PhaseLabel::Flight) && cmd.sample.phase == Some(PhaseLabel::Support) {
-            since_touchdown = 0.0;
+    let mut fell = false;
+    let mut ticks = 0usize;
+    loop {
+        let now_ns = (drv.time() * 1e9).round() as u64;
+        servo.cycle(&mut drv, now_ns);
+        if let Some(e) = drv.take_error() {
+            return Err(match e {
+                DriverError::Scenario(s) => s,
+                other => ScenarioError::Plan(other.to_string()),
+            });
         }
-        last_phase = cmd.sample.phase;
-        since_touchdown += cfg.dt;
-        // Soft servos absorb the impact in the stance leg only.
-        sim.set_gains(cfg.servo);
-        let soft = soft_legs(
-            cfg,
-            &cmd.sample,
-            since_touchdown,
-            [meas.feet[0].force_z, meas.feet[1].force_z],
-        );
-        for (l, _) in model.legs.iter().zip(soft).filter(|(_, s)| *s) {
-            for &j in &l.q {
-                sim.set_joint_gains(j, cfg.landing_servo);
-            }
+        ticks += 1;
+        if ticks % 100 == 0 {
+            progress(drv.records().len() as f64 / total_ticks);
         }
-        sim.step_with(&q, Some(&qd), Some(&tau))
-            .map_err(ScenarioError::Sim)?;
-        prev_com = meas.com;
-        meas = sim.measure();
-        let s = cmd.sample;
-        let zmp_ref = match (s.support_foot, s.zmp) {
-            (Some(f), Some(z)) => Some([s.feet[f.index()][0] + z[0], s.feet[f.index()][1] + z[1]]),
-            _ => None,
-        };
-        records.push(Record {
-            t: s.t,
-            phase: s.phase,
-            support_foot: s.support_foot,
-            stance_sole: s.support_foot.map(|f| s.feet[f.index()]),
-            soles: soles.map(|p| [p.translation.x, p.translation.y, p.translation.z]),
-            com_ref: s.com.p,
-            zmp_ref,
-            grf_ref: s.grf_z,
-            q_ref: q.clone(),
-            measured: meas.clone(),
-        });
-        if records.len() % 100 == 0 {
-            progress(records.len() as f64 / total_ticks);
-        }
-        if let Some(why) = fall(&meas, start_rpy, start_z) {
+        if let Some(why) = drv.fell() {
             fell = true;
-            stop = Some(why);
+            stop = Some(why.to_string());
             break;
         }
+        match servo.state() {
+            LoopState::Running | LoopState::Waiting => {}
+            LoopState::Finished => break,
+            LoopState::Safe => {
+                let t = servo.plan_telemetry().t;
+                stop = Some(match servo.control_error() {
+                    Some(e) => {
+                        fell = true;
+                        format!("t = {t:.3} s: {e}")
+                    }
+                    None => format!("t = {t:.3} s: the servo went safe ({:?})", servo.reason()),
+                });
+                break;
+            }
+        }
     }
-    let mut m = metrics(model, &records, fell, flights_planned, start_rpy);
+    let records = drv.take_records();
+    let mut m = metrics(model, &records, fell, start.flights_planned, drv.start_rpy());
     m.stop_reason = stop;
+    m.commands = drv.digest();
+    if let Some(sink) = drv.take_log() {
+        sink.finish().map_err(|e| ScenarioError::Log(e.to_string()))?;
+    }
     Ok((m, records))
 }
 
@@ -277,12 +278,12 @@ pub(crate) fn metrics(
         duration_s: r.last().map_or(0.0, |x| x.measured.t),
         ..Metrics::default()
     };
-    // Flights: total vertical GRF below 5 N for at least 10 ms.
+    // Flights: total vertical GRF below AIRBORNE_FORCE for at least FLIGHT_MIN_DURATION.
     let air: Vec<bool> = r
         .iter()
-        .map(|x| x.measured.feet[0].force_z + x.measured.feet[1].force_z < 5.0)
+        .map(|x| x.measured.feet[0].force_z + x.measured.feet[1].force_z < AIRBORNE_FORCE)
         .collect();
-    let spans = runs(r, &air, 0.010);
+    let spans = runs(r, &air, FLIGHT_MIN_DURATION);
     m.flights = spans.len();
     m.flight_durations = spans.iter().map(|&(a, b)| r[b].t - r[a].t).collect();
     // The planned flights of the simulated span, measured the same way.
@@ -306,7 +307,7 @@ pub(crate) fn metrics(
             continue;
         };
         let fz = x.measured.feet[0].force_z + x.measured.feet[1].force_z;
-        if fz < 0.1 * weight {
+        if fz < LOADED_SUPPORT_SHARE * weight {
             continue;
         }
         total += 1;

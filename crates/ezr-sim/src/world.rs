@@ -3,6 +3,7 @@
 use ezr_rt::kinematics::{KinematicsData, forward};
 use ezr_rt::robot::RobotModel;
 pub use ezr_rt::task::ServoGains;
+use ezr_rt::contact::SOLVER_FORCE_EPS;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use rapier3d_f64::prelude::*;
 use std::fmt;
@@ -505,7 +506,7 @@ impl SimRobot {
                     fv += fi * n;
                 }
             }
-            if f > 1e-6 {
+            if f > SOLVER_FORCE_EPS {
                 feet[k] = FootContact {
                     force_z: f,
                     force: [fv.x, fv.y, fv.z],
@@ -514,7 +515,7 @@ impl SimRobot {
             }
         }
         let total: f64 = feet.iter().map(|c| c.force_z).sum();
-        let zmp = (total > 1e-6).then(|| {
+        let zmp = (total > SOLVER_FORCE_EPS).then(|| {
             let mut z = [0.0; 2];
             for c in &feet {
                 if let Some(p) = c.zmp {

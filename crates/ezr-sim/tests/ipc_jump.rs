@@ -62,13 +62,18 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     assert!(zmp_in >= 95.0, "{row}");
     let back: f64 = cols[8].parse().unwrap();
     assert!(back < 3.7, "backward drift per jump {back} cm, the paper's EZR figure is 3.7: {row}");
-    // A second method: the same jump with the control in-process. The loop over iceoryx2
-    // computes the same ticks from the same frames, so the metrics agree.
+    // The same jump in process: the same servo tick drives the same physics through the
+    // in-process link, so every command and every metric is the same, to the bit.
     let model = ezr_rt::robot::RobotModel::default_robot().unwrap();
     let cfg = ezr_sim::scenario::Config::for_robot(ezr_sim::scenario::Scenario::Jump, &model);
-    let (m, _) = ezr_sim::scenario::simulate(&model, &cfg).unwrap();
-    assert_eq!(cols[3], format!("{}/{}", m.flights, m.flights_planned), "{row}");
-    assert!((ft_err - m.flight_time_error_max_s.unwrap() * 1e3).abs() <= 1.0, "{row} vs {m:?}");
-    assert!((zmp_in - m.zmp_inside_fraction * 100.0).abs() <= 0.5, "{row} vs {m:?}");
-    assert!((back - m.backward_drift_per_jump_m * 100.0).abs() <= 0.1, "{row} vs {m:?}");
+    let (m, recs) = ezr_sim::scenario::simulate(&model, &cfg).unwrap();
+    assert_eq!(m.commands.count as usize, recs.len());
+    let line = |key: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix(key))
+            .unwrap_or_else(|| panic!("no {key:?} line: {text}"))
+            .to_string()
+    };
+    assert_eq!(line("driver applied "), m.commands.to_string());
+    assert_eq!(line("driver metrics "), format!("{m:?}"));
 }

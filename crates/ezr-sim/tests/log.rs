@@ -1,56 +1,89 @@
-//! The MCAP log reads back: three channels, one message each per record, the documented
-//! fields.
-use ezr_core::plan::{Foot, PhaseLabel};
-use ezr_sim::log::write_mcap;
-use ezr_sim::scenario::Record;
+//! The simulation's MCAP log is the real-time loop's log plus the truth: one message per
+//! tick on each of the loop's four topics and on `/ezr/truth`, with the documented fields,
+//! matching the records the metrics were computed from.
+use ezr_rt::robot::RobotModel;
+use ezr_sim::scenario::{Config, RunOptions, Scenario, simulate_with};
+use std::collections::BTreeMap;
+
+fn close(a: &serde_json::Value, b: &[f64]) -> bool {
+    let a = a.as_array().unwrap();
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| (x.as_f64().unwrap() - y).abs() <= 1e-12 * y.abs().max(1.0))
+}
 
 #[test]
-fn mcap_log_round_trips() {
-    let mut recs = vec![];
-    for k in 0..50 {
-        let mut r = Record {
-            t: k as f64 * 0.001,
-            phase: Some(if k < 25 {
-                PhaseLabel::Support
-            } else {
-                PhaseLabel::Flight
-            }),
-            ..Record::default()
-        };
-        r.support_foot = (k < 25).then_some(Foot::Right);
-        r.com_ref = [0.0, -0.09, 0.8 + k as f64 * 1e-3];
-        r.q_ref = vec![0.1; 12];
-        r.measured.q = vec![0.2; 12];
-        r.measured.feet[1].force_z = if k < 25 { 545.0 } else { 0.0 };
-        recs.push(r);
-    }
+fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
+    let model = RobotModel::default_robot().unwrap();
+    let cfg = Config::for_robot(Scenario::Hop, &model);
     let path = std::env::temp_dir().join(format!("ezr-log-test-{}.mcap", std::process::id()));
-    let names: Vec<String> = (0..12).map(|i| format!("j{i}")).collect();
-    write_mcap(&path, &recs, &names).unwrap();
+    let opts = RunOptions {
+        log: Some(path.clone()),
+        ..RunOptions::default()
+    };
+    let (m, recs) = simulate_with(&model, &cfg, &opts, &mut |_| {}).unwrap();
+    assert!(!m.fell, "{m:?}");
     let bytes = std::fs::read(&path).unwrap();
     let _ = std::fs::remove_file(&path);
-    let mut count = std::collections::BTreeMap::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-        let topic = m.channel.topic.clone();
-        *count.entry(topic.clone()).or_insert(0) += 1;
-        let t = v["t"].as_f64().unwrap();
-        assert_eq!(m.log_time, (t * 1e9).round() as u64);
+    let mut count = BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).unwrap() {
+        let msg = msg.unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&msg.data).unwrap();
+        let topic = msg.channel.topic.clone();
+        let k = *count.get(&topic).unwrap_or(&0usize);
+        count.insert(topic.clone(), k + 1);
+        let r = &recs[k];
         match topic.as_str() {
-            "/ezr/plan" => {
-                let k = (t * 1000.0).round() as usize;
-                assert_eq!(v["phase"], if k < 25 { "support" } else { "flight" });
-                assert!((v["com"][2].as_f64().unwrap() - (0.8 + k as f64 * 1e-3)).abs() < 1e-12);
-                assert_eq!(m.channel.schema.as_ref().unwrap().name, "ezr.Plan");
+            "/ezr/rt/plan" => {
+                assert!(close(&serde_json::json!([v["t"]]), &[r.t]), "{v}");
+                assert!(close(&v["com_ref"], &r.com_ref), "{v}");
+                assert_eq!(msg.channel.schema.as_ref().unwrap().name, "ezr.PlanTelemetry");
             }
-            "/ezr/measured" => assert!(v["grf_z"][1].as_f64().unwrap() >= 0.0),
-            "/ezr/joints" => assert_eq!(v["names"].as_array().unwrap().len(), 12),
+            "/ezr/rt/command" => assert!(close(&v["q_ref"], &r.q_ref), "{v}"),
+            "/ezr/rt/sensors" => {
+                assert_eq!(v["q"].as_array().unwrap().len(), model.nq);
+                assert_eq!(v["names"].as_array().unwrap().len(), model.nq);
+            }
+            "/ezr/rt/status" => assert_eq!(v["tick"].as_u64().unwrap(), k as u64 + 1),
+            "/ezr/truth" => {
+                assert!(close(&v["com"], &r.measured.com), "{v}");
+                let f = &r.measured.feet;
+                assert!(close(&v["grf_z"], &[f[0].force_z, f[1].force_z]), "{v}");
+                // The log's time is the simulated time of the tick's frame, ns.
+                // (the frame before the step: one 1 ms period earlier).
+                let want = ((r.measured.t - cfg.dt) * 1e9).round() as i64;
+                assert!((msg.log_time as i64 - want).abs() <= 1, "{} {want}", msg.log_time);
+            }
             other => panic!("unexpected topic {other}"),
         }
     }
-    assert_eq!(
-        count.values().copied().collect::<Vec<_>>(),
-        vec![50, 50, 50]
-    );
+    let n = recs.len();
+    assert!(n > 1000);
+    let want: BTreeMap<String, usize> = [
+        "/ezr/rt/command",
+        "/ezr/rt/plan",
+        "/ezr/rt/sensors",
+        "/ezr/rt/status",
+        "/ezr/truth",
+    ]
+    .into_iter()
+    .map(|t| (t.to_string(), n))
+    .collect();
+    assert_eq!(count, want);
+}
+
+#[test]
+fn a_log_path_that_cannot_be_created_fails_before_the_run_and_names_the_path() {
+    let model = RobotModel::default_robot().unwrap();
+    let cfg = Config::for_robot(Scenario::Run, &model);
+    let path = std::env::temp_dir().join("ezr-no-such-dir").join("x.mcap");
+    let opts = RunOptions {
+        log: Some(path.clone()),
+        ..RunOptions::default()
+    };
+    let mut ticks = 0;
+    let e = simulate_with(&model, &cfg, &opts, &mut |_| ticks += 1).unwrap_err();
+    assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+    assert_eq!(ticks, 0, "the run started before the log failed");
 }
