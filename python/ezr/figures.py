@@ -151,14 +151,22 @@ def main(argv: list[str] | None = None) -> int:
         except ImportError:
             print("sim figures need the mcap package: pip install '.[logs]'", file=sys.stderr)
             return 2
+        except LogError as e:
+            print(f"ezr.figures: {e}", file=sys.stderr)
+            return 2
     for f in files:
         print(f)
     return 0
 
 
 
+class LogError(ValueError):
+    """A log that the simulation figures cannot use (the message names the file)."""
+
+
 def read_log(path: pathlib.Path) -> dict[str, dict[str, np.ndarray]]:
-    """Read an ezr-sim MCAP log into arrays per topic (needs ``pip install mcap``)."""
+    """Read an EZR MCAP log (``ezr-sim --out``, ``ezr.simulate(log=...)`` or
+    ``ezr-rt loop --log``) into arrays per topic (needs ``pip install mcap``)."""
     import json
 
     from mcap.reader import make_reader
@@ -174,7 +182,7 @@ def read_log(path: pathlib.Path) -> dict[str, dict[str, np.ndarray]]:
     for topic, c in cols.items():
         out[topic] = {}
         for k, v in c.items():
-            if k in ("zmp", "foot_zmp", "support_foot", "phase", "names"):
+            if k in ("zmp", "foot_zmp", "zmp_ref", "stance_sole", "names"):
                 out[topic][k] = v  # may contain None or strings
             else:
                 out[topic][k] = np.asarray(v, dtype=float)
@@ -185,9 +193,19 @@ def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pa
     """Figures from a simulation log: GRF (Fig. 5a/8a), torso roll and pitch (Fig. 5b), CoM
     reference against measured (Fig. 6), measured ZMP with the stance sole (Fig. 7/9)."""
     d = read_log(log)
-    plan, meas = d["/ezr/plan"], d["/ezr/measured"]
+    if "/ezr/rt/plan" not in d:
+        raise LogError(f"{log}: no /ezr/rt/plan topic: not an EZR log")
+    if "/ezr/truth" not in d:
+        raise LogError(
+            f"{log}: an ezr-rt loop recording, without /ezr/truth (the measured CoM, ZMP "
+            "and ground force a simulation knows): the simulation figures need a "
+            "simulation log (ezr-sim --out, ezr.simulate(log=...))"
+        )
+    plan, meas = d["/ezr/rt/plan"], d["/ezr/truth"]
+    plan = {**plan, "com": plan["com_ref"], "zmp": plan["zmp_ref"], "grf_z": plan["grf_ref"]}
     t = plan["t"]
-    phase = np.array([1 if p == "flight" else 0 for p in plan["phase"]])
+    # PlanTelemetry.phase: 0 none, 1 support, 2 flight.
+    phase = (np.asarray(plan["phase"]) == 2).astype(int)
     files = []
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     _shade_flights(a, t, phase)

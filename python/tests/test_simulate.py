@@ -45,9 +45,34 @@ def test_log_is_readable_by_the_mcap_package(jump):
         for _schema, channel, message in mcap_reader.make_reader(f).iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             first.setdefault(channel.topic, json.loads(message.data))
-    assert counts == {"/ezr/plan": len(s.t), "/ezr/measured": len(s.t), "/ezr/joints": len(s.t)}
-    assert set(first["/ezr/measured"]) >= {"com", "zmp", "grf_z", "base_rpy"}
-    np.testing.assert_allclose(first["/ezr/measured"]["com"], s.com[0])
+    # The real-time loop's four topics plus the simulation's truth, one message per tick.
+    topics = ["/ezr/rt/sensors", "/ezr/rt/command", "/ezr/rt/plan", "/ezr/rt/status", "/ezr/truth"]
+    assert counts == {t: len(s.t) for t in topics}
+    assert set(first["/ezr/truth"]) >= {"com", "zmp", "grf_z", "base_rpy", "soles"}
+    np.testing.assert_allclose(first["/ezr/truth"]["com"], s.com[0])
+    np.testing.assert_allclose(first["/ezr/rt/command"]["q_ref"], s.q_ref[0])
+    np.testing.assert_allclose(first["/ezr/rt/plan"]["com_ref"], s.com_ref[0])
+
+
+def test_figures_refuse_a_loop_recording_by_name(tmp_path):
+    # An ezr-rt loop log has the loop's topics but no /ezr/truth: refused, naming the file.
+    pytest.importorskip("matplotlib")
+    writer = pytest.importorskip("mcap.writer")
+    log = tmp_path / "loop.mcap"
+    with open(log, "wb") as f:
+        w = writer.Writer(f)
+        w.start()
+        schema = w.register_schema(name="ezr.PlanTelemetry", encoding="jsonschema", data=b"{}")
+        ch = w.register_channel(topic="/ezr/rt/plan", message_encoding="json", schema_id=schema)
+        for k in range(3):
+            msg = {"t": k * 1e-3, "phase": 1, "support_foot": 1, "com_ref": [0, 0, 0.8],
+                   "zmp_ref": [0, 0], "stance_sole": [0, 0, 0], "grf_ref": 545.0}
+            w.add_message(channel_id=ch, log_time=k, publish_time=k, data=json.dumps(msg).encode())
+        w.finish()
+    out = subprocess.run([sys.executable, "-m", "ezr.figures", str(tmp_path), "--log", str(log)],
+                         capture_output=True, text=True)
+    assert out.returncode == 2, out.stderr
+    assert str(log) in out.stderr and "/ezr/truth" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_point_mass_baseline_and_second_robot():
