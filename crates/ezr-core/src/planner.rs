@@ -477,6 +477,21 @@ impl<const N: usize> Planner<N> {
 
     /// [`step`](Self::step) without copying the sample out: the new sample by reference.
     pub fn advance(&mut self, zmp_correction: [f64; 2]) -> Result<&Sample, StepError> {
+        self.advance_with(zmp_correction, &mut |_: &Touchdown| None)
+    }
+
+    /// [`advance`](Self::advance), with a say in how a support phase starts: when this
+    /// tick ends a phase and enters a support phase, `touchdown` is called once with the
+    /// planned touchdown ([`Touchdown`]); a CoM state it returns (world position m,
+    /// velocity m/s) replaces the planned one as the phase's start, as
+    /// [`touchdown_from`](Self::touchdown_from) would, but with the phase entered once
+    /// (the boundary's work done once). A phase with an orbit target then takes its
+    /// deadbeat correction from that state. On error the planner is unchanged.
+    pub fn advance_with(
+        &mut self,
+        zmp_correction: [f64; 2],
+        touchdown: &mut dyn FnMut(&Touchdown) -> Option<Cartesian>,
+    ) -> Result<&Sample, StepError> {
         if self.finished {
             return Err(StepError::Finished);
         }
@@ -526,6 +541,29 @@ impl<const N: usize> Planner<N> {
                 };
                 let feet =
                     [0, 1].map(|f| foot_state(&phase.feet[f], landing[f].as_ref(), &com, tau));
+                let com = match self.plan.phase(index + 1).map(|p| &p.kind) {
+                    Some(PhaseKind::Support {
+                        foot,
+                        foothold,
+                        phase: sp,
+                    }) => {
+                        let td = Touchdown {
+                            phase_index: index + 1,
+                            foot: *foot,
+                            foothold: *foothold,
+                            periodic: sp.orbit().is_some(),
+                            com,
+                        };
+                        match touchdown(&td) {
+                            Some(c) => {
+                                check_finite(&c)?;
+                                c
+                            }
+                            None => com,
+                        }
+                    }
+                    _ => com,
+                };
                 self.enter(index + 1, &com, feet)
             });
             match entered {
@@ -629,18 +667,7 @@ impl<const N: usize> Planner<N> {
         if self.tick_in_phase != 0 || !matches!(self.mode, Mode::Support { .. }) {
             return Ok(false);
         }
-        for (v, field) in [
-            (com.p[0], "com.p.x"),
-            (com.p[1], "com.p.y"),
-            (com.p[2], "com.p.z"),
-            (com.v[0], "com.v.x"),
-            (com.v[1], "com.v.y"),
-            (com.v[2], "com.v.z"),
-        ] {
-            if !v.is_finite() {
-                return Err(StepError::NonFinite { field });
-            }
-        }
+        check_finite(com)?;
         let feet = [
             (self.current.feet[0], self.current.feet_velocity[0]),
             (self.current.feet[1], self.current.feet_velocity[1]),
@@ -664,6 +691,39 @@ impl<const N: usize> Planner<N> {
     pub fn model(&self) -> AngularVelocityModel {
         self.plan.model()
     }
+}
+
+/// A touchdown that [`Planner::advance_with`] is about to make: the support phase entered
+/// and the planned CoM state it would start from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Touchdown {
+    /// Index of the support phase entered.
+    pub phase_index: usize,
+    /// Its stance foot.
+    pub foot: Foot,
+    /// Its foothold (the stance sole's centre), world, m.
+    pub foothold: [f64; 3],
+    /// Whether it has an orbit target (a periodic gait's support).
+    pub periodic: bool,
+    /// The planned CoM state at touchdown (the end of the flight), world (m, m/s, m/s²).
+    pub com: Cartesian,
+}
+
+/// A measured CoM state must be finite (the field named: `com.p.x`, ...).
+fn check_finite(com: &Cartesian) -> Result<(), StepError> {
+    for (v, field) in [
+        (com.p[0], "com.p.x"),
+        (com.p[1], "com.p.y"),
+        (com.p[2], "com.p.z"),
+        (com.v[0], "com.v.x"),
+        (com.v[1], "com.v.y"),
+        (com.v[2], "com.v.z"),
+    ] {
+        if !v.is_finite() {
+            return Err(StepError::NonFinite { field });
+        }
+    }
+    Ok(())
 }
 
 fn offset(rel: &Cartesian, o: &[f64; 3]) -> Cartesian {

@@ -382,6 +382,20 @@ impl SupportIntegrator {
         init: SupportState,
         dt: f64,
     ) -> Result<Self, SupportError> {
+        Self::start(body, model, phase, init, dt, [0.0; 4], phase.zmp.eval(0.0))
+    }
+
+    /// Validate, then resolve the first accelerations once, at the ZMP `zmp` (m) that the
+    /// offset ramp `offset` gives at local time 0.
+    fn start(
+        body: &RigidBody,
+        model: AngularVelocityModel,
+        phase: &SupportPhase,
+        init: SupportState,
+        dt: f64,
+        offset: [f64; 4],
+        zmp: [f64; 2],
+    ) -> Result<Self, SupportError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SupportError::StepNotPositive { dt });
         }
@@ -395,7 +409,6 @@ impl SupportIntegrator {
                 return Err(SupportError::NonFinite { field: n });
             }
         }
-        let zmp = phase.zmp.eval(0.0);
         let sdd = resolve(body, model, phase.z.eval(0.0).to_array(), zmp, &init, 0.0)?;
         Ok(SupportIntegrator {
             tick: 0,
@@ -403,7 +416,7 @@ impl SupportIntegrator {
             state: init,
             sdd,
             last_zmp: zmp,
-            offset: [0.0; 4],
+            offset,
         })
     }
 
@@ -422,12 +435,9 @@ impl SupportIntegrator {
                 field: ["offset.x0", "offset.y0", "offset.x1", "offset.y1"][i],
             });
         }
-        let mut it = Self::new(body, model, phase, init, dt)?;
+        // The first accelerations are resolved once, at the corrected ZMP.
         let (zmp, _) = corrected_zmp(phase, 0.0, &offset, [0.0; 2]);
-        it.sdd = resolve(body, model, phase.z.eval(0.0).to_array(), zmp, &init, 0.0)?;
-        it.last_zmp = zmp;
-        it.offset = offset;
-        Ok(it)
+        Self::start(body, model, phase, init, dt, offset, zmp)
     }
 
     /// Local time, s.

@@ -1,4 +1,4 @@
-/* EZR driver interface, version 1: the messages of ezr_rt::msg for drivers in C or C++.
+/* EZR driver interface, version 2: the messages of ezr_rt::msg for drivers in C or C++.
  *
  * Publish-subscribe services over iceoryx2 (use its C or C++ bindings), each payload
  * registered under the type name given here, with this exact size (iceoryx2 refuses a
@@ -6,7 +6,7 @@
  *
  *   {prefix}/sensors   ezr_sensor_frame   "ezr.SensorFrame.v1"    driver -> loop
  *   {prefix}/commands  ezr_joint_command  "ezr.JointCommand.v1"   loop -> driver
- *   {prefix}/status    ezr_status         "ezr.Status.v1"         loop -> anyone
+ *   {prefix}/status    ezr_status         "ezr.Status.v2"         loop -> anyone
  *   {prefix}/plan      ezr_plan_telemetry "ezr.PlanTelemetry.v1"  loop -> anyone
  *
  * The default prefix is "ezr". Units SI (m, rad, N, N*m, s; stamps in ns). Joint arrays
@@ -22,7 +22,7 @@
 #define EZR_DRIVER_H
 #include <stdint.h>
 
-#define EZR_INTERFACE_VERSION 1u
+#define EZR_INTERFACE_VERSION 2u
 #define EZR_MAX_JOINTS 32
 
 typedef struct {
@@ -70,6 +70,7 @@ typedef struct {
     uint64_t ticks_without_frame;
     uint64_t deadline_misses;
     double plan_time;
+    uint64_t ik_budget_exhausted; /* ticks whose IK ran out of its per-tick budget (v2) */
 } ezr_status;
 
 typedef struct {

@@ -4,7 +4,8 @@
 //! stance leg carries the planned ground reaction force. Open loop in flight.
 
 use crate::contact::FOOT_LOADED_FORCE;
-use crate::ik::{IkError, IkTarget, IkVelocity, rates_after_solve, solve};
+use crate::ik::{IkBudget, IkError, IkTarget, IkVelocity, rates_after_solve, solve_within};
+use crate::kinematics::forward;
 use crate::kinematics::KinematicsData;
 use crate::robot::RobotModel;
 use ezr_core::planner::{Planner, Sample, StepError};
@@ -90,7 +91,22 @@ pub struct ControlGains {
     /// Start each support phase's commanded CoM height from the robot's real height and
     /// vertical speed at touchdown, returning to the plan by lift-off along a quintic.
     pub touchdown_reshoot: bool,
+    /// The inverse kinematics' work per tick, shared by every solve of the tick (the
+    /// reach retries included): see [`IK_TICK_BUDGET`].
+    pub ik_budget: IkBudget,
 }
+
+/// The default per-tick IK budget: 6 Newton iterations, 3 of them with a new Jacobian
+/// factorization. Warm-started from the last tick's posture, a tick's target moves by
+/// at most millimetres and Newton converges in 2-3 iterations with 1-2 factorizations
+/// (measured over the jump, hop and run on both shipped robots: `scripts/tick-cost`), so
+/// the budget is about twice a typical tick's work and caps the worst tick near twice
+/// the median. A tick that runs out commands the best posture found
+/// ([`Command::ik_budget_exhausted`]); the next tick continues from it.
+pub const IK_TICK_BUDGET: IkBudget = IkBudget {
+    iterations: 6,
+    factorizations: 3,
+};
 
 impl Default for ControlGains {
     /// Angular-trajectory stabilizer gain 0.5; torso compliance 0.5; ZMP stabilizer gain 0.2
@@ -123,6 +139,7 @@ impl Default for ControlGains {
             touchdown_reset: true,
             touchdown_reshoot: true,
             swing_feedback: 2.0,
+            ik_budget: IK_TICK_BUDGET,
             force: ForceControl {
                 rate: 0.07,
                 time_constant: 0.025,
@@ -225,6 +242,15 @@ pub struct Command {
     /// The IK target was out of reach: the closest posture was commanded (residual below
     /// [`IK_SATURATION_TOL`]) or the CoM target was lowered (at most [`IK_REACH_MAX`]).
     pub ik_saturated: bool,
+    /// The tick's IK budget ([`ControlGains::ik_budget`]) ran out before convergence: the
+    /// posture with the smallest residual found in the tick was commanded.
+    pub ik_budget_exhausted: bool,
+    /// Largest IK residual (m, rad) of the commanded posture.
+    pub ik_residual: f64,
+    /// Newton iterations the tick's IK used (at most the budget's).
+    pub ik_iterations: usize,
+    /// Jacobian factorizations the tick's IK used (at most the budget's).
+    pub ik_factorizations: usize,
 }
 
 /// Largest IK residual (m, rad) the controller accepts as "closest reachable posture".
@@ -253,8 +279,12 @@ pub struct Controller<const N: usize> {
     stance_yaw: Option<f64>,
     /// Ground-force control's CoM height offset, m.
     force_dz: f64,
-    /// The joint references before this tick's IK (the retry's initial guess), rad.
+    /// The joint references before this tick's IK (each retry's initial guess), rad.
     q_start: Vec<f64>,
+    /// The posture with the smallest IK residual found so far in this tick (rad) and its
+    /// base position (m).
+    q_best: Vec<f64>,
+    base_best: Vector3<f64>,
     /// Each swing sole's planned height last tick, m (`None` on the stance foot).
     swing_ref: [Option<f64>; 2],
     /// The CoM height offset (m) from this support phase's touchdown to its lift-off, and
@@ -283,6 +313,8 @@ impl<const N: usize> Controller<N> {
             stance_yaw: None,
             force_dz: 0.0,
             q_start: vec![0.0; model.nq],
+            q_best: vec![0.0; model.nq],
+            base_best: base,
             swing_ref: [None; 2],
             touchdown_offset: None,
             com_rate_offset: 0.0,
@@ -373,36 +405,37 @@ impl<const N: usize> Controller<N> {
             }
         }
         self.correction = corr;
-        let mut s = *self.planner.advance(corr).map_err(ControlError::Plan)?;
-        self.nominal.advance([0.0; 2]).map_err(ControlError::Plan)?;
         // Touchdown of a periodic gait: the support phase starts from the measured CoM
         // position (relative to the real stance sole, mapped onto the planned foothold), so
         // that the planner's stride-to-stride correction acts on the robot's deviation.
         // Without it the robot fell behind a plan that stayed on its orbit, 2-3 cm per
         // stride. The velocity stays the plan's: differenced through the touchdown impact,
-        // the measured one is no estimate (with it the run fell in four strides).
-        if let (true, Some(f)) = (cur.phase != s.phase, s.support_foot) {
-            let periodic = match self.planner.plan().phase(s.phase_index).map(|p| &p.kind) {
-                Some(ezr_core::plan::PhaseKind::Support { phase, .. }) => phase.orbit().is_some(),
-                _ => false,
-            };
-            if periodic && self.gains.touchdown_reset {
-                let dt = self.planner.plan().dt();
-                let (o, real) = (s.feet[f.index()], feedback.soles[f.index()].translation);
-                let c = ezr_core::spherical::Cartesian {
-                    p: [0, 1, 2].map(|i| feedback.com[i] + s.com.v[i] * dt - real.vector[i] + o[i]),
-                    v: s.com.v,
+        // the measured one is no estimate (with it the run fell in four strides). The
+        // planner enters the phase once, from that state (`advance_with`); the uncorrected
+        // plan restarts from the same state.
+        let reset = self.gains.touchdown_reset;
+        let dt = self.planner.plan().dt();
+        let mut restart: Option<ezr_core::spherical::Cartesian> = None;
+        let s = *self
+            .planner
+            .advance_with(corr, &mut |td| {
+                if !(reset && td.periodic) {
+                    return None;
+                }
+                let real = feedback.soles[td.foot.index()].translation;
+                restart = Some(ezr_core::spherical::Cartesian {
+                    p: [0, 1, 2].map(|i| {
+                        feedback.com[i] + td.com.v[i] * dt - real.vector[i] + td.foothold[i]
+                    }),
+                    v: td.com.v,
                     a: [0.0; 3],
-                };
-                self.planner
-                    .touchdown_from(&c)
-                    .map_err(ControlError::Plan)?;
-                self.nominal
-                    .touchdown_from(&c)
-                    .map_err(ControlError::Plan)?;
-                s = *self.planner.current();
-            }
-        }
+                });
+                restart
+            })
+            .map_err(ControlError::Plan)?;
+        self.nominal
+            .advance_with([0.0; 2], &mut |_| restart)
+            .map_err(ControlError::Plan)?;
         // Angular-trajectory stabilizer (support only): in tilt coordinates about the planned
         // foothold. Measured about the real stance sole instead, the jump drifted back 2.2 cm
         // per jump instead of 0.9 and the run fell: about the foothold the stabilizer also
@@ -539,19 +572,57 @@ impl<const N: usize> Controller<N> {
         // planned on the ground while the body rises faster than planned) is reached with
         // the CoM lowered, in steps of `IK_REACH_STEP` up to `IK_REACH_MAX`: the stretched
         // leg then stays stretched, as a real one would. A target a hair out of reach keeps
-        // the closest posture the damped Newton reached. Anything worse is an error.
+        // the closest posture the damped Newton reached. Every solve of the tick, retries
+        // included, draws on one budget (`ControlGains::ik_budget`); each retry starts again
+        // from the last tick's posture. When the budget runs out, the posture with the
+        // smallest residual of the tick is commanded and the tick says so. Only a target still out of reach with the CoM lowered by
+        // `IK_REACH_MAX` is an error.
         self.q_start.copy_from_slice(q);
         let start_base = self.base;
+        let mut budget = self.gains.ik_budget;
         let mut lowered = 0.0;
+        let mut best = f64::INFINITY;
+        let mut exhausted = false;
+        let residual;
         let ik_saturated = loop {
-            let e = match solve(model, &mut self.data, &target, &mut self.base, q) {
-                Ok(_) => break lowered > 0.0,
-                Err(IkError::NotConverged { residual, .. }) if residual < IK_SATURATION_TOL => {
+            let e = match solve_within(model, &mut self.data, &target, &mut self.base, q, &mut budget) {
+                Ok(sol) => {
+                    residual = sol.residual;
+                    break lowered > 0.0;
+                }
+                Err(IkError::NotConverged { residual: r, .. }) if r < IK_SATURATION_TOL => {
+                    // A hair out of reach, or the budget ran out close to the target.
+                    residual = r;
+                    exhausted = budget.iterations == 0 || budget.factorizations == 0;
                     break true;
                 }
                 Err(e) => e,
             };
-            if matches!(e, IkError::NonFinite { .. }) || lowered >= IK_REACH_MAX - 1e-12 {
+            let r = match e {
+                IkError::NonFinite { .. } => return Err(ControlError::Ik(e)),
+                IkError::NotConverged { residual, .. } | IkError::JointLimit { residual, .. } => {
+                    residual
+                }
+            };
+            if r < best {
+                best = r;
+                self.q_best.copy_from_slice(q);
+                self.base_best = self.base;
+            }
+            if budget.iterations == 0 || budget.factorizations == 0 {
+                // Out of budget: command the best posture of the tick (`data` then holds its
+                // forward kinematics, for the rates below).
+                if r > best {
+                    q.copy_from_slice(&self.q_best);
+                    self.base = self.base_best;
+                    let pose = Isometry3::from_parts(self.base.into(), target.base_rotation);
+                    forward(model, &mut self.data, &pose, q);
+                }
+                exhausted = true;
+                residual = best;
+                break true;
+            }
+            if lowered >= IK_REACH_MAX - 1e-12 {
                 return Err(ControlError::Ik(e));
             }
             lowered += IK_REACH_STEP;
@@ -559,6 +630,8 @@ impl<const N: usize> Controller<N> {
             q.copy_from_slice(&self.q_start);
             self.base = start_base;
         };
+        let ik_iterations = self.gains.ik_budget.iterations - budget.iterations;
+        let ik_factorizations = self.gains.ik_budget.factorizations - budget.factorizations;
         let v = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
         let mut velocity = IkVelocity {
             com: v(s.com.v),
@@ -591,6 +664,10 @@ impl<const N: usize> Controller<N> {
             com_target: [target.com.x, target.com.y, target.com.z],
             zmp_correction: corr,
             ik_saturated,
+            ik_budget_exhausted: exhausted,
+            ik_residual: residual,
+            ik_iterations,
+            ik_factorizations,
         })
     }
 }

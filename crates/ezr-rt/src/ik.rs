@@ -38,10 +38,16 @@ pub enum IkError {
         iterations: usize,
     },
     /// The target needs a joint beyond its URDF limits: the iterations stopped with the
-    /// joint held at its limit.
+    /// joint held at its limit (at the end of the budget, or earlier once the residual
+    /// stopped falling with the joint held).
     JointLimit {
-        /// The joint.
-        joint: String,
+        /// The joint: an index into the model's `joints` (its name: [`IkError::named`]; an
+        /// index, so that building the error allocates nothing inside a control tick).
+        joint: usize,
+        /// Largest residual left (m or rad).
+        residual: f64,
+        /// Iterations used.
+        iterations: usize,
         /// The angle the last iteration asked for, rad.
         value: f64,
         /// Lower limit, rad.
@@ -67,14 +73,83 @@ impl fmt::Display for IkError {
                 value,
                 lower,
                 upper,
+                ..
             } => write!(
                 f,
-                "IK target needs joint {joint:?} at {value} rad, outside its limits [{lower}, {upper}] rad"
+                "IK target needs joint #{joint} at {value} rad, outside its limits [{lower}, {upper}] rad"
             ),
         }
     }
 }
 impl std::error::Error for IkError {}
+
+impl IkError {
+    /// This error with its joint named from `model` (the model it was solved for).
+    pub fn named<'a>(&'a self, model: &'a RobotModel) -> NamedIkError<'a> {
+        NamedIkError { error: self, model }
+    }
+
+    /// Iterations the failed solve used.
+    pub fn iterations(&self) -> usize {
+        match self {
+            IkError::NonFinite { .. } => 0,
+            IkError::NotConverged { iterations, .. } | IkError::JointLimit { iterations, .. } => {
+                *iterations
+            }
+        }
+    }
+}
+
+/// An [`IkError`] displayed with the joint's name (see [`IkError::named`]).
+#[derive(Clone, Copy, Debug)]
+pub struct NamedIkError<'a> {
+    error: &'a IkError,
+    model: &'a RobotModel,
+}
+
+impl fmt::Display for NamedIkError<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.error {
+            IkError::JointLimit {
+                joint,
+                value,
+                lower,
+                upper,
+                ..
+            } => match self.model.joints.get(*joint) {
+                Some(j) => write!(
+                    f,
+                    "IK target needs joint {:?} at {value} rad, outside its limits [{lower}, {upper}] rad",
+                    j.name
+                ),
+                None => write!(f, "{}", self.error),
+            },
+            e => write!(f, "{e}"),
+        }
+    }
+}
+
+/// How much work one solve may do: Newton iterations (each one forward kinematics and a
+/// residual) and, among them, factorizations of the 15 × 15 Jacobian (a Jacobian and its
+/// LU; the other iterations reuse the last one, the chord method). The solve stops at
+/// whichever runs out first and reports [`IkError::NotConverged`] with the residual it
+/// reached: a control tick with a fixed budget has a fixed worst case.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IkBudget {
+    /// Newton iterations, ≥ 1.
+    pub iterations: usize,
+    /// Jacobian factorizations, ≥ 1.
+    pub factorizations: usize,
+}
+
+impl IkBudget {
+    /// The budget of an off-line solve ([`solve`]: a start posture, a test): 40 iterations,
+    /// as many factorizations.
+    pub const OFFLINE: IkBudget = IkBudget {
+        iterations: 40,
+        factorizations: 40,
+    };
+}
 
 /// Solved IK: the base pose and the residual reached.
 #[derive(Clone, Copy, Debug)]
@@ -193,14 +268,38 @@ fn jacobian(
     j
 }
 
+/// Residual (m, rad) below which a solve has converged.
+pub const IK_TOLERANCE: f64 = 1e-10;
+
 /// Solve for the base position (in/out, m) and the leg joints of `q` (in/out, rad; the
-/// inputs are the initial guess). Converges to a residual below `1e-10` (m, rad).
+/// inputs are the initial guess). Converges to a residual below [`IK_TOLERANCE`] (m,
+/// rad), within [`IkBudget::OFFLINE`].
 pub fn solve(
     model: &RobotModel,
     data: &mut KinematicsData,
     target: &IkTarget,
     base_position: &mut Vector3<f64>,
     q: &mut [f64],
+) -> Result<IkSolution, IkError> {
+    let mut budget = IkBudget::OFFLINE;
+    solve_within(model, data, target, base_position, q, &mut budget)
+}
+
+/// [`solve`] within what is left of `budget`, which it decrements by the iterations and
+/// factorizations it uses (so several solves in one control tick share one budget). On any
+/// outcome `q` and `base_position` hold the last
+/// iterate, which respects the joint limits, and `data` its forward kinematics. A joint
+/// held at the same limit by two steps in a row while the residual stops falling (less
+/// than halved by the last step) ends the solve at once with
+/// [`IkError::JointLimit`]: the target is out of reach, and the rest of the budget is left
+/// to the caller.
+pub fn solve_within(
+    model: &RobotModel,
+    data: &mut KinematicsData,
+    target: &IkTarget,
+    base_position: &mut Vector3<f64>,
+    q: &mut [f64],
+    budget: &mut IkBudget,
 ) -> Result<IkSolution, IkError> {
     if !target.com.iter().all(|v| v.is_finite()) {
         return Err(IkError::NonFinite { field: "com" });
@@ -234,37 +333,53 @@ pub fn solve(
             .map_or((f64::NEG_INFINITY, f64::INFINITY), |j| j.limits)
     });
     let mut pinned: Option<(usize, f64)> = None;
+    let mut pinned_before: Option<usize> = None;
     let mut r = residual(model, data, target, base_position, q);
     let mut it = 0;
     let mut factor: Option<(SMatrix<f64, 15, 15>, nalgebra::LU<f64, nalgebra::U15, nalgebra::U15>)> =
         None;
     let mut last = f64::INFINITY;
-    while r.amax() > 1e-10 {
-        if it == 40 || !r.amax().is_finite() {
+    let joint_limit = |c: usize, value: f64, residual: f64, iterations: usize| IkError::JointLimit {
+        joint: model.q_joints[vars[c]],
+        residual,
+        iterations,
+        value,
+        lower: limits[c].0,
+        upper: limits[c].1,
+    };
+    while r.amax() > IK_TOLERANCE {
+        let rn = r.amax();
+        // Held at the same limit by two steps in a row and no longer converging (the
+        // residual not halved by the last step): the solution lies beyond the limit.
+        if let Some((c, value)) = pinned {
+            if rn > 0.5 * last && pinned_before == Some(c) {
+                return Err(joint_limit(c, value, rn, it));
+            }
+        }
+        let refactor = !(factor.is_some() && rn < 0.1 * last);
+        if budget.iterations == 0
+            || (refactor && budget.factorizations == 0)
+            || !rn.is_finite()
+        {
             if let Some((c, value)) = pinned {
-                let ji = model.q_joints[vars[c]];
-                return Err(IkError::JointLimit {
-                    joint: model.joints[ji].name.clone(),
-                    value,
-                    lower: limits[c].0,
-                    upper: limits[c].1,
-                });
+                return Err(joint_limit(c, value, rn, it));
             }
             return Err(IkError::NotConverged {
-                residual: r.amax(),
+                residual: rn,
                 iterations: it,
             });
         }
         it += 1;
+        budget.iterations -= 1;
         // The system is square (15 residuals, 15 unknowns): a Newton step from the LU of J
         // itself. While the steps converge fast (the residual fell tenfold), the last
         // factorization is reused (the chord method: the Jacobian hardly changes over a
         // sub-millimetre step). Where J is (nearly) singular, damped least squares keeps
         // the step bounded.
-        let rn = r.amax();
-        if !(factor.is_some() && rn < 0.1 * last) {
+        if refactor {
             let j = jacobian(model, data, target, &vars, &r);
             factor = Some((j, j.lu()));
+            budget.factorizations -= 1;
         }
         last = rn;
         let newton = factor
@@ -281,7 +396,10 @@ pub fn solve(
             }
             (None, Some((j, _))) => {
                 let j = *j;
+                // One more factorization (of JᵀJ), within the iteration: at most one per
+                // iteration.
                 factor = None;
+                budget.factorizations = budget.factorizations.saturating_sub(1);
                 let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-12;
                 let Some(dx) = a.lu().solve(&(j.transpose() * r)) else {
                     return Err(IkError::NotConverged {
@@ -297,6 +415,7 @@ pub fn solve(
         for k in 0..3 {
             base_position[k] -= dx[k] / scale;
         }
+        pinned_before = pinned.map(|(c, _)| c);
         pinned = None;
         for (c, &i) in vars.iter().enumerate() {
             let wanted = q[i] - dx[3 + c] / scale;

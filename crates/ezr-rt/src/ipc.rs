@@ -436,13 +436,14 @@ impl fmt::Display for LoopReport {
         write!(
             f,
             "deadline misses {}, frames received {}, rejected {}, ticks without a frame {}, \
-             frame waits {}, send failures {}",
+             frame waits {}, send failures {}, IK budget exhausted {}",
             s.deadline_misses,
             s.frames_received,
             s.frames_rejected,
             s.ticks_without_frame,
             self.frame_waits,
-            self.send_failures
+            self.send_failures,
+            s.ik_budget_exhausted
         )
     }
 }

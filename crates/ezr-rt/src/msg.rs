@@ -32,7 +32,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this interface; bumped whenever a message's layout or meaning changes.
-pub const INTERFACE_VERSION: u32 = 1;
+pub const INTERFACE_VERSION: u32 = 2;
 
 /// Joint capacity of the messages (the model's `nq` must not exceed it).
 pub const MAX_JOINTS: usize = 32;
@@ -246,7 +246,7 @@ impl SafeReason {
 
 /// The loop's health, published every tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.Status.v1"))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.Status.v2"))]
 #[repr(C)]
 pub struct Status {
     /// [`INTERFACE_VERSION`].
@@ -273,6 +273,10 @@ pub struct Status {
     pub deadline_misses: u64,
     /// Planner time, s (since the plan's start).
     pub plan_time: f64,
+    /// Ticks whose inverse kinematics ran out of its per-tick budget
+    /// (`ControlGains::ik_budget`): each commanded the best posture found so far instead of
+    /// the converged one. Added in interface version 2.
+    pub ik_budget_exhausted: u64,
 }
 
 /// What the plan asked for this tick, published by the loop after each tick (for monitors

@@ -231,6 +231,7 @@ fn write(
                 "frames_received": s.frames_received, "frames_rejected": s.frames_rejected,
                 "ticks_without_frame": s.ticks_without_frame,
                 "deadline_misses": s.deadline_misses, "plan_time": s.plan_time,
+                "ik_budget_exhausted": s.ik_budget_exhausted,
             }),
         ];
         let truth = e.truth.map(|t| {

@@ -568,6 +568,9 @@ impl Servo {
                 return;
             }
         };
+        if cmd.ik_budget_exhausted {
+            self.status.ik_budget_exhausted = self.status.ik_budget_exhausted.saturating_add(1);
+        }
         let s = cmd.sample;
         if self.last_phase == Some(PhaseLabel::Flight) && s.phase == Some(PhaseLabel::Support) {
             self.since_touchdown = 0.0;

@@ -24,7 +24,8 @@ fn the_c_header_has_the_rust_layout() {
         fields!(JointCommand, "ezr_joint_command", [version, joint_count, sequence, stamp_ns,
             sensor_sequence, mode, reserved, q_ref, qd_ref, tau_ff, kp, kd, max_torque]),
         fields!(Status, "ezr_status", [version, state, reason, reserved, tick, stamp_ns,
-            frames_received, frames_rejected, ticks_without_frame, deadline_misses, plan_time]),
+            frames_received, frames_rejected, ticks_without_frame, deadline_misses, plan_time,
+            ik_budget_exhausted]),
         fields!(PlanTelemetry, "ezr_plan_telemetry", [version, phase, support_foot, zmp_valid,
             command_sequence, t, com_ref, zmp_ref, stance_sole, grf_ref]),
     ]

@@ -7,7 +7,9 @@ use ezr_core::plan::PhaseLabel;
 use ezr_core::{Planner, RigidBody, Sample};
 use ezr_rt::control::{
     Command, ControlError, ControlGains, Controller, Feedback, IK_REACH_MAX, IK_REACH_STEP,
+    IK_SATURATION_TOL, IK_TICK_BUDGET,
 };
+use ezr_rt::ik::IkBudget;
 use ezr_rt::ik::solve;
 use ezr_rt::kinematics::{KinematicsData, com, forward, sole_pose};
 use ezr_rt::robot::RobotModel;
@@ -305,15 +307,19 @@ fn a_foot_that_touched_down_stays_down_for_the_phase() {
     assert!((cmd.com_target[2] - cmd.sample.com.p[2]).abs() < 1e-9);
 }
 
-/// An unreachable CoM target is lowered in steps of `IK_REACH_STEP` (at most
-/// `IK_REACH_MAX`): the real stance sole lower than planned at the end of the push-off asks
-/// for more than a straight leg. The commanded posture then has its CoM at the lowered
-/// target and its joints within their limits; a drop beyond what lowering covers is an
-/// error.
-#[test]
-fn an_unreachable_com_target_is_lowered_until_the_leg_reaches() {
+/// The stance sole dropped by 0, 5, 10, ... mm below its plan 5 ticks before lift-off (the
+/// push-off then asks for more than a straight leg), with the IK budget `budget`: returns
+/// whether some drop was reached with a lowered CoM and whether some drop was beyond
+/// reach (an error, or the budget spent on it). Every commanded posture keeps the joints
+/// within their limits, a lowered CoM is lowered by at most `IK_REACH_MAX` in steps of
+/// `IK_REACH_STEP`, and no tick uses more than `budget`.
+fn drop_the_stance_sole(budget: IkBudget) -> (bool, bool) {
+    let gains = ControlGains {
+        ik_budget: budget,
+        ..ControlGains::default()
+    };
     let base = {
-        let mut rig = Rig::new(jump(), ControlGains::default());
+        let mut rig = Rig::new(jump(), gains);
         let mut prev = *rig.ctl.planner.current();
         // To 5 ticks before lift-off.
         loop {
@@ -344,7 +350,33 @@ fn an_unreachable_com_target_is_lowered_until_the_leg_reaches() {
         let mut fb = exact(&base.1, [0.0, base.1.grf_z]);
         fb.soles[1].translation.z -= drop;
         match rig.tick(&fb) {
+            // Beyond reach within the tick's budget: the best posture is commanded and the
+            // tick says so; the budget is spent, never exceeded.
+            Ok(cmd) if cmd.ik_budget_exhausted && cmd.ik_residual >= IK_SATURATION_TOL => {
+                assert!(
+                    cmd.ik_iterations == budget.iterations
+                        || cmd.ik_factorizations == budget.factorizations,
+                    "{} {}",
+                    cmd.ik_iterations,
+                    cmd.ik_factorizations
+                );
+                for (i, &v) in rig.q.iter().enumerate() {
+                    let jt = rig.m.joints.iter().find(|j| j.q_index == Some(i)).unwrap();
+                    assert!(v >= jt.limits.0 && v <= jt.limits.1, "{} {v}", jt.name);
+                }
+                failed_seen = true;
+                break;
+            }
             Ok(cmd) => {
+                assert!(cmd.ik_iterations <= budget.iterations, "{}", cmd.ik_iterations);
+                assert!(cmd.ik_factorizations <= budget.factorizations);
+                // Out of budget close to the target: still within the saturation tolerance.
+                if cmd.ik_budget_exhausted {
+                    assert!(
+                        cmd.ik_iterations == budget.iterations
+                            || cmd.ik_factorizations == budget.factorizations
+                    );
+                }
                 let below = cmd.sample.com.p[2] - cmd.com_target[2];
                 let steps = (below / IK_REACH_STEP).round();
                 if cmd.ik_saturated && steps > 0.0 {
@@ -363,8 +395,26 @@ fn an_unreachable_com_target_is_lowered_until_the_leg_reaches() {
             Err(e) => panic!("{e}"),
         }
     }
-    assert!(lowered_seen, "no drop needed a lowered CoM");
-    assert!(failed_seen, "no drop was beyond reach");
+    (lowered_seen, failed_seen)
+}
+
+/// With a budget as large as an off-line solve's, an unreachable CoM target is lowered in
+/// steps of `IK_REACH_STEP` (at most `IK_REACH_MAX`) until the leg reaches it, and a drop
+/// beyond what lowering covers is refused.
+#[test]
+fn an_unreachable_com_target_is_lowered_until_the_leg_reaches() {
+    let (lowered, beyond) = drop_the_stance_sole(IkBudget::OFFLINE);
+    assert!(lowered, "no drop needed a lowered CoM");
+    assert!(beyond, "no drop was beyond reach");
+}
+
+/// The per-tick budget is a hard cap: whatever the drop, a tick uses at most
+/// `IK_TICK_BUDGET` iterations and factorizations, and a drop it cannot reach in them is
+/// commanded as the best posture found, with the tick saying so.
+#[test]
+fn the_tick_budget_caps_the_ik_and_commands_the_best_posture() {
+    let (_, beyond) = drop_the_stance_sole(IK_TICK_BUDGET);
+    assert!(beyond, "no drop was beyond reach");
 }
 
 /// Touchdown restart of a periodic gait: a robot whose CoM lands 5 mm further behind its

@@ -166,15 +166,18 @@ fn ik_round_trip_on_both_shipped_robots() {
 /// `r` is a joint-limit error naming one of the model's joints with a value past a limit.
 fn assert_joint_limit(m: &RobotModel, r: Result<ezr_rt::ik::IkSolution, IkError>) {
     match r {
-        Err(IkError::JointLimit {
+        Err(e @ IkError::JointLimit {
             joint,
             value,
             lower,
             upper,
-        }) => assert!(
-            m.joints.iter().any(|j| j.name == joint) && (value < lower || value > upper),
-            "{joint} {value}"
-        ),
+            ..
+        }) => {
+            assert!(joint < m.joints.len() && (value < lower || value > upper), "{joint} {value}");
+            // Displayed with the model, the error names the joint.
+            let name = &m.joints[joint].name;
+            assert!(e.named(&m).to_string().contains(&format!("{name:?}")), "{}", e.named(&m));
+        }
         other => panic!("expected a joint at its limit, got {other:?}"),
     }
 }

@@ -525,6 +525,7 @@ mod ipc_driver {
         );
         m.stop_reason = stop;
         m.commands = drv.digest();
+        m.ik_budget_exhausted = status.ik_budget_exhausted;
         if let Some(sink) = drv.take_log() {
             sink.finish()
                 .map_err(|e| DriverError::Scenario(ScenarioError::Log(e.to_string())))?;

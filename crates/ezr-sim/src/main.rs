@@ -241,6 +241,12 @@ fn main() -> ExitCode {
         if let (Some(out), 0) = (&args.out, k) {
             println!("log written to {}", out.display());
         }
+        if metrics.ik_budget_exhausted > 0 {
+            println!(
+                "{name}: the IK ran out of its per-tick budget on {} ticks (each commanded its best posture)",
+                metrics.ik_budget_exhausted
+            );
+        }
         if let Some(why) = &metrics.stop_reason {
             println!("{name}: stopped at {why}");
         }

@@ -123,6 +123,9 @@ pub struct Metrics {
     /// The commands the simulated robot applied (count and fingerprint): equal between
     /// the in-process run and the same run over iceoryx2.
     pub commands: CommandDigest,
+    /// Ticks whose IK ran out of its per-tick budget and commanded its best posture
+    /// (the servo's `Status::ik_budget_exhausted`).
+    pub ik_budget_exhausted: u64,
 }
 
 /// How an in-process run is set up beyond its [`Config`].
@@ -221,6 +224,7 @@ pub fn simulate_with(
     let mut m = metrics(model, &records, fell, start.flights_planned, drv.start_rpy());
     m.stop_reason = stop;
     m.commands = drv.digest();
+    m.ik_budget_exhausted = servo.status().ik_budget_exhausted;
     if let Some(sink) = drv.take_log() {
         sink.finish().map_err(|e| ScenarioError::Log(e.to_string()))?;
     }
