@@ -2,7 +2,7 @@
 //! transport, no clock): each failure of the issue, and the ticks it takes to be caught.
 
 use ezr_rt::driver::{MockDriver, MockFaults};
-use ezr_rt::msg::{CommandMode, LoopState, SafeReason, SensorFrame};
+use ezr_rt::msg::{CommandMode, INTERFACE_VERSION, LoopState, SafeReason, SensorFrame};
 use ezr_rt::robot::RobotModel;
 use ezr_rt::servo::{FrameFault, Servo, ServoConfig};
 use ezr_rt::task::{Config, Scenario};
@@ -19,9 +19,9 @@ fn servo(cfg: ServoConfig) -> (RobotModel, Servo) {
 /// Run `ticks` lockstep ticks; returns the tick (1-based) at which the loop went safe.
 fn run(s: &mut Servo, d: &mut MockDriver, ticks: u64) -> Option<u64> {
     for k in 1..=ticks {
-        let f = d.next_frame(k * MS);
-        s.tick(f.as_ref(), true, k * MS);
-        d.apply(s.command());
+        // The mock as the servo's driver link: its next frame in, the command and the plan
+        // (whose stance foot it loads) out.
+        s.cycle(d, k * MS);
         if s.state() == LoopState::Safe {
             return Some(k);
         }
@@ -38,6 +38,35 @@ fn the_mock_driver_runs_the_whole_jump_in_lockstep() {
     assert!(s.completed());
     assert_eq!(s.status().frames_rejected, 0);
     assert!((s.status().plan_time - 5.8).abs() < 0.01, "{}", s.status().plan_time);
+}
+
+/// Every gait on both shipped robots runs to its end against the mock driver, which loads
+/// the planned stance foot (one that always loaded the right foot sent the run's IK into
+/// 200-280 iterations a tick, and the loop safe).
+#[test]
+fn the_mock_driver_runs_every_gait_on_both_robots_to_the_end() {
+    let robots = [
+        RobotModel::default_robot().unwrap(),
+        RobotModel::from_role_file(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/ezr_small.toml"
+        )))
+        .unwrap(),
+    ];
+    for model in &robots {
+        for sc in [Scenario::Jump, Scenario::Hop, Scenario::Run] {
+            let task = Config::for_robot(sc, model);
+            let mut s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
+            let mut d = MockDriver::new(model, s.start(), MockFaults::default()).unwrap();
+            let mut k = 0;
+            while s.state() != LoopState::Finished && s.state() != LoopState::Safe && k < 7000 {
+                k += 1;
+                s.cycle(&mut d, k * MS);
+            }
+            assert_eq!(s.state(), LoopState::Finished, "{sc:?}: {:?}", s.control_error());
+            assert!(s.completed());
+        }
+    }
 }
 
 #[test]
@@ -163,7 +192,7 @@ fn a_frame_of_another_interface_version_or_joint_count_is_rejected() {
         &model,
         s.start(),
         MockFaults {
-            version: Some(2),
+            version: Some(INTERFACE_VERSION + 1),
             ..MockFaults::default()
         },
     ).unwrap();
@@ -173,7 +202,7 @@ fn a_frame_of_another_interface_version_or_joint_count_is_rejected() {
     assert_eq!(s.status().frames_rejected, 50);
     let (_, mut s) = servo(ServoConfig::default());
     let mut f = *d.last_frame();
-    f.version = 1;
+    f.version = INTERFACE_VERSION;
     f.joint_count = 11;
     s.tick(Some(&f), true, MS);
     assert_eq!(s.last_fault(), Some(FrameFault::JointCount));
