@@ -279,34 +279,87 @@ fn zmp_correction_moves_the_zmp_and_is_clamped_to_the_sole() {
     assert!(s.com.a[0] < 0.0);
 }
 
-fn inertia_strategy() -> impl Strategy<Value = [[f64; 3]; 3]> {
-    prop::array::uniform6(-10.0f64..10.0)
-        .prop_map(|v| [[v[0], v[3], v[4]], [v[3], v[1], v[5]], [v[4], v[5], v[2]]])
+/// A physical inertia tensor, kg·m²: principal moments `a`, `b` and `c ∈ [|a − b|, a + b]`
+/// (so the triangle inequalities hold), turned by the rotation of the unit quaternion
+/// `quat` (normalised here): `R diag(a, b, c) Rᵀ`, a full tensor with products of inertia.
+fn rotated_tensor(a: f64, b: f64, c_share: f64, quat: [f64; 4]) -> [[f64; 3]; 3] {
+    let c = (a - b).abs() + c_share * (a + b - (a - b).abs());
+    let n = quat.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        quat[0] / n,
+        quat[1] / n,
+        quat[2] / n,
+        quat[3] / n,
+    ));
+    let r = q.to_rotation_matrix().into_inner();
+    let m = r * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(a, b, c)) * r.transpose();
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| 0.5 * (m[(i, j)] + m[(j, i)])))
+}
+
+/// A quaternion away from zero (normalised by `rotated_tensor`).
+fn quat_strategy() -> impl Strategy<Value = [f64; 4]> {
+    prop::array::uniform4(-1.0f64..1.0).prop_filter("away from zero", |q| {
+        q.iter().map(|v| v * v).sum::<f64>() > 0.01
+    })
+}
+
+/// Random tensors that are not a body's: asymmetric, not positive definite, or breaking a
+/// triangle inequality, built so that each case breaks exactly the rule it names.
+fn invalid_tensor_strategy() -> impl Strategy<Value = ([[f64; 3]; 3], &'static str)> {
+    (0.5f64..10.0, 0.5f64..10.0, 0.0f64..1.0, quat_strategy(), 0usize..3, 0.05f64..5.0)
+        .prop_map(|(a, b, share, quat, kind, d)| match kind {
+            0 => {
+                let mut m = rotated_tensor(a, b, share, quat);
+                m[0][1] += d; // m[1][0] unchanged: asymmetric
+                (m, "symmetric")
+            }
+            1 => (rotated_tensor(a, -d, share.min(0.0), quat), "positive"),
+            _ => {
+                // c beyond a + b by d.
+                let (a, b) = (a, b);
+                let c_share = 1.0 + d / (a + b - (a - b).abs()).max(1e-9);
+                (rotated_tensor(a, b, c_share, quat), "triangle")
+            }
+        })
 }
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 96, .. ProptestConfig::default() })]
 
+    /// Every generated body is valid (the model is accepted: a rejection fails the case),
+    /// so every case reaches the integrator, which runs 300 ticks or stops with a typed
+    /// error; every state it returns is finite.
     #[test]
-    fn random_models_and_references_are_finite_or_typed(
-        mass in prop_oneof![Just(f64::NAN), -5.0f64..120.0],
-        m in inertia_strategy(),
-        z0 in -0.2f64..1.2, z1 in 0.3f64..1.2, v1 in -1.0f64..1.5,
-        knots in prop::collection::vec((0.0f64..0.3, -0.2f64..0.2, -0.2f64..0.2), 1..5),
-        s0 in -0.6f64..0.6, s1 in -0.6f64..0.6, sd0 in -2.0f64..2.0, sd1 in -2.0f64..2.0,
+    fn random_valid_models_reach_the_integrator_and_stay_finite_or_typed(
+        mass in 1.0f64..120.0,
+        a in 0.05f64..12.0, b in 0.05f64..12.0, c_share in 0.0f64..1.0, quat in quat_strategy(),
+        // A CoM height schedule the phase accepts (no pulling force: |z̈| < g).
+        z0 in 0.5f64..1.0, dz in -0.05f64..0.05, v1 in -0.3f64..0.3,
+        knots in prop::collection::vec((0.0f64..0.3, -0.1f64..0.1, -0.05f64..0.05), 1..5),
+        s0 in -0.3f64..0.3, s1 in -0.3f64..0.3, sd0 in -1.0f64..1.0, sd1 in -1.0f64..1.0,
         paper in any::<bool>(),
         corr in -0.3f64..0.3,
     ) {
-        let Ok(body) = RigidBody::new(mass, Inertia::from_matrix(m), G) else { return Ok(()) };
+        let m = rotated_tensor(a, b, c_share, quat);
+        let body = RigidBody::new(mass, Inertia::from_matrix(m), G);
+        prop_assert!(body.is_ok(), "a valid tensor was refused: {:?} ({:?})", m, body);
+        let body = body.unwrap();
         let model = if paper { Paper } else { TwistFree };
         let poly = SupportPolygon::centered(0.22, 0.12).unwrap();
         let mut ks: Vec<[f64; 3]> = knots.iter().map(|k| [k.0, k.1, k.2]).collect();
         ks[0][0] = 0.0;
-        let Ok(zmp) = ZmpKnots::new(&ks, &poly) else { return Ok(()) };
-        let Ok(q) = Quintic::new(0.3, Boundary::rest(z0), Boundary::new(z1, v1, 0.0)) else { return Ok(()) };
-        let Ok(ph) = SupportPhase::new(0.3, ZSchedule::single(q), zmp, poly, G) else { return Ok(()) };
+        ks.sort_by(|p, q| p[0].total_cmp(&q[0]));
+        ks.dedup_by(|p, q| p[0] == q[0]);
+        let zmp = ZmpKnots::new(&ks, &poly);
+        prop_assert!(zmp.is_ok(), "{:?}", zmp);
+        let q = Quintic::new(0.3, Boundary::rest(z0), Boundary::new(z0 + dz, v1, 0.0)).unwrap();
+        let ph = SupportPhase::new(0.3, ZSchedule::single(q), zmp.unwrap(), poly, G);
+        prop_assert!(ph.is_ok(), "{:?}", ph);
+        let ph = ph.unwrap();
         let init = SupportState { s: [s0, s1], sd: [sd0, sd1] };
-        let Ok(mut it) = SupportIntegrator::new(&body, model, &ph, init, 1e-3) else { return Ok(()) };
+        let it = SupportIntegrator::new(&body, model, &ph, init, 1e-3);
+        prop_assert!(it.is_ok(), "{:?}", it.err());
+        let mut it = it.unwrap();
         for _ in 0..300 {
             match it.step(&body, model, &ph, [corr, -corr]) {
                 Ok(_) => {
@@ -316,6 +369,29 @@ proptest! {
                 Err(e) => { prop_assert!(!e.to_string().is_empty()); break; }
             }
         }
+    }
+
+    /// Every invalid tensor is refused, by the rule it breaks.
+    #[test]
+    fn random_invalid_models_are_refused_by_the_rule_they_break(
+        mass in 1.0f64..120.0,
+        (m, rule) in invalid_tensor_strategy(),
+    ) {
+        let e = RigidBody::new(mass, Inertia::from_matrix(m), G);
+        prop_assert!(e.is_err(), "{rule}: accepted {:?}", m);
+        let text = e.unwrap_err().to_string();
+        prop_assert!(text.contains(rule), "{rule}: {text}");
+    }
+
+    /// A mass that is not finite and positive is refused by name, whatever the tensor.
+    #[test]
+    fn random_bad_masses_are_refused_by_name(
+        mass in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), -120.0f64..=0.0],
+        a in 0.05f64..12.0, b in 0.05f64..12.0, c_share in 0.0f64..1.0, quat in quat_strategy(),
+    ) {
+        let e = RigidBody::new(mass, Inertia::from_matrix(rotated_tensor(a, b, c_share, quat)), G);
+        prop_assert!(e.is_err());
+        prop_assert!(e.unwrap_err().to_string().contains("mass"));
     }
 
     #[test]

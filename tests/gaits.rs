@@ -140,11 +140,23 @@ fn assert_continuous(out: &[Sample], dt: f64) {
                 b.t
             );
             for f in 0..2 {
+                // Each foot moves as its own velocities say (trapezoid rule): within 5 µm,
+                // above the rule's error for a swing accelerating at tens of m/s² over 1 ms,
+                // plus half the velocity change (a touchdown stops a foot within a tick). A planted foot (at rest
+                // on both samples) does not move at all.
+                let (va, vb) = (a.feet_velocity[f][i], b.feet_velocity[f][i]);
+                let df = b.feet[f][i] - a.feet[f][i];
+                let bound = if va == 0.0 && vb == 0.0 {
+                    1e-12
+                } else {
+                    0.5 * (vb - va).abs() * dt + 5e-6
+                };
                 assert!(
-                    (b.feet[f][i] - a.feet[f][i]).abs() <= 1.01 * fvmax * dt + 1e-12,
-                    "foot {f} jump at t = {}",
+                    (df - 0.5 * (va + vb) * dt).abs() <= bound,
+                    "foot {f} jump at t = {}: moved {df} m with velocities {va}, {vb} m/s",
                     b.t
                 );
+                assert!(df.abs() <= 1.01 * fvmax * dt + 1e-12, "foot {f} jump at t = {}", b.t);
             }
         }
     }

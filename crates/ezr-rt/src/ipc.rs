@@ -419,15 +419,25 @@ impl std::error::Error for RunError {}
 impl fmt::Display for LoopReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let s = &self.status;
-        writeln!(
-            f,
-            "state {:?} (reason {:?}) after {} ticks, plan time {:.3} s, plan {}",
-            self.state,
-            self.reason,
-            s.tick,
-            s.plan_time,
-            if self.completed { "completed" } else { "not completed" }
-        )?;
+        if self.completed && self.reason == SafeReason::DriverDead {
+            // The normal end of a run against a driver that stops with the plan.
+            writeln!(
+                f,
+                "plan completed after {} ticks, plan time {:.3} s; then the driver finished \
+                 (its process ended) and the loop held the last posture",
+                s.tick, s.plan_time
+            )?;
+        } else {
+            writeln!(
+                f,
+                "state {:?} (reason {:?}) after {} ticks, plan time {:.3} s, plan {}",
+                self.state,
+                self.reason,
+                s.tick,
+                s.plan_time,
+                if self.completed { "completed" } else { "not completed" }
+            )?;
+        }
         if let Some(e) = &self.control_error {
             writeln!(f, "control failed: {e}")?;
         }

@@ -43,8 +43,10 @@ pub enum LoadError {
         /// What the TOML parser said.
         message: String,
     },
-    /// The URDF does not parse.
+    /// The URDF does not parse (not XML, or not URDF).
     Urdf {
+        /// The URDF file (`None` for URDF text given directly).
+        path: Option<PathBuf>,
         /// What urdf-rs said.
         message: String,
     },
@@ -102,7 +104,11 @@ impl fmt::Display for LoadError {
             LoadError::Roles { path, message } => {
                 write!(f, "role file {}: {message}", path.display())
             }
-            LoadError::Urdf { message } => write!(f, "URDF: {message}"),
+            LoadError::Urdf {
+                path: Some(path),
+                message,
+            } => write!(f, "URDF {}: {message}", path.display()),
+            LoadError::Urdf { path: None, message } => write!(f, "URDF: {message}"),
             LoadError::UnknownLink { role, link } => {
                 write!(f, "{role} = {link:?}: no such link in the URDF")
             }
@@ -240,10 +246,16 @@ impl RobotModel {
         })?;
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&roles.urdf);
         let urdf = std::fs::read_to_string(&urdf_path).map_err(|error| LoadError::Io {
-            path: urdf_path,
+            path: urdf_path.clone(),
             error,
         })?;
-        Self::build(&urdf, &roles)
+        Self::build(&urdf, &roles).map_err(|e| match e {
+            LoadError::Urdf { path: None, message } => LoadError::Urdf {
+                path: Some(urdf_path),
+                message,
+            },
+            e => e,
+        })
     }
 
     /// Load from URDF text and role-file text (the role file's `urdf` entry is ignored).
@@ -257,6 +269,7 @@ impl RobotModel {
 
     fn build(urdf: &str, roles: &RoleFile) -> Result<Self, LoadError> {
         let robot = urdf_rs::read_from_string(urdf).map_err(|e| LoadError::Urdf {
+            path: None,
             message: e.to_string(),
         })?;
         let find = |role: &'static str, name: &str| {

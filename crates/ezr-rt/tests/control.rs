@@ -164,18 +164,28 @@ fn ground_force_control_yields_by_its_closed_form() {
     let fc = gains.force;
     let mut rig = Rig::new(jump(), gains);
     let mass = rig.ctl.planner.body().mass();
-    let (mut dz, mut prev) = (0.0f64, *rig.ctl.planner.current());
-    for _ in 0..150 {
-        let measured = prev.grf_z + 300.0;
-        let cmd = rig.tick(&exact(&prev, [0.0, measured])).unwrap();
-        let e = measured - cmd.sample.grf_z;
-        dz = ((1.0 - DT / fc.time_constant) * dz - DT * fc.rate * e / mass)
-            .clamp(-fc.limit, fc.limit);
-        let got = cmd.com_target[2] - cmd.sample.com.p[2];
-        assert!((got - dz).abs() < 1e-12, "{got} vs {dz}");
+    // A force 300 N above the plan, held: the law's ODE `Δż = −rate·e/m − Δz/τ` with a
+    // constant error e has the solution `Δz(t) = Δz∞ (1 − exp(−t/τ))`, `Δz∞ = −rate·e·τ/m`
+    // (9.4 mm here, inside the ±3 cm limit). The controller's discrete law follows it
+    // within its O(dt/τ) discretisation error (under 1 % of Δz∞ at dt/τ = 0.04).
+    let e = 300.0;
+    let dz_inf = -fc.rate * e * fc.time_constant / mass;
+    assert!(dz_inf.abs() < fc.limit && dz_inf < -0.005, "{dz_inf}");
+    let mut prev = *rig.ctl.planner.current();
+    let mut got = 0.0;
+    for k in 1..=150 {
+        let cmd = rig.tick(&exact(&prev, [0.0, prev.grf_z + e])).unwrap();
+        // The force error the tick saw: measured (the last sample's plan + e) against this
+        // tick's plan.
+        assert!((prev.grf_z + e - cmd.sample.grf_z - e).abs() < 0.05 * e);
+        got = cmd.com_target[2] - cmd.sample.com.p[2];
+        let t = k as f64 * DT;
+        let want = dz_inf * (1.0 - (-t / fc.time_constant).exp());
+        assert!((got - want).abs() <= 0.02 * dz_inf.abs(), "t = {t}: {got} vs {want}");
         prev = cmd.sample;
     }
-    assert!(dz < -0.005, "the leg should have yielded: {dz}");
+    // Six time constants on: at the steady state.
+    assert!((got - dz_inf).abs() <= 0.01 * dz_inf.abs(), "{got} vs {dz_inf}");
 }
 
 /// Drive `rig` with exact feedback (the stance foot loaded with the planned force) until

@@ -383,3 +383,18 @@ fn flexed_knees_keep_the_soles_level() {
         }
     }
 }
+
+/// A role file whose URDF is not XML is refused with the URDF file's name.
+#[test]
+fn a_urdf_that_is_not_xml_is_refused_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("ezr-urdf-not-xml-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("broken.urdf");
+    std::fs::write(&urdf, "this is not XML {").unwrap();
+    let roles = dir.join("robot.toml");
+    std::fs::write(&roles, ROLES.replacen("urdf = ", "urdf = \"broken.urdf\"\n# was: ", 1)).unwrap();
+    let e = RobotModel::from_role_file(&roles).unwrap_err();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(matches!(e, LoadError::Urdf { path: Some(_), .. }), "{e}");
+    assert!(e.to_string().contains("broken.urdf"), "{e}");
+}

@@ -157,7 +157,15 @@ fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
     assert!(gain > 0.0);
     let c = run(PlannerKind::Ezr, gain);
     let d = run(PlannerKind::PointMass, gain);
-    assert!(c.1.iter().zip(&d.1).any(|(x, y)| x.com_ref != y.com_ref));
+    // They differ by what the angular-momentum rate does, not by round-off: the planned
+    // CoMs part by more than 0.1 mm (10⁸ times the CoM height's ulp) at some tick.
+    let apart = c
+        .1
+        .iter()
+        .zip(&d.1)
+        .flat_map(|(x, y)| (0..3).map(move |i| (x.com_ref[i] - y.com_ref[i]).abs()))
+        .fold(0.0, f64::max);
+    assert!(apart > 1e-4, "EZR and the point mass plans part by only {apart} m");
     assert!(!c.0.fell && !d.0.fell);
 }
 
