@@ -225,6 +225,7 @@ fn main() -> ExitCode {
         handles.into_iter().map(|h| h.join()).collect()
     });
     let mut rows = vec![];
+    let mut budget = vec![];
     let mut fell = false;
     for (k, ((name, _), result)) in planners.iter().zip(results).enumerate() {
         let (metrics, _records) = match result {
@@ -242,10 +243,10 @@ fn main() -> ExitCode {
             println!("log written to {}", out.display());
         }
         if metrics.ik_budget_exhausted > 0 {
-            println!(
-                "{name}: the IK ran out of its per-tick budget on {} ticks (each commanded its best posture)",
-                metrics.ik_budget_exhausted
-            );
+            budget.push(format!(
+                "{} of {} ticks ({name})",
+                metrics.ik_budget_exhausted, metrics.commands.count
+            ));
         }
         if let Some(why) = &metrics.stop_reason {
             println!("{name}: stopped at {why}");
@@ -261,6 +262,15 @@ fn main() -> ExitCode {
     );
     for r in rows {
         println!("{r}");
+    }
+    if !budget.is_empty() {
+        let b = ezr_rt::control::IK_TICK_BUDGET;
+        println!(
+            "IK out of its tick budget ({} iterations, {} factorizations; the best posture commanded): {}",
+            b.iterations,
+            b.factorizations,
+            budget.join(", ")
+        );
     }
     if fell {
         ExitCode::from(1)
