@@ -28,13 +28,13 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
         .spawn()
         .unwrap();
     // This shared CI machine is no real-time system: it stalls a process for up to ~0.1 s
-    // now and then. As in scripts/servo-sim, a tick that finds no frame waits up to 0.2 s
-    // for the simulation's (so the loop follows the simulation through such stalls), and
-    // the stale limit (200 periods, default 3) and the miss limit (1000 ticks, default 10)
-    // let the late ticks pass.
+    // now and then. The comparison below is to the bit, so the loop must see every frame:
+    // a tick that finds none waits for the simulation's, up to 1 s (scripts/servo-sim waits
+    // 0.2 s), and the stale limit (200 periods, default 3) and the miss limit (1000 ticks,
+    // default 10) let the late ticks pass.
     let lp = Command::new(ezr_rt())
         .args(["loop", "jump", "--no-realtime", "--stale-periods", "200"])
-        .args(["--miss-limit", "1000", "--frame-wait-us", "200000"])
+        .args(["--miss-limit", "1000", "--frame-wait-us", "1000000"])
         .args(["--linger-ticks", "100", "--prefix", &prefix])
         .output()
         .unwrap();
