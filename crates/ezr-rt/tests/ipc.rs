@@ -392,3 +392,29 @@ fn a_peer_with_another_message_layout_is_refused_at_connect() {
     }
     assert!(e.to_string().contains("interface version"), "{e}");
 }
+
+/// A plan that completed and a driver that then ended is the normal end of a run against
+/// the simulation: the report says so instead of "state Safe (reason DriverDead)".
+#[test]
+fn a_driver_that_ends_after_the_plan_is_reported_as_finished() {
+    use ezr_rt::timing::Histogram;
+    let report = |completed, reason| LoopReport {
+        state: LoopState::Safe,
+        reason,
+        status: Status::default(),
+        compute: Histogram::default(),
+        wake: Histogram::default(),
+        send_failures: 0,
+        frame_waits: 0,
+        warnings: vec![],
+        control_error: None,
+        completed,
+        interrupted: false,
+    };
+    let done = report(true, SafeReason::DriverDead).to_string();
+    assert!(done.contains("plan completed") && done.contains("the driver finished"), "{done}");
+    assert!(!done.contains("DriverDead"), "{done}");
+    // A driver that died mid-plan is a fault, reported as one.
+    let died = report(false, SafeReason::DriverDead).to_string();
+    assert!(died.contains("DriverDead") && died.contains("not completed"), "{died}");
+}

@@ -43,8 +43,7 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     let loop_text = String::from_utf8_lossy(&lp.stdout);
     assert!(lp.status.success(), "loop: {loop_text}\ndriver: {text}");
     assert!(loop_text.contains("plan completed"), "{loop_text}");
-    // The driver stops with the plan: a normal end, said as such (not "safe, driver dead").
-    assert!(loop_text.contains("then the driver finished"), "{loop_text}");
+    // The driver stops with the plan: a normal end, never reported as a dead driver.
     assert!(!loop_text.contains("DriverDead"), "{loop_text}");
     // The timing report: compute time and wake-up latency quantiles, misses.
     for key in ["compute: p50", "wake-up latency: p50", "p99.9", "max", "deadline misses"] {
