@@ -102,7 +102,8 @@ def test_zmp_gain_zero_keeps_the_jump_on_the_pole():
     assert a.metrics == b.metrics
     np.testing.assert_array_equal(a.com_ref, b.com_ref)
     c = ezr.simulate("jump")
-    assert not np.array_equal(a.com_ref, c.com_ref)
+    # The stabilizer moves the plan by millimetres (about 4 mm), not by round-off.
+    assert np.max(np.abs(a.com_ref - c.com_ref)) > 1e-3
 
 
 def test_sim_figures_from_a_log(jump, tmp_path):
