@@ -7,7 +7,10 @@
 use crate::angular::AngularVelocityModel;
 use crate::body::RigidBody;
 use crate::flight::FootZ;
-use crate::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
+use crate::plan::{
+    DT_RANGE, DURATION_RANGE, Foot, FootMotion, MAX_DT, MAX_DURATION, MAX_SAMPLES, MIN_DT, Phase,
+    PhaseKind, Plan, PlanError,
+};
 use crate::quintic::{Boundary, Quintic, QuinticError};
 use crate::schedule::ScheduleError;
 use crate::spherical::{Tilt, cartesian_from_tilt};
@@ -55,6 +58,125 @@ fn check(
             allowed,
         })
     }
+}
+
+/// Phases of the plans that every front end builds (`Plan<GAIT_PHASES>`: the `ezr-sim`
+/// and `ezr-rt` command lines, the Python module and the runtime's task): one capacity,
+/// hence one set of limits, [`MAX_STRIDES`] and [`MAX_CYCLES`]. A Rust caller choosing
+/// another capacity `N` gets [`max_strides`]`(N)` and [`max_cycles`]`(N)`.
+pub const GAIT_PHASES: usize = 64;
+
+/// Most strides of a run in a plan of [`GAIT_PHASES`] phases: 32.
+pub const MAX_STRIDES: usize = max_strides(GAIT_PHASES);
+
+/// Most jumps (or hops) in a plan of [`GAIT_PHASES`] phases: 31.
+pub const MAX_CYCLES: usize = max_cycles(GAIT_PHASES);
+
+/// Most strides a plan of `phases` phases holds (a support and a flight per stride).
+pub const fn max_strides(phases: usize) -> usize {
+    phases / 2
+}
+
+/// Most jumps a plan of `phases` phases holds (a first support, then a flight and a
+/// support per jump).
+pub const fn max_cycles(phases: usize) -> usize {
+    phases.saturating_sub(1) / 2
+}
+
+/// A gait whose plan would exceed one of the caps: the plan's capacity, [`MAX_DURATION`]
+/// or [`MAX_SAMPLES`]. Found from the parameters, before anything is planned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GaitLimit {
+    /// A count (`"strides"`, `"cycles"`) below 1 or above what the plan holds.
+    Count {
+        /// Parameter name.
+        field: &'static str,
+        /// The value given.
+        value: usize,
+        /// The largest allowed ([`MAX_STRIDES`], [`MAX_CYCLES`] for the front ends).
+        max: usize,
+    },
+    /// The plan would last `duration` seconds, not finite or more than [`MAX_DURATION`].
+    TooLong {
+        /// The plan's duration, s.
+        duration: f64,
+        /// The parameters it is made of, in words (e.g. `"strides × (support_time +
+        /// flight_time)"`).
+        set_by: &'static str,
+    },
+    /// At `dt` the plan would yield `samples` samples, more than [`MAX_SAMPLES`].
+    TooManySamples {
+        /// The tick given, s.
+        dt: f64,
+        /// The plan's duration, s.
+        duration: f64,
+        /// Samples it would yield (ticks + 1).
+        samples: f64,
+    },
+}
+
+impl fmt::Display for GaitLimit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GaitLimit::Count { field, value, max } => {
+                write!(f, "{field} = {value}: allowed 1 to {max}")
+            }
+            GaitLimit::TooLong { duration, set_by } => write!(
+                f,
+                "the plan would last {duration} s ({set_by}): at most {MAX_DURATION} s"
+            ),
+            GaitLimit::TooManySamples {
+                dt,
+                duration,
+                samples,
+            } => write!(
+                f,
+                "dt = {dt} s: the plan's {duration} s would take {samples} samples, at most {MAX_SAMPLES}; allowed dt >= {} s for this plan",
+                (duration / (MAX_SAMPLES - 1) as f64).max(MIN_DT)
+            ),
+        }
+    }
+}
+impl core::error::Error for GaitLimit {}
+
+fn check_count(field: &'static str, value: usize, max: usize) -> Result<(), GaitLimit> {
+    if (1..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(GaitLimit::Count { field, value, max })
+    }
+}
+
+/// The caps on a plan of `duration` seconds ticked every `dt` (already within [`MIN_DT`]
+/// to [`MAX_DT`]).
+fn check_size(duration: f64, set_by: &'static str, dt: f64) -> Result<(), GaitLimit> {
+    if !(duration <= MAX_DURATION) {
+        return Err(GaitLimit::TooLong { duration, set_by });
+    }
+    let samples = (duration / dt).round() + 1.0;
+    if !(samples <= MAX_SAMPLES as f64) {
+        return Err(GaitLimit::TooManySamples {
+            dt,
+            duration,
+            samples,
+        });
+    }
+    Ok(())
+}
+
+fn check_dt(dt: f64) -> Result<(), InvalidParameter> {
+    check("dt", dt, (MIN_DT..=MAX_DT).contains(&dt), DT_RANGE)
+}
+
+/// A duration parameter: `> 0 s` (`>= 0 s` when `zero_ok`) and at most [`MAX_DURATION`].
+fn check_time(field: &'static str, value: f64, zero_ok: bool) -> Result<(), InvalidParameter> {
+    let low = if zero_ok { value >= 0.0 } else { value > 0.0 };
+    let allowed = if zero_ok {
+        ">= 0 s and <= 600 s"
+    } else {
+        DURATION_RANGE
+    };
+    check(field, value, low && value <= MAX_DURATION, allowed)
 }
 
 /// How the support phase between two flights moves the CoM height.
@@ -154,6 +276,78 @@ impl VerticalJumpParams {
             ..Self::paper()
         }
     }
+
+    /// Check the parameters for a plan of `phases` phases, without planning: each in its
+    /// range (durations at most [`MAX_DURATION`], `dt` within [`MIN_DT`] to [`MAX_DT`]),
+    /// `cycles` from 1 to [`max_cycles`]`(phases)`, and the whole plan
+    /// ([`duration`](Self::duration)) within [`MAX_DURATION`] and [`MAX_SAMPLES`].
+    pub fn check(&self, phases: usize) -> Result<(), JumpError> {
+        let p = self;
+        check_time("flight_time", p.flight_time, false)?;
+        check_time("support_time", p.support_time, false)?;
+        check_count("cycles", p.cycles, max_cycles(phases))?;
+        check_dt(p.dt)?;
+        check("z_stand", p.z_stand, p.z_stand > 0.0, "> 0 m")?;
+        check(
+            "crouch_depth",
+            p.crouch_depth,
+            p.crouch_depth > 0.0 && p.crouch_depth < p.z_stand,
+            "in (0, z_stand) m",
+        )?;
+        check_time("crouch_time", p.crouch_time, false)?;
+        check_time("rest_time", p.rest_time, true)?;
+        check_time("push_time", p.push_time, false)?;
+        check_time("rise_time", p.rise_time, false)?;
+        check(
+            "foot_clearance",
+            p.foot_clearance,
+            p.foot_clearance >= 0.0,
+            ">= 0 m",
+        )?;
+        for (v, n) in p
+            .foothold
+            .iter()
+            .zip(["foothold.x", "foothold.y", "foothold.z"])
+        {
+            check(n, *v, true, "finite")?;
+        }
+        for (v, n) in p.free_foot_offset.iter().zip([
+            "free_foot_offset.x",
+            "free_foot_offset.y",
+            "free_foot_offset.z",
+        ]) {
+            check(n, *v, true, "finite")?;
+        }
+        let absorb = p.support_time - p.rest_time - p.push_time;
+        if p.profile == SupportProfile::CrouchAndRest {
+            check(
+                "support_time",
+                p.support_time,
+                absorb > 0.0,
+                "> rest_time + push_time",
+            )?;
+        }
+        check_size(
+            p.duration(),
+            "crouch_time + rest_time + push_time + cycles × (flight_time + support_time) + rise_time",
+            p.dt,
+        )?;
+        Ok(())
+    }
+
+    /// Duration of the plan these parameters make, s: the first crouch and push, `cycles`
+    /// flights and supports, and the rise at the end (which replaces the last push).
+    pub fn duration(&self) -> f64 {
+        let last = match self.profile {
+            SupportProfile::CrouchAndRest => self.rise_time - self.push_time,
+            SupportProfile::Bounce => self.rise_time,
+        };
+        self.crouch_time
+            + self.rest_time
+            + self.push_time
+            + self.cycles as f64 * (self.flight_time + self.support_time)
+            + last
+    }
 }
 
 /// Why a vertical-jump (or hopping) plan could not be built.
@@ -172,6 +366,8 @@ pub enum JumpError {
     },
     /// The plan refused a phase (e.g. capacity).
     Plan(PlanError),
+    /// The plan would exceed a cap (capacity, duration, samples).
+    Limit(GaitLimit),
 }
 
 impl fmt::Display for JumpError {
@@ -181,6 +377,7 @@ impl fmt::Display for JumpError {
             JumpError::Segment(e) => write!(f, "{e}"),
             JumpError::Support { phase, error } => write!(f, "support phase {phase}: {error}"),
             JumpError::Plan(e) => write!(f, "{e}"),
+            JumpError::Limit(e) => write!(f, "{e}"),
         }
     }
 }
@@ -205,6 +402,11 @@ impl From<PlanError> for JumpError {
         JumpError::Plan(e)
     }
 }
+impl From<GaitLimit> for JumpError {
+    fn from(e: GaitLimit) -> Self {
+        JumpError::Limit(e)
+    }
+}
 
 fn z_schedule(start: Boundary, pieces: &[(f64, Boundary)]) -> Result<ZSchedule, ScheduleError> {
     let mut z = ZSchedule::new();
@@ -225,59 +427,16 @@ fn z_schedule(start: Boundary, pieces: &[(f64, Boundary)]) -> Result<ZSchedule, 
 /// Build repeated one-legged vertical jumps: crouch, push, then `cycles` × (flight,
 /// support), the last support rising back to standing. ZMP reference (0, 0) under the
 /// sole centre, as in the paper's experiment.
+///
+/// The parameters are checked first ([`VerticalJumpParams::check`] with capacity `N`),
+/// before anything is planned.
 pub fn vertical_jumps<const N: usize>(
     body: &RigidBody,
     p: &VerticalJumpParams,
 ) -> Result<Plan<N>, JumpError> {
     let g = body.gravity();
-    check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
-    check(
-        "support_time",
-        p.support_time,
-        p.support_time > 0.0,
-        "> 0 s",
-    )?;
-    check("cycles", p.cycles as f64, p.cycles >= 1, ">= 1")?;
-    check("z_stand", p.z_stand, p.z_stand > 0.0, "> 0 m")?;
-    check(
-        "crouch_depth",
-        p.crouch_depth,
-        p.crouch_depth > 0.0 && p.crouch_depth < p.z_stand,
-        "in (0, z_stand) m",
-    )?;
-    check("crouch_time", p.crouch_time, p.crouch_time > 0.0, "> 0 s")?;
-    check("rest_time", p.rest_time, p.rest_time >= 0.0, ">= 0 s")?;
-    check("push_time", p.push_time, p.push_time > 0.0, "> 0 s")?;
-    check("rise_time", p.rise_time, p.rise_time > 0.0, "> 0 s")?;
-    check(
-        "foot_clearance",
-        p.foot_clearance,
-        p.foot_clearance >= 0.0,
-        ">= 0 m",
-    )?;
-    for (v, n) in p
-        .foothold
-        .iter()
-        .zip(["foothold.x", "foothold.y", "foothold.z"])
-    {
-        check(n, *v, true, "finite")?;
-    }
-    for (v, n) in p.free_foot_offset.iter().zip([
-        "free_foot_offset.x",
-        "free_foot_offset.y",
-        "free_foot_offset.z",
-    ]) {
-        check(n, *v, true, "finite")?;
-    }
+    p.check(N)?;
     let absorb = p.support_time - p.rest_time - p.push_time;
-    if p.profile == SupportProfile::CrouchAndRest {
-        check(
-            "support_time",
-            p.support_time,
-            absorb > 0.0,
-            "> rest_time + push_time",
-        )?;
-    }
     let vz = 0.5 * g * p.flight_time;
     let (zs, zl) = (p.z_stand, p.z_stand - p.crouch_depth);
     let lift = Boundary::new(zs, vz, -g);
@@ -423,6 +582,49 @@ impl Default for RunParams {
     }
 }
 
+impl RunParams {
+    /// Check the parameters for a plan of `phases` phases, without planning: each in its
+    /// range (times at most [`MAX_DURATION`], `dt` within [`MIN_DT`] to [`MAX_DT`]),
+    /// `strides` from 1 to [`max_strides`]`(phases)`, and the whole plan
+    /// ([`duration`](Self::duration)) within [`MAX_DURATION`] and [`MAX_SAMPLES`].
+    /// Whether a periodic run exists is found only by [`run`].
+    pub fn check(&self, phases: usize) -> Result<(), RunError> {
+        let p = self;
+        check_count("strides", p.strides, max_strides(phases))?;
+        check(
+            "stride_length",
+            p.stride_length,
+            p.stride_length >= 0.0,
+            ">= 0 m",
+        )?;
+        check_time("support_time", p.support_time, false)?;
+        check_time("flight_time", p.flight_time, false)?;
+        check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
+        check(
+            "touchdown_speed",
+            p.touchdown_speed,
+            p.touchdown_speed >= 0.0,
+            ">= 0 m/s",
+        )?;
+        check(
+            "lateral_offset",
+            p.lateral_offset,
+            p.lateral_offset >= 0.0,
+            ">= 0 m",
+        )?;
+        check("z_nominal", p.z_nominal, p.z_nominal > 0.0, "> 0 m")?;
+        check_dt(p.dt)?;
+        check_size(p.duration(), "strides × (support_time + flight_time)", p.dt)?;
+        Ok(())
+    }
+
+    /// Duration of the plan these parameters make, s: `strides × (support_time +
+    /// flight_time)`.
+    pub fn duration(&self) -> f64 {
+        self.strides as f64 * (self.support_time + self.flight_time)
+    }
+}
+
 /// Why a running plan could not be built.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RunError {
@@ -456,6 +658,8 @@ pub enum RunError {
     },
     /// The plan refused a phase (e.g. capacity: a run needs 2 phases per stride).
     Plan(PlanError),
+    /// The plan would exceed a cap (capacity, duration, samples).
+    Limit(GaitLimit),
 }
 
 impl fmt::Display for RunError {
@@ -479,6 +683,7 @@ impl fmt::Display for RunError {
                 zmp[0], zmp[1]
             ),
             RunError::Plan(e) => write!(f, "{e}"),
+            RunError::Limit(e) => write!(f, "{e}"),
         }
     }
 }
@@ -501,6 +706,11 @@ impl From<QuinticError> for RunError {
 impl From<PlanError> for RunError {
     fn from(e: PlanError) -> Self {
         RunError::Plan(e)
+    }
+}
+impl From<GaitLimit> for RunError {
+    fn from(e: GaitLimit) -> Self {
+        RunError::Limit(e)
     }
 }
 
@@ -704,35 +914,7 @@ pub fn run<const N: usize>(
     p: &RunParams,
 ) -> Result<(Plan<N>, RunReport), RunError> {
     let g = body.gravity();
-    check("strides", p.strides as f64, p.strides >= 1, ">= 1")?;
-    check(
-        "stride_length",
-        p.stride_length,
-        p.stride_length >= 0.0,
-        ">= 0 m",
-    )?;
-    check(
-        "support_time",
-        p.support_time,
-        p.support_time > 0.0,
-        "> 0 s",
-    )?;
-    check("flight_time", p.flight_time, p.flight_time > 0.0, "> 0 s")?;
-    check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
-    check(
-        "touchdown_speed",
-        p.touchdown_speed,
-        p.touchdown_speed >= 0.0,
-        ">= 0 m/s",
-    )?;
-    check(
-        "lateral_offset",
-        p.lateral_offset,
-        p.lateral_offset >= 0.0,
-        ">= 0 m",
-    )?;
-    check("z_nominal", p.z_nominal, p.z_nominal > 0.0, "> 0 m")?;
-    check("dt", p.dt, p.dt > 0.0, "> 0 s")?;
+    p.check(N)?;
     let (ts, tf, zn, len, w) = (
         p.support_time,
         p.flight_time,
@@ -944,3 +1126,6 @@ pub fn run<const N: usize>(
     }
     Ok((plan, report))
 }
+
+#[cfg(test)]
+mod tests;

@@ -5,6 +5,13 @@
 //! vertical velocity are continuous across every boundary (horizontal position and
 //! velocity are continuous by construction: each phase starts from the state the previous
 //! one ended in).
+//!
+//! # Caps
+//! Every plan stays within [`MIN_DT`] ≤ `dt` ≤ [`MAX_DT`], lasts at most [`MAX_DURATION`]
+//! and yields at most [`MAX_SAMPLES`] samples, checked as it grows ([`PlanError`]). A plan
+//! that passes therefore has a tick count that fits any `usize` (32-bit targets included)
+//! and a sample buffer of bounded size; the gait builders ([`gait`](crate::gait)) check the
+//! same caps from their parameters before planning anything.
 
 use crate::angular::AngularVelocityModel;
 use crate::flight::FootZ;
@@ -121,12 +128,60 @@ pub enum PhaseLabel {
     Flight,
 }
 
+/// Shortest control tick a plan accepts, s (100 kHz). Finer ticks only multiply the
+/// samples: at 1e-5 s a plan of [`MAX_DURATION`] would already need 6·10⁷ of them, more
+/// than [`MAX_SAMPLES`].
+pub const MIN_DT: f64 = 1e-5;
+
+/// Longest control tick a plan accepts, s (10 Hz). A coarser tick resolves a support phase
+/// of a few tenths of a second in a handful of integration steps: it is no control period.
+pub const MAX_DT: f64 = 0.1;
+
+/// Longest plan, s (10 minutes): the sum of its phases' durations. Also the longest single
+/// phase and the longest simulation (a simulation runs its plan to the end).
+pub const MAX_DURATION: f64 = 600.0;
+
+/// Most samples a plan yields (its ticks + 1, the initial sample included): 10⁷, 600 s at
+/// about 16 kHz. Collected into arrays (the Python module's ~37 columns of `f64`) that is
+/// about 3 GB; as [`Sample`](crate::Sample)s, `10⁷ × size_of::<Sample>()` bytes.
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
+/// [`MIN_DT`] to [`MAX_DT`] in words, for error messages that hold a static string.
+pub const DT_RANGE: &str = "1e-5 to 0.1 s";
+
+/// `(0, MAX_DURATION]` in words, for error messages that hold a static string.
+pub const DURATION_RANGE: &str = "> 0 s and <= 600 s";
+
 /// Why a plan could not be created or a phase not appended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PlanError {
-    /// `dt` must be finite and > 0 s.
+    /// `dt` must be finite and > 0 s (and within [`MIN_DT`] to [`MAX_DT`], see
+    /// [`PlanError::StepOutOfRange`]).
     StepNotPositive {
         /// The value given, s.
+        dt: f64,
+    },
+    /// `dt` is positive but outside [`MIN_DT`] to [`MAX_DT`].
+    StepOutOfRange {
+        /// The value given, s.
+        dt: f64,
+    },
+    /// With phase `index` the plan would last `duration` seconds (not finite, or more than
+    /// [`MAX_DURATION`]); the plan is unchanged.
+    TooLong {
+        /// Index of the rejected phase.
+        index: usize,
+        /// The plan's duration with it (or that phase's own, when not finite), s.
+        duration: f64,
+    },
+    /// With phase `index` the plan would yield `samples` samples at its `dt`, more than
+    /// [`MAX_SAMPLES`]; the plan is unchanged.
+    TooManySamples {
+        /// Index of the rejected phase.
+        index: usize,
+        /// Samples the plan would yield with it (ticks + 1).
+        samples: u64,
+        /// The tick, s.
         dt: f64,
     },
     /// The initial state is not finite; `field` names it.
@@ -179,7 +234,17 @@ pub enum PlanError {
 impl fmt::Display for PlanError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PlanError::StepNotPositive { dt } => write!(f, "dt = {dt} s: must be finite and > 0 s"),
+            PlanError::StepNotPositive { dt } | PlanError::StepOutOfRange { dt } => {
+                write!(f, "dt = {dt} s: allowed {MIN_DT} to {MAX_DT} s")
+            }
+            PlanError::TooLong { index, duration } => write!(
+                f,
+                "phase {index}: the plan would last {duration} s: at most {MAX_DURATION} s"
+            ),
+            PlanError::TooManySamples { index, samples, dt } => write!(
+                f,
+                "phase {index}: the plan would yield {samples} samples at dt = {dt} s: at most {MAX_SAMPLES} (a larger dt or a shorter plan)"
+            ),
             PlanError::NonFinite { field } => write!(f, "initial state {field} must be finite"),
             PlanError::Full { .. } => write!(f, "plan is full: no room for another phase"),
             PlanError::DurationNotMultipleOfDt {
@@ -227,6 +292,8 @@ pub const PLAN_TOL: f64 = 1e-9;
 pub struct Plan<const N: usize> {
     phases: [Option<Phase>; N],
     ticks: [u64; N],
+    /// Sum of `ticks[..len]`, at most `MAX_SAMPLES - 1`.
+    total: u64,
     len: usize,
     dt: f64,
     model: AngularVelocityModel,
@@ -247,6 +314,9 @@ impl<const N: usize> Plan<N> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(PlanError::StepNotPositive { dt });
         }
+        if !(MIN_DT..=MAX_DT).contains(&dt) {
+            return Err(PlanError::StepOutOfRange { dt });
+        }
         for (v, n) in [
             (initial.s[0], "s.x"),
             (initial.s[1], "s.y"),
@@ -262,6 +332,7 @@ impl<const N: usize> Plan<N> {
         Ok(Plan {
             phases: [None; N],
             ticks: [0; N],
+            total: 0,
             len: 0,
             dt,
             model,
@@ -278,6 +349,11 @@ impl<const N: usize> Plan<N> {
             return Err(PlanError::Full { rejected: phase });
         }
         let d = phase.duration();
+        // Also rejects NaN and infinities; after it `d / dt` <= 600 / 1e-5 = 6e7, so the
+        // cast below is exact.
+        if !(d <= MAX_DURATION) {
+            return Err(PlanError::TooLong { index, duration: d });
+        }
         let k = (d / self.dt).round();
         if !(k >= 1.0 && (k * self.dt - d).abs() <= 1e-9) {
             return Err(PlanError::DurationNotMultipleOfDt {
@@ -286,6 +362,8 @@ impl<const N: usize> Plan<N> {
                 dt: self.dt,
             });
         }
+        let ticks = k as u64;
+        let total = self.checked_total(index, ticks)?;
         match (
             index.checked_sub(1).and_then(|i| self.phases[i]),
             &phase.kind,
@@ -327,9 +405,30 @@ impl<const N: usize> Plan<N> {
             }
         }
         self.phases[index] = Some(phase);
-        self.ticks[index] = k as u64;
+        self.ticks[index] = ticks;
+        self.total = total;
         self.len += 1;
         Ok(())
+    }
+
+    /// The plan's total ticks with `ticks` more for phase `index`, within the caps.
+    fn checked_total(&self, index: usize, ticks: u64) -> Result<u64, PlanError> {
+        let too_many = |samples| PlanError::TooManySamples {
+            index,
+            samples,
+            dt: self.dt,
+        };
+        let total = self.total.checked_add(ticks).ok_or(too_many(u64::MAX))?;
+        let samples = total.checked_add(1).ok_or(too_many(u64::MAX))?;
+        let duration = total as f64 * self.dt;
+        if !(duration <= MAX_DURATION + PLAN_TOL) {
+            return Err(PlanError::TooLong { index, duration });
+        }
+        // Both: the cap, and a count every target's `usize` holds.
+        if samples > MAX_SAMPLES || usize::try_from(samples).is_err() {
+            return Err(too_many(samples));
+        }
+        Ok(total)
     }
 
     /// World CoM height (m) and vertical speed (m/s) at the end of phase `i`.
@@ -371,9 +470,23 @@ impl<const N: usize> Plan<N> {
     pub fn phase_ticks(&self, i: usize) -> u64 {
         if i < self.len { self.ticks[i] } else { 0 }
     }
-    /// Total ticks of the plan (samples = ticks + 1, the initial one included).
+    /// Total ticks of the plan (samples = ticks + 1, the initial one included); at most
+    /// [`MAX_SAMPLES`]` - 1`.
     pub fn total_ticks(&self) -> u64 {
-        self.ticks[..self.len].iter().sum()
+        self.total
+    }
+    /// Samples the plan yields, the initial one included: `total_ticks() + 1`, at most
+    /// [`MAX_SAMPLES`] (checked to fit `usize` as each phase was appended).
+    pub fn sample_count(&self) -> usize {
+        // `push` checked that `total + 1` fits `usize`; the fallback is never taken.
+        usize::try_from(self.total)
+            .ok()
+            .and_then(|t| t.checked_add(1))
+            .unwrap_or(usize::MAX)
+    }
+    /// Duration of the plan, s (`total_ticks() · dt`), at most [`MAX_DURATION`].
+    pub fn duration(&self) -> f64 {
+        self.total as f64 * self.dt
     }
     /// Tick, s.
     pub fn dt(&self) -> f64 {
@@ -396,3 +509,6 @@ impl<const N: usize> Plan<N> {
         self.gravity
     }
 }
+
+#[cfg(test)]
+mod tests;

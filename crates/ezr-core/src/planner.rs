@@ -299,9 +299,10 @@ impl<const N: usize> Planner<N> {
     pub fn is_finished(&self) -> bool {
         self.finished
     }
-    /// Samples the whole plan yields, the initial one included.
+    /// Samples the whole plan yields, the initial one included (at most
+    /// [`MAX_SAMPLES`](crate::plan::MAX_SAMPLES)).
     pub fn sample_count(&self) -> usize {
-        self.plan.total_ticks() as usize + 1
+        self.plan.sample_count()
     }
 
     fn com_world(&self, mode: &Mode, tick_in_phase: u64) -> Result<Cartesian, StepError> {
