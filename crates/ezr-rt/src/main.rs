@@ -36,7 +36,8 @@ enum Gait {
 enum PlannerArg {
     /// EZR with the robot's composite inertia.
     Ezr,
-    /// The point-mass baseline.
+    /// The point-mass baseline (also spelt `point_mass`, as in Python).
+    #[value(alias = "point_mass")]
     PointMass,
 }
 

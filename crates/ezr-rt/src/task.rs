@@ -9,14 +9,16 @@ use crate::control::{ControlGains, Controller};
 use crate::ik::{IkError, IkVelocity, rates, solve};
 use crate::kinematics::{KinematicsData, forward, rigid_body};
 use crate::robot::RobotModel;
-use ezr_core::gait::{RunParams, VerticalJumpParams, run, vertical_jumps};
+use ezr_core::gait::{RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
 use ezr_core::plan::{PhaseLabel, Plan};
 use ezr_core::{Planner, RigidBody, Sample};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::fmt;
 
-/// Phases a scenario's plan may hold (a run of up to 32 strides).
-pub const PLAN_PHASES: usize = 64;
+/// Phases a scenario's plan may hold: [`ezr_core::gait::GAIT_PHASES`], the capacity of
+/// every front end's plans, so a run has 1 to
+/// [`MAX_STRIDES`](ezr_core::gait::MAX_STRIDES) strides here as in Python.
+pub const PLAN_PHASES: usize = ezr_core::gait::GAIT_PHASES;
 
 /// Joint position servo: `τ = kp (q_ref − q) + kd (f q̇_ref − q̇) + τ_ff`, clamped to
 /// ±`max_torque`, with `f` the [`ServoGains::rate_feedforward`] share.
@@ -87,13 +89,14 @@ pub enum PlannerKind {
 /// distance between the feet).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunShape {
-    /// Number of strides (≥ 1).
+    /// Number of strides (1 to [`MAX_STRIDES`](ezr_core::gait::MAX_STRIDES)).
     pub strides: usize,
     /// Distance between consecutive footholds, m (≥ 0).
     pub stride_length: f64,
     /// Support time per stride, s (> 0, a whole number of ticks).
     pub support_time: f64,
-    /// Flight time per stride, s (> 0, a whole number of ticks).
+    /// Flight time per stride, s (> 0, a whole number of ticks). `strides × (support_time
+    /// + flight_time)` is at most [`MAX_DURATION`](ezr_core::plan::MAX_DURATION).
     pub flight_time: f64,
 }
 
@@ -143,6 +146,33 @@ impl RunShape {
             support_time: support_time.unwrap_or(self.support_time),
             flight_time: flight_time.unwrap_or(self.flight_time),
         })
+    }
+
+    /// The run's parameters at control period `dt` for a robot whose stance foot is
+    /// `stance_y` (m) off the centre line, standing at CoM height `z_stand` (m).
+    fn params(&self, dt: f64, stance_y: f64, z_stand: f64) -> RunParams {
+        RunParams {
+            dt,
+            lateral_offset: -2.0 * stance_y,
+            z_nominal: z_stand,
+            strides: self.strides,
+            stride_length: self.stride_length,
+            support_time: self.support_time,
+            flight_time: self.flight_time,
+            ..RunParams::default()
+        }
+    }
+
+    /// Check the shape and the control period `dt` (s) without a robot, before anything
+    /// is planned or simulated: `strides` 1 to
+    /// [`MAX_STRIDES`](ezr_core::gait::MAX_STRIDES), each time within its cap, the run's
+    /// duration within [`MAX_DURATION`](ezr_core::plan::MAX_DURATION) and its
+    /// samples within [`MAX_SAMPLES`](ezr_core::plan::MAX_SAMPLES). The error names the
+    /// parameter and its allowed range. Whether the robot can run it is found when the
+    /// run is planned ([`prepare`]).
+    pub fn check(&self, dt: f64) -> Result<(), RunError> {
+        self.params(dt, RunParams::default().lateral_offset / -2.0, 1.0)
+            .check(PLAN_PHASES)
     }
 }
 
@@ -234,24 +264,9 @@ fn plan<const N: usize>(
             vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
         }
         Scenario::Run => {
-            // Two phases per stride in a plan of N phases.
-            if shape.strides > N / 2 {
-                return Err(TaskError::Plan(format!(
-                    "strides {}: allowed 1 to {}",
-                    shape.strides,
-                    N / 2
-                )));
-            }
-            let p = RunParams {
-                dt,
-                lateral_offset: -2.0 * stance_y,
-                z_nominal: z_stand,
-                strides: shape.strides,
-                stride_length: shape.stride_length,
-                support_time: shape.support_time,
-                flight_time: shape.flight_time,
-                ..RunParams::default()
-            };
+            // The builder checks the strides against the plan's capacity (two phases per
+            // stride) and the caps on duration and samples before planning.
+            let p = shape.params(dt, stance_y, z_stand);
             run::<N>(body, &p)
                 .map(|(p, _)| p)
                 .map_err(|e| TaskError::Plan(e.to_string()))
@@ -337,7 +352,10 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let start_ticks = match cfg.scenario {
         Scenario::Run => {
             let p = first.plan();
-            (p.phase_ticks(0) + p.phase_ticks(1) / 2) as usize
+            // Both at most MAX_SAMPLES (the plan's cap): the sum cannot overflow.
+            let t = p.phase_ticks(0) + p.phase_ticks(1) / 2;
+            usize::try_from(t)
+                .map_err(|_| TaskError::Plan(format!("{t} ticks to the run's start")))?
         }
         _ => 0,
     };

@@ -32,7 +32,9 @@ enum Gait {
 enum PlannerArg {
     /// EZR with the robot's composite inertia.
     Ezr,
-    /// The baseline: a point mass (angular-momentum rate ignored).
+    /// The baseline: a point mass (angular-momentum rate ignored); also spelt
+    /// `point_mass`, as in Python.
+    #[value(alias = "point_mass")]
     PointMass,
     /// Both, side by side.
     Both,
@@ -57,7 +59,7 @@ struct Args {
     /// jump stays on the pole, where EZR and the point-mass baseline coincide.
     #[arg(long, value_parser = zmp_gain)]
     zmp_gain: Option<f64>,
-    /// Run only: number of strides (1 to 32; default 10).
+    /// Run only: number of strides (1 to 32, ezr_core::gait::MAX_STRIDES; default 10).
     #[arg(long)]
     strides: Option<usize>,
     /// Run only: distance between consecutive footholds, m (default 0.30).
@@ -109,22 +111,12 @@ fn row(name: &str, m: &Metrics) -> String {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let model = match &args.robot {
-        Some(p) => RobotModel::from_role_file(p),
-        None => RobotModel::default_robot(),
-    };
-    let model = match model {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("ezr-sim: {e}");
-            return ExitCode::from(2);
-        }
-    };
     let scenario = match args.scenario {
         Gait::Jump => Scenario::Jump,
         Gait::Hop => Scenario::Hop,
         Gait::Run => Scenario::Run,
     };
+    // The run's shape first, before the robot is loaded: the same caps as in Python.
     let shape = match RunShape::default().with(
         scenario,
         args.strides,
@@ -138,6 +130,21 @@ fn main() -> ExitCode {
                 "ezr-sim: --{} applies to the run only",
                 name.replace('_', "-")
             );
+            return ExitCode::from(2);
+        }
+    };
+    if let Err(e) = shape.check(Config::new(scenario).dt) {
+        eprintln!("ezr-sim: {e}");
+        return ExitCode::from(2);
+    }
+    let model = match &args.robot {
+        Some(p) => RobotModel::from_role_file(p),
+        None => RobotModel::default_robot(),
+    };
+    let model = match model {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("ezr-sim: {e}");
             return ExitCode::from(2);
         }
     };

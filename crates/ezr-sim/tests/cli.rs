@@ -104,3 +104,41 @@ fn run_shape_options_plan_another_run() {
         "{err}"
     );
 }
+
+/// The run's caps are the Python module's, checked before the robot is loaded or anything
+/// simulated: strides 1 to 32, each time and the whole run at most 600 s. Before them,
+/// `--flight-time 1e4` planned (and would have simulated) hours of running.
+#[test]
+fn run_limits_are_refused_up_front_naming_the_option() {
+    for (args, needle) in [
+        (&["--strides", "33"][..], "strides = 33: allowed 1 to 32"),
+        (&["--strides", "0"][..], "strides = 0: allowed 1 to 32"),
+        (&["--flight-time", "1e4"][..], "flight_time = 10000: allowed > 0 s and <= 600 s"),
+        (&["--support-time", "700"][..], "support_time = 700"),
+        (
+            &["--strides", "32", "--support-time", "20"][..],
+            "strides × (support_time + flight_time)): at most 600 s",
+        ),
+        // A robot file that does not exist is not even read.
+        (&["--flight-time", "1e4", "--robot", "/nonexistent.toml"][..], "flight_time"),
+    ] {
+        let out = ezr_sim(&[&["run", "--quiet"][..], args].concat());
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+/// `point-mass` and `point_mass` (the Python spelling) both name the baseline.
+#[test]
+fn both_spellings_of_the_point_mass_planner() {
+    for name in ["point-mass", "point_mass"] {
+        // Refused for the stride count, so the planner's name was accepted.
+        let out = ezr_sim(&["run", "--quiet", "--planner", name, "--strides", "0"]);
+        assert_eq!(out.status.code(), Some(2), "{out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("strides = 0"), "{name}: {err}");
+    }
+    let out = ezr_sim(&["run", "--quiet", "--planner", "point mass"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--planner"));
+}
