@@ -5,11 +5,19 @@ rate about the CoM from Euler's equations for an unsymmetrical body. SI units; w
 x forward, y left, z up; support frame: world axes at the stance sole centre.
 
 Every planner error is raised as :class:`EzrError`, a :class:`ValueError` whose message
-names the field and its allowed range.
+names the field and its allowed range. Caps of every plan and simulation: ``MIN_DT`` to
+``MAX_DT`` per tick, ``MAX_DURATION`` seconds, ``MAX_SAMPLES`` samples, ``MAX_STRIDES``
+strides and ``MAX_CYCLES`` jumps.
 """
 
 from ._ezr import (
+    MAX_CYCLES,
+    MAX_DT,
+    MAX_DURATION,
+    MAX_SAMPLES,
+    MAX_STRIDES,
     MAX_ZENITH,
+    MIN_DT,
     EzrError,
     RigidBody,
     Trajectory,
@@ -29,7 +37,13 @@ FLIGHT = 1
 NO_FOOT, LEFT, RIGHT = -1, 0, 1
 
 __all__ = [
+    "MAX_CYCLES",
+    "MAX_DT",
+    "MAX_DURATION",
+    "MAX_SAMPLES",
+    "MAX_STRIDES",
     "MAX_ZENITH",
+    "MIN_DT",
     "EzrError",
     "RigidBody",
     "Trajectory",

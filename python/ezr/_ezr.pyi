@@ -12,6 +12,19 @@ FootName = Literal["right", "left"]
 MAX_ZENITH: float
 """Largest zenith angle the planner accepts, rad (π/3)."""
 
+MIN_DT: float
+"""Shortest control tick of any plan, s (1e-5)."""
+MAX_DT: float
+"""Longest control tick of any plan, s (0.1)."""
+MAX_DURATION: float
+"""Longest plan or simulation, s (600)."""
+MAX_SAMPLES: int
+"""Most samples of one plan, the initial one included (10**7)."""
+MAX_STRIDES: int
+"""Most strides of a run, in ``plan_run``, ``simulate`` and the command lines (32)."""
+MAX_CYCLES: int
+"""Most jumps or hops in ``plan_jump`` and ``plan_hop`` (31)."""
+
 class EzrError(ValueError):
     """A planner input or state outside its allowed range; the message names the field."""
 
@@ -119,7 +132,9 @@ def support_phase(
     linearly and held after the last; each inside ``polygon`` (x_min, x_max, y_min, y_max),
     m, default ``default_sole()``. theta0 (rad, 0 to MAX_ZENITH), phi0 (rad), rates rad/s.
     angular_velocity: "twist_free" (default, bounded at the vertical) or "paper" (eq. 7).
-    Raises EzrError. Releases the GIL while planning.
+    Caps: duration at most 600 s (MAX_DURATION), dt from 1e-5 to 0.1 s (MIN_DT, MAX_DT), at
+    most 1e7 samples (MAX_SAMPLES), checked before anything is allocated. Raises EzrError.
+    Releases the GIL while planning.
     """
 
 def plan_jump(
@@ -139,8 +154,9 @@ def plan_jump(
 ) -> Trajectory:
     """The paper's one-legged vertical jumping: crouch, push, then ``cycles`` × (flight,
     support), rising to stand at the end. Defaults: flight_time 0.12 s, support_time 0.75 s,
-    cycles 5, dt 0.001 s, z_stand 0.80 m, crouch_depth 0.06 m, foot_clearance 0.02 m,
-    rest_time 0.35 s, push_time 0.20 s. ZMP reference (0, 0). Raises EzrError."""
+    cycles 5 (1 to 31), dt 0.001 s (1e-5 to 0.1 s), z_stand 0.80 m, crouch_depth 0.06 m,
+    foot_clearance 0.02 m, rest_time 0.35 s, push_time 0.20 s. ZMP reference (0, 0). The
+    plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError."""
 
 def plan_hop(
     body: RigidBody,
@@ -156,12 +172,13 @@ def plan_hop(
     angular_velocity: AngularVelocity = "twist_free",
 ) -> Trajectory:
     """Hopping in place: repeated one-legged hops with a short bouncing support. Defaults:
-    flight_time 0.12 s, support_time 0.25 s, cycles 8. Raises EzrError."""
+    flight_time 0.12 s, support_time 0.25 s, cycles 8 (1 to 31), dt 0.001 s (1e-5 to
+    0.1 s). The plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError."""
 
 def plan_run(
     body: RigidBody,
     *,
-    strides: int = 10,
+    strides: int | None = None,
     stride_length: float = 0.30,
     flight_time: float = 0.08,
     support_time: float = 0.20,
@@ -176,8 +193,10 @@ def plan_run(
     """Periodic running with alternating feet. A stride is one support plus one flight;
     stride_length (m) is the distance between consecutive footholds, lateral_offset (m)
     between the feet's centre lines, foot_height (m) the swing apex, z_nominal (m) the CoM
-    height at touchdown and lift-off. ``report`` holds the lift-off error and the
-    stride-to-stride deviation. Raises EzrError (e.g. when the periodic ZMP leaves the sole)."""
+    height at touchdown and lift-off. strides: 1 to 32 (None: 10); dt: 1e-5 to 0.1 s; the run
+    lasts at most 600 s and yields at most 1e7 samples. ``report`` holds the lift-off error
+    and the stride-to-stride deviation. Raises EzrError (e.g. when the periodic ZMP leaves
+    the sole)."""
 
 def default_sole() -> tuple[float, float, float, float]:
     """The default sole (x_min, x_max, y_min, y_max), m: 0.22 m × 0.12 m, centred."""
@@ -185,7 +204,7 @@ def default_sole() -> tuple[float, float, float, float]:
 def simulate(
     scenario: Literal["jump", "hop", "run"],
     robot: str | None = None,
-    planner: Literal["ezr", "point_mass"] = "ezr",
+    planner: Literal["ezr", "point_mass", "point-mass"] = "ezr",
     log: str | None = None,
     zmp_gain: float | None = None,
     strides: int | None = None,
@@ -201,7 +220,9 @@ def simulate(
     stabilizer's gain, 0 to 1 (None: the default 0.2; with 0 a vertical jump stays on the
     pole, where EZR and the point-mass baseline coincide). strides (1 to 32), stride_length
     (m), support_time and flight_time (s) shape the run (None: 10, 0.30, 0.20, 0.08); given
-    for another scenario, EzrError. Per-tick arrays: t (s);
+    for another scenario, EzrError. The run lasts at most 600 s (strides × (support_time +
+    flight_time), checked before anything is simulated). planner "point-mass" is accepted
+    too, as on the command line. Per-tick arrays: t (s);
     phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
     undefined) with zmp_ref_valid, zmp_valid; grf (N×2, N, [left, right]); grf_ref (N, N);
     base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m). ``metrics``: fell, flights,

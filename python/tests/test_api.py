@@ -114,15 +114,16 @@ def test_gait_errors(unsym, call, needle):
 
 
 def test_planning_releases_the_gil_and_threads_run_in_parallel(unsym):
-    # Long plans: 120 strides each. If the GIL were held, two concurrent calls would be
-    # serialised and the other thread's Python code could not run during a call.
+    # Long plans: 32 strides (MAX_STRIDES) at 4 kHz each, ~36 k samples (as many as 120
+    # strides at 1 kHz). If the GIL were held, two concurrent calls would be serialised and
+    # the other thread's Python code could not run during a call.
     barrier = threading.Barrier(2)
     spans, results = {}, {}
 
     def work(name):
         barrier.wait()
         t0 = time.perf_counter()
-        results[name] = ezr.plan_run(unsym, strides=120)
+        results[name] = ezr.plan_run(unsym, strides=32, dt=0.00025)
         spans[name] = (t0, time.perf_counter())
 
     threads = [threading.Thread(target=work, args=(n,)) for n in "ab"]
@@ -145,7 +146,7 @@ def test_planning_releases_the_gil_and_threads_run_in_parallel(unsym):
     s.start()
     time.sleep(0.01)
     before = ticks[0]
-    ezr.plan_run(unsym, strides=120)
+    ezr.plan_run(unsym, strides=32, dt=0.00025)
     during = ticks[0] - before
     done.set()
     s.join()

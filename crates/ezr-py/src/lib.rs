@@ -3,19 +3,24 @@
 //! with the GIL released; every core error becomes `ezr.EzrError`, a `ValueError`.
 #![forbid(unsafe_code)]
 
-use ezr_core::gait::{self, DEFAULT_SOLE, RunParams, VerticalJumpParams};
-use ezr_core::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan};
+use ezr_core::gait::{
+    self, DEFAULT_SOLE, GAIT_PHASES, MAX_CYCLES, MAX_STRIDES, RunParams, VerticalJumpParams,
+};
+use ezr_core::plan::{
+    DT_RANGE, DURATION_RANGE, Foot, FootMotion, MAX_DT, MAX_DURATION, MAX_SAMPLES, MIN_DT, Phase,
+    PhaseKind, PhaseLabel, Plan,
+};
 use ezr_core::planner::OrbitStats;
 use ezr_core::quintic::{Boundary, Quintic};
 use ezr_core::spherical::{Angles, tilt_from_angles};
 use ezr_core::support::{SupportPhase, SupportState, ZMP_KNOTS, ZSchedule, ZmpKnots};
 use ezr_core::zmp_reference::SupportPolygon;
 use ezr_core::{AngularVelocityModel, Inertia, Planner, RigidBody, Sample};
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike2, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict, PyString};
 
 create_exception!(
     ezr,
@@ -26,6 +31,163 @@ create_exception!(
 
 fn err(e: impl std::fmt::Display) -> PyErr {
     EzrError::new_err(e.to_string())
+}
+
+/// A number for a message: plain when ordinary, in exponent form when huge or tiny.
+fn num(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e7).contains(&x.abs()) || !x.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A short description of a Python value for a message (its repr, cut at 60 characters).
+fn show(v: &Bound<'_, PyAny>) -> String {
+    let r = v
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    if r.chars().count() > 60 {
+        format!("{}...", r.chars().take(57).collect::<String>())
+    } else {
+        r
+    }
+}
+
+/// A count (`strides`, `cycles`): an integer from 1 to `max`. Converted by hand: a
+/// negative or huge int or a non-integer is an EzrError naming the parameter (pyo3's own
+/// conversion to `usize` raises OverflowError or TypeError).
+fn count(name: &str, v: &Bound<'_, PyAny>, max: usize) -> PyResult<usize> {
+    match v.extract::<i64>() {
+        Ok(n) => match usize::try_from(n) {
+            Ok(k) if (1..=max).contains(&k) => Ok(k),
+            _ => Err(err(format_args!("{name} = {n}: allowed 1 to {max}"))),
+        },
+        Err(_) => Err(err(format_args!(
+            "{name} = {}: allowed an integer from 1 to {max}",
+            show(v)
+        ))),
+    }
+}
+
+/// An optional count, `None` when not given.
+fn opt_count(name: &str, v: Option<&Bound<'_, PyAny>>, max: usize) -> PyResult<Option<usize>> {
+    v.filter(|v| !v.is_none())
+        .map(|v| count(name, v, max))
+        .transpose()
+}
+
+/// The items of a sequence (list, tuple, array; not a string), at most `max` of them
+/// (`None` when there are more). `what` describes the expected value for the message.
+fn items<'py>(
+    name: &str,
+    v: &Bound<'py, PyAny>,
+    max: usize,
+    what: &str,
+) -> PyResult<Option<Vec<Bound<'py, PyAny>>>> {
+    let not_seq = || err(format_args!("{name} must be {what}, got {}", show(v)));
+    if v.is_instance_of::<PyString>() || v.is_instance_of::<PyBytes>() {
+        return Err(not_seq());
+    }
+    let mut out = Vec::new();
+    for item in v.try_iter().map_err(|_| not_seq())? {
+        if out.len() == max {
+            return Ok(None);
+        }
+        out.push(item.map_err(|_| not_seq())?);
+    }
+    Ok(Some(out))
+}
+
+/// `N` numbers given as a sequence (a tuple, list or 1-D array), converted by hand so that a
+/// wrong shape or type is an EzrError naming the parameter.
+fn numbers<const N: usize>(name: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; N]> {
+    let wrong = || err(format_args!("{name} must be {what}, got {}", show(v)));
+    let xs = items(name, v, N, what)?.ok_or_else(wrong)?;
+    if xs.len() != N {
+        return Err(wrong());
+    }
+    let mut out = [0.0; N];
+    for (o, x) in out.iter_mut().zip(&xs) {
+        *o = x.extract::<f64>().map_err(|_| wrong())?;
+    }
+    Ok(out)
+}
+
+/// A 3x3 matrix given as 3 rows of 3 numbers (nested lists or tuples, a 2-D array).
+fn matrix3(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[[f64; 3]; 3]> {
+    let what = "a 3x3 matrix (3 rows of 3 numbers)";
+    let wrong = || err(format_args!("{name} must be {what}, got {}", show(v)));
+    let rows = items(name, v, 3, what)?.ok_or_else(wrong)?;
+    if rows.len() != 3 {
+        return Err(wrong());
+    }
+    let mut m = [[0.0; 3]; 3];
+    for (i, (out, row)) in m.iter_mut().zip(&rows).enumerate() {
+        *out = numbers::<3>(name, row, what).map_err(|_| {
+            err(format_args!(
+                "{name} must be {what}: row {i} is {}",
+                show(row)
+            ))
+        })?;
+    }
+    Ok(m)
+}
+
+/// ZMP knots `(t, x, y)`: 1 to ZMP_KNOTS rows of 3 numbers.
+fn knots(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
+    let what = "a sequence of (t, x, y) knots";
+    let Some(rows) = items(name, v, ZMP_KNOTS, what)? else {
+        let n = v
+            .len()
+            .map_or_else(|_| format!("more than {ZMP_KNOTS}"), |n| n.to_string());
+        return Err(err(format_args!(
+            "{name} has {n} knots: at most {ZMP_KNOTS} allowed"
+        )));
+    };
+    if rows.is_empty() {
+        return Err(err(format_args!(
+            "{name} must be {what}: got none, allowed 1 to {ZMP_KNOTS} knots"
+        )));
+    }
+    rows.iter()
+        .enumerate()
+        .map(|(i, row)| {
+            numbers::<3>(name, row, what).map_err(|_| {
+                err(format_args!(
+                    "{name} must be {what}: knot {i} is {}",
+                    show(row)
+                ))
+            })
+        })
+        .collect()
+}
+
+/// The caps on `dt` (s) and on a plan of `duration` seconds ticked at it: duration in
+/// (0, MAX_DURATION], dt in [MIN_DT, MAX_DT], at most MAX_SAMPLES samples. Checked before
+/// anything is planned or allocated.
+fn check_plan_size(duration: f64, dt: f64) -> PyResult<()> {
+    if !(duration > 0.0 && duration <= MAX_DURATION) {
+        return Err(err(format_args!(
+            "duration = {} s: allowed {DURATION_RANGE}",
+            num(duration)
+        )));
+    }
+    if !(MIN_DT..=MAX_DT).contains(&dt) {
+        return Err(err(format_args!("dt = {} s: allowed {DT_RANGE}", num(dt))));
+    }
+    let samples = (duration / dt).round() + 1.0;
+    if samples > MAX_SAMPLES as f64 {
+        return Err(err(format_args!(
+            "dt = {} s: duration = {} s would take {} samples, at most {MAX_SAMPLES}; allowed dt >= {} s for this duration",
+            num(dt),
+            num(duration),
+            num(samples),
+            num(duration / (MAX_SAMPLES - 1) as f64)
+        )));
+    }
+    Ok(())
 }
 
 fn model(name: &str) -> PyResult<AngularVelocityModel> {
@@ -61,24 +223,8 @@ struct PyRigidBody {
 impl PyRigidBody {
     #[new]
     #[pyo3(signature = (mass, inertia, gravity = 9.81))]
-    fn new(
-        mass: f64,
-        inertia: PyArrayLike2<'_, f64, AllowTypeChange>,
-        gravity: f64,
-    ) -> PyResult<Self> {
-        let a = inertia.as_array();
-        if a.shape() != [3, 3] {
-            return Err(err(format_args!(
-                "inertia must be a 3x3 matrix, got shape {:?}",
-                a.shape()
-            )));
-        }
-        let mut m = [[0.0; 3]; 3];
-        for (i, row) in m.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = a[[i, j]];
-            }
-        }
+    fn new(mass: f64, inertia: &Bound<'_, PyAny>, gravity: f64) -> PyResult<Self> {
+        let m = matrix3("inertia", inertia)?;
         let inner = if m.iter().flatten().all(|v| *v == 0.0) {
             RigidBody::point_mass(mass, gravity)
         } else {
@@ -345,13 +491,13 @@ fn to_py(
     })
 }
 
-fn boundary(name: &'static str, v: (f64, f64, f64)) -> PyResult<Boundary> {
-    for (x, part) in [(v.0, "position"), (v.1, "velocity"), (v.2, "acceleration")] {
+fn boundary(name: &'static str, v: [f64; 3]) -> PyResult<Boundary> {
+    for (x, part) in v.iter().zip(["position", "velocity", "acceleration"]) {
         if !x.is_finite() {
             return Err(err(format_args!("{name} {part} must be finite")));
         }
     }
-    Ok(Boundary::new(v.0, v.1, v.2))
+    Ok(Boundary::new(v[0], v[1], v[2]))
 }
 
 /// Resolve one support phase.
@@ -362,7 +508,9 @@ fn boundary(name: &'static str, v: (f64, f64, f64)) -> PyResult<Boundary> {
 /// linearly and held after the last; each inside ``polygon`` (x_min, x_max, y_min, y_max),
 /// m, default ``default_sole()``. theta0 (rad, 0 to MAX_ZENITH), phi0 (rad), rates rad/s.
 /// angular_velocity: "twist_free" (default, bounded at the vertical) or "paper" (eq. 7).
-/// Raises EzrError. Releases the GIL while planning.
+/// Caps: duration at most 600 s (MAX_DURATION), dt from 1e-5 to 0.1 s (MIN_DT, MAX_DT), at
+/// most 1e7 samples (MAX_SAMPLES), checked before anything is allocated. Raises EzrError.
+/// Releases the GIL while planning.
 ///
 #[pyfunction]
 #[pyo3(signature = (body, *, duration, dt, z_start, z_end, zmp, theta0, phi0, theta_dot0 = 0.0, phi_dot0 = 0.0, angular_velocity = "twist_free", polygon = None))]
@@ -372,35 +520,28 @@ fn support_phase(
     body: &PyRigidBody,
     duration: f64,
     dt: f64,
-    z_start: (f64, f64, f64),
-    z_end: (f64, f64, f64),
-    zmp: PyArrayLike2<'_, f64, AllowTypeChange>,
+    z_start: &Bound<'_, PyAny>,
+    z_end: &Bound<'_, PyAny>,
+    zmp: &Bound<'_, PyAny>,
     theta0: f64,
     phi0: f64,
     theta_dot0: f64,
     phi_dot0: f64,
     angular_velocity: &str,
-    polygon: Option<(f64, f64, f64, f64)>,
+    polygon: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Trajectory> {
+    // The caps first: nothing below allocates more than a few knots before them.
+    check_plan_size(duration, dt)?;
     let m = model(angular_velocity)?;
-    let knots = zmp.as_array();
-    if knots.ndim() != 2 || knots.shape()[1] != 3 {
-        return Err(err(format_args!(
-            "zmp must be a sequence of (t, x, y) knots, got shape {:?}",
-            knots.shape()
-        )));
-    }
-    if knots.shape()[0] > ZMP_KNOTS {
-        return Err(err(format_args!(
-            "zmp has {} knots: at most {ZMP_KNOTS} allowed",
-            knots.shape()[0]
-        )));
-    }
-    let k: Vec<[f64; 3]> = (0..knots.shape()[0])
-        .map(|i| [knots[[i, 0]], knots[[i, 1]], knots[[i, 2]]])
-        .collect();
-    let poly = match polygon {
-        Some((a, b, c, d)) => SupportPolygon::new(a, b, c, d).map_err(err)?,
+    let k = knots("zmp", zmp)?;
+    let bounds = "(position, velocity, acceleration)";
+    let z_start = numbers::<3>("z_start", z_start, bounds)?;
+    let z_end = numbers::<3>("z_end", z_end, bounds)?;
+    let poly = match polygon.filter(|p| !p.is_none()) {
+        Some(p) => {
+            let [a, b, c, d] = numbers::<4>("polygon", p, "(x_min, x_max, y_min, y_max)")?;
+            SupportPolygon::new(a, b, c, d).map_err(err)?
+        }
         None => DEFAULT_SOLE,
     };
     for (v, n) in [
@@ -473,21 +614,12 @@ fn run_plan_orbit<const N: usize>(
 }
 
 fn jump_columns(b: RigidBody, p: VerticalJumpParams) -> Result<Columns, String> {
-    // Two capacities: small plans stay small (plans are copied by value).
-    let phases = 2 * p.cycles + 1;
-    if phases <= 32 {
-        run_plan(
-            b,
-            gait::vertical_jumps::<32>(&b, &p).map_err(|e| e.to_string())?,
-        )
-    } else if phases <= 256 {
-        run_plan(
-            b,
-            gait::vertical_jumps::<256>(&b, &p).map_err(|e| e.to_string())?,
-        )
-    } else {
-        Err(format!("cycles = {}: allowed 1 to 127", p.cycles))
-    }
+    // The plans of every front end hold GAIT_PHASES phases: cycles 1 to MAX_CYCLES. The
+    // builder checks the counts, durations and samples before planning.
+    run_plan(
+        b,
+        gait::vertical_jumps::<GAIT_PHASES>(&b, &p).map_err(|e| e.to_string())?,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -495,7 +627,7 @@ fn jump_params(
     base: VerticalJumpParams,
     flight_time: Option<f64>,
     support_time: Option<f64>,
-    cycles: Option<usize>,
+    cycles: Option<&Bound<'_, PyAny>>,
     dt: Option<f64>,
     z_stand: Option<f64>,
     crouch_depth: Option<f64>,
@@ -506,7 +638,7 @@ fn jump_params(
     Ok(VerticalJumpParams {
         flight_time: flight_time.unwrap_or(base.flight_time),
         support_time: support_time.unwrap_or(base.support_time),
-        cycles: cycles.unwrap_or(base.cycles),
+        cycles: opt_count("cycles", cycles, MAX_CYCLES)?.unwrap_or(base.cycles),
         dt: dt.unwrap_or(base.dt),
         z_stand: z_stand.unwrap_or(base.z_stand),
         crouch_depth: crouch_depth.unwrap_or(base.crouch_depth),
@@ -519,8 +651,9 @@ fn jump_params(
 
 /// The paper's one-legged vertical jumping: crouch, push, then ``cycles`` × (flight,
 /// support), rising to stand at the end. Defaults: flight_time 0.12 s, support_time 0.75 s,
-/// cycles 5, dt 0.001 s, z_stand 0.80 m, crouch_depth 0.06 m, foot_clearance 0.02 m,
-/// rest_time 0.35 s, push_time 0.20 s. ZMP reference (0, 0). Raises EzrError.
+/// cycles 5 (1 to 31), dt 0.001 s (1e-5 to 0.1 s), z_stand 0.80 m, crouch_depth 0.06 m,
+/// foot_clearance 0.02 m, rest_time 0.35 s, push_time 0.20 s. ZMP reference (0, 0). The
+/// plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError.
 #[pyfunction]
 #[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, rest_time = None, push_time = None, support_foot = "right", angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
@@ -529,7 +662,7 @@ fn plan_jump(
     body: &PyRigidBody,
     flight_time: Option<f64>,
     support_time: Option<f64>,
-    cycles: Option<usize>,
+    cycles: Option<&Bound<'_, PyAny>>,
     dt: Option<f64>,
     z_stand: Option<f64>,
     crouch_depth: Option<f64>,
@@ -560,7 +693,8 @@ fn plan_jump(
 }
 
 /// Hopping in place: repeated one-legged hops with a short bouncing support. Defaults:
-/// flight_time 0.12 s, support_time 0.25 s, cycles 8. Raises EzrError.
+/// flight_time 0.12 s, support_time 0.25 s, cycles 8 (1 to 31), dt 0.001 s (1e-5 to
+/// 0.1 s). The plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError.
 #[pyfunction]
 #[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, support_foot = "right", angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
@@ -569,7 +703,7 @@ fn plan_hop(
     body: &PyRigidBody,
     flight_time: Option<f64>,
     support_time: Option<f64>,
-    cycles: Option<usize>,
+    cycles: Option<&Bound<'_, PyAny>>,
     dt: Option<f64>,
     z_stand: Option<f64>,
     crouch_depth: Option<f64>,
@@ -598,15 +732,16 @@ fn plan_hop(
 /// stride_length (m) is the distance between consecutive footholds, lateral_offset (m)
 /// between the feet's centre lines, foot_height (m) the swing lift, touchdown_speed (m/s) the
 /// landing sole's downward speed at touchdown, z_nominal (m) the CoM height at touchdown and
-/// lift-off. ``report`` holds the lift-off error and the
+/// lift-off. strides: 1 to 32 (default 10); dt: 1e-5 to 0.1 s; the run lasts at most 600 s
+/// and yields at most 1e7 samples. ``report`` holds the lift-off error and the
 /// stride-to-stride deviation. Raises EzrError (e.g. when the periodic ZMP leaves the sole).
 #[pyfunction]
-#[pyo3(signature = (body, *, strides = 10, stride_length = 0.30, flight_time = 0.08, support_time = 0.20, foot_height = 0.06, touchdown_speed = 0.3, lateral_offset = 0.16, z_nominal = 0.78, first_foot = "right", dt = 0.001, angular_velocity = "twist_free"))]
+#[pyo3(signature = (body, *, strides = None, stride_length = 0.30, flight_time = 0.08, support_time = 0.20, foot_height = 0.06, touchdown_speed = 0.3, lateral_offset = 0.16, z_nominal = 0.78, first_foot = "right", dt = 0.001, angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
 fn plan_run(
     py: Python<'_>,
     body: &PyRigidBody,
-    strides: usize,
+    strides: Option<&Bound<'_, PyAny>>,
     stride_length: f64,
     flight_time: f64,
     support_time: f64,
@@ -618,6 +753,8 @@ fn plan_run(
     dt: f64,
     angular_velocity: &str,
 ) -> PyResult<Trajectory> {
+    let strides =
+        opt_count("strides", strides, MAX_STRIDES)?.unwrap_or(RunParams::default().strides);
     let p = RunParams {
         strides,
         stride_length,
@@ -635,15 +772,9 @@ fn plan_run(
     let b = body.inner;
     let ((c, orbit), rep) = py
         .detach(move || -> Result<_, String> {
-            if strides <= 16 {
-                let (plan, rep) = gait::run::<32>(&b, &p).map_err(|e| e.to_string())?;
-                Ok((run_plan_orbit(b, plan)?, rep))
-            } else if strides <= 128 {
-                let (plan, rep) = gait::run::<256>(&b, &p).map_err(|e| e.to_string())?;
-                Ok((run_plan_orbit(b, plan)?, rep))
-            } else {
-                Err(format!("strides = {strides}: allowed 1 to 128"))
-            }
+            // The builder checks the counts, durations and samples before planning.
+            let (plan, rep) = gait::run::<GAIT_PHASES>(&b, &p).map_err(|e| e.to_string())?;
+            Ok((run_plan_orbit(b, plan)?, rep))
         })
         .map_err(err)?;
     let d = PyDict::new(py);
@@ -681,7 +812,10 @@ fn plan_run(
 /// (0 to 1, None: the control block's default 0.2) sets the ZMP stabilizer's gain; with 0
 /// a vertical jump stays on the pole, where EZR and the point-mass baseline coincide.
 /// ``strides`` (1 to 32), ``stride_length`` (m), ``support_time`` and ``flight_time`` (s)
-/// shape the run (None: 10, 0.30, 0.20, 0.08); given for another scenario, EzrError.
+/// shape the run (None: 10, 0.30, 0.20, 0.08); given for another scenario, EzrError. The
+/// run lasts at most 600 s (``strides × (support_time + flight_time)``, checked before
+/// anything is simulated). ``planner`` may also be spelt "point-mass", as on the command
+/// line.
 #[pyfunction]
 #[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None))]
 #[allow(clippy::too_many_arguments)]
@@ -692,7 +826,7 @@ fn simulate(
     planner: &str,
     log: Option<std::path::PathBuf>,
     zmp_gain: Option<f64>,
-    strides: Option<usize>,
+    strides: Option<&Bound<'_, PyAny>>,
     stride_length: Option<f64>,
     support_time: Option<f64>,
     flight_time: Option<f64>,
@@ -713,18 +847,22 @@ fn simulate(
             )));
         }
     };
-    let shape = RunShape::default()
-        .with(sc, strides, stride_length, support_time, flight_time)
-        .map_err(|name| err(format_args!("{name} applies to the \"run\" scenario only")))?;
     let pk = match planner {
         "ezr" => PlannerKind::Ezr,
-        "point_mass" => PlannerKind::PointMass,
+        "point_mass" | "point-mass" => PlannerKind::PointMass,
         other => {
             return Err(err(format_args!(
-                "planner = {other:?}: allowed \"ezr\" or \"point_mass\""
+                "planner = {other:?}: allowed \"ezr\" or \"point_mass\" (or \"point-mass\")"
             )));
         }
     };
+    let strides = opt_count("strides", strides, MAX_STRIDES)?;
+    let shape = RunShape::default()
+        .with(sc, strides, stride_length, support_time, flight_time)
+        .map_err(|name| err(format_args!("{name} applies to the \"run\" scenario only")))?;
+    // The run's shape and the caps on its duration before anything is loaded or simulated
+    // (the simulation runs the plan to its end, with the GIL released).
+    shape.check(Config::new(sc).dt).map_err(err)?;
     let out = py.detach(move || -> Result<_, String> {
         let model = match &robot {
             Some(p) => ezr_rt::robot::RobotModel::from_role_file(p),
@@ -846,5 +984,12 @@ fn _ezr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_sole, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("MAX_ZENITH", ezr_core::support::MAX_ZENITH)?;
+    // The caps of every plan and simulation (ezr_core::plan, ezr_core::gait).
+    m.add("MIN_DT", MIN_DT)?;
+    m.add("MAX_DT", MAX_DT)?;
+    m.add("MAX_DURATION", MAX_DURATION)?;
+    m.add("MAX_SAMPLES", MAX_SAMPLES)?;
+    m.add("MAX_STRIDES", MAX_STRIDES)?;
+    m.add("MAX_CYCLES", MAX_CYCLES)?;
     Ok(())
 }
