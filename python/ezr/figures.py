@@ -5,6 +5,10 @@ Usage: ``python -m ezr.figures OUTDIR [--log FILE.mcap | --simulate]`` (needs ma
 ``jump_zmp.png`` (Fig. 9), ``run_com.png`` (Fig. 6), ``run_zmp.png`` (Fig. 7) and
 ``run_grf.png`` (Fig. 5a) into OUTDIR; with a simulation log also ``sim_grf_torso.png``,
 ``sim_com.png`` and ``sim_zmp.png``.
+
+Exit status 0, or 2 with a one-line message naming the path when OUTDIR is not a directory
+or cannot be created, or the log is missing, unreadable or not an MCAP file (checked before
+anything is computed).
 """
 
 from __future__ import annotations
@@ -124,12 +128,63 @@ def run_figures(body, out: pathlib.Path, plt) -> list[pathlib.Path]:
     return files
 
 
+#: The first bytes of every MCAP file.
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+class _UsageError(Exception):
+    """A bad path given on the command line: the message names it."""
+
+
+def _check_outdir(outdir: pathlib.Path) -> None:
+    if outdir.exists() and not outdir.is_dir():
+        raise _UsageError(f"OUTDIR {outdir}: exists and is not a directory")
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise _UsageError(f"OUTDIR {outdir}: cannot create it ({e.strerror or e})") from None
+
+
+def _check_log(log: pathlib.Path) -> None:
+    if not log.exists():
+        raise _UsageError(f"--log {log}: no such file")
+    if log.is_dir():
+        raise _UsageError(f"--log {log}: is a directory, not an MCAP file")
+    try:
+        with open(log, "rb") as f:
+            head = f.read(len(MCAP_MAGIC))
+    except OSError as e:
+        raise _UsageError(f"--log {log}: cannot read it ({e.strerror or e})") from None
+    if head != MCAP_MAGIC:
+        raise _UsageError(f"--log {log}: not an MCAP file (expected an ezr-sim log)")
+    try:
+        from mcap.exceptions import McapError
+        from mcap.reader import make_reader
+    except ImportError:
+        return  # said when the log is plotted
+    # Read it through once: a truncated or damaged file is refused now, not after the plots.
+    try:
+        with open(log, "rb") as f:
+            for _ in make_reader(f).iter_messages():
+                pass
+    except (OSError, EOFError, McapError) as e:
+        raise _UsageError(f"--log {log}: not a readable MCAP file ({e})") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m ezr.figures", description=__doc__.splitlines()[0])
     p.add_argument("outdir", type=pathlib.Path, help="directory for the PNG files (created)")
     p.add_argument("--log", type=pathlib.Path, help="also plot this ezr-sim MCAP log (needs mcap)")
     p.add_argument("--simulate", action="store_true", help="run ezr.simulate('jump'), log it to OUTDIR/sim_jump.mcap and plot it")
     args = p.parse_args(argv)
+    # The paths first: a bad one is reported before minutes of planning and plotting.
+    try:
+        _check_outdir(args.outdir)
+        if args.log is not None:
+            _check_log(args.log)
+    except _UsageError as e:
+        print(f"ezr.figures: {e}", file=sys.stderr)
+        return 2
     try:
         import matplotlib
 
@@ -138,7 +193,6 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print("ezr.figures needs matplotlib: pip install '.[plot]'", file=sys.stderr)
         return 2
-    args.outdir.mkdir(parents=True, exist_ok=True)
     body = ezr.RigidBody(60.0, DEFAULT_INERTIA)
     files = jump_figures(body, args.outdir, plt) + run_figures(body, args.outdir, plt)
     log = args.log

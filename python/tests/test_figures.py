@@ -15,3 +15,43 @@ def test_figures_command_writes_pngs(tmp_path):
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", n
         assert p.stat().st_size > 20_000, n  # a real plot, not an empty canvas
         assert str(p) in out.stdout
+
+
+def _figures(*args):
+    return subprocess.run([sys.executable, "-m", "ezr.figures", *map(str, args)],
+                          capture_output=True, text=True, timeout=120)
+
+
+def _assert_one_line_error(p, path, why):
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    assert "Traceback" not in p.stderr, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1, p.stderr
+    assert str(path) in lines[0] and why in lines[0], lines[0]
+    assert p.stdout == "", p.stdout  # refused before any figure was made
+
+
+def test_figures_refuses_a_missing_log(tmp_path):
+    log = tmp_path / "no_such.mcap"
+    _assert_one_line_error(_figures(tmp_path / "figs", "--log", log), log, "no such file")
+
+
+def test_figures_refuses_a_log_that_is_not_mcap(tmp_path):
+    log = tmp_path / "notes.mcap"
+    log.write_text("not an MCAP file\n")
+    _assert_one_line_error(_figures(tmp_path / "figs", "--log", log), log, "not an MCAP file")
+
+
+def test_figures_refuses_a_truncated_mcap_log(tmp_path):
+    pytest.importorskip("mcap")
+    log = tmp_path / "cut.mcap"
+    log.write_bytes(b"\x89MCAP0\r\n\x01\x02")
+    _assert_one_line_error(_figures(tmp_path / "figs", "--log", log), log, "not a readable MCAP")
+
+
+def test_figures_refuses_an_outdir_that_is_a_file(tmp_path):
+    out = tmp_path / "figs"
+    out.write_text("a file\n")
+    _assert_one_line_error(_figures(out), out, "not a directory")
+    inner = out / "sub"  # under a file: cannot be created
+    _assert_one_line_error(_figures(inner), inner, "cannot create")
