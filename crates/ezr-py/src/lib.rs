@@ -95,7 +95,8 @@ fn items<'py>(
         if out.len() == max {
             return Ok(None);
         }
-        out.push(item.map_err(|_| not_seq())?);
+        // An error raised by the iterator itself (e.g. KeyboardInterrupt) is passed on.
+        out.push(item?);
     }
     Ok(Some(out))
 }
