@@ -213,10 +213,16 @@ fn gait_builder_errors() {
     assert!(
         matches!(vertical_jumps::<16>(&body, &tight), Err(JumpError::Invalid(p)) if p.field == "support_time")
     );
-    assert!(matches!(
-        vertical_jumps::<4>(&body, &VerticalJumpParams::paper()),
-        Err(JumpError::Plan(PlanError::Full { .. }))
-    ));
+    // Too many jumps for the plan's capacity: found from the parameters, before planning,
+    // naming the count and the most that fit (PlanError::Full is tested above).
+    assert_eq!(
+        vertical_jumps::<4>(&body, &VerticalJumpParams::paper()).unwrap_err(),
+        JumpError::Limit(ezr::core::gait::GaitLimit::Count {
+            field: "cycles",
+            value: 5,
+            max: 1
+        })
+    );
     let off = VerticalJumpParams {
         dt: 0.0007,
         ..VerticalJumpParams::paper()
