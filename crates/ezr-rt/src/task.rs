@@ -170,6 +170,9 @@ impl RunShape {
     /// samples within [`MAX_SAMPLES`](ezr_core::plan::MAX_SAMPLES). The error names the
     /// parameter and its allowed range. Whether the robot can run it is found when the
     /// run is planned ([`prepare`]).
+    // RunError is large for its `Plan(PlanError::Full { rejected })` variant (the phase
+    // handed back), which this check never returns; the others are small.
+    #[allow(clippy::result_large_err)]
     pub fn check(&self, dt: f64) -> Result<(), RunError> {
         self.params(dt, RunParams::default().lateral_offset / -2.0, 1.0)
             .check(PLAN_PHASES)
