@@ -230,6 +230,29 @@ impl fmt::Display for ControlError {
 }
 impl std::error::Error for ControlError {}
 
+impl ControlError {
+    /// This error with any joint named from `model` (see [`IkError::named`]).
+    pub fn named<'a>(&'a self, model: &'a RobotModel) -> NamedControlError<'a> {
+        NamedControlError { error: self, model }
+    }
+}
+
+/// A [`ControlError`] displayed with its joint's name (see [`ControlError::named`]).
+#[derive(Clone, Copy, Debug)]
+pub struct NamedControlError<'a> {
+    error: &'a ControlError,
+    model: &'a RobotModel,
+}
+
+impl fmt::Display for NamedControlError<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.error {
+            ControlError::Ik(e) => write!(f, "{}", e.named(self.model)),
+            e => write!(f, "{e}"),
+        }
+    }
+}
+
 /// One control tick's output.
 #[derive(Clone, Copy, Debug)]
 pub struct Command {

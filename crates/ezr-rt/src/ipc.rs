@@ -607,7 +607,10 @@ impl ServoLoop {
             send_failures: self.send_failures,
             frame_waits: self.frame_waits,
             warnings,
-            control_error: self.servo.control_error().map(|e| e.to_string()),
+            control_error: self
+                .servo
+                .control_error()
+                .map(|e| e.named(self.servo.model()).to_string()),
             completed: self.servo.completed(),
             interrupted: false,
         }

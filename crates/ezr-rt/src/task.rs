@@ -270,10 +270,68 @@ fn plan<const N: usize>(
             // The builder checks the strides against the plan's capacity (two phases per
             // stride) and the caps on duration and samples before planning.
             let p = shape.params(dt, stance_y, z_stand);
-            run::<N>(body, &p)
-                .map(|(p, _)| p)
-                .map_err(|e| TaskError::Plan(e.to_string()))
+            run::<N>(body, &p).map(|(p, _)| p).map_err(|e| {
+                TaskError::Plan(explain_run::<N>(body, dt, stance_y, z_stand, shape, e))
+            })
         }
+    }
+}
+
+/// A run that cannot be planned, explained in the user's terms: for each shape parameter
+/// set away from its default (stride length, support and flight time), if the run plans
+/// with that one at its default and the others as given, the limit of what plans is
+/// found by bisection (to 1 mm, or to a tick) and named with the parameter, before the
+/// planner's own message (which speaks of zenith angles and CoM heights).
+fn explain_run<const N: usize>(
+    body: &RigidBody,
+    dt: f64,
+    stance_y: f64,
+    z_stand: f64,
+    shape: &RunShape,
+    error: RunError,
+) -> String {
+    type Get = fn(&RunShape) -> f64;
+    type Set = fn(&mut RunShape, f64);
+    let plans = |s: &RunShape| run::<N>(body, &s.params(dt, stance_y, z_stand)).is_ok();
+    let tick = |x: f64| (x / dt).round() * dt;
+    let mm = |x: f64| (x * 1e3).round() * 1e-3;
+    let params: [(&str, &str, Get, Set, &dyn Fn(f64) -> f64); 3] = [
+        ("stride_length", "m", |s| s.stride_length, |s, v| s.stride_length = v, &mm),
+        ("support_time", "s", |s| s.support_time, |s, v| s.support_time = v, &tick),
+        ("flight_time", "s", |s| s.flight_time, |s, v| s.flight_time = v, &tick),
+    ];
+    let default = RunShape::default();
+    let mut notes = vec![];
+    for (name, unit, get, set, round) in params {
+        let (from, to) = (get(&default), get(shape));
+        let mut s = *shape;
+        set(&mut s, from);
+        if from == to || !plans(&s) {
+            continue;
+        }
+        // `lo` plans, `hi` does not.
+        let (mut lo, mut hi) = (from, to);
+        for _ in 0..40 {
+            let mid = round(0.5 * (lo + hi));
+            if mid == lo || mid == hi {
+                break;
+            }
+            set(&mut s, mid);
+            if plans(&s) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let way = if to > from { "up to" } else { "down to" };
+        notes.push(format!(
+            "{name} = {to} {unit}: this robot's run plans {way} {lo} {unit} (the other settings as given)"
+        ));
+    }
+    if notes.is_empty() {
+        error.to_string()
+    } else {
+        format!("{} (planner: {error})", notes.join("; "))
     }
 }
 
@@ -282,16 +340,30 @@ fn plan<const N: usize>(
 #[derive(Debug, Clone, PartialEq)]
 pub enum TaskError {
     /// The initial posture is out of the robot's reach.
-    InitialPose(IkError),
+    InitialPose {
+        /// The IK's error.
+        error: IkError,
+        /// The error with the joint named from the model (see [`IkError::named`]).
+        message: String,
+    },
     /// The gait could not be planned for this robot (the planner's message, which names
     /// the parameter and its allowed range).
     Plan(String),
 }
 
+impl TaskError {
+    fn initial_pose(model: &RobotModel) -> impl Fn(IkError) -> TaskError + '_ {
+        move |error| TaskError::InitialPose {
+            message: error.named(model).to_string(),
+            error,
+        }
+    }
+}
+
 impl fmt::Display for TaskError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            TaskError::InitialPose(e) => write!(f, "initial posture: {e}"),
+            TaskError::InitialPose { message, .. } => write!(f, "initial posture: {message}"),
             TaskError::Plan(e) => write!(f, "planning: {e}"),
         }
     }
@@ -368,7 +440,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let s0 = *first.current();
     let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
     let target = Controller::<PLAN_PHASES>::target(&s0, [0.0; 2]);
-    solve(model, &mut data, &target, &mut base, &mut q).map_err(TaskError::InitialPose)?;
+    solve(model, &mut data, &target, &mut base, &mut q).map_err(TaskError::initial_pose(model))?;
     let body = match cfg.planner {
         PlannerKind::Ezr => {
             let b = Isometry3::from_parts(base.into(), UnitQuaternion::identity());
@@ -398,7 +470,8 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         soles: [v3(s0.feet_velocity[0]), v3(s0.feet_velocity[1])],
     };
     let base_velocity =
-        rates(model, &mut data, &target, &v0, &base, &q, &mut qd).map_err(TaskError::InitialPose)?;
+        rates(model, &mut data, &target, &v0, &base, &q, &mut qd)
+            .map_err(TaskError::initial_pose(model))?;
     Ok(Start {
         sample: *planner.current(),
         planner,

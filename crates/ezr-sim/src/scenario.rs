@@ -26,7 +26,12 @@ pub use ezr_rt::task::{Config, PlannerKind, RunShape, Scenario, leg_length};
 #[derive(Debug, Clone, PartialEq)]
 pub enum ScenarioError {
     /// The initial posture is out of the robot's reach.
-    InitialPose(IkError),
+    InitialPose {
+        /// The IK's error.
+        error: IkError,
+        /// The error with the joint named from the model.
+        message: String,
+    },
     /// The gait could not be planned for this robot.
     Plan(String),
     /// The simulation refused a command.
@@ -40,7 +45,7 @@ pub enum ScenarioError {
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ScenarioError::InitialPose(e) => write!(f, "initial posture: {e}"),
+            ScenarioError::InitialPose { message, .. } => write!(f, "initial posture: {message}"),
             ScenarioError::Plan(e) => write!(f, "planning: {e}"),
             ScenarioError::Sim(e) => write!(f, "simulation: {e}"),
             ScenarioError::Control(e) => write!(f, "control: {e}"),
@@ -53,7 +58,7 @@ impl std::error::Error for ScenarioError {}
 impl From<TaskError> for ScenarioError {
     fn from(e: TaskError) -> Self {
         match e {
-            TaskError::InitialPose(e) => ScenarioError::InitialPose(e),
+            TaskError::InitialPose { error, message } => ScenarioError::InitialPose { error, message },
             TaskError::Plan(e) => ScenarioError::Plan(e),
         }
     }
@@ -212,7 +217,7 @@ pub fn simulate_with(
                 stop = Some(match servo.control_error() {
                     Some(e) => {
                         fell = true;
-                        format!("t = {t:.3} s: {e}")
+                        format!("t = {t:.3} s: {}", e.named(model))
                     }
                     None => format!("t = {t:.3} s: the servo went safe ({:?})", servo.reason()),
                 });
