@@ -216,7 +216,9 @@ def simulate(
 
     robot: a role file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr"
     or "point_mass" (the baseline ignoring the angular-momentum rate). log: write an MCAP
-    file there (channels /ezr/plan, /ezr/measured, /ezr/joints). zmp_gain: the ZMP
+    file there, created before the run (the real-time loop's topics /ezr/rt/sensors,
+    /ezr/rt/command, /ezr/rt/plan, /ezr/rt/status, plus /ezr/truth: what the simulation
+    measured). zmp_gain: the ZMP
     stabilizer's gain, 0 to 1 (None: the default 0.2; with 0 a vertical jump stays on the
     pole, where EZR and the point-mass baseline coincide). strides (1 to 32), stride_length
     (m), support_time and flight_time (s) shape the run (None: 10, 0.30, 0.20, 0.08); given
@@ -229,5 +231,6 @@ def simulate(
     flights_planned, flight_durations_s, flight_time_error_max_s (None when the detected and
     planned flight counts differ), zmp_inside_fraction,
     torso_roll_peak_deg, torso_pitch_peak_deg, backward_drift_per_jump_m,
-    lateral_drift_per_jump_m, duration_s, stop_reason. Raises EzrError. Releases the GIL.
+    lateral_drift_per_jump_m, duration_s, stop_reason, ik_budget_exhausted (control ticks
+    whose IK ran out of its per-tick budget and commanded its best posture). Raises EzrError. Releases the GIL.
     """

@@ -75,6 +75,13 @@ def test_figures_refuse_a_loop_recording_by_name(tmp_path):
     assert str(log) in out.stderr and "/ezr/truth" in out.stderr and "Traceback" not in out.stderr
 
 
+def test_metrics_count_the_ticks_whose_ik_ran_out_of_budget(jump):
+    s, _ = jump
+    n = s.metrics["ik_budget_exhausted"]
+    # A count of ticks: an integer, a few of the 5800 (each within 1e-7 of convergence).
+    assert isinstance(n, int) and 0 <= n < 0.01 * len(s.t)
+
+
 def test_point_mass_baseline_and_second_robot():
     b = ezr.simulate("jump", planner="point_mass")
     assert b.metrics["flights"] == 5 and not b.metrics["fell"]

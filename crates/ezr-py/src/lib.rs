@@ -798,7 +798,7 @@ fn plan_run(
 /// scenario: "jump" (the paper's one-legged vertical jump), "hop" or "run". robot: a role
 /// file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr" or
 /// "point_mass" (the baseline that ignores the angular-momentum rate). log: write an MCAP
-/// file there. Returns a Trajectory with, per tick: t (s); phase (int8, planned 0 support /
+/// file there, created before the run (the loop's topics /ezr/rt/* and /ezr/truth). Returns a Trajectory with, per tick: t (s); phase (int8, planned 0 support /
 /// 1 flight); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
 /// planned and measured CoM, world, m); zmp_ref, zmp (N×2, planned and measured ZMP,
 /// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); grf (N×2, measured
@@ -808,7 +808,7 @@ fn plan_run(
 /// when the detected and planned flight counts differ),
 /// zmp_inside_fraction, torso_roll_peak_deg, torso_pitch_peak_deg,
 /// backward_drift_per_jump_m (largest over the jumps, positive backwards),
-/// lateral_drift_per_jump_m, duration_s, stop_reason. Raises EzrError for a bad robot file
+/// lateral_drift_per_jump_m, duration_s, stop_reason, ik_budget_exhausted. Raises EzrError for a bad robot file
 /// or scenario, OSError when the log cannot be written. Releases the GIL. ``zmp_gain``
 /// (0 to 1, None: the control block's default 0.2) sets the ZMP stabilizer's gain; with 0
 /// a vertical jump stays on the pole, where EZR and the point-mass baseline coincide.
@@ -952,6 +952,7 @@ fn simulate(
     d.set_item("lateral_drift_per_jump_m", m.lateral_drift_per_jump_m)?;
     d.set_item("duration_s", m.duration_s)?;
     d.set_item("stop_reason", m.stop_reason.clone())?;
+    d.set_item("ik_budget_exhausted", m.ik_budget_exhausted)?;
     let t = to_py(py, c, Some(("metrics", d.unbind())))?;
     // Boolean validity masks and the soles as N×2×3.
     let arrays = t.arrays.bind(py);

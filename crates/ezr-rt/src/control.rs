@@ -83,7 +83,7 @@ pub struct ControlGains {
     pub force: ForceControl,
     /// Start each support phase of a periodic gait (one with an orbit target: running)
     /// from the measured CoM state, so that the planner's deadbeat stride correction acts
-    /// on the robot (see `Planner::touchdown_from`).
+    /// on the robot (see `Planner::advance_with`).
     pub touchdown_reset: bool,
     /// Share (≥ 0) of a swing sole's height error, measured last tick, added to its target.
     /// Measured: 1 to 3 pass everything; at 0 the runs land 22 ms early.
