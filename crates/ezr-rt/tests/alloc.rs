@@ -154,3 +154,36 @@ fn the_counter_sees_an_allocation() {
     assert_eq!(a, 1);
 }
 
+
+/// The IK's failure path allocates nothing: a target out of reach, solved within the tick
+/// budget, ends in `IkError::JointLimit` (a joint index, not a cloned name) without a
+/// single allocation; naming the joint is left to the display.
+#[test]
+fn the_ik_error_path_allocates_nothing() {
+    use ezr_rt::control::IK_TICK_BUDGET;
+    use ezr_rt::ik::{IkBudget, IkError, IkTarget, solve_within};
+    use ezr_rt::kinematics::KinematicsData;
+    use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+    let m = RobotModel::default_robot().unwrap();
+    let mut d = KinematicsData::new(&m);
+    let mut q = m.flexed_knees(0.5);
+    let mut base = Vector3::new(0.0, 0.0, 0.8);
+    let target = IkTarget {
+        // Far above what straight legs reach: the knees stop at their limit.
+        com: Vector3::new(0.0, 0.0, 1.6),
+        base_rotation: UnitQuaternion::identity(),
+        soles: [
+            Isometry3::translation(0.0, 0.09, 0.0),
+            Isometry3::translation(0.0, -0.09, 0.0),
+        ],
+    };
+    for budget in [IK_TICK_BUDGET, IkBudget::OFFLINE] {
+        let mut b = budget;
+        let (r, allocs) = counted(|| solve_within(&m, &mut d, &target, &mut base, &mut q, &mut b));
+        match budget == IkBudget::OFFLINE {
+            true => assert!(matches!(r, Err(IkError::JointLimit { .. })), "{r:?}"),
+            false => assert!(r.is_err(), "{r:?}"),
+        }
+        assert_eq!(allocs, 0, "{r:?}");
+    }
+}
