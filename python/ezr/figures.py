@@ -162,13 +162,23 @@ def _check_log(log: pathlib.Path) -> None:
         from mcap.reader import make_reader
     except ImportError:
         return  # said when the log is plotted
-    # Read it through once: a truncated or damaged file is refused now, not after the plots.
+    # Read it through once: a truncated or damaged file is refused now, not after the plots,
+    # and so is a log without the simulation's truth (an ezr-rt loop recording).
+    topics = set()
     try:
         with open(log, "rb") as f:
-            for _ in make_reader(f).iter_messages():
-                pass
+            for _schema, channel, _message in make_reader(f).iter_messages():
+                topics.add(channel.topic)
     except (OSError, EOFError, McapError) as e:
         raise _UsageError(f"--log {log}: not a readable MCAP file ({e})") from None
+    if "/ezr/rt/plan" not in topics:
+        raise _UsageError(f"--log {log}: no /ezr/rt/plan topic: not an EZR log")
+    if "/ezr/truth" not in topics:
+        raise _UsageError(
+            f"--log {log}: an ezr-rt loop recording, without /ezr/truth (the measured CoM, "
+            "ZMP and ground force a simulation knows): the simulation figures need a "
+            "simulation log (ezr-sim --out, ezr.simulate(log=...))"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -238,8 +248,12 @@ def read_log(path: pathlib.Path) -> dict[str, dict[str, np.ndarray]]:
         for k, v in c.items():
             if k in ("zmp", "foot_zmp", "zmp_ref", "stance_sole", "names"):
                 out[topic][k] = v  # may contain None or strings
-            else:
+                continue
+            try:
                 out[topic][k] = np.asarray(v, dtype=float)
+            except ValueError:
+                # Ragged (a loop log's joint arrays are empty before its first frame).
+                out[topic][k] = v
     return out
 
 

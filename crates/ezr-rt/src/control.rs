@@ -262,8 +262,9 @@ pub struct Command {
     pub com_target: [f64; 3],
     /// The ZMP correction fed to the planner, support frame, m.
     pub zmp_correction: [f64; 2],
-    /// The IK target was out of reach: the closest posture was commanded (residual below
-    /// [`IK_SATURATION_TOL`]) or the CoM target was lowered (at most [`IK_REACH_MAX`]).
+    /// The IK did not reach its target: the closest posture found was commanded (a hair
+    /// out of reach, residual below [`IK_SATURATION_TOL`], or the budget ran out: see
+    /// `ik_budget_exhausted`), or the CoM target was lowered (at most [`IK_REACH_MAX`]).
     pub ik_saturated: bool,
     /// The tick's IK budget ([`ControlGains::ik_budget`]) ran out before convergence: the
     /// posture with the smallest residual found in the tick was commanded.
@@ -278,6 +279,10 @@ pub struct Command {
 
 /// Largest IK residual (m, rad) the controller accepts as "closest reachable posture".
 pub const IK_SATURATION_TOL: f64 = 0.01;
+
+/// Consecutive ticks whose IK ran out of budget more than [`IK_SATURATION_TOL`] from its
+/// target before the tick fails (10 ms at 1 kHz of commanding a posture off its target).
+pub const IK_FAR_TICKS: u32 = 10;
 
 /// Step (m) by which the controller lowers an unreachable CoM target.
 pub const IK_REACH_STEP: f64 = 0.005;
@@ -308,6 +313,8 @@ pub struct Controller<const N: usize> {
     /// base position (m).
     q_best: Vec<f64>,
     base_best: Vector3<f64>,
+    /// Consecutive ticks commanded out of budget beyond [`IK_SATURATION_TOL`].
+    far_ticks: u32,
     /// Each swing sole's planned height last tick, m (`None` on the stance foot).
     swing_ref: [Option<f64>; 2],
     /// The CoM height offset (m) from this support phase's touchdown to its lift-off, and
@@ -338,6 +345,7 @@ impl<const N: usize> Controller<N> {
             q_start: vec![0.0; model.nq],
             q_best: vec![0.0; model.nq],
             base_best: base,
+            far_ticks: 0,
             swing_ref: [None; 2],
             touchdown_offset: None,
             com_rate_offset: 0.0,
@@ -607,41 +615,41 @@ impl<const N: usize> Controller<N> {
         let mut best = f64::INFINITY;
         let mut exhausted = false;
         let residual;
+        let mut best_z = target.com.z;
         let ik_saturated = loop {
-            let e = match solve_within(model, &mut self.data, &target, &mut self.base, q, &mut budget) {
+            let out = solve_within(model, &mut self.data, &target, &mut self.base, q, &mut budget);
+            let spent = budget.iterations == 0 || budget.factorizations == 0;
+            let (r, e) = match out {
                 Ok(sol) => {
                     residual = sol.residual;
                     break lowered > 0.0;
                 }
-                Err(IkError::NotConverged { residual: r, .. }) if r < IK_SATURATION_TOL => {
-                    // A hair out of reach, or the budget ran out close to the target.
-                    residual = r;
-                    exhausted = budget.iterations == 0 || budget.factorizations == 0;
-                    break true;
-                }
-                Err(e) => e,
+                Err(IkError::NonFinite { .. }) => return Err(ControlError::Ik(out.unwrap_err())),
+                Err(e @ IkError::NotConverged { residual: r, .. }) => (r, e),
+                Err(e @ IkError::JointLimit { residual: r, .. }) => (r, e),
             };
-            let r = match e {
-                IkError::NonFinite { .. } => return Err(ControlError::Ik(e)),
-                IkError::NotConverged { residual, .. } | IkError::JointLimit { residual, .. } => {
-                    residual
-                }
-            };
+            // A residual that is not a number is never the best.
             if r < best {
                 best = r;
+                best_z = target.com.z;
                 self.q_best.copy_from_slice(q);
                 self.base_best = self.base;
             }
-            if budget.iterations == 0 || budget.factorizations == 0 {
-                // Out of budget: command the best posture of the tick (`data` then holds its
-                // forward kinematics, for the rates below).
-                if r > best {
+            let close = matches!(e, IkError::NotConverged { .. }) && r < IK_SATURATION_TOL;
+            if close || spent {
+                // A hair out of reach, or out of budget: command the best posture of the
+                // tick (`data` then holds its forward kinematics, for the rates below).
+                if !(r <= best) {
                     q.copy_from_slice(&self.q_best);
                     self.base = self.base_best;
+                    target.com.z = best_z;
                     let pose = Isometry3::from_parts(self.base.into(), target.base_rotation);
                     forward(model, &mut self.data, &pose, q);
                 }
-                exhausted = true;
+                if !best.is_finite() {
+                    return Err(ControlError::Ik(e));
+                }
+                exhausted = spent;
                 residual = best;
                 break true;
             }
@@ -653,6 +661,20 @@ impl<const N: usize> Controller<N> {
             q.copy_from_slice(&self.q_start);
             self.base = start_base;
         };
+        // A posture far from its target (beyond the saturation tolerance) commanded tick
+        // after tick because the budget ran out: the target is out of reach, as a failed
+        // solve used to say. A few such ticks are bridged; IK_FAR_TICKS in a row fail.
+        if exhausted && residual >= IK_SATURATION_TOL {
+            self.far_ticks = self.far_ticks.saturating_add(1);
+            if self.far_ticks >= IK_FAR_TICKS {
+                return Err(ControlError::Ik(IkError::NotConverged {
+                    residual,
+                    iterations: self.gains.ik_budget.iterations - budget.iterations,
+                }));
+            }
+        } else {
+            self.far_ticks = 0;
+        }
         let ik_iterations = self.gains.ik_budget.iterations - budget.iterations;
         let ik_factorizations = self.gains.ik_budget.factorizations - budget.factorizations;
         let v = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);

@@ -130,15 +130,17 @@ impl fmt::Display for NamedIkError<'_> {
 }
 
 /// How much work one solve may do: Newton iterations (each one forward kinematics and a
-/// residual) and, among them, factorizations of the 15 × 15 Jacobian (a Jacobian and its
-/// LU; the other iterations reuse the last one, the chord method). The solve stops at
-/// whichever runs out first and reports [`IkError::NotConverged`] with the residual it
-/// reached: a control tick with a fixed budget has a fixed worst case.
+/// residual) and factorizations (a new 15 × 15 Jacobian and its LU, or the damped
+/// least-squares system where the Jacobian is singular; the other iterations reuse the last
+/// LU, the chord method). The solve stops when the iterations run out or when an iteration
+/// would need a factorization and none is left, and reports [`IkError::NotConverged`] with
+/// the residual it reached: a control tick with a fixed budget has a fixed worst case. A
+/// budget of zero iterations leaves the initial guess (its residual reported).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct IkBudget {
-    /// Newton iterations, ≥ 1.
+    /// Newton iterations.
     pub iterations: usize,
-    /// Jacobian factorizations, ≥ 1.
+    /// Jacobian factorizations.
     pub factorizations: usize,
 }
 
@@ -287,8 +289,9 @@ pub fn solve(
 
 /// [`solve`] within what is left of `budget`, which it decrements by the iterations and
 /// factorizations it uses (so several solves in one control tick share one budget). On any
-/// outcome `q` and `base_position` hold the last
-/// iterate, which respects the joint limits, and `data` its forward kinematics. A joint
+/// outcome but a non-finite target ([`IkError::NonFinite`], refused before any work) `q`
+/// and `base_position` hold the last iterate, which respects the joint limits, and `data`
+/// its forward kinematics. A joint
 /// held at the same limit by two steps in a row while the residual stops falling (less
 /// than halved by the last step) ends the solve at once with
 /// [`IkError::JointLimit`]: the target is out of reach, and the rest of the budget is left
@@ -395,11 +398,16 @@ pub fn solve_within(
                 });
             }
             (None, Some((j, _))) => {
+                // One more factorization (of JᵀJ): only within the budget.
+                if budget.factorizations == 0 {
+                    return Err(IkError::NotConverged {
+                        residual: rn,
+                        iterations: it,
+                    });
+                }
                 let j = *j;
-                // One more factorization (of JᵀJ), within the iteration: at most one per
-                // iteration.
                 factor = None;
-                budget.factorizations = budget.factorizations.saturating_sub(1);
+                budget.factorizations -= 1;
                 let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-12;
                 let Some(dx) = a.lu().solve(&(j.transpose() * r)) else {
                     return Err(IkError::NotConverged {
@@ -468,8 +476,9 @@ pub fn rates(
     rates_from(model, data, target, velocity, &r, qd)
 }
 
-/// [`rates`] of the posture [`solve`] left in `data` (whatever its outcome: `data` holds
-/// the forward kinematics of its last iterate, the `base_position` and `q` it wrote): the
+/// [`rates`] of the posture [`solve`] left in `data` (whatever its outcome but a non-finite
+/// target: `data` holds the forward kinematics of its last iterate, the `base_position` and
+/// `q` it wrote): the
 /// same result without recomputing the forward kinematics.
 pub fn rates_after_solve(
     model: &RobotModel,

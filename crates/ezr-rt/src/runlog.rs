@@ -30,7 +30,8 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 
-/// Entries the channel holds (2.5 kB each, about 5.2 MB; at 1 kHz 2 s of the writer's lag).
+/// Entries the channel holds (2.8 kB each with the optional truth, about 5.7 MB; at 1 kHz
+/// 2 s of the writer's lag).
 pub const LOG_CAPACITY: usize = 2048;
 
 /// What really happened at a tick, from a source outside the robot's own sensors (the

@@ -7,6 +7,8 @@
 //!   eclipse-iceoryx/iceoryx2#101, "Introduce `Rc` with custom allocator"), so the whole loop
 //!   tick, which sends three messages, allocates exactly three blocks: pinned here, with a
 //!   bare iceoryx2 send as the witness, so that any allocation of ours fails the test.
+// The iceoryx2 transport and the binaries: only with the `ipc` feature.
+#![cfg(feature = "ipc")]
 
 use ezr_rt::driver::{MockDriver, MockFaults};
 use ezr_rt::ipc::{DriverPorts, LoopPorts, ServoLoop};

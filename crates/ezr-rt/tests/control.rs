@@ -499,3 +499,36 @@ fn non_finite_feedback_is_refused_by_name() {
         assert_eq!(rig.ctl.planner.current().tick, s.tick);
     }
 }
+
+/// A tick out of budget commands its best posture, but one far from its target (beyond
+/// `IK_SATURATION_TOL`) tick after tick is a failure: the `IK_FAR_TICKS`-th such tick in a
+/// row is refused, so the servo goes safe instead of commanding it for ever. (A budget of
+/// zero iterations leaves every tick at its initial guess; the stance sole measured 5 cm
+/// above its plan puts the target 5 cm away.)
+#[test]
+fn a_posture_far_from_its_target_for_ik_far_ticks_in_a_row_fails() {
+    use ezr_rt::control::IK_FAR_TICKS;
+    use ezr_rt::ik::IkError;
+    let gains = ControlGains {
+        ik_budget: IkBudget {
+            iterations: 0,
+            factorizations: 0,
+        },
+        ..ControlGains::default()
+    };
+    let mut rig = Rig::new(jump(), gains);
+    let mut prev = *rig.ctl.planner.current();
+    for k in 1..=IK_FAR_TICKS {
+        let mut fb = exact(&prev, [0.0, prev.grf_z]);
+        fb.soles[1].translation.z += 0.05;
+        match rig.tick(&fb) {
+            Ok(cmd) if k < IK_FAR_TICKS => {
+                assert!(cmd.ik_budget_exhausted, "tick {k}");
+                assert!(cmd.ik_residual >= IK_SATURATION_TOL, "tick {k}: {}", cmd.ik_residual);
+                prev = cmd.sample;
+            }
+            Err(ControlError::Ik(IkError::NotConverged { .. })) if k == IK_FAR_TICKS => return,
+            other => panic!("tick {k}: {other:?}"),
+        }
+    }
+}

@@ -1,6 +1,8 @@
 //! The loop over iceoryx2 with a mock driver in another process: a killed driver, a
 //! restarted one, start-up in either order, overruns, and a layout mismatch at connect.
 //! No timing is asserted: counts of ticks and deadlines only.
+// The iceoryx2 transport and the binaries: only with the `ipc` feature.
+#![cfg(feature = "ipc")]
 
 use ezr_rt::ipc::{
     ConnectError, LoopOptions, LoopPorts, LoopReport, ServoLoop, Stall, receive_newest,

@@ -18,8 +18,11 @@
 //!   driver falls behind (the loop ran k ticks since the command it took last), it runs k
 //!   steps under the newest command, as a real robot would have moved meanwhile.
 //!
-//! When no tick is lost, both ways apply the same commands to the same physics: the
-//! metrics and [`CommandDigest`] agree to the bit (tested end to end).
+//! When no tick is lost (the loop finds every frame; the driver takes every command with
+//! its own tick's telemetry), both ways apply the same commands to the same physics: the
+//! metrics and [`CommandDigest`] agree to the bit (tested end to end on a completed jump;
+//! a run that ends in the safe state says so in the same words, with the control error's
+//! text only in process).
 
 use crate::scenario::{Record, ScenarioError, fall};
 use crate::world::{ServoGains, SimRobot};
@@ -424,7 +427,7 @@ pub use ipc_driver::run_driver;
 #[cfg(feature = "ipc")]
 mod ipc_driver {
     use super::{DriverError, DriverOptions, SimDriver};
-    use crate::scenario::{Metrics, Record, ScenarioError, metrics};
+    use crate::scenario::{Metrics, Record, ScenarioError, metrics, safe_stop};
     use ezr_rt::ipc::{DriverPorts, receive_newest, send};
     use ezr_rt::msg::{
         CommandMode, JointCommand, LoopState, PlanTelemetry, SafeReason, Services, Status,
@@ -459,9 +462,13 @@ mod ipc_driver {
         send(&ports.sensors, &first);
         let mut cmd = JointCommand::default();
         let mut last_cmd = 0;
+        // The last command taken moved the robot (not Off): only then do the ticks since
+        // it count as time the robot lived through.
+        let mut moving = false;
         let mut plan = PlanTelemetry::default();
         let mut status = Status::default();
         let mut stop = None;
+        let mut safe = None;
         let timeout_ns = (opts.timeout_s.max(0.001) * 1e9) as u64;
         let mut answer = ezr_rt::timing::Histogram::default();
         let silent = |since: u64, t: f64| {
@@ -480,20 +487,35 @@ mod ipc_driver {
             }
             let got_at = os::now_ns();
             // The loop publishes the command, then the plan telemetry and the status of the
-            // same tick: wait for those (the status counts the ticks as the command does).
-            while plan.command_sequence < cmd.sequence || status.tick < cmd.sequence {
+            // same tick (the status counts the ticks as the command does): pair the command
+            // with exactly those. When a later tick's arrive first (this driver fell
+            // behind), take the newest command and pair again.
+            loop {
                 receive_newest(&ports.plan, &mut plan);
                 receive_newest(&ports.status, &mut status);
+                if plan.command_sequence == cmd.sequence && status.tick == cmd.sequence {
+                    break;
+                }
+                if plan.command_sequence > cmd.sequence || status.tick > cmd.sequence {
+                    receive_newest(&ports.commands, &mut cmd);
+                }
                 if let Some(e) = silent(got_at, drv.time()) {
                     return Err(e);
                 }
+                std::thread::yield_now();
             }
             // Ticks the loop ran since the last command taken (more than one when this
             // driver fell behind): the physics runs them all, as a real robot's would,
-            // under the newest command.
-            let ticks = (cmd.sequence - last_cmd).min(MAX_CATCH_UP);
+            // under the newest command. Ticks of Off commands (the loop waiting for the
+            // start posture) moved nothing: the first command after them runs one step.
+            let ticks = if moving {
+                (cmd.sequence - last_cmd).min(MAX_CATCH_UP)
+            } else {
+                1
+            };
             last_cmd = cmd.sequence;
             let mode = CommandMode::from_u32(cmd.mode);
+            moving = mode.is_some_and(|m| m != CommandMode::Off);
             drv.apply(&cmd, &plan, &status, ticks)?;
             let next = drv.frame();
             drv.last_frame = next;
@@ -508,21 +530,19 @@ mod ipc_driver {
             }
             if mode == Some(CommandMode::Hold) {
                 let reason = SafeReason::from_u32(status.reason).unwrap_or(SafeReason::None);
-                stop = Some(format!(
-                    "t = {:.3} s: the loop went safe ({reason:?})",
-                    drv.time()
-                ));
+                // As the in-process run says it (a control failure counts as a fall).
+                safe = Some((plan.t, reason));
                 break;
             }
         }
         let records = drv.take_records();
-        let mut m = metrics(
-            model,
-            &records,
-            drv.fell().is_some(),
-            start.flights_planned,
-            drv.start_rpy(),
-        );
+        let mut fell = drv.fell().is_some();
+        if let Some((t, reason)) = safe {
+            let (f, why) = safe_stop(t, reason, None);
+            fell |= f;
+            stop = Some(why);
+        }
+        let mut m = metrics(model, &records, fell, start.flights_planned, drv.start_rpy());
         m.stop_reason = stop;
         m.commands = drv.digest();
         m.ik_budget_exhausted = status.ik_budget_exhausted;

@@ -10,7 +10,7 @@ use ezr_rt::contact::{
 };
 use ezr_rt::control::ControlError;
 use ezr_rt::ik::IkError;
-use ezr_rt::msg::LoopState;
+use ezr_rt::msg::{LoopState, SafeReason};
 use ezr_rt::robot::RobotModel;
 use ezr_rt::runlog::LogSink;
 use ezr_rt::servo::{Servo, ServoConfig, ServoError};
@@ -40,7 +40,19 @@ pub enum ScenarioError {
     Control(ControlError),
     /// The MCAP log could not be created or written (the message names the file).
     Log(String),
+    /// The servo never started the plan: for [`START_WAIT_TICKS`] ticks the simulated
+    /// robot's frames were refused or not at the start posture (within
+    /// `ServoConfig::start_tolerance`).
+    NotStarted {
+        /// The last frame fault, if frames were refused.
+        fault: Option<String>,
+    },
 }
+
+/// Ticks the in-process run waits for the servo to accept the simulated robot's start
+/// posture before it gives up ([`ScenarioError::NotStarted`]): the robot is put at the
+/// start posture, so the first frame should start the plan.
+pub const START_WAIT_TICKS: usize = 100;
 
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -50,6 +62,12 @@ impl fmt::Display for ScenarioError {
             ScenarioError::Sim(e) => write!(f, "simulation: {e}"),
             ScenarioError::Control(e) => write!(f, "control: {e}"),
             ScenarioError::Log(e) => write!(f, "{e}"),
+            ScenarioError::NotStarted { fault } => write!(
+                f,
+                "the servo did not start the plan within {START_WAIT_TICKS} ticks: the \
+                 simulated robot was not at the start posture ({})",
+                fault.as_deref().unwrap_or("its frames were accepted")
+            ),
         }
     }
 }
@@ -161,7 +179,8 @@ pub fn simulate_with_progress(
 /// Run a scenario in process: the servo tick that `ezr-rt loop` runs
 /// ([`Servo::cycle`]) drives the simulated robot ([`SimDriver`]) in lockstep, one physics
 /// step per tick, until the plan ends, the robot falls or the servo goes safe. A control
-/// failure (the IK refusing its target) counts as a fall. `progress` gets the fraction
+/// failure (the IK or the planner refusing the robot's state) counts as a fall. A servo
+/// that does not start within [`START_WAIT_TICKS`] is an error. `progress` gets the fraction
 /// done (0 to 1) every 100 ticks.
 pub fn simulate_with(
     model: &RobotModel,
@@ -194,13 +213,24 @@ pub fn simulate_with(
     loop {
         let now_ns = (drv.time() * 1e9).round() as u64;
         servo.cycle(&mut drv, now_ns);
-        if let Some(e) = drv.take_error() {
-            return Err(match e {
-                DriverError::Scenario(s) => s,
-                other => ScenarioError::Plan(other.to_string()),
-            });
-        }
         ticks += 1;
+        let failed = match drv.take_error() {
+            Some(DriverError::Scenario(s)) => Some(s),
+            Some(other) => Some(ScenarioError::Plan(other.to_string())),
+            None if servo.state() == LoopState::Waiting && ticks >= START_WAIT_TICKS => {
+                Some(ScenarioError::NotStarted {
+                    fault: servo.last_fault().map(|f| format!("frames refused: {f:?}")),
+                })
+            }
+            None => None,
+        };
+        if let Some(e) = failed {
+            // Finish the log so far (what was produced is kept).
+            if let Some(sink) = drv.take_log() {
+                let _ = sink.finish();
+            }
+            return Err(e);
+        }
         if ticks % 100 == 0 {
             progress(drv.records().len() as f64 / total_ticks);
         }
@@ -213,14 +243,10 @@ pub fn simulate_with(
             LoopState::Running | LoopState::Waiting => {}
             LoopState::Finished => break,
             LoopState::Safe => {
-                let t = servo.plan_telemetry().t;
-                stop = Some(match servo.control_error() {
-                    Some(e) => {
-                        fell = true;
-                        format!("t = {t:.3} s: {}", e.named(model))
-                    }
-                    None => format!("t = {t:.3} s: the servo went safe ({:?})", servo.reason()),
-                });
+                let detail = servo.control_error().map(|e| e.named(model).to_string());
+                let (f, why) = safe_stop(servo.plan_telemetry().t, servo.reason(), detail);
+                fell |= f;
+                stop = Some(why);
                 break;
             }
         }
@@ -234,6 +260,19 @@ pub fn simulate_with(
         sink.finish().map_err(|e| ScenarioError::Log(e.to_string()))?;
     }
     Ok((m, records))
+}
+
+/// How a run that the servo ended in its safe state at plan time `t` (s) for `reason` is
+/// reported, the same in process and over iceoryx2: whether it counts as a fall (a control
+/// failure does: the robot could not follow its plan) and the stop reason, with the
+/// control error's text where it is known (in process; over iceoryx2 the loop prints it).
+pub(crate) fn safe_stop(t: f64, reason: SafeReason, detail: Option<String>) -> (bool, String) {
+    let why = format!("t = {t:.3} s: the servo went safe ({reason:?})");
+    let why = match detail {
+        Some(d) => format!("{why}: {d}"),
+        None => why,
+    };
+    (reason == SafeReason::ControlFailed, why)
 }
 
 /// Why the robot counts as fallen in `meas` (see [`Metrics::fell`]): the base below half

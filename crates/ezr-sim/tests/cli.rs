@@ -1,4 +1,6 @@
 //! The `ezr-sim` binary as a user runs it.
+// The iceoryx2 transport and the binaries: only with the `ipc` feature.
+#![cfg(feature = "ipc")]
 use std::process::Command;
 
 fn ezr_sim(args: &[&str]) -> std::process::Output {

@@ -2,6 +2,8 @@
 //! servo loop as another (`ezr-rt loop jump`) complete the one-legged jump over iceoryx2,
 //! with the in-process simulation's checks: every flight detected, the ZMP inside the
 //! sole, no fall, flight times within 20 ms of the plan.
+// The iceoryx2 transport and the binaries: only with the `ipc` feature.
+#![cfg(feature = "ipc")]
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
