@@ -145,6 +145,19 @@ def _check_outdir(outdir: pathlib.Path) -> None:
         raise _UsageError(f"OUTDIR {outdir}: cannot create it ({e.strerror or e})") from None
 
 
+def _topics_problem(topics: set[str]) -> str | None:
+    """Why a log with these topics cannot make the simulation figures (None: it can)."""
+    if "/ezr/rt/plan" not in topics:
+        return "no /ezr/rt/plan topic: not an EZR log"
+    if "/ezr/truth" not in topics:
+        return (
+            "an ezr-rt loop recording, without /ezr/truth (the measured CoM, ZMP and ground "
+            "force a simulation knows): the simulation figures need a simulation log "
+            "(ezr-sim --out, ezr.simulate(log=...))"
+        )
+    return None
+
+
 def _check_log(log: pathlib.Path) -> None:
     if not log.exists():
         raise _UsageError(f"--log {log}: no such file")
@@ -171,14 +184,9 @@ def _check_log(log: pathlib.Path) -> None:
                 topics.add(channel.topic)
     except (OSError, EOFError, McapError) as e:
         raise _UsageError(f"--log {log}: not a readable MCAP file ({e})") from None
-    if "/ezr/rt/plan" not in topics:
-        raise _UsageError(f"--log {log}: no /ezr/rt/plan topic: not an EZR log")
-    if "/ezr/truth" not in topics:
-        raise _UsageError(
-            f"--log {log}: an ezr-rt loop recording, without /ezr/truth (the measured CoM, "
-            "ZMP and ground force a simulation knows): the simulation figures need a "
-            "simulation log (ezr-sim --out, ezr.simulate(log=...))"
-        )
+    problem = _topics_problem(topics)
+    if problem:
+        raise _UsageError(f"--log {log}: {problem}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -261,14 +269,9 @@ def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pa
     """Figures from a simulation log: GRF (Fig. 5a/8a), torso roll and pitch (Fig. 5b), CoM
     reference against measured (Fig. 6), measured ZMP with the stance sole (Fig. 7/9)."""
     d = read_log(log)
-    if "/ezr/rt/plan" not in d:
-        raise LogError(f"{log}: no /ezr/rt/plan topic: not an EZR log")
-    if "/ezr/truth" not in d:
-        raise LogError(
-            f"{log}: an ezr-rt loop recording, without /ezr/truth (the measured CoM, ZMP "
-            "and ground force a simulation knows): the simulation figures need a "
-            "simulation log (ezr-sim --out, ezr.simulate(log=...))"
-        )
+    problem = _topics_problem(set(d))
+    if problem:
+        raise LogError(f"{log}: {problem}")
     plan, meas = d["/ezr/rt/plan"], d["/ezr/truth"]
     plan = {**plan, "com": plan["com_ref"], "zmp": plan["zmp_ref"], "grf_z": plan["grf_ref"]}
     t = plan["t"]
