@@ -1,6 +1,7 @@
 //! # ezr-rt: the EZR runtime
 //!
 //! - [`robot`]: the robot model from URDF plus a role file, validated on load.
+//! - [`urdf_text`]: the URDF elements the model does not use, removed before parsing.
 //! - [`kinematics`]: forward kinematics, whole-body CoM, composite inertia → `RigidBody`.
 //! - [`ik`]: leg inverse kinematics from CoM, base orientation and sole poses.
 //! - [`control`]: the support-phase control block (ZMP and angular stabilizers, IK).
@@ -28,6 +29,7 @@ pub mod control;
 pub mod ik;
 pub mod kinematics;
 pub mod robot;
+pub mod urdf_text;
 pub mod task;
 pub mod msg;
 pub mod servo;

@@ -268,7 +268,10 @@ impl RobotModel {
     }
 
     fn build(urdf: &str, roles: &RoleFile) -> Result<Self, LoadError> {
-        let robot = urdf_rs::read_from_string(urdf).map_err(|e| LoadError::Urdf {
+        // Geometry, materials, simulator and transmission elements are not read: removed
+        // first, so that what they hold cannot stop the load (see `urdf_text`).
+        let urdf = crate::urdf_text::strip_unused(urdf);
+        let robot = urdf_rs::read_from_string(&urdf).map_err(|e| LoadError::Urdf {
             path: None,
             message: e.to_string(),
         })?;

@@ -398,3 +398,29 @@ fn a_urdf_that_is_not_xml_is_refused_naming_the_file() {
     assert!(matches!(e, LoadError::Urdf { path: Some(_), .. }), "{e}");
     assert!(e.to_string().contains("broken.urdf"), "{e}");
 }
+
+/// Elements the model does not use (meshes with `package://` URIs, materials with empty
+/// textures, which urdf-rs alone refuses, `<gazebo>`, `<transmission>`, sensors) do not stop
+/// a load, and the model is the one without them; what the model needs is still refused by
+/// name when it is wrong.
+#[test]
+fn urdf_elements_we_do_not_use_do_not_stop_a_load() {
+    let extras = r#"<material name="grey"><color rgba="0.5 0.5 0.5 1"/><texture/></material>
+<link name="head"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  <visual><geometry><mesh filename="package://tiny/meshes/head.dae"/></geometry><material name="m"><texture/></material></visual>
+  <collision><geometry><mesh filename="package://tiny/meshes/head.stl"/></geometry></collision></link>
+<joint name="neck" type="fixed"><parent link="base"/><child link="head"/><origin xyz="0 0 0.5"/></joint>
+<gazebo reference="head"><sensor name="cam" type="camera"/></gazebo>
+<transmission name="t"><type>transmission_interface/SimpleTransmission</type><joint name="la_j"/></transmission>"#;
+    let bare = r#"<link name="head"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+<joint name="neck" type="fixed"><parent link="base"/><child link="head"/><origin xyz="0 0 0.5"/></joint>"#;
+    // urdf-rs by itself refuses the empty textures.
+    assert!(urdf_rs::read_from_string(&tiny(extras, "revolute")).is_err());
+    let m = RobotModel::from_strings(&tiny(extras, "revolute"), ROLES).unwrap();
+    let b = RobotModel::from_strings(&tiny(bare, "revolute"), ROLES).unwrap();
+    assert_eq!((m.nq, m.mass, m.joint_names()), (b.nq, b.mass, b.joint_names()));
+    // Still refused by name: a negative mass among the extras.
+    let bad = extras.replace(r#"<mass value="1"/>"#, r#"<mass value="-1"/>"#);
+    let e = RobotModel::from_strings(&tiny(&bad, "revolute"), ROLES).unwrap_err().to_string();
+    assert!(e.contains("head"), "{e}");
+}
