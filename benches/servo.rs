@@ -28,7 +28,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 fn task() -> (RobotModel, Config) {
     let model = RobotModel::default_robot().unwrap();
-    let cfg = Config::for_robot(Scenario::Jump, &model);
+    let cfg = Config::for_robot(Scenario::Jump, &model).unwrap();
     (model, cfg)
 }
 

@@ -29,7 +29,7 @@ fn sim(c: &mut Criterion) {
             }
         })
     });
-    let cfg = Config::for_robot(Scenario::Jump, &m);
+    let cfg = Config::for_robot(Scenario::Jump, &m).unwrap();
     g.bench_function("paper_jump_closed_loop_5.8s", |b| {
         b.iter(|| black_box(simulate(&m, &cfg).unwrap()))
     });

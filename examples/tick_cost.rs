@@ -99,7 +99,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let cfg = Config::for_robot(scenario, &model);
+    let cfg = Config::for_robot(scenario, &model).unwrap();
     let dt_ns = (cfg.dt * 1e9).round() as u64;
     let result = match mode.as_str() {
         "planner" => prepare(&model, &cfg).map_err(|e| e.to_string()).map(|start| {

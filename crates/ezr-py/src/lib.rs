@@ -864,17 +864,18 @@ fn simulate(
     // The run's shape and the caps on its duration before anything is loaded or simulated
     // (the simulation runs the plan to its end, with the GIL released).
     shape.check(Config::new(sc).dt).map_err(err)?;
+    let dirs = package_dirs(py);
     let out = py.detach(move || -> Result<_, String> {
-        let model = match &robot {
-            Some(p) => ezr_rt::robot::RobotModel::from_role_file(p),
-            None => ezr_rt::robot::RobotModel::default_robot(),
-        }
-        .map_err(|e| e.to_string())?;
+        let model = load_robot(robot.as_deref(), &dirs)?;
         let mut cfg = Config {
             planner: pk,
-            run: shape,
-            ..Config::for_robot(sc, &model)
+            ..Config::for_robot(sc, &model).map_err(|e| format!("robot set-up: {e}"))?
         };
+        // The robot's scaled run with the values given replacing its own.
+        cfg.run = cfg
+            .run
+            .with(sc, strides, stride_length, support_time, flight_time)
+            .unwrap_or(shape);
         if let Some(g) = zmp_gain {
             cfg.control.zmp.gain = g;
         }
@@ -964,6 +965,35 @@ fn simulate(
         arrays.set_item("soles", s.call_method1("reshape", ((n, 2, 3),))?)?;
     }
     Ok(t)
+}
+
+/// Where `package://` URIs of role files are also looked for: the `cmeel.prefix/share`
+/// directory of every `sys.path` entry that has one (where `pip install
+/// example-robot-data` and other cmeel packages put ROS packages).
+fn package_dirs(py: Python<'_>) -> Vec<std::path::PathBuf> {
+    let paths: Vec<String> = py
+        .import("sys")
+        .and_then(|sys| sys.getattr("path"))
+        .and_then(|p| p.extract())
+        .unwrap_or_default();
+    paths
+        .into_iter()
+        .map(|p| std::path::Path::new(&p).join("cmeel.prefix").join("share"))
+        .filter(|d| d.is_dir())
+        .collect()
+}
+
+/// The robot of a role file (`None`: the shipped default), `package://` URIs resolved
+/// through the environment and `dirs`.
+fn load_robot(
+    path: Option<&std::path::Path>,
+    dirs: &[std::path::PathBuf],
+) -> Result<ezr_rt::robot::RobotModel, String> {
+    match path {
+        Some(p) => ezr_rt::robot::RobotModel::from_role_file_in(p, dirs),
+        None => ezr_rt::robot::RobotModel::default_robot(),
+    }
+    .map_err(|e| e.to_string())
 }
 
 /// The default sole `(x_min, x_max, y_min, y_max)`, m.

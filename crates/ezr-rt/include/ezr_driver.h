@@ -1,11 +1,11 @@
-/* EZR driver interface, version 2: the messages of ezr_rt::msg for drivers in C or C++.
+/* EZR driver interface, version 3: the messages of ezr_rt::msg for drivers in C or C++.
  *
  * Publish-subscribe services over iceoryx2 (use its C or C++ bindings), each payload
  * registered under the type name given here, with this exact size (iceoryx2 refuses a
  * connection whose type name or size differs):
  *
- *   {prefix}/sensors   ezr_sensor_frame   "ezr.SensorFrame.v1"    driver -> loop
- *   {prefix}/commands  ezr_joint_command  "ezr.JointCommand.v1"   loop -> driver
+ *   {prefix}/sensors   ezr_sensor_frame   "ezr.SensorFrame.v2"    driver -> loop
+ *   {prefix}/commands  ezr_joint_command  "ezr.JointCommand.v2"   loop -> driver
  *   {prefix}/status    ezr_status         "ezr.Status.v2"         loop -> anyone
  *   {prefix}/plan      ezr_plan_telemetry "ezr.PlanTelemetry.v1"  loop -> anyone
  *
@@ -22,8 +22,8 @@
 #define EZR_DRIVER_H
 #include <stdint.h>
 
-#define EZR_INTERFACE_VERSION 2u
-#define EZR_MAX_JOINTS 32
+#define EZR_INTERFACE_VERSION 3u
+#define EZR_MAX_JOINTS 64
 
 typedef struct {
     uint32_t version;          /* EZR_INTERFACE_VERSION */

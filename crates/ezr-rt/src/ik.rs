@@ -304,6 +304,32 @@ pub fn solve_within(
     q: &mut [f64],
     budget: &mut IkBudget,
 ) -> Result<IkSolution, IkError> {
+    solve_impl(model, data, target, base_position, q, budget, true)
+}
+
+/// [`solve_within`] with the joint limits ignored: the posture the target needs, limits or
+/// not (never [`IkError::JointLimit`]). For feasibility checks that report how far beyond
+/// its limits a joint would have to go ([`crate::task::feasibility`]).
+pub fn solve_ignoring_limits(
+    model: &RobotModel,
+    data: &mut KinematicsData,
+    target: &IkTarget,
+    base_position: &mut Vector3<f64>,
+    q: &mut [f64],
+    budget: &mut IkBudget,
+) -> Result<IkSolution, IkError> {
+    solve_impl(model, data, target, base_position, q, budget, false)
+}
+
+fn solve_impl(
+    model: &RobotModel,
+    data: &mut KinematicsData,
+    target: &IkTarget,
+    base_position: &mut Vector3<f64>,
+    q: &mut [f64],
+    budget: &mut IkBudget,
+    respect_limits: bool,
+) -> Result<IkSolution, IkError> {
     if !target.com.iter().all(|v| v.is_finite()) {
         return Err(IkError::NonFinite { field: "com" });
     }
@@ -333,6 +359,7 @@ pub fn solve_within(
             .joints
             .iter()
             .find(|j| j.q_index == Some(i))
+            .filter(|_| respect_limits)
             .map_or((f64::NEG_INFINITY, f64::INFINITY), |j| j.limits)
     });
     let mut pinned: Option<(usize, f64)> = None;

@@ -5,7 +5,7 @@
 
 use crate::robot::RobotModel;
 use ezr_core::{BodyError, Inertia, RigidBody};
-use nalgebra::{Isometry3, Matrix3, Translation3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
 /// Preallocated workspace: link poses in the world frame.
 #[derive(Clone, Debug)]
@@ -26,10 +26,11 @@ impl KinematicsData {
     }
 }
 
-/// Link poses (and link CoM moments) for base pose `base` (world) and joint angles `q`
-/// (rad, length `model.nq`).
+/// Link poses (and link CoM moments) for base pose `base` (the body frame's world pose:
+/// the base link's turned by [`RobotModel::base_frame`]) and joint angles `q` (rad, length
+/// `model.nq`).
 pub fn forward(model: &RobotModel, data: &mut KinematicsData, base: &Isometry3<f64>, q: &[f64]) {
-    data.link_poses[0] = *base;
+    data.link_poses[0] = *base * model.base_frame;
     for j in &model.joints {
         let mut t = data.link_poses[j.parent] * j.origin;
         if let (Some(axis), Some(i)) = (&j.axis, j.q_index) {
@@ -85,8 +86,9 @@ pub fn rigid_body(
     RigidBody::new(model.mass, Inertia::from_matrix(m), gravity)
 }
 
-/// World pose of a leg's sole frame (sole centre, foot-link axes), `leg` 0 = left, 1 = right.
+/// World pose of a leg's sole frame (sole centre, sole axes: see [`crate::robot`]'s
+/// "Frames"), `leg` 0 = left, 1 = right.
 pub fn sole_pose(model: &RobotModel, data: &KinematicsData, leg: usize) -> Isometry3<f64> {
     let l = &model.legs[leg];
-    data.link_poses[l.foot_link] * Translation3::from(l.sole_offset)
+    data.link_poses[l.foot_link] * l.sole_in_foot()
 }

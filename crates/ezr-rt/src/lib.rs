@@ -29,6 +29,7 @@ pub mod control;
 pub mod ik;
 pub mod kinematics;
 pub mod robot;
+pub mod setup;
 pub mod urdf_text;
 pub mod task;
 pub mod msg;

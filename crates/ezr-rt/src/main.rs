@@ -150,8 +150,8 @@ fn task(c: &Common) -> Result<(RobotModel, Config), String> {
     if !(c.rate.is_finite() && (10.0..=20_000.0).contains(&c.rate)) {
         return Err(format!("--rate {}: allowed 10 to 20000 Hz", c.rate));
     }
-    let mut cfg = Config::for_robot(scenario, &model);
-    cfg.dt = 1.0 / c.rate;
+    let mut cfg = Config::for_robot_at(scenario, &model, 1.0 / c.rate)
+        .map_err(|e| format!("robot set-up: {e}"))?;
     cfg.planner = match c.planner {
         PlannerArg::Ezr => PlannerKind::Ezr,
         PlannerArg::PointMass => PlannerKind::PointMass,

@@ -8,7 +8,7 @@
 //! field offset against these types.
 //!
 //! iceoryx2 checks the payload's type name and size when a port connects: the type names
-//! below carry the interface version (`"ezr.SensorFrame.v1"`), so a driver built against
+//! below carry the interface version (`"ezr.SensorFrame.v2"`), so a driver built against
 //! another version or layout is refused at connect (see
 //! [`ConnectError::IncompatibleLayout`](crate::ipc::ConnectError::IncompatibleLayout)). The
 //! `version` field is checked again on every frame, for drivers that register the type
@@ -32,14 +32,15 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this interface; bumped whenever a message's layout or meaning changes.
-pub const INTERFACE_VERSION: u32 = 2;
+pub const INTERFACE_VERSION: u32 = 3;
 
-/// Joint capacity of the messages (the model's `nq` must not exceed it).
-pub const MAX_JOINTS: usize = 32;
+/// Joint capacity of the messages (the model's `nq` must not exceed it): 64, room for
+/// whole humanoids with hands (Romeo has 55 revolute joints).
+pub const MAX_JOINTS: usize = 64;
 
 /// One sensor reading of the whole robot, published by the driver once per servo period.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.SensorFrame.v1"))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.SensorFrame.v2"))]
 #[repr(C)]
 pub struct SensorFrame {
     /// [`INTERFACE_VERSION`].
@@ -130,7 +131,7 @@ impl CommandMode {
 /// Servo law, per joint `i`, that the driver applies until the next command:
 /// `τ = clamp(kp·(q_ref − q) + kd·(qd_ref − q̇) + tau_ff, −max_torque, max_torque)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.JointCommand.v1"))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.JointCommand.v2"))]
 #[repr(C)]
 pub struct JointCommand {
     /// [`INTERFACE_VERSION`].

@@ -2,20 +2,39 @@
 //! link and, for each leg, the foot link, its sole frame and sole size. Immutable and
 //! validated on load; every algorithm takes it by reference (`f(&model, &mut data, ..)`).
 //!
-//! Role file (paths relative to the role file):
+//! Role file (paths relative to the role file, or a `package://NAME/PATH` URI):
 //!
 //! ```toml
 //! urdf = "ezr_biped.urdf"
 //! base_link = "pelvis"
+//! base_forward = "x"                # optional: the base link axis that points forward
+//! base_up = "z"                     # optional: the base link axis that points up
 //! [left]
-//! foot_link = "l_foot"
+//! foot_link = "l_foot"              # any link below the leg's six joints (e.g. "l_sole")
 //! sole_offset = [0.0, 0.0, -0.04]   # sole centre in the foot link frame, m
-//! sole_size = [0.22, 0.12]          # length (x) and width (y), m
+//! sole_rotation = [0.0, 0.0, 0.0]   # optional: sole frame in the foot link frame, URDF rpy, rad
+//! sole_size = [0.22, 0.12]          # length (sole x) and width (sole y), m
 //! [right]
 //! foot_link = "r_foot"
 //! sole_offset = [0.0, 0.0, -0.04]
 //! sole_size = [0.22, 0.12]
 //! ```
+//!
+//! Frames. The *sole frame* has its origin at the centre of the sole's bottom face, x
+//! towards the toes, z up out of the ground into the foot; it is the foot link frame moved
+//! by `sole_offset` and turned by `sole_rotation` (roll, pitch, yaw as in a URDF `<origin
+//! rpy>`). The *body frame* is the base link frame turned so that x points forward and z
+//! up (`base_forward`, `base_up`: one of `"x"`, `"-x"`, `"y"`, `"-y"`, `"z"`, `"-z"`,
+//! perpendicular; defaults `"x"` and `"z"`): base poses and the IMU orientation everywhere
+//! in EZR are the body frame's ([`RobotModel::base_frame`]). The defaults keep role files
+//! written for a base link and foot links already aligned with the world valid.
+//!
+//! `package://NAME/PATH` is resolved as ROS tools do: through the directories of the
+//! `ROS_PACKAGE_PATH` environment variable (each one either a package named `NAME` or a
+//! directory holding it), then `share/NAME` under each prefix of `AMENT_PREFIX_PATH` and
+//! `CMAKE_PREFIX_PATH`, then the extra directories given to
+//! [`RobotModel::from_role_file_in`] (the Python package passes the `cmeel.prefix/share`
+//! directories of its environment, where `pip install example-robot-data` puts its robots).
 //!
 //! Each leg must be a chain of exactly six revolute joints from the base link to its foot
 //! link (fixed joints may sit in between). Every other link hangs off the tree and counts
@@ -95,6 +114,21 @@ pub enum LoadError {
         /// `"left"` or `"right"`.
         leg: &'static str,
     },
+    /// `base_forward` or `base_up` is not one of the six axis names, or the two are not
+    /// perpendicular; or a `sole_rotation` is not three finite angles.
+    BadFrame {
+        /// The role-file field (`"base_forward"`, `"base_up"`, `"left.sole_rotation"`, ...).
+        field: &'static str,
+        /// What is wrong, with the allowed values.
+        problem: String,
+    },
+    /// A `package://NAME/...` URI whose package is in none of the search directories.
+    PackageNotFound {
+        /// The URI.
+        uri: String,
+        /// The directories searched, in order.
+        searched: Vec<PathBuf>,
+    },
 }
 
 impl fmt::Display for LoadError {
@@ -135,6 +169,20 @@ impl fmt::Display for LoadError {
                 f,
                 "{leg}.sole_size must be two lengths > 0 m and {leg}.sole_offset three finite numbers"
             ),
+            LoadError::BadFrame { field, problem } => write!(f, "{field}: {problem}"),
+            LoadError::PackageNotFound { uri, searched } => {
+                write!(f, "{uri}: package not found in ")?;
+                if searched.is_empty() {
+                    write!(f, "any directory (ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and CMAKE_PREFIX_PATH are unset)")?;
+                } else {
+                    let dirs: Vec<String> = searched.iter().map(|d| d.display().to_string()).collect();
+                    write!(f, "{}", dirs.join(", "))?;
+                }
+                write!(
+                    f,
+                    "; add the directory holding it to ROS_PACKAGE_PATH (pip's example-robot-data: <site-packages>/cmeel.prefix/share)"
+                )
+            }
         }
     }
 }
@@ -143,8 +191,12 @@ impl std::error::Error for LoadError {}
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RoleFile {
-    urdf: PathBuf,
+    urdf: String,
     base_link: String,
+    #[serde(default = "axis_x")]
+    base_forward: String,
+    #[serde(default = "axis_z")]
+    base_up: String,
     left: LegRoles,
     right: LegRoles,
 }
@@ -154,7 +206,96 @@ struct RoleFile {
 struct LegRoles {
     foot_link: String,
     sole_offset: [f64; 3],
+    #[serde(default)]
+    sole_rotation: [f64; 3],
     sole_size: [f64; 2],
+}
+
+fn axis_x() -> String {
+    "x".into()
+}
+fn axis_z() -> String {
+    "z".into()
+}
+
+/// The unit vector of an axis name (`"x"`, `"-x"`, ... `"-z"`).
+fn axis(field: &'static str, name: &str) -> Result<Vector3<f64>, LoadError> {
+    let v = match name.trim() {
+        "x" | "+x" => Vector3::x(),
+        "-x" => -Vector3::x(),
+        "y" | "+y" => Vector3::y(),
+        "-y" => -Vector3::y(),
+        "z" | "+z" => Vector3::z(),
+        "-z" => -Vector3::z(),
+        other => {
+            return Err(LoadError::BadFrame {
+                field,
+                problem: format!(
+                    "{other:?}: allowed \"x\", \"-x\", \"y\", \"-y\", \"z\" or \"-z\" (an axis of the base link frame)"
+                ),
+            });
+        }
+    };
+    Ok(v)
+}
+
+/// The base link's orientation in the body frame (x forward, z up), from the base link's
+/// forward and up axes.
+fn base_frame(roles: &RoleFile) -> Result<UnitQuaternion<f64>, LoadError> {
+    let fwd = axis("base_forward", &roles.base_forward)?;
+    let up = axis("base_up", &roles.base_up)?;
+    if fwd.dot(&up).abs() > 0.5 {
+        return Err(LoadError::BadFrame {
+            field: "base_up",
+            problem: format!(
+                "{:?} is not perpendicular to base_forward = {:?}",
+                roles.base_up, roles.base_forward
+            ),
+        });
+    }
+    // Columns: the body frame's axes in base-link coordinates (v_link = M v_body); the
+    // base link in the body frame is Mᵀ.
+    let m = Matrix3::from_columns(&[fwd, up.cross(&fwd), up]);
+    Ok(UnitQuaternion::from_rotation_matrix(
+        &Rotation3::from_matrix_unchecked(m.transpose()),
+    ))
+}
+
+/// Where `package://` URIs are looked for: `ROS_PACKAGE_PATH`'s directories, then
+/// `share/` under each of `AMENT_PREFIX_PATH` and `CMAKE_PREFIX_PATH`, then `extra`.
+pub fn package_search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
+    let mut dirs = vec![];
+    let split = |var: &str| -> Vec<PathBuf> {
+        std::env::var_os(var)
+            .map(|v| std::env::split_paths(&v).filter(|p| !p.as_os_str().is_empty()).collect())
+            .unwrap_or_default()
+    };
+    dirs.extend(split("ROS_PACKAGE_PATH"));
+    for var in ["AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH"] {
+        dirs.extend(split(var).into_iter().map(|p| p.join("share")));
+    }
+    dirs.extend(extra.iter().cloned());
+    dirs
+}
+
+/// Resolve `package://NAME/PATH` in `dirs` (see [`package_search_path`]): the first
+/// directory that is the package `NAME` itself or holds a directory `NAME`.
+pub fn resolve_package_uri(uri: &str, dirs: &[PathBuf]) -> Result<PathBuf, LoadError> {
+    let rest = uri.strip_prefix("package://").unwrap_or(uri);
+    let (name, path) = rest.split_once('/').unwrap_or((rest, ""));
+    for d in dirs {
+        let candidates = [d.join(name), d.clone()];
+        for (k, c) in candidates.iter().enumerate() {
+            let is_pkg = if k == 0 { c.is_dir() } else { c.file_name().is_some_and(|f| f == name) };
+            if is_pkg && c.join(path).exists() {
+                return Ok(c.join(path));
+            }
+        }
+    }
+    Err(LoadError::PackageNotFound {
+        uri: uri.to_string(),
+        searched: dirs.to_vec(),
+    })
 }
 
 /// A link: mass (kg), CoM in the link frame (m), inertia about its CoM in the link frame
@@ -199,10 +340,20 @@ pub struct Leg {
     pub foot_link: usize,
     /// Sole centre in the foot link frame, m.
     pub sole_offset: Vector3<f64>,
+    /// Sole frame orientation in the foot link frame (identity unless the role file
+    /// gives `sole_rotation`).
+    pub sole_rotation: UnitQuaternion<f64>,
     /// Sole length (x) and width (y), m.
     pub sole_size: [f64; 2],
     /// Indices in `q` of the leg's six joints, from the hip down.
     pub q: [usize; 6],
+}
+
+impl Leg {
+    /// The sole frame in the foot link frame (see the module's "Frames").
+    pub fn sole_in_foot(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(Translation3::from(self.sole_offset), self.sole_rotation)
+    }
 }
 
 /// An immutable, validated biped model.
@@ -225,6 +376,10 @@ pub struct RobotModel {
     pub subtrees: Vec<Vec<usize>>,
     /// For each `q` index, the index in `joints` of its revolute joint.
     pub q_joints: Vec<usize>,
+    /// The base link's orientation in the body frame (x forward, y left, z up): the base
+    /// link's world pose is the body frame's times this (identity with the default
+    /// `base_forward = "x"`, `base_up = "z"`).
+    pub base_frame: UnitQuaternion<f64>,
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -233,8 +388,18 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
 }
 
 impl RobotModel {
-    /// Load from a role file (TOML) that names the URDF.
+    /// Load from a role file (TOML) that names the URDF (`package://` URIs resolved
+    /// through the environment: [`package_search_path`]).
     pub fn from_role_file(path: impl AsRef<Path>) -> Result<Self, LoadError> {
+        Self::from_role_file_in(path, &[])
+    }
+
+    /// [`RobotModel::from_role_file`], with `package_dirs` searched for `package://` URIs
+    /// after the environment's directories.
+    pub fn from_role_file_in(
+        path: impl AsRef<Path>,
+        package_dirs: &[PathBuf],
+    ) -> Result<Self, LoadError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|error| LoadError::Io {
             path: path.into(),
@@ -244,7 +409,11 @@ impl RobotModel {
             path: path.into(),
             message: e.to_string(),
         })?;
-        let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&roles.urdf);
+        let urdf_path = if roles.urdf.starts_with("package://") {
+            resolve_package_uri(&roles.urdf, &package_search_path(package_dirs))?
+        } else {
+            path.parent().unwrap_or(Path::new(".")).join(&roles.urdf)
+        };
         let urdf = std::fs::read_to_string(&urdf_path).map_err(|error| LoadError::Io {
             path: urdf_path.clone(),
             error,
@@ -271,6 +440,7 @@ impl RobotModel {
         // Geometry, materials, simulator and transmission elements are not read: removed
         // first, so that what they hold cannot stop the load (see `urdf_text`).
         let urdf = crate::urdf_text::strip_unused(urdf);
+        let base_frame = base_frame(roles)?;
         let robot = urdf_rs::read_from_string(&urdf).map_err(|e| LoadError::Urdf {
             path: None,
             message: e.to_string(),
@@ -436,11 +606,19 @@ impl RobotModel {
             {
                 return Err(LoadError::BadSole { leg: name });
             }
+            if !r.sole_rotation.iter().all(|v| v.is_finite()) {
+                return Err(LoadError::BadFrame {
+                    field: if name == "left" { "left.sole_rotation" } else { "right.sole_rotation" },
+                    problem: format!("{:?}: three finite angles (roll, pitch, yaw) in rad", r.sole_rotation),
+                });
+            }
+            let [rr, rp, ry] = r.sole_rotation;
             let mut q = [0; 6];
             q.copy_from_slice(&chain);
             Ok(Leg {
                 foot_link: foot,
                 sole_offset: Vector3::from(r.sole_offset),
+                sole_rotation: UnitQuaternion::from_euler_angles(rr, rp, ry),
                 sole_size: r.sole_size,
                 q,
             })
@@ -485,6 +663,7 @@ impl RobotModel {
             mass,
             subtrees,
             q_joints,
+            base_frame,
         })
     }
 

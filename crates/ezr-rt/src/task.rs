@@ -3,14 +3,17 @@
 //! the real-time loop ([`crate::servo`]): both start from the same [`Start`].
 //!
 //! World frame: x forward, y left, z up, the ground at z = 0; the stance foot of the first
-//! support is the right foot at y = −(half the sole width + 3 cm, at least 8 cm).
+//! support is the right foot at y = −[`Stance::foot_y`] (the robot's set-up:
+//! [`crate::setup`]).
 
 use crate::control::{ControlGains, Controller};
-use crate::ik::{IkError, IkVelocity, rates, solve};
+use crate::ik::{IkBudget, IkError, IkVelocity, rates, solve, solve_ignoring_limits};
 use crate::kinematics::{KinematicsData, forward, rigid_body};
 use crate::robot::RobotModel;
 use ezr_core::gait::{RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
 use ezr_core::plan::{PhaseLabel, Plan};
+use crate::setup::{Setup, SetupError, Similarity, bent_knees, setup};
+use ezr_core::zmp_reference::SupportPolygon;
 use ezr_core::{Planner, RigidBody, Sample};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::fmt;
@@ -50,19 +53,63 @@ impl Default for ServoGains {
 }
 
 
-/// `mass × leg length` of the default robot (kg·m), the reference of [`Config::for_robot`].
-const DEFAULT_MASS_LEG: f64 = 55.6 * 0.85;
+/// Hip-to-sole length of the straight leg, m (the set-up's [`Setup::leg_length`]; `None`
+/// when the robot cannot be set up).
+pub fn leg_length(model: &RobotModel) -> Option<f64> {
+    setup(model).ok().map(|s| s.leg_length)
+}
 
-/// Hip-to-sole length of the straight leg, m.
-pub fn leg_length(model: &RobotModel) -> f64 {
-    let mut data = KinematicsData::new(model);
-    forward(
-        model,
-        &mut data,
-        &nalgebra::Isometry3::identity(),
-        &vec![0.0; model.nq],
-    );
-    -crate::kinematics::sole_pose(model, &data, 1).translation.z
+/// How the robot stands and the scale of its gaits: from [`crate::setup::setup`] in
+/// [`Config::for_robot`], the default robot's in [`Config::new`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stance {
+    /// Half the distance between the sole centres, m.
+    pub foot_y: f64,
+    /// Standing CoM height above the soles, m (also the run's nominal height and the
+    /// jumps' lift-off height).
+    pub z_stand: f64,
+    /// The free foot's lift when standing on one leg, m.
+    pub foot_lift: f64,
+    /// Sole length and width, m (the plans' support polygon).
+    pub sole: [f64; 2],
+    /// Scale of the gaits against the default robot's.
+    pub similarity: Similarity,
+}
+
+impl Stance {
+    /// The shipped default robot's (what [`crate::setup::setup`] computes for it).
+    pub const DEFAULT: Stance = Stance {
+        foot_y: 0.09,
+        z_stand: 0.765,
+        foot_lift: 0.15,
+        sole: [0.22, 0.12],
+        similarity: Similarity::ONE,
+    };
+
+    /// From a robot's set-up.
+    pub fn of(model: &RobotModel, s: &Setup) -> Stance {
+        let legs = &model.legs;
+        Stance {
+            foot_y: s.foot_y,
+            z_stand: s.z_stand,
+            foot_lift: s.foot_lift,
+            sole: [
+                legs[0].sole_size[0].min(legs[1].sole_size[0]),
+                legs[0].sole_size[1].min(legs[1].sole_size[1]),
+            ],
+            similarity: s.similarity,
+        }
+    }
+
+    /// The sole as the plans' support polygon (support frame: centred on the sole).
+    pub fn polygon(&self) -> SupportPolygon {
+        SupportPolygon {
+            x_min: -0.5 * self.sole[0],
+            x_max: 0.5 * self.sole[0],
+            y_min: -0.5 * self.sole[1],
+            y_max: 0.5 * self.sole[1],
+        }
+    }
 }
 
 /// Which gait.
@@ -117,6 +164,18 @@ impl Default for RunShape {
 }
 
 impl RunShape {
+    /// [`RunShape::default`] scaled to a robot by dynamic similarity: strides by
+    /// `length`, times by `time` (rounded to ticks of `dt`).
+    pub fn scaled(sim: &Similarity, dt: f64) -> RunShape {
+        let d = RunShape::default();
+        RunShape {
+            strides: d.strides,
+            stride_length: d.stride_length * sim.length,
+            support_time: sim.duration(d.support_time, dt),
+            flight_time: sim.duration(d.flight_time, dt),
+        }
+    }
+
     /// This shape with the values given replacing its own, for `scenario`. Any value given
     /// for a scenario other than [`Scenario::Run`] is refused: `Err` holds its field name
     /// (`"strides"`, `"stride_length"`, `"support_time"` or `"flight_time"`). The values
@@ -148,18 +207,24 @@ impl RunShape {
         })
     }
 
-    /// The run's parameters at control period `dt` for a robot whose stance foot is
-    /// `stance_y` (m) off the centre line, standing at CoM height `z_stand` (m).
-    fn params(&self, dt: f64, stance_y: f64, z_stand: f64) -> RunParams {
+    /// The run's parameters at control period `dt` for a robot standing as `stance`: the
+    /// feet `2 foot_y` apart, the CoM at `z_stand`, the swing foot's lift and the
+    /// touchdown speed of [`RunParams::default`] scaled by dynamic similarity.
+    fn params(&self, dt: f64, stance: &Stance) -> RunParams {
+        let d = RunParams::default();
+        let sim = &stance.similarity;
         RunParams {
             dt,
-            lateral_offset: -2.0 * stance_y,
-            z_nominal: z_stand,
+            lateral_offset: 2.0 * stance.foot_y,
+            z_nominal: stance.z_stand,
             strides: self.strides,
             stride_length: self.stride_length,
             support_time: self.support_time,
             flight_time: self.flight_time,
-            ..RunParams::default()
+            foot_height: d.foot_height * sim.length,
+            touchdown_speed: d.touchdown_speed * sim.time,
+            sole: stance.polygon(),
+            ..d
         }
     }
 
@@ -174,8 +239,7 @@ impl RunShape {
     // handed back), which this check never returns; the others are small.
     #[allow(clippy::result_large_err)]
     pub fn check(&self, dt: f64) -> Result<(), RunError> {
-        self.params(dt, RunParams::default().lateral_offset / -2.0, 1.0)
-            .check(PLAN_PHASES)
+        self.params(dt, &Stance::DEFAULT).check(PLAN_PHASES)
     }
 }
 
@@ -201,20 +265,56 @@ pub struct Config {
     pub landing_time: f64,
     /// Control and physics period, s.
     pub dt: f64,
+    /// How the robot stands and the scale of its gaits.
+    pub stance: Stance,
 }
 
 impl Config {
-    /// Defaults for a scenario on `model`: EZR, 1 kHz, servo gains scaled from the default
-    /// robot's by the ratio of `mass × leg length` (a lighter, shorter robot gets softer
-    /// servos).
-    pub fn for_robot(scenario: Scenario, model: &RobotModel) -> Self {
+    /// Defaults for a scenario on `model`: EZR, 1 kHz, the robot's set-up
+    /// ([`crate::setup::setup`]: stance, foot spacing, CoM height), and the default robot's
+    /// gait and gains scaled by dynamic similarity ([`Similarity`], `λ = L / L₀`,
+    /// `μ = m / m₀`):
+    ///
+    /// | setting | scales by |
+    /// |---|---|
+    /// | run stride length, swing-foot height, jump crouch depth and foot clearance, ZMP and force-control limits | `λ` |
+    /// | run support and flight times, jump and hop phase times, landing time, force-control rate and time constant | `√λ` (whole ticks) |
+    /// | run touchdown speed | `√λ` |
+    /// | servo stiffness `kp` and torque limit | `μ λ` (torque ∝ m g L) |
+    /// | servo damping `kd` | `μ λ √λ` |
+    ///
+    /// Dimensionless gains (ZMP, angular, compliance, swing feedback) are the same for
+    /// every robot. The formulas assume the inertia scales as `m L²`; [`Setup`] reports
+    /// the robot's. Explicit settings made on the returned value override all this.
+    pub fn for_robot(scenario: Scenario, model: &RobotModel) -> Result<Self, SetupError> {
+        Self::for_robot_at(scenario, model, Self::new(scenario).dt)
+    }
+
+    /// [`Config::for_robot`] at control period `dt` (s): the scaled times are whole ticks
+    /// of `dt`.
+    pub fn for_robot_at(scenario: Scenario, model: &RobotModel, dt: f64) -> Result<Self, SetupError> {
+        let s = setup(model)?;
+        Ok(Self::scaled(scenario, Stance::of(model, &s), dt))
+    }
+
+    /// The defaults scaled to a robot standing as `stance`, at control period `dt` (s)
+    /// (see [`Config::for_robot`]).
+    pub fn scaled(scenario: Scenario, stance: Stance, dt: f64) -> Self {
         let mut c = Self::new(scenario);
-        let k = (model.mass * leg_length(model)) / DEFAULT_MASS_LEG;
+        c.dt = dt;
+        let sim = stance.similarity;
+        c.stance = stance;
+        c.run = RunShape::scaled(&sim, c.dt);
         for g in [&mut c.servo, &mut c.landing_servo] {
-            g.kp *= k;
-            g.kd *= k;
-            g.max_torque *= k;
+            g.kp *= sim.torque();
+            g.kd *= sim.torque() * sim.time;
+            g.max_torque *= sim.torque();
         }
+        c.landing_time = sim.duration(c.landing_time, c.dt);
+        c.control.zmp.limit *= sim.length;
+        c.control.force.limit *= sim.length;
+        c.control.force.rate *= sim.time;
+        c.control.force.time_constant *= sim.time;
         c
     }
 
@@ -235,45 +335,63 @@ impl Config {
             },
             landing_time: 0.1,
             dt: 0.001,
+            stance: Stance::DEFAULT,
         }
     }
 }
 
 
-/// The scenario's gait for `body`: the feet `-stance_y`... see [`prepare`].
+/// The scenario's gait for `body`, standing as `stance` with the right foot the stance
+/// foot at `(0, −foot_y, 0)` (see [`prepare`]).
 fn plan<const N: usize>(
     scenario: Scenario,
     shape: &RunShape,
     body: &RigidBody,
     dt: f64,
-    stance_y: f64,
-    free: [f64; 3],
-    z_stand: f64,
+    stance: &Stance,
 ) -> Result<Plan<N>, TaskError> {
     match scenario {
         Scenario::Jump | Scenario::Hop => {
-            let base = if scenario == Scenario::Jump {
-                VerticalJumpParams::paper()
-            } else {
-                VerticalJumpParams::hopping()
-            };
-            let p = VerticalJumpParams {
-                foothold: [0.0, stance_y, 0.0],
-                free_foot_offset: free,
-                dt,
-                z_stand,
-                ..base
-            };
+            let p = jump_params(scenario, dt, stance);
             vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
         }
         Scenario::Run => {
             // The builder checks the strides against the plan's capacity (two phases per
             // stride) and the caps on duration and samples before planning.
-            let p = shape.params(dt, stance_y, z_stand);
+            let p = shape.params(dt, stance);
             run::<N>(body, &p).map(|(p, _)| p).map_err(|e| {
-                TaskError::Plan(explain_run::<N>(body, dt, stance_y, z_stand, shape, e))
+                TaskError::Plan(explain_run::<N>(body, dt, stance, shape, e))
             })
         }
+    }
+}
+
+/// The jump's or the hop's parameters for a robot standing as `stance`: the paper's
+/// ([`VerticalJumpParams::paper`], [`VerticalJumpParams::hopping`]) with every time scaled
+/// by `√λ` (whole ticks) and the crouch and foot clearance by `λ`.
+pub fn jump_params(scenario: Scenario, dt: f64, stance: &Stance) -> VerticalJumpParams {
+    let base = if scenario == Scenario::Jump {
+        VerticalJumpParams::paper()
+    } else {
+        VerticalJumpParams::hopping()
+    };
+    let sim = &stance.similarity;
+    let t = |x: f64| sim.duration(x, dt);
+    VerticalJumpParams {
+        foothold: [0.0, -stance.foot_y, 0.0],
+        free_foot_offset: [0.0, 2.0 * stance.foot_y, -(stance.z_stand - stance.foot_lift)],
+        dt,
+        z_stand: stance.z_stand,
+        flight_time: t(base.flight_time),
+        support_time: t(base.support_time),
+        crouch_time: t(base.crouch_time),
+        rest_time: if base.rest_time > 0.0 { t(base.rest_time) } else { 0.0 },
+        push_time: t(base.push_time),
+        rise_time: t(base.rise_time),
+        crouch_depth: base.crouch_depth * sim.length,
+        foot_clearance: base.foot_clearance * sim.length,
+        sole: stance.polygon(),
+        ..base
     }
 }
 
@@ -285,14 +403,13 @@ fn plan<const N: usize>(
 fn explain_run<const N: usize>(
     body: &RigidBody,
     dt: f64,
-    stance_y: f64,
-    z_stand: f64,
+    stance: &Stance,
     shape: &RunShape,
     error: RunError,
 ) -> String {
     type Get = fn(&RunShape) -> f64;
     type Set = fn(&mut RunShape, f64);
-    let plans = |s: &RunShape| run::<N>(body, &s.params(dt, stance_y, z_stand)).is_ok();
+    let plans = |s: &RunShape| run::<N>(body, &s.params(dt, stance)).is_ok();
     let tick = |x: f64| (x / dt).round() * dt;
     let mm = |x: f64| (x * 1e3).round() * 1e-3;
     let params: [(&str, &str, Get, Set, &dyn Fn(f64) -> f64); 3] = [
@@ -300,7 +417,7 @@ fn explain_run<const N: usize>(
         ("support_time", "s", |s| s.support_time, |s, v| s.support_time = v, &tick),
         ("flight_time", "s", |s| s.flight_time, |s, v| s.flight_time = v, &tick),
     ];
-    let default = RunShape::default();
+    let default = RunShape::scaled(&stance.similarity, dt);
     let mut notes = vec![];
     for (name, unit, get, set, round) in params {
         let (from, to) = (get(&default), get(shape));
@@ -349,6 +466,27 @@ pub enum TaskError {
     /// The gait could not be planned for this robot (the planner's message, which names
     /// the parameter and its allowed range).
     Plan(String),
+    /// The plan needs a leg joint beyond its limits (found by [`feasibility`] before any
+    /// physics or servo runs).
+    Infeasible(JointRange),
+    /// The plan puts a free (swing) foot's sole below the ground.
+    FootBelowGround {
+        /// `"left"` or `"right"`.
+        foot: &'static str,
+        /// Plan time, s.
+        t: f64,
+        /// The sole's height there, m (< 0).
+        z: f64,
+        /// The robot's swing-foot lift (see [`Stance::foot_lift`]), m.
+        lift: f64,
+    },
+    /// The plan moves the CoM or a foot out of the legs' reach at time `t`.
+    OutOfReach {
+        /// Plan time, s.
+        t: f64,
+        /// The IK's error there.
+        error: IkError,
+    },
 }
 
 impl TaskError {
@@ -365,6 +503,22 @@ impl fmt::Display for TaskError {
         match self {
             TaskError::InitialPose { message, .. } => write!(f, "initial posture: {message}"),
             TaskError::Plan(e) => write!(f, "planning: {e}"),
+            TaskError::Infeasible(r) => write!(
+                f,
+                "infeasible: joint {:?} would need {:.3} to {:.3} rad (at t = {:.3} s and {:.3} s), its limits are {:.3} to {:.3} rad (the torso held upright)",
+                r.name, r.min, r.max, r.t_min, r.t_max, r.limits.0, r.limits.1
+            ),
+            TaskError::FootBelowGround { foot, t, z, lift } => write!(
+                f,
+                "infeasible: at t = {t:.3} s the free {foot} foot would be {:.1} mm below the ground: the swing-foot lift ({:.1} mm, the most the free leg's joints allow with {} rad to their limits) is less than the plan lowers it",
+                -z * 1e3,
+                lift * 1e3,
+                crate::setup::JOINT_MARGIN
+            ),
+            TaskError::OutOfReach { t, error } => write!(
+                f,
+                "infeasible: at t = {t:.3} s the plan is out of the legs' reach ({error})"
+            ),
         }
     }
 }
@@ -405,12 +559,9 @@ impl Start {
 /// Plan `cfg`'s scenario for `model` and solve its start posture. With
 /// [`PlannerKind::Ezr`] the plan uses the robot's composite inertia at that posture.
 pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
-    let half = (model.legs[0].sole_size[1] / 2.0 + 0.03).max(0.08);
-    let stance_y = -half;
+    let stance = &cfg.stance;
     let mut data = KinematicsData::new(model);
-    let mut q = model.flexed_knees(0.6);
-    let z_stand = 0.90 * leg_length(model);
-    let free = [0.0, 2.0 * half, -(z_stand - 0.15)];
+    let mut q = bent_knees(model, 0.6);
     let plan_err = |e: &dyn fmt::Display| TaskError::Plan(e.to_string());
     // Plan once with a provisional body to get the first sample, solve its posture, then
     // plan with the body's composite inertia at that posture.
@@ -418,9 +569,10 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         .map_err(|e| plan_err(&e))?;
     let mut first = Planner::new(
         provisional,
-        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &provisional, cfg.dt, stance_y, free, z_stand)?,
+        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &provisional, cfg.dt, stance)?,
     )
     .map_err(|e| plan_err(&e))?;
+    let walk_from = first;
     // A run is planned on its periodic orbit; a robot cannot stand still on it. Start in
     // the middle of the first flight, where the whole robot moves as one body with the
     // CoM's velocity (jumps and hops start at rest, at tick 0).
@@ -440,7 +592,11 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let s0 = *first.current();
     let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
     let target = Controller::<PLAN_PHASES>::target(&s0, [0.0; 2]);
-    solve(model, &mut data, &target, &mut base, &mut q).map_err(TaskError::initial_pose(model))?;
+    if let Err(e) = solve(model, &mut data, &target, &mut base, &mut q) {
+        // Say which joint the whole plan would need beyond its limits, if one does.
+        feasibility(model, walk_from, &bent_knees(model, 0.6), stance.foot_lift)?;
+        return Err(TaskError::initial_pose(model)(e));
+    }
     let body = match cfg.planner {
         PlannerKind::Ezr => {
             let b = Isometry3::from_parts(base.into(), UnitQuaternion::identity());
@@ -451,9 +607,11 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     };
     let mut planner = Planner::new(
         body,
-        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &body, cfg.dt, stance_y, free, z_stand)?,
+        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &body, cfg.dt, stance)?,
     )
     .map_err(|e| plan_err(&e))?;
+    // The whole plan within the joint limits, before anything moves.
+    feasibility(model, planner, &q, stance.foot_lift)?;
     let flights_planned = (0..planner.plan().len())
         .filter(|&i| planner.plan().phase(i).map(|p| p.label()) == Some(PhaseLabel::Flight))
         .count();
@@ -481,6 +639,110 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         base_velocity,
         flights_planned,
     })
+}
+
+/// The range a leg joint goes through over a plan (see [`feasibility`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointRange {
+    /// The joint's name.
+    pub name: String,
+    /// Its index in `q`.
+    pub q_index: usize,
+    /// Lowest angle the plan needs, rad, and when (plan time, s).
+    pub min: f64,
+    /// When the lowest angle is needed, s.
+    pub t_min: f64,
+    /// Highest angle the plan needs, rad.
+    pub max: f64,
+    /// When the highest angle is needed, s.
+    pub t_max: f64,
+    /// The joint's limits, rad.
+    pub limits: (f64, f64),
+}
+
+impl JointRange {
+    /// Distance of the range to the nearer limit, rad: negative when the range leaves the
+    /// limits by that much.
+    pub fn margin(&self) -> f64 {
+        (self.min - self.limits.0).min(self.limits.1 - self.max)
+    }
+}
+
+/// Walk `planner` (open loop: no feedback) through its whole plan, tick by tick, solving
+/// each tick's posture (torso upright, the planned CoM and soles) with the joint limits
+/// ignored, warm-started from `q` (rad): every leg joint's range over the plan, `[left...,
+/// right...]`. `Err(TaskError::Infeasible)` names the joint whose range leaves its
+/// limits by the most, `Err(TaskError::OutOfReach)` the first tick no posture reaches,
+/// `Err(TaskError::FootBelowGround)` the tick a free foot is planned lowest below the
+/// ground (`lift`, m: the robot's swing-foot lift, for the message).
+pub fn feasibility(
+    model: &RobotModel,
+    mut planner: Planner<PLAN_PHASES>,
+    q: &[f64],
+    lift: f64,
+) -> Result<Vec<JointRange>, TaskError> {
+    let names = model.joint_names();
+    let mut ranges: Vec<JointRange> = model
+        .legs
+        .iter()
+        .flat_map(|l| l.q.iter())
+        .map(|&qi| JointRange {
+            name: names[qi].clone(),
+            q_index: qi,
+            min: f64::INFINITY,
+            t_min: 0.0,
+            max: f64::NEG_INFINITY,
+            t_max: 0.0,
+            limits: model.joints[model.q_joints[qi]].limits,
+        })
+        .collect();
+    let mut data = KinematicsData::new(model);
+    let mut q = q.to_vec();
+    let s0 = *planner.current();
+    let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
+    // The lowest a free foot goes below the ground: (foot, t, z).
+    let mut lowest = None;
+    loop {
+        let s = *planner.current();
+        for (leg, foot) in [(0, "left"), (1, "right")] {
+            let free = s.support_foot.map(|f| f.index()) != Some(leg);
+            if free && s.feet[leg][2] < lowest.map_or(-1e-6, |l: (&str, f64, f64)| l.2) {
+                lowest = Some((foot, s.t, s.feet[leg][2]));
+            }
+        }
+        let target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
+        let mut budget = IkBudget::OFFLINE;
+        solve_ignoring_limits(model, &mut data, &target, &mut base, &mut q, &mut budget)
+            .map_err(|error| TaskError::OutOfReach { t: s.t, error })?;
+        for r in &mut ranges {
+            let v = q[r.q_index];
+            if v < r.min {
+                r.min = v;
+                r.t_min = s.t;
+            }
+            if v > r.max {
+                r.max = v;
+                r.t_max = s.t;
+            }
+        }
+        if planner.is_finished() {
+            break;
+        }
+        planner
+            .advance([0.0; 2])
+            .map_err(|e| TaskError::Plan(e.to_string()))?;
+    }
+    if let Some((foot, t, z)) = lowest {
+        return Err(TaskError::FootBelowGround { foot, t, z, lift });
+    }
+    if let Some(worst) = ranges
+        .iter()
+        .filter(|r| r.margin() < 0.0)
+        .min_by(|a, b| a.margin().total_cmp(&b.margin()))
+    {
+        return Err(TaskError::Infeasible(worst.clone()));
+    }
+    Ok(ranges)
 }
 
 /// Which legs get [`Config::landing_servo`] this tick, `[left, right]`: the stance leg for

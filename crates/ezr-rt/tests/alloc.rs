@@ -67,7 +67,7 @@ fn counted<R>(f: impl FnOnce() -> R) -> (R, u64) {
 #[test]
 fn the_servo_tick_allocates_nothing_over_a_hundred_thousand_ticks() {
     let model = RobotModel::default_robot().unwrap();
-    let task = Config::for_robot(Scenario::Jump, &model);
+    let task = Config::for_robot(Scenario::Jump, &model).unwrap();
     let (mut ticks, mut running, mut allocs) = (0u64, 0u64, 0);
     while ticks < 100_000 {
         let mut s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
@@ -112,7 +112,7 @@ fn a_bare_iceoryx2_send_allocates_one_block_and_a_receive_none() {
 #[test]
 fn a_loop_tick_allocates_only_iceoryx2s_three_sample_blocks() {
     let model = RobotModel::default_robot().unwrap();
-    let task = Config::for_robot(Scenario::Jump, &model);
+    let task = Config::for_robot(Scenario::Jump, &model).unwrap();
     let services = Services::with_prefix(&format!("ezr_test_alloc_{}", std::process::id()));
     let driver_ports = DriverPorts::connect(&services, "alloc_driver").unwrap();
     let loop_ports = LoopPorts::connect(&services, "alloc_loop").unwrap();

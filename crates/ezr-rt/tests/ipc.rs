@@ -35,7 +35,7 @@ fn mock_driver(prefix: &str, periods: u64) -> Child {
 /// The jump on the default robot.
 fn jump_servo(cfg: ServoConfig) -> Servo {
     let model = RobotModel::default_robot().unwrap();
-    let task = Config::for_robot(Scenario::Jump, &model);
+    let task = Config::for_robot(Scenario::Jump, &model).unwrap();
     Servo::new(model, task, cfg).unwrap()
 }
 
@@ -388,7 +388,7 @@ fn a_peer_with_another_message_layout_is_refused_at_connect() {
     match &e {
         ConnectError::IncompatibleLayout { service, expected, .. } => {
             assert_eq!(service, &services.sensors);
-            assert_eq!(*expected, "ezr.SensorFrame.v1");
+            assert_eq!(*expected, "ezr.SensorFrame.v2");
         }
         e => panic!("{e}"),
     }

@@ -11,7 +11,7 @@ const MS: u64 = 1_000_000;
 
 fn servo(cfg: ServoConfig) -> (RobotModel, Servo) {
     let model = RobotModel::default_robot().unwrap();
-    let task = Config::for_robot(Scenario::Jump, &model);
+    let task = Config::for_robot(Scenario::Jump, &model).unwrap();
     let s = Servo::new(model.clone(), task, cfg).unwrap();
     (model, s)
 }
@@ -55,7 +55,7 @@ fn the_mock_driver_runs_every_gait_on_both_robots_to_the_end() {
     ];
     for model in &robots {
         for sc in [Scenario::Jump, Scenario::Hop, Scenario::Run] {
-            let task = Config::for_robot(sc, model);
+            let task = Config::for_robot(sc, model).unwrap();
             let mut s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
             let mut d = MockDriver::new(model, s.start(), MockFaults::default()).unwrap();
             let mut k = 0;
@@ -251,7 +251,7 @@ fn consecutive_missed_deadlines_go_safe_isolated_ones_do_not() {
 #[test]
 fn the_servo_refuses_bad_settings_by_name() {
     let model = RobotModel::default_robot().unwrap();
-    let task = Config::for_robot(Scenario::Jump, &model);
+    let task = Config::for_robot(Scenario::Jump, &model).unwrap();
     let e = Servo::new(
         model.clone(),
         task,

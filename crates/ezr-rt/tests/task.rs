@@ -4,7 +4,7 @@ use ezr_rt::robot::RobotModel;
 use ezr_rt::task::{Config, Scenario, TaskError, prepare};
 
 fn run_with(model: &RobotModel, f: impl Fn(&mut Config)) -> Result<(), TaskError> {
-    let mut cfg = Config::for_robot(Scenario::Run, model);
+    let mut cfg = Config::for_robot(Scenario::Run, model).unwrap();
     f(&mut cfg);
     prepare(model, &cfg).map(|_| ())
 }

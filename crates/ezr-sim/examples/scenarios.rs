@@ -11,7 +11,7 @@ fn main() {
                     &m,
                     &Config {
                         planner: pk,
-                        ..Config::for_robot(sc, &m)
+                        ..Config::for_robot(sc, &m).unwrap()
                     },
                 ) {
                     Ok((me, _)) => println!(

@@ -251,8 +251,7 @@ impl<'m> SimDriver<'m> {
         };
         f.q[..n].copy_from_slice(&meas.q[..n]);
         f.qd[..n].copy_from_slice(&sim.joint_velocities()[..n]);
-        let base = sim.link_pose(0);
-        let r = base.rotation;
+        let r = sim.base_pose().rotation;
         f.imu_orientation = [r.w, r.i, r.j, r.k];
         let (v, w) = sim.base_velocity();
         let w_base = r.inverse() * Vector3::from(w);

@@ -116,7 +116,8 @@ fn main() -> ExitCode {
         Gait::Hop => Scenario::Hop,
         Gait::Run => Scenario::Run,
     };
-    // The run's shape first, before the robot is loaded: the same caps as in Python.
+    // The options of the run's shape first, before the robot is loaded: the same caps as in
+    // Python (checked again on the robot's scaled shape when the run is planned).
     let shape = match RunShape::default().with(
         scenario,
         args.strides,
@@ -148,6 +149,24 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // The robot's set-up and scaled gait, then the options given on the command line.
+    let mut base_cfg = match Config::for_robot(scenario, &model) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("ezr-sim: robot set-up: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    base_cfg.run = match base_cfg.run.with(
+        scenario,
+        args.strides,
+        args.stride_length,
+        args.support_time,
+        args.flight_time,
+    ) {
+        Ok(s) => s,
+        Err(_) => shape,
+    };
     let mut planners: Vec<(&str, PlannerKind)> = match args.planner {
         PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
         PlannerArg::PointMass => vec![("point mass", PlannerKind::PointMass)],
@@ -177,8 +196,7 @@ fn main() -> ExitCode {
             .map(|(k, &(name, kind))| {
                 let mut cfg = Config {
                     planner: kind,
-                    run: shape,
-                    ..Config::for_robot(scenario, &model)
+                    ..base_cfg
                 };
                 if let Some(g) = args.zmp_gain {
                     cfg.control.zmp.gain = g;

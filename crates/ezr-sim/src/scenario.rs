@@ -34,6 +34,10 @@ pub enum ScenarioError {
     },
     /// The gait could not be planned for this robot.
     Plan(String),
+    /// The plan needs a leg joint beyond its limits or out of the legs' reach: refused
+    /// before the physics starts (a [`TaskError::Infeasible`] or
+    /// [`TaskError::OutOfReach`]).
+    Infeasible(TaskError),
     /// The simulation refused a command.
     Sim(SimError),
     /// The control block refused its buffers (a model inconsistent with itself).
@@ -59,6 +63,7 @@ impl fmt::Display for ScenarioError {
         match self {
             ScenarioError::InitialPose { message, .. } => write!(f, "initial posture: {message}"),
             ScenarioError::Plan(e) => write!(f, "planning: {e}"),
+            ScenarioError::Infeasible(e) => write!(f, "{e}"),
             ScenarioError::Sim(e) => write!(f, "simulation: {e}"),
             ScenarioError::Control(e) => write!(f, "control: {e}"),
             ScenarioError::Log(e) => write!(f, "{e}"),
@@ -78,6 +83,11 @@ impl From<TaskError> for ScenarioError {
         match e {
             TaskError::InitialPose { error, message } => ScenarioError::InitialPose { error, message },
             TaskError::Plan(e) => ScenarioError::Plan(e),
+            e @ (TaskError::Infeasible(_)
+            | TaskError::OutOfReach { .. }
+            | TaskError::FootBelowGround { .. }) => {
+                ScenarioError::Infeasible(e)
+            }
         }
     }
 }

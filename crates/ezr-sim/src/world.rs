@@ -103,6 +103,8 @@ pub struct SimRobot {
     nq: usize,
     t: f64,
     masses: Vec<(f64, Vector3<f64>)>,
+    /// The base link in the body frame ([`RobotModel::base_frame`]).
+    base_frame: nalgebra::UnitQuaternion<f64>,
 }
 
 fn principal(m: &Matrix3<f64>) -> (Vector3<f64>, nalgebra::UnitQuaternion<f64>) {
@@ -271,13 +273,13 @@ impl SimRobot {
         for (k, leg) in model.legs.iter().enumerate() {
             let lb = &links[leg.foot_link];
             let h = 0.02;
-            let c = lb.in_body * Point3::from(leg.sole_offset + Vector3::new(0.0, 0.0, h / 2.0));
+            // The sole box: its bottom face on the sole frame's x-y plane.
+            let sole = lb.in_body
+                * leg.sole_in_foot()
+                * nalgebra::Translation3::new(0.0, 0.0, h / 2.0);
             let col =
                 ColliderBuilder::cuboid(leg.sole_size[0] / 2.0, leg.sole_size[1] / 2.0, h / 2.0)
-                    .position(to_pose(&Isometry3::from_parts(
-                        c.coords.into(),
-                        lb.in_body.rotation,
-                    )))
+                    .position(to_pose(&sole))
                     .density(0.0)
                     .friction(1.0)
                     .collision_groups(foot_g);
@@ -294,6 +296,7 @@ impl SimRobot {
             nq: model.nq,
             t: 0.0,
             masses,
+            base_frame: model.base_frame,
         })
     }
 
@@ -460,7 +463,13 @@ impl SimRobot {
     /// simulated foot link.
     pub fn sole_pose(&self, model: &RobotModel, leg: usize) -> Isometry3<f64> {
         let l = &model.legs[leg.min(1)];
-        self.link_pose(l.foot_link) * nalgebra::Translation3::from(l.sole_offset)
+        self.link_pose(l.foot_link) * l.sole_in_foot()
+    }
+
+    /// World pose of the body frame (x forward, z up; the base link's pose turned back by
+    /// [`RobotModel::base_frame`]): what an IMU aligned with the body reports.
+    pub fn base_pose(&self) -> Isometry3<f64> {
+        self.link_pose(0) * self.base_frame.inverse()
     }
 
     /// World pose of link `i`'s frame.
@@ -525,7 +534,8 @@ impl SimRobot {
             }
             z
         });
-        let base = self.link_pose(0);
+        // The body frame (x forward, z up), as an IMU mounted on it reports.
+        let base = self.base_pose();
         let (r, p, y) = base.rotation.euler_angles();
         let mut com = Vector3::zeros();
         let mut m = 0.0;

@@ -69,7 +69,7 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     // The same jump in process: the same servo tick drives the same physics through the
     // in-process link, so every command and every metric is the same, to the bit.
     let model = ezr_rt::robot::RobotModel::default_robot().unwrap();
-    let cfg = ezr_sim::scenario::Config::for_robot(ezr_sim::scenario::Scenario::Jump, &model);
+    let cfg = ezr_sim::scenario::Config::for_robot(ezr_sim::scenario::Scenario::Jump, &model).unwrap();
     let (m, recs) = ezr_sim::scenario::simulate(&model, &cfg).unwrap();
     assert_eq!(m.commands.count as usize, recs.len());
     let line = |key: &str| {

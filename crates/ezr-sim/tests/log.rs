@@ -16,7 +16,7 @@ fn close(a: &serde_json::Value, b: &[f64]) -> bool {
 #[test]
 fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
     let model = RobotModel::default_robot().unwrap();
-    let cfg = Config::for_robot(Scenario::Hop, &model);
+    let cfg = Config::for_robot(Scenario::Hop, &model).unwrap();
     let path = std::env::temp_dir().join(format!("ezr-log-test-{}.mcap", std::process::id()));
     let opts = RunOptions {
         log: Some(path.clone()),
@@ -76,7 +76,7 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
 #[test]
 fn a_log_path_that_cannot_be_created_fails_before_the_run_and_names_the_path() {
     let model = RobotModel::default_robot().unwrap();
-    let cfg = Config::for_robot(Scenario::Run, &model);
+    let cfg = Config::for_robot(Scenario::Run, &model).unwrap();
     let path = std::env::temp_dir().join("ezr-no-such-dir").join("x.mcap");
     let opts = RunOptions {
         log: Some(path.clone()),

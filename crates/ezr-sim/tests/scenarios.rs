@@ -19,7 +19,7 @@ fn assert_paper_checks(file: &str) {
 
 fn assert_checks(file: &str, scenario: Scenario, flights: usize) {
     let m = robot(file);
-    assert_config_checks(file, &m, &Config::for_robot(scenario, &m), flights);
+    assert_config_checks(file, &m, &Config::for_robot(scenario, &m).unwrap(), flights);
 }
 
 fn assert_config_checks(file: &str, m: &RobotModel, cfg: &Config, flights: usize) {
@@ -102,7 +102,7 @@ fn other_runs_pass_the_same_checks() {
         ] {
             let cfg = Config {
                 run: shape,
-                ..Config::for_robot(Scenario::Run, &m)
+                ..Config::for_robot(Scenario::Run, &m).unwrap()
             };
             assert_config_checks(&format!("{file} {shape:?}"), &m, &cfg, 10);
         }
@@ -140,7 +140,7 @@ fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
     let run = |planner, zmp_gain| {
         let mut cfg = Config {
             planner,
-            ..Config::for_robot(Scenario::Jump, &m)
+            ..Config::for_robot(Scenario::Jump, &m).unwrap()
         };
         cfg.control.zmp.gain = zmp_gain;
         simulate(&m, &cfg).unwrap()
@@ -180,7 +180,7 @@ fn readme_metrics_table_is_true() {
     let row = block.lines().find(|l| l.starts_with("| EZR")).unwrap();
     let cells: Vec<&str> = row.split('|').map(str::trim).collect();
     let m = RobotModel::default_robot().unwrap();
-    let (me, _) = simulate(&m, &Config::for_robot(Scenario::Jump, &m)).unwrap();
+    let (me, _) = simulate(&m, &Config::for_robot(Scenario::Jump, &m).unwrap()).unwrap();
     assert_eq!(cells[2], if me.fell { "yes" } else { "no" });
     assert_eq!(cells[3], format!("{}/{}", me.flights, me.flights_planned));
     let err = me.flight_time_error_max_s.expect("flights paired");
@@ -204,7 +204,7 @@ fn readme_hop_and_second_robot_figures_are_true() {
     // for a run, "(10 ms, 100.0 %, 0.5 cm)" for a jump.
     let quote = |file: &str, scenario: Scenario| {
         let m = robot(file);
-        let (me, _) = simulate(&m, &Config::for_robot(scenario, &m)).unwrap();
+        let (me, _) = simulate(&m, &Config::for_robot(scenario, &m).unwrap()).unwrap();
         let hops = match scenario {
             Scenario::Hop => format!("{} hops, ", me.flights),
             Scenario::Run => format!("{} flights, ", me.flights),
@@ -232,7 +232,7 @@ fn readme_hop_and_second_robot_figures_are_true() {
 fn metrics_are_finite_even_when_flights_cannot_be_paired() {
     let m = robot("ezr_biped.toml");
     for sc in [Scenario::Run, Scenario::Jump] {
-        let (me, _) = simulate(&m, &Config::for_robot(sc, &m)).unwrap();
+        let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
         if !me.fell && me.flights == me.flights_planned {
             assert!(me.flight_time_error_max_s.is_some(), "{sc:?}: {me:?}");
         }
