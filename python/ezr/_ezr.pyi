@@ -201,6 +201,26 @@ def plan_run(
 def default_sole() -> tuple[float, float, float, float]:
     """The default sole (x_min, x_max, y_min, y_max), m: 0.22 m × 0.12 m, centred."""
 
+def check_robot(robot: str | None = None) -> dict[str, Any]:
+    """Check a robot for EZR without simulating it (what ``ezr-sim check`` prints).
+
+    robot: a role file (None: the shipped default); ``package://`` URIs are resolved
+    through ROS_PACKAGE_PATH and this environment's cmeel.prefix/share (pip's
+    example-robot-data). Returns name, mass (kg), com (m, standing, soles at z = 0), inertia
+    (3×3 kg·m² about the CoM), leg_length, hip_width, foot_y, z_top, z_bottom, z_stand,
+    foot_lift (m), joint_margin (rad), similarity {length, time, mass}, posture {joint:
+    {angle, limits, margin}} and scenarios {"jump" | "hop" | "run": {gait: {...},
+    feasible, reason (None when feasible), ranges {joint: (min, max)} when feasible, joint
+    (the joint named, when not)}}. Raises EzrError when the robot cannot be loaded or
+    cannot stand.
+    """
+
+def robot_inertia(
+    robot: str | None, q: dict[str, float]
+) -> tuple[float, list[float], list[list[float]]]:
+    """(mass kg, CoM m, composite inertia about the CoM kg·m²) of a robot at joint angles
+    q (name → rad, others 0), its base link at the world origin with the world's axes."""
+
 def simulate(
     scenario: Literal["jump", "hop", "run"],
     robot: str | None = None,
@@ -221,7 +241,8 @@ def simulate(
     measured). zmp_gain: the ZMP
     stabilizer's gain, 0 to 1 (None: the default 0.2; with 0 a vertical jump stays on the
     pole, where EZR and the point-mass baseline coincide). strides (1 to 32), stride_length
-    (m), support_time and flight_time (s) shape the run (None: 10, 0.30, 0.20, 0.08); given
+    (m), support_time and flight_time (s) shape the run (None: the shipped robot's 10, 0.30,
+    0.20, 0.08, scaled to the robot by dynamic similarity: see check_robot); given
     for another scenario, EzrError. The run lasts at most 600 s (strides × (support_time +
     flight_time), checked before anything is simulated). planner "point-mass" is accepted
     too, as on the command line. Per-tick arrays: t (s);

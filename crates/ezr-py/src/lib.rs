@@ -996,6 +996,143 @@ fn load_robot(
     .map_err(|e| e.to_string())
 }
 
+/// Check a robot for EZR without simulating it: its set-up (mass, CoM, reachable CoM
+/// heights, the start posture with each leg joint's margin to its limits), the gaits
+/// scaled to it and whether each is feasible (the reason when not). `robot`: a role file
+/// (`None`: the shipped default robot); `package://` URIs are resolved through
+/// `ROS_PACKAGE_PATH` and the environment's `cmeel.prefix/share` (pip's
+/// example-robot-data).
+#[pyfunction]
+#[pyo3(signature = (robot = None))]
+fn check_robot(py: Python<'_>, robot: Option<std::path::PathBuf>) -> PyResult<Py<PyDict>> {
+    let dirs = package_dirs(py);
+    let (model, c) = py
+        .detach(move || -> Result<_, String> {
+            let model = load_robot(robot.as_deref(), &dirs)?;
+            let c = ezr_rt::task::check_robot(&model, 0.001)
+                .map_err(|e| format!("robot set-up: {e}"))?;
+            Ok((model, c))
+        })
+        .map_err(err)?;
+    let s = &c.setup;
+    let d = PyDict::new(py);
+    d.set_item("name", &model.name)?;
+    d.set_item("mass", model.mass)?;
+    d.set_item("com", c.com.to_vec())?;
+    d.set_item("inertia", c.inertia.iter().map(|r| r.to_vec()).collect::<Vec<_>>())?;
+    d.set_item("leg_length", s.leg_length)?;
+    d.set_item("hip_width", s.hip_width)?;
+    d.set_item("foot_y", s.foot_y)?;
+    d.set_item("z_top", s.z_top)?;
+    d.set_item("z_bottom", s.z_bottom)?;
+    d.set_item("z_stand", s.z_stand)?;
+    d.set_item("foot_lift", s.foot_lift)?;
+    d.set_item("joint_margin", ezr_rt::setup::JOINT_MARGIN)?;
+    let sim = PyDict::new(py);
+    sim.set_item("length", s.similarity.length)?;
+    sim.set_item("time", s.similarity.time)?;
+    sim.set_item("mass", s.similarity.mass)?;
+    d.set_item("similarity", sim)?;
+    let posture = PyDict::new(py);
+    for m in &s.margins {
+        let j = PyDict::new(py);
+        j.set_item("angle", m.angle)?;
+        j.set_item("limits", (m.limits.0, m.limits.1))?;
+        j.set_item("margin", m.margin)?;
+        posture.set_item(&m.name, j)?;
+    }
+    d.set_item("posture", posture)?;
+    let scen = PyDict::new(py);
+    for sc in &c.scenarios {
+        let e = PyDict::new(py);
+        let cfg = &sc.config;
+        let gait = PyDict::new(py);
+        match sc.scenario {
+            ezr_rt::task::Scenario::Run => {
+                gait.set_item("strides", cfg.run.strides)?;
+                gait.set_item("stride_length", cfg.run.stride_length)?;
+                gait.set_item("support_time", cfg.run.support_time)?;
+                gait.set_item("flight_time", cfg.run.flight_time)?;
+            }
+            other => {
+                let p = ezr_rt::task::jump_params(other, cfg.dt, &cfg.stance);
+                gait.set_item("cycles", p.cycles)?;
+                gait.set_item("flight_time", p.flight_time)?;
+                gait.set_item("support_time", p.support_time)?;
+                gait.set_item("crouch_depth", p.crouch_depth)?;
+            }
+        }
+        gait.set_item("z_stand", cfg.stance.z_stand)?;
+        gait.set_item("servo_kp", cfg.servo.kp)?;
+        gait.set_item("servo_kd", cfg.servo.kd)?;
+        e.set_item("gait", gait)?;
+        match &sc.result {
+            Ok(ranges) => {
+                e.set_item("feasible", true)?;
+                e.set_item("reason", py.None())?;
+                let r = PyDict::new(py);
+                for j in ranges {
+                    r.set_item(&j.name, (j.min, j.max))?;
+                }
+                e.set_item("ranges", r)?;
+            }
+            Err(why) => {
+                e.set_item("feasible", false)?;
+                e.set_item("reason", why.to_string())?;
+                let joint = match why {
+                    ezr_rt::task::TaskError::Infeasible(r) => Some(r.name.clone()),
+                    ezr_rt::task::TaskError::FootBelowGround { limited_by, .. } => limited_by.clone(),
+                    _ => None,
+                };
+                e.set_item("joint", joint)?;
+            }
+        }
+        scen.set_item(format!("{:?}", sc.scenario).to_lowercase(), e)?;
+    }
+    d.set_item("scenarios", scen)?;
+    Ok(d.unbind())
+}
+
+/// Whole-body mass (kg), CoM (m) and composite inertia about the CoM (kg·m², world
+/// axes) of a robot at joint angles `q` (a dict joint name → rad; joints not given at 0),
+/// the base link at the world origin with the world's axes: for comparing the model with
+/// another library's (e.g. Pinocchio's).
+#[pyfunction]
+#[pyo3(signature = (robot, q))]
+fn robot_inertia(
+    py: Python<'_>,
+    robot: Option<std::path::PathBuf>,
+    q: std::collections::HashMap<String, f64>,
+) -> PyResult<(f64, Vec<f64>, Vec<Vec<f64>>)> {
+    let dirs = package_dirs(py);
+    let model = load_robot(robot.as_deref(), &dirs).map_err(err)?;
+    let names = model.joint_names();
+    let mut qv = vec![0.0; model.nq];
+    for (name, v) in &q {
+        let Some(i) = names.iter().position(|n| n == name) else {
+            return Err(err(format_args!("q[{name:?}]: no such revolute joint in the model")));
+        };
+        if !v.is_finite() {
+            return Err(err(format_args!("q[{name:?}] = {v}: must be finite")));
+        }
+        qv[i] = *v;
+    }
+    let mut data = ezr_rt::kinematics::KinematicsData::new(&model);
+    // The base link at the origin: undo the body frame's turn.
+    let base = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::identity(),
+        model.base_frame.inverse(),
+    );
+    ezr_rt::kinematics::forward(&model, &mut data, &base, &qv);
+    let c = ezr_rt::kinematics::com(&model, &data);
+    let i = ezr_rt::kinematics::centroidal_inertia(&model, &data);
+    Ok((
+        model.mass,
+        vec![c.x, c.y, c.z],
+        (0..3).map(|r| (0..3).map(|k| i[(r, k)]).collect()).collect(),
+    ))
+}
+
 /// The default sole `(x_min, x_max, y_min, y_max)`, m.
 #[pyfunction]
 fn default_sole() -> (f64, f64, f64, f64) {
@@ -1018,6 +1155,8 @@ fn _ezr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_run, m)?)?;
     m.add_function(wrap_pyfunction!(default_sole, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(check_robot, m)?)?;
+    m.add_function(wrap_pyfunction!(robot_inertia, m)?)?;
     m.add("MAX_ZENITH", ezr_core::support::MAX_ZENITH)?;
     // The caps of every plan and simulation (ezr_core::plan, ezr_core::gait).
     m.add("MIN_DT", MIN_DT)?;

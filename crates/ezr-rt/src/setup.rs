@@ -131,6 +131,8 @@ pub struct Setup {
     /// The swing foot's lift when standing on one leg, m: [`FOOT_LIFT`]` × leg_length`,
     /// or less where the free leg would not keep [`JOINT_MARGIN`].
     pub foot_lift: f64,
+    /// The free-leg joint (`q` index) whose limits keep the lift below [`FOOT_LIFT`]`× L`.
+    pub foot_lift_joint: Option<usize>,
     /// Scale against the default robot.
     pub similarity: Similarity,
     /// Standing posture at `z_stand` (double support), rad, `q` order.
@@ -315,7 +317,8 @@ fn stand_at(
 /// `leg_length`), at which the robot stands on its right foot (CoM above it at `z_stand`,
 /// torso upright) with every joint of the free leg [`JOINT_MARGIN`] from its limits
 /// (bisection to 1 mm; the least lift when none keeps them: the plan's feasibility check
-/// then names the joint).
+/// then names the joint). With the lift, the `q` index of the free-leg joint that keeps it
+/// below [`FOOT_LIFT`] (`None` when it is not limited).
 fn lift(
     model: &RobotModel,
     data: &mut KinematicsData,
@@ -324,19 +327,36 @@ fn lift(
     leg_length: f64,
     posture: &[f64],
     base: Vector3<f64>,
-) -> f64 {
-    let mut keeps = |h: f64, q: &mut Vec<f64>, b: &mut Vector3<f64>| {
+) -> (f64, Option<usize>) {
+    // The free leg's joint nearest its limit at lift `h`, or `None` when the margins hold.
+    let mut limiting = |h: f64, q: &mut Vec<f64>, b: &mut Vector3<f64>| -> Option<usize> {
         let mut t = standing_target(foot_y, z_stand);
         t.com.y = -foot_y;
         t.soles[0].translation.vector.z = h;
         let mut budget = IkBudget::OFFLINE;
-        solve_within(model, data, &t, b, q, &mut budget).is_ok()
-            && margins(model, q)[..6].iter().all(|m| m.margin >= JOINT_MARGIN)
+        let solved = solve_within(model, data, &t, b, q, &mut budget);
+        if let Err(IkError::JointLimit { joint, .. }) = solved {
+            return model.joints[joint].q_index;
+        }
+        let free = &model.legs[0].q;
+        let worst = free.iter().copied().min_by(|&a, &b| {
+            let m = |i: usize| {
+                let (lo, hi) = model.joints[model.q_joints[i]].limits;
+                (q[i] - lo).min(hi - q[i])
+            };
+            m(a).total_cmp(&m(b))
+        });
+        let margin = worst.map_or(f64::INFINITY, |i| {
+            let (lo, hi) = model.joints[model.q_joints[i]].limits;
+            (q[i] - lo).min(hi - q[i])
+        });
+        (solved.is_err() || margin < JOINT_MARGIN).then_some(worst.unwrap_or(free[0]))
     };
+    let mut keeps = |h: f64, q: &mut Vec<f64>, b: &mut Vector3<f64>| limiting(h, q, b).is_none();
     let top = FOOT_LIFT * leg_length;
     let (mut q, mut b) = (posture.to_vec(), base);
     if keeps(top, &mut q, &mut b) {
-        return top;
+        return (top, None);
     }
     let (mut ok, mut bad) = (MIN_FOOT_LIFT * leg_length, top);
     while bad - ok > 1e-3 {
@@ -348,7 +368,8 @@ fn lift(
             bad = h;
         }
     }
-    ok
+    let (mut q, mut b) = (posture.to_vec(), base);
+    (ok, limiting(bad, &mut q, &mut b))
 }
 
 /// The robot's set-up (see the module documentation).
@@ -430,7 +451,7 @@ pub fn setup(model: &RobotModel) -> Result<Setup, SetupError> {
     stand_at(model, &mut data, foot_y, z_stand, &mut base, &mut posture)
         .map_err(|e| named(z_stand, e))?;
     let margins = margins(model, &posture);
-    let foot_lift = lift(model, &mut data, foot_y, z_stand, leg_length, &posture, base);
+    let (foot_lift, foot_lift_joint) = lift(model, &mut data, foot_y, z_stand, leg_length, &posture, base);
     Ok(Setup {
         leg_length,
         hip_width,
@@ -439,6 +460,7 @@ pub fn setup(model: &RobotModel) -> Result<Setup, SetupError> {
         z_bottom,
         z_stand,
         foot_lift,
+        foot_lift_joint,
         similarity,
         posture,
         base,

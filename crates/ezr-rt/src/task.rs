@@ -70,6 +70,9 @@ pub struct Stance {
     pub z_stand: f64,
     /// The free foot's lift when standing on one leg, m.
     pub foot_lift: f64,
+    /// The free-leg joint (`q` index) whose limits keep the lift lower than the scaled
+    /// default, if one does ([`Setup::foot_lift_joint`]).
+    pub foot_lift_joint: Option<usize>,
     /// Sole length and width, m (the plans' support polygon).
     pub sole: [f64; 2],
     /// Scale of the gaits against the default robot's.
@@ -82,6 +85,7 @@ impl Stance {
         foot_y: 0.09,
         z_stand: 0.765,
         foot_lift: 0.15,
+        foot_lift_joint: None,
         sole: [0.22, 0.12],
         similarity: Similarity::ONE,
     };
@@ -93,6 +97,7 @@ impl Stance {
             foot_y: s.foot_y,
             z_stand: s.z_stand,
             foot_lift: s.foot_lift,
+            foot_lift_joint: s.foot_lift_joint,
             sole: [
                 legs[0].sole_size[0].min(legs[1].sole_size[0]),
                 legs[0].sole_size[1].min(legs[1].sole_size[1]),
@@ -479,6 +484,8 @@ pub enum TaskError {
         z: f64,
         /// The robot's swing-foot lift (see [`Stance::foot_lift`]), m.
         lift: f64,
+        /// The free-leg joint whose limits keep the lift that low, if one does.
+        limited_by: Option<String>,
     },
     /// The plan moves the CoM or a foot out of the legs' reach at time `t`.
     OutOfReach {
@@ -508,13 +515,28 @@ impl fmt::Display for TaskError {
                 "infeasible: joint {:?} would need {:.3} to {:.3} rad (at t = {:.3} s and {:.3} s), its limits are {:.3} to {:.3} rad (the torso held upright)",
                 r.name, r.min, r.max, r.t_min, r.t_max, r.limits.0, r.limits.1
             ),
-            TaskError::FootBelowGround { foot, t, z, lift } => write!(
-                f,
-                "infeasible: at t = {t:.3} s the free {foot} foot would be {:.1} mm below the ground: the swing-foot lift ({:.1} mm, the most the free leg's joints allow with {} rad to their limits) is less than the plan lowers it",
-                -z * 1e3,
-                lift * 1e3,
-                crate::setup::JOINT_MARGIN
-            ),
+            TaskError::FootBelowGround {
+                foot,
+                t,
+                z,
+                lift,
+                limited_by,
+            } => {
+                write!(
+                    f,
+                    "infeasible: at t = {t:.3} s the free {foot} foot would be {:.1} mm below the ground: the plan lowers it by more than its lift ({:.1} mm)",
+                    -z * 1e3,
+                    lift * 1e3,
+                )?;
+                if let Some(j) = limited_by {
+                    write!(
+                        f,
+                        ", the most joint {j:?} allows with {} rad to its limits (the torso upright)",
+                        crate::setup::JOINT_MARGIN
+                    )?;
+                }
+                Ok(())
+            }
             TaskError::OutOfReach { t, error } => write!(
                 f,
                 "infeasible: at t = {t:.3} s the plan is out of the legs' reach ({error})"
@@ -542,6 +564,8 @@ pub struct Start {
     pub base_velocity: Vector3<f64>,
     /// Flights in the whole plan.
     pub flights_planned: usize,
+    /// Every leg joint's range over the whole plan (see [`feasibility`]).
+    pub joint_ranges: Vec<JointRange>,
 }
 
 impl Start {
@@ -594,7 +618,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let target = Controller::<PLAN_PHASES>::target(&s0, [0.0; 2]);
     if let Err(e) = solve(model, &mut data, &target, &mut base, &mut q) {
         // Say which joint the whole plan would need beyond its limits, if one does.
-        feasibility(model, walk_from, &bent_knees(model, 0.6), stance.foot_lift)?;
+        feasibility(model, walk_from, &bent_knees(model, 0.6), stance)?;
         return Err(TaskError::initial_pose(model)(e));
     }
     let body = match cfg.planner {
@@ -611,7 +635,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     )
     .map_err(|e| plan_err(&e))?;
     // The whole plan within the joint limits, before anything moves.
-    feasibility(model, planner, &q, stance.foot_lift)?;
+    let joint_ranges = feasibility(model, planner, &q, stance)?;
     let flights_planned = (0..planner.plan().len())
         .filter(|&i| planner.plan().phase(i).map(|p| p.label()) == Some(PhaseLabel::Flight))
         .count();
@@ -638,6 +662,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         base,
         base_velocity,
         flights_planned,
+        joint_ranges,
     })
 }
 
@@ -674,12 +699,12 @@ impl JointRange {
 /// right...]`. `Err(TaskError::Infeasible)` names the joint whose range leaves its
 /// limits by the most, `Err(TaskError::OutOfReach)` the first tick no posture reaches,
 /// `Err(TaskError::FootBelowGround)` the tick a free foot is planned lowest below the
-/// ground (`lift`, m: the robot's swing-foot lift, for the message).
+/// ground (`stance`: the robot's, for the message).
 pub fn feasibility(
     model: &RobotModel,
     mut planner: Planner<PLAN_PHASES>,
     q: &[f64],
-    lift: f64,
+    stance: &Stance,
 ) -> Result<Vec<JointRange>, TaskError> {
     let names = model.joint_names();
     let mut ranges: Vec<JointRange> = model
@@ -733,7 +758,13 @@ pub fn feasibility(
             .map_err(|e| TaskError::Plan(e.to_string()))?;
     }
     if let Some((foot, t, z)) = lowest {
-        return Err(TaskError::FootBelowGround { foot, t, z, lift });
+        return Err(TaskError::FootBelowGround {
+            foot,
+            t,
+            z,
+            lift: stance.foot_lift,
+            limited_by: stance.foot_lift_joint.and_then(|i| names.get(i).cloned()),
+        });
     }
     if let Some(worst) = ranges
         .iter()
@@ -757,5 +788,63 @@ pub fn soft_legs(cfg: &Config, sample: &Sample, since_touchdown: f64, foot_force
         let stance = sample.support_foot.map(|f| f.index()) == Some(leg);
         (stance && since_touchdown <= cfg.landing_time)
             || (!stance && foot_force[leg] >= crate::contact::FOOT_LOADED_FORCE)
+    })
+}
+
+/// What [`check_robot`] found for one scenario.
+#[derive(Clone, Debug)]
+pub struct ScenarioCheck {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Its settings on this robot (scaled gait and gains).
+    pub config: Config,
+    /// The leg joints' ranges over the plan when it is feasible, or why not (refused
+    /// before any physics: a joint beyond its limits, a foot below the ground, out of
+    /// reach, a gait that does not plan).
+    pub result: Result<Vec<JointRange>, TaskError>,
+}
+
+/// A robot checked for EZR's scenarios: its set-up, its whole-body CoM and composite
+/// inertia standing, and each scenario's feasibility (`ezr-sim check`, `ezr.check_robot`).
+#[derive(Clone, Debug)]
+pub struct RobotCheck {
+    /// The set-up ([`setup`]).
+    pub setup: Setup,
+    /// Whole-body CoM in the standing posture, world (soles at z = 0), m.
+    pub com: [f64; 3],
+    /// Composite inertia about the CoM in the standing posture, world axes, kg·m².
+    pub inertia: [[f64; 3]; 3],
+    /// Jump, hop and run, in that order.
+    pub scenarios: Vec<ScenarioCheck>,
+}
+
+/// Set up `model` and try each scenario's plan on it with the default, scaled settings
+/// at control period `dt` (s) (see [`RobotCheck`]). Fails only when the robot cannot be
+/// set up (it cannot stand).
+pub fn check_robot(model: &RobotModel, dt: f64) -> Result<RobotCheck, SetupError> {
+    let s = setup(model)?;
+    let mut data = KinematicsData::new(model);
+    let base = Isometry3::from_parts(s.base.into(), UnitQuaternion::identity());
+    forward(model, &mut data, &base, &s.posture);
+    let c = crate::kinematics::com(model, &data);
+    let i = crate::kinematics::centroidal_inertia(model, &data);
+    let stance = Stance::of(model, &s);
+    let scenarios = [Scenario::Jump, Scenario::Hop, Scenario::Run]
+        .into_iter()
+        .map(|scenario| {
+            let config = Config::scaled(scenario, stance, dt);
+            let result = prepare(model, &config).map(|start| start.joint_ranges);
+            ScenarioCheck {
+                scenario,
+                config,
+                result,
+            }
+        })
+        .collect();
+    Ok(RobotCheck {
+        com: [c.x, c.y, c.z],
+        inertia: [0, 1, 2].map(|r| [0, 1, 2].map(|k| i[(r, k)])),
+        setup: s,
+        scenarios,
     })
 }

@@ -5,6 +5,7 @@
 //! ezr-sim hop --robot robots/ezr_small.toml --planner point-mass --out hop.mcap
 //! ezr-sim run --stride-length 0.25 --support-time 0.22   # another run
 //! ezr-sim jump --driver & ezr-rt loop jump    # the same jump, the loop in its own process
+//! ezr-sim check --robot my_robot.toml        # set-up and feasible gaits, no physics
 //! ```
 //! Exit status: 0 when the robot did not fall, 1 when it fell, 2 on errors.
 
@@ -26,6 +27,9 @@ enum Gait {
     Hop,
     /// A 10-stride run.
     Run,
+    /// No simulation: load the robot, print its set-up (mass, CoM, reachable CoM heights,
+    /// the start posture's joint margins), the scaled gaits and which are feasible.
+    Check,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
@@ -109,12 +113,38 @@ fn row(name: &str, m: &Metrics) -> String {
     )
 }
 
+/// `ezr-sim check`: exit 0 when the robot loads and can stand (whatever its scenarios'
+/// feasibility), 2 otherwise.
+fn check(args: &Args) -> ExitCode {
+    let model = match &args.robot {
+        Some(p) => RobotModel::from_role_file(p),
+        None => RobotModel::default_robot(),
+    };
+    let model = match model {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("ezr-sim: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let c = match ezr_rt::task::check_robot(&model, Config::new(Scenario::Jump).dt) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("ezr-sim: robot {} ({:.1} kg): {e}", model.name, model.mass);
+            return ExitCode::from(2);
+        }
+    };
+    print!("{}", ezr_sim::check::report(&model, &c));
+    ExitCode::SUCCESS
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     let scenario = match args.scenario {
         Gait::Jump => Scenario::Jump,
         Gait::Hop => Scenario::Hop,
         Gait::Run => Scenario::Run,
+        Gait::Check => return check(&args),
     };
     // The options of the run's shape first, before the robot is loaded: the same caps as in
     // Python (checked again on the robot's scaled shape when the run is planned).

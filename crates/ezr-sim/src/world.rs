@@ -215,7 +215,6 @@ impl SimRobot {
             let parent = &links[j.parent];
             let child = &links[j.child];
             let frame1 = parent.in_body * j.origin;
-            let axis1 = frame1.rotation * axis.into_inner();
             let mut rj = RevoluteJointBuilder::new(Vector::new(axis.x, axis.y, axis.z))
                 .local_anchor1(Vector::new(
                     frame1.translation.x,
@@ -227,8 +226,22 @@ impl SimRobot {
                 .motor_position(q[qi], gains.kp, gains.kd)
                 .motor_max_force(gains.max_torque)
                 .build();
+            // The full joint frames, not only the axes: rapier completes a frame from an
+            // axis alone with the minimal rotation from +X, which loses any twist of the
+            // URDF joint's origin about the axis (a base link turned half a turn about z
+            // gave hips turned back). `to_x` takes the joint's +X (rapier's axis) onto the
+            // URDF axis; at zero angle the child frame is then the parent's `frame1`.
+            let a = axis.into_inner();
+            let to_x = nalgebra::UnitQuaternion::rotation_between(&Vector3::x(), &a)
+                .unwrap_or_else(|| {
+                    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+                });
             rj.data
-                .set_local_axis1(Vector::new(axis1.x, axis1.y, axis1.z));
+                .set_local_frame1(to_pose(&(frame1 * to_x)))
+                .set_local_frame2(to_pose(&Isometry3::from_parts(
+                    nalgebra::Translation3::identity(),
+                    to_x,
+                )));
             let h = world
                 .insert_multibody_joint(parent.body, child.body, rj)
                 .ok_or_else(|| SimError::Joint {
