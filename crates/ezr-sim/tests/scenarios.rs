@@ -71,39 +71,40 @@ fn ten_stride_run_on_the_second_robot() {
 }
 
 /// The README's other runs: shorter and longer strides, shorter and longer supports, a
-/// shorter flight, one change at a time, on both robots.
+/// shorter flight, one change at a time, on both robots: 0.20 and 0.35 m strides, 0.18 and
+/// 0.24 s supports, a 0.06 s flight on the default robot, and the same shares of the
+/// robot's own scaled run on the second (dynamic similarity: see `Config::for_robot`).
 #[test]
 fn other_runs_pass_the_same_checks() {
     use ezr_sim::scenario::RunShape;
-    let d = RunShape::default();
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);
+        let base = Config::for_robot(Scenario::Run, &m).unwrap();
+        let d = base.run;
+        let tick = |t: f64| (t / base.dt).round() * base.dt;
         for shape in [
             RunShape {
-                stride_length: 0.20,
+                stride_length: d.stride_length * 0.20 / 0.30,
                 ..d
             },
             RunShape {
-                stride_length: 0.35,
+                stride_length: d.stride_length * 0.35 / 0.30,
                 ..d
             },
             RunShape {
-                support_time: 0.18,
+                support_time: tick(d.support_time * 0.18 / 0.20),
                 ..d
             },
             RunShape {
-                support_time: 0.24,
+                support_time: tick(d.support_time * 0.24 / 0.20),
                 ..d
             },
             RunShape {
-                flight_time: 0.06,
+                flight_time: tick(d.flight_time * 0.06 / 0.08),
                 ..d
             },
         ] {
-            let cfg = Config {
-                run: shape,
-                ..Config::for_robot(Scenario::Run, &m).unwrap()
-            };
+            let cfg = Config { run: shape, ..base };
             assert_config_checks(&format!("{file} {shape:?}"), &m, &cfg, 10);
         }
     }
