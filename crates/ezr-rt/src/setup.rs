@@ -338,19 +338,13 @@ fn lift(
         if let Err(IkError::JointLimit { joint, .. }) = solved {
             return model.joints[joint].q_index;
         }
-        let free = &model.legs[0].q;
-        let worst = free.iter().copied().min_by(|&a, &b| {
-            let m = |i: usize| {
-                let (lo, hi) = model.joints[model.q_joints[i]].limits;
-                (q[i] - lo).min(hi - q[i])
-            };
-            m(a).total_cmp(&m(b))
-        });
-        let margin = worst.map_or(f64::INFINITY, |i| {
-            let (lo, hi) = model.joints[model.q_joints[i]].limits;
-            (q[i] - lo).min(hi - q[i])
-        });
-        (solved.is_err() || margin < JOINT_MARGIN).then_some(worst.unwrap_or(free[0]))
+        // The free (left) leg's joints come first in `margins`, in its `q` order.
+        let free = margins(model, q);
+        let (k, worst) = free[..6]
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.margin.total_cmp(&b.1.margin))?;
+        (solved.is_err() || worst.margin < JOINT_MARGIN).then_some(model.legs[0].q[k])
     };
     let mut keeps = |h: f64, q: &mut Vec<f64>, b: &mut Vector3<f64>| limiting(h, q, b).is_none();
     let top = FOOT_LIFT * leg_length;

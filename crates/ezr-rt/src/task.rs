@@ -53,12 +53,6 @@ impl Default for ServoGains {
 }
 
 
-/// Hip-to-sole length of the straight leg, m (the set-up's [`Setup::leg_length`]; `None`
-/// when the robot cannot be set up).
-pub fn leg_length(model: &RobotModel) -> Option<f64> {
-    setup(model).ok().map(|s| s.leg_length)
-}
-
 /// How the robot stands and the scale of its gaits: from [`crate::setup::setup`] in
 /// [`Config::for_robot`], the default robot's in [`Config::new`].
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -113,19 +113,25 @@ fn row(name: &str, m: &Metrics) -> String {
     )
 }
 
+/// The robot of `--robot` (the shipped default without it); on error the message is
+/// printed and the exit status (2) returned.
+fn load(args: &Args) -> Result<RobotModel, ExitCode> {
+    match &args.robot {
+        Some(p) => RobotModel::from_role_file(p),
+        None => RobotModel::default_robot(),
+    }
+    .map_err(|e| {
+        eprintln!("ezr-sim: {e}");
+        ExitCode::from(2)
+    })
+}
+
 /// `ezr-sim check`: exit 0 when the robot loads and can stand (whatever its scenarios'
 /// feasibility), 2 otherwise.
 fn check(args: &Args) -> ExitCode {
-    let model = match &args.robot {
-        Some(p) => RobotModel::from_role_file(p),
-        None => RobotModel::default_robot(),
-    };
-    let model = match model {
+    let model = match load(args) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("ezr-sim: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     let c = match ezr_rt::task::check_robot(&model, Config::new(Scenario::Jump).dt) {
         Ok(c) => c,
@@ -146,40 +152,30 @@ fn main() -> ExitCode {
         Gait::Run => Scenario::Run,
         Gait::Check => return check(&args),
     };
-    // The options of the run's shape first, before the robot is loaded: the same caps as in
-    // Python (checked again on the robot's scaled shape when the run is planned).
-    let shape = match RunShape::default().with(
-        scenario,
-        args.strides,
-        args.stride_length,
-        args.support_time,
-        args.flight_time,
-    ) {
-        Ok(s) => s,
-        Err(name) => {
-            eprintln!(
-                "ezr-sim: --{} applies to the run only",
-                name.replace('_', "-")
-            );
-            return ExitCode::from(2);
-        }
+    // The run's options replacing a shape's values.
+    let options = |shape: RunShape| {
+        shape.with(
+            scenario,
+            args.strides,
+            args.stride_length,
+            args.support_time,
+            args.flight_time,
+        )
     };
-    if let Err(e) = shape.check(Config::new(scenario).dt) {
+    // The options first, on the default shape, before the robot is loaded: the same caps
+    // as in Python (checked again on the robot's scaled shape when the run is planned).
+    let checked = options(RunShape::default()).map_err(|name| {
+        format!("--{} applies to the run only", name.replace('_', "-"))
+    });
+    if let Err(e) = checked.and_then(|s| s.check(Config::new(scenario).dt).map_err(|e| e.to_string())) {
         eprintln!("ezr-sim: {e}");
         return ExitCode::from(2);
     }
-    let model = match &args.robot {
-        Some(p) => RobotModel::from_role_file(p),
-        None => RobotModel::default_robot(),
-    };
-    let model = match model {
+    let model = match load(&args) {
         Ok(m) => m,
-        Err(e) => {
-            eprintln!("ezr-sim: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
-    // The robot's set-up and scaled gait, then the options given on the command line.
+    // The robot's set-up and scaled gait, with the options (their names checked above).
     let mut base_cfg = match Config::for_robot(scenario, &model) {
         Ok(c) => c,
         Err(e) => {
@@ -187,16 +183,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    base_cfg.run = match base_cfg.run.with(
-        scenario,
-        args.strides,
-        args.stride_length,
-        args.support_time,
-        args.flight_time,
-    ) {
-        Ok(s) => s,
-        Err(_) => shape,
-    };
+    base_cfg.run = options(base_cfg.run).unwrap_or(base_cfg.run);
     let mut planners: Vec<(&str, PlannerKind)> = match args.planner {
         PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
         PlannerArg::PointMass => vec![("point mass", PlannerKind::PointMass)],
