@@ -15,6 +15,15 @@
 //!   order of the hip joints;
 //! - the **dynamic-similarity scale** against the shipped default robot ([`Similarity`]):
 //!   gaits and gains scale from it (see [`crate::task::Config::for_robot`]).
+//!
+//! Where the numbers come from. [`STAND_CROUCH`] and [`FOOT_LIFT`] are the shipped default
+//! robot's stance before this module existed (0.765 m, 0.15 m), written as shares of its
+//! leg length: a calibration on one robot, applied to every robot by similarity, not tuned
+//! on the others (Talos, Romeo and the second shipped robot were measured after they were
+//! fixed). [`JOINT_MARGIN`], [`SOLE_GAP`] and [`MIN_FOOT_LIFT`] are design choices (room
+//! for the stabilizers, soles that do not touch, a foot that clears the ground), not
+//! values adjusted until a check passed. The exponents of [`Similarity`] follow from
+//! keeping the Froude number.
 
 use crate::ik::{IkBudget, IkError, IkTarget, solve_within};
 use crate::kinematics::{KinematicsData, com, forward, sole_pose};
