@@ -208,7 +208,9 @@ def check_robot(robot: str | None = None) -> dict[str, Any]:
     through ROS_PACKAGE_PATH and this environment's cmeel.prefix/share (pip's
     example-robot-data). Returns name, mass (kg), com (m, standing, soles at z = 0), inertia
     (3×3 kg·m² about the CoM), leg_length, hip_width, foot_y, z_top, z_bottom, z_stand,
-    foot_lift (m), joint_margin (rad), similarity {length, time, mass}, posture {joint:
+    foot_lift (m), pendulum_inertia (kg·m², standing, about the pitch axis through the
+    soles: the servo gains scale with it), joint_margin (rad), similarity {length, time,
+    mass, inertia}, posture {joint:
     {angle, limits, margin}} and scenarios {"jump" | "hop" | "run": {gait: {...},
     feasible, reason (None when feasible), ranges {joint: (min, max)} when feasible, joint
     (the joint named, when not)}}. Raises EzrError when the robot cannot be loaded or

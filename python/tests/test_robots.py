@@ -84,6 +84,20 @@ def test_talos_is_set_up_from_its_model_and_every_scenario_is_feasible():
     run = c["scenarios"]["run"]["gait"]
     assert run["stride_length"] == pytest.approx(0.30 * c["similarity"]["length"])
     assert run["support_time"] == pytest.approx(round(200 * c["similarity"]["time"]) / 1000)
+    # Servo gains from its inertia: the pendulum inertia is the standing body's about the
+    # pitch axis through the soles (recomputed from the check's CoM and centroidal
+    # inertia, which equal Pinocchio's above); kp keeps the shipped robot's sqrt(kp / J)
+    # in units of the robot's time, kd its damping ratio.
+    j = c["inertia"][1][1] + c["mass"] * (c["com"][0] ** 2 + c["com"][2] ** 2)
+    assert c["pendulum_inertia"] == pytest.approx(j, rel=1e-9)
+    d = ezr.check_robot()
+    ratio = j / d["pendulum_inertia"]
+    assert ratio > 2.0  # Talos: 1.6 x the mass, its CoM higher over its soles
+    lam = c["similarity"]["length"]
+    for name in ["jump", "hop", "run"]:
+        g, g0 = c["scenarios"][name]["gait"], d["scenarios"][name]["gait"]
+        assert g["servo_kp"] == pytest.approx(g0["servo_kp"] * ratio / lam, rel=1e-6)
+        assert g["servo_kd"] == pytest.approx(g0["servo_kd"] * ratio / lam ** 0.5, rel=1e-6)
 
 
 @pytest.mark.parametrize("scenario, flights", [("jump", 5), ("hop", 8), ("run", 10)])

@@ -1027,11 +1027,13 @@ fn check_robot(py: Python<'_>, robot: Option<std::path::PathBuf>) -> PyResult<Py
     d.set_item("z_bottom", s.z_bottom)?;
     d.set_item("z_stand", s.z_stand)?;
     d.set_item("foot_lift", s.foot_lift)?;
+    d.set_item("pendulum_inertia", s.pendulum_inertia)?;
     d.set_item("joint_margin", ezr_rt::setup::JOINT_MARGIN)?;
     let sim = PyDict::new(py);
     sim.set_item("length", s.similarity.length)?;
     sim.set_item("time", s.similarity.time)?;
     sim.set_item("mass", s.similarity.mass)?;
+    sim.set_item("inertia", s.similarity.inertia)?;
     d.set_item("similarity", sim)?;
     let posture = PyDict::new(py);
     for m in &s.margins {

@@ -26,7 +26,7 @@
 //! keeping the Froude number.
 
 use crate::ik::{IkBudget, IkError, IkTarget, solve_within};
-use crate::kinematics::{KinematicsData, com, forward, sole_pose};
+use crate::kinematics::{KinematicsData, centroidal_inertia, com, forward, sole_pose};
 use crate::robot::RobotModel;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::fmt;
@@ -62,11 +62,25 @@ pub const DEFAULT_LEG_LENGTH: f64 = 0.80;
 /// Mass of the shipped default robot, kg (a test checks it against the model).
 pub const DEFAULT_MASS: f64 = 55.6;
 
+/// Pendulum inertia of the shipped default robot, kg·m²: its composite inertia about the
+/// pitch axis through the sole centres, standing ([`Setup::pendulum_inertia`]); the
+/// reference of [`Similarity::inertia`] (a test checks it against the model).
+pub const DEFAULT_PENDULUM_INERTIA: f64 = 40.178441;
+
 /// Dynamic similarity with the shipped default robot (same Froude number `v² / (g L)`):
 /// lengths scale by `length = L / L₀`, times by `time = √length`, speeds by `√length`,
-/// masses by `mass = m / m₀`, torques and joint stiffnesses by `mass × length`, joint
-/// damping by `mass × length × time`. A gait of the default robot scaled so moves the
-/// scaled robot the same way in units of its own size.
+/// masses by `mass = m / m₀`, static torques (gravity loads, torque limits) by
+/// `mass × length`.
+///
+/// Servo gains scale with the load they move, the robot's own [`Setup::pendulum_inertia`]
+/// `J` (by `inertia = J / J₀`), so that every robot's servos keep the default robot's
+/// closed-loop frequency in units of its own time (`ω = √(kp / J) ∝ 1 / time`) and its
+/// damping ratio (`ζ = kd / (2 √(kp J))`): stiffness by `inertia / time²`
+/// ([`Similarity::stiffness`]), damping by `inertia / time` ([`Similarity::damping`]).
+/// A robot whose inertia scales as `m L²` (a scaled copy) gets `mass × length` and
+/// `mass × length × time`; one with more of its mass far from its CoM gets stiffer servos.
+/// A gait of the default robot scaled so moves the scaled robot the same way in units of
+/// its own size.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Similarity {
     /// `L / L₀`.
@@ -75,6 +89,9 @@ pub struct Similarity {
     pub time: f64,
     /// `m / m₀`.
     pub mass: f64,
+    /// `J / J₀`: the robot's pendulum inertia against the default robot's
+    /// ([`DEFAULT_PENDULUM_INERTIA`]).
+    pub inertia: f64,
 }
 
 impl Similarity {
@@ -83,21 +100,36 @@ impl Similarity {
         length: 1.0,
         time: 1.0,
         mass: 1.0,
+        inertia: 1.0,
     };
 
-    /// The scale of a robot of leg length `leg_length` (m) and mass `mass` (kg).
-    pub fn of(leg_length: f64, mass: f64) -> Self {
+    /// The scale of a robot of leg length `leg_length` (m), mass `mass` (kg) and pendulum
+    /// inertia `pendulum_inertia` (kg·m², see [`Setup::pendulum_inertia`]).
+    pub fn of(leg_length: f64, mass: f64, pendulum_inertia: f64) -> Self {
         let length = leg_length / DEFAULT_LEG_LENGTH;
         Similarity {
             length,
             time: length.sqrt(),
             mass: mass / DEFAULT_MASS,
+            inertia: pendulum_inertia / DEFAULT_PENDULUM_INERTIA,
         }
     }
 
-    /// Torques and stiffnesses: `mass × length` (torque ∝ m g L).
+    /// Static torques (torque limits): `mass × length` (torque ∝ m g L).
     pub fn torque(&self) -> f64 {
         self.mass * self.length
+    }
+
+    /// Servo stiffness `kp`: `inertia / time²` (the same `ω = √(kp / J)` in units of the
+    /// robot's time).
+    pub fn stiffness(&self) -> f64 {
+        self.inertia / (self.time * self.time)
+    }
+
+    /// Servo damping `kd`: `inertia / time` (with [`Similarity::stiffness`], the same
+    /// damping ratio `kd / (2 √(kp J))`).
+    pub fn damping(&self) -> f64 {
+        self.inertia / self.time
     }
 
     /// A duration `t` (s) of the default robot, scaled and rounded to whole ticks of `dt`
@@ -142,6 +174,12 @@ pub struct Setup {
     pub foot_lift: f64,
     /// The free-leg joint (`q` index) whose limits keep the lift below [`FOOT_LIFT`]`× L`.
     pub foot_lift_joint: Option<usize>,
+    /// Composite inertia of the whole robot standing in [`Setup::posture`] about the
+    /// pitch axis (world y) through the sole centres' midpoint, kg·m²: `I_yy + m (x_c² +
+    /// z_c²)` with `I_yy` about the CoM and `(x_c, z_c)` the CoM from that point. The
+    /// load the leg servos move when the body pitches or crouches over its feet (an
+    /// inverted pendulum); the servo gains scale with it ([`Similarity`]).
+    pub pendulum_inertia: f64,
     /// Scale against the default robot.
     pub similarity: Similarity,
     /// Standing posture at `z_stand` (double support), rad, `q` order.
@@ -389,7 +427,6 @@ pub fn setup(model: &RobotModel) -> Result<Setup, SetupError> {
     let hip_width = (hips[0].y - hips[1].y).abs();
     let widths = [0, 1].map(|l| model.legs[l].sole_size[1]);
     let foot_y = (0.5 * hip_width).max(0.25 * (widths[0] + widths[1]) + 0.5 * SOLE_GAP);
-    let similarity = Similarity::of(leg_length, model.mass);
     // The CoM height at the zero posture bounds the reach from above (a straight leg).
     let z_zero = com(model, &data).z - 0.5 * (soles[0].z + soles[1].z);
     let guess = bent_knees(model, 0.6);
@@ -455,6 +492,11 @@ pub fn setup(model: &RobotModel) -> Result<Setup, SetupError> {
         .map_err(|e| named(z_stand, e))?;
     let margins = margins(model, &posture);
     let (foot_lift, foot_lift_joint) = lift(model, &mut data, foot_y, z_stand, leg_length, &posture, base);
+    forward(model, &mut data, &Isometry3::translation(base.x, base.y, base.z), &posture);
+    let c = com(model, &data);
+    let i_yy = centroidal_inertia(model, &data)[(1, 1)];
+    let pendulum_inertia = i_yy + model.mass * (c.x * c.x + c.z * c.z);
+    let similarity = Similarity::of(leg_length, model.mass, pendulum_inertia);
     Ok(Setup {
         leg_length,
         hip_width,
@@ -464,6 +506,7 @@ pub fn setup(model: &RobotModel) -> Result<Setup, SetupError> {
         z_stand,
         foot_lift,
         foot_lift_joint,
+        pendulum_inertia,
         similarity,
         posture,
         base,

@@ -279,12 +279,17 @@ impl Config {
     /// | run stride length, swing-foot height, jump crouch depth and foot clearance, ZMP and force-control limits | `λ` |
     /// | run support and flight times, jump and hop phase times, landing time, force-control rate and time constant | `√λ` (whole ticks) |
     /// | run touchdown speed | `√λ` |
-    /// | servo stiffness `kp` and torque limit | `μ λ` (torque ∝ m g L) |
-    /// | servo damping `kd` | `μ λ √λ` |
+    /// | servo torque limit | `μ λ` (torque ∝ m g L) |
+    /// | servo stiffness `kp` (normal and landing) | `ι / λ`, `ι = J / J₀` |
+    /// | servo damping `kd` (normal and landing) | `ι / √λ` |
     ///
-    /// Dimensionless gains (ZMP, angular, compliance, swing feedback) are the same for
-    /// every robot. The formulas assume the inertia scales as `m L²`; [`Setup`] reports
-    /// the robot's. Explicit settings made on the returned value override all this.
+    /// `J` is the robot's pendulum inertia ([`Setup::pendulum_inertia`]: the standing
+    /// body's composite inertia about the pitch axis through its soles): the servos keep
+    /// the default robot's closed-loop frequency `√(kp / J)` in units of the robot's own
+    /// time, and its damping ratio `kd / (2 √(kp J))` (see [`Similarity`]). For a scaled
+    /// copy (`J ∝ m L²`) these are `μ λ` and `μ λ √λ`. Dimensionless gains (ZMP, angular,
+    /// compliance, swing feedback) are the same for every robot. Explicit settings made
+    /// on the returned value override all this.
     pub fn for_robot(scenario: Scenario, model: &RobotModel) -> Result<Self, SetupError> {
         Self::for_robot_at(scenario, model, Self::new(scenario).dt)
     }
@@ -305,8 +310,8 @@ impl Config {
         c.stance = stance;
         c.run = RunShape::scaled(&sim, c.dt);
         for g in [&mut c.servo, &mut c.landing_servo] {
-            g.kp *= sim.torque();
-            g.kd *= sim.torque() * sim.time;
+            g.kp *= sim.stiffness();
+            g.kd *= sim.damping();
             g.max_torque *= sim.torque();
         }
         c.landing_time = sim.duration(c.landing_time, c.dt);

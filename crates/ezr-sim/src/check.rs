@@ -34,8 +34,13 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
     let _ = writeln!(o, "swing-foot lift    {:.4} m", s.foot_lift);
     let _ = writeln!(
         o,
-        "similarity         length x{:.3}, time x{:.3}, mass x{:.3} (against the shipped default robot)",
-        s.similarity.length, s.similarity.time, s.similarity.mass
+        "pendulum inertia   {:.3} kg m^2 (about the pitch axis through the soles, standing)",
+        s.pendulum_inertia
+    );
+    let _ = writeln!(
+        o,
+        "similarity         length x{:.3}, time x{:.3}, mass x{:.3}, inertia x{:.3} (against the shipped default robot)",
+        s.similarity.length, s.similarity.time, s.similarity.mass, s.similarity.inertia
     );
     let _ = writeln!(o, "start posture (double support at the standing height):");
     let _ = writeln!(o, "  {:<24} {:>8} {:>18} {:>8}", "joint", "rad", "limits", "margin");
@@ -70,7 +75,11 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
             }
         };
         let name = format!("{:?}", sc.scenario).to_lowercase();
-        let _ = writeln!(o, "{name:<5} {gait}; servo kp {:.0} N m/rad", cfg.servo.kp);
+        let _ = writeln!(
+            o,
+            "{name:<5} {gait}; servo kp {:.0} N m/rad, kd {:.1} N m s/rad",
+            cfg.servo.kp, cfg.servo.kd
+        );
         match &sc.result {
             Ok(ranges) => {
                 let worst = ranges.iter().min_by(|a, b| a.margin().total_cmp(&b.margin()));
