@@ -249,11 +249,22 @@ def simulate(
     flight_time), checked before anything is simulated). planner "point-mass" is accepted
     too, as on the command line. Per-tick arrays: t (s);
     phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
-    undefined) with zmp_ref_valid, zmp_valid; grf (N×2, N, [left, right]); grf_ref (N, N);
-    base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m). ``metrics``: fell, flights,
+    undefined) with zmp_ref_valid, zmp_valid ("planned": the plan before any feedback
+    moved it); zmp_cmd (N×2, planned plus the ZMP stabilizer's correction), com_cmd (N×3,
+    the CoM target given to the IK); grf (N×2, N, [left, right]); grf_ref (N, N);
+    base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m); sole_yaw (N×2, rad).
+    ``metrics``: fell, flights,
     flights_planned, flight_durations_s, flight_time_error_max_s (None when the detected and
-    planned flight counts differ), zmp_inside_fraction,
+    planned flight counts differ), zmp_inside_fraction (information only: a centre of
+    pressure of contact forces is always inside the contact hull),
     torso_roll_peak_deg, torso_pitch_peak_deg, backward_drift_per_jump_m,
     lateral_drift_per_jump_m, duration_s, stop_reason, ik_budget_exhausted (control ticks
-    whose IK ran out of its per-tick budget and commanded its best posture). Raises EzrError. Releases the GIL.
+    whose IK ran out of its per-tick budget and commanded its best posture); tracking:
+    support_samples (loaded support samples, vertical force >= 20 % of the weight),
+    zmp_error_rms_m, zmp_error_max_m (|measured - planned| ZMP over them), tipping_fraction
+    (share of them with the measured ZMP within 10 mm of the stance sole's edge),
+    com_error_rms_m, com_error_max_m (3-D, every tick), touchdowns (list of {planned_t,
+    foot, measured_t, placement_error_m}), touchdowns_missed,
+    touchdown_placement_error_max_m, touchdown_time_error_max_s (None where nothing was
+    measured). Raises EzrError. Releases the GIL.
     """

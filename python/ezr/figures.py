@@ -244,22 +244,27 @@ def read_log(path: pathlib.Path) -> dict[str, dict[str, np.ndarray]]:
     from mcap.reader import make_reader
 
     cols: dict[str, dict[str, list]] = {}
+    summary: dict[str, dict] = {}
     with open(path, "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages():
             msg = json.loads(message.data)
+            if channel.topic == "/ezr/metrics":
+                # One message after the last tick: the run's metrics, kept as they are.
+                summary[channel.topic] = msg
+                continue
             topic = cols.setdefault(channel.topic, {})
             for k, v in msg.items():
                 topic.setdefault(k, []).append(v)
-    out: dict[str, dict[str, np.ndarray]] = {}
+    out: dict[str, dict[str, np.ndarray]] = dict(summary)
     for topic, c in cols.items():
         out[topic] = {}
         for k, v in c.items():
-            if k in ("zmp", "foot_zmp", "zmp_ref", "stance_sole", "names"):
+            if k in ("zmp", "foot_zmp", "zmp_ref", "zmp_cmd", "stance_sole", "names"):
                 out[topic][k] = v  # may contain None or strings
                 continue
             try:
                 out[topic][k] = np.asarray(v, dtype=float)
-            except ValueError:
+            except (TypeError, ValueError):
                 # Ragged (a loop log's joint arrays are empty before its first frame).
                 out[topic][k] = v
     return out

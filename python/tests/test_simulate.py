@@ -37,6 +37,37 @@ def test_jump_meets_the_papers_checks(jump):
     assert np.sum(s.grf.sum(axis=1) == 0.0) * 0.001 > 0.8 * 5 * 0.12
 
 
+def test_tracking_metrics_are_recomputed_from_the_arrays(jump):
+    """The tracking metrics from the raw arrays, as a user would compute them."""
+    s, _ = jump
+    m = s.metrics
+    c = ezr.check_robot()
+    weight = c["mass"] * 9.80665
+    loaded = (s.grf.sum(axis=1) >= 0.2 * weight) & s.zmp_valid & s.zmp_ref_valid
+    e = np.linalg.norm(s.zmp - s.zmp_ref, axis=1)[loaded]
+    assert m["support_samples"] == loaded.sum() > 3000
+    assert m["zmp_error_rms_m"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-9)
+    assert m["zmp_error_max_m"] == pytest.approx(e.max(), rel=1e-9)
+    # Tipping: the measured ZMP in the real stance sole's frame, within 10 mm of its edge.
+    foot = s.support_foot[loaded]
+    i = np.nonzero(loaded)[0]
+    d = s.zmp[loaded] - s.soles[i, foot, :2]
+    yaw = s.sole_yaw[i, foot]
+    u = np.cos(yaw) * d[:, 0] + np.sin(yaw) * d[:, 1]
+    v = -np.sin(yaw) * d[:, 0] + np.cos(yaw) * d[:, 1]
+    inside = np.minimum(0.11 - np.abs(u), 0.06 - np.abs(v))
+    assert m["tipping_fraction"] == pytest.approx(np.mean(inside < 0.010), rel=1e-9)
+    ce = np.linalg.norm(s.com - s.com_ref, axis=1)
+    assert m["com_error_rms_m"] == pytest.approx(np.sqrt(np.mean(ce ** 2)), rel=1e-9)
+    assert len(m["touchdowns"]) == 5 and m["touchdowns_missed"] == 0
+    assert m["touchdown_time_error_max_s"] == pytest.approx(
+        max(abs(t["measured_t"] - t["planned_t"]) for t in m["touchdowns"]))
+    # "Planned" is before feedback: the stabilizer's ZMP differs from it, the plan's does not
+    # move in a jump in place.
+    assert np.abs(s.zmp_cmd - s.zmp_ref)[s.zmp_ref_valid].max() > 0.005
+    assert np.abs(s.com_ref[:, :2] - s.com_ref[0, :2]).max() < 0.002
+
+
 def test_log_is_readable_by_the_mcap_package(jump):
     mcap_reader = pytest.importorskip("mcap.reader")
     s, log = jump
@@ -47,7 +78,10 @@ def test_log_is_readable_by_the_mcap_package(jump):
             first.setdefault(channel.topic, json.loads(message.data))
     # The real-time loop's four topics plus the simulation's truth, one message per tick.
     topics = ["/ezr/rt/sensors", "/ezr/rt/command", "/ezr/rt/plan", "/ezr/rt/status", "/ezr/truth"]
-    assert counts == {t: len(s.t) for t in topics}
+    # ... and the metrics, once, after the last tick.
+    assert counts == {**{t: len(s.t) for t in topics}, "/ezr/metrics": 1}
+    for k in ["zmp_error_rms_m", "tipping_fraction", "com_error_rms_m", "touchdown_time_error_max_s"]:
+        assert first["/ezr/metrics"][k] == pytest.approx(s.metrics[k], rel=1e-12), k
     assert set(first["/ezr/truth"]) >= {"com", "zmp", "grf_z", "base_rpy", "soles"}
     np.testing.assert_allclose(first["/ezr/truth"]["com"], s.com[0])
     np.testing.assert_allclose(first["/ezr/rt/command"]["q_ref"], s.q_ref[0])
@@ -109,8 +143,10 @@ def test_zmp_gain_zero_keeps_the_jump_on_the_pole():
     assert a.metrics == b.metrics
     np.testing.assert_array_equal(a.com_ref, b.com_ref)
     c = ezr.simulate("jump")
-    # The stabilizer moves the plan by millimetres (about 4 mm), not by round-off.
-    assert np.max(np.abs(a.com_ref - c.com_ref)) > 1e-3
+    # The stabilizer moves the CoM the robot is driven to by millimetres, not by round-off,
+    # while the plan before feedback (com_ref) stays the same plan.
+    assert np.max(np.abs(a.com_cmd - c.com_cmd)) > 1e-3
+    np.testing.assert_array_equal(a.com_ref, c.com_ref)
 
 
 def test_sim_figures_from_a_log(jump, tmp_path):

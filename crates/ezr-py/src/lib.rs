@@ -20,7 +20,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyString};
+use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 
 create_exception!(
     ezr,
@@ -801,14 +801,24 @@ fn plan_run(
 /// file there, created before the run (the loop's topics /ezr/rt/* and /ezr/truth). Returns a Trajectory with, per tick: t (s); phase (int8, planned 0 support /
 /// 1 flight); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
 /// planned and measured CoM, world, m); zmp_ref, zmp (N×2, planned and measured ZMP,
-/// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); grf (N×2, measured
+/// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); "planned" is the
+/// plan before any feedback moved it (no stabilizer correction); zmp_cmd (N×2, the ZMP
+/// the planner was driven with: planned plus the ZMP stabilizer's correction), com_cmd
+/// (N×3, the CoM target given to the IK); grf (N×2, measured
 /// vertical force per foot [left, right], N); grf_ref (N, planned, N); base_rpy (N×3,
-/// rad); q_ref, q (N×nq, rad); soles (N×2×3, measured sole centres, m). ``metrics`` is a
+/// rad); q_ref, q (N×nq, rad); soles (N×2×3, measured sole centres, m); sole_yaw (N×2,
+/// measured sole headings, rad). ``metrics`` is a
 /// dict: fell, flights, flights_planned, flight_durations_s, flight_time_error_max_s (None
 /// when the detected and planned flight counts differ),
-/// zmp_inside_fraction, torso_roll_peak_deg, torso_pitch_peak_deg,
+/// zmp_inside_fraction (information only: it cannot fail while a foot is flat),
+/// torso_roll_peak_deg, torso_pitch_peak_deg,
 /// backward_drift_per_jump_m (largest over the jumps, positive backwards),
-/// lateral_drift_per_jump_m, duration_s, stop_reason, ik_budget_exhausted. Raises EzrError for a bad robot file
+/// lateral_drift_per_jump_m, duration_s, stop_reason, ik_budget_exhausted; and the
+/// tracking metrics (see ezr_sim::tracking): support_samples, zmp_error_rms_m,
+/// zmp_error_max_m, tipping_fraction, com_error_rms_m, com_error_max_m, touchdowns (list
+/// of {planned_t, foot, measured_t, placement_error_m}), touchdowns_missed,
+/// touchdown_placement_error_max_m, touchdown_time_error_max_s (None where nothing was
+/// measured). Raises EzrError for a bad robot file
 /// or scenario, OSError when the log cannot be written. Releases the GIL. ``zmp_gain``
 /// (0 to 1, None: the control block's default 0.2) sets the ZMP stabilizer's gain; with 0
 /// a vertical jump stays on the pole, where EZR and the point-mass baseline coincide.
@@ -915,6 +925,13 @@ fn simulate(
         col(&|r| r.measured.zmp.unwrap_or_default().to_vec()),
     ));
     c.f.push((
+        "zmp_cmd",
+        2,
+        col(&|r| r.zmp_cmd.unwrap_or_default().to_vec()),
+    ));
+    c.f.push(("com_cmd", 3, col(&|r| r.com_cmd.to_vec())));
+    c.f.push(("sole_yaw", 2, col(&|r| r.sole_yaw.to_vec())));
+    c.f.push((
         "grf",
         2,
         col(&|r| vec![r.measured.feet[0].force_z, r.measured.feet[1].force_z]),
@@ -954,6 +971,26 @@ fn simulate(
     d.set_item("duration_s", m.duration_s)?;
     d.set_item("stop_reason", m.stop_reason.clone())?;
     d.set_item("ik_budget_exhausted", m.ik_budget_exhausted)?;
+    let tr = &m.tracking;
+    d.set_item("support_samples", tr.support_samples)?;
+    d.set_item("zmp_error_rms_m", tr.zmp_error_rms_m)?;
+    d.set_item("zmp_error_max_m", tr.zmp_error_max_m)?;
+    d.set_item("tipping_fraction", tr.tipping_fraction)?;
+    d.set_item("com_error_rms_m", tr.com_error_rms_m)?;
+    d.set_item("com_error_max_m", tr.com_error_max_m)?;
+    d.set_item("touchdowns_missed", tr.touchdowns_missed)?;
+    d.set_item("touchdown_placement_error_max_m", tr.touchdown_placement_error_max_m)?;
+    d.set_item("touchdown_time_error_max_s", tr.touchdown_time_error_max_s)?;
+    let tds = PyList::empty(py);
+    for td in &tr.touchdowns {
+        let e = PyDict::new(py);
+        e.set_item("planned_t", td.planned_t)?;
+        e.set_item("foot", td.foot)?;
+        e.set_item("measured_t", td.measured_t)?;
+        e.set_item("placement_error_m", td.placement_error_m)?;
+        tds.append(e)?;
+    }
+    d.set_item("touchdowns", tds)?;
     let t = to_py(py, c, Some(("metrics", d.unbind())))?;
     // Boolean validity masks and the soles as N×2×3.
     let arrays = t.arrays.bind(py);

@@ -1,4 +1,4 @@
-/* EZR driver interface, version 3: the messages of ezr_rt::msg for drivers in C or C++.
+/* EZR driver interface, version 4: the messages of ezr_rt::msg for drivers in C or C++.
  *
  * Publish-subscribe services over iceoryx2 (use its C or C++ bindings), each payload
  * registered under the type name given here, with this exact size (iceoryx2 refuses a
@@ -7,7 +7,7 @@
  *   {prefix}/sensors   ezr_sensor_frame   "ezr.SensorFrame.v2"    driver -> loop
  *   {prefix}/commands  ezr_joint_command  "ezr.JointCommand.v2"   loop -> driver
  *   {prefix}/status    ezr_status         "ezr.Status.v2"         loop -> anyone
- *   {prefix}/plan      ezr_plan_telemetry "ezr.PlanTelemetry.v1"  loop -> anyone
+ *   {prefix}/plan      ezr_plan_telemetry "ezr.PlanTelemetry.v2"  loop -> anyone
  *
  * The default prefix is "ezr". Units SI (m, rad, N, N*m, s; stamps in ns). Joint arrays
  * in the robot model's q order; entries past joint_count are zero. Field meanings: see the
@@ -22,7 +22,7 @@
 #define EZR_DRIVER_H
 #include <stdint.h>
 
-#define EZR_INTERFACE_VERSION 3u
+#define EZR_INTERFACE_VERSION 4u
 #define EZR_MAX_JOINTS 64
 
 typedef struct {
@@ -84,6 +84,9 @@ typedef struct {
     double zmp_ref[2];
     double stance_sole[3];
     double grf_ref;
+    double zmp_cmd[2];         /* zmp_ref + the ZMP stabilizer's correction (v2) */
+    double com_cmd[3];         /* the CoM target given to the IK (v2) */
+    double com_driven[3];      /* the planner's CoM as the ZMP stabilizer drove it (v2) */
 } ezr_plan_telemetry;
 
 #endif

@@ -256,8 +256,12 @@ impl fmt::Display for NamedControlError<'_> {
 /// One control tick's output.
 #[derive(Clone, Copy, Debug)]
 pub struct Command {
-    /// The planner's sample this tick.
+    /// The planner's sample this tick (the ZMP stabilizer's correction included).
     pub sample: Sample,
+    /// The plan's sample this tick before any feedback moved it: the same plan run without
+    /// the ZMP stabilizer's corrections (it restarts at a periodic gait's touchdowns from
+    /// the same measured state as `sample`, see [`ControlGains::touchdown_reset`]).
+    pub plan: Sample,
     /// The CoM target given to the IK, world, m.
     pub com_target: [f64; 3],
     /// The ZMP correction fed to the planner, support frame, m.
@@ -464,7 +468,8 @@ impl<const N: usize> Controller<N> {
                 restart
             })
             .map_err(ControlError::Plan)?;
-        self.nominal
+        let plan = *self
+            .nominal
             .advance_with([0.0; 2], &mut |_| restart)
             .map_err(ControlError::Plan)?;
         // Angular-trajectory stabilizer (support only): in tilt coordinates about the planned
@@ -706,6 +711,7 @@ impl<const N: usize> Controller<N> {
         }
         Ok(Command {
             sample: s,
+            plan,
             com_target: [target.com.x, target.com.y, target.com.z],
             zmp_correction: corr,
             ik_saturated,

@@ -32,7 +32,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this interface; bumped whenever a message's layout or meaning changes.
-pub const INTERFACE_VERSION: u32 = 3;
+pub const INTERFACE_VERSION: u32 = 4;
 
 /// Joint capacity of the messages (the model's `nq` must not exceed it): 64, room for
 /// whole humanoids with hands (Romeo has 55 revolute joints).
@@ -283,7 +283,7 @@ pub struct Status {
 /// What the plan asked for this tick, published by the loop after each tick (for monitors
 /// and for the simulation's metrics).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.PlanTelemetry.v1"))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.PlanTelemetry.v2"))]
 #[repr(C)]
 pub struct PlanTelemetry {
     /// [`INTERFACE_VERSION`].
@@ -292,20 +292,32 @@ pub struct PlanTelemetry {
     pub phase: u32,
     /// Planned stance foot: 0 left, 1 right, −1 none (flight).
     pub support_foot: i32,
-    /// 1 when `zmp_ref` and `stance_sole` are set (support), 0 otherwise.
+    /// 1 when `zmp_ref`, `zmp_cmd` and `stance_sole` are set (support), 0 otherwise.
     pub zmp_valid: u32,
     /// The sequence of the command published with this telemetry.
     pub command_sequence: u64,
     /// Planner time, s.
     pub t: f64,
-    /// Planned CoM, world, m.
+    /// Planned CoM, world, m: the plan before any feedback moved it (no stabilizer
+    /// correction; a periodic gait's plan restarts at touchdown from the measured state).
     pub com_ref: [f64; 3],
-    /// Planned ZMP, world, m (see `zmp_valid`).
+    /// Planned ZMP, world, m (see `zmp_valid`), before any feedback moved it: the plan's
+    /// ZMP reference about the planned foothold.
     pub zmp_ref: [f64; 2],
-    /// Planned stance sole centre, world, m (see `zmp_valid`).
+    /// Planned stance sole centre (the foothold), world, m (see `zmp_valid`).
     pub stance_sole: [f64; 3],
     /// Planned vertical ground reaction force, N.
     pub grf_ref: f64,
+    /// The ZMP the planner was driven with this tick, world, m (see `zmp_valid`): `zmp_ref`
+    /// plus the ZMP stabilizer's correction.
+    pub zmp_cmd: [f64; 2],
+    /// The CoM target given to the inverse kinematics this tick, world, m: the corrected
+    /// plan's CoM plus the stabilizers' offsets and the stance sole's displacement from
+    /// its foothold.
+    pub com_cmd: [f64; 3],
+    /// The CoM of the plan as the ZMP stabilizer drove it (the planner's own state this
+    /// tick), world, m: `com_ref` moved by the corrections so far.
+    pub com_driven: [f64; 3],
 }
 
 /// The iceoryx2 service names of one robot's interface. Several robots (or tests) share

@@ -13,6 +13,7 @@
 //! | `/ezr/rt/plan` | `ezr.PlanTelemetry` | what the plan asked for ([`PlanTelemetry`]) |
 //! | `/ezr/rt/status` | `ezr.Status` | the loop's health ([`Status`]) |
 //! | `/ezr/truth` | `ezr.Truth` | only where the driver knows it (the simulation): what really happened, [`Truth`] |
+//! | `/ezr/metrics` | `ezr.Metrics` | the simulation only: one message after the last tick, its metrics (tracking included) |
 //!
 //! The same writer logs the real-time loop (`ezr-rt loop --log`) and the simulation
 //! (`ezr-sim --out`, `ezr.simulate(log=...)`): a simulation log is a loop log plus the
@@ -28,6 +29,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 /// Entries the channel holds (2.8 kB each with the optional truth, about 5.7 MB; at 1 kHz
@@ -104,7 +106,12 @@ pub struct LogSink {
     tx: Option<SyncSender<LogEntry>>,
     writer: Option<JoinHandle<Result<u64, LogError>>>,
     dropped: u64,
+    /// A last message for the writer (see [`LogSink::finish_with_summary`]).
+    summary: Arc<Mutex<Option<Summary>>>,
 }
+
+/// A message written once, after every tick: topic, schema title and JSON text.
+type Summary = (String, String, String);
 
 /// What the writer did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -123,14 +130,17 @@ impl LogSink {
             error,
         })?;
         let (tx, rx) = sync_channel(LOG_CAPACITY);
+        let summary = Arc::new(Mutex::new(None));
+        let last = Arc::clone(&summary);
         let writer = std::thread::Builder::new()
             .name("ezr-log".into())
-            .spawn(move || write(BufWriter::new(file), rx, &joint_names))
+            .spawn(move || write(BufWriter::new(file), rx, &joint_names, &last))
             .map_err(|_| LogError::Writer)?;
         Ok(LogSink {
             tx: Some(tx),
             writer: Some(writer),
             dropped: 0,
+            summary,
         })
     }
 
@@ -154,6 +164,15 @@ impl LogSink {
             self.dropped += 1;
         }
         ok
+    }
+
+    /// [`LogSink::finish`], writing one last JSON message `json` on `topic` (schema title
+    /// `title`) after every tick: e.g. the simulation's metrics on `/ezr/metrics`.
+    pub fn finish_with_summary(self, topic: &str, title: &str, json: String) -> Result<LogSummary, LogError> {
+        if let Ok(mut s) = self.summary.lock() {
+            *s = Some((topic.to_string(), title.to_string(), json));
+        }
+        self.finish()
     }
 
     /// Close the channel, wait for the writer to finish the file.
@@ -180,6 +199,7 @@ fn write(
     out: BufWriter<File>,
     rx: Receiver<LogEntry>,
     names: &[String],
+    summary: &Mutex<Option<Summary>>,
 ) -> Result<u64, LogError> {
     let mcap_err = |e: mcap::McapError| LogError::Mcap(e.to_string());
     let mut w = mcap::WriteOptions::new().create(out).map_err(mcap_err)?;
@@ -201,7 +221,9 @@ fn write(
         ch[k] = w.add_channel(s, topic, "json", &meta).map_err(mcap_err)?;
     }
     let mut n = 0u64;
+    let mut last_stamp = 0;
     for e in rx {
+        last_stamp = e.status.stamp_ns;
         let j = e.frame.joint_count.min(e.frame.q.len() as u32) as usize;
         let c = e.command.joint_count.min(e.command.q_ref.len() as u32) as usize;
         let (f, m, p, s) = (&e.frame, &e.command, &e.plan, &e.status);
@@ -226,6 +248,8 @@ fn write(
                 "zmp_ref": (p.zmp_valid != 0).then_some(p.zmp_ref),
                 "stance_sole": (p.zmp_valid != 0).then_some(p.stance_sole),
                 "grf_ref": p.grf_ref,
+                "zmp_cmd": (p.zmp_valid != 0).then_some(p.zmp_cmd),
+                "com_cmd": p.com_cmd, "com_driven": p.com_driven,
             }),
             serde_json::json!({
                 "tick": s.tick, "state": s.state, "reason": s.reason,
@@ -253,6 +277,21 @@ fn write(
                 .map_err(mcap_err)?;
         }
         n += 1;
+    }
+    // The channel is closed: `finish_with_summary` has set its message, if any.
+    let last = summary.lock().ok().and_then(|mut s| s.take());
+    if let Some((topic, title, json)) = last {
+        let s = w
+            .add_schema(&title, "jsonschema", schema(&title).as_bytes())
+            .map_err(mcap_err)?;
+        let id = w.add_channel(s, &topic, "json", &meta).map_err(mcap_err)?;
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: n as u32,
+            log_time: last_stamp,
+            publish_time: last_stamp,
+        };
+        w.write_to_known_channel(&header, json.as_bytes()).map_err(mcap_err)?;
     }
     w.finish().map_err(mcap_err)?;
     Ok(n)

@@ -603,18 +603,23 @@ impl Servo {
             Some(PhaseLabel::Flight) => 2,
         };
         p.support_foot = s.support_foot.map_or(-1, |f| f.index() as i32);
-        p.com_ref = s.com.p;
-        p.grf_ref = s.grf_z;
-        match (s.support_foot, s.zmp) {
-            (Some(f), Some(z)) => {
-                let sole = s.feet[f.index()];
+        let plan = cmd.plan;
+        p.com_ref = plan.com.p;
+        p.com_cmd = cmd.com_target;
+        p.com_driven = s.com.p;
+        p.grf_ref = plan.grf_z;
+        match (plan.support_foot, plan.zmp, s.zmp) {
+            (Some(f), Some(z), Some(zc)) => {
+                let sole = plan.feet[f.index()];
                 p.zmp_valid = 1;
                 p.zmp_ref = [sole[0] + z[0], sole[1] + z[1]];
+                p.zmp_cmd = [sole[0] + zc[0], sole[1] + zc[1]];
                 p.stance_sole = sole;
             }
             _ => {
                 p.zmp_valid = 0;
                 p.zmp_ref = [0.0; 2];
+                p.zmp_cmd = [0.0; 2];
                 p.stance_sole = [0.0; 3];
             }
         }

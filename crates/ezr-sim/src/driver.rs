@@ -322,10 +322,9 @@ impl<'m> SimDriver<'m> {
             self.qd_ref[i] = cmd.qd_ref[i];
             self.tau[i] = cmd.tau_ff[i];
         }
-        let soles = [0, 1].map(|leg| {
-            let p = self.sim.sole_pose(self.model, leg).translation;
-            [p.x, p.y, p.z]
-        });
+        let poses = [0, 1].map(|leg| self.sim.sole_pose(self.model, leg));
+        let soles = poses.map(|p| [p.translation.x, p.translation.y, p.translation.z]);
+        let sole_yaw = poses.map(|p| p.rotation.euler_angles().2);
         for _ in 0..ticks.max(1) {
             self.sim
                 .step_with(&self.q_ref, Some(&self.qd_ref), Some(&self.tau))
@@ -365,8 +364,12 @@ impl<'m> SimDriver<'m> {
                 },
                 stance_sole: (plan.zmp_valid != 0).then_some(plan.stance_sole),
                 soles,
+                sole_yaw,
                 com_ref: plan.com_ref,
                 zmp_ref: (plan.zmp_valid != 0).then_some(plan.zmp_ref),
+                zmp_cmd: (plan.zmp_valid != 0).then_some(plan.zmp_cmd),
+                com_cmd: plan.com_cmd,
+                com_driven: plan.com_driven,
                 grf_ref: plan.grf_ref,
                 q_ref: self.q_ref.clone(),
                 measured: meas.clone(),
@@ -546,7 +549,7 @@ mod ipc_driver {
         m.commands = drv.digest();
         m.ik_budget_exhausted = status.ik_budget_exhausted;
         if let Some(sink) = drv.take_log() {
-            sink.finish()
+            sink.finish_with_summary(Metrics::LOG_TOPIC, "ezr.Metrics", m.to_json())
                 .map_err(|e| DriverError::Scenario(ScenarioError::Log(e.to_string())))?;
         }
         eprintln!("driver: command to next frame {}", answer.summary());

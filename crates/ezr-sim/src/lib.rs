@@ -13,6 +13,7 @@
 pub mod check;
 pub mod driver;
 pub mod scenario;
+pub mod tracking;
 mod world;
 
 pub use world::{FootContact, Measurement, ServoGains, SimError, SimRobot};

@@ -113,6 +113,26 @@ fn row(name: &str, m: &Metrics) -> String {
     )
 }
 
+/// The tracking table's row: ZMP and CoM error (RMS / max, mm), tipping (%), the largest
+/// touchdown placement (cm) and time (ms) errors and the missed touchdowns; `-` where
+/// there is nothing to measure.
+fn tracking_row(name: &str, m: &Metrics) -> String {
+    let t = &m.tracking;
+    let f = |v: Option<f64>, k: f64, d: usize| v.map_or_else(|| "-".to_string(), |v| format!("{:.d$}", v * k));
+    format!(
+        "| {name:<10} | {:>6} / {:<6} | {:>6} | {:>6} / {:<6} | {:>7} | {:>7} | {:>6}/{:<3} |",
+        f(t.zmp_error_rms_m, 1e3, 1),
+        f(t.zmp_error_max_m, 1e3, 1),
+        f(t.tipping_fraction, 100.0, 1),
+        f(t.com_error_rms_m, 1e3, 1),
+        f(t.com_error_max_m, 1e3, 1),
+        f(t.touchdown_placement_error_max_m, 1e2, 2),
+        f(t.touchdown_time_error_max_s, 1e3, 0),
+        t.touchdowns_missed,
+        t.touchdowns.len(),
+    )
+}
+
 /// The robot of `--robot` (the shipped default without it); on error the message is
 /// printed and the exit status (2) returned.
 fn load(args: &Args) -> Result<RobotModel, ExitCode> {
@@ -267,6 +287,7 @@ fn main() -> ExitCode {
         handles.into_iter().map(|h| h.join()).collect()
     });
     let mut rows = vec![];
+    let mut tracking = vec![];
     let mut budget = vec![];
     let mut fell = false;
     for (k, ((name, _), result)) in planners.iter().zip(results).enumerate() {
@@ -295,6 +316,7 @@ fn main() -> ExitCode {
         }
         fell |= metrics.fell;
         rows.push(row(name, &metrics));
+        tracking.push(tracking_row(name, &metrics));
     }
     println!(
         "| planner    | fell  | flights   | ft err ms | ZMP in   | roll ° | pitch ° | back cm | lat cm  |"
@@ -303,6 +325,12 @@ fn main() -> ExitCode {
         "|------------|-------|-----------|----------|----------|--------|--------|---------|---------|"
     );
     for r in rows {
+        println!("{r}");
+    }
+    println!("Tracking, measured against the plan before feedback (ZMP over loaded support samples):");
+    println!("| planner    | ZMP rms/max mm  | tip %  | CoM rms/max mm  | TD cm   | TD ms   | TD missed  |");
+    println!("|------------|-----------------|--------|-----------------|---------|---------|------------|");
+    for r in tracking {
         println!("{r}");
     }
     if !budget.is_empty() {

@@ -3,6 +3,7 @@
 //! drift per jump, falls).
 
 use crate::driver::{CommandDigest, DriverError, SimDriver};
+use crate::tracking::{Tracking, tracking};
 use crate::world::{Measurement, SimError};
 use ezr_core::plan::{Foot, PhaseLabel};
 use ezr_rt::contact::{
@@ -101,14 +102,25 @@ pub struct Record {
     pub phase: Option<PhaseLabel>,
     /// Planned stance foot.
     pub support_foot: Option<Foot>,
-    /// Planned stance sole centre, m.
+    /// Planned stance sole centre (the foothold), m.
     pub stance_sole: Option<[f64; 3]>,
     /// Measured sole centres `[left, right]` (from the simulated foot links), m.
     pub soles: [[f64; 3]; 2],
-    /// Planned CoM, m.
+    /// Measured sole headings `[left, right]` (yaw about world z), rad.
+    pub sole_yaw: [f64; 2],
+    /// Planned CoM, m: the plan before any feedback moved it (see
+    /// [`ezr_rt::msg::PlanTelemetry::com_ref`]).
     pub com_ref: [f64; 3],
-    /// Planned ZMP (world), m; `None` in flight.
+    /// Planned ZMP (world), m, before any feedback moved it; `None` in flight.
     pub zmp_ref: Option<[f64; 2]>,
+    /// The ZMP the planner was driven with (planned plus the ZMP stabilizer's correction),
+    /// world, m; `None` in flight.
+    pub zmp_cmd: Option<[f64; 2]>,
+    /// The CoM target given to the inverse kinematics, world, m.
+    pub com_cmd: [f64; 3],
+    /// The planner's CoM as the ZMP stabilizer drove it, world, m (see
+    /// [`ezr_rt::msg::PlanTelemetry::com_driven`]).
+    pub com_driven: [f64; 3],
     /// Planned vertical GRF, N.
     pub grf_ref: f64,
     /// Joint references, rad.
@@ -135,13 +147,20 @@ pub struct Metrics {
     /// flights cannot be paired).
     pub flight_time_error_max_s: Option<f64>,
     /// Fraction of loaded support samples with the measured ZMP inside the stance sole.
+    /// Information only: a centre of pressure of contact forces is always inside the hull
+    /// of the contact points, so this cannot fail while a foot is flat; see
+    /// [`Metrics::tracking`] for what can.
     pub zmp_inside_fraction: f64,
+    /// How closely the robot followed the plan (ZMP, CoM, touchdowns).
+    pub tracking: Tracking,
     /// Peak |torso roll| relative to the start, degrees.
     pub torso_roll_peak_deg: f64,
     /// Peak |torso pitch| relative to the start, degrees.
     pub torso_pitch_peak_deg: f64,
     /// Largest backward CoM displacement over one jump (from a lift-off to the next), m,
-    /// positive backwards, less the planned CoM's over the same jump. For jumps and hops in
+    /// positive backwards, less the planned CoM's over the same jump (the plan as the ZMP
+    /// stabilizer drove it, [`Record::com_driven`], as the paper measures it; the
+    /// tracking metrics measure against the plan before feedback). For jumps and hops in
     /// place the plan does not move: this is the paper's backward drift. For a run it is how
     /// much further the robot fell behind its plan in that stride (the plan restarts at
     /// each touchdown from the robot's CoM relative to its real sole, placed on the planned
@@ -159,6 +178,47 @@ pub struct Metrics {
     /// Ticks whose IK ran out of its per-tick budget and commanded its best posture
     /// (the servo's `Status::ik_budget_exhausted`).
     pub ik_budget_exhausted: u64,
+}
+
+impl Metrics {
+    /// Topic of the metrics' message at the end of a simulation's MCAP log.
+    pub const LOG_TOPIC: &'static str = "/ezr/metrics";
+
+    /// The metrics as a JSON object (the keys of `ezr.simulate`'s `metrics` dict; SI
+    /// units; `null` where nothing was measured).
+    pub fn to_json(&self) -> String {
+        let t = &self.tracking;
+        let touchdowns: Vec<_> = t
+            .touchdowns
+            .iter()
+            .map(|d| {
+                serde_json::json!({
+                    "planned_t": d.planned_t, "foot": d.foot, "measured_t": d.measured_t,
+                    "placement_error_m": d.placement_error_m,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "fell": self.fell, "flights": self.flights, "flights_planned": self.flights_planned,
+            "flight_durations_s": self.flight_durations,
+            "flight_time_error_max_s": self.flight_time_error_max_s,
+            "zmp_inside_fraction": self.zmp_inside_fraction,
+            "torso_roll_peak_deg": self.torso_roll_peak_deg,
+            "torso_pitch_peak_deg": self.torso_pitch_peak_deg,
+            "backward_drift_per_jump_m": self.backward_drift_per_jump_m,
+            "lateral_drift_per_jump_m": self.lateral_drift_per_jump_m,
+            "duration_s": self.duration_s, "stop_reason": self.stop_reason,
+            "ik_budget_exhausted": self.ik_budget_exhausted,
+            "support_samples": t.support_samples,
+            "zmp_error_rms_m": t.zmp_error_rms_m, "zmp_error_max_m": t.zmp_error_max_m,
+            "tipping_fraction": t.tipping_fraction,
+            "com_error_rms_m": t.com_error_rms_m, "com_error_max_m": t.com_error_max_m,
+            "touchdowns": touchdowns, "touchdowns_missed": t.touchdowns_missed,
+            "touchdown_placement_error_max_m": t.touchdown_placement_error_max_m,
+            "touchdown_time_error_max_s": t.touchdown_time_error_max_s,
+        })
+        .to_string()
+    }
 }
 
 /// How an in-process run is set up beyond its [`Config`].
@@ -267,7 +327,8 @@ pub fn simulate_with(
     m.commands = drv.digest();
     m.ik_budget_exhausted = servo.status().ik_budget_exhausted;
     if let Some(sink) = drv.take_log() {
-        sink.finish().map_err(|e| ScenarioError::Log(e.to_string()))?;
+        sink.finish_with_summary(Metrics::LOG_TOPIC, "ezr.Metrics", m.to_json())
+            .map_err(|e| ScenarioError::Log(e.to_string()))?;
     }
     Ok((m, records))
 }
@@ -383,6 +444,7 @@ pub(crate) fn metrics(
     } else {
         0.0
     };
+    m.tracking = tracking(model, r);
     for x in r {
         m.torso_roll_peak_deg = m
             .torso_roll_peak_deg
@@ -397,7 +459,7 @@ pub(crate) fn metrics(
     for (k, &a) in starts.iter().enumerate() {
         let b = starts.get(k + 1).copied().unwrap_or(r.len() - 1);
         let d = [0, 1].map(|i| {
-            (r[b].measured.com[i] - r[a].measured.com[i]) - (r[b].com_ref[i] - r[a].com_ref[i])
+            (r[b].measured.com[i] - r[a].measured.com[i]) - (r[b].com_driven[i] - r[a].com_driven[i])
         });
         m.backward_drift_per_jump_m = m.backward_drift_per_jump_m.max(-d[0]);
         m.lateral_drift_per_jump_m = m.lateral_drift_per_jump_m.max(d[1].abs());

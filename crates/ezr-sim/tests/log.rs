@@ -33,11 +33,27 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
         let topic = msg.channel.topic.clone();
         let k = *count.get(&topic).unwrap_or(&0usize);
         count.insert(topic.clone(), k + 1);
+        if topic == "/ezr/metrics" {
+            // One message after the last tick: the run's metrics, tracking included.
+            assert_eq!(msg.channel.schema.as_ref().unwrap().name, "ezr.Metrics");
+            assert_eq!(v["flights"].as_u64().unwrap() as usize, m.flights);
+            let t = &m.tracking;
+            assert!(close(&serde_json::json!([v["zmp_error_rms_m"]]), &[t.zmp_error_rms_m.unwrap()]), "{v}");
+            assert!(close(&serde_json::json!([v["com_error_max_m"]]), &[t.com_error_max_m.unwrap()]), "{v}");
+            assert_eq!(v["touchdowns"].as_array().unwrap().len(), t.touchdowns.len());
+            assert!(v["tipping_fraction"].is_number() && v["touchdown_placement_error_max_m"].is_number());
+            continue;
+        }
         let r = &recs[k];
         match topic.as_str() {
             "/ezr/rt/plan" => {
                 assert!(close(&serde_json::json!([v["t"]]), &[r.t]), "{v}");
                 assert!(close(&v["com_ref"], &r.com_ref), "{v}");
+                assert!(close(&v["com_cmd"], &r.com_cmd), "{v}");
+                match (r.zmp_ref, r.zmp_cmd) {
+                    (Some(zr), Some(zc)) => assert!(close(&v["zmp_ref"], &zr) && close(&v["zmp_cmd"], &zc), "{v}"),
+                    _ => assert!(v["zmp_ref"].is_null() && v["zmp_cmd"].is_null(), "{v}"),
+                }
                 assert_eq!(msg.channel.schema.as_ref().unwrap().name, "ezr.PlanTelemetry");
             }
             "/ezr/rt/command" => assert!(close(&v["q_ref"], &r.q_ref), "{v}"),
@@ -69,6 +85,7 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
     ]
     .into_iter()
     .map(|t| (t.to_string(), n))
+    .chain([("/ezr/metrics".to_string(), 1)])
     .collect();
     assert_eq!(count, want);
 }

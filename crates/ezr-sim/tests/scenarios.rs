@@ -152,7 +152,7 @@ fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
     assert!(
         a.1.iter()
             .zip(&b.1)
-            .all(|(x, y)| x.com_ref == y.com_ref && x.measured.com == y.measured.com)
+            .all(|(x, y)| x.com_driven == y.com_driven && x.measured.com == y.measured.com)
     );
     let gain = ezr_rt::control::ControlGains::default().zmp.gain;
     assert!(gain > 0.0);
@@ -164,7 +164,7 @@ fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
         .1
         .iter()
         .zip(&d.1)
-        .flat_map(|(x, y)| (0..3).map(move |i| (x.com_ref[i] - y.com_ref[i]).abs()))
+        .flat_map(|(x, y)| (0..3).map(move |i| (x.com_driven[i] - y.com_driven[i]).abs()))
         .fold(0.0, f64::max);
     assert!(apart > 1e-4, "EZR and the point mass plans part by only {apart} m");
     assert!(!c.0.fell && !d.0.fell);
@@ -252,4 +252,38 @@ fn metrics_are_finite_even_when_flights_cannot_be_paired() {
             assert!(v.is_finite(), "{sc:?}: {me:?}");
         }
     }
+}
+
+/// The README's tracking table (after `<!-- tracking -->`) is what the simulation measures:
+/// every row recomputed.
+#[test]
+fn readme_tracking_table_is_true() {
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    let block = readme.split("<!-- tracking -->").nth(1).unwrap();
+    let table: Vec<&str> = block.lines().skip(3).take_while(|l| l.starts_with('|')).collect();
+    let mut want = vec![];
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        for sc in [Scenario::Jump, Scenario::Hop, Scenario::Run] {
+            let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
+            let t = &me.tracking;
+            assert_eq!(t.touchdowns_missed, 0, "{file} {sc:?}");
+            want.push(format!(
+                "| {} | {} | {:.1} / {:.1} | {:.1} | {:.1} / {:.1} | {:.2} | {:.0} |",
+                file.trim_end_matches(".toml"),
+                format!("{sc:?}").to_lowercase(),
+                t.zmp_error_rms_m.unwrap() * 1e3,
+                t.zmp_error_max_m.unwrap() * 1e3,
+                t.tipping_fraction.unwrap() * 100.0,
+                t.com_error_rms_m.unwrap() * 1e3,
+                t.com_error_max_m.unwrap() * 1e3,
+                t.touchdown_placement_error_max_m.unwrap() * 1e2,
+                t.touchdown_time_error_max_s.unwrap() * 1e3,
+            ));
+        }
+    }
+    assert_eq!(table, want, "README rows should be:\n{}", want.join("\n"));
 }

@@ -1,0 +1,350 @@
+//! Tracking metrics: how closely the simulated robot did what the pattern said.
+//!
+//! "Planned" is the plan's reference for the tick before any feedback moved it (the
+//! telemetry's `com_ref`, `zmp_ref`: no ZMP-stabilizer correction, no stabilizer offset, no
+//! shift to where the stance sole really is), "measured" what the physics did. These
+//! metrics can fail, unlike "ZMP inside the sole": the centre of pressure of unilateral
+//! contact forces always lies in the hull of the contact points, so a ZMP measured from
+//! contact forces is inside the support polygon by physics whatever the robot does.
+//!
+//! - **ZMP error**: `|measured − planned|` (world x-y) over the loaded support samples
+//!   (planned support, measured ZMP, vertical ground force at least
+//!   [`TRACKED_SUPPORT_SHARE`] of the weight).
+//! - **Tipping**: the share of those samples with the measured ZMP less than [`TIP_MARGIN`]
+//!   inside the stance sole's edge (or outside it), the real sole's position and heading.
+//! - **CoM error**: `|measured − planned|` (3-D) over every tracked tick, flights included.
+//! - **Touchdowns**: at each planned touchdown (a planned flight followed by a support
+//!   phase) the planned stance foot's first loading ([`FOOT_LOADED_FORCE`] after a tick
+//!   below it) between the flight's start and the support phase's end; the placement error
+//!   is the real sole centre's horizontal distance from the plan's foothold at that tick,
+//!   the time error the loading's time less the planned touchdown's. A plan that restarts
+//!   from the measured state at touchdown keeps its foothold and its touchdown time: both
+//!   are the plan's before the restart.
+
+use crate::scenario::Record;
+use ezr_core::plan::PhaseLabel;
+use ezr_rt::contact::FOOT_LOADED_FORCE;
+use ezr_rt::robot::RobotModel;
+
+/// Share of the robot's weight the feet must carry for a support sample to enter the ZMP
+/// tracking statistics: 20 %, above [`ezr_rt::contact::LOADED_SUPPORT_SHARE`], because
+/// while the ground force ramps up or down at touchdown and lift-off the measured centre
+/// of pressure of a lightly loaded foot moves across the sole in a few ms and says little
+/// about how the robot follows its plan.
+pub const TRACKED_SUPPORT_SHARE: f64 = 0.2;
+
+/// A measured ZMP closer than this to the stance sole's edge (m) counts as tipping: the
+/// foot is about to roll onto its toe, heel or side.
+pub const TIP_MARGIN: f64 = 0.010;
+
+/// One planned touchdown and what the robot did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Touchdown {
+    /// Planned touchdown time, s.
+    pub planned_t: f64,
+    /// The planned stance foot, 0 left, 1 right.
+    pub foot: usize,
+    /// When the foot was first loaded, s; `None` when it was not lifted and loaded again
+    /// around this touchdown (missed).
+    pub measured_t: Option<f64>,
+    /// Horizontal distance of the real sole centre from the planned foothold at that
+    /// moment, m.
+    pub placement_error_m: Option<f64>,
+}
+
+/// The tracking metrics of a run (see the module documentation). Lengths in m.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tracking {
+    /// Loaded support samples (the ZMP statistics' population).
+    pub support_samples: usize,
+    /// RMS of the ZMP error; `None` without loaded support samples.
+    pub zmp_error_rms_m: Option<f64>,
+    /// Largest ZMP error.
+    pub zmp_error_max_m: Option<f64>,
+    /// Share of loaded support samples with the measured ZMP within [`TIP_MARGIN`] of the
+    /// stance sole's edge, 0 to 1.
+    pub tipping_fraction: Option<f64>,
+    /// RMS of the 3-D CoM error over every tracked tick; `None` without ticks.
+    pub com_error_rms_m: Option<f64>,
+    /// Largest 3-D CoM error.
+    pub com_error_max_m: Option<f64>,
+    /// Every planned touchdown of the simulated span.
+    pub touchdowns: Vec<Touchdown>,
+    /// Planned touchdowns the robot missed (see [`Touchdown::measured_t`]).
+    pub touchdowns_missed: usize,
+    /// Largest placement error over the touchdowns found; `None` without any.
+    pub touchdown_placement_error_max_m: Option<f64>,
+    /// Largest |time error| over the touchdowns found, s.
+    pub touchdown_time_error_max_s: Option<f64>,
+}
+
+fn rms_max(e: &[f64]) -> (Option<f64>, Option<f64>) {
+    if e.is_empty() {
+        return (None, None);
+    }
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    (Some(rms), Some(e.iter().copied().fold(0.0, f64::max)))
+}
+
+/// The tracking metrics of the records `r` of a run of `model`.
+pub fn tracking(model: &RobotModel, r: &[Record]) -> Tracking {
+    let weight = model.mass * ezr_core::body::STANDARD_GRAVITY;
+    let mut zmp = vec![];
+    let mut tips = 0usize;
+    for x in r {
+        let (Some(f), Some(z), Some(zr)) = (x.support_foot, x.measured.zmp, x.zmp_ref) else {
+            continue;
+        };
+        let fz = x.measured.feet[0].force_z + x.measured.feet[1].force_z;
+        if fz < TRACKED_SUPPORT_SHARE * weight {
+            continue;
+        }
+        zmp.push((z[0] - zr[0]).hypot(z[1] - zr[1]));
+        // The measured ZMP in the real stance sole's frame (flat on the ground).
+        let leg = &model.legs[f.index()];
+        let c = x.soles[f.index()];
+        let (s, co) = x.sole_yaw[f.index()].sin_cos();
+        let (dx, dy) = (z[0] - c[0], z[1] - c[1]);
+        let (u, v) = (co * dx + s * dy, -s * dx + co * dy);
+        let inside = (0.5 * leg.sole_size[0] - u.abs()).min(0.5 * leg.sole_size[1] - v.abs());
+        if inside < TIP_MARGIN {
+            tips += 1;
+        }
+    }
+    let com: Vec<f64> = r
+        .iter()
+        .map(|x| {
+            let d = [0, 1, 2].map(|i| x.measured.com[i] - x.com_ref[i]);
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        })
+        .collect();
+    let (zmp_error_rms_m, zmp_error_max_m) = rms_max(&zmp);
+    let (com_error_rms_m, com_error_max_m) = rms_max(&com);
+    let touchdowns = touchdowns(r);
+    let placement: Vec<f64> = touchdowns
+        .iter()
+        .filter_map(|t| t.placement_error_m)
+        .collect();
+    let time: Vec<f64> = touchdowns
+        .iter()
+        .filter_map(|t| t.measured_t.map(|m| (m - t.planned_t).abs()))
+        .collect();
+    Tracking {
+        support_samples: zmp.len(),
+        zmp_error_rms_m,
+        zmp_error_max_m,
+        tipping_fraction: (!zmp.is_empty()).then(|| tips as f64 / zmp.len() as f64),
+        com_error_rms_m,
+        com_error_max_m,
+        touchdowns_missed: touchdowns.iter().filter(|t| t.measured_t.is_none()).count(),
+        touchdown_placement_error_max_m: rms_max(&placement).1,
+        touchdown_time_error_max_s: rms_max(&time).1,
+        touchdowns,
+    }
+}
+
+/// The planned touchdowns of `r` and the measured ones (see the module documentation).
+fn touchdowns(r: &[Record]) -> Vec<Touchdown> {
+    let flight = |i: usize| r[i].phase == Some(PhaseLabel::Flight);
+    let mut out = vec![];
+    for k in 1..r.len() {
+        let (Some(f), true) = (r[k].support_foot, flight(k - 1)) else {
+            continue;
+        };
+        let Some(foothold) = r[k].stance_sole else {
+            continue;
+        };
+        let leg = f.index();
+        // The window: from the start of this flight to the end of this support phase.
+        let mut a = k - 1;
+        while a > 0 && flight(a - 1) {
+            a -= 1;
+        }
+        let mut b = k;
+        while b + 1 < r.len() && r[b + 1].support_foot == Some(f) && !flight(b + 1) {
+            b += 1;
+        }
+        let loaded = |i: usize| r[i].measured.feet[leg].force_z >= FOOT_LOADED_FORCE;
+        let found = (a + 1..=b).find(|&j| loaded(j) && !loaded(j - 1));
+        out.push(Touchdown {
+            planned_t: r[k].t,
+            foot: leg,
+            measured_t: found.map(|j| r[j].t),
+            placement_error_m: found.map(|j| {
+                let s = r[j].soles[leg];
+                (s[0] - foothold[0]).hypot(s[1] - foothold[1])
+            }),
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    //! Synthetic runs whose errors are known by construction.
+    use super::*;
+    use crate::world::{FootContact, Measurement};
+    use ezr_core::plan::Foot;
+
+    fn model() -> RobotModel {
+        RobotModel::default_robot().unwrap()
+    }
+
+    /// A tick of support on `foot` (sole at `sole`, heading `yaw`), the planned ZMP at
+    /// `zref`, the measured one at `z`, `load` × the weight on the stance foot.
+    fn support(
+        t: f64,
+        foot: Foot,
+        sole: [f64; 3],
+        yaw: f64,
+        zref: [f64; 2],
+        z: [f64; 2],
+        load: f64,
+    ) -> Record {
+        let m = model();
+        let mut feet = [FootContact::default(); 2];
+        feet[foot.index()].force_z = load * m.mass * ezr_core::body::STANDARD_GRAVITY;
+        let mut soles = [[0.0; 3]; 2];
+        soles[foot.index()] = sole;
+        let mut sole_yaw = [0.0; 2];
+        sole_yaw[foot.index()] = yaw;
+        Record {
+            t,
+            phase: Some(PhaseLabel::Support),
+            support_foot: Some(foot),
+            stance_sole: Some(sole),
+            soles,
+            sole_yaw,
+            zmp_ref: Some(zref),
+            measured: Measurement {
+                t,
+                feet,
+                zmp: Some(z),
+                ..Measurement::default()
+            },
+            ..Record::default()
+        }
+    }
+
+    #[test]
+    fn zmp_error_is_the_distance_to_the_plan_over_loaded_support_samples() {
+        let m = model();
+        let mut r: Vec<Record> = (0..10)
+            .map(|k| {
+                support(
+                    k as f64 * 1e-3,
+                    Foot::Right,
+                    [0.0; 3],
+                    0.0,
+                    [0.01, 0.0],
+                    [0.013, 0.004],
+                    1.0,
+                )
+            })
+            .collect();
+        // A lightly loaded sample far off (a foot landing) is not counted.
+        r.push(support(
+            0.01,
+            Foot::Right,
+            [0.0; 3],
+            0.0,
+            [0.01, 0.0],
+            [0.1, 0.0],
+            0.1,
+        ));
+        let t = tracking(&m, &r);
+        assert_eq!(t.support_samples, 10);
+        assert!((t.zmp_error_rms_m.unwrap() - 0.005).abs() < 1e-12);
+        assert!((t.zmp_error_max_m.unwrap() - 0.005).abs() < 1e-12);
+        assert_eq!(t.tipping_fraction, Some(0.0));
+        // Nothing measured: no figure, not a zero.
+        assert_eq!(tracking(&m, &[]).zmp_error_rms_m, None);
+    }
+
+    #[test]
+    fn tipping_is_measured_in_the_real_soles_frame() {
+        let m = model();
+        let [l, w] = m.legs[1].sole_size;
+        let yaw = std::f64::consts::FRAC_PI_2;
+        let c = [0.5, -0.1, 0.0];
+        // Turned a quarter, the sole's half width lies along world x: 5 mm inside its
+        // edge there is tipping; along world y (its half length) 5 mm past the half
+        // width is well inside.
+        let near_side = [c[0] + 0.5 * w - 0.005, c[1]];
+        let along = [c[0], c[1] + 0.5 * w + 0.005];
+        assert!(0.5 * w + 0.005 < 0.5 * l - TIP_MARGIN);
+        let t = |z: [f64; 2]| {
+            tracking(&m, &[support(0.0, Foot::Right, c, yaw, z, z, 1.0)]).tipping_fraction
+        };
+        assert_eq!(t(near_side), Some(1.0));
+        assert_eq!(t(along), Some(0.0));
+        // Outside the sole is tipping too.
+        assert_eq!(t([c[0] + l, c[1]]), Some(1.0));
+    }
+
+    #[test]
+    fn com_error_is_three_dimensional_over_every_tick() {
+        let m = model();
+        let mut r = vec![Record::default(); 4];
+        for (k, x) in r.iter_mut().enumerate() {
+            x.com_ref = [0.0, 0.0, 0.7];
+            x.measured.com = [0.0, if k == 3 { 0.004 } else { 0.0 }, 0.703];
+        }
+        let t = tracking(&m, &r);
+        assert!((t.com_error_max_m.unwrap() - 0.005).abs() < 1e-12);
+        let rms = ((3.0 * 0.003f64.powi(2) + 0.005f64.powi(2)) / 4.0).sqrt();
+        assert!((t.com_error_rms_m.unwrap() - rms).abs() < 1e-12);
+    }
+
+    #[test]
+    fn touchdowns_are_timed_and_placed_against_the_plan() {
+        let m = model();
+        let foothold = [0.3, 0.09, 0.0];
+        let mut r = vec![];
+        // Support on the right foot, ticks 0-9; flight 10-19; support on the left 20-29.
+        for k in 0..30 {
+            let t = k as f64 * 1e-3;
+            let mut x = if k < 10 {
+                support(
+                    t,
+                    Foot::Right,
+                    [0.0, -0.09, 0.0],
+                    0.0,
+                    [0.0, -0.09],
+                    [0.0, -0.09],
+                    1.0,
+                )
+            } else if k >= 20 {
+                support(t, Foot::Left, foothold, 0.0, [0.3, 0.09], [0.3, 0.09], 0.0)
+            } else {
+                Record {
+                    t,
+                    phase: Some(PhaseLabel::Flight),
+                    ..Record::default()
+                }
+            };
+            // The left foot lands 3 ms early, 6 mm forward and 8 mm to the left of its
+            // foothold; it was in the air before.
+            x.soles[0] = [foothold[0] + 0.006, foothold[1] + 0.008, 0.0];
+            x.measured.feet[0].force_z = if k >= 17 { 400.0 } else { 0.0 };
+            r.push(x);
+        }
+        let t = tracking(&m, &r);
+        assert_eq!(t.touchdowns.len(), 1);
+        let d = &t.touchdowns[0];
+        assert_eq!((d.foot, d.planned_t), (0, 0.020));
+        assert!((d.measured_t.unwrap() - 0.017).abs() < 1e-12);
+        assert!((d.placement_error_m.unwrap() - 0.010).abs() < 1e-12);
+        assert!((t.touchdown_time_error_max_s.unwrap() - 0.003).abs() < 1e-12);
+        assert_eq!(t.touchdowns_missed, 0);
+        // A foot that never left the ground has no touchdown: missed, not zero.
+        for x in &mut r {
+            x.measured.feet[0].force_z = 400.0;
+        }
+        let t = tracking(&m, &r);
+        assert_eq!(
+            (t.touchdowns_missed, t.touchdown_time_error_max_s),
+            (1, None)
+        );
+    }
+}

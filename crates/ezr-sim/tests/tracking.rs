@@ -1,0 +1,56 @@
+//! The simulation's "planned" signals are the plan before any feedback moved it, and the
+//! tracking metrics are computed from them: checked against the same plan stepped open
+//! loop outside the simulation.
+use ezr_rt::robot::RobotModel;
+use ezr_rt::task::prepare;
+use ezr_sim::scenario::{Config, Scenario, simulate};
+
+#[test]
+fn planned_com_and_zmp_are_the_open_loop_plan_not_the_stabilized_one() {
+    let model = RobotModel::default_robot().unwrap();
+    let cfg = Config::for_robot(Scenario::Hop, &model).unwrap();
+    assert!(cfg.control.zmp.gain > 0.0);
+    let (m, records) = simulate(&model, &cfg).unwrap();
+    assert!(!m.fell && records.len() > 1000);
+    // The same plan, stepped without corrections (the hop has no touchdown restarts).
+    let mut planner = prepare(&model, &cfg).unwrap().planner;
+    let mut corrected = 0usize;
+    for r in &records {
+        let s = *planner.advance([0.0; 2]).unwrap();
+        assert!((s.t - r.t).abs() < 1e-9, "{} vs {}", s.t, r.t);
+        assert!(
+            (0..3).all(|i| (s.com.p[i] - r.com_ref[i]).abs() < 1e-12),
+            "t = {}",
+            r.t
+        );
+        match (s.support_foot, s.zmp, r.zmp_ref) {
+            (Some(f), Some(z), Some(zr)) => {
+                let o = s.feet[f.index()];
+                assert!((o[0] + z[0] - zr[0]).abs() < 1e-12 && (o[1] + z[1] - zr[1]).abs() < 1e-12);
+                let zc = r.zmp_cmd.unwrap();
+                if (zc[0] - zr[0]).hypot(zc[1] - zr[1]) > 1e-3 {
+                    corrected += 1;
+                }
+            }
+            (None, None, None) => assert!(r.zmp_cmd.is_none()),
+            other => panic!("t = {}: {other:?}", r.t),
+        }
+    }
+    // The stabilizer did move the ZMP the planner was driven with.
+    assert!(corrected > 100, "{corrected}");
+    // The metrics measure against these: recomputed here from the records.
+    let t = &m.tracking;
+    assert!(t.support_samples > 1000);
+    let weight = model.mass * 9.80665;
+    let e: Vec<f64> = records
+        .iter()
+        .filter(|r| r.measured.feet[0].force_z + r.measured.feet[1].force_z >= 0.2 * weight)
+        .filter_map(|r| Some((r.measured.zmp?, r.zmp_ref?)))
+        .map(|(z, zr)| (z[0] - zr[0]).hypot(z[1] - zr[1]))
+        .collect();
+    assert_eq!(e.len(), t.support_samples);
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    assert!((rms - t.zmp_error_rms_m.unwrap()).abs() < 1e-12);
+    // Every planned touchdown was found.
+    assert_eq!((t.touchdowns.len(), t.touchdowns_missed), (8, 0));
+}
