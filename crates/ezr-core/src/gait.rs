@@ -218,6 +218,15 @@ pub struct VerticalJumpParams {
     pub foothold: [f64; 3],
     /// Highest lift of the jumping foot's sole in flight, m (≥ 0).
     pub foot_clearance: f64,
+    /// Downward speed of the jumping foot's sole when it meets the ground at the planned
+    /// touchdown, m/s (≥ 0), as [`RunParams::touchdown_speed`]; 0 (the default) lands it
+    /// at rest. A sole planned to land at rest hovers within a millimetre of the ground for
+    /// the last 10 ms of the flight, and a real foot (or a physics engine's contact margin)
+    /// touches that much early: the body is then braked by a leg the plan still has in the
+    /// air. Measured in the simulation (shipped robot, default control), 0 / 0.05 / 0.1 /
+    /// 0.3 m/s: touchdown 10 / 8 / 7 / 3 ms early, CoM error RMS 22 / 20 / 18 / 15 mm, but
+    /// ZMP error RMS 26 / 28 / 29 / 32 mm (the harder impact): no setting improves both.
+    pub touchdown_speed: f64,
     /// The free foot's offset from the CoM (world axes), m.
     pub free_foot_offset: [f64; 3],
     /// Sole of the jumping foot (support frame), m.
@@ -254,6 +263,7 @@ impl VerticalJumpParams {
             foot: Foot::Right,
             foothold: [0.0, 0.0, 0.0],
             foot_clearance: 0.02,
+            touchdown_speed: 0.0,
             free_foot_offset: [0.0, 0.20, -0.65],
             sole: DEFAULT_SOLE,
             dt: 0.001,
@@ -303,6 +313,12 @@ impl VerticalJumpParams {
             p.foot_clearance,
             p.foot_clearance >= 0.0,
             ">= 0 m",
+        )?;
+        check(
+            "touchdown_speed",
+            p.touchdown_speed,
+            p.touchdown_speed >= 0.0,
+            ">= 0 m/s",
         )?;
         for (v, n) in p
             .foothold
@@ -489,7 +505,7 @@ pub fn vertical_jumps<const N: usize>(
         Boundary::rest(fh),
         Boundary::rest(fh + p.foot_clearance),
     )?)?;
-    fz.push_to(half, Boundary::rest(fh))?;
+    fz.push_to(half, Boundary::new(fh, -p.touchdown_speed, 0.0))?;
     let mut flight_feet = feet;
     flight_feet[jf] = FootMotion::Landing {
         target: p.foothold,
