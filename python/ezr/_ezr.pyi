@@ -226,7 +226,7 @@ def robot_inertia(
 def simulate(
     scenario: Literal["jump", "hop", "run"],
     robot: str | None = None,
-    planner: Literal["ezr", "point_mass", "point-mass"] = "ezr",
+    planner: Literal["ezr", "paper", "point_mass", "point-mass"] = "ezr",
     log: str | None = None,
     zmp_gain: float | None = None,
     strides: int | None = None,
@@ -237,7 +237,8 @@ def simulate(
     """Run a scenario in rapier physics with the control block in the loop.
 
     robot: a role file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr"
-    or "point_mass" (the baseline ignoring the angular-momentum rate). log: write an MCAP
+    (twist-free angular velocity), "paper" (the paper's eq. 7) or "point_mass" (the baseline
+    ignoring the angular-momentum rate). log: write an MCAP
     file there, created before the run (the real-time loop's topics /ezr/rt/sensors,
     /ezr/rt/command, /ezr/rt/plan, /ezr/rt/status, plus /ezr/truth: what the simulation
     measured). zmp_gain: the ZMP
@@ -251,8 +252,10 @@ def simulate(
     phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
     undefined) with zmp_ref_valid, zmp_valid ("planned": the plan before any feedback
     moved it); zmp_cmd (N×2, planned plus the ZMP stabilizer's correction), com_cmd (N×3,
-    the CoM target given to the IK); grf (N×2, N, [left, right]); grf_ref (N, N);
-    base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m); sole_yaw (N×2, rad).
+    the CoM target given to the IK); feet_ref (N×2×3, planned sole centres, m); foothold (N×3, the plan's stance sole centre, m, 0 in
+    flight); grf (N×2, N, [left, right]); grf_ref (N, N);
+    base_rpy (N×3, rad); q_ref, q (N×nq, rad); soles (N×2×3, m); sole_yaw (N×2, rad);
+    angular_momentum (N×3, the simulated whole body's about its CoM, kg·m²/s).
     ``metrics``: fell, flights,
     flights_planned, flight_durations_s, flight_time_error_max_s (None when the detected and
     planned flight counts differ), zmp_inside_fraction (information only: a centre of

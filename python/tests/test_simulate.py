@@ -180,3 +180,24 @@ def test_run_shape_from_python():
         ezr.simulate("jump", strides=3)
     with pytest.raises(ezr.EzrError, match="flight_time"):
         ezr.simulate("run", flight_time=-0.1)
+
+
+def test_angular_momentum_models_from_python():
+    """The paper's angular velocity and the whole-body model are selectable; the whole-body
+    plan keeps the point mass's CoM and states the ZMP of its whole-body motion."""
+    pm = ezr.simulate("hop", planner="point_mass")
+    wb = ezr.simulate("hop", planner="whole_body")
+    assert not wb.metrics["fell"]
+    n = min(len(pm.t), len(wb.t))
+    # The same plan for the CoM before any feedback; a ZMP shifted by the limbs' L-dot.
+    np.testing.assert_array_equal(wb.com_ref[:n], pm.com_ref[:n])
+    both = pm.zmp_ref_valid[:n] & wb.zmp_ref_valid[:n]
+    shift = np.abs(wb.zmp_ref[:n] - pm.zmp_ref[:n])[both]
+    assert shift.max() > 0.01
+    assert wb.metrics["zmp_error_rms_m"] < pm.metrics["zmp_error_rms_m"]
+    # The simulated bodies' angular momentum is an array of the trajectory.
+    assert wb.angular_momentum.shape == (len(wb.t), 3) and wb.feet_ref.shape == (len(wb.t), 2, 3)
+    with pytest.raises(ezr.EzrError, match="whole_body"):
+        ezr.simulate("hop", planner="rigid")
+    with pytest.raises(ezr.EzrError, match="support polygon"):
+        ezr.simulate("run", planner="paper")

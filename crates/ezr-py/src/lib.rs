@@ -653,7 +653,8 @@ fn jump_params(
 /// The paper's one-legged vertical jumping: crouch, push, then ``cycles`` × (flight,
 /// support), rising to stand at the end. Defaults: flight_time 0.12 s, support_time 0.75 s,
 /// cycles 5 (1 to 31), dt 0.001 s (1e-5 to 0.1 s), z_stand 0.80 m, crouch_depth 0.06 m,
-/// foot_clearance 0.02 m, rest_time 0.35 s, push_time 0.20 s. ZMP reference (0, 0). The
+/// foot_clearance 0.02 m (the sole lands at 0.3 m/s), rest_time 0.35 s, push_time 0.20 s.
+/// ZMP reference (0, 0). The
 /// plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError.
 #[pyfunction]
 #[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, rest_time = None, push_time = None, support_foot = "right", angular_velocity = "twist_free"))]
@@ -796,18 +797,22 @@ fn plan_run(
 /// Run a scenario in rapier physics with the control block in the loop.
 ///
 /// scenario: "jump" (the paper's one-legged vertical jump), "hop" or "run". robot: a role
-/// file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr" or
-/// "point_mass" (the baseline that ignores the angular-momentum rate). log: write an MCAP
+/// file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr" (twist-free
+/// angular velocity), "paper" (the paper's eq. 7) or "point_mass" (the baseline that
+/// ignores the angular-momentum rate). log: write an MCAP
 /// file there, created before the run (the loop's topics /ezr/rt/* and /ezr/truth). Returns a Trajectory with, per tick: t (s); phase (int8, planned 0 support /
 /// 1 flight); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
 /// planned and measured CoM, world, m); zmp_ref, zmp (N×2, planned and measured ZMP,
 /// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); "planned" is the
 /// plan before any feedback moved it (no stabilizer correction); zmp_cmd (N×2, the ZMP
 /// the planner was driven with: planned plus the ZMP stabilizer's correction), com_cmd
-/// (N×3, the CoM target given to the IK); grf (N×2, measured
+/// (N×3, the CoM target given to the IK); feet_ref (N×2×3, the planned sole centres);
+/// foothold (N×3, the plan's stance sole centre,
+/// world, m, 0 in flight); grf (N×2, measured
 /// vertical force per foot [left, right], N); grf_ref (N, planned, N); base_rpy (N×3,
 /// rad); q_ref, q (N×nq, rad); soles (N×2×3, measured sole centres, m); sole_yaw (N×2,
-/// measured sole headings, rad). ``metrics`` is a
+/// measured sole headings, rad); angular_momentum (N×3, the simulated whole body's about
+/// its CoM, world axes, kg·m²/s). ``metrics`` is a
 /// dict: fell, flights, flights_planned, flight_durations_s, flight_time_error_max_s (None
 /// when the detected and planned flight counts differ),
 /// zmp_inside_fraction (information only: it cannot fail while a foot is flat),
@@ -860,10 +865,12 @@ fn simulate(
     };
     let pk = match planner {
         "ezr" => PlannerKind::Ezr,
+        "paper" => PlannerKind::EzrPaper,
+        "whole_body" | "whole-body" => PlannerKind::WholeBody,
         "point_mass" | "point-mass" => PlannerKind::PointMass,
         other => {
             return Err(err(format_args!(
-                "planner = {other:?}: allowed \"ezr\" or \"point_mass\" (or \"point-mass\")"
+                "planner = {other:?}: allowed \"ezr\", \"paper\", \"point_mass\" (or \"point-mass\") or \"whole_body\""
             )));
         }
     };
@@ -930,7 +937,22 @@ fn simulate(
         col(&|r| r.zmp_cmd.unwrap_or_default().to_vec()),
     ));
     c.f.push(("com_cmd", 3, col(&|r| r.com_cmd.to_vec())));
+    c.f.push((
+        "feet_ref",
+        6,
+        col(&|r| r.feet_ref.iter().flatten().copied().collect()),
+    ));
+    c.f.push((
+        "foothold",
+        3,
+        col(&|r| r.stance_sole.unwrap_or_default().to_vec()),
+    ));
     c.f.push(("sole_yaw", 2, col(&|r| r.sole_yaw.to_vec())));
+    c.f.push((
+        "angular_momentum",
+        3,
+        col(&|r| r.measured.angular_momentum.to_vec()),
+    ));
     c.f.push((
         "grf",
         2,
@@ -998,8 +1020,10 @@ fn simulate(
     let zm: Vec<bool> = recs.iter().map(|r| r.measured.zmp.is_some()).collect();
     arrays.set_item("zmp_ref_valid", PyArray1::from_vec(py, zr))?;
     arrays.set_item("zmp_valid", PyArray1::from_vec(py, zm))?;
-    if let Some(s) = arrays.get_item("soles")? {
-        arrays.set_item("soles", s.call_method1("reshape", ((n, 2, 3),))?)?;
+    for key in ["soles", "feet_ref"] {
+        if let Some(s) = arrays.get_item(key)? {
+            arrays.set_item(key, s.call_method1("reshape", ((n, 2, 3),))?)?;
+        }
     }
     Ok(t)
 }

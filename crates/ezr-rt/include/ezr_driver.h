@@ -87,6 +87,7 @@ typedef struct {
     double zmp_cmd[2];         /* zmp_ref + the ZMP stabilizer's correction (v2) */
     double com_cmd[3];         /* the CoM target given to the IK (v2) */
     double com_driven[3];      /* the planner's CoM as the ZMP stabilizer drove it (v2) */
+    double feet_ref[2][3];     /* planned sole centres [left, right] (v2) */
 } ezr_plan_telemetry;
 
 #endif

@@ -7,6 +7,7 @@ use crate::contact::FOOT_LOADED_FORCE;
 use crate::ik::{IkBudget, IkError, IkTarget, IkVelocity, rates_after_solve, solve_within};
 use crate::kinematics::forward;
 use crate::kinematics::KinematicsData;
+use crate::momentum::Feedforward;
 use crate::robot::RobotModel;
 use ezr_core::planner::{Planner, Sample, StepError};
 use ezr_core::quintic::{Boundary, Quintic};
@@ -262,6 +263,10 @@ pub struct Command {
     /// the ZMP stabilizer's corrections (it restarts at a periodic gait's touchdowns from
     /// the same measured state as `sample`, see [`ControlGains::touchdown_reset`]).
     pub plan: Sample,
+    /// The ZMP shift of the planned whole-body motion at `plan`'s tick, world axes, m
+    /// (zero but with [`crate::task::PlannerKind::WholeBody`]): the plan's ZMP is
+    /// `plan.zmp + zmp_shift`.
+    pub zmp_shift: [f64; 2],
     /// The CoM target given to the IK, world, m.
     pub com_target: [f64; 3],
     /// The ZMP correction fed to the planner, support frame, m.
@@ -326,6 +331,8 @@ pub struct Controller<const N: usize> {
     touchdown_offset: Option<(Quintic, f64)>,
     /// The rate (m/s) of this tick's touchdown blend.
     com_rate_offset: f64,
+    /// The plan's whole-body ZMP feed-forward, when it has one.
+    feedforward: Option<Feedforward>,
 }
 
 impl<const N: usize> Controller<N> {
@@ -353,7 +360,21 @@ impl<const N: usize> Controller<N> {
             swing_ref: [None; 2],
             touchdown_offset: None,
             com_rate_offset: 0.0,
+            feedforward: None,
         }
+    }
+
+    /// This controller with the ZMP shift of the plan's whole-body motion: the ZMP
+    /// stabilizer's reference and [`Command::zmp_shift`] carry it (see
+    /// [`crate::momentum`]).
+    pub fn with_feedforward(mut self, feedforward: Option<Feedforward>) -> Self {
+        self.feedforward = feedforward;
+        self
+    }
+
+    /// The whole-body ZMP shift of the plan's sample of tick `tick`, m (zero without one).
+    fn zmp_shift(&self, tick: u64) -> [f64; 2] {
+        self.feedforward.as_ref().map_or([0.0; 2], |f| f.at(tick))
     }
 
     /// The IK target of a planner sample plus a CoM offset (world, m).
@@ -427,6 +448,9 @@ impl<const N: usize> Controller<N> {
             if !zm.iter().all(|v| v.is_finite()) {
                 return Err(ControlError::NonFinite { field: "zmp" });
             }
+            // The ZMP the planned whole-body motion has (see `crate::momentum`).
+            let shift = self.zmp_shift(cur.tick);
+            let zref = [zref[0] + shift[0], zref[1] + shift[1]];
             let o = cur.feet[f.index()];
             let g = self.gains.zmp;
             let nominal = self.nominal.current();
@@ -711,6 +735,7 @@ impl<const N: usize> Controller<N> {
         }
         Ok(Command {
             sample: s,
+            zmp_shift: self.zmp_shift(plan.tick),
             plan,
             com_target: [target.com.x, target.com.y, target.com.z],
             zmp_correction: corr,

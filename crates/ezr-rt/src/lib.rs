@@ -5,6 +5,7 @@
 //! - [`kinematics`]: forward kinematics, whole-body CoM, composite inertia → `RigidBody`.
 //! - [`ik`]: leg inverse kinematics from CoM, base orientation and sole poses.
 //! - [`control`]: the support-phase control block (ZMP and angular stabilizers, IK).
+//! - [`momentum`]: the planned motion's whole-body angular momentum and its ZMP feed-forward.
 //! - [`task`]: the job a loop runs (gait, start posture, gains), shared with the simulation.
 //! - [`msg`]: the driver interface's messages (`#[repr(C)]`, zero-copy, versioned).
 //! - [`link`]: the trait through which the servo tick talks to any driver.
@@ -28,6 +29,7 @@
 pub mod control;
 pub mod ik;
 pub mod kinematics;
+pub mod momentum;
 pub mod robot;
 pub mod setup;
 pub mod urdf_text;

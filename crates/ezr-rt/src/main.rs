@@ -36,6 +36,11 @@ enum Gait {
 enum PlannerArg {
     /// EZR with the robot's composite inertia.
     Ezr,
+    /// EZR with the paper's angular velocity, eq. (7).
+    Paper,
+    /// The point mass with the planned motion's whole-body angular momentum.
+    #[value(alias = "whole_body")]
+    WholeBody,
     /// The point-mass baseline (also spelt `point_mass`, as in Python).
     #[value(alias = "point_mass")]
     PointMass,
@@ -154,6 +159,8 @@ fn task(c: &Common) -> Result<(RobotModel, Config), String> {
         .map_err(|e| format!("robot set-up: {e}"))?;
     cfg.planner = match c.planner {
         PlannerArg::Ezr => PlannerKind::Ezr,
+        PlannerArg::Paper => PlannerKind::EzrPaper,
+        PlannerArg::WholeBody => PlannerKind::WholeBody,
         PlannerArg::PointMass => PlannerKind::PointMass,
     };
     Ok((model, cfg))

@@ -318,6 +318,9 @@ pub struct PlanTelemetry {
     /// The CoM of the plan as the ZMP stabilizer drove it (the planner's own state this
     /// tick), world, m: `com_ref` moved by the corrections so far.
     pub com_driven: [f64; 3],
+    /// Planned sole centres `[left, right]`, world, m (the plan before feedback; a swing
+    /// foot along its planned path).
+    pub feet_ref: [[f64; 3]; 2],
 }
 
 /// The iceoryx2 service names of one robot's interface. Several robots (or tests) share

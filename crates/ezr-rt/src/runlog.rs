@@ -249,7 +249,7 @@ fn write(
                 "stance_sole": (p.zmp_valid != 0).then_some(p.stance_sole),
                 "grf_ref": p.grf_ref,
                 "zmp_cmd": (p.zmp_valid != 0).then_some(p.zmp_cmd),
-                "com_cmd": p.com_cmd, "com_driven": p.com_driven,
+                "com_cmd": p.com_cmd, "com_driven": p.com_driven, "feet_ref": p.feet_ref,
             }),
             serde_json::json!({
                 "tick": s.tick, "state": s.state, "reason": s.reason,

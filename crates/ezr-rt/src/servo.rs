@@ -607,13 +607,15 @@ impl Servo {
         p.com_ref = plan.com.p;
         p.com_cmd = cmd.com_target;
         p.com_driven = s.com.p;
+        p.feet_ref = plan.feet;
         p.grf_ref = plan.grf_z;
         match (plan.support_foot, plan.zmp, s.zmp) {
             (Some(f), Some(z), Some(zc)) => {
                 let sole = plan.feet[f.index()];
+                let d = cmd.zmp_shift;
                 p.zmp_valid = 1;
-                p.zmp_ref = [sole[0] + z[0], sole[1] + z[1]];
-                p.zmp_cmd = [sole[0] + zc[0], sole[1] + zc[1]];
+                p.zmp_ref = [sole[0] + z[0] + d[0], sole[1] + z[1] + d[1]];
+                p.zmp_cmd = [sole[0] + zc[0] + d[0], sole[1] + zc[1] + d[1]];
                 p.stance_sole = sole;
             }
             _ => {

@@ -10,8 +10,10 @@ use crate::control::{ControlGains, Controller};
 use crate::ik::{IkBudget, IkError, IkVelocity, rates, solve, solve_ignoring_limits};
 use crate::kinematics::{KinematicsData, forward, rigid_body};
 use crate::robot::RobotModel;
+use ezr_core::angular::AngularVelocityModel;
 use ezr_core::gait::{RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
 use ezr_core::plan::{PhaseLabel, Plan};
+use crate::momentum::Feedforward;
 use crate::setup::{Setup, SetupError, Similarity, bent_knees, setup};
 use ezr_core::zmp_reference::SupportPolygon;
 use ezr_core::{Planner, RigidBody, Sample};
@@ -125,10 +127,33 @@ pub enum Scenario {
 /// Which planner.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlannerKind {
-    /// EZR with the robot's composite inertia (angular-momentum rate included).
+    /// EZR with the robot's composite inertia (angular-momentum rate included), the body's
+    /// angular velocity from the twist-free tilt (bounded at the vertical: see
+    /// [`AngularVelocityModel::TwistFree`]).
     Ezr,
+    /// EZR with the paper's angular velocity, eq. (7) ([`AngularVelocityModel::Paper`]:
+    /// the body yaws with the azimuth).
+    EzrPaper,
     /// The baseline: the same planner with a point mass (L̇ = 0).
     PointMass,
+    /// ZMP resolution with the whole-body angular momentum of the planned motion: the
+    /// point mass's CoM and feet, and as the plan's ZMP the one that whole-body motion has
+    /// (the legs' and swing foot's `L̇` from the IK of the plan, [`crate::momentum`]); the
+    /// ZMP stabilizer corrects deviations from that ZMP.
+    WholeBody,
+}
+
+impl PlannerKind {
+    /// The body's angular-velocity model of the plan (the point mass has no rotation: the
+    /// default, which its zero inertia makes irrelevant).
+    pub fn angular_velocity(self) -> AngularVelocityModel {
+        match self {
+            PlannerKind::EzrPaper => AngularVelocityModel::Paper,
+            PlannerKind::Ezr | PlannerKind::PointMass | PlannerKind::WholeBody => {
+                AngularVelocityModel::TwistFree
+            }
+        }
+    }
 }
 
 /// The run's shape (the rest of [`RunParams`] follows the robot: CoM height, lateral
@@ -346,23 +371,30 @@ impl Config {
 
 
 /// The scenario's gait for `body`, standing as `stance` with the right foot the stance
-/// foot at `(0, −foot_y, 0)` (see [`prepare`]).
+/// foot at `(0, −foot_y, 0)` (see [`prepare`]), the body's angular velocity from `model`.
 fn plan<const N: usize>(
     scenario: Scenario,
     shape: &RunShape,
     body: &RigidBody,
     dt: f64,
     stance: &Stance,
+    model: AngularVelocityModel,
 ) -> Result<Plan<N>, TaskError> {
     match scenario {
         Scenario::Jump | Scenario::Hop => {
-            let p = jump_params(scenario, dt, stance);
+            let p = VerticalJumpParams {
+                model,
+                ..jump_params(scenario, dt, stance)
+            };
             vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
         }
         Scenario::Run => {
             // The builder checks the strides against the plan's capacity (two phases per
             // stride) and the caps on duration and samples before planning.
-            let p = shape.params(dt, stance);
+            let p = RunParams {
+                model,
+                ..shape.params(dt, stance)
+            };
             run::<N>(body, &p).map(|(p, _)| p).map_err(|e| {
                 TaskError::Plan(explain_run::<N>(body, dt, stance, shape, e))
             })
@@ -394,6 +426,7 @@ pub fn jump_params(scenario: Scenario, dt: f64, stance: &Stance) -> VerticalJump
         rise_time: t(base.rise_time),
         crouch_depth: base.crouch_depth * sim.length,
         foot_clearance: base.foot_clearance * sim.length,
+        touchdown_speed: base.touchdown_speed * sim.time,
         sole: stance.polygon(),
         ..base
     }
@@ -565,6 +598,8 @@ pub struct Start {
     pub flights_planned: usize,
     /// Every leg joint's range over the whole plan (see [`feasibility`]).
     pub joint_ranges: Vec<JointRange>,
+    /// The ZMP shift of the plan's whole-body motion ([`PlannerKind::WholeBody`]).
+    pub feedforward: Option<Feedforward>,
 }
 
 impl Start {
@@ -575,7 +610,7 @@ impl Start {
 
     /// A controller for this start.
     pub fn controller(&self, model: &RobotModel, gains: ControlGains) -> Controller<PLAN_PHASES> {
-        Controller::new(model, self.planner, gains, self.base)
+        Controller::new(model, self.planner, gains, self.base).with_feedforward(self.feedforward.clone())
     }
 }
 
@@ -592,7 +627,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         .map_err(|e| plan_err(&e))?;
     let mut first = Planner::new(
         provisional,
-        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &provisional, cfg.dt, stance)?,
+        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &provisional, cfg.dt, stance, cfg.planner.angular_velocity())?,
     )
     .map_err(|e| plan_err(&e))?;
     let walk_from = first;
@@ -621,20 +656,27 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         return Err(TaskError::initial_pose(model)(e));
     }
     let body = match cfg.planner {
-        PlannerKind::Ezr => {
+        PlannerKind::Ezr | PlannerKind::EzrPaper => {
             let b = Isometry3::from_parts(base.into(), UnitQuaternion::identity());
             forward(model, &mut data, &b, &q);
             rigid_body(model, &data, ezr_core::body::STANDARD_GRAVITY).map_err(|e| plan_err(&e))?
         }
-        PlannerKind::PointMass => provisional,
+        PlannerKind::PointMass | PlannerKind::WholeBody => provisional,
     };
     let mut planner = Planner::new(
         body,
-        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &body, cfg.dt, stance)?,
+        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &body, cfg.dt, stance, cfg.planner.angular_velocity())?,
     )
     .map_err(|e| plan_err(&e))?;
     // The whole plan within the joint limits, before anything moves.
     let joint_ranges = feasibility(model, planner, &q, stance)?;
+    let feedforward = match cfg.planner {
+        PlannerKind::WholeBody => Some(
+            crate::momentum::feedforward(model, &planner, &q, base)
+                .map_err(|e| TaskError::Plan(e.to_string()))?,
+        ),
+        _ => None,
+    };
     let flights_planned = (0..planner.plan().len())
         .filter(|&i| planner.plan().phase(i).map(|p| p.label()) == Some(PhaseLabel::Flight))
         .count();
@@ -662,6 +704,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         base_velocity,
         flights_planned,
         joint_ranges,
+        feedforward,
     })
 }
 

@@ -27,7 +27,7 @@ fn the_c_header_has_the_rust_layout() {
             frames_received, frames_rejected, ticks_without_frame, deadline_misses, plan_time,
             ik_budget_exhausted]),
         fields!(PlanTelemetry, "ezr_plan_telemetry", [version, phase, support_foot, zmp_valid,
-            command_sequence, t, com_ref, zmp_ref, stance_sole, grf_ref, zmp_cmd, com_cmd, com_driven]),
+            command_sequence, t, com_ref, zmp_ref, stance_sole, grf_ref, zmp_cmd, com_cmd, com_driven, feet_ref]),
     ]
     .concat();
     let mut c = String::from("#include <stdio.h>\n#include <stddef.h>\n#include \"ezr_driver.h\"\nint main(void) {\n");

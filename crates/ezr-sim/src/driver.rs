@@ -370,6 +370,7 @@ impl<'m> SimDriver<'m> {
                 zmp_cmd: (plan.zmp_valid != 0).then_some(plan.zmp_cmd),
                 com_cmd: plan.com_cmd,
                 com_driven: plan.com_driven,
+                feet_ref: plan.feet_ref,
                 grf_ref: plan.grf_ref,
                 q_ref: self.q_ref.clone(),
                 measured: meas.clone(),

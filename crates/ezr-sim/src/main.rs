@@ -34,14 +34,22 @@ enum Gait {
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum PlannerArg {
-    /// EZR with the robot's composite inertia.
+    /// EZR with the robot's composite inertia (twist-free angular velocity).
     Ezr,
+    /// EZR with the paper's angular velocity, eq. (7) (the body yaws with the azimuth).
+    Paper,
+    /// The point mass with the planned motion's whole-body angular momentum fed forward
+    /// into the ZMP (also spelt `whole_body`).
+    #[value(alias = "whole_body")]
+    WholeBody,
     /// The baseline: a point mass (angular-momentum rate ignored); also spelt
     /// `point_mass`, as in Python.
     #[value(alias = "point_mass")]
     PointMass,
-    /// Both, side by side.
+    /// EZR and the point mass, side by side.
     Both,
+    /// EZR, the paper's EZR, the point mass and the whole-body model.
+    All,
 }
 
 /// Plan a gait with Eulerian ZMP Resolution and run it in rapier physics.
@@ -206,10 +214,18 @@ fn main() -> ExitCode {
     base_cfg.run = options(base_cfg.run).unwrap_or(base_cfg.run);
     let mut planners: Vec<(&str, PlannerKind)> = match args.planner {
         PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
+        PlannerArg::Paper => vec![("EZR paper", PlannerKind::EzrPaper)],
+        PlannerArg::WholeBody => vec![("whole body", PlannerKind::WholeBody)],
         PlannerArg::PointMass => vec![("point mass", PlannerKind::PointMass)],
         PlannerArg::Both => vec![
             ("EZR", PlannerKind::Ezr),
             ("point mass", PlannerKind::PointMass),
+        ],
+        PlannerArg::All => vec![
+            ("EZR", PlannerKind::Ezr),
+            ("EZR paper", PlannerKind::EzrPaper),
+            ("point mass", PlannerKind::PointMass),
+            ("whole body", PlannerKind::WholeBody),
         ],
     };
     if args.driver {

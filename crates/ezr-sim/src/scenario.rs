@@ -121,6 +121,8 @@ pub struct Record {
     /// The planner's CoM as the ZMP stabilizer drove it, world, m (see
     /// [`ezr_rt::msg::PlanTelemetry::com_driven`]).
     pub com_driven: [f64; 3],
+    /// Planned sole centres `[left, right]` (before feedback), world, m.
+    pub feet_ref: [[f64; 3]; 2],
     /// Planned vertical GRF, N.
     pub grf_ref: f64,
     /// Joint references, rad.

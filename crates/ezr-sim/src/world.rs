@@ -82,6 +82,9 @@ pub struct Measurement {
     pub com: [f64; 3],
     /// Joint angles, rad (URDF order of revolute joints).
     pub q: Vec<f64>,
+    /// Whole-body angular momentum about the CoM, world axes, kg·m²/s
+    /// ([`SimRobot::angular_momentum`]).
+    pub angular_momentum: [f64; 3],
 }
 
 struct LinkBody {
@@ -496,6 +499,39 @@ impl SimRobot {
         p * lb.in_body
     }
 
+    /// The whole body's angular momentum about its CoM, world axes, kg·m²/s, from the
+    /// simulated bodies' masses, inertias and velocities: `Σ R Iᵢ Rᵀ ωᵢ + mᵢ (cᵢ − c) ×
+    /// (vᵢ − v_c)`, with `cᵢ`, `vᵢ` each body's centre of mass and its velocity.
+    pub fn angular_momentum(&self) -> [f64; 3] {
+        let v3 = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        // (mass, CoM, CoM velocity, R I Rᵀ ω) of each simulated body (merged links share one).
+        let mut parts: Vec<(f64, Vector3<f64>, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(self.links.len());
+        let mut seen = Vec::with_capacity(self.links.len());
+        for lb in &self.links {
+            if seen.contains(&lb.body) {
+                continue;
+            }
+            seen.push(lb.body);
+            let Some(b) = self.world.bodies.get(lb.body) else { continue };
+            let (c, v, w) = (b.center_of_mass(), b.linvel(), b.angvel());
+            let i = b.mass_properties().local_mprops.reconstruct_inertia_matrix();
+            let cols = [i.x_axis, i.y_axis, i.z_axis];
+            let local = Matrix3::from_fn(|r, k| cols[k][r]);
+            let pose: Isometry3<f64> = (*b.position()).into();
+            let r = pose.rotation.to_rotation_matrix();
+            let world = r.matrix() * local * r.matrix().transpose();
+            parts.push((b.mass(), v3(c.x, c.y, c.z), v3(v.x, v.y, v.z), world * v3(w.x, w.y, w.z)));
+        }
+        let m: f64 = parts.iter().map(|p| p.0).sum();
+        if !(m > 0.0) {
+            return [0.0; 3];
+        }
+        let c = parts.iter().map(|p| p.0 * p.1).sum::<Vector3<f64>>() / m;
+        let vc = parts.iter().map(|p| p.0 * p.2).sum::<Vector3<f64>>() / m;
+        let l: Vector3<f64> = parts.iter().map(|p| p.3 + p.0 * (p.1 - c).cross(&(p.2 - vc))).sum();
+        [l.x, l.y, l.z]
+    }
+
     /// Measure contacts, ZMP, base and CoM.
     pub fn measure(&self) -> Measurement {
         let dt = self.world.integration_parameters.dt;
@@ -565,6 +601,7 @@ impl SimRobot {
             base_rpy: [r, p, y],
             com: [com.x, com.y, com.z],
             q: self.joint_angles(),
+            angular_momentum: self.angular_momentum(),
         }
     }
 }

@@ -54,3 +54,45 @@ fn planned_com_and_zmp_are_the_open_loop_plan_not_the_stabilized_one() {
     // Every planned touchdown was found.
     assert_eq!((t.touchdowns.len(), t.touchdowns_missed), (8, 0));
 }
+
+/// The simulated whole body's angular momentum about its CoM (`Measurement::
+/// angular_momentum`, the truth for the angular-momentum models) is conserved in flight,
+/// where no external force has a moment about the CoM, and changes in support.
+#[test]
+fn the_simulated_angular_momentum_is_conserved_in_flight() {
+    use ezr_core::plan::PhaseLabel;
+    let model = RobotModel::default_robot().unwrap();
+    let (m, r) = simulate(&model, &Config::for_robot(Scenario::Hop, &model).unwrap()).unwrap();
+    assert!(!m.fell);
+    let airborne = |x: &ezr_sim::scenario::Record| {
+        x.measured.feet[0].force_z + x.measured.feet[1].force_z == 0.0
+    };
+    let mut flights = 0;
+    let mut k = 0;
+    while k < r.len() {
+        if !airborne(&r[k]) {
+            k += 1;
+            continue;
+        }
+        let end = k + r[k..].iter().position(|x| !airborne(x)).unwrap_or(r.len() - k);
+        if end - k > 50 {
+            flights += 1;
+            let l0 = r[k + 2].measured.angular_momentum;
+            for x in &r[k + 2..end - 1] {
+                let d = (0..3).map(|i| (x.measured.angular_momentum[i] - l0[i]).abs()).fold(0.0, f64::max);
+                assert!(d < 0.02, "t = {}: L moved by {d} kg m^2/s in flight", x.t);
+            }
+        }
+        k = end;
+    }
+    assert!(flights >= 8, "{flights}");
+    // In support the legs and the ground change it by far more.
+    let support: Vec<_> = r.iter().filter(|x| x.phase == Some(PhaseLabel::Support)).collect();
+    let spread = (0..3)
+        .map(|i| {
+            let v = support.iter().map(|x| x.measured.angular_momentum[i]);
+            v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    assert!(spread > 0.5, "{spread}");
+}

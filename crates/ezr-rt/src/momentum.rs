@@ -1,0 +1,259 @@
+//! The whole-body angular momentum of the planned motion, and the ZMP it gives the plan
+//! ([`crate::task::PlannerKind::WholeBody`]).
+//!
+//! A rigid-body or point-mass plan states the ZMP of its own model. The robot realizing
+//! the planned CoM and feet through its joints has an angular momentum about the CoM that
+//! the model does not have: the legs' segments turn as they crouch and extend, a swing leg
+//! swings. Its rate `L̇` moves the real ZMP by `δ = (−L̇_y, L̇_x) / F` (`F` the vertical
+//! ground force, the CoM part being exact: the linear momentum is `m ċ` whatever the
+//! limbs do). Measured in the simulation on the paper's jump, the legs' extension before
+//! lift-off builds 1.6 kg·m²/s about the pitch axis, and the measured ZMP moved 10-20 mm
+//! towards the heel, as `δ` says.
+//!
+//! Moving the CoM to hold the ZMP at the reference against `δ` is no remedy: on the
+//! jump's pole an offset of the ZMP lets the inverted pendulum diverge (tried: the plan
+//! ran out of the legs' reach within two jumps). Instead the plan states the ZMP its whole
+//! body really has, "ZMP resolution" with the whole body's angular momentum in place of
+//! the model's: the same CoM and feet, the planned ZMP `model ZMP + δ`. The ZMP stabilizer
+//! then corrects deviations from the ZMP the motion needs, instead of pushing against it.
+//!
+//! The table is computed once, before the robot moves: the IK of each tick's planned
+//! sample (torso upright, as the support control commands it), each link's velocity from
+//! consecutive postures, the centroidal angular momentum `L` ([`momentum`]), its rate by
+//! central difference and `δ` ([`Feedforward`]): one `[f64; 2]` per tick, read each tick
+//! by [`crate::control::Controller`] (no work in the tick).
+
+use crate::control::Controller;
+use crate::ik::{IkBudget, IkError, solve_ignoring_limits};
+use crate::kinematics::{KinematicsData, com};
+use crate::robot::RobotModel;
+use crate::task::PLAN_PHASES;
+use ezr_core::Planner;
+use nalgebra::{Point3, Vector3};
+use std::fmt;
+use std::sync::Arc;
+
+/// The longest plan the feed-forward is computed for, ticks (16 bytes each: 16 MB).
+pub const FEEDFORWARD_MAX_TICKS: u64 = 1_000_000;
+
+/// Share of the robot's weight below which no shift is computed: at touchdown and lift-off
+/// the force passes through zero and `L̇ / F` grows without bound (at 0.2, the ZMP
+/// statistics' threshold, the shift reached 0.24 m in the jump's last ticks before
+/// lift-off, and the ZMP stabilizer following it made the largest ZMP error 236 mm instead
+/// of 131 mm).
+pub const FEEDFORWARD_MIN_FORCE_SHARE: f64 = 0.5;
+
+/// Why the feed-forward could not be computed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FeedforwardError {
+    /// The plan is longer than [`FEEDFORWARD_MAX_TICKS`].
+    TooLong {
+        /// Its ticks.
+        ticks: u64,
+    },
+    /// A planned posture is out of the legs' reach.
+    Ik {
+        /// Plan time, s.
+        t: f64,
+        /// The IK's error.
+        error: IkError,
+    },
+    /// The planner refused a tick.
+    Plan(String),
+}
+
+impl fmt::Display for FeedforwardError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FeedforwardError::TooLong { ticks } => write!(
+                f,
+                "the whole-body feed-forward is computed for plans of at most {FEEDFORWARD_MAX_TICKS} ticks; this one has {ticks}"
+            ),
+            FeedforwardError::Ik { t, error } => write!(f, "whole-body feed-forward: at t = {t:.3} s: {error}"),
+            FeedforwardError::Plan(e) => write!(f, "whole-body feed-forward: planner: {e}"),
+        }
+    }
+}
+impl std::error::Error for FeedforwardError {}
+
+/// The angular momentum about the whole-body CoM (world axes, kg·m²/s) of the motion from
+/// the posture whose link poses `a` holds to `b`'s in `dt` seconds, at its midpoint: each
+/// link's velocity and angular velocity by finite difference, `L = Σ Rᵢ Iᵢ Rᵢᵀ ωᵢ + mᵢ (cᵢ −
+/// c) × (vᵢ − v_c)` with the links' CoMs `cᵢ` and the inertias at the midpoint.
+pub fn momentum(model: &RobotModel, a: &KinematicsData, b: &KinematicsData, dt: f64) -> Vector3<f64> {
+    let (ca, cb) = (com(model, a), com(model, b));
+    let c = 0.5 * (ca + cb);
+    let vc = (cb - ca) / dt;
+    let mut l = Vector3::zeros();
+    for (i, link) in model.links.iter().enumerate() {
+        let (pa, pb) = (&a.link_poses[i], &b.link_poses[i]);
+        let xa = (pa * Point3::from(link.com)).coords;
+        let xb = (pb * Point3::from(link.com)).coords;
+        let v = (xb - xa) / dt;
+        let x = 0.5 * (xa + xb);
+        // ω from the relative rotation (world axes), its inertia at the midpoint rotation.
+        let w = (pb.rotation * pa.rotation.inverse()).scaled_axis() / dt;
+        let r = pa.rotation.slerp(&pb.rotation, 0.5).to_rotation_matrix();
+        let iw = r.matrix() * link.inertia * r.matrix().transpose();
+        l += iw * w + link.mass * (x - c).cross(&(v - vc));
+    }
+    l
+}
+
+/// The whole-body ZMP shift `δ` of a plan's motion, one per tick from the plan's first (see
+/// the module documentation). Cheap to clone (shared).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Feedforward {
+    /// `δ` of the sample of tick `k`, world axes, m.
+    offsets: Arc<Vec<[f64; 2]>>,
+}
+
+impl Feedforward {
+    /// `δ` of the sample of tick `tick`, m (zero past the table).
+    pub fn at(&self, tick: u64) -> [f64; 2] {
+        usize::try_from(tick)
+            .ok()
+            .and_then(|k| self.offsets.get(k))
+            .copied()
+            .unwrap_or([0.0; 2])
+    }
+
+    /// The table's length, ticks.
+    pub fn len(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// `true` for an empty table.
+    pub fn is_empty(&self) -> bool {
+        self.offsets.is_empty()
+    }
+}
+
+/// Walk `planner` (at its first tick) from the posture `q` (rad) and base position `base`
+/// (m) and compute the ZMP shift of its whole-body motion (see the module documentation).
+pub fn feedforward(
+    model: &RobotModel,
+    planner: &Planner<PLAN_PHASES>,
+    q: &[f64],
+    base: Vector3<f64>,
+) -> Result<Feedforward, FeedforwardError> {
+    let ticks = planner.sample_count() as u64;
+    if ticks > FEEDFORWARD_MAX_TICKS {
+        return Err(FeedforwardError::TooLong { ticks });
+    }
+    let n = ticks as usize;
+    let dt = planner.plan().dt();
+    let weight = planner.body().mass() * planner.body().gravity();
+    let mut p = *planner;
+    let mut datas = [KinematicsData::new(model), KinematicsData::new(model)];
+    let (mut q, mut base) = (q.to_vec(), base);
+    // Each tick's (support, planned vertical force N), and the momentum between ticks.
+    let mut samples: Vec<(bool, f64)> = Vec::with_capacity(n);
+    let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
+    for k in 0..n {
+        if k > 0 {
+            p.advance([0.0; 2]).map_err(|e| FeedforwardError::Plan(e.to_string()))?;
+        }
+        let s = *p.current();
+        let target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
+        let mut budget = IkBudget::OFFLINE;
+        let d = &mut datas[k % 2];
+        solve_ignoring_limits(model, d, &target, &mut base, &mut q, &mut budget)
+            .map_err(|error| FeedforwardError::Ik { t: s.t, error })?;
+        if k > 0 {
+            let (a, b) = if k % 2 == 1 { (&datas[0], &datas[1]) } else { (&datas[1], &datas[0]) };
+            l_mid.push(momentum(model, a, b, dt));
+        }
+        samples.push((s.support_foot.is_some(), s.grf_z));
+        if p.is_finished() {
+            break;
+        }
+    }
+    // L̇ at tick k from the momenta at k − ½ and k + ½; δ = (−L̇_y, L̇_x) / F.
+    let mut offsets = vec![[0.0; 2]; n];
+    for k in 1..samples.len().saturating_sub(1) {
+        let (support, f) = samples[k];
+        if !support || f < FEEDFORWARD_MIN_FORCE_SHARE * weight {
+            continue;
+        }
+        let ld = (l_mid[k] - l_mid[k - 1]) / dt;
+        offsets[k] = [-ld.y / f, ld.x / f];
+
+    }
+    Ok(Feedforward {
+        offsets: Arc::new(offsets),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{centroidal_inertia, forward};
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+    fn posture(model: &RobotModel) -> (Vec<f64>, Isometry3<f64>) {
+        let q = crate::setup::bent_knees(model, 0.6);
+        (q, Isometry3::translation(0.1, -0.2, 0.8))
+    }
+
+    #[test]
+    fn a_rigid_turn_of_the_whole_body_has_the_composite_inertia_times_its_rate() {
+        let m = RobotModel::default_robot().unwrap();
+        let (q, base) = posture(&m);
+        let mut a = KinematicsData::new(&m);
+        forward(&m, &mut a, &base, &q);
+        let c = com(&m, &a);
+        let i = centroidal_inertia(&m, &a);
+        let dt = 1e-4;
+        // Turn the whole posture about its CoM by ω·dt (frozen joints), half each way so that
+        // the midpoint is the posture `a`.
+        let w = Vector3::new(0.3, -0.7, 0.2);
+        let turn = |s: f64| {
+            let r = UnitQuaternion::from_scaled_axis(w * dt * s);
+            Translation3::from(c) * r * Translation3::from(-c) * base
+        };
+        let (mut lo, mut hi) = (KinematicsData::new(&m), KinematicsData::new(&m));
+        forward(&m, &mut lo, &turn(-0.5), &q);
+        forward(&m, &mut hi, &turn(0.5), &q);
+        let l = momentum(&m, &lo, &hi, dt);
+        let want = i * w;
+        assert!((l - want).norm() < 1e-6 * want.norm(), "{l:?} vs {want:?}");
+        // A translation of the whole body has none.
+        forward(&m, &mut hi, &(Isometry3::translation(0.01, 0.02, -0.01) * base), &q);
+        assert!(momentum(&m, &a, &hi, dt).norm() < 1e-9);
+    }
+
+    #[test]
+    fn a_swinging_leg_has_the_momentum_of_its_links_about_the_com() {
+        // One joint moving: recompute link by link from the definition with exact
+        // velocities from a finer difference.
+        let m = RobotModel::default_robot().unwrap();
+        let (q0, base) = posture(&m);
+        let knee = m.legs[0].q[3];
+        let dt = 1e-3;
+        let at = |dq: f64| {
+            let mut q = q0.clone();
+            q[knee] += dq;
+            let mut d = KinematicsData::new(&m);
+            forward(&m, &mut d, &base, &q);
+            d
+        };
+        let qd = 2.0; // rad/s
+        let l = momentum(&m, &at(-0.5 * qd * dt), &at(0.5 * qd * dt), dt);
+        let h = 1e-7;
+        let (a, b, mid) = (at(-0.5 * qd * h), at(0.5 * qd * h), at(0.0));
+        let (ca, cb) = (com(&m, &a), com(&m, &b));
+        let (c, vc) = (com(&m, &mid), (cb - ca) / h);
+        let mut want = Vector3::zeros();
+        for (k, link) in m.links.iter().enumerate() {
+            let x = |d: &KinematicsData| (d.link_poses[k] * Point3::from(link.com)).coords;
+            let v = (x(&b) - x(&a)) / h;
+            let w = (b.link_poses[k].rotation * a.link_poses[k].rotation.inverse()).scaled_axis() / h;
+            let r = mid.link_poses[k].rotation.to_rotation_matrix();
+            want += r.matrix() * link.inertia * r.matrix().transpose() * w
+                + link.mass * (x(&mid) - c).cross(&(v - vc));
+        }
+        assert!(want.norm() > 0.1, "{want:?}");
+        assert!((l - want).norm() < 1e-4 * want.norm(), "{l:?} vs {want:?}");
+    }
+}

@@ -1,0 +1,133 @@
+//! The angular-momentum models compared in physics (the README's "Which model"): what
+//! each does on the shipped robots, pinned as measured.
+use ezr_rt::robot::RobotModel;
+use ezr_rt::task::{TaskError, prepare};
+use ezr_sim::scenario::{Config, Metrics, PlannerKind, Record, Scenario, simulate};
+
+fn robot(file: &str) -> RobotModel {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/");
+    RobotModel::from_role_file(format!("{dir}{file}")).unwrap()
+}
+
+fn run(m: &RobotModel, scenario: Scenario, planner: PlannerKind, open_loop: bool) -> (Metrics, Vec<Record>) {
+    let mut cfg = Config {
+        planner,
+        ..Config::for_robot(scenario, m).unwrap()
+    };
+    if open_loop {
+        let c = &mut cfg.control;
+        c.zmp.gain = 0.0;
+        c.zmp.dcm_gain = 0.0;
+        c.angular.gain = 0.0;
+        c.force.rate = 0.0;
+        c.touchdown_reshoot = false;
+        c.touchdown_reset = false;
+        c.torso_compliance = 0.0;
+        c.swing_feedback = 0.0;
+    }
+    simulate(m, &cfg).unwrap()
+}
+
+#[test]
+fn the_papers_angular_velocity_cannot_plan_the_run() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let cfg = Config {
+            planner: PlannerKind::EzrPaper,
+            ..Config::for_robot(Scenario::Run, &m).unwrap()
+        };
+        match prepare(&m, &cfg) {
+            Err(TaskError::Plan(e)) => assert!(e.contains("leaves the support polygon"), "{e}"),
+            other => panic!("{file}: {other:?}"),
+        }
+        // The twist-free EZR plans it.
+        prepare(&m, &Config::for_robot(Scenario::Run, &m).unwrap()).unwrap();
+    }
+}
+
+#[test]
+fn open_loop_on_the_pole_every_model_moves_the_robot_the_same() {
+    // A vertical jump keeps the CoM on the pole, where the angular-momentum rate of the
+    // rigid body is zero in both orientation models and the whole-body model only restates
+    // the ZMP: with no feedback the commands, hence the motion, are the same to the bit.
+    let m = robot("ezr_biped.toml");
+    let (base, rb) = run(&m, Scenario::Jump, PlannerKind::PointMass, true);
+    for p in [PlannerKind::Ezr, PlannerKind::EzrPaper, PlannerKind::WholeBody] {
+        let (me, r) = run(&m, Scenario::Jump, p, true);
+        assert_eq!(me.commands, base.commands, "{p:?}");
+        assert!(r.iter().zip(&rb).all(|(a, b)| a.measured == b.measured), "{p:?}");
+    }
+    // Open loop the robot bounces: more flights than planned.
+    assert!(base.flights > base.flights_planned, "{base:?}");
+}
+
+#[test]
+fn with_the_stabilizers_the_papers_model_falls_on_the_jump_where_twist_free_ezr_does_not() {
+    let m = robot("ezr_biped.toml");
+    let (paper, _) = run(&m, Scenario::Jump, PlannerKind::EzrPaper, false);
+    let (ezr, _) = run(&m, Scenario::Jump, PlannerKind::Ezr, false);
+    assert!(paper.fell && !ezr.fell, "{paper:?}");
+}
+
+#[test]
+fn the_whole_body_zmp_is_closer_to_the_measured_one_than_the_point_mass_zmp_on_jumps_and_hops() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        for sc in [Scenario::Jump, Scenario::Hop] {
+            let (pm, _) = run(&m, sc, PlannerKind::PointMass, false);
+            let (wb, _) = run(&m, sc, PlannerKind::WholeBody, false);
+            assert!(!pm.fell && !wb.fell);
+            let (a, b) = (pm.tracking, wb.tracking);
+            assert!(b.zmp_error_rms_m.unwrap() < a.zmp_error_rms_m.unwrap(), "{file} {sc:?}: {b:?} vs {a:?}");
+            assert!(b.com_error_rms_m.unwrap() < a.com_error_rms_m.unwrap(), "{file} {sc:?}");
+        }
+    }
+}
+
+/// A second method for the whole-body model: the ZMP shift it computes from the plan's
+/// kinematics before anything moves, against the one the physics engine's own angular
+/// momentum gives, `(−L̇_y, L̇_x) / F` of the simulated bodies, over the jump's push-offs.
+#[test]
+fn the_planned_whole_body_zmp_shift_is_the_simulated_bodies_one_at_push_off() {
+    use ezr_core::plan::PhaseLabel;
+    let m = robot("ezr_biped.toml");
+    let cfg = Config {
+        planner: PlannerKind::WholeBody,
+        ..Config::for_robot(Scenario::Jump, &m).unwrap()
+    };
+    let ff = prepare(&m, &cfg).unwrap().feedforward.unwrap();
+    let (me, r) = simulate(&m, &cfg).unwrap();
+    assert!(!me.fell);
+    let dt = cfg.dt;
+    // The simulated L̇ by central difference, averaged over 9 ticks.
+    let l: Vec<[f64; 3]> = r.iter().map(|x| x.measured.angular_momentum).collect();
+    let ld = |k: usize| [0, 1].map(|i| (l[k + 1][i] - l[k - 1][i]) / (2.0 * dt));
+    let weight = m.mass * 9.80665;
+    let (mut d2, mut e2, mut n) = (0.0, 0.0, 0usize);
+    for k in 10..r.len() - 10 {
+        // The last 150 ms before a planned lift-off.
+        let lo = (k..(k + 150).min(r.len() - 1)).any(|j| r[j].phase == Some(PhaseLabel::Flight));
+        let fz = r[k].measured.feet[0].force_z + r[k].measured.feet[1].force_z;
+        if !lo || r[k].phase != Some(PhaseLabel::Support) || fz < 0.5 * weight {
+            continue;
+        }
+        let mut s = [0.0; 2];
+        for j in k - 4..=k + 4 {
+            let v = ld(j);
+            s[0] += v[0] / 9.0;
+            s[1] += v[1] / 9.0;
+        }
+        let sim = [-s[1] / fz, s[0] / fz];
+        let tick = (r[k].t / dt).round() as u64;
+        let d = ff.at(tick);
+        d2 += d[0] * d[0] + d[1] * d[1];
+        e2 += (d[0] - sim[0]).powi(2) + (d[1] - sim[1]).powi(2);
+        n += 1;
+    }
+    assert!(n > 300, "{n}");
+    let (d, e) = ((d2 / n as f64).sqrt(), (e2 / n as f64).sqrt());
+    eprintln!("push-off: planned shift {d} m RMS, differs from the simulation by {e} m RMS over {n} ticks");
+    // The shift is centimetres, and the two methods agree to a third of it.
+    assert!(d > 0.008, "{d}");
+    assert!(e < 0.35 * d, "planned {d} m RMS, differs from the simulation's by {e} m RMS");
+}
