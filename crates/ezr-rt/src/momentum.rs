@@ -29,6 +29,7 @@ use crate::kinematics::{KinematicsData, com};
 use crate::robot::RobotModel;
 use crate::task::PLAN_PHASES;
 use ezr_core::Planner;
+use ezr_core::zmp_reference::SupportPolygon;
 use nalgebra::{Point3, Vector3};
 use std::fmt;
 use std::sync::Arc;
@@ -130,12 +131,14 @@ impl Feedforward {
 }
 
 /// Walk `planner` (at its first tick) from the posture `q` (rad) and base position `base`
-/// (m) and compute the ZMP shift of its whole-body motion (see the module documentation).
+/// (m) and compute the ZMP shift of its whole-body motion (see the module documentation),
+/// the shifted ZMP kept on the stance `sole` (support frame, m).
 pub fn feedforward(
     model: &RobotModel,
     planner: &Planner<PLAN_PHASES>,
     q: &[f64],
     base: Vector3<f64>,
+    sole: &SupportPolygon,
 ) -> Result<Feedforward, FeedforwardError> {
     let ticks = planner.sample_count() as u64;
     if ticks > FEEDFORWARD_MAX_TICKS {
@@ -147,8 +150,9 @@ pub fn feedforward(
     let mut p = *planner;
     let mut datas = [KinematicsData::new(model), KinematicsData::new(model)];
     let (mut q, mut base) = (q.to_vec(), base);
-    // Each tick's (support, planned vertical force N), and the momentum between ticks.
-    let mut samples: Vec<(bool, f64)> = Vec::with_capacity(n);
+    // Each tick's planned ZMP (support frame, m; `None` in flight) and vertical force (N),
+    // and the momentum between ticks.
+    let mut samples: Vec<(Option<[f64; 2]>, f64)> = Vec::with_capacity(n);
     let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
     for k in 0..n {
         if k > 0 {
@@ -164,20 +168,22 @@ pub fn feedforward(
             let (a, b) = if k % 2 == 1 { (&datas[0], &datas[1]) } else { (&datas[1], &datas[0]) };
             l_mid.push(momentum(model, a, b, dt));
         }
-        samples.push((s.support_foot.is_some(), s.grf_z));
+        samples.push((s.zmp, s.grf_z));
         if p.is_finished() {
             break;
         }
     }
-    // L̇ at tick k from the momenta at k − ½ and k + ½; δ = (−L̇_y, L̇_x) / F.
+    // L̇ at tick k from the momenta at k − ½ and k + ½; δ = (−L̇_y, L̇_x) / F, the ZMP
+    // kept on the sole (beyond it, the rest of L̇ turns the robot about the sole's edge).
     let mut offsets = vec![[0.0; 2]; n];
     for k in 1..samples.len().saturating_sub(1) {
-        let (support, f) = samples[k];
-        if !support || f < FEEDFORWARD_MIN_FORCE_SHARE * weight {
+        let (Some(z), f) = samples[k] else { continue };
+        if f < FEEDFORWARD_MIN_FORCE_SHARE * weight {
             continue;
         }
         let ld = (l_mid[k] - l_mid[k - 1]) / dt;
-        offsets[k] = [-ld.y / f, ld.x / f];
+        let w = sole.clamp([z[0] - ld.y / f, z[1] + ld.x / f]);
+        offsets[k] = [w[0] - z[0], w[1] - z[1]];
 
     }
     Ok(Feedforward {

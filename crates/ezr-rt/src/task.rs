@@ -672,7 +672,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let joint_ranges = feasibility(model, planner, &q, stance)?;
     let feedforward = match cfg.planner {
         PlannerKind::WholeBody => Some(
-            crate::momentum::feedforward(model, &planner, &q, base)
+            crate::momentum::feedforward(model, &planner, &q, base, &stance.polygon())
                 .map_err(|e| TaskError::Plan(e.to_string()))?,
         ),
         _ => None,
