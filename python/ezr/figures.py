@@ -270,6 +270,24 @@ def read_log(path: pathlib.Path) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
+def zmp_per_foot(d: dict) -> dict[int, dict[str, np.ndarray]]:
+    """The ZMP of each stance foot from a simulation log read by :func:`read_log`, as the
+    paper's Fig. 7 shows it: for foot 0 (left) and 1 (right), over the ticks it is the
+    planned stance foot with a measured ZMP, ``t`` (s), ``measured`` (N×2, m: the measured
+    ZMP relative to the real sole centre) and ``planned`` (N×2, m: the planned ZMP, before
+    feedback, relative to the planned foothold), world axes."""
+    plan, meas = d["/ezr/rt/plan"], d["/ezr/truth"]
+    out = {}
+    for foot in (0, 1):
+        rows = [i for i, (f, z, zr) in enumerate(zip(plan["support_foot"], meas["zmp"], plan["zmp_ref"]))
+                if int(f) == foot and z is not None and zr is not None]
+        t = np.asarray([plan["t"][i] for i in rows], dtype=float)
+        m = np.asarray([np.subtract(meas["zmp"][i], meas["soles"][i][foot][:2]) for i in rows], dtype=float)
+        r = np.asarray([np.subtract(plan["zmp_ref"][i], plan["stance_sole"][i][:2]) for i in rows], dtype=float)
+        out[foot] = {"t": t, "measured": m.reshape(-1, 2), "planned": r.reshape(-1, 2)}
+    return out
+
+
 def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pathlib.Path]:
     """Figures from a simulation log: GRF (Fig. 5a/8a), torso roll and pitch (Fig. 5b), CoM
     reference against measured (Fig. 6), measured ZMP with the stance sole (Fig. 7/9)."""
@@ -330,6 +348,27 @@ def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pa
     axes[0].set_title("Simulation: ZMP and the support polygon")
     axes[1].set_xlabel("time [s]")
     files.append(_save(fig, out / "sim_zmp.png", plt))
+
+    # Fig. 7: per stance foot, measured ZMP on its real sole against the plan's.
+    feet = zmp_per_foot(d)
+    stance = [(f, n) for f, n in [(1, "right"), (0, "left")] if len(feet[f]["t"])] or [(1, "right")]
+    fig, axes = plt.subplots(2, len(stance), figsize=(5 * len(stance) + 1, 6), sharex=True, squeeze=False)
+    for col, (foot, name) in enumerate(stance):
+        f = feet[foot]
+        for row, (lo, hi, axis) in enumerate([(x0, x1, "x"), (y0, y1, "y")]):
+            ax = axes[row][col]
+            _shade_flights(ax, t, phase)
+            ax.plot(f["t"], f["measured"][:, row], ".", ms=1.5, color="tab:red", label="measured, on the real sole")
+            ax.plot(f["t"], f["planned"][:, row], ".", ms=1.5, color="tab:green", label="planned, on the foothold")
+            ax.axhline(lo, color="k", ls=":", lw=1, label="sole edges")
+            ax.axhline(hi, color="k", ls=":", lw=1)
+            ax.set_ylabel(f"ZMP {axis} in the sole [m]")
+            ax.grid(alpha=0.3)
+        axes[0][col].set_title(f"{name} foot ({len(f['t'])} stance ticks)")
+        axes[1][col].set_xlabel("time [s]")
+    axes[0][0].legend(loc="upper right", fontsize=7)
+    fig.suptitle("Simulation: ZMP per stance foot, measured against planned (cf. the paper's Fig. 7)")
+    files.append(_save(fig, out / "sim_zmp_feet.png", plt))
     return files
 
 

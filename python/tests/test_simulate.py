@@ -155,9 +155,22 @@ def test_sim_figures_from_a_log(jump, tmp_path):
     _, log = jump
     out = subprocess.run([sys.executable, "-m", "ezr.figures", str(tmp_path), "--log", str(log)],
                          capture_output=True, text=True, check=True).stdout
-    for n in ["sim_grf_torso.png", "sim_com.png", "sim_zmp.png"]:
+    for n in ["sim_grf_torso.png", "sim_com.png", "sim_zmp.png", "sim_zmp_feet.png"]:
         p = tmp_path / n
         assert p.read_bytes()[:4] == b"\x89PNG" and p.stat().st_size > 20_000 and str(p) in out
+
+
+def test_per_foot_zmp_of_the_figures_is_the_simulations(jump):
+    """What the Fig. 7 figure draws, from the log, against ezr.simulate's arrays."""
+    pytest.importorskip("mcap")
+    from ezr.figures import read_log, zmp_per_foot
+    s, log = jump
+    feet = zmp_per_foot(read_log(log))
+    i = np.nonzero((s.support_foot == 1) & s.zmp_valid & s.zmp_ref_valid)[0]
+    assert len(feet[1]["t"]) == len(i) > 3000 and len(feet[0]["t"]) == 0
+    np.testing.assert_allclose(feet[1]["t"], s.t[i], atol=1e-12)
+    np.testing.assert_allclose(feet[1]["measured"], s.zmp[i] - s.soles[i, 1, :2], atol=1e-9)
+    np.testing.assert_allclose(feet[1]["planned"], s.zmp_ref[i] - s.foothold[i, :2], atol=1e-9)
 
 
 def test_ten_stride_run_completes_in_physics():

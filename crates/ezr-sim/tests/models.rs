@@ -131,3 +131,47 @@ fn the_planned_whole_body_zmp_shift_is_the_simulated_bodies_one_at_push_off() {
     assert!(d > 0.008, "{d}");
     assert!(e < 0.35 * d, "planned {d} m RMS, differs from the simulation's by {e} m RMS");
 }
+
+/// The README's table of the models (after `<!-- models -->`) is what the simulation
+/// measures on the shipped default robot: every cell recomputed.
+#[test]
+fn readme_models_table_is_true() {
+    let readme = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
+    )
+    .unwrap();
+    let block = readme.split("<!-- models -->").nth(1).unwrap();
+    let rows: Vec<&str> = block.lines().skip(3).take_while(|l| l.starts_with('|')).collect();
+    let m = robot("ezr_biped.toml");
+    let mut want = vec![];
+    for (name, p) in [
+        ("ezr", PlannerKind::Ezr),
+        ("paper", PlannerKind::EzrPaper),
+        ("point-mass", PlannerKind::PointMass),
+        ("whole-body", PlannerKind::WholeBody),
+    ] {
+        let mut cells = vec![name.to_string()];
+        for open in [false, true] {
+            for sc in [Scenario::Jump, Scenario::Hop, Scenario::Run] {
+                let mut cfg = Config { planner: p, ..Config::for_robot(sc, &m).unwrap() };
+                if open {
+                    let c = &mut cfg.control;
+                    (c.zmp.gain, c.zmp.dcm_gain, c.angular.gain, c.force.rate) = (0.0, 0.0, 0.0, 0.0);
+                    (c.touchdown_reshoot, c.touchdown_reset) = (false, false);
+                    (c.torso_compliance, c.swing_feedback) = (0.0, 0.0);
+                }
+                cells.push(match simulate(&m, &cfg) {
+                    Err(_) => "cannot be planned".to_string(),
+                    Ok((me, _)) if me.fell => "fell".to_string(),
+                    Ok((me, _)) => format!(
+                        "{:.1} / {:.1}",
+                        me.tracking.zmp_error_rms_m.unwrap() * 1e3,
+                        me.tracking.com_error_rms_m.unwrap() * 1e3
+                    ),
+                });
+            }
+        }
+        want.push(format!("| {} |", cells.join(" | ")));
+    }
+    assert_eq!(rows, want, "README rows should be:\n{}", want.join("\n"));
+}
