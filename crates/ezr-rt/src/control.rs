@@ -97,6 +97,25 @@ pub struct ControlGains {
     pub ik_budget: IkBudget,
 }
 
+impl ControlGains {
+    /// No feedback at all: the ZMP, divergent-component and angular stabilizers, the
+    /// ground-force control, the touchdown restart and re-shoot, the torso compliance and
+    /// the swing feedback off. The servos track the plan's IK alone (the honest comparison
+    /// of the planners' models; the robot bounces and falls).
+    pub fn open_loop() -> Self {
+        let mut g = Self::default();
+        g.zmp.gain = 0.0;
+        g.zmp.dcm_gain = 0.0;
+        g.angular.gain = 0.0;
+        g.force.rate = 0.0;
+        g.touchdown_reshoot = false;
+        g.touchdown_reset = false;
+        g.torso_compliance = 0.0;
+        g.swing_feedback = 0.0;
+        g
+    }
+}
+
 /// The default per-tick IK budget: 6 Newton iterations, 3 of them with a new Jacobian
 /// factorization. Warm-started from the last tick's posture, a tick's target moves by
 /// at most millimetres and Newton converges in 2-3 iterations with 1-2 factorizations

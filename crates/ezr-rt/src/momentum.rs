@@ -70,7 +70,9 @@ impl fmt::Display for FeedforwardError {
                 f,
                 "the whole-body feed-forward is computed for plans of at most {FEEDFORWARD_MAX_TICKS} ticks; this one has {ticks}"
             ),
-            FeedforwardError::Ik { t, error } => write!(f, "whole-body feed-forward: at t = {t:.3} s: {error}"),
+            FeedforwardError::Ik { t, error } => {
+                write!(f, "whole-body feed-forward: at t = {t:.3} s: {error}")
+            }
             FeedforwardError::Plan(e) => write!(f, "whole-body feed-forward: planner: {e}"),
         }
     }
@@ -81,7 +83,12 @@ impl std::error::Error for FeedforwardError {}
 /// the posture whose link poses `a` holds to `b`'s in `dt` seconds, at its midpoint: each
 /// link's velocity and angular velocity by finite difference, `L = Σ Rᵢ Iᵢ Rᵢᵀ ωᵢ + mᵢ (cᵢ −
 /// c) × (vᵢ − v_c)` with the links' CoMs `cᵢ` and the inertias at the midpoint.
-pub fn momentum(model: &RobotModel, a: &KinematicsData, b: &KinematicsData, dt: f64) -> Vector3<f64> {
+pub fn momentum(
+    model: &RobotModel,
+    a: &KinematicsData,
+    b: &KinematicsData,
+    dt: f64,
+) -> Vector3<f64> {
     let (ca, cb) = (com(model, a), com(model, b));
     let c = 0.5 * (ca + cb);
     let vc = (cb - ca) / dt;
@@ -156,7 +163,8 @@ pub fn feedforward(
     let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
     for k in 0..n {
         if k > 0 {
-            p.advance([0.0; 2]).map_err(|e| FeedforwardError::Plan(e.to_string()))?;
+            p.advance([0.0; 2])
+                .map_err(|e| FeedforwardError::Plan(e.to_string()))?;
         }
         let s = *p.current();
         let target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
@@ -165,7 +173,11 @@ pub fn feedforward(
         solve_ignoring_limits(model, d, &target, &mut base, &mut q, &mut budget)
             .map_err(|error| FeedforwardError::Ik { t: s.t, error })?;
         if k > 0 {
-            let (a, b) = if k % 2 == 1 { (&datas[0], &datas[1]) } else { (&datas[1], &datas[0]) };
+            let (a, b) = if k % 2 == 1 {
+                (&datas[0], &datas[1])
+            } else {
+                (&datas[1], &datas[0])
+            };
             l_mid.push(momentum(model, a, b, dt));
         }
         samples.push((s.zmp, s.grf_z));
@@ -184,7 +196,6 @@ pub fn feedforward(
         let ld = (l_mid[k] - l_mid[k - 1]) / dt;
         let w = sole.clamp([z[0] - ld.y / f, z[1] + ld.x / f]);
         offsets[k] = [w[0] - z[0], w[1] - z[1]];
-
     }
     Ok(Feedforward {
         offsets: Arc::new(offsets),
@@ -225,7 +236,12 @@ mod tests {
         let want = i * w;
         assert!((l - want).norm() < 1e-6 * want.norm(), "{l:?} vs {want:?}");
         // A translation of the whole body has none.
-        forward(&m, &mut hi, &(Isometry3::translation(0.01, 0.02, -0.01) * base), &q);
+        forward(
+            &m,
+            &mut hi,
+            &(Isometry3::translation(0.01, 0.02, -0.01) * base),
+            &q,
+        );
         assert!(momentum(&m, &a, &hi, dt).norm() < 1e-9);
     }
 
@@ -254,7 +270,8 @@ mod tests {
         for (k, link) in m.links.iter().enumerate() {
             let x = |d: &KinematicsData| (d.link_poses[k] * Point3::from(link.com)).coords;
             let v = (x(&b) - x(&a)) / h;
-            let w = (b.link_poses[k].rotation * a.link_poses[k].rotation.inverse()).scaled_axis() / h;
+            let w =
+                (b.link_poses[k].rotation * a.link_poses[k].rotation.inverse()).scaled_axis() / h;
             let r = mid.link_poses[k].rotation.to_rotation_matrix();
             want += r.matrix() * link.inertia * r.matrix().transpose() * w
                 + link.mass * (x(&mid) - c).cross(&(v - vc));

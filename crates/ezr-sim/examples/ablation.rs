@@ -12,13 +12,24 @@ use ezr_sim::scenario::{Config, PlannerKind, Scenario, simulate};
 fn main() {
     let args: Vec<(String, String)> = std::env::args()
         .skip(1)
-        .filter_map(|a| a.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
+        .filter_map(|a| {
+            a.split_once('=')
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+        })
         .collect();
-    let get = |k: &str| args.iter().filter(|(a, _)| a == k).map(|(_, v)| v.clone()).collect::<Vec<_>>();
+    let get = |k: &str| {
+        args.iter()
+            .filter(|(a, _)| a == k)
+            .map(|(_, v)| v.clone())
+            .collect::<Vec<_>>()
+    };
     let num = |k: &str| get(k).first().map(|v| v.parse::<f64>().expect(k));
     let mut robots = get("robot");
     if robots.is_empty() {
-        robots = vec!["robots/ezr_biped.toml".into(), "robots/ezr_small.toml".into()];
+        robots = vec![
+            "robots/ezr_biped.toml".into(),
+            "robots/ezr_small.toml".into(),
+        ];
     }
     let mut scenarios: Vec<Scenario> = get("scenario")
         .iter()
@@ -32,7 +43,9 @@ fn main() {
     if scenarios.is_empty() {
         scenarios = vec![Scenario::Jump, Scenario::Hop, Scenario::Run];
     }
-    println!("| robot | scenario | fell | flights | ZMP rms/max mm | tip % | CoM rms/max mm | TD cm | TD ms |");
+    println!(
+        "| robot | scenario | fell | flights | ZMP rms/max mm | tip % | CoM rms/max mm | TD cm | TD ms |"
+    );
     println!("|---|---|---|---|---|---|---|---|---|");
     for file in &robots {
         let model = RobotModel::from_role_file(file).expect("robot");
@@ -46,36 +59,55 @@ fn main() {
             }
             let c = &mut cfg.control;
             if num("open_loop") == Some(1.0) {
-                c.zmp.gain = 0.0;
-                c.zmp.dcm_gain = 0.0;
-                c.angular.gain = 0.0;
-                c.force.rate = 0.0;
-                c.touchdown_reshoot = false;
-                c.touchdown_reset = false;
-                c.torso_compliance = 0.0;
-                c.swing_feedback = 0.0;
+                *c = ezr_rt::control::ControlGains::open_loop();
             }
-            if let Some(v) = num("zmp_gain") { c.zmp.gain = v; }
-            if let Some(v) = num("angular_gain") { c.angular.gain = v; }
-            if let Some(v) = num("force_rate") { c.force.rate = v; }
-            if let Some(v) = num("reshoot") { c.touchdown_reshoot = v != 0.0; }
-            if let Some(v) = num("reset") { c.touchdown_reset = v != 0.0; }
-            if let Some(v) = num("compliance") { c.torso_compliance = v; }
-            if let Some(v) = num("swing_feedback") { c.swing_feedback = v; }
-            if let Some(v) = num("landing_time") { cfg.landing_time = v; }
-            let name = std::path::Path::new(file).file_stem().unwrap().to_string_lossy().to_string();
+            if let Some(v) = num("zmp_gain") {
+                c.zmp.gain = v;
+            }
+            if let Some(v) = num("angular_gain") {
+                c.angular.gain = v;
+            }
+            if let Some(v) = num("force_rate") {
+                c.force.rate = v;
+            }
+            if let Some(v) = num("reshoot") {
+                c.touchdown_reshoot = v != 0.0;
+            }
+            if let Some(v) = num("reset") {
+                c.touchdown_reset = v != 0.0;
+            }
+            if let Some(v) = num("compliance") {
+                c.torso_compliance = v;
+            }
+            if let Some(v) = num("swing_feedback") {
+                c.swing_feedback = v;
+            }
+            if let Some(v) = num("landing_time") {
+                cfg.landing_time = v;
+            }
+            let name = std::path::Path::new(file)
+                .file_stem()
+                .unwrap()
+                .to_string_lossy()
+                .to_string();
             match simulate(&model, &cfg) {
                 Ok((m, _)) => {
                     let t = &m.tracking;
-                    let f = |v: Option<f64>, k: f64| v.map_or("-".to_string(), |v| format!("{:.1}", v * k));
+                    let f = |v: Option<f64>, k: f64| {
+                        v.map_or("-".to_string(), |v| format!("{:.1}", v * k))
+                    };
                     println!(
                         "| {name} | {sc:?} | {} | {}/{} | {} / {} | {} | {} / {} | {} | {} |",
                         if m.fell { "FELL" } else { "no" },
-                        m.flights, m.flights_planned,
-                        f(t.zmp_error_rms_m, 1e3), f(t.zmp_error_max_m, 1e3),
+                        m.flights,
+                        m.flights_planned,
+                        f(t.zmp_error_rms_m, 1e3),
+                        f(t.zmp_error_max_m, 1e3),
                         f(t.tipping_fraction, 100.0),
-                        f(t.com_error_rms_m, 1e3), f(t.com_error_max_m, 1e3),
-                        f(t.touchdown_placement_error_max_m, 1e2), f(t.touchdown_time_error_max_s, 1e3),
+                        f(t.com_error_rms_m, 1e3),
+                        f(t.com_error_max_m, 1e3),
+                        f(t.touchdown_placement_error_max_m, 1e2),
+                        f(t.touchdown_time_error_max_s, 1e3),
                     );
                 }
                 Err(e) => println!("| {name} | {sc:?} | error: {e} |"),

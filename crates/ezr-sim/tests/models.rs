@@ -1,5 +1,6 @@
 //! The angular-momentum models compared in physics (the README's "Which model"): what
 //! each does on the shipped robots, pinned as measured.
+use ezr_rt::control::ControlGains;
 use ezr_rt::robot::RobotModel;
 use ezr_rt::task::{TaskError, prepare};
 use ezr_sim::scenario::{Config, Metrics, PlannerKind, Record, Scenario, simulate};
@@ -9,21 +10,18 @@ fn robot(file: &str) -> RobotModel {
     RobotModel::from_role_file(format!("{dir}{file}")).unwrap()
 }
 
-fn run(m: &RobotModel, scenario: Scenario, planner: PlannerKind, open_loop: bool) -> (Metrics, Vec<Record>) {
+fn run(
+    m: &RobotModel,
+    scenario: Scenario,
+    planner: PlannerKind,
+    open_loop: bool,
+) -> (Metrics, Vec<Record>) {
     let mut cfg = Config {
         planner,
         ..Config::for_robot(scenario, m).unwrap()
     };
     if open_loop {
-        let c = &mut cfg.control;
-        c.zmp.gain = 0.0;
-        c.zmp.dcm_gain = 0.0;
-        c.angular.gain = 0.0;
-        c.force.rate = 0.0;
-        c.touchdown_reshoot = false;
-        c.touchdown_reset = false;
-        c.torso_compliance = 0.0;
-        c.swing_feedback = 0.0;
+        cfg.control = ControlGains::open_loop();
     }
     simulate(m, &cfg).unwrap()
 }
@@ -52,10 +50,17 @@ fn open_loop_on_the_pole_every_model_moves_the_robot_the_same() {
     // the ZMP: with no feedback the commands, hence the motion, are the same to the bit.
     let m = robot("ezr_biped.toml");
     let (base, rb) = run(&m, Scenario::Jump, PlannerKind::PointMass, true);
-    for p in [PlannerKind::Ezr, PlannerKind::EzrPaper, PlannerKind::WholeBody] {
+    for p in [
+        PlannerKind::Ezr,
+        PlannerKind::EzrPaper,
+        PlannerKind::WholeBody,
+    ] {
         let (me, r) = run(&m, Scenario::Jump, p, true);
         assert_eq!(me.commands, base.commands, "{p:?}");
-        assert!(r.iter().zip(&rb).all(|(a, b)| a.measured == b.measured), "{p:?}");
+        assert!(
+            r.iter().zip(&rb).all(|(a, b)| a.measured == b.measured),
+            "{p:?}"
+        );
     }
     // Open loop the robot bounces: more flights than planned.
     assert!(base.flights > base.flights_planned, "{base:?}");
@@ -78,8 +83,14 @@ fn the_whole_body_zmp_is_closer_to_the_measured_one_than_the_point_mass_zmp_on_j
             let (wb, _) = run(&m, sc, PlannerKind::WholeBody, false);
             assert!(!pm.fell && !wb.fell);
             let (a, b) = (pm.tracking, wb.tracking);
-            assert!(b.zmp_error_rms_m.unwrap() < a.zmp_error_rms_m.unwrap(), "{file} {sc:?}: {b:?} vs {a:?}");
-            assert!(b.com_error_rms_m.unwrap() < a.com_error_rms_m.unwrap(), "{file} {sc:?}");
+            assert!(
+                b.zmp_error_rms_m.unwrap() < a.zmp_error_rms_m.unwrap(),
+                "{file} {sc:?}: {b:?} vs {a:?}"
+            );
+            assert!(
+                b.com_error_rms_m.unwrap() < a.com_error_rms_m.unwrap(),
+                "{file} {sc:?}"
+            );
         }
     }
 }
@@ -126,10 +137,15 @@ fn the_planned_whole_body_zmp_shift_is_the_simulated_bodies_one_at_push_off() {
     }
     assert!(n > 300, "{n}");
     let (d, e) = ((d2 / n as f64).sqrt(), (e2 / n as f64).sqrt());
-    eprintln!("push-off: planned shift {d} m RMS, differs from the simulation by {e} m RMS over {n} ticks");
+    eprintln!(
+        "push-off: planned shift {d} m RMS, differs from the simulation by {e} m RMS over {n} ticks"
+    );
     // The shift is centimetres, and the two methods agree to a third of it.
     assert!(d > 0.008, "{d}");
-    assert!(e < 0.35 * d, "planned {d} m RMS, differs from the simulation's by {e} m RMS");
+    assert!(
+        e < 0.35 * d,
+        "planned {d} m RMS, differs from the simulation's by {e} m RMS"
+    );
 }
 
 /// The README's table of the models (after `<!-- models -->`) is what the simulation
@@ -141,7 +157,11 @@ fn readme_models_table_is_true() {
     )
     .unwrap();
     let block = readme.split("<!-- models -->").nth(1).unwrap();
-    let rows: Vec<&str> = block.lines().skip(3).take_while(|l| l.starts_with('|')).collect();
+    let rows: Vec<&str> = block
+        .lines()
+        .skip(3)
+        .take_while(|l| l.starts_with('|'))
+        .collect();
     let m = robot("ezr_biped.toml");
     let mut want = vec![];
     for (name, p) in [
@@ -153,12 +173,12 @@ fn readme_models_table_is_true() {
         let mut cells = vec![name.to_string()];
         for open in [false, true] {
             for sc in [Scenario::Jump, Scenario::Hop, Scenario::Run] {
-                let mut cfg = Config { planner: p, ..Config::for_robot(sc, &m).unwrap() };
+                let mut cfg = Config {
+                    planner: p,
+                    ..Config::for_robot(sc, &m).unwrap()
+                };
                 if open {
-                    let c = &mut cfg.control;
-                    (c.zmp.gain, c.zmp.dcm_gain, c.angular.gain, c.force.rate) = (0.0, 0.0, 0.0, 0.0);
-                    (c.touchdown_reshoot, c.touchdown_reset) = (false, false);
-                    (c.torso_compliance, c.swing_feedback) = (0.0, 0.0);
+                    cfg.control = ControlGains::open_loop();
                 }
                 cells.push(match simulate(&m, &cfg) {
                     Err(_) => "cannot be planned".to_string(),
