@@ -225,3 +225,15 @@ def test_bad_frames_are_refused_by_name(tmp_path):
         p.write_text(roles.replace('urdf = "ezr_biped.urdf"', urdf + "\n" + extra))
         with pytest.raises(ezr.EzrError, match=field):
             ezr.check_robot(str(p))
+
+
+@pytest.mark.parametrize("scenario", ["jump", "hop"])
+def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
+    """The README's Talos figures: the whole-body model's planned ZMP is nearer the measured
+    one than the point mass's, by millimetres."""
+    robot = str(ERD / "talos.toml")
+    pm = ezr.simulate(scenario, robot=robot, planner="point_mass").metrics
+    wb = ezr.simulate(scenario, robot=robot, planner="whole_body").metrics
+    assert not pm["fell"] and not wb["fell"]
+    want = {"jump": (19.1, 15.4), "hop": (24.8, 17.7)}[scenario]
+    assert (round(pm["zmp_error_rms_m"] * 1e3, 1), round(wb["zmp_error_rms_m"] * 1e3, 1)) == want
