@@ -226,7 +226,7 @@ def robot_inertia(
 def simulate(
     scenario: Literal["jump", "hop", "run"],
     robot: str | None = None,
-    planner: Literal["ezr", "paper", "point_mass", "point-mass"] = "ezr",
+    planner: Literal["ezr", "paper", "point_mass", "point-mass", "whole_body", "whole-body"] = "ezr",
     log: str | None = None,
     zmp_gain: float | None = None,
     strides: int | None = None,
@@ -237,8 +237,9 @@ def simulate(
     """Run a scenario in rapier physics with the control block in the loop.
 
     robot: a role file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr"
-    (twist-free angular velocity), "paper" (the paper's eq. 7) or "point_mass" (the baseline
-    ignoring the angular-momentum rate). log: write an MCAP
+    (twist-free angular velocity), "paper" (the paper's eq. 7), "point_mass" (the baseline
+    ignoring the angular-momentum rate) or "whole_body" (the point mass's CoM with the ZMP
+    of the planned whole-body motion). log: write an MCAP
     file there, created before the run (the real-time loop's topics /ezr/rt/sensors,
     /ezr/rt/command, /ezr/rt/plan, /ezr/rt/status, plus /ezr/truth: what the simulation
     measured). zmp_gain: the ZMP

@@ -653,7 +653,7 @@ fn jump_params(
 /// The paper's one-legged vertical jumping: crouch, push, then ``cycles`` × (flight,
 /// support), rising to stand at the end. Defaults: flight_time 0.12 s, support_time 0.75 s,
 /// cycles 5 (1 to 31), dt 0.001 s (1e-5 to 0.1 s), z_stand 0.80 m, crouch_depth 0.06 m,
-/// foot_clearance 0.02 m (the sole lands at 0.3 m/s), rest_time 0.35 s, push_time 0.20 s.
+/// foot_clearance 0.02 m (the sole lands at rest), rest_time 0.35 s, push_time 0.20 s.
 /// ZMP reference (0, 0). The
 /// plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError.
 #[pyfunction]
@@ -798,8 +798,9 @@ fn plan_run(
 ///
 /// scenario: "jump" (the paper's one-legged vertical jump), "hop" or "run". robot: a role
 /// file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr" (twist-free
-/// angular velocity), "paper" (the paper's eq. 7) or "point_mass" (the baseline that
-/// ignores the angular-momentum rate). log: write an MCAP
+/// angular velocity), "paper" (the paper's eq. 7), "point_mass" (the baseline that
+/// ignores the angular-momentum rate) or "whole_body" (the point mass's CoM with the ZMP
+/// of the planned whole-body motion). log: write an MCAP
 /// file there, created before the run (the loop's topics /ezr/rt/* and /ezr/truth). Returns a Trajectory with, per tick: t (s); phase (int8, planned 0 support /
 /// 1 flight); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
 /// planned and measured CoM, world, m); zmp_ref, zmp (N×2, planned and measured ZMP,

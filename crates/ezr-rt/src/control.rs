@@ -98,12 +98,14 @@ pub struct ControlGains {
 }
 
 impl ControlGains {
-    /// No feedback at all: the ZMP, divergent-component and angular stabilizers, the
+    /// No feedback at all: the state observer, the ZMP, divergent-component and angular
+    /// stabilizers, the
     /// ground-force control, the touchdown restart and re-shoot, the torso compliance and
     /// the swing feedback off. The servos track the plan's IK alone (the honest comparison
     /// of the planners' models; the robot bounces and falls).
     pub fn open_loop() -> Self {
         let mut g = Self::default();
+        g.observer = 0.0;
         g.zmp.gain = 0.0;
         g.zmp.dcm_gain = 0.0;
         g.angular.gain = 0.0;
@@ -284,7 +286,9 @@ pub struct Command {
     pub plan: Sample,
     /// The ZMP shift of the planned whole-body motion at `plan`'s tick, world axes, m
     /// (zero but with [`crate::task::PlannerKind::WholeBody`]): the plan's ZMP is
-    /// `plan.zmp + zmp_shift`.
+    /// `plan.zmp + zmp_shift`. The table is computed once for the plan as planned: after a
+    /// touchdown restart (a periodic gait's, [`ControlGains::touchdown_reset`]) it is the
+    /// shift of the original plan's motion at that tick, not of the restarted one.
     pub zmp_shift: [f64; 2],
     /// The CoM target given to the IK, world, m.
     pub com_target: [f64; 3],

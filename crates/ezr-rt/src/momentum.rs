@@ -17,7 +17,8 @@
 //! the model's: the same CoM and feet, the planned ZMP `model ZMP + δ`. The ZMP stabilizer
 //! then corrects deviations from the ZMP the motion needs, instead of pushing against it.
 //!
-//! The table is computed once, before the robot moves: the IK of each tick's planned
+//! The table is computed once, before the robot moves, for the plan as planned (a run's
+//! touchdown restarts from the measured state change the motion it was made for): the IK of each tick's planned
 //! sample (torso upright, as the support control commands it), each link's velocity from
 //! consecutive postures, the centroidal angular momentum `L` ([`momentum`]), its rate by
 //! central difference and `δ` ([`Feedforward`]): one `[f64; 2]` per tick, read each tick
@@ -34,7 +35,8 @@ use nalgebra::{Point3, Vector3};
 use std::fmt;
 use std::sync::Arc;
 
-/// The longest plan the feed-forward is computed for, ticks (16 bytes each: 16 MB).
+/// The longest plan the feed-forward is computed for, ticks. The table keeps 16 bytes per
+/// tick; computing it takes about 72 bytes per tick at its peak (72 MB at this cap).
 pub const FEEDFORWARD_MAX_TICKS: u64 = 1_000_000;
 
 /// Share of the robot's weight below which no shift is computed: at touchdown and lift-off

@@ -302,14 +302,16 @@ pub struct PlanTelemetry {
     /// correction; a periodic gait's plan restarts at touchdown from the measured state).
     pub com_ref: [f64; 3],
     /// Planned ZMP, world, m (see `zmp_valid`), before any feedback moved it: the plan's
-    /// ZMP reference about the planned foothold.
+    /// ZMP reference about the planned foothold, plus the whole-body shift of the
+    /// planner's model (`PlannerKind::WholeBody`; zero otherwise).
     pub zmp_ref: [f64; 2],
     /// Planned stance sole centre (the foothold), world, m (see `zmp_valid`).
     pub stance_sole: [f64; 3],
     /// Planned vertical ground reaction force, N.
     pub grf_ref: f64,
-    /// The ZMP the planner was driven with this tick, world, m (see `zmp_valid`): `zmp_ref`
-    /// plus the ZMP stabilizer's correction.
+    /// `zmp_ref` plus the ZMP stabilizer's correction this tick, world, m (see
+    /// `zmp_valid`): the ZMP the planner was driven with (and, with the whole-body model,
+    /// its shift).
     pub zmp_cmd: [f64; 2],
     /// The CoM target given to the inverse kinematics this tick, world, m: the corrected
     /// plan's CoM plus the stabilizers' offsets and the stance sole's displacement from

@@ -55,7 +55,7 @@ pub struct Truth {
     pub base_position: [f64; 3],
     /// Base orientation as roll, pitch, yaw, rad.
     pub base_rpy: [f64; 3],
-    /// Sole centres `[left, right]` when the command was applied, m.
+    /// Sole centres `[left, right]` when the physics was measured, m.
     pub soles: [[f64; 3]; 2],
 }
 

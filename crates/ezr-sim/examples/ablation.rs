@@ -2,7 +2,7 @@
 //! `cargo run --release -p ezr-sim --example ablation -- [key=value ...]`.
 //!
 //! Keys: `robot` (role file, repeatable; default both shipped robots), `scenario`
-//! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass), `zmp_gain`,
+//! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass|whole-body), `zmp_gain`,
 //! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
 //! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s). `open_loop=1` turns
 //! every stabilizer, restart and re-shoot off (the servos track the plan's IK alone).

@@ -322,15 +322,16 @@ impl<'m> SimDriver<'m> {
             self.qd_ref[i] = cmd.qd_ref[i];
             self.tau[i] = cmd.tau_ff[i];
         }
-        let poses = [0, 1].map(|leg| self.sim.sole_pose(self.model, leg));
-        let soles = poses.map(|p| [p.translation.x, p.translation.y, p.translation.z]);
-        let sole_yaw = poses.map(|p| p.rotation.euler_angles().2);
         for _ in 0..ticks.max(1) {
             self.sim
                 .step_with(&self.q_ref, Some(&self.qd_ref), Some(&self.tau))
                 .map_err(|e| DriverError::Scenario(ScenarioError::Sim(e)))?;
         }
         let meas = self.sim.measure();
+        // The soles where they are when the forces and the ZMP are measured.
+        let poses = [0, 1].map(|leg| self.sim.sole_pose(self.model, leg));
+        let soles = poses.map(|p| [p.translation.x, p.translation.y, p.translation.z]);
+        let sole_yaw = poses.map(|p| p.rotation.euler_angles().2);
         if let Some(log) = &mut self.log {
             log.push_wait(&LogEntry {
                 frame: self.last_frame,

@@ -104,7 +104,8 @@ pub struct Record {
     pub support_foot: Option<Foot>,
     /// Planned stance sole centre (the foothold), m.
     pub stance_sole: Option<[f64; 3]>,
-    /// Measured sole centres `[left, right]` (from the simulated foot links), m.
+    /// Measured sole centres `[left, right]` (from the simulated foot links, when the
+    /// physics was measured), m.
     pub soles: [[f64; 3]; 2],
     /// Measured sole headings `[left, right]` (yaw about world z), rad.
     pub sole_yaw: [f64; 2],
@@ -113,8 +114,8 @@ pub struct Record {
     pub com_ref: [f64; 3],
     /// Planned ZMP (world), m, before any feedback moved it; `None` in flight.
     pub zmp_ref: Option<[f64; 2]>,
-    /// The ZMP the planner was driven with (planned plus the ZMP stabilizer's correction),
-    /// world, m; `None` in flight.
+    /// The planned ZMP plus the ZMP stabilizer's correction (what the planner was driven
+    /// with, and the whole-body model's shift), world, m; `None` in flight.
     pub zmp_cmd: Option<[f64; 2]>,
     /// The CoM target given to the inverse kinematics, world, m.
     pub com_cmd: [f64; 3],
@@ -150,8 +151,9 @@ pub struct Metrics {
     pub flight_time_error_max_s: Option<f64>,
     /// Fraction of loaded support samples with the measured ZMP inside the stance sole.
     /// Information only: a centre of pressure of contact forces is always inside the hull
-    /// of the contact points, so this cannot fail while a foot is flat; see
-    /// [`Metrics::tracking`] for what can.
+    /// of the contact points. It is below 1 only where the ZMP lies in that hull but not
+    /// in this check's sole (a rectangle in world axes, ignoring the sole's heading, or
+    /// both feet loaded); see [`Metrics::tracking`] for what can fail.
     pub zmp_inside_fraction: f64,
     /// How closely the robot followed the plan (ZMP, CoM, touchdowns).
     pub tracking: Tracking,

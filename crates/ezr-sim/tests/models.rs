@@ -62,6 +62,29 @@ fn open_loop_on_the_pole_every_model_moves_the_robot_the_same() {
             "{p:?}"
         );
     }
+    // The whole-body plan's ZMP is the point mass's moved by its table's shift of the same
+    // tick (the table's indexing), and the shift is not zero.
+    let cfg = Config {
+        planner: PlannerKind::WholeBody,
+        ..Config::for_robot(Scenario::Jump, &m).unwrap()
+    };
+    let ff = prepare(&m, &cfg).unwrap().feedforward.unwrap();
+    let (_, rw) = run(&m, Scenario::Jump, PlannerKind::WholeBody, true);
+    let mut moved = 0;
+    for (w, p) in rw.iter().zip(&rb) {
+        let (Some(zw), Some(zp)) = (w.zmp_ref, p.zmp_ref) else {
+            assert_eq!(w.zmp_ref.is_none(), p.zmp_ref.is_none());
+            continue;
+        };
+        let d = ff.at((w.t / cfg.dt).round() as u64);
+        assert!(
+            (zw[0] - zp[0] - d[0]).abs() < 1e-12 && (zw[1] - zp[1] - d[1]).abs() < 1e-12,
+            "t = {}",
+            w.t
+        );
+        moved += usize::from(d[0].abs() > 1e-3);
+    }
+    assert!(moved > 500, "{moved}");
     // Open loop the robot bounces: more flights than planned.
     assert!(base.flights > base.flights_planned, "{base:?}");
 }
@@ -107,7 +130,9 @@ fn the_planned_whole_body_zmp_shift_is_the_simulated_bodies_one_at_push_off() {
         ..Config::for_robot(Scenario::Jump, &m).unwrap()
     };
     let ff = prepare(&m, &cfg).unwrap().feedforward.unwrap();
-    let (me, r) = simulate(&m, &cfg).unwrap();
+    // The physics of the point mass's run: the same planned CoM and feet, its stabilizer
+    // steering towards the point mass's ZMP, not towards the shift being checked.
+    let (me, r) = run(&m, Scenario::Jump, PlannerKind::PointMass, false);
     assert!(!me.fell);
     let dt = cfg.dt;
     // The simulated L̇ by central difference, averaged over 9 ticks.
@@ -137,9 +162,6 @@ fn the_planned_whole_body_zmp_shift_is_the_simulated_bodies_one_at_push_off() {
     }
     assert!(n > 300, "{n}");
     let (d, e) = ((d2 / n as f64).sqrt(), (e2 / n as f64).sqrt());
-    eprintln!(
-        "push-off: planned shift {d} m RMS, differs from the simulation by {e} m RMS over {n} ticks"
-    );
     // The shift is centimetres, and the two methods agree to a third of it.
     assert!(d > 0.008, "{d}");
     assert!(
