@@ -24,11 +24,10 @@
 //! central difference and `δ` ([`Feedforward`]): one `[f64; 2]` per tick, read each tick
 //! by [`crate::control::Controller`] (no work in the tick).
 
-use crate::control::Controller;
-use crate::ik::{IkBudget, IkError, solve_ignoring_limits};
+use crate::ik::IkError;
 use crate::kinematics::{KinematicsData, com};
 use crate::robot::RobotModel;
-use crate::task::PLAN_PHASES;
+use crate::task::{PLAN_PHASES, WalkError, walk_plan};
 use ezr_core::Planner;
 use ezr_core::zmp_reference::SupportPolygon;
 use nalgebra::{Point3, Vector3};
@@ -139,14 +138,13 @@ impl Feedforward {
     }
 }
 
-/// Walk `planner` (at its first tick) from the posture `q` (rad) and base position `base`
-/// (m) and compute the ZMP shift of its whole-body motion (see the module documentation),
-/// the shifted ZMP kept on the stance `sole` (support frame, m).
+/// Walk `planner` (at its first tick) from the posture `q` (rad) and compute the ZMP shift
+/// of its whole-body motion (see the module documentation), the shifted ZMP kept on the
+/// stance `sole` (support frame, m).
 pub fn feedforward(
     model: &RobotModel,
     planner: &Planner<PLAN_PHASES>,
     q: &[f64],
-    base: Vector3<f64>,
     sole: &SupportPolygon,
 ) -> Result<Feedforward, FeedforwardError> {
     let ticks = planner.sample_count() as u64;
@@ -156,37 +154,24 @@ pub fn feedforward(
     let n = ticks as usize;
     let dt = planner.plan().dt();
     let weight = planner.body().mass() * planner.body().gravity();
-    let mut p = *planner;
-    let mut datas = [KinematicsData::new(model), KinematicsData::new(model)];
-    let (mut q, mut base) = (q.to_vec(), base);
     // Each tick's planned ZMP (support frame, m; `None` in flight) and vertical force (N),
-    // and the momentum between ticks.
+    // and the momentum between consecutive ticks (from the last tick's posture, kept).
     let mut samples: Vec<(Option<[f64; 2]>, f64)> = Vec::with_capacity(n);
     let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
-    for k in 0..n {
-        if k > 0 {
-            p.advance([0.0; 2])
-                .map_err(|e| FeedforwardError::Plan(e.to_string()))?;
+    let mut last = KinematicsData::new(model);
+    let mut p = *planner;
+    walk_plan(model, &mut p, q, &mut |s, data, _| {
+        if !samples.is_empty() {
+            l_mid.push(momentum(model, &last, data, dt));
         }
-        let s = *p.current();
-        let target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
-        let mut budget = IkBudget::OFFLINE;
-        let d = &mut datas[k % 2];
-        solve_ignoring_limits(model, d, &target, &mut base, &mut q, &mut budget)
-            .map_err(|error| FeedforwardError::Ik { t: s.t, error })?;
-        if k > 0 {
-            let (a, b) = if k % 2 == 1 {
-                (&datas[0], &datas[1])
-            } else {
-                (&datas[1], &datas[0])
-            };
-            l_mid.push(momentum(model, a, b, dt));
-        }
+        last.link_poses.copy_from_slice(&data.link_poses);
+        last.link_moments.copy_from_slice(&data.link_moments);
         samples.push((s.zmp, s.grf_z));
-        if p.is_finished() {
-            break;
-        }
-    }
+    })
+    .map_err(|e| match e {
+        WalkError::OutOfReach { t, error } => FeedforwardError::Ik { t, error },
+        WalkError::Plan(e) => FeedforwardError::Plan(e),
+    })?;
     // L̇ at tick k from the momenta at k − ½ and k + ½; δ = (−L̇_y, L̇_x) / F, the ZMP
     // kept on the sole (beyond it, the rest of L̇ turns the robot about the sole's edge).
     let mut offsets = vec![[0.0; 2]; n];

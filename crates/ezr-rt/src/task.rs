@@ -672,7 +672,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let joint_ranges = feasibility(model, planner, &q, stance)?;
     let feedforward = match cfg.planner {
         PlannerKind::WholeBody => Some(
-            crate::momentum::feedforward(model, &planner, &q, base, &stance.polygon())
+            crate::momentum::feedforward(model, &planner, &q, &stance.polygon())
                 .map_err(|e| TaskError::Plan(e.to_string()))?,
         ),
         _ => None,
@@ -735,6 +735,52 @@ impl JointRange {
     }
 }
 
+/// Why [`walk_plan`] stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum WalkError {
+    /// No posture reaches the plan's targets at plan time `t` (s).
+    OutOfReach {
+        /// Plan time, s.
+        t: f64,
+        /// The IK's error.
+        error: IkError,
+    },
+    /// The planner refused a tick (its message).
+    Plan(String),
+}
+
+/// Walk `planner` (open loop: no feedback, from its current tick) through the rest of its
+/// plan, solving each tick's posture (torso upright, the planned CoM and soles, the joint
+/// limits ignored, warm-started from `q`, rad) and calling `visit` with the tick's sample,
+/// the posture's forward kinematics and its joint angles (rad). The one walk of a whole
+/// plan that the feasibility check and the whole-body ZMP table ([`crate::momentum`])
+/// share, before the robot moves.
+pub fn walk_plan(
+    model: &RobotModel,
+    planner: &mut Planner<PLAN_PHASES>,
+    q: &[f64],
+    visit: &mut dyn FnMut(&Sample, &KinematicsData, &[f64]),
+) -> Result<(), WalkError> {
+    let mut data = KinematicsData::new(model);
+    let mut q = q.to_vec();
+    let s0 = *planner.current();
+    let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
+    loop {
+        let s = *planner.current();
+        let target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
+        let mut budget = IkBudget::OFFLINE;
+        solve_ignoring_limits(model, &mut data, &target, &mut base, &mut q, &mut budget)
+            .map_err(|error| WalkError::OutOfReach { t: s.t, error })?;
+        visit(&s, &data, &q);
+        if planner.is_finished() {
+            return Ok(());
+        }
+        planner
+            .advance([0.0; 2])
+            .map_err(|e| WalkError::Plan(e.to_string()))?;
+    }
+}
+
 /// Walk `planner` (open loop: no feedback) through its whole plan, tick by tick, solving
 /// each tick's posture (torso upright, the planned CoM and soles) with the joint limits
 /// ignored, warm-started from `q` (rad): every leg joint's range over the plan, `[left...,
@@ -763,24 +809,15 @@ pub fn feasibility(
             limits: model.joints[model.q_joints[qi]].limits,
         })
         .collect();
-    let mut data = KinematicsData::new(model);
-    let mut q = q.to_vec();
-    let s0 = *planner.current();
-    let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
     // The lowest a free foot goes below the ground: (foot, t, z).
     let mut lowest = None;
-    loop {
-        let s = *planner.current();
+    walk_plan(model, &mut planner, q, &mut |s, _, q| {
         for (leg, foot) in [(0, "left"), (1, "right")] {
             let free = s.support_foot.map(|f| f.index()) != Some(leg);
             if free && s.feet[leg][2] < lowest.map_or(-1e-6, |l: (&str, f64, f64)| l.2) {
                 lowest = Some((foot, s.t, s.feet[leg][2]));
             }
         }
-        let target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
-        let mut budget = IkBudget::OFFLINE;
-        solve_ignoring_limits(model, &mut data, &target, &mut base, &mut q, &mut budget)
-            .map_err(|error| TaskError::OutOfReach { t: s.t, error })?;
         for r in &mut ranges {
             let v = q[r.q_index];
             if v < r.min {
@@ -792,13 +829,11 @@ pub fn feasibility(
                 r.t_max = s.t;
             }
         }
-        if planner.is_finished() {
-            break;
-        }
-        planner
-            .advance([0.0; 2])
-            .map_err(|e| TaskError::Plan(e.to_string()))?;
-    }
+    })
+    .map_err(|e| match e {
+        WalkError::OutOfReach { t, error } => TaskError::OutOfReach { t, error },
+        WalkError::Plan(e) => TaskError::Plan(e),
+    })?;
     if let Some((foot, t, z)) = lowest {
         return Err(TaskError::FootBelowGround {
             foot,

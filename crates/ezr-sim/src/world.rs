@@ -106,6 +106,8 @@ pub struct SimRobot {
     nq: usize,
     t: f64,
     masses: Vec<(f64, Vector3<f64>)>,
+    /// Every simulated body once (a link merged into its parent shares the parent's).
+    bodies: Vec<RigidBodyHandle>,
     /// The base link in the body frame ([`RobotModel::base_frame`]).
     base_frame: nalgebra::UnitQuaternion<f64>,
 }
@@ -312,6 +314,7 @@ impl SimRobot {
             nq: model.nq,
             t: 0.0,
             masses,
+            bodies: body_of_link_body,
             base_frame: model.base_frame,
         })
     }
@@ -503,32 +506,29 @@ impl SimRobot {
     /// simulated bodies' masses, inertias and velocities: `Σ R Iᵢ Rᵀ ωᵢ + mᵢ (cᵢ − c) ×
     /// (vᵢ − v_c)`, with `cᵢ`, `vᵢ` each body's centre of mass and its velocity.
     pub fn angular_momentum(&self) -> [f64; 3] {
-        let v3 = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
-        // (mass, CoM, CoM velocity, R I Rᵀ ω) of each simulated body (merged links share one).
-        let mut parts: Vec<(f64, Vector3<f64>, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(self.links.len());
-        let mut seen = Vec::with_capacity(self.links.len());
-        for lb in &self.links {
-            if seen.contains(&lb.body) {
-                continue;
-            }
-            seen.push(lb.body);
-            let Some(b) = self.world.bodies.get(lb.body) else { continue };
-            let (c, v, w) = (b.center_of_mass(), b.linvel(), b.angvel());
+        let v3 = |v: Vector| Vector3::new(v.x, v.y, v.z);
+        let bodies = || self.bodies.iter().filter_map(|h| self.world.bodies.get(*h));
+        // The whole body's mass, CoM and CoM velocity, then each body's share of L.
+        let (mut m, mut c, mut vc) = (0.0, Vector3::zeros(), Vector3::zeros());
+        for b in bodies() {
+            m += b.mass();
+            c += b.mass() * v3(b.center_of_mass());
+            vc += b.mass() * v3(b.linvel());
+        }
+        if !(m > 0.0) {
+            return [0.0; 3];
+        }
+        let (c, vc) = (c / m, vc / m);
+        let mut l = Vector3::zeros();
+        for b in bodies() {
             let i = b.mass_properties().local_mprops.reconstruct_inertia_matrix();
             let cols = [i.x_axis, i.y_axis, i.z_axis];
             let local = Matrix3::from_fn(|r, k| cols[k][r]);
             let pose: Isometry3<f64> = (*b.position()).into();
             let r = pose.rotation.to_rotation_matrix();
             let world = r.matrix() * local * r.matrix().transpose();
-            parts.push((b.mass(), v3(c.x, c.y, c.z), v3(v.x, v.y, v.z), world * v3(w.x, w.y, w.z)));
+            l += world * v3(b.angvel()) + b.mass() * (v3(b.center_of_mass()) - c).cross(&(v3(b.linvel()) - vc));
         }
-        let m: f64 = parts.iter().map(|p| p.0).sum();
-        if !(m > 0.0) {
-            return [0.0; 3];
-        }
-        let c = parts.iter().map(|p| p.0 * p.1).sum::<Vector3<f64>>() / m;
-        let vc = parts.iter().map(|p| p.0 * p.2).sum::<Vector3<f64>>() / m;
-        let l: Vector3<f64> = parts.iter().map(|p| p.3 + p.0 * (p.1 - c).cross(&(p.2 - vc))).sum();
         [l.x, l.y, l.z]
     }
 
