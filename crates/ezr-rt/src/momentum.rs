@@ -39,10 +39,11 @@ use std::sync::Arc;
 pub const FEEDFORWARD_MAX_TICKS: u64 = 1_000_000;
 
 /// Share of the robot's weight below which no shift is computed: at touchdown and lift-off
-/// the force passes through zero and `L̇ / F` grows without bound (at 0.2, the ZMP
-/// statistics' threshold, the shift reached 0.24 m in the jump's last ticks before
-/// lift-off, and the ZMP stabilizer following it made the largest ZMP error 236 mm instead
-/// of 131 mm).
+/// the force passes through zero and `L̇ / F` grows without bound. The value is a choice
+/// measured on the shipped robot, not derived: at 0.2 (the ZMP statistics' threshold) the
+/// shift reached 0.24 m in the jump's last ticks before lift-off, and the ZMP stabilizer
+/// following it made the largest ZMP error 236 mm instead of 131 mm; at 0.5 it stays within
+/// the sole on both shipped robots and Talos. Only the whole-body model uses it.
 pub const FEEDFORWARD_MIN_FORCE_SHARE: f64 = 0.5;
 
 /// Why the feed-forward could not be computed.
