@@ -233,6 +233,7 @@ def simulate(
     stride_length: float | None = None,
     support_time: float | None = None,
     flight_time: float | None = None,
+    torso: Literal["balanced", "upright"] | None = None,
 ) -> Trajectory:
     """Run a scenario in rapier physics with the control block in the loop.
 
@@ -249,7 +250,10 @@ def simulate(
     0.20, 0.08, scaled to the robot by dynamic similarity: see check_robot); given
     for another scenario, EzrError. The run lasts at most 600 s (strides × (support_time +
     flight_time), checked before anything is simulated). planner "point-mass" is accepted
-    too, as on the command line. Per-tick arrays: t (s);
+    too, as on the command line. torso: "balanced" (roll and pitch turned so that the
+    planned whole-body motion has no angular momentum in them), "upright", or None (the
+    scenario's default: balanced for "jump" and "hop", upright for "run"). Per-tick
+    arrays: t (s);
     phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
     undefined) with zmp_ref_valid, zmp_valid ("planned": the plan before any feedback
     moved it); zmp_cmd (N×2, planned plus the ZMP stabilizer's correction), com_cmd (N×3,

@@ -229,11 +229,54 @@ def test_bad_frames_are_refused_by_name(tmp_path):
 
 @pytest.mark.parametrize("scenario", ["jump", "hop"])
 def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
-    """The README's Talos figures: the whole-body model's planned ZMP is nearer the measured
-    one than the point mass's, by millimetres."""
+    """The README's Talos figures: with the torso upright, the whole-body model's planned
+    ZMP is nearer the measured one than the point mass's, by millimetres."""
     robot = str(ERD / "talos.toml")
-    pm = ezr.simulate(scenario, robot=robot, planner="point_mass").metrics
-    wb = ezr.simulate(scenario, robot=robot, planner="whole_body").metrics
+    pm = ezr.simulate(scenario, robot=robot, planner="point_mass", torso="upright").metrics
+    wb = ezr.simulate(scenario, robot=robot, planner="whole_body", torso="upright").metrics
     assert not pm["fell"] and not wb["fell"]
     want = {"jump": (19.1, 15.4), "hop": (24.8, 17.7)}[scenario]
     assert (round(pm["zmp_error_rms_m"] * 1e3, 1), round(wb["zmp_error_rms_m"] * 1e3, 1)) == want
+
+
+@pytest.mark.parametrize("scenario", ["jump", "hop"])
+def test_on_talos_the_balanced_torso_halves_the_tracking_errors(scenario):
+    """The README's Talos figures for the balanced torso (the default), against the same
+    control with the torso upright: ZMP and CoM error RMS, mm."""
+    robot = str(ERD / "talos.toml")
+    up = ezr.simulate(scenario, robot=robot, torso="upright").metrics
+    bal = ezr.simulate(scenario, robot=robot).metrics
+    assert not up["fell"] and not bal["fell"]
+    mm = lambda m: (round(m["zmp_error_rms_m"] * 1e3, 1), round(m["com_error_rms_m"] * 1e3, 1))
+    want = {"jump": ((19.1, 26.8), (11.0, 10.3)), "hop": ((24.9, 18.1), (16.7, 8.7))}[scenario]
+    assert (mm(up), mm(bal)) == want
+
+
+def test_readme_robots_table_physics_cells_are_true():
+    """The README's robots table: each scenario's cell (fell, flights measured/planned,
+    largest flight-time error, share of the ZMP inside the sole) is what simulate measures
+    with the default control."""
+    readme = (ROOT / "README.md").read_text()
+    files = {
+        "ezr_biped": ROBOTS / "ezr_biped.toml",
+        "ezr_small": ROBOTS / "ezr_small.toml",
+        "Talos": ERD / "talos.toml",
+    }
+    rows = [
+        l for l in readme.splitlines()
+        if l.startswith("| ") and ("(shipped" in l or l.startswith("| Talos (example"))
+    ]
+    assert len(rows) == 3, rows
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        name = cells[0].split()[0]
+        for scenario, cell in zip(["jump", "hop", "run"], cells[-3:]):
+            m = ezr.simulate(scenario, robot=str(files[name])).metrics
+            want = "{}, {}/{}, {:.0f} ms, {:.1f} %".format(
+                "fell" if m["fell"] else "no fall",
+                m["flights"],
+                m["flights_planned"],
+                m["flight_time_error_max_s"] * 1e3,
+                m["zmp_inside_fraction"] * 100,
+            )
+            assert cell == want, (name, scenario, cell, want)

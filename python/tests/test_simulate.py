@@ -198,8 +198,9 @@ def test_run_shape_from_python():
 def test_angular_momentum_models_from_python():
     """The paper's angular velocity and the whole-body model are selectable; the whole-body
     plan keeps the point mass's CoM and states the ZMP of its whole-body motion."""
-    pm = ezr.simulate("hop", planner="point_mass")
-    wb = ezr.simulate("hop", planner="whole_body")
+    # The torso upright: the motion whose limbs' momentum the whole-body shift models.
+    pm = ezr.simulate("hop", planner="point_mass", torso="upright")
+    wb = ezr.simulate("hop", planner="whole_body", torso="upright")
     assert not wb.metrics["fell"]
     n = min(len(pm.t), len(wb.t))
     # The same plan for the CoM before any feedback; a ZMP shifted by the limbs' L-dot.
@@ -212,5 +213,20 @@ def test_angular_momentum_models_from_python():
     assert wb.angular_momentum.shape == (len(wb.t), 3) and wb.feet_ref.shape == (len(wb.t), 2, 3)
     with pytest.raises(ezr.EzrError, match="whole_body"):
         ezr.simulate("hop", planner="rigid")
+    with pytest.raises(ezr.EzrError, match="torso"):
+        ezr.simulate("hop", torso="leaning")
     with pytest.raises(ezr.EzrError, match="support polygon"):
         ezr.simulate("run", planner="paper")
+
+
+def test_the_balanced_torso_is_the_jumps_default_and_takes_off_without_pitch_momentum():
+    """torso=None is "balanced" for a jump; the simulated bodies' pitch momentum in flight
+    (the physics engine's own) is a fraction of the upright torso's."""
+    d = ezr.simulate("jump")
+    b = ezr.simulate("jump", torso="balanced")
+    u = ezr.simulate("jump", torso="upright")
+    np.testing.assert_array_equal(d.com, b.com)
+    flight = lambda r: np.abs(r.angular_momentum[r.phase == 1, 1]).mean()
+    assert flight(u) > 1.0 and flight(b) < 0.25 * flight(u), (flight(b), flight(u))
+    assert b.metrics["zmp_error_rms_m"] < u.metrics["zmp_error_rms_m"]
+    assert b.metrics["com_error_rms_m"] < u.metrics["com_error_rms_m"]

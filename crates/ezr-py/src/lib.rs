@@ -832,9 +832,11 @@ fn plan_run(
 /// shape the run (None: 10, 0.30, 0.20, 0.08); given for another scenario, EzrError. The
 /// run lasts at most 600 s (``strides × (support_time + flight_time)``, checked before
 /// anything is simulated). ``planner`` may also be spelt "point-mass", as on the command
-/// line.
+/// line. ``torso``: "balanced" (roll and pitch turned so that the planned whole-body
+/// motion has no angular momentum about its CoM in them), "upright", or None (the
+/// scenario's default: balanced for "jump" and "hop", upright for "run").
 #[pyfunction]
-#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None))]
+#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -847,7 +849,18 @@ fn simulate(
     stride_length: Option<f64>,
     support_time: Option<f64>,
     flight_time: Option<f64>,
+    torso: Option<&str>,
 ) -> PyResult<Trajectory> {
+    let torso = match torso {
+        None => None,
+        Some("balanced") => Some(ezr_sim::scenario::Torso::Balanced),
+        Some("upright") => Some(ezr_sim::scenario::Torso::Upright),
+        Some(other) => {
+            return Err(err(format_args!(
+                "torso = {other:?}: allowed \"balanced\", \"upright\" or None"
+            )));
+        }
+    };
     if let Some(g) = zmp_gain {
         if !(0.0..=1.0).contains(&g) {
             return Err(err(format_args!("zmp_gain = {g}: allowed 0 to 1")));
@@ -896,6 +909,9 @@ fn simulate(
             .unwrap_or(shape);
         if let Some(g) = zmp_gain {
             cfg.control.zmp.gain = g;
+        }
+        if let Some(t) = torso {
+            cfg.torso = t;
         }
         let opts = ezr_sim::scenario::RunOptions {
             log,

@@ -7,7 +7,7 @@ use crate::contact::FOOT_LOADED_FORCE;
 use crate::ik::{IkBudget, IkError, IkTarget, IkVelocity, rates_after_solve, solve_within};
 use crate::kinematics::forward;
 use crate::kinematics::KinematicsData;
-use crate::momentum::Feedforward;
+use crate::momentum::{Attitude, Feedforward};
 use crate::robot::RobotModel;
 use ezr_core::planner::{Planner, Sample, StepError};
 use ezr_core::quintic::{Boundary, Quintic};
@@ -356,6 +356,8 @@ pub struct Controller<const N: usize> {
     com_rate_offset: f64,
     /// The plan's whole-body ZMP feed-forward, when it has one.
     feedforward: Option<Feedforward>,
+    /// The balanced torso's orientation per tick, when the plan has one (else upright).
+    attitude: Option<Attitude>,
 }
 
 impl<const N: usize> Controller<N> {
@@ -384,7 +386,16 @@ impl<const N: usize> Controller<N> {
             touchdown_offset: None,
             com_rate_offset: 0.0,
             feedforward: None,
+            attitude: None,
         }
+    }
+
+    /// This controller with the balanced torso's orientation per tick (see
+    /// [`crate::momentum::balanced_attitude`]): the support control commands its roll and
+    /// pitch instead of upright (with the same compliance about it).
+    pub fn with_attitude(mut self, attitude: Option<Attitude>) -> Self {
+        self.attitude = attitude;
+        self
     }
 
     /// This controller with the ZMP shift of the plan's whole-body motion: the ZMP
@@ -605,12 +616,20 @@ impl<const N: usize> Controller<N> {
             target.soles[o].rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
             // Stance: bring the torso back to the world heading (the hip yaw joint absorbs
             // the foot's yaw).
-            // The torso towards upright and the world heading, keeping a share of its
-            // measured roll and pitch (see `ControlGains::torso_compliance`).
+            // The torso towards the plan's roll and pitch (upright, or the balanced torso's:
+            // `Torso`) and the world heading, keeping a share of its measured deviation
+            // (see `ControlGains::torso_compliance`).
             let keep = self.gains.torso_compliance.clamp(0.0, 1.0);
             let (roll, pitch, _) = feedback.base_rotation.euler_angles();
-            target.base_rotation =
-                UnitQuaternion::from_euler_angles(keep * roll, keep * pitch, 0.0);
+            let (roll0, pitch0) = self.attitude.as_ref().map_or((0.0, 0.0), |a| {
+                let (r, p, _) = a.at(s.tick).euler_angles();
+                (r, p)
+            });
+            target.base_rotation = UnitQuaternion::from_euler_angles(
+                roll0 + keep * (roll - roll0),
+                pitch0 + keep * (pitch - pitch0),
+                0.0,
+            );
             // Planned support but the foot has not touched down yet (the robot flew higher
             // or longer than planned): reach for the ground under the real CoM instead of
             // pulling the foot up into the planned absorption. Once down, it counts as down

@@ -23,14 +23,24 @@
 //! consecutive postures, the centroidal angular momentum `L` ([`momentum`]), its rate by
 //! central difference and `δ` ([`Feedforward`]): one `[f64; 2]` per tick, read each tick
 //! by [`crate::control::Controller`] (no work in the tick).
+//!
+//! # The balanced torso
+//!
+//! The other remedy makes the motion fit the model instead of the model fit the motion:
+//! the torso's roll and pitch become free, and [`balanced_attitude`] turns it, tick by tick,
+//! so that the whole-body `L` about the CoM stays zero in roll and pitch, the point mass's
+//! (and, on the jump's pole, EZR's) own angular momentum. The planned ZMP is then the
+//! ZMP the commanded motion really has, with no shift, and the robot leaves the ground
+//! without the angular momentum that pitched it 3° forward in every flight. The torso
+//! orientation is a table, one per tick, read like `δ`.
 
 use crate::ik::IkError;
-use crate::kinematics::{KinematicsData, com};
+use crate::kinematics::{KinematicsData, centroidal_inertia, com};
 use crate::robot::RobotModel;
-use crate::task::{PLAN_PHASES, WalkError, walk_plan};
+use crate::task::{PLAN_PHASES, WalkError, walk_plan_with};
 use ezr_core::Planner;
 use ezr_core::zmp_reference::SupportPolygon;
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
 use std::fmt;
 use std::sync::Arc;
 
@@ -45,6 +55,12 @@ pub const FEEDFORWARD_MAX_TICKS: u64 = 1_000_000;
 /// following it made the largest ZMP error 236 mm instead of 131 mm; at 0.5 it stays within
 /// the sole on both shipped robots and Talos. Only the whole-body model uses it.
 pub const FEEDFORWARD_MIN_FORCE_SHARE: f64 = 0.5;
+
+/// Iterations of [`balanced_attitude`]. A choice measured on the shipped robot's jump:
+/// the largest roll or pitch `L` of the walked plan falls from 1.85 (upright) to 0.24
+/// kg·m²/s after 4; it stalls at 0.11 (the ticks around touchdown and lift-off) after 8
+/// to 12, and tracks no better (ZMP error RMS 22.3 mm against 20.5 after 4).
+pub const ATTITUDE_ITERATIONS: usize = 4;
 
 /// Why the feed-forward could not be computed.
 #[derive(Clone, Debug, PartialEq)]
@@ -80,6 +96,15 @@ impl fmt::Display for FeedforwardError {
     }
 }
 impl std::error::Error for FeedforwardError {}
+
+impl From<WalkError> for FeedforwardError {
+    fn from(e: WalkError) -> Self {
+        match e {
+            WalkError::OutOfReach { t, error } => FeedforwardError::Ik { t, error },
+            WalkError::Plan(e) => FeedforwardError::Plan(e),
+        }
+    }
+}
 
 /// The angular momentum about the whole-body CoM (world axes, kg·m²/s) of the motion from
 /// the posture whose link poses `a` holds to `b`'s in `dt` seconds, at its midpoint: each
@@ -147,6 +172,7 @@ pub fn feedforward(
     planner: &Planner<PLAN_PHASES>,
     q: &[f64],
     sole: &SupportPolygon,
+    attitude: Option<&Attitude>,
 ) -> Result<Feedforward, FeedforwardError> {
     let ticks = planner.sample_count() as u64;
     if ticks > FEEDFORWARD_MAX_TICKS {
@@ -161,7 +187,8 @@ pub fn feedforward(
     let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
     let mut last = KinematicsData::new(model);
     let mut p = *planner;
-    walk_plan(model, &mut p, q, &mut |s, data, _| {
+    let torso = |s: &ezr_core::Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
+    walk_plan_with(model, &mut p, q, &torso, &mut |s, data, _| {
         if !samples.is_empty() {
             l_mid.push(momentum(model, &last, data, dt));
         }
@@ -169,10 +196,7 @@ pub fn feedforward(
         last.link_moments.copy_from_slice(&data.link_moments);
         samples.push((s.zmp, s.grf_z));
     })
-    .map_err(|e| match e {
-        WalkError::OutOfReach { t, error } => FeedforwardError::Ik { t, error },
-        WalkError::Plan(e) => FeedforwardError::Plan(e),
-    })?;
+    .map_err(FeedforwardError::from)?;
     // L̇ at tick k from the momenta at k − ½ and k + ½; δ = (−L̇_y, L̇_x) / F, the ZMP
     // kept on the sole (beyond it, the rest of L̇ turns the robot about the sole's edge).
     let mut offsets = vec![[0.0; 2]; n];
@@ -188,6 +212,136 @@ pub fn feedforward(
     Ok(Feedforward {
         offsets: Arc::new(offsets),
     })
+}
+
+/// The torso orientation of each tick of a plan with which its whole-body motion has no
+/// angular momentum about the CoM in roll and pitch ([`balanced_attitude`]). Cheap to
+/// clone (shared).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Attitude {
+    /// Tick of the plan's first sample.
+    first_tick: u64,
+    /// The torso (base) orientation of tick `first_tick + k`, world.
+    table: Arc<Vec<UnitQuaternion<f64>>>,
+}
+
+impl Attitude {
+    /// The torso orientation of the sample of tick `tick`, world (the first or the last
+    /// entry outside the table; upright for an empty one).
+    pub fn at(&self, tick: u64) -> UnitQuaternion<f64> {
+        let k = usize::try_from(tick.saturating_sub(self.first_tick)).unwrap_or(usize::MAX);
+        self.table
+            .get(k)
+            .or(self.table.last())
+            .copied()
+            .unwrap_or_else(UnitQuaternion::identity)
+    }
+
+    /// The table's length, ticks.
+    pub fn len(&self) -> usize {
+        self.table.len()
+    }
+
+    /// `true` for an empty table.
+    pub fn is_empty(&self) -> bool {
+        self.table.is_empty()
+    }
+
+    /// The largest roll or pitch of the table, rad.
+    pub fn max_tilt(&self) -> f64 {
+        self.table
+            .iter()
+            .map(|r| {
+                let (roll, pitch, _) = r.euler_angles();
+                roll.abs().max(pitch.abs())
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The largest roll or pitch component of the whole-body angular momentum about the CoM
+/// (kg·m²/s) over the walk of `planner` from `q` (rad) with the torso oriented by
+/// `attitude` (upright for `None`), the same walk [`balanced_attitude`] balances.
+pub fn max_tilt_momentum(
+    model: &RobotModel,
+    planner: &Planner<PLAN_PHASES>,
+    q: &[f64],
+    attitude: Option<&Attitude>,
+) -> Result<f64, FeedforwardError> {
+    let dt = planner.plan().dt();
+    let mut last: Option<KinematicsData> = None;
+    let mut worst: f64 = 0.0;
+    let mut p = *planner;
+    let torso = |s: &ezr_core::Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
+    walk_plan_with(model, &mut p, q, &torso, &mut |_, data, _| {
+        match last.as_mut() {
+            Some(prev) => {
+                let l = momentum(model, prev, data, dt);
+                worst = worst.max(l.x.abs()).max(l.y.abs());
+                prev.link_poses.copy_from_slice(&data.link_poses);
+                prev.link_moments.copy_from_slice(&data.link_moments);
+            }
+            None => last = Some(data.clone()),
+        }
+    })?;
+    Ok(worst)
+}
+
+/// The balanced torso of `planner`'s plan walked from the posture `q` (rad): see the
+/// module documentation.
+///
+/// Fixed-point iteration, [`ATTITUDE_ITERATIONS`] times: walk the plan with the torso of
+/// the last iterate, compute each tick's angular momentum `L` and composite inertia `I_c`
+/// about the CoM, and turn the torso of every later tick by `−∫ I_c⁻¹ L dt` (roll and
+/// pitch only: the stance control owns the heading). A whole-body turn at rate `ω` adds
+/// `I_c ω` to `L`; turning the torso alone with the feet held adds less, hence the
+/// iterations. Each costs one IK walk of the plan, before the robot moves.
+pub fn balanced_attitude(
+    model: &RobotModel,
+    planner: &Planner<PLAN_PHASES>,
+    q: &[f64],
+) -> Result<Attitude, FeedforwardError> {
+    let ticks = planner.sample_count() as u64;
+    if ticks > FEEDFORWARD_MAX_TICKS {
+        return Err(FeedforwardError::TooLong { ticks });
+    }
+    let n = ticks as usize;
+    let dt = planner.plan().dt();
+    let first_tick = planner.current().tick;
+    let mut att = Attitude {
+        first_tick,
+        table: Arc::new(vec![UnitQuaternion::identity(); n]),
+    };
+    // Roll and pitch of each tick (rad), small enough to add up as a rotation vector.
+    let mut tilt = vec![Vector3::<f64>::zeros(); n];
+    let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
+    let mut inertia = Vec::with_capacity(n);
+    let mut last = KinematicsData::new(model);
+    for _ in 0..ATTITUDE_ITERATIONS {
+        l_mid.clear();
+        inertia.clear();
+        let mut p = *planner;
+        let current = &att;
+        walk_plan_with(model, &mut p, q, &|s| current.at(s.tick), &mut |_, data, _| {
+            if !inertia.is_empty() {
+                l_mid.push(momentum(model, &last, data, dt));
+            }
+            inertia.push(centroidal_inertia(model, data));
+            last.link_poses.copy_from_slice(&data.link_poses);
+            last.link_moments.copy_from_slice(&data.link_moments);
+        })?;
+        let mut turn = Vector3::zeros();
+        for (k, t) in tilt.iter_mut().enumerate() {
+            *t += turn;
+            if let (Some(l), Some(i)) = (l_mid.get(k), inertia.get(k)) {
+                // A composite inertia is positive definite; a degenerate one turns nothing.
+                let w = i.try_inverse().map_or_else(Vector3::zeros, |inv| inv * l);
+                turn -= Vector3::new(w.x, w.y, 0.0) * dt;
+            }
+        }
+        att.table = Arc::new(tilt.iter().map(|t| UnitQuaternion::from_scaled_axis(*t)).collect());
+    }
+    Ok(att)
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ use crate::robot::RobotModel;
 use ezr_core::angular::AngularVelocityModel;
 use ezr_core::gait::{RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
 use ezr_core::plan::{PhaseLabel, Plan};
-use crate::momentum::Feedforward;
+use crate::momentum::{Attitude, Feedforward};
 use crate::setup::{Setup, SetupError, Similarity, bent_knees, setup};
 use ezr_core::zmp_reference::SupportPolygon;
 use ezr_core::{Planner, RigidBody, Sample};
@@ -291,6 +291,8 @@ pub struct Config {
     pub dt: f64,
     /// How the robot stands and the scale of its gaits.
     pub stance: Stance,
+    /// The torso's roll and pitch in support (see [`Torso`]).
+    pub torso: Torso,
 }
 
 impl Config {
@@ -365,6 +367,34 @@ impl Config {
             landing_time: 0.1,
             dt: 0.001,
             stance: Stance::DEFAULT,
+            torso: Torso::default_for(scenario),
+        }
+    }
+}
+
+/// The torso's roll and pitch the support control commands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Torso {
+    /// Upright (world roll and pitch zero): the limbs' angular momentum is in no plan.
+    Upright,
+    /// Turned so that the planned whole-body motion has no roll or pitch angular momentum
+    /// about its CoM ([`crate::momentum::balanced_attitude`]): the model's ZMP is the
+    /// motion's, and the robot takes off without angular momentum.
+    Balanced,
+}
+
+impl Torso {
+    /// The default of each scenario: balanced for the jump and the hop, upright for the
+    /// run. Measured on the shipped robots (ZMP / CoM error RMS, mm, default control):
+    /// balanced, the jump goes from 26.4 / 22.2 to 20.5 / 15.9 and the hop from 31.2 /
+    /// 15.9 to 25.7 / 9.1, and the flights keep no pitch rate. The run's swing legs need
+    /// a torso that turns on by 26° within ten strides (their momentum does not cancel
+    /// over a stride); returned to upright over 1 s, its CoM error falls from 46 to 25 mm
+    /// but its ZMP error rises from 92 to 108 mm, so it stays upright.
+    pub fn default_for(scenario: Scenario) -> Self {
+        match scenario {
+            Scenario::Jump | Scenario::Hop => Torso::Balanced,
+            Scenario::Run => Torso::Upright,
         }
     }
 }
@@ -600,6 +630,8 @@ pub struct Start {
     pub joint_ranges: Vec<JointRange>,
     /// The ZMP shift of the plan's whole-body motion ([`PlannerKind::WholeBody`]).
     pub feedforward: Option<Feedforward>,
+    /// The balanced torso's orientation per tick ([`Torso::Balanced`]).
+    pub attitude: Option<Attitude>,
 }
 
 impl Start {
@@ -610,7 +642,9 @@ impl Start {
 
     /// A controller for this start.
     pub fn controller(&self, model: &RobotModel, gains: ControlGains) -> Controller<PLAN_PHASES> {
-        Controller::new(model, self.planner, gains, self.base).with_feedforward(self.feedforward.clone())
+        Controller::new(model, self.planner, gains, self.base)
+            .with_feedforward(self.feedforward.clone())
+            .with_attitude(self.attitude.clone())
     }
 }
 
@@ -668,11 +702,19 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &body, cfg.dt, stance, cfg.planner.angular_velocity())?,
     )
     .map_err(|e| plan_err(&e))?;
-    // The whole plan within the joint limits, before anything moves.
-    let joint_ranges = feasibility(model, planner, &q, stance)?;
+    // The torso's orientation over the plan, before anything moves.
+    let attitude = match cfg.torso {
+        Torso::Upright => None,
+        Torso::Balanced => Some(
+            crate::momentum::balanced_attitude(model, &planner, &q)
+                .map_err(|e| TaskError::Plan(e.to_string()))?,
+        ),
+    };
+    // The whole plan within the joint limits.
+    let joint_ranges = feasibility_with(model, planner, &q, stance, attitude.as_ref())?;
     let feedforward = match cfg.planner {
         PlannerKind::WholeBody => Some(
-            crate::momentum::feedforward(model, &planner, &q, &stance.polygon())
+            crate::momentum::feedforward(model, &planner, &q, &stance.polygon(), attitude.as_ref())
                 .map_err(|e| TaskError::Plan(e.to_string()))?,
         ),
         _ => None,
@@ -705,6 +747,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         flights_planned,
         joint_ranges,
         feedforward,
+        attitude,
     })
 }
 
@@ -761,13 +804,26 @@ pub fn walk_plan(
     q: &[f64],
     visit: &mut dyn FnMut(&Sample, &KinematicsData, &[f64]),
 ) -> Result<(), WalkError> {
+    walk_plan_with(model, planner, q, &|_| UnitQuaternion::identity(), visit)
+}
+
+/// [`walk_plan`] with each tick's torso (base) orientation given by `torso` (world, from
+/// the tick's sample) instead of upright.
+pub fn walk_plan_with(
+    model: &RobotModel,
+    planner: &mut Planner<PLAN_PHASES>,
+    q: &[f64],
+    torso: &dyn Fn(&Sample) -> UnitQuaternion<f64>,
+    visit: &mut dyn FnMut(&Sample, &KinematicsData, &[f64]),
+) -> Result<(), WalkError> {
     let mut data = KinematicsData::new(model);
     let mut q = q.to_vec();
     let s0 = *planner.current();
     let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
     loop {
         let s = *planner.current();
-        let target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
+        let mut target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
+        target.base_rotation = torso(&s);
         let mut budget = IkBudget::OFFLINE;
         solve_ignoring_limits(model, &mut data, &target, &mut base, &mut q, &mut budget)
             .map_err(|error| WalkError::OutOfReach { t: s.t, error })?;
@@ -790,9 +846,20 @@ pub fn walk_plan(
 /// ground (`stance`: the robot's, for the message).
 pub fn feasibility(
     model: &RobotModel,
+    planner: Planner<PLAN_PHASES>,
+    q: &[f64],
+    stance: &Stance,
+) -> Result<Vec<JointRange>, TaskError> {
+    feasibility_with(model, planner, q, stance, None)
+}
+
+/// [`feasibility`] with the torso of `attitude` ([`Torso::Balanced`]; upright for `None`).
+pub fn feasibility_with(
+    model: &RobotModel,
     mut planner: Planner<PLAN_PHASES>,
     q: &[f64],
     stance: &Stance,
+    attitude: Option<&Attitude>,
 ) -> Result<Vec<JointRange>, TaskError> {
     let names = model.joint_names();
     let mut ranges: Vec<JointRange> = model
@@ -811,7 +878,8 @@ pub fn feasibility(
         .collect();
     // The lowest a free foot goes below the ground: (foot, t, z).
     let mut lowest = None;
-    walk_plan(model, &mut planner, q, &mut |s, _, q| {
+    let torso = |s: &Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
+    walk_plan_with(model, &mut planner, q, &torso, &mut |s, _, q| {
         for (leg, foot) in [(0, "left"), (1, "right")] {
             let free = s.support_foot.map(|f| f.index()) != Some(leg);
             if free && s.feet[leg][2] < lowest.map_or(-1e-6, |l: (&str, f64, f64)| l.2) {

@@ -4,10 +4,11 @@
 //! Keys: `robot` (role file, repeatable; default both shipped robots), `scenario`
 //! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass|whole-body), `zmp_gain`,
 //! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
-//! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s). `open_loop=1` turns
+//! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `torso`
+//! (upright|balanced). `open_loop=1` turns
 //! every stabilizer, restart and re-shoot off (the servos track the plan's IK alone).
 use ezr_rt::robot::RobotModel;
-use ezr_sim::scenario::{Config, PlannerKind, Scenario, simulate};
+use ezr_sim::scenario::{Config, PlannerKind, Scenario, Torso, simulate};
 
 fn main() {
     let args: Vec<(String, String)> = std::env::args()
@@ -58,6 +59,12 @@ fn main() {
                 _ => {}
             }
             let c = &mut cfg.control;
+            match get("torso").first().map(String::as_str) {
+                Some("upright") => cfg.torso = Torso::Upright,
+                Some("balanced") => cfg.torso = Torso::Balanced,
+                Some(other) => panic!("torso {other}"),
+                None => {}
+            }
             if num("open_loop") == Some(1.0) {
                 *c = ezr_rt::control::ControlGains::open_loop();
             }

@@ -52,6 +52,15 @@ enum PlannerArg {
     All,
 }
 
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum TorsoArg {
+    /// Roll and pitch turned so that the planned motion has no angular momentum in them
+    /// (the jump's and the hop's default).
+    Balanced,
+    /// Upright (the run's default).
+    Upright,
+}
+
 /// Plan a gait with Eulerian ZMP Resolution and run it in rapier physics.
 #[derive(Parser)]
 #[command(name = "ezr-sim", version)]
@@ -71,6 +80,9 @@ struct Args {
     /// jump stays on the pole, where EZR and the point-mass baseline coincide.
     #[arg(long, value_parser = zmp_gain)]
     zmp_gain: Option<f64>,
+    /// The torso in support (default: balanced for jump and hop, upright for run).
+    #[arg(long, value_enum)]
+    torso: Option<TorsoArg>,
     /// Run only: number of strides (1 to 32, ezr_core::gait::MAX_STRIDES; default 10).
     #[arg(long)]
     strides: Option<usize>,
@@ -212,6 +224,11 @@ fn main() -> ExitCode {
         }
     };
     base_cfg.run = options(base_cfg.run).unwrap_or(base_cfg.run);
+    match args.torso {
+        Some(TorsoArg::Balanced) => base_cfg.torso = ezr_sim::scenario::Torso::Balanced,
+        Some(TorsoArg::Upright) => base_cfg.torso = ezr_sim::scenario::Torso::Upright,
+        None => {}
+    }
     let mut planners: Vec<(&str, PlannerKind)> = match args.planner {
         PlannerArg::Ezr => vec![("EZR", PlannerKind::Ezr)],
         PlannerArg::Paper => vec![("EZR paper", PlannerKind::EzrPaper)],

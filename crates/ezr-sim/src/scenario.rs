@@ -21,7 +21,7 @@ use std::path::PathBuf;
 
 // The task (gait, robot start, gains) is shared with the real-time loop; its types are
 // re-exported here, where the simulation's users have always found them.
-pub use ezr_rt::task::{Config, PlannerKind, RunShape, Scenario};
+pub use ezr_rt::task::{Config, PlannerKind, RunShape, Scenario, Torso};
 
 /// Why a scenario could not run (a fall is not an error: see [`Metrics::fell`]).
 #[derive(Debug, Clone, PartialEq)]

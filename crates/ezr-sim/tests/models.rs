@@ -3,7 +3,7 @@
 use ezr_rt::control::ControlGains;
 use ezr_rt::robot::RobotModel;
 use ezr_rt::task::{TaskError, prepare};
-use ezr_sim::scenario::{Config, Metrics, PlannerKind, Record, Scenario, simulate};
+use ezr_sim::scenario::{Config, Metrics, PlannerKind, Record, Scenario, Torso, simulate};
 
 fn robot(file: &str) -> RobotModel {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/");
@@ -16,8 +16,19 @@ fn run(
     planner: PlannerKind,
     open_loop: bool,
 ) -> (Metrics, Vec<Record>) {
+    run_with(m, scenario, planner, open_loop, Torso::default_for(scenario))
+}
+
+fn run_with(
+    m: &RobotModel,
+    scenario: Scenario,
+    planner: PlannerKind,
+    open_loop: bool,
+    torso: Torso,
+) -> (Metrics, Vec<Record>) {
     let mut cfg = Config {
         planner,
+        torso,
         ..Config::for_robot(scenario, m).unwrap()
     };
     if open_loop {
@@ -99,11 +110,13 @@ fn with_the_stabilizers_the_papers_model_falls_on_the_jump_where_twist_free_ezr_
 
 #[test]
 fn the_whole_body_zmp_is_closer_to_the_measured_one_than_the_point_mass_zmp_on_jumps_and_hops() {
+    // With the torso upright, the motion the whole-body shift was made for (balanced,
+    // the motion has no such shift to model).
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);
         for sc in [Scenario::Jump, Scenario::Hop] {
-            let (pm, _) = run(&m, sc, PlannerKind::PointMass, false);
-            let (wb, _) = run(&m, sc, PlannerKind::WholeBody, false);
+            let (pm, _) = run_with(&m, sc, PlannerKind::PointMass, false, Torso::Upright);
+            let (wb, _) = run_with(&m, sc, PlannerKind::WholeBody, false, Torso::Upright);
             assert!(!pm.fell && !wb.fell);
             let (a, b) = (pm.tracking, wb.tracking);
             assert!(
@@ -125,14 +138,16 @@ fn the_whole_body_zmp_is_closer_to_the_measured_one_than_the_point_mass_zmp_on_j
 fn the_planned_whole_body_zmp_shift_is_the_simulated_bodies_one_at_push_off() {
     use ezr_core::plan::PhaseLabel;
     let m = robot("ezr_biped.toml");
+    // The torso upright: the motion whose limbs' momentum the shift models.
     let cfg = Config {
         planner: PlannerKind::WholeBody,
+        torso: Torso::Upright,
         ..Config::for_robot(Scenario::Jump, &m).unwrap()
     };
     let ff = prepare(&m, &cfg).unwrap().feedforward.unwrap();
     // The physics of the point mass's run: the same planned CoM and feet, its stabilizer
     // steering towards the point mass's ZMP, not towards the shift being checked.
-    let (me, r) = run(&m, Scenario::Jump, PlannerKind::PointMass, false);
+    let (me, r) = run_with(&m, Scenario::Jump, PlannerKind::PointMass, false, Torso::Upright);
     assert!(!me.fell);
     let dt = cfg.dt;
     // The simulated L̇ by central difference, averaged over 9 ticks.
@@ -186,11 +201,14 @@ fn readme_models_table_is_true() {
         .collect();
     let m = robot("ezr_biped.toml");
     let mut want = vec![];
-    for (name, p) in [
-        ("ezr", PlannerKind::Ezr),
-        ("paper", PlannerKind::EzrPaper),
-        ("point-mass", PlannerKind::PointMass),
-        ("whole-body", PlannerKind::WholeBody),
+    // The torso: `None` is each scenario's default (balanced in the jump and the hop,
+    // upright in the run).
+    for (name, p, torso) in [
+        ("ezr", PlannerKind::Ezr, None),
+        ("paper", PlannerKind::EzrPaper, None),
+        ("point-mass", PlannerKind::PointMass, None),
+        ("point-mass, upright", PlannerKind::PointMass, Some(Torso::Upright)),
+        ("whole-body, upright", PlannerKind::WholeBody, Some(Torso::Upright)),
     ] {
         let mut cells = vec![name.to_string()];
         for open in [false, true] {
@@ -199,6 +217,7 @@ fn readme_models_table_is_true() {
                     planner: p,
                     ..Config::for_robot(sc, &m).unwrap()
                 };
+                cfg.torso = torso.unwrap_or(cfg.torso);
                 if open {
                     cfg.control = ControlGains::open_loop();
                 }
@@ -216,4 +235,32 @@ fn readme_models_table_is_true() {
         want.push(format!("| {} |", cells.join(" | ")));
     }
     assert_eq!(rows, want, "README rows should be:\n{}", want.join("\n"));
+}
+
+/// The balanced torso, checked by the physics engine's own angular momentum: the robot
+/// leaves the ground with the momentum the plan has (none), where with the torso upright
+/// the legs' extension gave it 1.6 kg·m²/s in pitch, which turned it 5° in every flight.
+#[test]
+fn with_the_balanced_torso_the_robot_takes_off_without_pitch_momentum() {
+    use ezr_core::plan::PhaseLabel;
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let flight_pitch_momentum = |torso| {
+            let (me, r) = run_with(&m, Scenario::Jump, PlannerKind::Ezr, false, torso);
+            assert!(!me.fell, "{file} {torso:?}");
+            let fl: Vec<f64> = r
+                .iter()
+                .filter(|x| x.phase == Some(PhaseLabel::Flight))
+                .map(|x| x.measured.angular_momentum[1].abs())
+                .collect();
+            assert!(fl.len() > 400, "{file}: {} flight ticks", fl.len());
+            fl.iter().sum::<f64>() / fl.len() as f64
+        };
+        let (up, bal) = (
+            flight_pitch_momentum(Torso::Upright),
+            flight_pitch_momentum(Torso::Balanced),
+        );
+        assert!(up > 0.3, "{file}: upright {up} kg m2/s");
+        assert!(bal < 0.25 * up, "{file}: balanced {bal} against upright {up} kg m2/s");
+    }
 }
