@@ -4,7 +4,8 @@
 //! Keys: `robot` (role file, repeatable; default both shipped robots), `scenario`
 //! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass|whole-body), `zmp_gain`,
 //! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
-//! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `torso`
+//! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s),
+//! `landing_rate_feedforward` (0 to 1), `landing_kp`, `landing_kd` (factors), `torso`
 //! (upright|balanced). `open_loop=1` turns
 //! every stabilizer, restart and re-shoot off (the servos track the plan's IK alone).
 use ezr_rt::robot::RobotModel;
@@ -92,13 +93,25 @@ fn main() {
             if let Some(v) = num("landing_time") {
                 cfg.landing_time = v;
             }
+            if let Some(v) = num("landing_rate_feedforward") {
+                cfg.landing_servo.rate_feedforward = v;
+            }
+            if let Some(v) = num("landing_kp") {
+                cfg.landing_servo.kp *= v;
+            }
+            if let Some(v) = num("landing_kd") {
+                cfg.landing_servo.kd *= v;
+            }
             let name = std::path::Path::new(file)
                 .file_stem()
                 .unwrap()
                 .to_string_lossy()
                 .to_string();
             match simulate(&model, &cfg) {
-                Ok((m, _)) => {
+                Ok((m, records)) => {
+                    if num("breakdown") == Some(1.0) {
+                        breakdown(&records, model.mass * 9.80665);
+                    }
                     let t = &m.tracking;
                     let f = |v: Option<f64>, k: f64| {
                         v.map_or("-".to_string(), |v| format!("{:.1}", v * k))
@@ -121,4 +134,65 @@ fn main() {
             }
         }
     }
+}
+
+/// Where the ZMP error comes from: its mean square by time since the planned touchdown
+/// and until the planned lift-off (loaded support samples, as the tracking metrics).
+fn breakdown(r: &[ezr_sim::scenario::Record], weight: f64) {
+    use ezr_core::plan::PhaseLabel;
+    let n = r.len();
+    let support = |k: usize| r[k].phase == Some(PhaseLabel::Support);
+    let mut since = vec![f64::INFINITY; n];
+    let mut until = vec![f64::INFINITY; n];
+    let mut start: Option<f64> = None;
+    for k in 0..n {
+        if support(k) && (k == 0 || !support(k - 1)) {
+            start = if k == 0 { None } else { Some(r[k].t) };
+        }
+        since[k] = start.map_or(f64::INFINITY, |s| r[k].t - s);
+    }
+    let mut end: Option<f64> = None;
+    for k in (0..n).rev() {
+        if support(k) && (k + 1 == n || !support(k + 1)) {
+            end = if k + 1 == n { None } else { Some(r[k].t) };
+        }
+        until[k] = end.map_or(f64::INFINITY, |e| e - r[k].t);
+    }
+    let mut e2 = vec![None; n];
+    let mut total = 0.0;
+    for k in 0..n {
+        let fz = r[k].measured.feet[0].force_z + r[k].measured.feet[1].force_z;
+        if let (true, Some(a), Some(b)) = (fz >= 0.2 * weight, r[k].zmp_ref, r[k].measured.zmp) {
+            let e = (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+            e2[k] = Some(e);
+            total += e;
+        }
+    }
+    let bins = [(0.0, 0.02), (0.02, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4), (0.4, 1e9)];
+    let show = |label: &str, x: &[f64], lo: f64, hi: f64| {
+        let (mut s, mut c) = (0.0, 0);
+        for k in 0..n {
+            if let Some(e) = e2[k] {
+                if x[k] >= lo && x[k] < hi {
+                    s += e;
+                    c += 1;
+                }
+            }
+        }
+        if c > 0 {
+            println!(
+                "  {label} {lo:.2}-{hi:.2} s: {c:5} samples, {:4.1} % of the mean square, RMS {:.1} mm",
+                100.0 * s / total,
+                1e3 * (s / c as f64).sqrt()
+            );
+        }
+    };
+    for (lo, hi) in bins {
+        show("since touchdown", &since, lo, hi);
+    }
+    for (lo, hi) in &bins[..4] {
+        show("until lift-off ", &until, *lo, *hi);
+    }
+    let first: Vec<f64> = since.iter().map(|s| if s.is_infinite() { 0.0 } else { 1.0 }).collect();
+    show("before the first flight", &first, 0.0, 0.5);
 }
