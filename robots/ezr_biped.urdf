@@ -7,6 +7,10 @@
       <mass value="8.000"/>
       <inertia ixx="0.11414" ixy="0.00000" ixz="0.00000" iyy="0.03120" iyz="0.00000" izz="0.12614"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.1800 0.3960 0.1200"/></geometry>
+    </visual>
   </link>
   <link name="torso">
     <inertial>
@@ -14,6 +18,10 @@
       <mass value="22.000"/>
       <inertia ixx="0.95000" ixy="-0.03000" ixz="0.06000" iyy="0.82000" iyz="-0.02000" izz="0.36000"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0100 0.0000 0.2200" rpy="0 0 0"/>
+      <geometry><box size="0.2000 0.2880 0.4400"/></geometry>
+    </visual>
   </link>
   <joint name="torso_fixed" type="fixed">
     <parent link="pelvis"/>
@@ -26,6 +34,10 @@
       <mass value="1.100"/>
       <inertia ixx="0.00092" ixy="0.00000" ixz="0.00000" iyy="0.00092" iyz="0.00000" izz="0.00117"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.0200" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="l_hip_roll_link">
     <inertial>
@@ -33,6 +45,10 @@
       <mass value="1.100"/>
       <inertia ixx="0.00117" ixy="0.00000" ixz="0.00000" iyy="0.00117" iyz="0.00000" izz="0.00117"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0800"/></geometry>
+    </visual>
   </link>
   <link name="l_thigh">
     <inertial>
@@ -40,6 +56,10 @@
       <mass value="5.500"/>
       <inertia ixx="0.06398" ixy="0.00000" ixz="0.00000" iyy="0.06398" iyz="0.00000" izz="0.00917"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1620" rpy="0 0 0"/>
+      <geometry><box size="0.1000 0.1000 0.3600"/></geometry>
+    </visual>
   </link>
   <link name="l_shin">
     <inertial>
@@ -47,6 +67,10 @@
       <mass value="3.000"/>
       <inertia ixx="0.03400" ixy="0.00000" ixz="0.00000" iyy="0.03400" iyz="0.00000" izz="0.00320"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1620" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.3600"/></geometry>
+    </visual>
   </link>
   <link name="l_ankle_link">
     <inertial>
@@ -54,6 +78,10 @@
       <mass value="0.500"/>
       <inertia ixx="0.00030" ixy="0.00000" ixz="0.00000" iyy="0.00030" iyz="0.00000" izz="0.00030"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0600 0.0600 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="l_foot">
     <inertial>
@@ -61,6 +89,10 @@
       <mass value="1.600"/>
       <inertia ixx="0.00277" ixy="0.00000" ixz="0.00000" iyy="0.00731" iyz="0.00000" izz="0.00837"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0200 0.0000 -0.0480" rpy="0 0 0"/>
+      <geometry><box size="0.2200 0.1200 0.0800"/></geometry>
+    </visual>
   </link>
   <joint name="l_hip_yaw" type="revolute">
     <parent link="pelvis"/>
@@ -110,6 +142,10 @@
       <mass value="1.100"/>
       <inertia ixx="0.00092" ixy="0.00000" ixz="0.00000" iyy="0.00092" iyz="0.00000" izz="0.00117"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.0200" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="r_hip_roll_link">
     <inertial>
@@ -117,6 +153,10 @@
       <mass value="1.100"/>
       <inertia ixx="0.00117" ixy="0.00000" ixz="0.00000" iyy="0.00117" iyz="0.00000" izz="0.00117"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0800"/></geometry>
+    </visual>
   </link>
   <link name="r_thigh">
     <inertial>
@@ -124,6 +164,10 @@
       <mass value="5.500"/>
       <inertia ixx="0.06398" ixy="0.00000" ixz="0.00000" iyy="0.06398" iyz="0.00000" izz="0.00917"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1620" rpy="0 0 0"/>
+      <geometry><box size="0.1000 0.1000 0.3600"/></geometry>
+    </visual>
   </link>
   <link name="r_shin">
     <inertial>
@@ -131,6 +175,10 @@
       <mass value="3.000"/>
       <inertia ixx="0.03400" ixy="0.00000" ixz="0.00000" iyy="0.03400" iyz="0.00000" izz="0.00320"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1620" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.3600"/></geometry>
+    </visual>
   </link>
   <link name="r_ankle_link">
     <inertial>
@@ -138,6 +186,10 @@
       <mass value="0.500"/>
       <inertia ixx="0.00030" ixy="0.00000" ixz="0.00000" iyy="0.00030" iyz="0.00000" izz="0.00030"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0600 0.0600 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="r_foot">
     <inertial>
@@ -145,6 +197,10 @@
       <mass value="1.600"/>
       <inertia ixx="0.00277" ixy="0.00000" ixz="0.00000" iyy="0.00731" iyz="0.00000" izz="0.00837"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0200 0.0000 -0.0480" rpy="0 0 0"/>
+      <geometry><box size="0.2200 0.1200 0.0800"/></geometry>
+    </visual>
   </link>
   <joint name="r_hip_yaw" type="revolute">
     <parent link="pelvis"/>

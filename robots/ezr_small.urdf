@@ -7,6 +7,10 @@
       <mass value="4.500"/>
       <inertia ixx="0.04097" ixy="0.00000" ixz="0.00000" iyy="0.01755" iyz="0.00000" izz="0.04772"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.1800 0.3080 0.1200"/></geometry>
+    </visual>
   </link>
   <link name="torso">
     <inertial>
@@ -14,6 +18,10 @@
       <mass value="12.000"/>
       <inertia ixx="0.38000" ixy="0.01500" ixz="-0.03000" iyy="0.33000" iyz="0.01000" izz="0.14000"/>
     </inertial>
+    <visual>
+      <origin xyz="-0.0100 0.0050 0.1600" rpy="0 0 0"/>
+      <geometry><box size="0.2000 0.2240 0.3200"/></geometry>
+    </visual>
   </link>
   <joint name="torso_fixed" type="fixed">
     <parent link="pelvis"/>
@@ -26,6 +34,10 @@
       <mass value="0.600"/>
       <inertia ixx="0.00050" ixy="0.00000" ixz="0.00000" iyy="0.00050" iyz="0.00000" izz="0.00064"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.0200" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="l_hip_roll_link">
     <inertial>
@@ -33,6 +45,10 @@
       <mass value="0.600"/>
       <inertia ixx="0.00064" ixy="0.00000" ixz="0.00000" iyy="0.00064" iyz="0.00000" izz="0.00064"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0800"/></geometry>
+    </visual>
   </link>
   <link name="l_thigh">
     <inertial>
@@ -40,6 +56,10 @@
       <mass value="3.000"/>
       <inertia ixx="0.01940" ixy="0.00000" ixz="0.00000" iyy="0.01940" iyz="0.00000" izz="0.00500"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1170" rpy="0 0 0"/>
+      <geometry><box size="0.1000 0.1000 0.2600"/></geometry>
+    </visual>
   </link>
   <link name="l_shin">
     <inertial>
@@ -47,6 +67,10 @@
       <mass value="1.800"/>
       <inertia ixx="0.01272" ixy="0.00000" ixz="0.00000" iyy="0.01272" iyz="0.00000" izz="0.00192"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1260" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.2800"/></geometry>
+    </visual>
   </link>
   <link name="l_ankle_link">
     <inertial>
@@ -54,6 +78,10 @@
       <mass value="0.300"/>
       <inertia ixx="0.00018" ixy="0.00000" ixz="0.00000" iyy="0.00018" iyz="0.00000" izz="0.00018"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0600 0.0600 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="l_foot">
     <inertial>
@@ -61,6 +89,10 @@
       <mass value="0.900"/>
       <inertia ixx="0.00102" ixy="0.00000" ixz="0.00000" iyy="0.00270" iyz="0.00000" izz="0.00318"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0200 0.0000 -0.0360" rpy="0 0 0"/>
+      <geometry><box size="0.1800 0.1000 0.0600"/></geometry>
+    </visual>
   </link>
   <joint name="l_hip_yaw" type="revolute">
     <parent link="pelvis"/>
@@ -110,6 +142,10 @@
       <mass value="0.600"/>
       <inertia ixx="0.00050" ixy="0.00000" ixz="0.00000" iyy="0.00050" iyz="0.00000" izz="0.00064"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.0200" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="r_hip_roll_link">
     <inertial>
@@ -117,6 +153,10 @@
       <mass value="0.600"/>
       <inertia ixx="0.00064" ixy="0.00000" ixz="0.00000" iyy="0.00064" iyz="0.00000" izz="0.00064"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.0800"/></geometry>
+    </visual>
   </link>
   <link name="r_thigh">
     <inertial>
@@ -124,6 +164,10 @@
       <mass value="3.000"/>
       <inertia ixx="0.01940" ixy="0.00000" ixz="0.00000" iyy="0.01940" iyz="0.00000" izz="0.00500"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1170" rpy="0 0 0"/>
+      <geometry><box size="0.1000 0.1000 0.2600"/></geometry>
+    </visual>
   </link>
   <link name="r_shin">
     <inertial>
@@ -131,6 +175,10 @@
       <mass value="1.800"/>
       <inertia ixx="0.01272" ixy="0.00000" ixz="0.00000" iyy="0.01272" iyz="0.00000" izz="0.00192"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 -0.1260" rpy="0 0 0"/>
+      <geometry><box size="0.0800 0.0800 0.2800"/></geometry>
+    </visual>
   </link>
   <link name="r_ankle_link">
     <inertial>
@@ -138,6 +186,10 @@
       <mass value="0.300"/>
       <inertia ixx="0.00018" ixy="0.00000" ixz="0.00000" iyy="0.00018" iyz="0.00000" izz="0.00018"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0000 0.0000 0.0000" rpy="0 0 0"/>
+      <geometry><box size="0.0600 0.0600 0.0600"/></geometry>
+    </visual>
   </link>
   <link name="r_foot">
     <inertial>
@@ -145,6 +197,10 @@
       <mass value="0.900"/>
       <inertia ixx="0.00102" ixy="0.00000" ixz="0.00000" iyy="0.00270" iyz="0.00000" izz="0.00318"/>
     </inertial>
+    <visual>
+      <origin xyz="0.0200 0.0000 -0.0360" rpy="0 0 0"/>
+      <geometry><box size="0.1800 0.1000 0.0600"/></geometry>
+    </visual>
   </link>
   <joint name="r_hip_yaw" type="revolute">
     <parent link="pelvis"/>

@@ -30,6 +30,8 @@ pub mod control;
 pub mod ik;
 pub mod kinematics;
 pub mod momentum;
+pub mod foxglove;
+pub mod geometry;
 pub mod robot;
 pub mod setup;
 pub mod urdf_text;

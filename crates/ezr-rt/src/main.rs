@@ -196,10 +196,10 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
         "ezr-rt: serving {:?} at {} Hz on {}/*",
         cfg.scenario, a.common.rate, a.common.prefix
     );
-    let names = servo.model().joint_names();
+    let model = servo.model().clone();
     let mut lp = ServoLoop::new(servo, ports);
     if let Some(path) = &a.log {
-        lp.log_to(LogSink::create(path, names).map_err(|e| e.to_string())?);
+        lp.log_to(LogSink::create_for(path, &model).map_err(|e| e.to_string())?);
     }
     let report = lp.run(&opts).map_err(|e| e.to_string())?;
     for w in &report.warnings {

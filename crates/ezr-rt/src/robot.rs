@@ -380,6 +380,11 @@ pub struct RobotModel {
     /// link's world pose is the body frame's times this (identity with the default
     /// `base_forward = "x"`, `base_up = "z"`).
     pub base_frame: UnitQuaternion<f64>,
+    /// Each link's visual geometry (same order as `links`), for display only
+    /// ([`crate::geometry`]); all empty when the URDF's visual elements could not be read.
+    pub visuals: Vec<Vec<crate::geometry::Visual>>,
+    /// Why the visual geometry could not be read, if it could not.
+    pub visual_error: Option<String>,
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -418,7 +423,8 @@ impl RobotModel {
             path: urdf_path.clone(),
             error,
         })?;
-        Self::build(&urdf, &roles).map_err(|e| match e {
+        let dir = urdf_path.parent().map(Path::to_path_buf);
+        Self::build(&urdf, &roles, dir.as_deref()).map_err(|e| match e {
             LoadError::Urdf { path: None, message } => LoadError::Urdf {
                 path: Some(urdf_path),
                 message,
@@ -433,10 +439,12 @@ impl RobotModel {
             path: PathBuf::from("<roles>"),
             message: e.to_string(),
         })?;
-        Self::build(urdf, &roles)
+        Self::build(urdf, &roles, None)
     }
 
-    fn build(urdf: &str, roles: &RoleFile) -> Result<Self, LoadError> {
+    fn build(urdf: &str, roles: &RoleFile, dir: Option<&Path>) -> Result<Self, LoadError> {
+        // The links' geometry, for display only (its own read, see `crate::geometry`).
+        let shown = crate::geometry::visuals(urdf, dir);
         // Geometry, materials, simulator and transmission elements are not read: removed
         // first, so that what they hold cannot stop the load (see `urdf_text`).
         let urdf = crate::urdf_text::strip_unused(urdf);
@@ -654,8 +662,25 @@ impl RobotModel {
                 q_joints[qi] = ji;
             }
         }
+        let (visuals, visual_error) = match shown {
+            Ok(v) => (
+                links
+                    .iter()
+                    .map(|l| {
+                        v.iter()
+                            .find(|(n, _)| n == &l.name)
+                            .map(|(_, v)| v.clone())
+                            .unwrap_or_default()
+                    })
+                    .collect(),
+                None,
+            ),
+            Err(e) => (vec![Vec::new(); links.len()], Some(e)),
+        };
         Ok(RobotModel {
             name: robot.name.clone(),
+            visuals,
+            visual_error,
             links,
             joints,
             legs,

@@ -14,6 +14,7 @@
 //! | `/ezr/rt/status` | `ezr.Status` | the loop's health ([`Status`]) |
 //! | `/ezr/truth` | `ezr.Truth` | only where the driver knows it (the simulation): what really happened, [`Truth`] |
 //! | `/ezr/metrics` | `ezr.Metrics` | the simulation only: one message after the last tick, its metrics (tracking included) |
+//! | `/tf`, `/tf/plan`, `/scene/robot`, `/scene/markers` | Foxglove's `foxglove.FrameTransforms`, `foxglove.SceneUpdate` | with [`LogSink::create_for`]: the robot in 3-D (see [`crate::foxglove`]), computed on the writer thread |
 //!
 //! The same writer logs the real-time loop (`ezr-rt loop --log`) and the simulation
 //! (`ezr-sim --out`, `ezr.simulate(log=...)`): a simulation log is a loop log plus the
@@ -22,7 +23,9 @@
 //! Field names and units are those of [`crate::msg`]; joint arrays carry the
 //! `joint_count` used entries only. `log_time` is the loop's monotonic clock, ns.
 
+use crate::foxglove::{Frames, TOPICS};
 use crate::msg::{JointCommand, PlanTelemetry, SensorFrame, Status};
+use crate::robot::RobotModel;
 use std::collections::BTreeMap;
 use std::fmt;
 use std::fs::File;
@@ -125,6 +128,16 @@ pub struct LogSummary {
 impl LogSink {
     /// Create `path` and start the writer thread; `joint_names` label the joints.
     pub fn create(path: &Path, joint_names: Vec<String>) -> Result<Self, LogError> {
+        Self::start(path, joint_names, None)
+    }
+
+    /// [`LogSink::create`] for `model`'s robot, with the 3-D channels of
+    /// [`crate::foxglove`] (transforms and geometry, computed on the writer thread).
+    pub fn create_for(path: &Path, model: &RobotModel) -> Result<Self, LogError> {
+        Self::start(path, model.joint_names(), Some(model.clone()))
+    }
+
+    fn start(path: &Path, joint_names: Vec<String>, model: Option<RobotModel>) -> Result<Self, LogError> {
         let file = File::create(path).map_err(|error| LogError::Io {
             path: path.to_path_buf(),
             error,
@@ -134,7 +147,7 @@ impl LogSink {
         let last = Arc::clone(&summary);
         let writer = std::thread::Builder::new()
             .name("ezr-log".into())
-            .spawn(move || write(BufWriter::new(file), rx, &joint_names, &last))
+            .spawn(move || write(BufWriter::new(file), rx, &joint_names, &last, model))
             .map_err(|_| LogError::Writer)?;
         Ok(LogSink {
             tx: Some(tx),
@@ -195,11 +208,18 @@ fn schema(title: &str) -> String {
     )
 }
 
+/// A JSON schema naming Foxglove's well-known schema `title` (Foxglove's panels go by the
+/// name; the fields are Foxglove's, see `crate::foxglove`).
+fn foxglove_schema(title: &str) -> String {
+    format!(r#"{{"type":"object","title":"{title}","description":"Foxglove well-known schema {title}"}}"#)
+}
+
 fn write(
     out: BufWriter<File>,
     rx: Receiver<LogEntry>,
     names: &[String],
     summary: &Mutex<Option<Summary>>,
+    model: Option<RobotModel>,
 ) -> Result<u64, LogError> {
     let mcap_err = |e: mcap::McapError| LogError::Mcap(e.to_string());
     let mut w = mcap::WriteOptions::new().create(out).map_err(mcap_err)?;
@@ -220,9 +240,38 @@ fn write(
             .map_err(mcap_err)?;
         ch[k] = w.add_channel(s, topic, "json", &meta).map_err(mcap_err)?;
     }
+    // The 3-D channels: [/tf, /tf/plan, /scene/robot, /scene/markers].
+    let mut frames = model.map(Frames::new);
+    let mut fx = [0u16; 4];
+    if frames.is_some() {
+        for (k, (topic, title)) in TOPICS.iter().enumerate() {
+            let s = w
+                .add_schema(title, "jsonschema", foxglove_schema(title).as_bytes())
+                .map_err(mcap_err)?;
+            fx[k] = w.add_channel(s, topic, "json", &meta).map_err(mcap_err)?;
+        }
+    }
     let mut n = 0u64;
     let mut last_stamp = 0;
     for e in rx {
+        if let Some(fr) = frames.as_mut() {
+            let ns = e.status.stamp_ns;
+            let truth = e.truth.map(|t| (t.com, t.zmp));
+            let [tf, plan, markers] = fr.tick(ns, &e.frame, &e.command, &e.plan, truth);
+            // The geometry once a second (a viewer that seeks or joins late gets it).
+            let scene = (n % 1000 == 0).then(|| fr.robot_scene(ns));
+            for (id, msg) in [(fx[0], Some(tf)), (fx[1], Some(plan)), (fx[2], scene), (fx[3], Some(markers))] {
+                let Some(msg) = msg else { continue };
+                let header = mcap::records::MessageHeader {
+                    channel_id: id,
+                    sequence: n as u32,
+                    log_time: ns,
+                    publish_time: ns,
+                };
+                w.write_to_known_channel(&header, msg.to_string().as_bytes())
+                    .map_err(mcap_err)?;
+            }
+        }
         last_stamp = e.status.stamp_ns;
         let j = e.frame.joint_count.min(e.frame.q.len() as u32) as usize;
         let c = e.command.joint_count.min(e.command.q_ref.len() as u32) as usize;

@@ -23,6 +23,12 @@ pub const UNUSED_ELEMENTS: [&str; 6] = [
 /// well-formed where an element would end (an opening tag without its end) is left as it
 /// is from there on, for the parser to refuse with its own message.
 pub fn strip_unused(text: &str) -> String {
+    strip_elements(text, &UNUSED_ELEMENTS)
+}
+
+/// `text` without XML comments and without the elements named in `names` (with all they
+/// contain); see [`strip_unused`].
+pub fn strip_elements(text: &str, names: &[&str]) -> String {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     while let Some(at) = rest.find('<') {
@@ -40,7 +46,7 @@ pub fn strip_unused(text: &str) -> String {
                 }
             }
         }
-        match UNUSED_ELEMENTS.iter().find(|n| opens(tail, n)) {
+        match names.iter().find(|n| opens(tail, n)) {
             Some(name) => match element_end(tail, name) {
                 Some(end) => rest = &tail[end..],
                 None => {

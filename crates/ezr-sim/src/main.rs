@@ -288,7 +288,7 @@ fn main() -> ExitCode {
                         let services = Services::with_prefix(prefix);
                         let sink = match &log {
                             Some(p) => Some(
-                                LogSink::create(p, model.joint_names()).map_err(|e| e.to_string())?,
+                                LogSink::create_for(p, &model).map_err(|e| e.to_string())?,
                             ),
                             None => None,
                         };

@@ -264,7 +264,7 @@ pub fn simulate_with(
 ) -> Result<(Metrics, Vec<Record>), ScenarioError> {
     let sink = match &opts.log {
         Some(path) => Some(
-            LogSink::create(path, model.joint_names()).map_err(|e| ScenarioError::Log(e.to_string()))?,
+            LogSink::create_for(path, model).map_err(|e| ScenarioError::Log(e.to_string()))?,
         ),
         None => None,
     };
