@@ -4,7 +4,9 @@ Usage: ``python -m ezr.figures OUTDIR [--log FILE.mcap | --simulate]`` (needs ma
 ``pip install .[plot]``; logs need ``mcap``). Writes ``jump_grf_com_z.png`` (Fig. 8),
 ``jump_zmp.png`` (Fig. 9), ``run_com.png`` (Fig. 6), ``run_zmp.png`` (Fig. 7) and
 ``run_grf.png`` (Fig. 5a) into OUTDIR; with a simulation log also ``sim_grf_torso.png``,
-``sim_com.png`` and ``sim_zmp.png``.
+``sim_com.png`` and ``sim_zmp.png``; with ``--animate`` also ``animation.gif`` (the robot
+in side and front views from the log's transforms, with the planned and measured CoM and
+ZMP) and ``animation_frame.png`` (its frame in the middle of the first flight).
 
 Exit status 0, or 2 with a one-line message naming the path when OUTDIR is not a directory
 or cannot be created, or the log is missing, unreadable or not an MCAP file (checked before
@@ -194,12 +196,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("outdir", type=pathlib.Path, help="directory for the PNG files (created)")
     p.add_argument("--log", type=pathlib.Path, help="also plot this ezr-sim MCAP log (needs mcap)")
     p.add_argument("--simulate", action="store_true", help="run ezr.simulate('jump'), log it to OUTDIR/sim_jump.mcap and plot it")
+    p.add_argument("--animate", action="store_true", help="with --log or --simulate: also write OUTDIR/animation.gif (side and front views) and OUTDIR/animation_frame.png")
+    p.add_argument("--fps", type=float, default=25.0, help="frames per second of the animation (default 25)")
     args = p.parse_args(argv)
     # The paths first: a bad one is reported before minutes of planning and plotting.
     try:
         _check_outdir(args.outdir)
         if args.log is not None:
             _check_log(args.log)
+        if args.animate and args.log is None and not args.simulate:
+            raise _UsageError("--animate needs --log FILE or --simulate")
+        if not (0.0 < args.fps <= 1000.0):
+            raise _UsageError(f"--fps {args.fps}: allowed above 0 to 1000")
     except _UsageError as e:
         print(f"ezr.figures: {e}", file=sys.stderr)
         return 2
@@ -220,6 +228,8 @@ def main(argv: list[str] | None = None) -> int:
     if log is not None:
         try:
             files += sim_figures(log, args.outdir, plt)
+            if args.animate:
+                files += animate(log, args.outdir, plt, fps=args.fps)
         except ImportError:
             print("sim figures need the mcap package: pip install '.[logs]'", file=sys.stderr)
             return 2
@@ -247,6 +257,8 @@ def read_log(path: pathlib.Path) -> dict[str, dict[str, np.ndarray]]:
     summary: dict[str, dict] = {}
     with open(path, "rb") as f:
         for _schema, channel, message in make_reader(f).iter_messages():
+            if channel.topic.startswith(("/tf", "/scene/")):
+                continue  # the 3-D channels: see read_frames
             msg = json.loads(message.data)
             if channel.topic == "/ezr/metrics":
                 # One message after the last tick: the run's metrics, kept as they are.
@@ -370,6 +382,138 @@ def sim_figures(log: pathlib.Path, out: pathlib.Path, plt, sole=None) -> list[pa
     fig.suptitle("Simulation: ZMP per stance foot, measured against planned (cf. the paper's Fig. 7)")
     files.append(_save(fig, out / "sim_zmp_feet.png", plt))
     return files
+
+
+def read_frames(path: pathlib.Path, fps: float) -> list[dict]:
+    """The robot's posture at ``fps`` frames per second from a log's 3-D channels
+    (``/tf``, ``/tf/plan``) with the plan's and the measurement's CoM and ZMP: one dict per
+    frame with ``t`` (s, log time from the first message), ``links`` and ``plan_links``
+    (name -> world position, m), ``edges`` (parent, child) names, ``phase`` (0 none, 1
+    support, 2 flight), ``com_ref``, ``com``, ``zmp_ref``, ``zmp`` (m, or None)."""
+    import json
+
+    from mcap.reader import make_reader
+
+    step = int(round(1e9 / fps))
+    frames: list[dict] = []
+    latest: dict[str, dict] = {}
+    t0 = None
+    next_t = None
+
+    def world(tf):
+        parent = {t["child_frame_id"]: t for t in tf["transforms"]}
+        cache: dict[str, np.ndarray] = {"world": np.eye(4)}
+
+        def pose(frame):
+            if frame in cache:
+                return cache[frame]
+            t = parent[frame]
+            q, p = t["rotation"], t["translation"]
+            x, y, z, w = q["x"], q["y"], q["z"], q["w"]
+            m = np.eye(4)
+            m[:3, :3] = [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+            m[:3, 3] = [p["x"], p["y"], p["z"]]
+            cache[frame] = pose(t["parent_frame_id"]) @ m
+            return cache[frame]
+
+        edges = [(t["parent_frame_id"], t["child_frame_id"]) for t in tf["transforms"]]
+        return {f: pose(f)[:3, 3] for f in parent}, edges
+
+    def emit(stamp):
+        tf, plan = latest.get("/tf"), latest.get("/tf/plan")
+        if tf is None or plan is None or not any(t["parent_frame_id"] == "world" for t in tf["transforms"]):
+            return
+        links, edges = world(tf)
+        plan_links, _ = world(plan)
+        p = latest.get("/ezr/rt/plan", {})
+        tr = latest.get("/ezr/truth", {})
+        zr = None
+        if p.get("zmp_ref") is not None and p.get("stance_sole") is not None:
+            zr = [p["stance_sole"][0] + p["zmp_ref"][0], p["stance_sole"][1] + p["zmp_ref"][1]]
+        frames.append({
+            "t": (stamp - t0) * 1e-9, "links": links, "plan_links": plan_links,
+            "edges": [e for e in edges if e[0] != "world"], "phase": p.get("phase", 0),
+            "com_ref": p.get("com_ref"), "com": tr.get("com"), "zmp_ref": zr, "zmp": tr.get("zmp"),
+        })
+
+    with open(path, "rb") as f:
+        for _schema, channel, message in make_reader(f).iter_messages(
+            topics=["/tf", "/tf/plan", "/ezr/rt/plan", "/ezr/truth"], log_time_order=True
+        ):
+            if t0 is None:
+                t0 = message.log_time
+                next_t = t0
+            # A frame per period, from the newest message of each topic before it.
+            while message.log_time > next_t and channel.topic == "/tf":
+                emit(next_t)
+                next_t += step
+            latest[channel.topic] = json.loads(message.data)
+    if t0 is not None and next_t is not None and not frames:
+        emit(next_t)
+    if not frames:
+        raise LogError(f"--log {path}: no /tf transforms rooted at world (a log written before EZR logged 3-D channels?)")
+    return frames
+
+
+def animate(log: pathlib.Path, out: pathlib.Path, plt, fps: float = 25.0) -> list[pathlib.Path]:
+    """``animation.gif``: the robot of log ``log`` in side (x-z) and front (y-z) views,
+    stick figures of the measured (dark) and planned (green) postures, with the planned
+    (green) and measured (red) CoM and ZMP; and ``animation_frame.png``, the frame in the
+    middle of the first flight (or the middle frame)."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    frames = read_frames(log, fps)
+    allp = np.array([p for f in frames for p in f["links"].values()])
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    pad = 0.15
+    fig, axes = plt.subplots(1, 2, figsize=(8, 4.5))
+    views = [(0, "x (m), side view"), (1, "y (m), front view")]
+
+    def draw(k):
+        f = frames[k]
+        for ax, (h, label) in zip(axes, views):
+            ax.clear()
+            ax.set_xlim(lo[h] - pad, hi[h] + pad)
+            ax.set_ylim(-0.05, hi[2] + pad)
+            ax.set_aspect("equal")
+            ax.set_xlabel(label)
+            ax.set_ylabel("z (m)")
+            ax.axhline(0.0, color="0.5", lw=1)
+            for links, c, lw in [(f["plan_links"], "tab:green", 1.0), (f["links"], "0.15", 2.5)]:
+                prefix = "plan/" if links is f["plan_links"] else ""
+                for a, b in f["edges"]:
+                    pa, pb = links.get(prefix + a), links.get(prefix + b)
+                    if pa is not None and pb is not None:
+                        ax.plot([pa[h], pb[h]], [pa[2], pb[2]], color=c, lw=lw)
+            # Measured filled, planned hollow on top (they often coincide).
+            for key, c, fill in [("com", "tab:red", "tab:red"), ("com_ref", "tab:green", "none")]:
+                if f[key] is not None:
+                    ax.plot(f[key][h], f[key][2], "o", color=c, mfc=fill, ms=8, mew=2)
+            for key, c, fill in [("zmp", "tab:red", "tab:red"), ("zmp_ref", "tab:green", "none")]:
+                if f[key] is not None:
+                    ax.plot(f[key][h], 0.0, "^", color=c, mfc=fill, ms=9, mew=2)
+        phase = {1: "support", 2: "flight"}.get(f["phase"], "")
+        fig.suptitle(f"t = {f['t']:.2f} s  {phase}  (green: planned, red/dark: measured)")
+        return []
+
+    anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
+    gif = out / "animation.gif"
+    anim.save(gif, writer=PillowWriter(fps=fps))
+    flights = [k for k, f in enumerate(frames) if f["phase"] == 2]
+    if flights:
+        first = [k for k in flights if k - flights[0] == flights.index(k)]
+        k = first[len(first) // 2]
+    else:
+        k = len(frames) // 2
+    draw(k)
+    png = out / "animation_frame.png"
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return [gif, png]
 
 
 if __name__ == "__main__":
