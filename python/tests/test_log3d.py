@@ -133,3 +133,33 @@ def test_the_markers_show_the_plan_and_the_measurement(jump_log):
     length = arrow["shaft_length"] + arrow["head_length"]
     assert length == pytest.approx(sum(truth["grf_z"]) * 1e-3, rel=0.02)
     assert arrow["pose"]["position"]["z"] == pytest.approx(0.0, abs=2e-3)
+
+
+def test_the_shipped_foxglove_layout_shows_channels_the_log_has(jump_log):
+    """foxglove/ezr-layout.json: a 3-D panel on the log's scene topics and plots whose
+    message paths (topic.field[index]) exist in a simulation log, with numbers there."""
+    (msgs, _), _ = jump_log
+    layout = json.loads((ROOT / "foxglove" / "ezr-layout.json").read_text())
+    panels = layout["configById"]
+    three_d = [v for k, v in panels.items() if k.startswith("3D!")]
+    assert len(three_d) == 1
+    for topic in three_d[0]["topics"]:
+        assert topic in msgs, topic
+    plots = [v for k, v in panels.items() if k.startswith("Plot!")]
+    assert len(plots) == 3
+    for plot in plots:
+        for path in plot["paths"]:
+            topic, field = path["value"].split(".", 1)
+            name, _, index = field.partition("[")
+            assert topic in msgs, topic
+            values = [m[name] for _, m in msgs[topic] if m.get(name) is not None]
+            assert values, path["value"]
+            if index:
+                values = [v[int(index.rstrip("]"))] for v in values]
+            assert all(isinstance(v, (int, float)) for v in values), path["value"]
+    # Every panel the layout tree names is configured.
+    def leaves(node):
+        if isinstance(node, str):
+            return [node]
+        return leaves(node["first"]) + leaves(node["second"])
+    assert sorted(leaves(layout["layout"])) == sorted(panels)

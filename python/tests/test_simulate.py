@@ -78,8 +78,11 @@ def test_log_is_readable_by_the_mcap_package(jump):
             first.setdefault(channel.topic, json.loads(message.data))
     # The real-time loop's four topics plus the simulation's truth, one message per tick.
     topics = ["/ezr/rt/sensors", "/ezr/rt/command", "/ezr/rt/plan", "/ezr/rt/status", "/ezr/truth"]
-    # ... and the metrics, once, after the last tick.
-    assert counts == {**{t: len(s.t) for t in topics}, "/ezr/metrics": 1}
+    # ... the 3-D channels (test_log3d.py), the geometry once a second, and the metrics,
+    # once, after the last tick.
+    topics += ["/tf", "/tf/plan", "/scene/markers"]
+    assert counts == {**{t: len(s.t) for t in topics}, "/ezr/metrics": 1,
+                      "/scene/robot": -(-len(s.t) // 1000)}
     for k in ["zmp_error_rms_m", "tipping_fraction", "com_error_rms_m", "touchdown_time_error_max_s"]:
         assert first["/ezr/metrics"][k] == pytest.approx(s.metrics[k], rel=1e-12), k
     assert set(first["/ezr/truth"]) >= {"com", "zmp", "grf_z", "base_rpy", "soles"}

@@ -177,6 +177,12 @@ impl Frames {
         json!({"deletions": [], "entities": entities})
     }
 
+    /// [`Frames::tick`] of a log entry, at its status's time.
+    pub fn tick_entry(&mut self, e: &crate::runlog::LogEntry) -> [Value; 3] {
+        let truth = e.truth.map(|t| (t.com, t.zmp));
+        self.tick(e.status.stamp_ns, &e.frame, &e.command, &e.plan, truth)
+    }
+
     /// The measured and planned trees and the markers of one tick (`truth`: the measured
     /// CoM and ZMP from outside the robot, where known; else the CoM from the encoders and
     /// the ZMP from the foot wrenches): `[/tf, /tf/plan, /scene/markers]`.

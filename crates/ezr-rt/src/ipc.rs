@@ -468,6 +468,7 @@ pub struct ServoLoop {
     send_failures: u64,
     frame_waits: u64,
     log: Option<LogSink>,
+    live: Option<crate::live::LiveSink>,
 }
 
 impl ServoLoop {
@@ -481,7 +482,14 @@ impl ServoLoop {
             send_failures: 0,
             frame_waits: 0,
             log: None,
+            live: None,
         }
+    }
+
+    /// Serve every tick to the live view `sink` (see [`crate::live`]; a tick the view is
+    /// not ready for is dropped, never waited for).
+    pub fn live_to(&mut self, sink: crate::live::LiveSink) {
+        self.live = Some(sink);
     }
 
     /// Log every tick to `sink` (see [`crate::runlog`]).
@@ -506,14 +514,20 @@ impl ServoLoop {
         if !self.servo.cycle(&mut self.ports, now_ns) {
             self.send_failures += 1;
         }
-        if let Some(log) = &mut self.log {
-            log.push(&LogEntry {
+        if self.log.is_some() || self.live.is_some() {
+            let entry = LogEntry {
                 frame: *self.servo.last_good_frame(),
                 command: *self.servo.command(),
                 plan: *self.servo.plan_telemetry(),
                 status: *self.servo.status(),
                 truth: None,
-            });
+            };
+            if let Some(log) = &mut self.log {
+                log.push(&entry);
+            }
+            if let Some(live) = &self.live {
+                live.push(&entry);
+            }
         }
     }
 

@@ -32,6 +32,7 @@ pub mod kinematics;
 pub mod momentum;
 pub mod foxglove;
 pub mod geometry;
+pub mod live;
 pub mod robot;
 pub mod setup;
 pub mod urdf_text;

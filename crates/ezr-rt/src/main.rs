@@ -96,6 +96,11 @@ struct LoopArgs {
     /// Write an MCAP log of every tick here (by a thread of its own).
     #[arg(long)]
     log: Option<PathBuf>,
+    /// Serve every tick live over Foxglove's WebSocket protocol on this address (e.g.
+    /// 127.0.0.1:8765), off the real-time thread; a slow viewer misses ticks, the loop
+    /// never waits.
+    #[arg(long, value_name = "ADDR")]
+    live: Option<String>,
     /// Fault injection: slow ticks from this tick on (with --stall-ticks, --stall-us).
     #[arg(long, default_value_t = 0)]
     stall_from: u64,
@@ -201,6 +206,16 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
     if let Some(path) = &a.log {
         lp.log_to(LogSink::create_for(path, &model).map_err(|e| e.to_string())?);
     }
+    // Kept alive until the loop ends (dropping it stops the server).
+    let _live = match &a.live {
+        Some(addr) => {
+            let s = ezr_rt::live::LiveServer::start(addr, &model).map_err(|e| e.to_string())?;
+            eprintln!("ezr-rt: live on ws://{}", s.local_addr());
+            lp.live_to(s.sink());
+            Some(s)
+        }
+        None => None,
+    };
     let report = lp.run(&opts).map_err(|e| e.to_string())?;
     for w in &report.warnings {
         eprintln!("ezr-rt: warning: {w}");

@@ -208,6 +208,64 @@ fn schema(title: &str) -> String {
     )
 }
 
+/// The loop's topics and their schema titles, in the order [`loop_messages`] returns
+/// their messages.
+pub const LOOP_TOPICS: [(&str, &str); 5] = [
+    ("/ezr/rt/sensors", "ezr.SensorFrame"),
+    ("/ezr/rt/command", "ezr.JointCommand"),
+    ("/ezr/rt/plan", "ezr.PlanTelemetry"),
+    ("/ezr/rt/status", "ezr.Status"),
+    ("/ezr/truth", "ezr.Truth"),
+];
+
+/// One tick's JSON messages on [`LOOP_TOPICS`] (`/ezr/truth` only with a truth);
+/// `names` label the joints.
+pub fn loop_messages(e: &LogEntry, names: &[String]) -> [Option<serde_json::Value>; 5] {
+    let j = e.frame.joint_count.min(e.frame.q.len() as u32) as usize;
+    let c = e.command.joint_count.min(e.command.q_ref.len() as u32) as usize;
+    let (f, m, p, s) = (&e.frame, &e.command, &e.plan, &e.status);
+    [
+        Some(serde_json::json!({
+            "sequence": f.sequence, "stamp_ns": f.stamp_ns, "q": &f.q[..j],
+            "qd": &f.qd[..j], "foot_wrench": f.foot_wrench,
+            "imu_orientation": f.imu_orientation,
+            "imu_angular_velocity": f.imu_angular_velocity,
+            "imu_linear_acceleration": f.imu_linear_acceleration,
+            "base_valid": f.base_valid, "base_position": f.base_position,
+            "base_velocity": f.base_velocity, "names": names,
+        })),
+        Some(serde_json::json!({
+            "sequence": m.sequence, "sensor_sequence": m.sensor_sequence, "mode": m.mode,
+            "q_ref": &m.q_ref[..c], "qd_ref": &m.qd_ref[..c], "tau_ff": &m.tau_ff[..c],
+            "kp": &m.kp[..c], "kd": &m.kd[..c], "max_torque": &m.max_torque[..c],
+        })),
+        Some(serde_json::json!({
+            "t": p.t, "phase": p.phase, "support_foot": p.support_foot,
+            "com_ref": p.com_ref,
+            "zmp_ref": (p.zmp_valid != 0).then_some(p.zmp_ref),
+            "stance_sole": (p.zmp_valid != 0).then_some(p.stance_sole),
+            "grf_ref": p.grf_ref,
+            "zmp_cmd": (p.zmp_valid != 0).then_some(p.zmp_cmd),
+            "zmp_ref_world": (p.zmp_valid != 0)
+                .then(|| [p.stance_sole[0] + p.zmp_ref[0], p.stance_sole[1] + p.zmp_ref[1]]),
+            "com_cmd": p.com_cmd, "com_driven": p.com_driven, "feet_ref": p.feet_ref,
+        })),
+        Some(serde_json::json!({
+            "tick": s.tick, "state": s.state, "reason": s.reason,
+            "frames_received": s.frames_received, "frames_rejected": s.frames_rejected,
+            "ticks_without_frame": s.ticks_without_frame,
+            "deadline_misses": s.deadline_misses, "plan_time": s.plan_time,
+            "ik_budget_exhausted": s.ik_budget_exhausted,
+        })),
+        e.truth.map(|t| {
+            serde_json::json!({
+                "t": t.t, "com": t.com, "zmp": t.zmp, "grf_z": t.grf_z, "foot_zmp": t.foot_zmp,
+                "base_position": t.base_position, "base_rpy": t.base_rpy, "soles": t.soles,
+            })
+        }),
+    ]
+}
+
 /// A JSON schema naming Foxglove's well-known schema `title` (Foxglove's panels go by the
 /// name; the fields are Foxglove's, see `crate::foxglove`).
 fn foxglove_schema(title: &str) -> String {
@@ -225,16 +283,7 @@ fn write(
     let mut w = mcap::WriteOptions::new().create(out).map_err(mcap_err)?;
     let meta = BTreeMap::new();
     let mut ch = [0u16; 5];
-    for (k, (title, topic)) in [
-        ("ezr.SensorFrame", "/ezr/rt/sensors"),
-        ("ezr.JointCommand", "/ezr/rt/command"),
-        ("ezr.PlanTelemetry", "/ezr/rt/plan"),
-        ("ezr.Status", "/ezr/rt/status"),
-        ("ezr.Truth", "/ezr/truth"),
-    ]
-    .into_iter()
-    .enumerate()
-    {
+    for (k, (topic, title)) in LOOP_TOPICS.into_iter().enumerate() {
         let s = w
             .add_schema(title, "jsonschema", schema(title).as_bytes())
             .map_err(mcap_err)?;
@@ -254,10 +303,10 @@ fn write(
     let mut n = 0u64;
     let mut last_stamp = 0;
     for e in rx {
+        let s = &e.status;
         if let Some(fr) = frames.as_mut() {
             let ns = e.status.stamp_ns;
-            let truth = e.truth.map(|t| (t.com, t.zmp));
-            let [tf, plan, markers] = fr.tick(ns, &e.frame, &e.command, &e.plan, truth);
+            let [tf, plan, markers] = fr.tick_entry(&e);
             // The geometry once a second (a viewer that seeks or joins late gets it).
             let scene = (n % 1000 == 0).then(|| fr.robot_scene(ns));
             for (id, msg) in [(fx[0], Some(tf)), (fx[1], Some(plan)), (fx[2], scene), (fx[3], Some(markers))] {
@@ -273,48 +322,7 @@ fn write(
             }
         }
         last_stamp = e.status.stamp_ns;
-        let j = e.frame.joint_count.min(e.frame.q.len() as u32) as usize;
-        let c = e.command.joint_count.min(e.command.q_ref.len() as u32) as usize;
-        let (f, m, p, s) = (&e.frame, &e.command, &e.plan, &e.status);
-        let msgs = [
-            serde_json::json!({
-                "sequence": f.sequence, "stamp_ns": f.stamp_ns, "q": &f.q[..j],
-                "qd": &f.qd[..j], "foot_wrench": f.foot_wrench,
-                "imu_orientation": f.imu_orientation,
-                "imu_angular_velocity": f.imu_angular_velocity,
-                "imu_linear_acceleration": f.imu_linear_acceleration,
-                "base_valid": f.base_valid, "base_position": f.base_position,
-                "base_velocity": f.base_velocity, "names": names,
-            }),
-            serde_json::json!({
-                "sequence": m.sequence, "sensor_sequence": m.sensor_sequence, "mode": m.mode,
-                "q_ref": &m.q_ref[..c], "qd_ref": &m.qd_ref[..c], "tau_ff": &m.tau_ff[..c],
-                "kp": &m.kp[..c], "kd": &m.kd[..c], "max_torque": &m.max_torque[..c],
-            }),
-            serde_json::json!({
-                "t": p.t, "phase": p.phase, "support_foot": p.support_foot,
-                "com_ref": p.com_ref,
-                "zmp_ref": (p.zmp_valid != 0).then_some(p.zmp_ref),
-                "stance_sole": (p.zmp_valid != 0).then_some(p.stance_sole),
-                "grf_ref": p.grf_ref,
-                "zmp_cmd": (p.zmp_valid != 0).then_some(p.zmp_cmd),
-                "com_cmd": p.com_cmd, "com_driven": p.com_driven, "feet_ref": p.feet_ref,
-            }),
-            serde_json::json!({
-                "tick": s.tick, "state": s.state, "reason": s.reason,
-                "frames_received": s.frames_received, "frames_rejected": s.frames_rejected,
-                "ticks_without_frame": s.ticks_without_frame,
-                "deadline_misses": s.deadline_misses, "plan_time": s.plan_time,
-                "ik_budget_exhausted": s.ik_budget_exhausted,
-            }),
-        ];
-        let truth = e.truth.map(|t| {
-            serde_json::json!({
-                "t": t.t, "com": t.com, "zmp": t.zmp, "grf_z": t.grf_z, "foot_zmp": t.foot_zmp,
-                "base_position": t.base_position, "base_rpy": t.base_rpy, "soles": t.soles,
-            })
-        });
-        for (id, msg) in ch.iter().zip(msgs.into_iter().map(Some).chain([truth])) {
+        for (id, msg) in ch.iter().zip(loop_messages(&e, names)) {
             let Some(msg) = msg else { continue };
             let header = mcap::records::MessageHeader {
                 channel_id: *id,

@@ -151,6 +151,8 @@ pub struct SimDriver<'m> {
     error: Option<DriverError>,
     digest: CommandDigest,
     log: Option<LogSink>,
+    /// The live view, if any.
+    live: Option<ezr_rt::live::LiveSink>,
     /// The frame the servo received last (logged with the tick it fed).
     last_frame: SensorFrame,
 }
@@ -184,6 +186,7 @@ impl<'m> SimDriver<'m> {
             error: None,
             digest: CommandDigest::default(),
             log: None,
+            live: None,
             last_frame: SensorFrame::default(),
         })
     }
@@ -192,6 +195,12 @@ impl<'m> SimDriver<'m> {
     /// writer: nothing is dropped).
     pub fn log_to(&mut self, sink: LogSink) {
         self.log = Some(sink);
+    }
+
+    /// Serve every applied tick to the live view `sink` (ticks it is not ready for are
+    /// dropped).
+    pub fn live_to(&mut self, sink: ezr_rt::live::LiveSink) {
+        self.live = Some(sink);
     }
 
     /// Stop logging and hand the sink back (to [`LogSink::finish`] it).
@@ -332,8 +341,8 @@ impl<'m> SimDriver<'m> {
         let poses = [0, 1].map(|leg| self.sim.sole_pose(self.model, leg));
         let soles = poses.map(|p| [p.translation.x, p.translation.y, p.translation.z]);
         let sole_yaw = poses.map(|p| p.rotation.euler_angles().2);
-        if let Some(log) = &mut self.log {
-            log.push_wait(&LogEntry {
+        if self.log.is_some() || self.live.is_some() {
+            let entry = LogEntry {
                 frame: self.last_frame,
                 command: *cmd,
                 plan: *plan,
@@ -348,7 +357,13 @@ impl<'m> SimDriver<'m> {
                     base_rpy: meas.base_rpy,
                     soles,
                 }),
-            });
+            };
+            if let Some(log) = &mut self.log {
+                log.push_wait(&entry);
+            }
+            if let Some(live) = &self.live {
+                live.push(&entry);
+            }
         }
         if mode == CommandMode::Track {
             self.records.push(Record {

@@ -98,6 +98,11 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Serve the run live over Foxglove's WebSocket protocol on this address (default
+    /// 127.0.0.1:8765; Foxglove: Open connection, ws://127.0.0.1:8765), paced to the wall
+    /// clock. Only the first planner's run is served.
+    #[arg(long, num_args = 0..=1, default_missing_value = "127.0.0.1:8765", value_name = "ADDR")]
+    live: Option<String>,
     /// Be the robot's driver over iceoryx2 instead of running the control in-process:
     /// serve `ezr-rt loop` (started with the same scenario, robot and planner) on the
     /// services `{prefix}/*`, one physics step per command. Takes the first planner of
@@ -252,6 +257,20 @@ fn main() -> ExitCode {
         "robot {} ({:.1} kg), scenario {:?}",
         model.name, model.mass, scenario
     );
+    let live = match &args.live {
+        Some(addr) => match ezr_rt::live::LiveServer::start(addr, &model) {
+            Ok(s) => {
+                println!("live: ws://{} (Foxglove: Open connection)", s.local_addr());
+                Some(s)
+            }
+            Err(e) => {
+                eprintln!("ezr-sim: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => None,
+    };
+    let live_sink = live.as_ref().map(|s| s.sink());
     // The planners' runs are independent: one thread each (the machine's cores are the
     // limit; the physics itself is serial).
     let multi = if args.quiet {
@@ -282,6 +301,7 @@ fn main() -> ExitCode {
                 // The log is of the first planner's run; its file is created before the
                 // run, so a bad path fails at once.
                 let log = if k == 0 { args.out.clone() } else { None };
+                let live = if k == 0 { live_sink.clone() } else { None };
                 scope.spawn(move || {
                     let r = if driver {
                         bar.finish_and_clear();
@@ -305,6 +325,8 @@ fn main() -> ExitCode {
                     } else {
                         let opts = RunOptions {
                             log,
+                            real_time: live.is_some(),
+                            live,
                             ..RunOptions::default()
                         };
                         simulate_with(model, &cfg, &opts, &mut |f| {

@@ -234,6 +234,11 @@ pub struct RunOptions {
     pub log: Option<PathBuf>,
     /// The servo's safety settings (default: the real-time loop's).
     pub servo: ServoConfig,
+    /// Serve every tick to this live view ([`ezr_rt::live`]).
+    pub live: Option<ezr_rt::live::LiveSink>,
+    /// Pace the simulation to the wall clock (one simulated second per second), for a
+    /// live view; by default it runs as fast as it computes.
+    pub real_time: bool,
 }
 
 /// Run a scenario on `model`: returns the metrics and the per-tick records.
@@ -280,12 +285,22 @@ pub fn simulate_with(
     if let Some(sink) = sink {
         drv.log_to(sink);
     }
+    if let Some(live) = &opts.live {
+        drv.live_to(live.clone());
+    }
+    let wall = std::time::Instant::now();
     let total_ticks = start.planner.sample_count().max(1) as f64;
     let mut stop = None;
     let mut fell = false;
     let mut ticks = 0usize;
     loop {
         let now_ns = (drv.time() * 1e9).round() as u64;
+        if opts.real_time {
+            let ahead = std::time::Duration::from_nanos(now_ns).saturating_sub(wall.elapsed());
+            if !ahead.is_zero() {
+                std::thread::sleep(ahead);
+            }
+        }
         servo.cycle(&mut drv, now_ns);
         ticks += 1;
         let failed = match drv.take_error() {

@@ -71,6 +71,14 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
                 let want = ((r.measured.t - cfg.dt) * 1e9).round() as i64;
                 assert!((msg.log_time as i64 - want).abs() <= 1, "{} {want}", msg.log_time);
             }
+            // The 3-D channels (`python/tests/test_log3d.py` checks their content).
+            "/tf" | "/tf/plan" => {
+                assert_eq!(msg.channel.schema.as_ref().unwrap().name, "foxglove.FrameTransforms");
+                assert!(v["transforms"].as_array().unwrap().len() > model.joints.len());
+            }
+            "/scene/robot" | "/scene/markers" => {
+                assert_eq!(msg.channel.schema.as_ref().unwrap().name, "foxglove.SceneUpdate");
+            }
             other => panic!("unexpected topic {other}"),
         }
     }
@@ -82,10 +90,15 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
         "/ezr/rt/sensors",
         "/ezr/rt/status",
         "/ezr/truth",
+        "/tf",
+        "/tf/plan",
+        "/scene/markers",
     ]
     .into_iter()
     .map(|t| (t.to_string(), n))
     .chain([("/ezr/metrics".to_string(), 1)])
+    // The robot's geometry once a second, from the first tick.
+    .chain([("/scene/robot".to_string(), n.div_ceil(1000))])
     .collect();
     assert_eq!(count, want);
 }
