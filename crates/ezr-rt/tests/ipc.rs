@@ -281,14 +281,24 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
             stale_periods: 100,
             ..ServoConfig::default()
         });
-        let names = servo.model().joint_names();
+        // As `ezr-rt loop --log --live` sets it up.
+        let model = servo.model().clone();
+        let live = ezr_rt::live::LiveServer::start("127.0.0.1:0", &model).unwrap();
+        let mut viewer = live_viewer(live.local_addr());
         let ports = LoopPorts::connect(&services, "test_loop").unwrap();
         let mut lp = ServoLoop::new(servo, ports);
-        lp.log_to(ezr_rt::runlog::LogSink::create(&path2, names).unwrap());
+        lp.log_to(ezr_rt::runlog::LogSink::create_for(&path2, &model).unwrap());
+        lp.live_to(live.sink());
         let r = lp.run(&LoopOptions {
             max_ticks: Some(600),
             ..quiet()
         }).unwrap();
+        // The viewer got the loop's transforms while it ran.
+        let tf = loop {
+            let tungstenite::Message::Binary(b) = viewer.read().unwrap() else { continue };
+            break serde_json::from_slice::<serde_json::Value>(&b[13..]).unwrap();
+        };
+        assert!(tf["transforms"].as_array().unwrap().len() > 12, "{tf}");
         (r, lp.finish_log().unwrap().unwrap())
     })
     .join()
@@ -307,10 +317,22 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
             .push(serde_json::from_slice(&m.data).unwrap());
     }
     let topics: Vec<&str> = per_topic.keys().map(String::as_str).collect();
-    assert_eq!(topics, ["/ezr/rt/command", "/ezr/rt/plan", "/ezr/rt/sensors", "/ezr/rt/status"]);
-    for v in per_topic.values() {
-        assert_eq!(v.len(), 600);
+    assert_eq!(
+        topics,
+        [
+            "/ezr/rt/command", "/ezr/rt/plan", "/ezr/rt/sensors", "/ezr/rt/status",
+            "/scene/markers", "/scene/robot", "/tf", "/tf/plan"
+        ]
+    );
+    for (t, v) in &per_topic {
+        assert_eq!(v.len(), if t == "/scene/robot" { 1 } else { 600 }, "{t}");
     }
+    // The measured tree, from the driver's frames: every joint, rooted at `world` only
+    // when the frame has a base pose (the mock driver's has none).
+    let tf = &per_topic["/tf"][599]["transforms"];
+    let based = per_topic["/ezr/rt/sensors"][599]["base_valid"] != 0;
+    assert_eq!(tf[0]["parent_frame_id"] == "world", based, "{}", tf[0]);
+    assert_eq!(tf.as_array().unwrap().len(), 12 + 1 + 2 + usize::from(based));
     // The status is the report's, tick by tick.
     let status = &per_topic["/ezr/rt/status"];
     for (k, s) in status.iter().enumerate() {
@@ -419,4 +441,27 @@ fn a_driver_that_ends_after_the_plan_is_reported_as_finished() {
     // A driver that died mid-plan is a fault, reported as one.
     let died = report(false, SafeReason::DriverDead).to_string();
     assert!(died.contains("DriverDead") && died.contains("not completed"), "{died}");
+}
+
+/// A WebSocket client of the live view, subscribed to `/tf`.
+fn live_viewer(addr: std::net::SocketAddr) -> tungstenite::WebSocket<std::net::TcpStream> {
+    use tungstenite::client::IntoClientRequest;
+    let mut req = format!("ws://{addr}").into_client_request().unwrap();
+    req.headers_mut()
+        .insert("Sec-WebSocket-Protocol", ezr_rt::live::SUBPROTOCOL.parse().unwrap());
+    let stream = std::net::TcpStream::connect(addr).unwrap();
+    stream.set_read_timeout(Some(std::time::Duration::from_secs(20))).unwrap();
+    let (mut ws, _) = tungstenite::client(req, stream).unwrap();
+    let mut tf = None;
+    while tf.is_none() {
+        let tungstenite::Message::Text(t) = ws.read().unwrap() else { continue };
+        let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
+        if v["op"] == "advertise" {
+            tf = v["channels"].as_array().unwrap().iter().find(|c| c["topic"] == "/tf").cloned();
+        }
+    }
+    let id = tf.unwrap()["id"].as_u64().unwrap();
+    let sub = serde_json::json!({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": id}]});
+    ws.send(tungstenite::Message::text(sub.to_string())).unwrap();
+    ws
 }
