@@ -6,6 +6,7 @@ import pathlib
 import xml.etree.ElementTree as ET
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import ezr
@@ -25,26 +26,20 @@ def _read(path):
     return out, schemas
 
 
-def _matrix(t):
+def _se3(t):
+    """One transform as a Pinocchio SE3 (an oracle of its own for the quaternion algebra)."""
     q, p = t["rotation"], t["translation"]
-    x, y, z, w = q["x"], q["y"], q["z"], q["w"]
-    m = np.eye(4)
-    m[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ]
-    m[:3, 3] = [p["x"], p["y"], p["z"]]
-    return m
+    r = pin.Quaternion(q["w"], q["x"], q["y"], q["z"]).toRotationMatrix()
+    return pin.SE3(r, np.array([p["x"], p["y"], p["z"]]))
 
 
 def _world(tf, frame):
     """`frame`'s world pose composed through the tree of one FrameTransforms message."""
     parent = {t["child_frame_id"]: t for t in tf["transforms"]}
-    m = np.eye(4)
+    m = pin.SE3.Identity()
     while frame != "world":
         t = parent[frame]
-        m = _matrix(t) @ m
+        m = _se3(t) * m
         frame = t["parent_frame_id"]
     return m
 
@@ -78,7 +73,7 @@ def test_each_sole_frame_is_where_the_simulation_put_the_sole_at_every_tick(jump
         if t is None:
             continue  # the first frame: the state before any step
         for leg, name in enumerate(["left_sole", "right_sole"]):
-            p = _world(tf, name)[:3, 3]
+            p = _world(tf, name).translation
             assert np.abs(p - t["soles"][leg]).max() < 1e-9, (frame["stamp_ns"], name, p, t["soles"][leg])
         checked += 1
     assert checked >= len(msgs["/tf"]) - 1

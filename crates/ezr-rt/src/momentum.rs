@@ -135,6 +135,41 @@ pub fn momentum(
     l
 }
 
+/// The plan's ticks, at most [`FEEDFORWARD_MAX_TICKS`].
+fn plan_ticks(planner: &Planner<PLAN_PHASES>) -> Result<usize, FeedforwardError> {
+    let ticks = planner.sample_count() as u64;
+    if ticks > FEEDFORWARD_MAX_TICKS {
+        return Err(FeedforwardError::TooLong { ticks });
+    }
+    Ok(ticks as usize)
+}
+
+/// Walk `planner`'s plan from the posture `q` (rad) with the torso of `attitude` (upright
+/// for `None`), calling `visit` with each tick's sample, posture and the angular momentum
+/// ([`momentum`]) of the motion from the last tick's posture to this one (`None` at the
+/// first tick).
+fn walk_momenta(
+    model: &RobotModel,
+    planner: &Planner<PLAN_PHASES>,
+    q: &[f64],
+    attitude: Option<&Attitude>,
+    visit: &mut dyn FnMut(&ezr_core::Sample, &KinematicsData, Option<Vector3<f64>>),
+) -> Result<(), FeedforwardError> {
+    let dt = planner.plan().dt();
+    let mut last = KinematicsData::new(model);
+    let mut first = true;
+    let mut p = *planner;
+    let torso = |s: &ezr_core::Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
+    walk_plan_with(model, &mut p, q, &torso, &mut |s, data, _| {
+        let l = (!first).then(|| momentum(model, &last, data, dt));
+        first = false;
+        visit(s, data, l);
+        last.link_poses.copy_from_slice(&data.link_poses);
+        last.link_moments.copy_from_slice(&data.link_moments);
+    })?;
+    Ok(())
+}
+
 /// The whole-body ZMP shift `δ` of a plan's motion, one per tick from the plan's first (see
 /// the module documentation). Cheap to clone (shared).
 #[derive(Clone, Debug, PartialEq)]
@@ -174,29 +209,17 @@ pub fn feedforward(
     sole: &SupportPolygon,
     attitude: Option<&Attitude>,
 ) -> Result<Feedforward, FeedforwardError> {
-    let ticks = planner.sample_count() as u64;
-    if ticks > FEEDFORWARD_MAX_TICKS {
-        return Err(FeedforwardError::TooLong { ticks });
-    }
-    let n = ticks as usize;
+    let n = plan_ticks(planner)?;
     let dt = planner.plan().dt();
     let weight = planner.body().mass() * planner.body().gravity();
     // Each tick's planned ZMP (support frame, m; `None` in flight) and vertical force (N),
-    // and the momentum between consecutive ticks (from the last tick's posture, kept).
+    // and the momentum between consecutive ticks.
     let mut samples: Vec<(Option<[f64; 2]>, f64)> = Vec::with_capacity(n);
     let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
-    let mut last = KinematicsData::new(model);
-    let mut p = *planner;
-    let torso = |s: &ezr_core::Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
-    walk_plan_with(model, &mut p, q, &torso, &mut |s, data, _| {
-        if !samples.is_empty() {
-            l_mid.push(momentum(model, &last, data, dt));
-        }
-        last.link_poses.copy_from_slice(&data.link_poses);
-        last.link_moments.copy_from_slice(&data.link_moments);
+    walk_momenta(model, planner, q, attitude, &mut |s, _, l| {
+        l_mid.extend(l);
         samples.push((s.zmp, s.grf_z));
-    })
-    .map_err(FeedforwardError::from)?;
+    })?;
     // L̇ at tick k from the momenta at k − ½ and k + ½; δ = (−L̇_y, L̇_x) / F, the ZMP
     // kept on the sole (beyond it, the rest of L̇ turns the robot about the sole's edge).
     let mut offsets = vec![[0.0; 2]; n];
@@ -268,20 +291,11 @@ pub fn max_tilt_momentum(
     q: &[f64],
     attitude: Option<&Attitude>,
 ) -> Result<f64, FeedforwardError> {
-    let dt = planner.plan().dt();
-    let mut last: Option<KinematicsData> = None;
+    plan_ticks(planner)?;
     let mut worst: f64 = 0.0;
-    let mut p = *planner;
-    let torso = |s: &ezr_core::Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
-    walk_plan_with(model, &mut p, q, &torso, &mut |_, data, _| {
-        match last.as_mut() {
-            Some(prev) => {
-                let l = momentum(model, prev, data, dt);
-                worst = worst.max(l.x.abs()).max(l.y.abs());
-                prev.link_poses.copy_from_slice(&data.link_poses);
-                prev.link_moments.copy_from_slice(&data.link_moments);
-            }
-            None => last = Some(data.clone()),
+    walk_momenta(model, planner, q, attitude, &mut |_, _, l| {
+        if let Some(l) = l {
+            worst = worst.max(l.x.abs()).max(l.y.abs());
         }
     })?;
     Ok(worst)
@@ -301,11 +315,7 @@ pub fn balanced_attitude(
     planner: &Planner<PLAN_PHASES>,
     q: &[f64],
 ) -> Result<Attitude, FeedforwardError> {
-    let ticks = planner.sample_count() as u64;
-    if ticks > FEEDFORWARD_MAX_TICKS {
-        return Err(FeedforwardError::TooLong { ticks });
-    }
-    let n = ticks as usize;
+    let n = plan_ticks(planner)?;
     let dt = planner.plan().dt();
     let first_tick = planner.current().tick;
     let mut att = Attitude {
@@ -316,19 +326,12 @@ pub fn balanced_attitude(
     let mut tilt = vec![Vector3::<f64>::zeros(); n];
     let mut l_mid: Vec<Vector3<f64>> = Vec::with_capacity(n);
     let mut inertia = Vec::with_capacity(n);
-    let mut last = KinematicsData::new(model);
     for _ in 0..ATTITUDE_ITERATIONS {
         l_mid.clear();
         inertia.clear();
-        let mut p = *planner;
-        let current = &att;
-        walk_plan_with(model, &mut p, q, &|s| current.at(s.tick), &mut |_, data, _| {
-            if !inertia.is_empty() {
-                l_mid.push(momentum(model, &last, data, dt));
-            }
+        walk_momenta(model, planner, q, Some(&att), &mut |_, data, l| {
+            l_mid.extend(l);
             inertia.push(centroidal_inertia(model, data));
-            last.link_poses.copy_from_slice(&data.link_poses);
-            last.link_moments.copy_from_slice(&data.link_moments);
         })?;
         let mut turn = Vector3::zeros();
         for (k, t) in tilt.iter_mut().enumerate() {
