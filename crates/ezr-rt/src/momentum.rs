@@ -144,6 +144,10 @@ fn plan_ticks(planner: &Planner<PLAN_PHASES>) -> Result<usize, FeedforwardError>
     Ok(ticks as usize)
 }
 
+/// What [`walk_momenta`] calls each tick with: the sample, the posture and the momentum
+/// since the last tick (kg·m²/s).
+type MomentumVisit<'a> = dyn FnMut(&ezr_core::Sample, &KinematicsData, Option<Vector3<f64>>) + 'a;
+
 /// Walk `planner`'s plan from the posture `q` (rad) with the torso of `attitude` (upright
 /// for `None`), calling `visit` with each tick's sample, posture and the angular momentum
 /// ([`momentum`]) of the motion from the last tick's posture to this one (`None` at the
@@ -153,7 +157,7 @@ fn walk_momenta(
     planner: &Planner<PLAN_PHASES>,
     q: &[f64],
     attitude: Option<&Attitude>,
-    visit: &mut dyn FnMut(&ezr_core::Sample, &KinematicsData, Option<Vector3<f64>>),
+    visit: &mut MomentumVisit,
 ) -> Result<(), FeedforwardError> {
     let dt = planner.plan().dt();
     let mut last = KinematicsData::new(model);
