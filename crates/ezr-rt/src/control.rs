@@ -59,6 +59,31 @@ pub struct ForceControl {
     pub limit: f64,
 }
 
+/// Foot torque control of the stance foot: the measured centre of pressure is driven to
+/// the commanded ZMP through the ankle joints' feedforward torques. The torque that would
+/// move it there (`F_z` times the CoP error, about each ankle axis) is integrated at
+/// `rate` and leaks away with `time_constant`; it acts once the foot is loaded and
+/// `after_touchdown` seconds after a touchdown (not during the impact), within `limit`.
+///
+/// [`crate::task::Config::scaled`] derives it from the robot: `rate = kp / kd` of its
+/// servos (the integral as fast as the servo's own damping time, not faster), the leak
+/// the standing pendulum's time constant `√(z_stand / g)`, `after_touchdown` the landing
+/// servos' time, `limit` the servos' torque limit. Measured (ZMP error RMS, default
+/// control): the shipped robot's jump 20.5 → 12.9 mm, hop 25.7 → 18.2; the second robot's
+/// 15.3 → 10.4 and 21.1 → 17.0; Talos's 11.0 → 9.9 and 16.7 → 17.3. Acting from touchdown,
+/// Talos's jump was worse (12.1 mm): the impact's centre of pressure is no target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootTorqueControl {
+    /// Integration rate, 1/s (0 disables).
+    pub rate: f64,
+    /// Leak time constant, s (> 0).
+    pub time_constant: f64,
+    /// Time after a touchdown before it acts, s.
+    pub after_touchdown: f64,
+    /// Largest correction per ankle joint, N·m (the servos' torque limit).
+    pub limit: f64,
+}
+
 /// Stabilizer gains of the support phase.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlGains {
@@ -82,6 +107,8 @@ pub struct ControlGains {
     pub torso_compliance: f64,
     /// Vertical ground-force control of the stance leg.
     pub force: ForceControl,
+    /// Foot torque control of the stance foot.
+    pub foot: FootTorqueControl,
     /// Start each support phase of a periodic gait (one with an orbit target: running)
     /// from the measured CoM state, so that the planner's deadbeat stride correction acts
     /// on the robot (see `Planner::advance_with`).
@@ -100,7 +127,7 @@ pub struct ControlGains {
 impl ControlGains {
     /// No feedback at all: the state observer, the ZMP, divergent-component and angular
     /// stabilizers, the
-    /// ground-force control, the touchdown restart and re-shoot, the torso compliance and
+    /// ground-force and foot torque control, the touchdown restart and re-shoot, the torso compliance and
     /// the swing feedback off. The servos track the plan's IK alone (the honest comparison
     /// of the planners' models; the robot bounces and falls).
     pub fn open_loop() -> Self {
@@ -110,6 +137,7 @@ impl ControlGains {
         g.zmp.dcm_gain = 0.0;
         g.angular.gain = 0.0;
         g.force.rate = 0.0;
+        g.foot.rate = 0.0;
         g.touchdown_reshoot = false;
         g.touchdown_reset = false;
         g.torso_compliance = 0.0;
@@ -167,6 +195,14 @@ impl Default for ControlGains {
                 time_constant: 0.025,
                 limit: 0.03,
             },
+            // The default robot's (see `FootTorqueControl`): its servos' kp / kd = 20000 /
+            // 200, √(0.765 m / g), its landing time.
+            foot: FootTorqueControl {
+                rate: 100.0,
+                time_constant: 0.2793,
+                after_touchdown: 0.1,
+                limit: 400.0,
+            },
         }
     }
 }
@@ -187,6 +223,9 @@ pub struct Feedback {
     pub soles: [Isometry3<f64>; 2],
     /// Vertical ground reaction force of each foot `[left, right]`, N.
     pub foot_force: [f64; 2],
+    /// Each foot's centre of pressure `[left, right]` in its sole frame (x forward, y
+    /// left, m; `None` unloaded), from the foot wrenches.
+    pub foot_cop: [Option<[f64; 2]>; 2],
 }
 
 /// Joint torques (N·m, into the leg's entries of `tau`) with which leg `leg` carries the
@@ -358,6 +397,11 @@ pub struct Controller<const N: usize> {
     feedforward: Option<Feedforward>,
     /// The balanced torso's orientation per tick, when the plan has one (else upright).
     attitude: Option<Attitude>,
+    /// The foot torque control's integrated ankle torques (the leg's last two joints), N·m.
+    ankle_int: [f64; 2],
+    /// Time since this support phase's touchdown, s (infinite in the first, which starts
+    /// on the ground).
+    since_touchdown: f64,
 }
 
 impl<const N: usize> Controller<N> {
@@ -387,6 +431,8 @@ impl<const N: usize> Controller<N> {
             com_rate_offset: 0.0,
             feedforward: None,
             attitude: None,
+            ankle_int: [0.0; 2],
+            since_touchdown: f64::INFINITY,
         }
     }
 
@@ -424,6 +470,53 @@ impl<const N: usize> Controller<N> {
                 let p = sample.feet[f];
                 Isometry3::translation(p[0], p[1], p[2])
             }),
+        }
+    }
+
+    /// The foot torque control's ankle torques of stance leg `leg` (see
+    /// [`FootTorqueControl`]), added to `tau`: the commanded ZMP `zmp` (about the sole
+    /// centre, world axes, m) against the measured centre of pressure. Uses the posture's
+    /// forward kinematics in `self.data`.
+    fn foot_torque(
+        &mut self,
+        model: &RobotModel,
+        feedback: &Feedback,
+        leg: usize,
+        zmp: [f64; 2],
+        dt: f64,
+        tau: &mut [f64],
+    ) {
+        let g = self.gains.foot;
+        let Some(l) = model.legs.get(leg) else { return };
+        let cop = feedback.foot_cop.get(leg).copied().flatten();
+        let fz = feedback.foot_force.get(leg).copied().unwrap_or(0.0);
+        let active = g.rate > 0.0 && self.since_touchdown >= g.after_touchdown;
+        let (Some(cop), true) = (cop, active && fz > 0.0) else {
+            self.ankle_int = [0.0; 2];
+            return;
+        };
+        let sole = self.data.link_poses[l.foot_link] * l.sole_in_foot();
+        // The commanded ZMP and the torque on the foot that moves the CoP onto it (sole
+        // frame: a torque τ_y on the foot moves the CoP by τ_y / F_z forward, τ_x by
+        // −τ_x / F_z to the left).
+        let d = sole.rotation.inverse() * Vector3::new(zmp[0], zmp[1], 0.0);
+        let (ex, ey) = (d.x - cop[0], d.y - cop[1]);
+        let want = sole.rotation * Vector3::new(-fz * ey, fz * ex, 0.0);
+        // Within the servo's torque (it clamps the feedforward there anyway). The integral
+        // makes up the servo's own position error as well as the CoP's, so it is not
+        // bounded by the sole: bounded at F_z times 0.5, 1 or 2 sole lengths, the shipped
+        // robot's jump tracked its ZMP to 18.1, 15.8 and 14.1 mm against 12.9 unbounded.
+        let cap = g.limit;
+        let k = (g.rate * dt).min(1.0);
+        let leak = (dt / g.time_constant.max(dt)).min(1.0);
+        for (j, &qi) in l.q[4..].iter().enumerate() {
+            let jt = &model.joints[model.q_joints[qi]];
+            let Some(axis) = jt.axis else { continue };
+            let a = (self.data.link_poses[jt.parent] * jt.origin).rotation * axis.into_inner();
+            self.ankle_int[j] = (self.ankle_int[j] * (1.0 - leak) + k * a.dot(&want)).clamp(-cap, cap);
+            if let Some(t) = tau.get_mut(qi) {
+                *t += self.ankle_int[j];
+            }
         }
     }
 
@@ -551,9 +644,13 @@ impl<const N: usize> Controller<N> {
         let mut target = Self::target(&s, off);
         if cur.phase != s.phase {
             self.stance_yaw = None;
+            self.ankle_int = [0.0; 2];
             if s.support_foot.is_some() {
                 self.force_dz = 0.0;
+                self.since_touchdown = 0.0;
             }
+        } else {
+            self.since_touchdown += dt;
         }
         if let Some(f) = s.support_foot {
             // Stance: keep the planned CoM relative to the planned foothold, but about the
@@ -773,6 +870,7 @@ impl<const N: usize> Controller<N> {
                 let sole = target.soles[f.index()].translation.vector;
                 let point = sole + Vector3::new(z[0], z[1], 0.0);
                 stance_torques(model, &self.data, f.index(), &point, &force, tau);
+                self.foot_torque(model, feedback, f.index(), z, dt, tau);
             }
         }
         Ok(Command {

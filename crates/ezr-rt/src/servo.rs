@@ -531,6 +531,7 @@ impl Servo {
         let soles = [0, 1].map(|leg| sole_pose(&self.model, &self.data, leg));
         let c = com(&self.model, &self.data);
         let mut foot_force = [0.0; 2];
+        let mut foot_cop = [None; 2];
         let (mut zx, mut zy, mut total) = (0.0, 0.0, 0.0);
         for leg in 0..2 {
             let [fx, fy, fz, tx, ty, _] = f.foot_wrench[leg];
@@ -538,6 +539,7 @@ impl Servo {
             foot_force[leg] = world.z;
             if fz > COP_MIN_FORCE && world.z > COP_MIN_FORCE {
                 // Centre of pressure in the sole frame, on its bottom face.
+                foot_cop[leg] = Some([-ty / fz, tx / fz]);
                 let cop = soles[leg] * Point3::new(-ty / fz, tx / fz, 0.0);
                 zx += world.z * cop.x;
                 zy += world.z * cop.y;
@@ -551,6 +553,7 @@ impl Servo {
             base_rotation: rot,
             soles,
             foot_force,
+            foot_cop,
         }
     }
 

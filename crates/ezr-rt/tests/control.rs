@@ -100,6 +100,7 @@ fn exact(s: &Sample, force: [f64; 2]) -> Feedback {
         base_rotation: UnitQuaternion::identity(),
         soles: s.feet.map(|p| Isometry3::translation(p[0], p[1], p[2])),
         foot_force: force,
+        foot_cop: [None; 2],
     }
 }
 

@@ -350,6 +350,7 @@ fn controller_refuses_buffers_of_the_wrong_length() {
         base_rotation: UnitQuaternion::identity(),
         soles: [Isometry3::identity(); 2],
         foot_force: [0.0; 2],
+        foot_cop: [None; 2],
     };
     let (mut q, mut qd, mut tau) = (vec![0.0; m.nq], vec![0.0; m.nq - 1], vec![0.0; m.nq]);
     let e = ctl.tick(&m, &fb, &mut q, &mut qd, &mut tau).unwrap_err();
