@@ -15,7 +15,7 @@ use crate::geometry::Shape;
 use crate::kinematics::{KinematicsData, com, forward};
 use crate::msg::{JointCommand, PlanTelemetry, SensorFrame};
 use crate::robot::RobotModel;
-use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 
 /// The topics and schema names, in the order [`Frames::messages`] returns them.
@@ -103,16 +103,8 @@ impl Frames {
         if frame.base_valid == 0 {
             return None;
         }
-        let [w, x, y, z] = frame.imu_orientation;
-        let q = Quaternion::new(w, x, y, z);
-        if !(q.norm() > 0.0) {
-            return None;
-        }
         let p = frame.base_position;
-        Some(Isometry3::from_parts(
-            Translation3::new(p[0], p[1], p[2]),
-            UnitQuaternion::from_quaternion(q),
-        ))
+        Some(Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), frame.orientation()?))
     }
 
     /// The tree of `data` (link frames named with `prefix`), rooted at `world` when

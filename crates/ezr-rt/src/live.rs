@@ -13,7 +13,7 @@
 
 use crate::foxglove::{Frames, TOPICS};
 use crate::robot::RobotModel;
-use crate::runlog::{LOOP_TOPICS, LogEntry, loop_messages};
+use crate::runlog::{LOOP_TOPICS, LogEntry, loop_messages, schema as schema_json};
 use serde_json::{Value, json};
 use std::fmt;
 use std::io::ErrorKind;
@@ -181,7 +181,7 @@ fn accept(stream: TcpStream) -> Option<Viewer> {
         .into_iter()
         .map(|(id, topic, schema)| json!({
             "id": id, "topic": topic, "encoding": "json", "schemaName": schema,
-            "schema": format!(r#"{{"type":"object","title":"{schema}"}}"#), "schemaEncoding": "jsonschema",
+            "schema": schema_json(schema), "schemaEncoding": "jsonschema",
         }))
         .collect();
     ws.send(Message::text(info.to_string())).ok()?;
@@ -273,7 +273,10 @@ fn serve(listener: TcpListener, rx: Receiver<LogEntry>, model: RobotModel, stop:
         let mut entry = match rx.recv_timeout(Duration::from_millis(20)) {
             Ok(e) => e,
             Err(RecvTimeoutError::Timeout) => {
-                let _ = viewers.iter_mut().map(|v| v.ws.flush()).count();
+                // Push out what a full socket held back (an error shows at the next send).
+                for v in &mut viewers {
+                    let _ = v.ws.flush();
+                }
                 continue;
             }
             Err(RecvTimeoutError::Disconnected) => break,

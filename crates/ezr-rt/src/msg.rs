@@ -80,6 +80,16 @@ pub struct SensorFrame {
     pub base_velocity: [f64; 3],
 }
 
+impl SensorFrame {
+    /// The base orientation `imu_orientation` as a unit quaternion (base to world),
+    /// normalized; `None` when it is zero or not finite.
+    pub fn orientation(&self) -> Option<nalgebra::UnitQuaternion<f64>> {
+        let [w, x, y, z] = self.imu_orientation;
+        let q = nalgebra::Quaternion::new(w, x, y, z);
+        (q.norm() > 0.0 && q.norm().is_finite()).then(|| nalgebra::UnitQuaternion::from_quaternion(q))
+    }
+}
+
 impl Default for SensorFrame {
     fn default() -> Self {
         SensorFrame {

@@ -202,10 +202,17 @@ impl LogSink {
     }
 }
 
-fn schema(title: &str) -> String {
-    format!(
-        r#"{{"type":"object","title":"{title}","description":"ezr-rt {title} (fields and units: ezr_rt::msg)"}}"#
-    )
+/// The JSON schema of a channel whose schema is named `title`: the loop's own
+/// (`ezr.*`: fields and units in `crate::msg`) or Foxglove's well-known ones
+/// (`foxglove.*`: Foxglove's panels go by the name; the fields are Foxglove's, see
+/// `crate::foxglove`). The log and the live view advertise the same.
+pub fn schema(title: &str) -> String {
+    let what = if title.starts_with("foxglove.") {
+        format!("Foxglove well-known schema {title}")
+    } else {
+        format!("ezr-rt {title} (fields and units: ezr_rt::msg)")
+    };
+    format!(r#"{{"type":"object","title":"{title}","description":"{what}"}}"#)
 }
 
 /// The loop's topics and their schema titles, in the order [`loop_messages`] returns
@@ -266,12 +273,6 @@ pub fn loop_messages(e: &LogEntry, names: &[String]) -> [Option<serde_json::Valu
     ]
 }
 
-/// A JSON schema naming Foxglove's well-known schema `title` (Foxglove's panels go by the
-/// name; the fields are Foxglove's, see `crate::foxglove`).
-fn foxglove_schema(title: &str) -> String {
-    format!(r#"{{"type":"object","title":"{title}","description":"Foxglove well-known schema {title}"}}"#)
-}
-
 fn write(
     out: BufWriter<File>,
     rx: Receiver<LogEntry>,
@@ -295,7 +296,7 @@ fn write(
     if frames.is_some() {
         for (k, (topic, title)) in TOPICS.iter().enumerate() {
             let s = w
-                .add_schema(title, "jsonschema", foxglove_schema(title).as_bytes())
+                .add_schema(title, "jsonschema", schema(title).as_bytes())
                 .map_err(mcap_err)?;
             fx[k] = w.add_channel(s, topic, "json", &meta).map_err(mcap_err)?;
         }

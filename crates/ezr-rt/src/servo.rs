@@ -34,7 +34,7 @@ use crate::msg::{
 use crate::robot::RobotModel;
 use crate::task::{Config, PLAN_PHASES, Start, TaskError, prepare, soft_legs};
 use ezr_core::plan::PhaseLabel;
-use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::fmt;
 
 /// The safety settings of the loop.
@@ -484,8 +484,8 @@ impl Servo {
     fn kinematics(&mut self, fresh: bool) -> UnitQuaternion<f64> {
         let n = self.model.nq;
         let f = &self.frame;
-        let [w, x, y, z] = f.imu_orientation;
-        let rot = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
+        // The frame checks refused a zero or non-finite orientation.
+        let rot = f.orientation().unwrap_or_else(UnitQuaternion::identity);
         if fresh {
             if f.base_valid != 0 {
                 self.base_position = f.base_position;
