@@ -308,3 +308,27 @@ fn serve(listener: TcpListener, rx: Receiver<LogEntry>, model: RobotModel, stop:
         ticks += 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The real-time side never waits: with the server thread not taking anything (a
+    /// channel nobody reads), every push past the capacity returns at once and counts.
+    #[test]
+    fn a_full_channel_drops_ticks_and_never_blocks() {
+        let (tx, _rx) = sync_channel(LIVE_CAPACITY);
+        let sink = LiveSink { tx, dropped: Arc::new(AtomicU64::new(0)) };
+        let entry = LogEntry {
+            frame: Default::default(),
+            command: Default::default(),
+            plan: Default::default(),
+            status: Default::default(),
+            truth: None,
+        };
+        for _ in 0..LIVE_CAPACITY + 10 {
+            sink.push(&entry);
+        }
+        assert_eq!(sink.dropped(), 10);
+    }
+}
