@@ -71,7 +71,11 @@ enum Responder {
 }
 
 /// A thread on `services` that answers each frame: through a `ServoLoop`, or at once.
-fn responder(services: Services, how: Responder, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
+fn responder(
+    services: Services,
+    how: Responder,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let (model, cfg) = task();
         let ports = LoopPorts::connect(&services, "bench_loop").unwrap();

@@ -102,15 +102,25 @@ fn main() -> ExitCode {
     let cfg = Config::for_robot(scenario, &model).unwrap();
     let dt_ns = (cfg.dt * 1e9).round() as u64;
     let result = match mode.as_str() {
-        "planner" => prepare(&model, &cfg).map_err(|e| e.to_string()).map(|start| {
-            let mut p = start.planner;
-            let mut k = 0u64;
-            while !p.is_finished() && measured_planner_tick(&mut p) {
-                k += 1;
-                ezr_tick_cost_mark(k);
-            }
-            (k, if p.is_finished() { "finished" } else { "failed" }.to_string())
-        }),
+        "planner" => prepare(&model, &cfg)
+            .map_err(|e| e.to_string())
+            .map(|start| {
+                let mut p = start.planner;
+                let mut k = 0u64;
+                while !p.is_finished() && measured_planner_tick(&mut p) {
+                    k += 1;
+                    ezr_tick_cost_mark(k);
+                }
+                (
+                    k,
+                    if p.is_finished() {
+                        "finished"
+                    } else {
+                        "failed"
+                    }
+                    .to_string(),
+                )
+            }),
         "servo-mock" | "servo-sim" => Servo::new(model.clone(), cfg, ServoConfig::default())
             .map_err(|e| e.to_string())
             .and_then(|mut servo| {

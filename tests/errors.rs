@@ -312,7 +312,14 @@ fn quat_strategy() -> impl Strategy<Value = [f64; 4]> {
 /// Random tensors that are not a body's: asymmetric, not positive definite, or breaking a
 /// triangle inequality, built so that each case breaks exactly the rule it names.
 fn invalid_tensor_strategy() -> impl Strategy<Value = ([[f64; 3]; 3], &'static str)> {
-    (0.5f64..10.0, 0.5f64..10.0, 0.0f64..1.0, quat_strategy(), 0usize..3, 0.05f64..5.0)
+    (
+        0.5f64..10.0,
+        0.5f64..10.0,
+        0.0f64..1.0,
+        quat_strategy(),
+        0usize..3,
+        0.05f64..5.0,
+    )
         .prop_map(|(a, b, share, quat, kind, d)| match kind {
             0 => {
                 let mut m = rotated_tensor(a, b, share, quat);

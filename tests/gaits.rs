@@ -156,7 +156,11 @@ fn assert_continuous(out: &[Sample], dt: f64) {
                     "foot {f} jump at t = {}: moved {df} m with velocities {va}, {vb} m/s",
                     b.t
                 );
-                assert!(df.abs() <= 1.01 * fvmax * dt + 1e-12, "foot {f} jump at t = {}", b.t);
+                assert!(
+                    df.abs() <= 1.01 * fvmax * dt + 1e-12,
+                    "foot {f} jump at t = {}",
+                    b.t
+                );
             }
         }
     }

@@ -111,3 +111,27 @@ def test_run_is_periodic_and_its_zmp_stays_in_the_sole(unsym):
     speed = (r.com[-1, 0] - r.com[0, 0]) / r.t[-1]
     assert abs(speed - 0.30 / 0.28) < 1e-6
     assert abs(rep["speed_mps"] - 0.30 / 0.28) < 1e-12
+
+
+def _landing_shares(traj, g):
+    """The planned ground force in the first support tick after each flight, as a share of
+    the weight, recomputed from the planned CoM velocity (finite differences), not from
+    the plan's own ``grf_z``."""
+    sf = np.asarray(traj.support_foot)
+    vz = np.asarray(traj.com_velocity)[:, 2]
+    dt = float(traj.t[1] - traj.t[0])
+    starts = [k for k in range(1, len(sf) - 1) if sf[k - 1] < 0 <= sf[k]]
+    return [((vz[k + 1] - vz[k]) / dt + g) / g for k in starts]
+
+
+def test_the_hop_lands_with_the_weight_carried_and_the_paper_jump_in_free_fall():
+    g = 9.81
+    body = ezr.RigidBody(60.0, [[3.0, 0, 0], [0, 3.0, 0], [0, 0, 0.5]], g)
+    for plan, default in [(ezr.plan_hop, 1.0), (ezr.plan_jump, 0.0)]:
+        shares = _landing_shares(plan(body), g)
+        assert len(shares) >= 5
+        assert np.allclose(shares, default, atol=0.05), (plan.__name__, shares)
+        half = _landing_shares(plan(body, landing_load=0.5), g)
+        assert np.allclose(half, 0.5, atol=0.05), (plan.__name__, half)
+        with pytest.raises(ezr.EzrError, match="landing_load"):
+            plan(body, landing_load=1.5)

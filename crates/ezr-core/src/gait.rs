@@ -227,6 +227,14 @@ pub struct VerticalJumpParams {
     /// 0.3 m/s: touchdown 10 / 8 / 7 / 3 ms early, CoM error RMS 22 / 20 / 18 / 15 mm, but
     /// ZMP error RMS 26 / 28 / 29 / 32 mm (the harder impact): no setting improves both.
     pub touchdown_speed: f64,
+    /// Share of the body's weight (0 to 1) that the ground carries at each planned
+    /// touchdown after a flight: the support's height profile starts with the vertical
+    /// acceleration `−g (1 − landing_load)`. 0 (the paper's, the default) plans a landing
+    /// at free fall, the ground force rising from zero, which a real leg that meets the
+    /// ground cannot do: its stiffness loads the ground at once. 1 plans the weight carried
+    /// from the first tick. The lift-off keeps free fall (the ground force falls to zero
+    /// there, as it does for a leg that leaves the ground).
+    pub landing_load: f64,
     /// The free foot's offset from the CoM (world axes), m.
     pub free_foot_offset: [f64; 3],
     /// Sole of the jumping foot (support frame), m.
@@ -264,6 +272,7 @@ impl VerticalJumpParams {
             foothold: [0.0, 0.0, 0.0],
             foot_clearance: 0.02,
             touchdown_speed: 0.0,
+            landing_load: 0.0,
             free_foot_offset: [0.0, 0.20, -0.65],
             sole: DEFAULT_SOLE,
             dt: 0.001,
@@ -272,7 +281,14 @@ impl VerticalJumpParams {
     }
 
     /// Hopping in place: repeated one-legged hops with a short bouncing support
-    /// (`T_s = 0.25 s`, `T_f = 0.12 s`, 8 hops), one crouch at the start only.
+    /// (`T_s = 0.25 s`, `T_f = 0.12 s`, 8 hops), one crouch at the start only, each landing
+    /// planned with the weight carried at touchdown (`landing_load` 1).
+    ///
+    /// The landing load is 1 here and 0 (the paper's) in the jump, by measurement in the
+    /// physics simulation with the default control (`ablation` example, ZMP / CoM tracking
+    /// error RMS, mm, 0 → 1): the hop on the shipped robot 18.2 / 8.3 → 15.9 / 7.8, on the
+    /// second robot 17.0 / 5.6 → 14.0 / 4.8, on Talos 17.3 / 9.1 → 14.8 / 8.2; the jump, whose
+    /// landing is absorbed by a 0.2 s crouch, within 0.3 mm either way on all three.
     pub fn hopping() -> Self {
         VerticalJumpParams {
             support_time: 0.25,
@@ -283,6 +299,7 @@ impl VerticalJumpParams {
             push_time: 0.25,
             rise_time: 0.40,
             profile: SupportProfile::Bounce,
+            landing_load: 1.0,
             ..Self::paper()
         }
     }
@@ -319,6 +336,12 @@ impl VerticalJumpParams {
             p.touchdown_speed,
             p.touchdown_speed >= 0.0,
             ">= 0 m/s",
+        )?;
+        check(
+            "landing_load",
+            p.landing_load,
+            (0.0..=1.0).contains(&p.landing_load),
+            "in [0, 1]",
         )?;
         for (v, n) in p
             .foothold
@@ -456,7 +479,7 @@ pub fn vertical_jumps<const N: usize>(
     let vz = 0.5 * g * p.flight_time;
     let (zs, zl) = (p.z_stand, p.z_stand - p.crouch_depth);
     let lift = Boundary::new(zs, vz, -g);
-    let land = Boundary::new(zs, -vz, -g);
+    let land = Boundary::new(zs, -vz, -g * (1.0 - p.landing_load));
     let bottom = Boundary::rest(zl);
     let zmp = ZmpKnots::constant(0.0, 0.0, &p.sole).map_err(|_| {
         JumpError::Invalid(InvalidParameter {

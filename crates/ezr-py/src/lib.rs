@@ -633,6 +633,7 @@ fn jump_params(
     z_stand: Option<f64>,
     crouch_depth: Option<f64>,
     foot_clearance: Option<f64>,
+    landing_load: Option<f64>,
     support_foot: &str,
     angular_velocity: &str,
 ) -> PyResult<VerticalJumpParams> {
@@ -644,6 +645,7 @@ fn jump_params(
         z_stand: z_stand.unwrap_or(base.z_stand),
         crouch_depth: crouch_depth.unwrap_or(base.crouch_depth),
         foot_clearance: foot_clearance.unwrap_or(base.foot_clearance),
+        landing_load: landing_load.unwrap_or(base.landing_load),
         foot: foot(support_foot)?,
         model: model(angular_velocity)?,
         ..base
@@ -653,11 +655,12 @@ fn jump_params(
 /// The paper's one-legged vertical jumping: crouch, push, then ``cycles`` × (flight,
 /// support), rising to stand at the end. Defaults: flight_time 0.12 s, support_time 0.75 s,
 /// cycles 5 (1 to 31), dt 0.001 s (1e-5 to 0.1 s), z_stand 0.80 m, crouch_depth 0.06 m,
-/// foot_clearance 0.02 m (the sole lands at rest), rest_time 0.35 s, push_time 0.20 s.
-/// ZMP reference (0, 0). The
+/// foot_clearance 0.02 m (the sole lands at rest), rest_time 0.35 s, push_time 0.20 s,
+/// landing_load 0 (0 to 1: the share of the weight the ground carries at each planned
+/// touchdown; 0 is the paper's free-fall landing). ZMP reference (0, 0). The
 /// plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError.
 #[pyfunction]
-#[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, rest_time = None, push_time = None, support_foot = "right", angular_velocity = "twist_free"))]
+#[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, rest_time = None, push_time = None, landing_load = None, support_foot = "right", angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
 fn plan_jump(
     py: Python<'_>,
@@ -671,6 +674,7 @@ fn plan_jump(
     foot_clearance: Option<f64>,
     rest_time: Option<f64>,
     push_time: Option<f64>,
+    landing_load: Option<f64>,
     support_foot: &str,
     angular_velocity: &str,
 ) -> PyResult<Trajectory> {
@@ -684,6 +688,7 @@ fn plan_jump(
         z_stand,
         crouch_depth,
         foot_clearance,
+        landing_load,
         support_foot,
         angular_velocity,
     )?;
@@ -696,9 +701,10 @@ fn plan_jump(
 
 /// Hopping in place: repeated one-legged hops with a short bouncing support. Defaults:
 /// flight_time 0.12 s, support_time 0.25 s, cycles 8 (1 to 31), dt 0.001 s (1e-5 to
-/// 0.1 s). The plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError.
+/// 0.1 s), landing_load 1 (0 to 1: the share of the weight the ground carries at each
+/// planned touchdown, here all of it; 0 lands at free fall, as the paper's jump). The plan lasts at most 600 s and yields at most 1e7 samples. Raises EzrError.
 #[pyfunction]
-#[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, support_foot = "right", angular_velocity = "twist_free"))]
+#[pyo3(signature = (body, *, flight_time = None, support_time = None, cycles = None, dt = None, z_stand = None, crouch_depth = None, foot_clearance = None, landing_load = None, support_foot = "right", angular_velocity = "twist_free"))]
 #[allow(clippy::too_many_arguments)]
 fn plan_hop(
     py: Python<'_>,
@@ -710,6 +716,7 @@ fn plan_hop(
     z_stand: Option<f64>,
     crouch_depth: Option<f64>,
     foot_clearance: Option<f64>,
+    landing_load: Option<f64>,
     support_foot: &str,
     angular_velocity: &str,
 ) -> PyResult<Trajectory> {
@@ -722,6 +729,7 @@ fn plan_hop(
         z_stand,
         crouch_depth,
         foot_clearance,
+        landing_load,
         support_foot,
         angular_velocity,
     )?;
@@ -1018,7 +1026,10 @@ fn simulate(
     d.set_item("com_error_rms_m", tr.com_error_rms_m)?;
     d.set_item("com_error_max_m", tr.com_error_max_m)?;
     d.set_item("touchdowns_missed", tr.touchdowns_missed)?;
-    d.set_item("touchdown_placement_error_max_m", tr.touchdown_placement_error_max_m)?;
+    d.set_item(
+        "touchdown_placement_error_max_m",
+        tr.touchdown_placement_error_max_m,
+    )?;
     d.set_item("touchdown_time_error_max_s", tr.touchdown_time_error_max_s)?;
     let tds = PyList::empty(py);
     for td in &tr.touchdowns {
@@ -1097,7 +1108,10 @@ fn check_robot(py: Python<'_>, robot: Option<std::path::PathBuf>) -> PyResult<Py
     d.set_item("name", &model.name)?;
     d.set_item("mass", model.mass)?;
     d.set_item("com", c.com.to_vec())?;
-    d.set_item("inertia", c.inertia.iter().map(|r| r.to_vec()).collect::<Vec<_>>())?;
+    d.set_item(
+        "inertia",
+        c.inertia.iter().map(|r| r.to_vec()).collect::<Vec<_>>(),
+    )?;
     d.set_item("leg_length", s.leg_length)?;
     d.set_item("hip_width", s.hip_width)?;
     d.set_item("foot_y", s.foot_y)?;
@@ -1161,7 +1175,9 @@ fn check_robot(py: Python<'_>, robot: Option<std::path::PathBuf>) -> PyResult<Py
                 e.set_item("reason", why.to_string())?;
                 let joint = match why {
                     ezr_rt::task::TaskError::Infeasible(r) => Some(r.name.clone()),
-                    ezr_rt::task::TaskError::FootBelowGround { limited_by, .. } => limited_by.clone(),
+                    ezr_rt::task::TaskError::FootBelowGround { limited_by, .. } => {
+                        limited_by.clone()
+                    }
                     _ => None,
                 };
                 e.set_item("joint", joint)?;
@@ -1190,7 +1206,9 @@ fn robot_inertia(
     let mut qv = vec![0.0; model.nq];
     for (name, v) in &q {
         let Some(i) = names.iter().position(|n| n == name) else {
-            return Err(err(format_args!("q[{name:?}]: no such revolute joint in the model")));
+            return Err(err(format_args!(
+                "q[{name:?}]: no such revolute joint in the model"
+            )));
         };
         if !v.is_finite() {
             return Err(err(format_args!("q[{name:?}] = {v}: must be finite")));
@@ -1209,7 +1227,9 @@ fn robot_inertia(
     Ok((
         model.mass,
         vec![c.x, c.y, c.z],
-        (0..3).map(|r| (0..3).map(|k| i[(r, k)]).collect()).collect(),
+        (0..3)
+            .map(|r| (0..3).map(|k| i[(r, k)]).collect())
+            .collect(),
     ))
 }
 

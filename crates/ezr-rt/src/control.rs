@@ -5,8 +5,8 @@
 
 use crate::contact::FOOT_LOADED_FORCE;
 use crate::ik::{IkBudget, IkError, IkTarget, IkVelocity, rates_after_solve, solve_within};
-use crate::kinematics::forward;
 use crate::kinematics::KinematicsData;
+use crate::kinematics::forward;
 use crate::momentum::{Attitude, Feedforward};
 use crate::robot::RobotModel;
 use ezr_core::planner::{Planner, Sample, StepError};
@@ -513,7 +513,8 @@ impl<const N: usize> Controller<N> {
             let jt = &model.joints[model.q_joints[qi]];
             let Some(axis) = jt.axis else { continue };
             let a = (self.data.link_poses[jt.parent] * jt.origin).rotation * axis.into_inner();
-            self.ankle_int[j] = (self.ankle_int[j] * (1.0 - leak) + k * a.dot(&want)).clamp(-cap, cap);
+            self.ankle_int[j] =
+                (self.ankle_int[j] * (1.0 - leak) + k * a.dot(&want)).clamp(-cap, cap);
             if let Some(t) = tau.get_mut(qi) {
                 *t += self.ankle_int[j];
             }
@@ -785,7 +786,14 @@ impl<const N: usize> Controller<N> {
         let residual;
         let mut best_z = target.com.z;
         let ik_saturated = loop {
-            let out = solve_within(model, &mut self.data, &target, &mut self.base, q, &mut budget);
+            let out = solve_within(
+                model,
+                &mut self.data,
+                &target,
+                &mut self.base,
+                q,
+                &mut budget,
+            );
             let spent = budget.iterations == 0 || budget.factorizations == 0;
             let (r, e) = match out {
                 Ok(sol) => {

@@ -14,10 +14,10 @@ use crate::link::DriverLink;
 use crate::msg::{
     CommandMode, INTERFACE_VERSION, JointCommand, MAX_JOINTS, PlanTelemetry, SensorFrame, Status,
 };
-use std::fmt;
 use crate::os;
 use crate::robot::RobotModel;
 use crate::task::Start;
+use std::fmt;
 
 /// Share of the remaining error each joint closes per command (a first-order servo; a
 /// perfect echo would make the loop's swing-height feedback, tuned for real servos' lag,
@@ -54,7 +54,10 @@ impl fmt::Display for MockError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             MockError::TooManyJoints { nq, max } => {
-                write!(f, "the model has {nq} joints, the messages carry at most {max}")
+                write!(
+                    f,
+                    "the model has {nq} joints, the messages carry at most {max}"
+                )
             }
         }
     }

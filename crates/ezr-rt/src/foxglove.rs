@@ -78,7 +78,16 @@ fn entity(ns: u64, frame: &str, id: &str) -> serde_json::Map<String, Value> {
     e.insert("lifetime".into(), json!({"sec": 0, "nsec": 0}));
     e.insert("frame_locked".into(), true.into());
     e.insert("metadata".into(), json!([]));
-    for k in ["arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models"] {
+    for k in [
+        "arrows",
+        "cubes",
+        "spheres",
+        "cylinders",
+        "lines",
+        "triangles",
+        "texts",
+        "models",
+    ] {
         e.insert(k.into(), json!([]));
     }
     e
@@ -95,7 +104,11 @@ impl Frames {
     pub fn new(model: RobotModel) -> Self {
         let measured = KinematicsData::new(&model);
         let planned = KinematicsData::new(&model);
-        Frames { model, measured, planned }
+        Frames {
+            model,
+            measured,
+            planned,
+        }
     }
 
     /// The base pose a frame gives (`None` when it has none).
@@ -104,7 +117,10 @@ impl Frames {
             return None;
         }
         let p = frame.base_position;
-        Some(Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), frame.orientation()?))
+        Some(Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            frame.orientation()?,
+        ))
     }
 
     /// The tree of `data` (link frames named with `prefix`), rooted at `world` when
@@ -121,7 +137,12 @@ impl Frames {
             out.push(transform(ns, &name(j.parent), &name(j.child), &rel));
         }
         for (leg, sole) in m.legs.iter().zip(SOLE_FRAMES) {
-            out.push(transform(ns, &name(leg.foot_link), &format!("{prefix}{sole}"), &leg.sole_in_foot()));
+            out.push(transform(
+                ns,
+                &name(leg.foot_link),
+                &format!("{prefix}{sole}"),
+                &leg.sole_in_foot(),
+            ));
         }
         json!({"transforms": out})
     }
@@ -131,26 +152,50 @@ impl Frames {
         let m = &self.model;
         let mut entities = Vec::new();
         for (prefix, alpha) in [("", 1.0), (PLAN_PREFIX, 0.3)] {
-            let c = if prefix.is_empty() { color(0.6, 0.65, 0.75, alpha) } else { color(0.2, 0.8, 0.3, alpha) };
+            let c = if prefix.is_empty() {
+                color(0.6, 0.65, 0.75, alpha)
+            } else {
+                color(0.2, 0.8, 0.3, alpha)
+            };
             for (i, (link, vis)) in m.links.iter().zip(&m.visuals).enumerate() {
                 let frame = format!("{prefix}{}", link.name);
                 let mut e = entity(ns, &frame, &format!("{prefix}link/{i}"));
                 for v in vis {
                     let p = pose(&v.origin);
                     match &v.shape {
-                        Shape::Box { size } => push(&mut e, "cubes", json!({
-                            "pose": p, "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": c})),
-                        Shape::Cylinder { radius, length } => push(&mut e, "cylinders", json!({
+                        Shape::Box { size } => push(
+                            &mut e,
+                            "cubes",
+                            json!({
+                            "pose": p, "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": c}),
+                        ),
+                        Shape::Cylinder { radius, length } => push(
+                            &mut e,
+                            "cylinders",
+                            json!({
                             "pose": p, "size": {"x": 2.0 * radius, "y": 2.0 * radius, "z": length},
-                            "bottom_scale": 1.0, "top_scale": 1.0, "color": c})),
-                        Shape::Capsule { radius, length } => push(&mut e, "cylinders", json!({
+                            "bottom_scale": 1.0, "top_scale": 1.0, "color": c}),
+                        ),
+                        Shape::Capsule { radius, length } => push(
+                            &mut e,
+                            "cylinders",
+                            json!({
                             "pose": p, "size": {"x": 2.0 * radius, "y": 2.0 * radius, "z": length + 2.0 * radius},
-                            "bottom_scale": 1.0, "top_scale": 1.0, "color": c})),
-                        Shape::Sphere { radius } => push(&mut e, "spheres", json!({
-                            "pose": p, "size": {"x": 2.0 * radius, "y": 2.0 * radius, "z": 2.0 * radius}, "color": c})),
-                        Shape::Mesh { url, scale } => push(&mut e, "models", json!({
+                            "bottom_scale": 1.0, "top_scale": 1.0, "color": c}),
+                        ),
+                        Shape::Sphere { radius } => push(
+                            &mut e,
+                            "spheres",
+                            json!({
+                            "pose": p, "size": {"x": 2.0 * radius, "y": 2.0 * radius, "z": 2.0 * radius}, "color": c}),
+                        ),
+                        Shape::Mesh { url, scale } => push(
+                            &mut e,
+                            "models",
+                            json!({
                             "pose": p, "scale": {"x": scale[0], "y": scale[1], "z": scale[2]}, "color": c,
-                            "override_color": false, "url": url, "media_type": "", "data": ""})),
+                            "override_color": false, "url": url, "media_type": "", "data": ""}),
+                        ),
                     }
                 }
                 entities.push(Value::Object(e));
@@ -159,10 +204,14 @@ impl Frames {
                 let frame = format!("{prefix}{sole}");
                 let mut e = entity(ns, &frame, &format!("{prefix}{sole}"));
                 let centre = Isometry3::translation(0.0, 0.0, 0.001);
-                push(&mut e, "cubes", json!({
+                push(
+                    &mut e,
+                    "cubes",
+                    json!({
                     "pose": pose(&centre),
                     "size": {"x": leg.sole_size[0], "y": leg.sole_size[1], "z": 0.002},
-                    "color": color(0.9, 0.6, 0.1, alpha)}));
+                    "color": color(0.9, 0.6, 0.1, alpha)}),
+                );
                 entities.push(Value::Object(e));
             }
         }
@@ -190,26 +239,50 @@ impl Frames {
         let n = m.nq;
         let base = Self::base(frame);
         let pose0 = base.unwrap_or_else(Isometry3::identity);
-        forward(m, &mut self.measured, &pose0, &frame.q[..n.min(frame.q.len())]);
-        forward(m, &mut self.planned, &pose0, &command.q_ref[..n.min(command.q_ref.len())]);
+        forward(
+            m,
+            &mut self.measured,
+            &pose0,
+            &frame.q[..n.min(frame.q.len())],
+        );
+        forward(
+            m,
+            &mut self.planned,
+            &pose0,
+            &command.q_ref[..n.min(command.q_ref.len())],
+        );
         let tf = self.tree(ns, &self.measured, "", base.is_some());
         let tf_plan = self.tree(ns, &self.planned, PLAN_PREFIX, base.is_some());
         let mut e = entity(ns, "world", "markers");
-        let sphere = |p: &Vector3<f64>, d: f64, c: Value| {
-            json!({"pose": pose(&Isometry3::translation(p.x, p.y, p.z)), "size": {"x": d, "y": d, "z": d}, "color": c})
-        };
+        let sphere = |p: &Vector3<f64>, d: f64, c: Value| json!({"pose": pose(&Isometry3::translation(p.x, p.y, p.z)), "size": {"x": d, "y": d, "z": d}, "color": c});
         let (com_m, zmp_m) = match truth {
             Some((c, z)) => (Vector3::new(c[0], c[1], c[2]), z),
             None => (com(m, &self.measured), None),
         };
-        push(&mut e, "spheres", sphere(&Vector3::from(plan.com_ref), 0.04, color(0.1, 0.8, 0.2, 0.8)));
+        push(
+            &mut e,
+            "spheres",
+            sphere(
+                &Vector3::from(plan.com_ref),
+                0.04,
+                color(0.1, 0.8, 0.2, 0.8),
+            ),
+        );
         if base.is_some() {
-            push(&mut e, "spheres", sphere(&com_m, 0.04, color(0.9, 0.2, 0.2, 0.8)));
+            push(
+                &mut e,
+                "spheres",
+                sphere(&com_m, 0.04, color(0.9, 0.2, 0.2, 0.8)),
+            );
         }
         if plan.zmp_valid != 0 {
             let s = plan.stance_sole;
             let z = Vector3::new(s[0] + plan.zmp_ref[0], s[1] + plan.zmp_ref[1], s[2]);
-            push(&mut e, "spheres", sphere(&z, 0.025, color(0.1, 0.8, 0.2, 0.9)));
+            push(
+                &mut e,
+                "spheres",
+                sphere(&z, 0.025, color(0.1, 0.8, 0.2, 0.9)),
+            );
         }
         let mut cops = Vec::new();
         for (leg, w) in m.legs.iter().zip(&frame.foot_wrench) {
@@ -224,17 +297,25 @@ impl Frames {
                 UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2)
             });
             let len = f.norm() * FORCE_SCALE;
-            push(&mut e, "arrows", json!({
+            push(
+                &mut e,
+                "arrows",
+                json!({
                 "pose": pose(&Isometry3::from_parts(Translation3::from(cop.coords), dir)),
                 "shaft_length": (len - 0.04).max(0.0), "shaft_diameter": 0.01,
-                "head_length": 0.04_f64.min(len), "head_diameter": 0.03, "color": color(0.9, 0.5, 0.1, 0.9)}));
+                "head_length": 0.04_f64.min(len), "head_diameter": 0.03, "color": color(0.9, 0.5, 0.1, 0.9)}),
+            );
         }
         let zmp_m = zmp_m.map(|z| Vector3::new(z[0], z[1], 0.0)).or_else(|| {
             let total: f64 = cops.iter().map(|c| c.1).sum();
             (total > 0.0).then(|| cops.iter().map(|c| c.0 * c.1).sum::<Vector3<f64>>() / total)
         });
         if let Some(z) = zmp_m {
-            push(&mut e, "spheres", sphere(&z, 0.025, color(0.9, 0.2, 0.2, 0.9)));
+            push(
+                &mut e,
+                "spheres",
+                sphere(&z, 0.025, color(0.9, 0.2, 0.2, 0.9)),
+            );
         }
         let phase = match (plan.phase, plan.support_foot) {
             (1, 0) => "support (left)",
@@ -243,9 +324,13 @@ impl Frames {
             _ => "",
         };
         let above = Isometry3::translation(com_m.x, com_m.y, com_m.z + 0.6);
-        push(&mut e, "texts", json!({
+        push(
+            &mut e,
+            "texts",
+            json!({
             "pose": pose(&above), "billboard": true, "font_size": 14.0, "scale_invariant": true,
-            "color": color(1.0, 1.0, 1.0, 1.0), "text": format!("t = {:.3} s  {phase}", plan.t)}));
+            "color": color(1.0, 1.0, 1.0, 1.0), "text": format!("t = {:.3} s  {phase}", plan.t)}),
+        );
         let markers = json!({"deletions": [], "entities": [Value::Object(e)]});
         [tf, tf_plan, markers]
     }

@@ -138,15 +138,35 @@ mod tests {
         let v = visuals(urdf, Some(Path::new("/robots"))).unwrap();
         assert_eq!(v.len(), 3);
         let (a, b) = (&v[0].1, &v[1].1);
-        assert_eq!(a[0].shape, Shape::Box { size: [0.1, 0.2, 0.3] });
+        assert_eq!(
+            a[0].shape,
+            Shape::Box {
+                size: [0.1, 0.2, 0.3]
+            }
+        );
         assert!((a[0].origin.translation.vector.z - 0.1).abs() < 1e-15);
-        assert_eq!(a[1].shape, Shape::Cylinder { radius: 0.05, length: 0.4 });
+        assert_eq!(
+            a[1].shape,
+            Shape::Cylinder {
+                radius: 0.05,
+                length: 0.4
+            }
+        );
         assert_eq!(b[0].shape, Shape::Sphere { radius: 0.07 });
         assert_eq!(
             b[1].shape,
-            Shape::Mesh { url: "file:///robots/meshes/foot.stl".into(), scale: [0.001; 3] }
+            Shape::Mesh {
+                url: "file:///robots/meshes/foot.stl".into(),
+                scale: [0.001; 3]
+            }
         );
-        assert_eq!(b[2].shape, Shape::Mesh { url: "package://p/m.dae".into(), scale: [1.0; 3] });
+        assert_eq!(
+            b[2].shape,
+            Shape::Mesh {
+                url: "package://p/m.dae".into(),
+                scale: [1.0; 3]
+            }
+        );
         assert!(v[2].1.is_empty());
     }
 }

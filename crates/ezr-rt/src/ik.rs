@@ -366,17 +366,20 @@ fn solve_impl(
     let mut pinned_before: Option<usize> = None;
     let mut r = residual(model, data, target, base_position, q);
     let mut it = 0;
-    let mut factor: Option<(SMatrix<f64, 15, 15>, nalgebra::LU<f64, nalgebra::U15, nalgebra::U15>)> =
-        None;
+    let mut factor: Option<(
+        SMatrix<f64, 15, 15>,
+        nalgebra::LU<f64, nalgebra::U15, nalgebra::U15>,
+    )> = None;
     let mut last = f64::INFINITY;
-    let joint_limit = |c: usize, value: f64, residual: f64, iterations: usize| IkError::JointLimit {
-        joint: model.q_joints[vars[c]],
-        residual,
-        iterations,
-        value,
-        lower: limits[c].0,
-        upper: limits[c].1,
-    };
+    let joint_limit =
+        |c: usize, value: f64, residual: f64, iterations: usize| IkError::JointLimit {
+            joint: model.q_joints[vars[c]],
+            residual,
+            iterations,
+            value,
+            lower: limits[c].0,
+            upper: limits[c].1,
+        };
     while r.amax() > IK_TOLERANCE {
         let rn = r.amax();
         // Held at the same limit by two steps in a row and no longer converging (the
@@ -387,10 +390,7 @@ fn solve_impl(
             }
         }
         let refactor = !(factor.is_some() && rn < 0.1 * last);
-        if budget.iterations == 0
-            || (refactor && budget.factorizations == 0)
-            || !rn.is_finite()
-        {
+        if budget.iterations == 0 || (refactor && budget.factorizations == 0) || !rn.is_finite() {
             if let Some((c, value)) = pinned {
                 return Err(joint_limit(c, value, rn, it));
             }

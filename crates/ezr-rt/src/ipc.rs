@@ -15,10 +15,10 @@
 //! dead process when the next node is created (its default), so a driver killed with
 //! SIGKILL can be restarted without cleaning shared memory by hand.
 
+use crate::link::DriverLink;
 use crate::msg::{
     JointCommand, LoopState, PlanTelemetry, SafeReason, SensorFrame, Services, Status,
 };
-use crate::link::DriverLink;
 use crate::os;
 use crate::runlog::{LogEntry, LogError, LogSink, LogSummary};
 use crate::servo::Servo;
@@ -171,7 +171,13 @@ fn port_err(service: &str) -> impl Fn(&dyn Debug) -> ConnectError + '_ {
 pub fn publisher<T: Debug + ZeroCopySend + Copy + 'static>(
     node: &IpcNode,
     name: &str,
-) -> Result<(PortFactory<ipc::Service, T, ()>, Publisher<ipc::Service, T, ()>), ConnectError> {
+) -> Result<
+    (
+        PortFactory<ipc::Service, T, ()>,
+        Publisher<ipc::Service, T, ()>,
+    ),
+    ConnectError,
+> {
     let f = service::<T>(node, name)?;
     let p = f
         .publisher_builder()
@@ -184,7 +190,13 @@ pub fn publisher<T: Debug + ZeroCopySend + Copy + 'static>(
 pub fn subscriber<T: Debug + ZeroCopySend + Copy + 'static>(
     node: &IpcNode,
     name: &str,
-) -> Result<(PortFactory<ipc::Service, T, ()>, Subscriber<ipc::Service, T, ()>), ConnectError> {
+) -> Result<
+    (
+        PortFactory<ipc::Service, T, ()>,
+        Subscriber<ipc::Service, T, ()>,
+    ),
+    ConnectError,
+> {
     let f = service::<T>(node, name)?;
     let s = f
         .subscriber_builder()
@@ -435,7 +447,11 @@ impl fmt::Display for LoopReport {
                 self.reason,
                 s.tick,
                 s.plan_time,
-                if self.completed { "completed" } else { "not completed" }
+                if self.completed {
+                    "completed"
+                } else {
+                    "not completed"
+                }
             )?;
         }
         if let Some(e) = &self.control_error {
@@ -545,7 +561,9 @@ impl ServoLoop {
         let mut warnings = vec![];
         if opts.realtime {
             if let Err(e) = os::lock_memory() {
-                warnings.push(format!("memory not locked (mlockall: {e}); running unlocked"));
+                warnings.push(format!(
+                    "memory not locked (mlockall: {e}); running unlocked"
+                ));
             }
             if let Err(e) = os::realtime_priority(opts.priority) {
                 warnings.push(format!(
@@ -595,8 +613,8 @@ impl ServoLoop {
                 ended_at = Some(ticks);
             }
             let lingered = ended_at.is_some_and(|t| ticks - t >= opts.linger_ticks);
-            let waited_out = state == LoopState::Waiting
-                && opts.wait_ticks.is_some_and(|w| ticks >= w);
+            let waited_out =
+                state == LoopState::Waiting && opts.wait_ticks.is_some_and(|w| ticks >= w);
             if os::terminate_requested() {
                 interrupted = true;
                 break;

@@ -26,24 +26,24 @@
 // `!(a <= b)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod contact;
 pub mod control;
-pub mod ik;
-pub mod kinematics;
-pub mod momentum;
+pub mod driver;
 pub mod foxglove;
 pub mod geometry;
-pub mod live;
-pub mod robot;
-pub mod setup;
-pub mod urdf_text;
-pub mod task;
-pub mod msg;
-pub mod servo;
-pub mod link;
-pub mod contact;
-pub mod timing;
+pub mod ik;
 #[cfg(feature = "ipc")]
 pub mod ipc;
-pub mod driver;
-pub mod runlog;
+pub mod kinematics;
+pub mod link;
+pub mod live;
+pub mod momentum;
+pub mod msg;
 pub mod os;
+pub mod robot;
+pub mod runlog;
+pub mod servo;
+pub mod setup;
+pub mod task;
+pub mod timing;
+pub mod urdf_text;

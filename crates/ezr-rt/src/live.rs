@@ -18,9 +18,9 @@ use serde_json::{Value, json};
 use std::fmt;
 use std::io::ErrorKind;
 use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
-use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 use tungstenite::handshake::server::{Request, Response};
@@ -96,7 +96,10 @@ impl LiveServer {
     /// Serve `model`'s robot on `addr` (e.g. `127.0.0.1:8765`; port 0 picks a free one:
     /// see [`LiveServer::local_addr`]).
     pub fn start(addr: &str, model: &RobotModel) -> Result<Self, LiveError> {
-        let bind_err = |error| LiveError::Bind { addr: addr.to_string(), error };
+        let bind_err = |error| LiveError::Bind {
+            addr: addr.to_string(),
+            error,
+        };
         let listener = TcpListener::bind(addr).map_err(bind_err)?;
         listener.set_nonblocking(true).map_err(bind_err)?;
         let local = listener.local_addr().map_err(bind_err)?;
@@ -109,7 +112,10 @@ impl LiveServer {
             .spawn(move || serve(listener, rx, model, &flag))
             .map_err(|_| LiveError::Thread)?;
         Ok(LiveServer {
-            sink: LiveSink { tx, dropped: Arc::new(AtomicU64::new(0)) },
+            sink: LiveSink {
+                tx,
+                dropped: Arc::new(AtomicU64::new(0)),
+            },
             addr: local,
             stop,
             thread: Some(thread),
@@ -179,15 +185,23 @@ fn accept(stream: TcpStream) -> Option<Viewer> {
     });
     let adverts: Vec<Value> = channels()
         .into_iter()
-        .map(|(id, topic, schema)| json!({
-            "id": id, "topic": topic, "encoding": "json", "schemaName": schema,
-            "schema": schema_json(schema), "schemaEncoding": "jsonschema",
-        }))
+        .map(|(id, topic, schema)| {
+            json!({
+                "id": id, "topic": topic, "encoding": "json", "schemaName": schema,
+                "schema": schema_json(schema), "schemaEncoding": "jsonschema",
+            })
+        })
         .collect();
     ws.send(Message::text(info.to_string())).ok()?;
-    ws.send(Message::text(json!({"op": "advertise", "channels": adverts}).to_string())).ok()?;
+    ws.send(Message::text(
+        json!({"op": "advertise", "channels": adverts}).to_string(),
+    ))
+    .ok()?;
     ws.get_mut().set_nonblocking(true).ok()?;
-    Some(Viewer { ws, subs: Vec::new() })
+    Some(Viewer {
+        ws,
+        subs: Vec::new(),
+    })
 }
 
 /// Read what a viewer sent (non-blocking); `false` when it is gone. Returns the channels
@@ -196,11 +210,15 @@ fn read_requests(v: &mut Viewer, new: &mut Vec<u32>) -> bool {
     loop {
         match v.ws.read() {
             Ok(Message::Text(t)) => {
-                let Ok(req) = serde_json::from_str::<Value>(t.as_str()) else { continue };
+                let Ok(req) = serde_json::from_str::<Value>(t.as_str()) else {
+                    continue;
+                };
                 match req["op"].as_str() {
                     Some("subscribe") => {
                         for s in req["subscriptions"].as_array().into_iter().flatten() {
-                            if let (Some(id), Some(ch)) = (s["id"].as_u64(), s["channelId"].as_u64()) {
+                            if let (Some(id), Some(ch)) =
+                                (s["id"].as_u64(), s["channelId"].as_u64())
+                            {
                                 v.subs.push((id as u32, ch as u32));
                                 new.push(ch as u32);
                             }
@@ -318,7 +336,10 @@ mod tests {
     #[test]
     fn a_full_channel_drops_ticks_and_never_blocks() {
         let (tx, _rx) = sync_channel(LIVE_CAPACITY);
-        let sink = LiveSink { tx, dropped: Arc::new(AtomicU64::new(0)) };
+        let sink = LiveSink {
+            tx,
+            dropped: Arc::new(AtomicU64::new(0)),
+        };
         let entry = LogEntry {
             frame: Default::default(),
             command: Default::default(),

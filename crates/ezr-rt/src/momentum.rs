@@ -163,7 +163,8 @@ fn walk_momenta(
     let mut last = KinematicsData::new(model);
     let mut first = true;
     let mut p = *planner;
-    let torso = |s: &ezr_core::Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
+    let torso =
+        |s: &ezr_core::Sample| attitude.map_or(UnitQuaternion::identity(), |a| a.at(s.tick));
     walk_plan_with(model, &mut p, q, &torso, &mut |s, data, _| {
         let l = (!first).then(|| momentum(model, &last, data, dt));
         first = false;
@@ -346,7 +347,11 @@ pub fn balanced_attitude(
                 turn -= Vector3::new(w.x, w.y, 0.0) * dt;
             }
         }
-        att.table = Arc::new(tilt.iter().map(|t| UnitQuaternion::from_scaled_axis(*t)).collect());
+        att.table = Arc::new(
+            tilt.iter()
+                .map(|t| UnitQuaternion::from_scaled_axis(*t))
+                .collect(),
+        );
     }
     Ok(att)
 }

@@ -86,7 +86,8 @@ impl SensorFrame {
     pub fn orientation(&self) -> Option<nalgebra::UnitQuaternion<f64>> {
         let [w, x, y, z] = self.imu_orientation;
         let q = nalgebra::Quaternion::new(w, x, y, z);
-        (q.norm() > 0.0 && q.norm().is_finite()).then(|| nalgebra::UnitQuaternion::from_quaternion(q))
+        (q.norm() > 0.0 && q.norm().is_finite())
+            .then(|| nalgebra::UnitQuaternion::from_quaternion(q))
     }
 }
 
@@ -141,7 +142,11 @@ impl CommandMode {
 /// Servo law, per joint `i`, that the driver applies until the next command:
 /// `τ = clamp(kp·(q_ref − q) + kd·(qd_ref − q̇) + tau_ff, −max_torque, max_torque)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.JointCommand.v2"))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("ezr.JointCommand.v2")
+)]
 #[repr(C)]
 pub struct JointCommand {
     /// [`INTERFACE_VERSION`].
@@ -293,7 +298,11 @@ pub struct Status {
 /// What the plan asked for this tick, published by the loop after each tick (for monitors
 /// and for the simulation's metrics).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.PlanTelemetry.v2"))]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("ezr.PlanTelemetry.v2")
+)]
 #[repr(C)]
 pub struct PlanTelemetry {
     /// [`INTERFACE_VERSION`].

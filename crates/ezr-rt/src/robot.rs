@@ -142,7 +142,10 @@ impl fmt::Display for LoadError {
                 path: Some(path),
                 message,
             } => write!(f, "URDF {}: {message}", path.display()),
-            LoadError::Urdf { path: None, message } => write!(f, "URDF: {message}"),
+            LoadError::Urdf {
+                path: None,
+                message,
+            } => write!(f, "URDF: {message}"),
             LoadError::UnknownLink { role, link } => {
                 write!(f, "{role} = {link:?}: no such link in the URDF")
             }
@@ -173,9 +176,13 @@ impl fmt::Display for LoadError {
             LoadError::PackageNotFound { uri, searched } => {
                 write!(f, "{uri}: package not found in ")?;
                 if searched.is_empty() {
-                    write!(f, "any directory (ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and CMAKE_PREFIX_PATH are unset)")?;
+                    write!(
+                        f,
+                        "any directory (ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and CMAKE_PREFIX_PATH are unset)"
+                    )?;
                 } else {
-                    let dirs: Vec<String> = searched.iter().map(|d| d.display().to_string()).collect();
+                    let dirs: Vec<String> =
+                        searched.iter().map(|d| d.display().to_string()).collect();
                     write!(f, "{}", dirs.join(", "))?;
                 }
                 write!(
@@ -267,7 +274,11 @@ pub fn package_search_path(extra: &[PathBuf]) -> Vec<PathBuf> {
     let mut dirs = vec![];
     let split = |var: &str| -> Vec<PathBuf> {
         std::env::var_os(var)
-            .map(|v| std::env::split_paths(&v).filter(|p| !p.as_os_str().is_empty()).collect())
+            .map(|v| {
+                std::env::split_paths(&v)
+                    .filter(|p| !p.as_os_str().is_empty())
+                    .collect()
+            })
             .unwrap_or_default()
     };
     dirs.extend(split("ROS_PACKAGE_PATH"));
@@ -286,7 +297,11 @@ pub fn resolve_package_uri(uri: &str, dirs: &[PathBuf]) -> Result<PathBuf, LoadE
     for d in dirs {
         let candidates = [d.join(name), d.clone()];
         for (k, c) in candidates.iter().enumerate() {
-            let is_pkg = if k == 0 { c.is_dir() } else { c.file_name().is_some_and(|f| f == name) };
+            let is_pkg = if k == 0 {
+                c.is_dir()
+            } else {
+                c.file_name().is_some_and(|f| f == name)
+            };
             if is_pkg && c.join(path).exists() {
                 return Ok(c.join(path));
             }
@@ -425,7 +440,10 @@ impl RobotModel {
         })?;
         let dir = urdf_path.parent().map(Path::to_path_buf);
         Self::build(&urdf, &roles, dir.as_deref()).map_err(|e| match e {
-            LoadError::Urdf { path: None, message } => LoadError::Urdf {
+            LoadError::Urdf {
+                path: None,
+                message,
+            } => LoadError::Urdf {
                 path: Some(urdf_path),
                 message,
             },
@@ -616,8 +634,15 @@ impl RobotModel {
             }
             if !r.sole_rotation.iter().all(|v| v.is_finite()) {
                 return Err(LoadError::BadFrame {
-                    field: if name == "left" { "left.sole_rotation" } else { "right.sole_rotation" },
-                    problem: format!("{:?}: three finite angles (roll, pitch, yaw) in rad", r.sole_rotation),
+                    field: if name == "left" {
+                        "left.sole_rotation"
+                    } else {
+                        "right.sole_rotation"
+                    },
+                    problem: format!(
+                        "{:?}: three finite angles (roll, pitch, yaw) in rad",
+                        r.sole_rotation
+                    ),
                 });
             }
             let [rr, rp, ry] = r.sole_rotation;

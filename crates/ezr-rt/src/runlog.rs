@@ -137,7 +137,11 @@ impl LogSink {
         Self::start(path, model.joint_names(), Some(model.clone()))
     }
 
-    fn start(path: &Path, joint_names: Vec<String>, model: Option<RobotModel>) -> Result<Self, LogError> {
+    fn start(
+        path: &Path,
+        joint_names: Vec<String>,
+        model: Option<RobotModel>,
+    ) -> Result<Self, LogError> {
         let file = File::create(path).map_err(|error| LogError::Io {
             path: path.to_path_buf(),
             error,
@@ -181,7 +185,12 @@ impl LogSink {
 
     /// [`LogSink::finish`], writing one last JSON message `json` on `topic` (schema title
     /// `title`) after every tick: e.g. the simulation's metrics on `/ezr/metrics`.
-    pub fn finish_with_summary(self, topic: &str, title: &str, json: String) -> Result<LogSummary, LogError> {
+    pub fn finish_with_summary(
+        self,
+        topic: &str,
+        title: &str,
+        json: String,
+    ) -> Result<LogSummary, LogError> {
         if let Ok(mut s) = self.summary.lock() {
             *s = Some((topic.to_string(), title.to_string(), json));
         }
@@ -310,7 +319,12 @@ fn write(
             let [tf, plan, markers] = fr.tick_entry(&e);
             // The geometry once a second (a viewer that seeks or joins late gets it).
             let scene = (n % 1000 == 0).then(|| fr.robot_scene(ns));
-            for (id, msg) in [(fx[0], Some(tf)), (fx[1], Some(plan)), (fx[2], scene), (fx[3], Some(markers))] {
+            for (id, msg) in [
+                (fx[0], Some(tf)),
+                (fx[1], Some(plan)),
+                (fx[2], scene),
+                (fx[3], Some(markers)),
+            ] {
                 let Some(msg) = msg else { continue };
                 let header = mcap::records::MessageHeader {
                     channel_id: id,
@@ -349,7 +363,8 @@ fn write(
             log_time: last_stamp,
             publish_time: last_stamp,
         };
-        w.write_to_known_channel(&header, json.as_bytes()).map_err(mcap_err)?;
+        w.write_to_known_channel(&header, json.as_bytes())
+            .map_err(mcap_err)?;
     }
     w.finish().map_err(mcap_err)?;
     Ok(n)

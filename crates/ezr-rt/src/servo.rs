@@ -23,13 +23,13 @@
 //! Every buffer is allocated in [`Servo::new`]; a tick does not allocate (tested with a
 //! counting allocator over 10⁵ ticks in `crates/ezr-rt/tests/alloc.rs`).
 
-use crate::control::{ControlError, Controller, Feedback};
 use crate::contact::COP_MIN_FORCE;
-use crate::link::DriverLink;
+use crate::control::{ControlError, Controller, Feedback};
 use crate::kinematics::{KinematicsData, com, forward, sole_pose};
+use crate::link::DriverLink;
 use crate::msg::{
-    CommandMode, INTERFACE_VERSION, JointCommand, LoopState, MAX_JOINTS, PlanTelemetry,
-    SafeReason, SensorFrame, Status,
+    CommandMode, INTERFACE_VERSION, JointCommand, LoopState, MAX_JOINTS, PlanTelemetry, SafeReason,
+    SensorFrame, Status,
 };
 use crate::robot::RobotModel;
 use crate::task::{Config, PLAN_PHASES, Start, TaskError, prepare, soft_legs};
@@ -94,7 +94,10 @@ impl fmt::Display for ServoError {
         match self {
             ServoError::Task(e) => write!(f, "task: {e}"),
             ServoError::TooManyJoints { nq, max } => {
-                write!(f, "the model has {nq} joints, the messages carry at most {max}")
+                write!(
+                    f,
+                    "the model has {nq} joints, the messages carry at most {max}"
+                )
             }
             ServoError::Config { field, allowed } => write!(f, "{field}: allowed {allowed}"),
         }
@@ -495,8 +498,9 @@ impl Servo {
                 forward(&self.model, &mut self.data, &probe, &f.q[..n]);
                 let shift = match s.support_foot {
                     Some(foot) => {
-                        let sole =
-                            sole_pose(&self.model, &self.data, foot.index()).translation.vector;
+                        let sole = sole_pose(&self.model, &self.data, foot.index())
+                            .translation
+                            .vector;
                         Vector3::from(s.feet[foot.index()]) - sole
                     }
                     None => Vector3::from(s.com.p) - com(&self.model, &self.data),

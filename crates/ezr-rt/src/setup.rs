@@ -229,7 +229,11 @@ impl std::error::Error for SetupError {}
 /// The leg's pitch joints (axis along the body's y at the zero posture) as `(hip, knee,
 /// ankle)` `q` indices with the sign of their axis along +y, or `None` when the leg has
 /// fewer than three.
-fn pitch_joints(model: &RobotModel, data: &KinematicsData, leg: usize) -> Option<[(usize, f64); 3]> {
+fn pitch_joints(
+    model: &RobotModel,
+    data: &KinematicsData,
+    leg: usize,
+) -> Option<[(usize, f64); 3]> {
     let hip = hip_position(model, data, leg);
     let sole = sole_pose(model, data, leg).translation.vector;
     let mut pitch = vec![];
@@ -251,7 +255,10 @@ fn pitch_joints(model: &RobotModel, data: &KinematicsData, leg: usize) -> Option
     let knee = pitch
         .iter()
         .max_by(|a, b| a.2.min(a.3).total_cmp(&b.2.min(b.3)))?;
-    let hip_p = pitch.iter().filter(|p| p.0 != knee.0).min_by(|a, b| a.2.total_cmp(&b.2))?;
+    let hip_p = pitch
+        .iter()
+        .filter(|p| p.0 != knee.0)
+        .min_by(|a, b| a.2.total_cmp(&b.2))?;
     let ankle = pitch
         .iter()
         .filter(|p| p.0 != knee.0 && p.0 != hip_p.0)
@@ -272,7 +279,12 @@ fn hip_position(model: &RobotModel, data: &KinematicsData, leg: usize) -> Vector
 /// limits. Falls back on [`RobotModel::flexed_knees`] for a leg without three pitch joints.
 pub fn bent_knees(model: &RobotModel, bend: f64) -> Vec<f64> {
     let mut data = KinematicsData::new(model);
-    forward(model, &mut data, &Isometry3::identity(), &vec![0.0; model.nq]);
+    forward(
+        model,
+        &mut data,
+        &Isometry3::identity(),
+        &vec![0.0; model.nq],
+    );
     let mut q = vec![0.0; model.nq];
     let fallback = model.flexed_knees(bend);
     let limits = |qi: usize| model.joints[model.q_joints[qi]].limits;
@@ -356,7 +368,14 @@ fn stand_at(
     q: &mut [f64],
 ) -> Result<(f64, usize), IkError> {
     let mut budget = IkBudget::OFFLINE;
-    solve_within(model, data, &standing_target(foot_y, z), base, q, &mut budget)?;
+    solve_within(
+        model,
+        data,
+        &standing_target(foot_y, z),
+        base,
+        q,
+        &mut budget,
+    )?;
     Ok(worst_margin(model, q))
 }
 
@@ -491,8 +510,15 @@ pub fn setup(model: &RobotModel) -> Result<Setup, SetupError> {
     stand_at(model, &mut data, foot_y, z_stand, &mut base, &mut posture)
         .map_err(|e| named(z_stand, e))?;
     let margins = margins(model, &posture);
-    let (foot_lift, foot_lift_joint) = lift(model, &mut data, foot_y, z_stand, leg_length, &posture, base);
-    forward(model, &mut data, &Isometry3::translation(base.x, base.y, base.z), &posture);
+    let (foot_lift, foot_lift_joint) = lift(
+        model, &mut data, foot_y, z_stand, leg_length, &posture, base,
+    );
+    forward(
+        model,
+        &mut data,
+        &Isometry3::translation(base.x, base.y, base.z),
+        &posture,
+    );
     let c = com(model, &data);
     let i_yy = centroidal_inertia(model, &data)[(1, 1)];
     let pendulum_inertia = i_yy + model.mass * (c.x * c.x + c.z * c.z);

@@ -9,12 +9,12 @@
 use crate::control::{ControlGains, Controller};
 use crate::ik::{IkBudget, IkError, IkVelocity, rates, solve, solve_ignoring_limits};
 use crate::kinematics::{KinematicsData, forward, rigid_body};
+use crate::momentum::{Attitude, Feedforward};
 use crate::robot::RobotModel;
+use crate::setup::{Setup, SetupError, Similarity, bent_knees, setup};
 use ezr_core::angular::AngularVelocityModel;
 use ezr_core::gait::{RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
 use ezr_core::plan::{PhaseLabel, Plan};
-use crate::momentum::{Attitude, Feedforward};
-use crate::setup::{Setup, SetupError, Similarity, bent_knees, setup};
 use ezr_core::zmp_reference::SupportPolygon;
 use ezr_core::{Planner, RigidBody, Sample};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
@@ -53,7 +53,6 @@ impl Default for ServoGains {
         }
     }
 }
-
 
 /// How the robot stands and the scale of its gaits: from [`crate::setup::setup`] in
 /// [`Config::for_robot`], the default robot's in [`Config::new`].
@@ -323,7 +322,11 @@ impl Config {
 
     /// [`Config::for_robot`] at control period `dt` (s): the scaled times are whole ticks
     /// of `dt`.
-    pub fn for_robot_at(scenario: Scenario, model: &RobotModel, dt: f64) -> Result<Self, SetupError> {
+    pub fn for_robot_at(
+        scenario: Scenario,
+        model: &RobotModel,
+        dt: f64,
+    ) -> Result<Self, SetupError> {
         let s = setup(model)?;
         Ok(Self::scaled(scenario, Stance::of(model, &s), dt))
     }
@@ -346,8 +349,7 @@ impl Config {
         if c.control.foot.rate > 0.0 && c.servo.kd > 0.0 {
             c.control.foot.rate = c.servo.kp / c.servo.kd;
         }
-        c.control.foot.time_constant =
-            (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
+        c.control.foot.time_constant = (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
         c.control.foot.after_touchdown = c.landing_time;
         c.control.foot.limit = c.servo.max_torque;
         c.control.zmp.limit *= sim.length;
@@ -415,7 +417,6 @@ impl Torso {
     }
 }
 
-
 /// The scenario's gait for `body`, standing as `stance` with the right foot the stance
 /// foot at `(0, −foot_y, 0)` (see [`prepare`]), the body's angular velocity from `model`.
 fn plan<const N: usize>(
@@ -441,9 +442,9 @@ fn plan<const N: usize>(
                 model,
                 ..shape.params(dt, stance)
             };
-            run::<N>(body, &p).map(|(p, _)| p).map_err(|e| {
-                TaskError::Plan(explain_run::<N>(body, dt, stance, shape, e))
-            })
+            run::<N>(body, &p)
+                .map(|(p, _)| p)
+                .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, shape, e)))
         }
     }
 }
@@ -461,13 +462,21 @@ pub fn jump_params(scenario: Scenario, dt: f64, stance: &Stance) -> VerticalJump
     let t = |x: f64| sim.duration(x, dt);
     VerticalJumpParams {
         foothold: [0.0, -stance.foot_y, 0.0],
-        free_foot_offset: [0.0, 2.0 * stance.foot_y, -(stance.z_stand - stance.foot_lift)],
+        free_foot_offset: [
+            0.0,
+            2.0 * stance.foot_y,
+            -(stance.z_stand - stance.foot_lift),
+        ],
         dt,
         z_stand: stance.z_stand,
         flight_time: t(base.flight_time),
         support_time: t(base.support_time),
         crouch_time: t(base.crouch_time),
-        rest_time: if base.rest_time > 0.0 { t(base.rest_time) } else { 0.0 },
+        rest_time: if base.rest_time > 0.0 {
+            t(base.rest_time)
+        } else {
+            0.0
+        },
         push_time: t(base.push_time),
         rise_time: t(base.rise_time),
         crouch_depth: base.crouch_depth * sim.length,
@@ -496,9 +505,27 @@ fn explain_run<const N: usize>(
     let tick = |x: f64| (x / dt).round() * dt;
     let mm = |x: f64| (x * 1e3).round() * 1e-3;
     let params: [(&str, &str, Get, Set, &dyn Fn(f64) -> f64); 3] = [
-        ("stride_length", "m", |s| s.stride_length, |s, v| s.stride_length = v, &mm),
-        ("support_time", "s", |s| s.support_time, |s, v| s.support_time = v, &tick),
-        ("flight_time", "s", |s| s.flight_time, |s, v| s.flight_time = v, &tick),
+        (
+            "stride_length",
+            "m",
+            |s| s.stride_length,
+            |s, v| s.stride_length = v,
+            &mm,
+        ),
+        (
+            "support_time",
+            "s",
+            |s| s.support_time,
+            |s, v| s.support_time = v,
+            &tick,
+        ),
+        (
+            "flight_time",
+            "s",
+            |s| s.flight_time,
+            |s, v| s.flight_time = v,
+            &tick,
+        ),
     ];
     let default = RunShape::scaled(&stance.similarity, dt);
     let mut notes = vec![];
@@ -534,7 +561,6 @@ fn explain_run<const N: usize>(
         format!("{} (planner: {error})", notes.join("; "))
     }
 }
-
 
 /// Why a task could not be prepared.
 #[derive(Debug, Clone, PartialEq)]
@@ -677,7 +703,14 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         .map_err(|e| plan_err(&e))?;
     let mut first = Planner::new(
         provisional,
-        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &provisional, cfg.dt, stance, cfg.planner.angular_velocity())?,
+        plan::<PLAN_PHASES>(
+            cfg.scenario,
+            &cfg.run,
+            &provisional,
+            cfg.dt,
+            stance,
+            cfg.planner.angular_velocity(),
+        )?,
     )
     .map_err(|e| plan_err(&e))?;
     let walk_from = first;
@@ -715,7 +748,14 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     };
     let mut planner = Planner::new(
         body,
-        plan::<PLAN_PHASES>(cfg.scenario, &cfg.run, &body, cfg.dt, stance, cfg.planner.angular_velocity())?,
+        plan::<PLAN_PHASES>(
+            cfg.scenario,
+            &cfg.run,
+            &body,
+            cfg.dt,
+            stance,
+            cfg.planner.angular_velocity(),
+        )?,
     )
     .map_err(|e| plan_err(&e))?;
     // The torso's orientation over the plan, before anything moves.
@@ -750,9 +790,8 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         com: v3(s0.com.v),
         soles: [v3(s0.feet_velocity[0]), v3(s0.feet_velocity[1])],
     };
-    let base_velocity =
-        rates(model, &mut data, &target, &v0, &base, &q, &mut qd)
-            .map_err(TaskError::initial_pose(model))?;
+    let base_velocity = rates(model, &mut data, &target, &v0, &base, &q, &mut qd)
+        .map_err(TaskError::initial_pose(model))?;
     Ok(Start {
         sample: *planner.current(),
         planner,
@@ -944,7 +983,12 @@ pub fn feasibility_with(
 /// still on the ground after its planned lift-off keeps the soft servo until it leaves
 /// (stiffening a loaded leg kicks the robot up). The others get [`Config::servo`]: a soft
 /// swing leg sags under its own weight and drags its foot.
-pub fn soft_legs(cfg: &Config, sample: &Sample, since_touchdown: f64, foot_force: [f64; 2]) -> [bool; 2] {
+pub fn soft_legs(
+    cfg: &Config,
+    sample: &Sample,
+    since_touchdown: f64,
+    foot_force: [f64; 2],
+) -> [bool; 2] {
     [0, 1].map(|leg| {
         let stance = sample.support_foot.map(|f| f.index()) == Some(leg);
         (stance && since_touchdown <= cfg.landing_time)

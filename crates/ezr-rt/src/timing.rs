@@ -172,7 +172,9 @@ mod tests {
         let mut v = vec![];
         let mut x: u64 = 12345;
         for _ in 0..100_000 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let u = (x >> 11) as f64 / (1u64 << 53) as f64;
             let ns = (20_000.0 / (1.0 - u).powf(0.5)).min(3e6) as u64;
             h.record(ns);
@@ -182,7 +184,10 @@ mod tests {
         for q in [0.5, 0.9, 0.99, 0.999] {
             let exact = v[((q * v.len() as f64).ceil() as usize).max(1) - 1];
             let got = h.quantile(q);
-            assert!(got <= exact && (exact - got) as f64 <= exact as f64 / 32.0, "q {q}: {got} vs {exact}");
+            assert!(
+                got <= exact && (exact - got) as f64 <= exact as f64 / 32.0,
+                "q {q}: {got} vs {exact}"
+            );
         }
         assert_eq!(h.max(), *v.last().unwrap());
         assert_eq!(h.count(), 100_000);
@@ -191,19 +196,49 @@ mod tests {
     #[test]
     fn on_time_ticks_follow_the_grid() {
         let mut d = Deadline::new(1_000, 1_000);
-        assert_eq!(d.after_tick(1_300), Wake { at: 2_000, missed: 0 });
-        assert_eq!(d.after_tick(2_999), Wake { at: 3_000, missed: 0 });
+        assert_eq!(
+            d.after_tick(1_300),
+            Wake {
+                at: 2_000,
+                missed: 0
+            }
+        );
+        assert_eq!(
+            d.after_tick(2_999),
+            Wake {
+                at: 3_000,
+                missed: 0
+            }
+        );
     }
 
     #[test]
     fn one_long_tick_rephases_without_catch_up_burst() {
         let mut d = Deadline::new(0, 1_000);
         // Tick due at 0 ends at 3 500: deadlines 1 000, 2 000 and 3 000 passed.
-        assert_eq!(d.after_tick(3_500), Wake { at: 4_000, missed: 3 });
+        assert_eq!(
+            d.after_tick(3_500),
+            Wake {
+                at: 4_000,
+                missed: 3
+            }
+        );
         // The next tick is on the grid again and in time: one tick per period, no burst.
-        assert_eq!(d.after_tick(4_100), Wake { at: 5_000, missed: 0 });
+        assert_eq!(
+            d.after_tick(4_100),
+            Wake {
+                at: 5_000,
+                missed: 0
+            }
+        );
         // Ending exactly on a deadline misses it.
-        assert_eq!(d.after_tick(6_000), Wake { at: 7_000, missed: 1 });
+        assert_eq!(
+            d.after_tick(6_000),
+            Wake {
+                at: 7_000,
+                missed: 1
+            }
+        );
     }
 
     #[test]

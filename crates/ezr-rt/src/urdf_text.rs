@@ -122,10 +122,26 @@ mod tests {
 <transmission name="t"><joint name="j"/></transmission>
 <sensor name="s"/></robot>"#;
         let s = strip_unused(urdf);
-        for gone in ["commented", "grey", "texture", "package://", "<collision", "<gazebo", "imu", "transmission", "<sensor", "<visual>"] {
+        for gone in [
+            "commented",
+            "grey",
+            "texture",
+            "package://",
+            "<collision",
+            "<gazebo",
+            "imu",
+            "transmission",
+            "<sensor",
+            "<visual>",
+        ] {
             assert!(!s.contains(gone), "{gone} left in {s}");
         }
-        for kept in ["<link name=\"a\">", "<mass value=\"1\"/>", "<visualization_note/>", "</robot>"] {
+        for kept in [
+            "<link name=\"a\">",
+            "<mass value=\"1\"/>",
+            "<visualization_note/>",
+            "</robot>",
+        ] {
             assert!(s.contains(kept), "{kept} lost from {s}");
         }
     }

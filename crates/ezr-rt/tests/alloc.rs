@@ -156,7 +156,6 @@ fn the_counter_sees_an_allocation() {
     assert_eq!(a, 1);
 }
 
-
 /// The IK's failure path allocates nothing: a target out of reach, solved within the tick
 /// budget, ends in `IkError::JointLimit` (a joint index, not a cloned name) without a
 /// single allocation; naming the joint is left to the display.

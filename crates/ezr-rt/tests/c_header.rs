@@ -18,19 +18,88 @@ macro_rules! fields {
 #[test]
 fn the_c_header_has_the_rust_layout() {
     let expected = [
-        fields!(SensorFrame, "ezr_sensor_frame", [version, joint_count, sequence, stamp_ns,
-            driver_pid, base_valid, q, qd, foot_wrench, imu_orientation, imu_angular_velocity,
-            imu_linear_acceleration, base_position, base_velocity]),
-        fields!(JointCommand, "ezr_joint_command", [version, joint_count, sequence, stamp_ns,
-            sensor_sequence, mode, reserved, q_ref, qd_ref, tau_ff, kp, kd, max_torque]),
-        fields!(Status, "ezr_status", [version, state, reason, reserved, tick, stamp_ns,
-            frames_received, frames_rejected, ticks_without_frame, deadline_misses, plan_time,
-            ik_budget_exhausted]),
-        fields!(PlanTelemetry, "ezr_plan_telemetry", [version, phase, support_foot, zmp_valid,
-            command_sequence, t, com_ref, zmp_ref, stance_sole, grf_ref, zmp_cmd, com_cmd, com_driven, feet_ref]),
+        fields!(
+            SensorFrame,
+            "ezr_sensor_frame",
+            [
+                version,
+                joint_count,
+                sequence,
+                stamp_ns,
+                driver_pid,
+                base_valid,
+                q,
+                qd,
+                foot_wrench,
+                imu_orientation,
+                imu_angular_velocity,
+                imu_linear_acceleration,
+                base_position,
+                base_velocity
+            ]
+        ),
+        fields!(
+            JointCommand,
+            "ezr_joint_command",
+            [
+                version,
+                joint_count,
+                sequence,
+                stamp_ns,
+                sensor_sequence,
+                mode,
+                reserved,
+                q_ref,
+                qd_ref,
+                tau_ff,
+                kp,
+                kd,
+                max_torque
+            ]
+        ),
+        fields!(
+            Status,
+            "ezr_status",
+            [
+                version,
+                state,
+                reason,
+                reserved,
+                tick,
+                stamp_ns,
+                frames_received,
+                frames_rejected,
+                ticks_without_frame,
+                deadline_misses,
+                plan_time,
+                ik_budget_exhausted
+            ]
+        ),
+        fields!(
+            PlanTelemetry,
+            "ezr_plan_telemetry",
+            [
+                version,
+                phase,
+                support_foot,
+                zmp_valid,
+                command_sequence,
+                t,
+                com_ref,
+                zmp_ref,
+                stance_sole,
+                grf_ref,
+                zmp_cmd,
+                com_cmd,
+                com_driven,
+                feet_ref
+            ]
+        ),
     ]
     .concat();
-    let mut c = String::from("#include <stdio.h>\n#include <stddef.h>\n#include \"ezr_driver.h\"\nint main(void) {\n");
+    let mut c = String::from(
+        "#include <stdio.h>\n#include <stddef.h>\n#include \"ezr_driver.h\"\nint main(void) {\n",
+    );
     for (name, _) in &expected {
         let mut it = name.split(' ');
         let (ty, field) = (it.next().unwrap(), it.next().unwrap());
@@ -53,7 +122,11 @@ fn the_c_header_has_the_rust_layout() {
         .arg(&src)
         .output()
         .expect("a C compiler `cc`");
-    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
     let out = Command::new(&exe).output().unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     let got: Vec<(String, usize)> = text

@@ -182,11 +182,17 @@ fn ground_force_control_yields_by_its_closed_form() {
         got = cmd.com_target[2] - cmd.sample.com.p[2];
         let t = k as f64 * DT;
         let want = dz_inf * (1.0 - (-t / fc.time_constant).exp());
-        assert!((got - want).abs() <= 0.02 * dz_inf.abs(), "t = {t}: {got} vs {want}");
+        assert!(
+            (got - want).abs() <= 0.02 * dz_inf.abs(),
+            "t = {t}: {got} vs {want}"
+        );
         prev = cmd.sample;
     }
     // Six time constants on: at the steady state.
-    assert!((got - dz_inf).abs() <= 0.01 * dz_inf.abs(), "{got} vs {dz_inf}");
+    assert!(
+        (got - dz_inf).abs() <= 0.01 * dz_inf.abs(),
+        "{got} vs {dz_inf}"
+    );
 }
 
 /// Drive `rig` with exact feedback (the stance foot loaded with the planned force) until
@@ -379,7 +385,11 @@ fn drop_the_stance_sole(budget: IkBudget) -> (bool, bool) {
                 break;
             }
             Ok(cmd) => {
-                assert!(cmd.ik_iterations <= budget.iterations, "{}", cmd.ik_iterations);
+                assert!(
+                    cmd.ik_iterations <= budget.iterations,
+                    "{}",
+                    cmd.ik_iterations
+                );
                 assert!(cmd.ik_factorizations <= budget.factorizations);
                 // Out of budget close to the target: still within the saturation tolerance.
                 if cmd.ik_budget_exhausted {
@@ -525,7 +535,11 @@ fn a_posture_far_from_its_target_for_ik_far_ticks_in_a_row_fails() {
         match rig.tick(&fb) {
             Ok(cmd) if k < IK_FAR_TICKS => {
                 assert!(cmd.ik_budget_exhausted, "tick {k}");
-                assert!(cmd.ik_residual >= IK_SATURATION_TOL, "tick {k}: {}", cmd.ik_residual);
+                assert!(
+                    cmd.ik_residual >= IK_SATURATION_TOL,
+                    "tick {k}: {}",
+                    cmd.ik_residual
+                );
                 prev = cmd.sample;
             }
             Err(ControlError::Ik(IkError::NotConverged { .. })) if k == IK_FAR_TICKS => return,

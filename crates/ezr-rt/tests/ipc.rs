@@ -5,8 +5,7 @@
 #![cfg(feature = "ipc")]
 
 use ezr_rt::ipc::{
-    ConnectError, LoopOptions, LoopPorts, LoopReport, ServoLoop, Stall, receive_newest,
-    subscriber,
+    ConnectError, LoopOptions, LoopPorts, LoopReport, ServoLoop, Stall, receive_newest, subscriber,
 };
 use ezr_rt::msg::{LoopState, SafeReason, Services, Status};
 use ezr_rt::os;
@@ -116,17 +115,26 @@ fn a_driver_killed_mid_jump_is_caught_within_two_ticks_and_a_restarted_one_recon
     );
     let mut d = mock_driver(&p, 100_000);
     // Mid-jump: well into the first support phase.
-    mon.until(20.0, |s| state(s) == LoopState::Running && s.plan_time > 0.4)
-        .expect("the jump runs");
+    mon.until(20.0, |s| {
+        state(s) == LoopState::Running && s.plan_time > 0.4
+    })
+    .expect("the jump runs");
     d.kill().unwrap();
     d.wait().unwrap(); // reaped: the process is gone
     let seen = mon.newest().tick;
     let safe = mon
         .until(5.0, |s| state(s) == LoopState::Safe)
         .expect("went safe");
-    assert_eq!(SafeReason::from_u32(safe.reason), Some(SafeReason::DriverDead));
+    assert_eq!(
+        SafeReason::from_u32(safe.reason),
+        Some(SafeReason::DriverDead)
+    );
     // One tick may still be in flight and one may drain the dead driver's last frame.
-    assert!(safe.tick <= seen + 2, "safe at tick {} after {seen}", safe.tick);
+    assert!(
+        safe.tick <= seen + 2,
+        "safe at tick {} after {seen}",
+        safe.tick
+    );
     // A restarted driver connects without any clean-up of the shared memory, and is
     // served hold commands.
     let received = safe.frames_received;
@@ -236,7 +244,10 @@ fn one_long_tick_is_counted_and_the_loop_rephases_without_a_burst() {
     assert_ne!(r.state, LoopState::Safe, "{r}");
     // Every tick and every missed deadline took a period of its own: no catch-up burst.
     let slots = ticks + r.status.deadline_misses - 1;
-    assert!(elapsed >= slots * 1_000_000, "{elapsed} ns for {slots} periods");
+    assert!(
+        elapsed >= slots * 1_000_000,
+        "{elapsed} ns for {slots} periods"
+    );
 }
 
 #[test]
@@ -289,13 +300,17 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
         let mut lp = ServoLoop::new(servo, ports);
         lp.log_to(ezr_rt::runlog::LogSink::create_for(&path2, &model).unwrap());
         lp.live_to(live.sink());
-        let r = lp.run(&LoopOptions {
-            max_ticks: Some(600),
-            ..quiet()
-        }).unwrap();
+        let r = lp
+            .run(&LoopOptions {
+                max_ticks: Some(600),
+                ..quiet()
+            })
+            .unwrap();
         // The viewer got the loop's transforms while it ran.
         let tf = loop {
-            let tungstenite::Message::Binary(b) = viewer.read().unwrap() else { continue };
+            let tungstenite::Message::Binary(b) = viewer.read().unwrap() else {
+                continue;
+            };
             break serde_json::from_slice::<serde_json::Value>(&b[13..]).unwrap();
         };
         assert!(tf["transforms"].as_array().unwrap().len() > 12, "{tf}");
@@ -320,8 +335,14 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
     assert_eq!(
         topics,
         [
-            "/ezr/rt/command", "/ezr/rt/plan", "/ezr/rt/sensors", "/ezr/rt/status",
-            "/scene/markers", "/scene/robot", "/tf", "/tf/plan"
+            "/ezr/rt/command",
+            "/ezr/rt/plan",
+            "/ezr/rt/sensors",
+            "/ezr/rt/status",
+            "/scene/markers",
+            "/scene/robot",
+            "/tf",
+            "/tf/plan"
         ]
     );
     for (t, v) in &per_topic {
@@ -332,15 +353,27 @@ fn the_loop_logs_every_tick_to_mcap_from_a_thread_of_its_own() {
     let tf = &per_topic["/tf"][599]["transforms"];
     let based = per_topic["/ezr/rt/sensors"][599]["base_valid"] != 0;
     assert_eq!(tf[0]["parent_frame_id"] == "world", based, "{}", tf[0]);
-    assert_eq!(tf.as_array().unwrap().len(), 12 + 1 + 2 + usize::from(based));
+    assert_eq!(
+        tf.as_array().unwrap().len(),
+        12 + 1 + 2 + usize::from(based)
+    );
     // The status is the report's, tick by tick.
     let status = &per_topic["/ezr/rt/status"];
     for (k, s) in status.iter().enumerate() {
         assert_eq!(s["tick"], k as u64 + 1);
     }
-    assert_eq!(status[599]["frames_received"], report.status.frames_received);
+    assert_eq!(
+        status[599]["frames_received"],
+        report.status.frames_received
+    );
     // The commands carry the model's 12 joints; the plan runs.
-    assert_eq!(per_topic["/ezr/rt/command"][599]["q_ref"].as_array().unwrap().len(), 12);
+    assert_eq!(
+        per_topic["/ezr/rt/command"][599]["q_ref"]
+            .as_array()
+            .unwrap()
+            .len(),
+        12
+    );
     assert!(per_topic["/ezr/rt/plan"][599]["t"].as_f64().unwrap() > 0.3);
     std::fs::remove_file(&path).ok();
 }
@@ -369,11 +402,13 @@ fn real_time_set_up_takes_effect_or_warns_by_name() {
     let (r, policy) = std::thread::spawn(move || {
         let servo = jump_servo(ServoConfig::default());
         let ports = LoopPorts::connect(&services, "test_loop").unwrap();
-        let r = ServoLoop::new(servo, ports).run(&LoopOptions {
-            max_ticks: Some(30),
-            priority: 10,
-            ..LoopOptions::default()
-        }).unwrap();
+        let r = ServoLoop::new(servo, ports)
+            .run(&LoopOptions {
+                max_ticks: Some(30),
+                priority: 10,
+                ..LoopOptions::default()
+            })
+            .unwrap();
         #[allow(unsafe_code)]
         // SAFETY: queries the calling thread's policy, no arguments.
         let policy = unsafe { libc::sched_getscheduler(0) };
@@ -406,9 +441,13 @@ fn a_peer_with_another_message_layout_is_refused_at_connect() {
     let services = Services::with_prefix(&p);
     let n = ezr_rt::ipc::node("old_driver").unwrap();
     let _old = ezr_rt::ipc::publisher::<OldFrame>(&n, &services.sensors).unwrap();
-    let e = LoopPorts::connect(&services, "new_loop").err().expect("refused");
+    let e = LoopPorts::connect(&services, "new_loop")
+        .err()
+        .expect("refused");
     match &e {
-        ConnectError::IncompatibleLayout { service, expected, .. } => {
+        ConnectError::IncompatibleLayout {
+            service, expected, ..
+        } => {
             assert_eq!(service, &services.sensors);
             assert_eq!(*expected, "ezr.SensorFrame.v2");
         }
@@ -436,32 +475,50 @@ fn a_driver_that_ends_after_the_plan_is_reported_as_finished() {
         interrupted: false,
     };
     let done = report(true, SafeReason::DriverDead).to_string();
-    assert!(done.contains("plan completed") && done.contains("the driver finished"), "{done}");
+    assert!(
+        done.contains("plan completed") && done.contains("the driver finished"),
+        "{done}"
+    );
     assert!(!done.contains("DriverDead"), "{done}");
     // A driver that died mid-plan is a fault, reported as one.
     let died = report(false, SafeReason::DriverDead).to_string();
-    assert!(died.contains("DriverDead") && died.contains("not completed"), "{died}");
+    assert!(
+        died.contains("DriverDead") && died.contains("not completed"),
+        "{died}"
+    );
 }
 
 /// A WebSocket client of the live view, subscribed to `/tf`.
 fn live_viewer(addr: std::net::SocketAddr) -> tungstenite::WebSocket<std::net::TcpStream> {
     use tungstenite::client::IntoClientRequest;
     let mut req = format!("ws://{addr}").into_client_request().unwrap();
-    req.headers_mut()
-        .insert("Sec-WebSocket-Protocol", ezr_rt::live::SUBPROTOCOL.parse().unwrap());
+    req.headers_mut().insert(
+        "Sec-WebSocket-Protocol",
+        ezr_rt::live::SUBPROTOCOL.parse().unwrap(),
+    );
     let stream = std::net::TcpStream::connect(addr).unwrap();
-    stream.set_read_timeout(Some(std::time::Duration::from_secs(20))).unwrap();
+    stream
+        .set_read_timeout(Some(std::time::Duration::from_secs(20)))
+        .unwrap();
     let (mut ws, _) = tungstenite::client(req, stream).unwrap();
     let mut tf = None;
     while tf.is_none() {
-        let tungstenite::Message::Text(t) = ws.read().unwrap() else { continue };
+        let tungstenite::Message::Text(t) = ws.read().unwrap() else {
+            continue;
+        };
         let v: serde_json::Value = serde_json::from_str(t.as_str()).unwrap();
         if v["op"] == "advertise" {
-            tf = v["channels"].as_array().unwrap().iter().find(|c| c["topic"] == "/tf").cloned();
+            tf = v["channels"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["topic"] == "/tf")
+                .cloned();
         }
     }
     let id = tf.unwrap()["id"].as_u64().unwrap();
     let sub = serde_json::json!({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": id}]});
-    ws.send(tungstenite::Message::text(sub.to_string())).unwrap();
+    ws.send(tungstenite::Message::text(sub.to_string()))
+        .unwrap();
     ws
 }

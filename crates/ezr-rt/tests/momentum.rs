@@ -18,7 +18,10 @@ fn the_balanced_torso_cancels_the_planned_roll_and_pitch_momentum_of_jumps_and_h
             let cfg = Config::for_robot(sc, &m).unwrap();
             assert_eq!(cfg.torso, Torso::Balanced, "the default of {sc:?}");
             let start = prepare(&m, &cfg).unwrap();
-            let att = start.attitude.as_ref().expect("a balanced plan has its table");
+            let att = start
+                .attitude
+                .as_ref()
+                .expect("a balanced plan has its table");
             assert_eq!(att.len(), start.planner.sample_count());
             let upright = max_tilt_momentum(&m, &start.planner, &start.q, None).unwrap();
             let balanced = max_tilt_momentum(&m, &start.planner, &start.q, Some(att)).unwrap();
@@ -37,10 +40,22 @@ fn the_balanced_torso_cancels_the_planned_roll_and_pitch_momentum_of_jumps_and_h
                 r.abs().max(p.abs())
             };
             assert_eq!(tilt(first), 0.0);
-            assert!(att.max_tilt() < 5f64.to_radians(), "{}", att.max_tilt().to_degrees());
-            assert!(att.max_tilt() > 1f64.to_radians(), "{}", att.max_tilt().to_degrees());
+            assert!(
+                att.max_tilt() < 5f64.to_radians(),
+                "{}",
+                att.max_tilt().to_degrees()
+            );
+            assert!(
+                att.max_tilt() > 1f64.to_radians(),
+                "{}",
+                att.max_tilt().to_degrees()
+            );
             let last = first + start.planner.sample_count() as u64 - 1;
-            assert!(tilt(last) < 0.5f64.to_radians(), "{file} {sc:?}: {}", tilt(last).to_degrees());
+            assert!(
+                tilt(last) < 0.5f64.to_radians(),
+                "{file} {sc:?}: {}",
+                tilt(last).to_degrees()
+            );
         }
     }
 }

@@ -166,17 +166,26 @@ fn ik_round_trip_on_both_shipped_robots() {
 /// `r` is a joint-limit error naming one of the model's joints with a value past a limit.
 fn assert_joint_limit(m: &RobotModel, r: Result<ezr_rt::ik::IkSolution, IkError>) {
     match r {
-        Err(e @ IkError::JointLimit {
-            joint,
-            value,
-            lower,
-            upper,
-            ..
-        }) => {
-            assert!(joint < m.joints.len() && (value < lower || value > upper), "{joint} {value}");
+        Err(
+            e @ IkError::JointLimit {
+                joint,
+                value,
+                lower,
+                upper,
+                ..
+            },
+        ) => {
+            assert!(
+                joint < m.joints.len() && (value < lower || value > upper),
+                "{joint} {value}"
+            );
             // Displayed with the model, the error names the joint.
             let name = &m.joints[joint].name;
-            assert!(e.named(&m).to_string().contains(&format!("{name:?}")), "{}", e.named(&m));
+            assert!(
+                e.named(&m).to_string().contains(&format!("{name:?}")),
+                "{}",
+                e.named(&m)
+            );
         }
         other => panic!("expected a joint at its limit, got {other:?}"),
     }
@@ -393,7 +402,11 @@ fn a_urdf_that_is_not_xml_is_refused_naming_the_file() {
     let urdf = dir.join("broken.urdf");
     std::fs::write(&urdf, "this is not XML {").unwrap();
     let roles = dir.join("robot.toml");
-    std::fs::write(&roles, ROLES.replacen("urdf = ", "urdf = \"broken.urdf\"\n# was: ", 1)).unwrap();
+    std::fs::write(
+        &roles,
+        ROLES.replacen("urdf = ", "urdf = \"broken.urdf\"\n# was: ", 1),
+    )
+    .unwrap();
     let e = RobotModel::from_role_file(&roles).unwrap_err();
     let _ = std::fs::remove_dir_all(&dir);
     assert!(matches!(e, LoadError::Urdf { path: Some(_), .. }), "{e}");
@@ -419,9 +432,14 @@ fn urdf_elements_we_do_not_use_do_not_stop_a_load() {
     assert!(urdf_rs::read_from_string(&tiny(extras, "revolute")).is_err());
     let m = RobotModel::from_strings(&tiny(extras, "revolute"), ROLES).unwrap();
     let b = RobotModel::from_strings(&tiny(bare, "revolute"), ROLES).unwrap();
-    assert_eq!((m.nq, m.mass, m.joint_names()), (b.nq, b.mass, b.joint_names()));
+    assert_eq!(
+        (m.nq, m.mass, m.joint_names()),
+        (b.nq, b.mass, b.joint_names())
+    );
     // Still refused by name: a negative mass among the extras.
     let bad = extras.replace(r#"<mass value="1"/>"#, r#"<mass value="-1"/>"#);
-    let e = RobotModel::from_strings(&tiny(&bad, "revolute"), ROLES).unwrap_err().to_string();
+    let e = RobotModel::from_strings(&tiny(&bad, "revolute"), ROLES)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("head"), "{e}");
 }

@@ -37,7 +37,11 @@ fn the_mock_driver_runs_the_whole_jump_in_lockstep() {
     assert_eq!(s.state(), LoopState::Finished);
     assert!(s.completed());
     assert_eq!(s.status().frames_rejected, 0);
-    assert!((s.status().plan_time - 5.8).abs() < 0.01, "{}", s.status().plan_time);
+    assert!(
+        (s.status().plan_time - 5.8).abs() < 0.01,
+        "{}",
+        s.status().plan_time
+    );
 }
 
 /// Every gait on both shipped robots runs to its end against the mock driver, which loads
@@ -63,7 +67,12 @@ fn the_mock_driver_runs_every_gait_on_both_robots_to_the_end() {
                 k += 1;
                 s.cycle(&mut d, k * MS);
             }
-            assert_eq!(s.state(), LoopState::Finished, "{sc:?}: {:?}", s.control_error());
+            assert_eq!(
+                s.state(),
+                LoopState::Finished,
+                "{sc:?}: {:?}",
+                s.control_error()
+            );
             assert!(s.completed());
         }
     }
@@ -83,7 +92,8 @@ fn stale_data_goes_safe_after_the_configured_periods_and_holds_the_posture() {
                 stop_after: Some(400),
                 ..MockFaults::default()
             },
-        ).unwrap();
+        )
+        .unwrap();
         let mut last_sent = None;
         let mut at = None;
         for k in 1..=1000 {
@@ -141,7 +151,8 @@ fn non_finite_frames_are_rejected_counted_and_go_safe_past_the_limit() {
             nan_after: Some(500),
             ..MockFaults::default()
         },
-    ).unwrap();
+    )
+    .unwrap();
     let at = run(&mut s, &mut d, 1000).expect("went safe");
     assert_eq!(at, 503, "three rejected frames, the third one trips");
     assert_eq!(s.reason(), SafeReason::Rejected);
@@ -175,7 +186,8 @@ fn frozen_values_count_as_rejected_after_the_frozen_run() {
             freeze_after: Some(300),
             ..MockFaults::default()
         },
-    ).unwrap();
+    )
+    .unwrap();
     let at = run(&mut s, &mut d, 1000).expect("went safe");
     // Frame 301 (mock index 300) is the first to repeat frame 301's values; repeats are
     // counted from frame 302 on, the 20th repeat (frame 321) is the first rejected and
@@ -195,8 +207,13 @@ fn a_frame_of_another_interface_version_or_joint_count_is_rejected() {
             version: Some(INTERFACE_VERSION + 1),
             ..MockFaults::default()
         },
-    ).unwrap();
-    assert_eq!(run(&mut s, &mut d, 50), None, "no safe state before the start");
+    )
+    .unwrap();
+    assert_eq!(
+        run(&mut s, &mut d, 50),
+        None,
+        "no safe state before the start"
+    );
     assert_eq!(s.state(), LoopState::Waiting);
     assert_eq!(s.last_fault(), Some(FrameFault::Version));
     assert_eq!(s.status().frames_rejected, 50);

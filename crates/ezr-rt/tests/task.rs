@@ -16,29 +16,42 @@ fn plans(r: Result<(), TaskError>) -> bool {
 
 /// The limit `… plans up to X unit` in `message`.
 fn limit(message: &str) -> f64 {
-    let tail = message.split("plans up to ").nth(1).unwrap_or_else(|| panic!("{message}"));
+    let tail = message
+        .split("plans up to ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("{message}"));
     tail.split_whitespace().next().unwrap().parse().unwrap()
 }
 
 #[test]
 fn a_stride_too_long_names_stride_length_and_the_longest_that_plans() {
     let m = RobotModel::default_robot().unwrap();
-    let e = run_with(&m, |c| c.run.stride_length = 5.0).unwrap_err().to_string();
+    let e = run_with(&m, |c| c.run.stride_length = 5.0)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("stride_length = 5 m"), "{e}");
     let x = limit(&e);
     assert!(x > 0.3 && x < 5.0, "{e}");
     // The limit is true: it plans (the robot may still be unable to take its start
     // posture), 1 mm more does not.
     assert!(plans(run_with(&m, |c| c.run.stride_length = x)), "{x}");
-    assert!(!plans(run_with(&m, |c| c.run.stride_length = x + 0.001)), "{x}");
+    assert!(
+        !plans(run_with(&m, |c| c.run.stride_length = x + 0.001)),
+        "{x}"
+    );
 }
 
 #[test]
 fn a_flight_too_long_names_flight_time_and_the_longest_that_plans() {
     let m = RobotModel::default_robot().unwrap();
-    let e = run_with(&m, |c| c.run.flight_time = 2.0).unwrap_err().to_string();
+    let e = run_with(&m, |c| c.run.flight_time = 2.0)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("flight_time = 2 s"), "{e}");
     let x = limit(&e);
     assert!(plans(run_with(&m, |c| c.run.flight_time = x)), "{x}");
-    assert!(!plans(run_with(&m, |c| c.run.flight_time = x + 0.001)), "{x}");
+    assert!(
+        !plans(run_with(&m, |c| c.run.flight_time = x + 0.001)),
+        "{x}"
+    );
 }

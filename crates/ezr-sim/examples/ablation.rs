@@ -172,7 +172,14 @@ fn breakdown(r: &[ezr_sim::scenario::Record], weight: f64) {
             total += e;
         }
     }
-    let bins = [(0.0, 0.02), (0.02, 0.05), (0.05, 0.1), (0.1, 0.2), (0.2, 0.4), (0.4, 1e9)];
+    let bins = [
+        (0.0, 0.02),
+        (0.02, 0.05),
+        (0.05, 0.1),
+        (0.1, 0.2),
+        (0.2, 0.4),
+        (0.4, 1e9),
+    ];
     let show = |label: &str, x: &[f64], lo: f64, hi: f64| {
         let (mut s, mut c) = (0.0, 0);
         for k in 0..n {
@@ -197,6 +204,9 @@ fn breakdown(r: &[ezr_sim::scenario::Record], weight: f64) {
     for (lo, hi) in &bins[..4] {
         show("until lift-off ", &until, *lo, *hi);
     }
-    let first: Vec<f64> = since.iter().map(|s| if s.is_infinite() { 0.0 } else { 1.0 }).collect();
+    let first: Vec<f64> = since
+        .iter()
+        .map(|s| if s.is_infinite() { 0.0 } else { 1.0 })
+        .collect();
     show("before the first flight", &first, 0.0, 0.5);
 }

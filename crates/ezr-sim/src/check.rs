@@ -12,7 +12,11 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
     let mut o = String::new();
     let i = &c.inertia;
     // Writing to a String cannot fail.
-    let _ = writeln!(o, "robot {} ({:.2} kg, {} joints)", model.name, model.mass, model.nq);
+    let _ = writeln!(
+        o,
+        "robot {} ({:.2} kg, {} joints)",
+        model.name, model.mass, model.nq
+    );
     let _ = writeln!(
         o,
         "CoM standing       ({:.4}, {:.4}, {:.4}) m, world, soles at z = 0",
@@ -21,11 +25,27 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
     let _ = writeln!(
         o,
         "inertia about CoM  [[{:.3}, {:.3}, {:.3}], [{:.3}, {:.3}, {:.3}], [{:.3}, {:.3}, {:.3}]] kg m^2 (I_yy / (m L^2) = {:.3})",
-        i[0][0], i[0][1], i[0][2], i[1][0], i[1][1], i[1][2], i[2][0], i[2][1], i[2][2],
+        i[0][0],
+        i[0][1],
+        i[0][2],
+        i[1][0],
+        i[1][1],
+        i[1][2],
+        i[2][0],
+        i[2][1],
+        i[2][2],
         i[1][1] / (model.mass * s.leg_length * s.leg_length)
     );
-    let _ = writeln!(o, "leg length         {:.4} m (hip to sole, zero posture)", s.leg_length);
-    let _ = writeln!(o, "hip width          {:.4} m; soles at y = +/-{:.4} m", s.hip_width, s.foot_y);
+    let _ = writeln!(
+        o,
+        "leg length         {:.4} m (hip to sole, zero posture)",
+        s.leg_length
+    );
+    let _ = writeln!(
+        o,
+        "hip width          {:.4} m; soles at y = +/-{:.4} m",
+        s.hip_width, s.foot_y
+    );
     let _ = writeln!(
         o,
         "CoM height         reachable {:.4} to {:.4} m (every leg joint {JOINT_MARGIN} rad from its limits); standing {:.4} m",
@@ -43,7 +63,11 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
         s.similarity.length, s.similarity.time, s.similarity.mass, s.similarity.inertia
     );
     let _ = writeln!(o, "start posture (double support at the standing height):");
-    let _ = writeln!(o, "  {:<24} {:>8} {:>18} {:>8}", "joint", "rad", "limits", "margin");
+    let _ = writeln!(
+        o,
+        "  {:<24} {:>8} {:>18} {:>8}",
+        "joint", "rad", "limits", "margin"
+    );
     for m in &s.margins {
         let _ = writeln!(
             o,
@@ -82,7 +106,9 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
         );
         match &sc.result {
             Ok(ranges) => {
-                let worst = ranges.iter().min_by(|a, b| a.margin().total_cmp(&b.margin()));
+                let worst = ranges
+                    .iter()
+                    .min_by(|a, b| a.margin().total_cmp(&b.margin()));
                 match worst {
                     Some(w) => {
                         let _ = writeln!(

@@ -118,7 +118,14 @@ impl CommandDigest {
         self.count += 1;
         self.word(u64::from(cmd.mode));
         let n = n.min(MAX_JOINTS);
-        for v in [&cmd.q_ref, &cmd.qd_ref, &cmd.tau_ff, &cmd.kp, &cmd.kd, &cmd.max_torque] {
+        for v in [
+            &cmd.q_ref,
+            &cmd.qd_ref,
+            &cmd.tau_ff,
+            &cmd.kp,
+            &cmd.kd,
+            &cmd.max_torque,
+        ] {
             for x in &v[..n] {
                 self.word(x.to_bits());
             }
@@ -303,7 +310,9 @@ impl<'m> SimDriver<'m> {
             });
         }
         let Some(mode) = CommandMode::from_u32(cmd.mode) else {
-            return Err(DriverError::BadCommand { what: "unknown mode" });
+            return Err(DriverError::BadCommand {
+                what: "unknown mode",
+            });
         };
         if mode == CommandMode::Off {
             return Ok(());
@@ -475,7 +484,8 @@ mod ipc_driver {
         if let Some(sink) = log {
             drv.log_to(sink);
         }
-        let ports = DriverPorts::connect(services, "ezr_sim_driver").map_err(DriverError::Connect)?;
+        let ports =
+            DriverPorts::connect(services, "ezr_sim_driver").map_err(DriverError::Connect)?;
         let first = drv.frame();
         drv.last_frame = first;
         send(&ports.sensors, &first);
@@ -561,7 +571,13 @@ mod ipc_driver {
             fell |= f;
             stop = Some(why);
         }
-        let mut m = metrics(model, &records, fell, start.flights_planned, drv.start_rpy());
+        let mut m = metrics(
+            model,
+            &records,
+            fell,
+            start.flights_planned,
+            drv.start_rpy(),
+        );
         m.stop_reason = stop;
         m.commands = drv.digest();
         m.ik_budget_exhausted = status.ik_budget_exhausted;

@@ -10,11 +10,13 @@
 //! Exit status: 0 when the robot did not fall, 1 when it fell, 2 on errors.
 
 use clap::{Parser, ValueEnum};
-use ezr_rt::robot::RobotModel;
 use ezr_rt::msg::Services;
-use ezr_sim::driver::{DriverOptions, run_driver};
+use ezr_rt::robot::RobotModel;
 use ezr_rt::runlog::LogSink;
-use ezr_sim::scenario::{Config, Metrics, PlannerKind, RunOptions, RunShape, Scenario, simulate_with};
+use ezr_sim::driver::{DriverOptions, run_driver};
+use ezr_sim::scenario::{
+    Config, Metrics, PlannerKind, RunOptions, RunShape, Scenario, simulate_with,
+};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -143,7 +145,9 @@ fn row(name: &str, m: &Metrics) -> String {
 /// there is nothing to measure.
 fn tracking_row(name: &str, m: &Metrics) -> String {
     let t = &m.tracking;
-    let f = |v: Option<f64>, k: f64, d: usize| v.map_or_else(|| "-".to_string(), |v| format!("{:.d$}", v * k));
+    let f = |v: Option<f64>, k: f64, d: usize| {
+        v.map_or_else(|| "-".to_string(), |v| format!("{:.d$}", v * k))
+    };
     format!(
         "| {name:<10} | {:>6} / {:<6} | {:>6} | {:>6} / {:<6} | {:>7} | {:>7} | {:>6}/{:<3} |",
         f(t.zmp_error_rms_m, 1e3, 1),
@@ -209,10 +213,11 @@ fn main() -> ExitCode {
     };
     // The options first, on the default shape, before the robot is loaded: the same caps
     // as in Python (checked again on the robot's scaled shape when the run is planned).
-    let checked = options(RunShape::default()).map_err(|name| {
-        format!("--{} applies to the run only", name.replace('_', "-"))
-    });
-    if let Err(e) = checked.and_then(|s| s.check(Config::new(scenario).dt).map_err(|e| e.to_string())) {
+    let checked = options(RunShape::default())
+        .map_err(|name| format!("--{} applies to the run only", name.replace('_', "-")));
+    if let Err(e) =
+        checked.and_then(|s| s.check(Config::new(scenario).dt).map_err(|e| e.to_string()))
+    {
         eprintln!("ezr-sim: {e}");
         return ExitCode::from(2);
     }
@@ -307,9 +312,9 @@ fn main() -> ExitCode {
                         bar.finish_and_clear();
                         let services = Services::with_prefix(prefix);
                         let sink = match &log {
-                            Some(p) => Some(
-                                LogSink::create_for(p, &model).map_err(|e| e.to_string())?,
-                            ),
+                            Some(p) => {
+                                Some(LogSink::create_for(p, &model).map_err(|e| e.to_string())?)
+                            }
                             None => None,
                         };
                         println!("driver: waiting for `ezr-rt loop` on {prefix}/*");
@@ -382,9 +387,15 @@ fn main() -> ExitCode {
     for r in rows {
         println!("{r}");
     }
-    println!("Tracking, measured against the plan before feedback (ZMP over loaded support samples):");
-    println!("| planner    | ZMP rms/max mm  | tip %  | CoM rms/max mm  | TD cm   | TD ms   | TD missed  |");
-    println!("|------------|-----------------|--------|-----------------|---------|---------|------------|");
+    println!(
+        "Tracking, measured against the plan before feedback (ZMP over loaded support samples):"
+    );
+    println!(
+        "| planner    | ZMP rms/max mm  | tip %  | CoM rms/max mm  | TD cm   | TD ms   | TD missed  |"
+    );
+    println!(
+        "|------------|-----------------|--------|-----------------|---------|---------|------------|"
+    );
     for r in tracking {
         println!("{r}");
     }

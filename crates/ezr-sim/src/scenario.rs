@@ -6,9 +6,7 @@ use crate::driver::{CommandDigest, DriverError, SimDriver};
 use crate::tracking::{Tracking, tracking};
 use crate::world::{Measurement, SimError};
 use ezr_core::plan::{Foot, PhaseLabel};
-use ezr_rt::contact::{
-    AIRBORNE_FORCE, CONTACT_SKIN, FLIGHT_MIN_DURATION, LOADED_SUPPORT_SHARE,
-};
+use ezr_rt::contact::{AIRBORNE_FORCE, CONTACT_SKIN, FLIGHT_MIN_DURATION, LOADED_SUPPORT_SHARE};
 use ezr_rt::control::ControlError;
 use ezr_rt::ik::IkError;
 use ezr_rt::msg::{LoopState, SafeReason};
@@ -82,13 +80,13 @@ impl std::error::Error for ScenarioError {}
 impl From<TaskError> for ScenarioError {
     fn from(e: TaskError) -> Self {
         match e {
-            TaskError::InitialPose { error, message } => ScenarioError::InitialPose { error, message },
+            TaskError::InitialPose { error, message } => {
+                ScenarioError::InitialPose { error, message }
+            }
             TaskError::Plan(e) => ScenarioError::Plan(e),
             e @ (TaskError::Infeasible(_)
             | TaskError::OutOfReach { .. }
-            | TaskError::FootBelowGround { .. }) => {
-                ScenarioError::Infeasible(e)
-            }
+            | TaskError::FootBelowGround { .. }) => ScenarioError::Infeasible(e),
         }
     }
 }
@@ -268,9 +266,9 @@ pub fn simulate_with(
     progress: &mut dyn FnMut(f64),
 ) -> Result<(Metrics, Vec<Record>), ScenarioError> {
     let sink = match &opts.log {
-        Some(path) => Some(
-            LogSink::create_for(path, model).map_err(|e| ScenarioError::Log(e.to_string()))?,
-        ),
+        Some(path) => {
+            Some(LogSink::create_for(path, model).map_err(|e| ScenarioError::Log(e.to_string()))?)
+        }
         None => None,
     };
     let mut servo = Servo::new(model.clone(), *cfg, opts.servo).map_err(|e| match e {
@@ -341,7 +339,13 @@ pub fn simulate_with(
         }
     }
     let records = drv.take_records();
-    let mut m = metrics(model, &records, fell, start.flights_planned, drv.start_rpy());
+    let mut m = metrics(
+        model,
+        &records,
+        fell,
+        start.flights_planned,
+        drv.start_rpy(),
+    );
     m.stop_reason = stop;
     m.commands = drv.digest();
     m.ik_budget_exhausted = servo.status().ik_budget_exhausted;
@@ -478,7 +482,8 @@ pub(crate) fn metrics(
     for (k, &a) in starts.iter().enumerate() {
         let b = starts.get(k + 1).copied().unwrap_or(r.len() - 1);
         let d = [0, 1].map(|i| {
-            (r[b].measured.com[i] - r[a].measured.com[i]) - (r[b].com_driven[i] - r[a].com_driven[i])
+            (r[b].measured.com[i] - r[a].measured.com[i])
+                - (r[b].com_driven[i] - r[a].com_driven[i])
         });
         m.backward_drift_per_jump_m = m.backward_drift_per_jump_m.max(-d[0]);
         m.lateral_drift_per_jump_m = m.lateral_drift_per_jump_m.max(d[1].abs());

@@ -1,9 +1,9 @@
 //! Building and stepping the rapier world.
 
+use ezr_rt::contact::SOLVER_FORCE_EPS;
 use ezr_rt::kinematics::{KinematicsData, forward};
 use ezr_rt::robot::RobotModel;
 pub use ezr_rt::task::ServoGains;
-use ezr_rt::contact::SOLVER_FORCE_EPS;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use rapier3d_f64::prelude::*;
 use std::fmt;
@@ -239,7 +239,10 @@ impl SimRobot {
             let a = axis.into_inner();
             let to_x = nalgebra::UnitQuaternion::rotation_between(&Vector3::x(), &a)
                 .unwrap_or_else(|| {
-                    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+                    nalgebra::UnitQuaternion::from_axis_angle(
+                        &Vector3::z_axis(),
+                        std::f64::consts::PI,
+                    )
                 });
             rj.data
                 .set_local_frame1(to_pose(&(frame1 * to_x)))
@@ -292,9 +295,8 @@ impl SimRobot {
             let lb = &links[leg.foot_link];
             let h = 0.02;
             // The sole box: its bottom face on the sole frame's x-y plane.
-            let sole = lb.in_body
-                * leg.sole_in_foot()
-                * nalgebra::Translation3::new(0.0, 0.0, h / 2.0);
+            let sole =
+                lb.in_body * leg.sole_in_foot() * nalgebra::Translation3::new(0.0, 0.0, h / 2.0);
             let col =
                 ColliderBuilder::cuboid(leg.sole_size[0] / 2.0, leg.sole_size[1] / 2.0, h / 2.0)
                     .position(to_pose(&sole))
@@ -521,13 +523,17 @@ impl SimRobot {
         let (c, vc) = (c / m, vc / m);
         let mut l = Vector3::zeros();
         for b in bodies() {
-            let i = b.mass_properties().local_mprops.reconstruct_inertia_matrix();
+            let i = b
+                .mass_properties()
+                .local_mprops
+                .reconstruct_inertia_matrix();
             let cols = [i.x_axis, i.y_axis, i.z_axis];
             let local = Matrix3::from_fn(|r, k| cols[k][r]);
             let pose: Isometry3<f64> = (*b.position()).into();
             let r = pose.rotation.to_rotation_matrix();
             let world = r.matrix() * local * r.matrix().transpose();
-            l += world * v3(b.angvel()) + b.mass() * (v3(b.center_of_mass()) - c).cross(&(v3(b.linvel()) - vc));
+            l += world * v3(b.angvel())
+                + b.mass() * (v3(b.center_of_mass()) - c).cross(&(v3(b.linvel()) - vc));
         }
         [l.x, l.y, l.z]
     }

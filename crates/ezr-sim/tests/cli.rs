@@ -115,14 +115,20 @@ fn run_limits_are_refused_up_front_naming_the_option() {
     for (args, needle) in [
         (&["--strides", "33"][..], "strides = 33: allowed 1 to 32"),
         (&["--strides", "0"][..], "strides = 0: allowed 1 to 32"),
-        (&["--flight-time", "1e4"][..], "flight_time = 10000: allowed > 0 s and <= 600 s"),
+        (
+            &["--flight-time", "1e4"][..],
+            "flight_time = 10000: allowed > 0 s and <= 600 s",
+        ),
         (&["--support-time", "700"][..], "support_time = 700"),
         (
             &["--strides", "32", "--support-time", "20"][..],
             "strides × (support_time + flight_time)): at most 600 s",
         ),
         // A robot file that does not exist is not even read.
-        (&["--flight-time", "1e4", "--robot", "/nonexistent.toml"][..], "flight_time"),
+        (
+            &["--flight-time", "1e4", "--robot", "/nonexistent.toml"][..],
+            "flight_time",
+        ),
     ] {
         let out = ezr_sim(&[&["run", "--quiet"][..], args].concat());
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");

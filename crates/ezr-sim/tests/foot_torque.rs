@@ -22,9 +22,13 @@ fn cop_error(r: &[Record], weight: f64, after: f64) -> f64 {
         }
         let fz = x.measured.feet[0].force_z + x.measured.feet[1].force_z;
         let loaded = support && since >= after && fz >= 0.2 * weight;
-        if let (true, Some(c), Some(o), Some(f), Some(z)) =
-            (loaded, x.zmp_cmd, x.stance_sole, x.support_foot, x.measured.zmp)
-        {
+        if let (true, Some(c), Some(o), Some(f), Some(z)) = (
+            loaded,
+            x.zmp_cmd,
+            x.stance_sole,
+            x.support_foot,
+            x.measured.zmp,
+        ) {
             let real = x.soles[f.index()];
             let want = [real[0] + c[0] - o[0], real[1] + c[1] - o[1]];
             s += (want[0] - z[0]).powi(2) + (want[1] - z[1]).powi(2);
@@ -77,6 +81,13 @@ fn the_foot_torque_control_is_derived_from_the_robot_and_off_in_the_run() {
         assert!((f.time_constant - (c.stance.z_stand / g).sqrt()).abs() < 1e-12);
         assert_eq!(f.after_touchdown, c.landing_time);
         assert_eq!(f.limit, c.servo.max_torque);
-        assert_eq!(Config::for_robot(Scenario::Run, &m).unwrap().control.foot.rate, 0.0);
+        assert_eq!(
+            Config::for_robot(Scenario::Run, &m)
+                .unwrap()
+                .control
+                .foot
+                .rate,
+            0.0
+        );
     }
 }

@@ -48,10 +48,20 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     // The driver stops with the plan: a normal end, never reported as a dead driver.
     assert!(!loop_text.contains("DriverDead"), "{loop_text}");
     // The timing report: compute time and wake-up latency quantiles, misses.
-    for key in ["compute: p50", "wake-up latency: p50", "p99.9", "max", "deadline misses"] {
+    for key in [
+        "compute: p50",
+        "wake-up latency: p50",
+        "p99.9",
+        "max",
+        "deadline misses",
+    ] {
         assert!(loop_text.contains(key), "{key}: {loop_text}");
     }
-    assert!(out.status.success(), "driver: {text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "driver: {text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let row = text
         .lines()
         .find(|l| l.starts_with("| EZR"))
@@ -65,11 +75,15 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     let zmp_in: f64 = cols[5].trim_end_matches('%').trim().parse().unwrap();
     assert!(zmp_in >= 95.0, "{row}");
     let back: f64 = cols[8].parse().unwrap();
-    assert!(back < 3.7, "backward drift per jump {back} cm, the paper's EZR figure is 3.7: {row}");
+    assert!(
+        back < 3.7,
+        "backward drift per jump {back} cm, the paper's EZR figure is 3.7: {row}"
+    );
     // The same jump in process: the same servo tick drives the same physics through the
     // in-process link, so every command and every metric is the same, to the bit.
     let model = ezr_rt::robot::RobotModel::default_robot().unwrap();
-    let cfg = ezr_sim::scenario::Config::for_robot(ezr_sim::scenario::Scenario::Jump, &model).unwrap();
+    let cfg =
+        ezr_sim::scenario::Config::for_robot(ezr_sim::scenario::Scenario::Jump, &model).unwrap();
     let (m, recs) = ezr_sim::scenario::simulate(&model, &cfg).unwrap();
     assert_eq!(m.commands.count as usize, recs.len());
     let line = |key: &str| {

@@ -15,7 +15,9 @@ fn connect(addr: std::net::SocketAddr) -> WebSocket<TcpStream> {
     req.headers_mut()
         .insert("Sec-WebSocket-Protocol", SUBPROTOCOL.parse().unwrap());
     let stream = TcpStream::connect(addr).unwrap();
-    stream.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(20)))
+        .unwrap();
     let (ws, resp) = tungstenite::client(req, stream).unwrap();
     assert_eq!(
         resp.headers().get("Sec-WebSocket-Protocol").unwrap(),
@@ -32,7 +34,12 @@ fn text(ws: &mut WebSocket<TcpStream>) -> Value {
 }
 
 /// Subscribe to `topic` as subscription `sub`; returns its channel id.
-fn subscribe(ws: &mut WebSocket<TcpStream>, adverts: &Value, topic: &str, sub: u32) -> (u32, String) {
+fn subscribe(
+    ws: &mut WebSocket<TcpStream>,
+    adverts: &Value,
+    topic: &str,
+    sub: u32,
+) -> (u32, String) {
     let ch = adverts["channels"]
         .as_array()
         .unwrap()
@@ -40,7 +47,8 @@ fn subscribe(ws: &mut WebSocket<TcpStream>, adverts: &Value, topic: &str, sub: u
         .find(|c| c["topic"] == topic)
         .unwrap_or_else(|| panic!("{topic} advertised"));
     let id = ch["id"].as_u64().unwrap() as u32;
-    let req = serde_json::json!({"op": "subscribe", "subscriptions": [{"id": sub, "channelId": id}]});
+    let req =
+        serde_json::json!({"op": "subscribe", "subscriptions": [{"id": sub, "channelId": id}]});
     ws.send(Message::text(req.to_string())).unwrap();
     (id, ch["schemaName"].as_str().unwrap().to_string())
 }
@@ -52,7 +60,12 @@ fn a_viewer_subscribes_and_receives_the_robots_transforms_while_it_jumps() {
     let mut ws = connect(server.local_addr());
     let info = text(&mut ws);
     assert_eq!(info["op"], "serverInfo");
-    assert!(info["supportedEncodings"].as_array().unwrap().contains(&"json".into()));
+    assert!(
+        info["supportedEncodings"]
+            .as_array()
+            .unwrap()
+            .contains(&"json".into())
+    );
     let adverts = text(&mut ws);
     assert_eq!(adverts["op"], "advertise");
     let (_, schema) = subscribe(&mut ws, &adverts, "/tf", 7);
@@ -62,13 +75,18 @@ fn a_viewer_subscribes_and_receives_the_robots_transforms_while_it_jumps() {
     let sink = server.sink();
     let run = std::thread::spawn(move || {
         let cfg = Config::for_robot(Scenario::Jump, &m).unwrap();
-        let opts = RunOptions { live: Some(sink), ..RunOptions::default() };
+        let opts = RunOptions {
+            live: Some(sink),
+            ..RunOptions::default()
+        };
         simulate_with(&m, &cfg, &opts, &mut |_| {}).unwrap()
     });
     let (mut tf, mut geometry, mut stamps) = (0, 0, std::collections::BTreeSet::new());
     let deadline = Instant::now() + Duration::from_secs(60);
     while (tf < 50 || geometry == 0) && Instant::now() < deadline {
-        let Message::Binary(b) = ws.read().unwrap() else { continue };
+        let Message::Binary(b) = ws.read().unwrap() else {
+            continue;
+        };
         assert_eq!(b[0], 0x01, "message data opcode");
         let sub = u32::from_le_bytes(b[1..5].try_into().unwrap());
         let ns = u64::from_le_bytes(b[5..13].try_into().unwrap());
@@ -81,7 +99,10 @@ fn a_viewer_subscribes_and_receives_the_robots_transforms_while_it_jumps() {
                     .iter()
                     .map(|t| t["child_frame_id"].as_str().unwrap())
                     .collect();
-                assert!(frames.contains(&"left_sole") && frames.contains(&"r_foot"), "{frames:?}");
+                assert!(
+                    frames.contains(&"left_sole") && frames.contains(&"r_foot"),
+                    "{frames:?}"
+                );
                 stamps.insert(ns);
                 tf += 1;
             }
@@ -92,7 +113,10 @@ fn a_viewer_subscribes_and_receives_the_robots_transforms_while_it_jumps() {
             other => panic!("subscription {other}"),
         }
     }
-    assert!(tf >= 50 && geometry >= 1, "{tf} transforms, {geometry} scenes");
+    assert!(
+        tf >= 50 && geometry >= 1,
+        "{tf} transforms, {geometry} scenes"
+    );
     // The transforms of a moving robot: many ticks, not one repeated.
     assert!(stamps.len() >= 50, "{}", stamps.len());
     let (me, _) = run.join().unwrap();
@@ -108,11 +132,17 @@ fn a_viewer_that_never_reads_changes_nothing_and_blocks_nothing() {
     let mut ws = connect(server.local_addr());
     let _ = text(&mut ws);
     let adverts = text(&mut ws);
-    for (k, topic) in ["/tf", "/tf/plan", "/scene/markers", "/ezr/rt/sensors"].iter().enumerate() {
+    for (k, topic) in ["/tf", "/tf/plan", "/scene/markers", "/ezr/rt/sensors"]
+        .iter()
+        .enumerate()
+    {
         subscribe(&mut ws, &adverts, topic, k as u32);
     }
     // Never read again: its socket fills, the server drops its messages.
-    let opts = RunOptions { live: Some(server.sink()), ..RunOptions::default() };
+    let opts = RunOptions {
+        live: Some(server.sink()),
+        ..RunOptions::default()
+    };
     let (watched, _) = simulate_with(&m, &cfg, &opts, &mut |_| {}).unwrap();
     assert_eq!(format!("{watched:?}"), format!("{alone:?}"));
 }

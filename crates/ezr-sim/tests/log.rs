@@ -38,10 +38,28 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
             assert_eq!(msg.channel.schema.as_ref().unwrap().name, "ezr.Metrics");
             assert_eq!(v["flights"].as_u64().unwrap() as usize, m.flights);
             let t = &m.tracking;
-            assert!(close(&serde_json::json!([v["zmp_error_rms_m"]]), &[t.zmp_error_rms_m.unwrap()]), "{v}");
-            assert!(close(&serde_json::json!([v["com_error_max_m"]]), &[t.com_error_max_m.unwrap()]), "{v}");
-            assert_eq!(v["touchdowns"].as_array().unwrap().len(), t.touchdowns.len());
-            assert!(v["tipping_fraction"].is_number() && v["touchdown_placement_error_max_m"].is_number());
+            assert!(
+                close(
+                    &serde_json::json!([v["zmp_error_rms_m"]]),
+                    &[t.zmp_error_rms_m.unwrap()]
+                ),
+                "{v}"
+            );
+            assert!(
+                close(
+                    &serde_json::json!([v["com_error_max_m"]]),
+                    &[t.com_error_max_m.unwrap()]
+                ),
+                "{v}"
+            );
+            assert_eq!(
+                v["touchdowns"].as_array().unwrap().len(),
+                t.touchdowns.len()
+            );
+            assert!(
+                v["tipping_fraction"].is_number()
+                    && v["touchdown_placement_error_max_m"].is_number()
+            );
             continue;
         }
         let r = &recs[k];
@@ -51,10 +69,16 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
                 assert!(close(&v["com_ref"], &r.com_ref), "{v}");
                 assert!(close(&v["com_cmd"], &r.com_cmd), "{v}");
                 match (r.zmp_ref, r.zmp_cmd) {
-                    (Some(zr), Some(zc)) => assert!(close(&v["zmp_ref"], &zr) && close(&v["zmp_cmd"], &zc), "{v}"),
+                    (Some(zr), Some(zc)) => assert!(
+                        close(&v["zmp_ref"], &zr) && close(&v["zmp_cmd"], &zc),
+                        "{v}"
+                    ),
                     _ => assert!(v["zmp_ref"].is_null() && v["zmp_cmd"].is_null(), "{v}"),
                 }
-                assert_eq!(msg.channel.schema.as_ref().unwrap().name, "ezr.PlanTelemetry");
+                assert_eq!(
+                    msg.channel.schema.as_ref().unwrap().name,
+                    "ezr.PlanTelemetry"
+                );
             }
             "/ezr/rt/command" => assert!(close(&v["q_ref"], &r.q_ref), "{v}"),
             "/ezr/rt/sensors" => {
@@ -69,15 +93,25 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
                 // The log's time is the simulated time of the tick's frame, ns.
                 // (the frame before the step: one 1 ms period earlier).
                 let want = ((r.measured.t - cfg.dt) * 1e9).round() as i64;
-                assert!((msg.log_time as i64 - want).abs() <= 1, "{} {want}", msg.log_time);
+                assert!(
+                    (msg.log_time as i64 - want).abs() <= 1,
+                    "{} {want}",
+                    msg.log_time
+                );
             }
             // The 3-D channels (`python/tests/test_log3d.py` checks their content).
             "/tf" | "/tf/plan" => {
-                assert_eq!(msg.channel.schema.as_ref().unwrap().name, "foxglove.FrameTransforms");
+                assert_eq!(
+                    msg.channel.schema.as_ref().unwrap().name,
+                    "foxglove.FrameTransforms"
+                );
                 assert!(v["transforms"].as_array().unwrap().len() > model.joints.len());
             }
             "/scene/robot" | "/scene/markers" => {
-                assert_eq!(msg.channel.schema.as_ref().unwrap().name, "foxglove.SceneUpdate");
+                assert_eq!(
+                    msg.channel.schema.as_ref().unwrap().name,
+                    "foxglove.SceneUpdate"
+                );
             }
             other => panic!("unexpected topic {other}"),
         }

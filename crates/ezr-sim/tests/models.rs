@@ -16,7 +16,13 @@ fn run(
     planner: PlannerKind,
     open_loop: bool,
 ) -> (Metrics, Vec<Record>) {
-    run_with(m, scenario, planner, open_loop, Torso::default_for(scenario))
+    run_with(
+        m,
+        scenario,
+        planner,
+        open_loop,
+        Torso::default_for(scenario),
+    )
 }
 
 fn run_with(
@@ -147,7 +153,13 @@ fn the_planned_whole_body_zmp_shift_is_the_simulated_bodies_one_at_push_off() {
     let ff = prepare(&m, &cfg).unwrap().feedforward.unwrap();
     // The physics of the point mass's run: the same planned CoM and feet, its stabilizer
     // steering towards the point mass's ZMP, not towards the shift being checked.
-    let (me, r) = run_with(&m, Scenario::Jump, PlannerKind::PointMass, false, Torso::Upright);
+    let (me, r) = run_with(
+        &m,
+        Scenario::Jump,
+        PlannerKind::PointMass,
+        false,
+        Torso::Upright,
+    );
     assert!(!me.fell);
     let dt = cfg.dt;
     // The simulated L̇ by central difference, averaged over 9 ticks.
@@ -207,8 +219,16 @@ fn readme_models_table_is_true() {
         ("ezr", PlannerKind::Ezr, None),
         ("paper", PlannerKind::EzrPaper, None),
         ("point-mass", PlannerKind::PointMass, None),
-        ("point-mass, upright", PlannerKind::PointMass, Some(Torso::Upright)),
-        ("whole-body, upright", PlannerKind::WholeBody, Some(Torso::Upright)),
+        (
+            "point-mass, upright",
+            PlannerKind::PointMass,
+            Some(Torso::Upright),
+        ),
+        (
+            "whole-body, upright",
+            PlannerKind::WholeBody,
+            Some(Torso::Upright),
+        ),
     ] {
         let mut cells = vec![name.to_string()];
         for open in [false, true] {
@@ -261,6 +281,9 @@ fn with_the_balanced_torso_the_robot_takes_off_without_pitch_momentum() {
             flight_pitch_momentum(Torso::Balanced),
         );
         assert!(up > 0.3, "{file}: upright {up} kg m2/s");
-        assert!(bal < 0.25 * up, "{file}: balanced {bal} against upright {up} kg m2/s");
+        assert!(
+            bal < 0.25 * up,
+            "{file}: balanced {bal} against upright {up} kg m2/s"
+        );
     }
 }

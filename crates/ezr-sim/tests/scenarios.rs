@@ -160,13 +160,15 @@ fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
     let d = run(PlannerKind::PointMass, gain);
     // They differ by what the angular-momentum rate does, not by round-off: the planned
     // CoMs part by more than 0.1 mm (10⁸ times the CoM height's ulp) at some tick.
-    let apart = c
-        .1
-        .iter()
-        .zip(&d.1)
-        .flat_map(|(x, y)| (0..3).map(move |i| (x.com_driven[i] - y.com_driven[i]).abs()))
-        .fold(0.0, f64::max);
-    assert!(apart > 1e-4, "EZR and the point mass plans part by only {apart} m");
+    let apart =
+        c.1.iter()
+            .zip(&d.1)
+            .flat_map(|(x, y)| (0..3).map(move |i| (x.com_driven[i] - y.com_driven[i]).abs()))
+            .fold(0.0, f64::max);
+    assert!(
+        apart > 1e-4,
+        "EZR and the point mass plans part by only {apart} m"
+    );
     assert!(!c.0.fell && !d.0.fell);
 }
 
@@ -263,7 +265,11 @@ fn readme_tracking_table_is_true() {
     )
     .unwrap();
     let block = readme.split("<!-- tracking -->").nth(1).unwrap();
-    let table: Vec<&str> = block.lines().skip(3).take_while(|l| l.starts_with('|')).collect();
+    let table: Vec<&str> = block
+        .lines()
+        .skip(3)
+        .take_while(|l| l.starts_with('|'))
+        .collect();
     let mut want = vec![];
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);

@@ -74,12 +74,17 @@ fn the_simulated_angular_momentum_is_conserved_in_flight() {
             k += 1;
             continue;
         }
-        let end = k + r[k..].iter().position(|x| !airborne(x)).unwrap_or(r.len() - k);
+        let end = k + r[k..]
+            .iter()
+            .position(|x| !airborne(x))
+            .unwrap_or(r.len() - k);
         if end - k > 50 {
             flights += 1;
             let l0 = r[k + 2].measured.angular_momentum;
             for x in &r[k + 2..end - 1] {
-                let d = (0..3).map(|i| (x.measured.angular_momentum[i] - l0[i]).abs()).fold(0.0, f64::max);
+                let d = (0..3)
+                    .map(|i| (x.measured.angular_momentum[i] - l0[i]).abs())
+                    .fold(0.0, f64::max);
                 assert!(d < 0.02, "t = {}: L moved by {d} kg m^2/s in flight", x.t);
             }
         }
@@ -87,7 +92,10 @@ fn the_simulated_angular_momentum_is_conserved_in_flight() {
     }
     assert!(flights >= 8, "{flights}");
     // In support the legs and the ground change it by far more.
-    let support: Vec<_> = r.iter().filter(|x| x.phase == Some(PhaseLabel::Support)).collect();
+    let support: Vec<_> = r
+        .iter()
+        .filter(|x| x.phase == Some(PhaseLabel::Support))
+        .collect();
     let spread = (0..3)
         .map(|i| {
             let v = support.iter().map(|x| x.measured.angular_momentum[i]);

@@ -236,3 +236,64 @@ fn the_predicted_durations_are_the_plans() {
     let (plan, _) = run::<GAIT_PHASES>(&body(), &p).unwrap();
     assert!((plan.duration() - p.duration()).abs() < 1e-9);
 }
+
+/// The vertical force the plan's CoM motion asks of the ground in the first ticks of each
+/// support after a flight, as a share of the weight: recomputed from the planned CoM
+/// velocity by finite differences, `m (Δv_z/Δt + g) / (m g)`, not from the plan's own
+/// acceleration or ground force.
+fn landing_shares(p: &VerticalJumpParams) -> std::vec::Vec<f64> {
+    let b = body();
+    let plan = vertical_jumps::<GAIT_PHASES>(&b, p).unwrap();
+    let mut planner = crate::planner::Planner::new(b, plan).unwrap();
+    let mut shares = std::vec::Vec::new();
+    let mut prev = *planner.current();
+    // The first support tick's velocity differenced against the second's (the boundary
+    // tick between flight and support belongs to neither side's acceleration).
+    let mut landing: Option<f64> = None;
+    while let Ok(s) = planner.advance([0.0; 2]) {
+        let s = *s;
+        if let Some(v0) = landing.take() {
+            let a = (s.com.v[2] - v0) / p.dt;
+            shares.push((a + b.gravity()) / b.gravity());
+        }
+        if prev.support_foot.is_none() && s.support_foot.is_some() {
+            landing = Some(s.com.v[2]);
+        }
+        prev = s;
+    }
+    shares
+}
+
+#[test]
+fn the_landing_load_is_the_share_of_the_weight_the_ground_carries_at_touchdown() {
+    for (base, cycles) in [
+        (VerticalJumpParams::paper(), 5),
+        (VerticalJumpParams::hopping(), 8),
+    ] {
+        for load in [0.0, 0.5, 1.0] {
+            let shares = landing_shares(&VerticalJumpParams {
+                landing_load: load,
+                ..base
+            });
+            assert_eq!(shares.len(), cycles, "one landing per flight");
+            for s in shares {
+                // One tick into a quintic whose jerk brings it off the boundary value.
+                assert!((s - load).abs() < 0.05, "load {load}: planned {s}");
+            }
+        }
+    }
+    // The defaults: the paper's jump lands in free fall, the hop carries the weight.
+    assert_eq!(VerticalJumpParams::paper().landing_load, 0.0);
+    assert_eq!(VerticalJumpParams::hopping().landing_load, 1.0);
+    for load in [-0.1, 1.5, f64::NAN] {
+        let e = jump_invalid(&VerticalJumpParams {
+            landing_load: load,
+            ..VerticalJumpParams::hopping()
+        });
+        assert_eq!(
+            (e.field, e.allowed),
+            ("landing_load", "in [0, 1]"),
+            "{load}"
+        );
+    }
+}
