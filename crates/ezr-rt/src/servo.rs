@@ -32,7 +32,7 @@ use crate::msg::{
     SensorFrame, Status,
 };
 use crate::robot::RobotModel;
-use crate::task::{Config, PLAN_PHASES, Start, TaskError, prepare, soft_legs};
+use crate::task::{Config, PLAN_PHASES, Start, TaskError, landing_share, prepare};
 use ezr_core::plan::PhaseLabel;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::fmt;
@@ -584,15 +584,15 @@ impl Servo {
         }
         self.last_phase = s.phase;
         self.since_touchdown += self.task.dt;
-        let soft = soft_legs(&self.task, &s, self.since_touchdown, fb.foot_force);
+        let soft = landing_share(&self.task, &s, self.since_touchdown, fb.foot_force);
         let n = self.model.nq;
         let c = &mut self.command;
         c.mode = CommandMode::Track as u32;
         for i in 0..n {
             let mut g = self.task.servo;
             for (leg, l) in self.model.legs.iter().enumerate() {
-                if soft[leg] && l.q.contains(&i) {
-                    g = self.task.landing_servo;
+                if soft[leg] > 0.0 && l.q.contains(&i) {
+                    g = self.task.servo.towards(&self.task.landing_servo, soft[leg]);
                 }
             }
             c.q_ref[i] = self.q[i];

@@ -41,6 +41,25 @@ pub struct ServoGains {
     pub rate_feedforward: f64,
 }
 
+impl ServoGains {
+    /// The gains `share` (0 to 1, clamped) of the way from `self` to `other`: each of
+    /// `kp`, `kd`, `max_torque` and `rate_feedforward` interpolated linearly.
+    pub fn towards(&self, other: &ServoGains, share: f64) -> ServoGains {
+        let w = if share.is_finite() {
+            share.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let mix = |a: f64, b: f64| a + w * (b - a);
+        ServoGains {
+            kp: mix(self.kp, other.kp),
+            kd: mix(self.kd, other.kd),
+            max_torque: mix(self.max_torque, other.max_torque),
+            rate_feedforward: mix(self.rate_feedforward, other.rate_feedforward),
+        }
+    }
+}
+
 impl Default for ServoGains {
     /// Stiff servos of a human-scale robot: 20000 N·m/rad, 200 N·m·s/rad, 400 N·m, damping
     /// towards the reference's rate.
@@ -286,6 +305,22 @@ pub struct Config {
     pub landing_servo: ServoGains,
     /// Duration of the landing servo gains, s.
     pub landing_time: f64,
+    /// Time over which the stance leg's servos return from the landing gains to the
+    /// normal ones after [`Config::landing_time`], s (≥ 0; 0 switches at once): the share
+    /// of the landing gains falls along a smoothstep. Switched at once, the stiffness
+    /// rose fivefold in one tick on a leg with the landing's position error, a torque step
+    /// that threw the centre of pressure across the sole 0.1-0.2 s after each touchdown.
+    /// Measured (`ablation` example, default control, ZMP error RMS mm and tipping, at 0
+    /// → equal to `landing_time`): the hop 15.9 → 11.2 mm and 0.5 → 0.1 % (shipped robot),
+    /// 14.0 → 8.2 and 0.7 → 0.1 % (second robot), 14.8 → 10.8 and 0.6 → 0.2 % (Talos); the
+    /// jump 12.9 → 11.5, 10.4 → 9.5, 9.9 → 9.0. The price: the hop's CoM error rises by
+    /// 1.4, 1.6 and −0.2 mm (a softer push-off) and its touchdowns come up to 4 ms earlier.
+    /// 0 in the run: there the ZMP and CoM errors fall too (91.5 / 46.2 → 89.9 / 34.8 mm
+    /// shipped, 119.3 / 57.0 → 66.2 / 40.3 Talos), but the share at the sole's edge rises
+    /// (26.7 → 32.4 %, second robot 21.9 → 33.0 %) and a run with 0.18 s supports drifts
+    /// back 3.8 cm per stride, beyond the paper's 3.7: its plan stays one the robot cannot
+    /// follow (see [`Config::new`]).
+    pub landing_release: f64,
     /// Control and physics period, s.
     pub dt: f64,
     /// How the robot stands and the scale of its gaits.
@@ -345,6 +380,9 @@ impl Config {
             g.max_torque *= sim.torque();
         }
         c.landing_time = sim.duration(c.landing_time, c.dt);
+        if c.landing_release > 0.0 {
+            c.landing_release = sim.duration(c.landing_release, c.dt);
+        }
         // The foot torque control from the robot (see `FootTorqueControl`).
         if c.control.foot.rate > 0.0 && c.servo.kd > 0.0 {
             c.control.foot.rate = c.servo.kp / c.servo.kd;
@@ -363,9 +401,12 @@ impl Config {
     /// has no foot torque control: its planned ZMP is one the swing legs' momentum does not
     /// let the robot reach (see the README's tracking section), and driving the centre of
     /// pressure there tipped the foot more (measured on the shipped robot: 41 % of the
-    /// support samples at the sole's edge against 27 %, CoM error 83 mm against 46 mm).
+    /// support samples at the sole's edge against 27 %, CoM error 83 mm against 46 mm),
+    /// and it switches its landing servos at once ([`Config::landing_release`] 0).
     pub fn new(scenario: Scenario) -> Self {
         let mut control = ControlGains::default();
+        // The run switches its landing servos at once (see `Config::landing_release`).
+        let landing_release = if scenario == Scenario::Run { 0.0 } else { 0.1 };
         if scenario == Scenario::Run {
             control.foot.rate = 0.0;
         }
@@ -383,6 +424,7 @@ impl Config {
                 rate_feedforward: 0.5,
             },
             landing_time: 0.1,
+            landing_release,
             dt: 0.001,
             stance: Stance::DEFAULT,
             torso: Torso::default_for(scenario),
@@ -976,23 +1018,38 @@ pub fn feasibility_with(
     Ok(ranges)
 }
 
-/// Which legs get [`Config::landing_servo`] this tick, `[left, right]`: the stance leg for
-/// the first [`Config::landing_time`] seconds after a planned touchdown (`since_touchdown`,
-/// s), and any other leg whose foot carries at least
-/// [`FOOT_LOADED_FORCE`](crate::contact::FOOT_LOADED_FORCE) (`foot_force`, vertical, N): a foot
-/// still on the ground after its planned lift-off keeps the soft servo until it leaves
-/// (stiffening a loaded leg kicks the robot up). The others get [`Config::servo`]: a soft
-/// swing leg sags under its own weight and drags its foot.
-pub fn soft_legs(
+/// How much of [`Config::landing_servo`] each leg gets this tick, `[left, right]`, as a
+/// share from 0 (the normal [`Config::servo`]) to 1 (the landing gains; see
+/// [`ServoGains::towards`]): the stance leg 1 for the first [`Config::landing_time`]
+/// seconds after a planned touchdown (`since_touchdown`, s), then falling to 0 along a
+/// smoothstep over [`Config::landing_release`]; any other leg whose foot carries at least
+/// [`FOOT_LOADED_FORCE`](crate::contact::FOOT_LOADED_FORCE) (`foot_force`, vertical, N) 1:
+/// a foot still on the ground after its planned lift-off keeps the soft servo until it
+/// leaves (stiffening a loaded leg kicks the robot up). The others 0: a soft swing leg
+/// sags under its own weight and drags its foot.
+pub fn landing_share(
     cfg: &Config,
     sample: &Sample,
     since_touchdown: f64,
     foot_force: [f64; 2],
-) -> [bool; 2] {
+) -> [f64; 2] {
     [0, 1].map(|leg| {
         let stance = sample.support_foot.map(|f| f.index()) == Some(leg);
-        (stance && since_touchdown <= cfg.landing_time)
-            || (!stance && foot_force[leg] >= crate::contact::FOOT_LOADED_FORCE)
+        if stance {
+            let after = since_touchdown - cfg.landing_time;
+            if !(after > 0.0) {
+                1.0
+            } else if after >= cfg.landing_release {
+                0.0
+            } else {
+                let x = after / cfg.landing_release;
+                1.0 - x * x * (3.0 - 2.0 * x)
+            }
+        } else if foot_force[leg] >= crate::contact::FOOT_LOADED_FORCE {
+            1.0
+        } else {
+            0.0
+        }
     })
 }
 

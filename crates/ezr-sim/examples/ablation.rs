@@ -4,7 +4,7 @@
 //! Keys: `robot` (role file, repeatable; default both shipped robots), `scenario`
 //! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass|whole-body), `zmp_gain`,
 //! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
-//! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s),
+//! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
 //! `landing_rate_feedforward` (0 to 1), `landing_kp`, `landing_kd` (factors), `foot_rate`
 //! (1/s, 0 disables the foot torque control), `torso`
 //! (upright|balanced). `open_loop=1` turns
@@ -93,6 +93,9 @@ fn main() {
             }
             if let Some(v) = num("landing_time") {
                 cfg.landing_time = v;
+            }
+            if let Some(v) = num("landing_release") {
+                cfg.landing_release = v;
             }
             if let Some(v) = num("foot_rate") {
                 cfg.control.foot.rate = v;

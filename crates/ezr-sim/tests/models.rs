@@ -102,8 +102,18 @@ fn open_loop_on_the_pole_every_model_moves_the_robot_the_same() {
         moved += usize::from(d[0].abs() > 1e-3);
     }
     assert!(moved > 500, "{moved}");
-    // Open loop the robot bounces: more flights than planned.
-    assert!(base.flights > base.flights_planned, "{base:?}");
+    // Open loop the robot lands without bouncing: as many flights as planned. With the
+    // landing servos switched back to the stiff gains in one tick it bounced (15 flights
+    // for the 5 planned).
+    assert_eq!(base.flights, base.flights_planned, "{base:?}");
+    let mut step = Config {
+        planner: PlannerKind::PointMass,
+        ..Config::for_robot(Scenario::Jump, &m).unwrap()
+    };
+    step.control = ezr_rt::control::ControlGains::open_loop();
+    step.landing_release = 0.0;
+    let (ms, _) = ezr_sim::scenario::simulate(&m, &step).unwrap();
+    assert!(ms.flights > ms.flights_planned, "{ms:?}");
 }
 
 #[test]

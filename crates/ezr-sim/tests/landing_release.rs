@@ -1,0 +1,99 @@
+//! The stance leg's servos return from the landing gains to the normal ones gradually
+//! (`Config::landing_release`), not in one tick.
+use ezr_core::plan::Foot;
+use ezr_core::planner::Sample;
+use ezr_rt::robot::RobotModel;
+use ezr_rt::task::landing_share;
+use ezr_sim::scenario::{Config, Scenario, simulate};
+
+fn robot(file: &str) -> RobotModel {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/");
+    RobotModel::from_role_file(format!("{dir}{file}")).unwrap()
+}
+
+/// Regression: the stance leg's stiffness rose fivefold in one tick at `landing_time`
+/// after each touchdown.
+#[test]
+fn the_stance_servos_stiffen_without_a_step_after_landing() {
+    let cfg = Config::for_robot(Scenario::Hop, &robot("ezr_biped.toml")).unwrap();
+    let (lt, rel, dt) = (cfg.landing_time, cfg.landing_release, cfg.dt);
+    assert!(rel > 0.0 && lt > 0.0);
+    let stance = Sample {
+        support_foot: Some(Foot::Right),
+        ..Sample::default()
+    };
+    let share = |t: f64, force: [f64; 2]| landing_share(&cfg, &stance, t, force);
+    let mut last = share(0.0, [0.0; 2])[1];
+    let mut k = 0;
+    while (k as f64) * dt < lt + rel + 0.05 {
+        let t = k as f64 * dt;
+        let [left, right] = share(t, [0.0; 2]);
+        // The swing leg unloaded: normal gains; a loaded one: landing gains.
+        assert_eq!(left, 0.0);
+        assert_eq!(share(t, [1e3, 0.0])[0], 1.0);
+        if t <= lt {
+            assert_eq!(right, 1.0, "{t}");
+        }
+        if t >= lt + rel {
+            assert_eq!(right, 0.0, "{t}");
+        }
+        // A smoothstep's steepest slope is 1.5 over its span.
+        assert!(
+            (right - last).abs() <= 1.5 * dt / rel + 1e-12,
+            "{t}: {last} -> {right}"
+        );
+        assert!(right <= last, "{t}");
+        last = right;
+        k += 1;
+    }
+    // Halfway through the release, halfway between the gains.
+    let mid = cfg
+        .servo
+        .towards(&cfg.landing_servo, share(lt + 0.5 * rel, [0.0; 2])[1]);
+    assert!((mid.kp - 0.5 * (cfg.servo.kp + cfg.landing_servo.kp)).abs() < 1e-9 * mid.kp);
+    // The run releases at once (see `Config::landing_release`).
+    let run = Config::for_robot(Scenario::Run, &robot("ezr_biped.toml")).unwrap();
+    assert_eq!(run.landing_release, 0.0);
+    // Released at once when asked to (0 s), and never a NaN share.
+    let mut at_once = cfg;
+    at_once.landing_release = 0.0;
+    assert_eq!(
+        landing_share(&at_once, &stance, lt + 1e-9, [0.0; 2])[1],
+        0.0
+    );
+    for t in [f64::NAN, f64::INFINITY, -1.0] {
+        let s = share(t, [f64::NAN; 2]);
+        assert!(s.iter().all(|v| v.is_finite()), "{t}: {s:?}");
+    }
+}
+
+/// What the user relies on: the measured ZMP nearer the plan and off the sole's edges,
+/// against the same control with the gains switched at once.
+#[test]
+fn releasing_the_landing_servos_gradually_brings_the_zmp_closer_to_the_plan() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        for (sc, share) in [(Scenario::Hop, 0.8), (Scenario::Jump, 0.95)] {
+            let on = Config::for_robot(sc, &m).unwrap();
+            let mut off = on;
+            off.landing_release = 0.0;
+            let (mon, _) = simulate(&m, &on).unwrap();
+            let (moff, _) = simulate(&m, &off).unwrap();
+            assert!(!mon.fell && !moff.fell);
+            let (a, b) = (mon.tracking, moff.tracking);
+            // Measured: 0.70 and 0.59 of the error in the hop, 0.89 and 0.91 in the jump.
+            assert!(
+                a.zmp_error_rms_m.unwrap() < share * b.zmp_error_rms_m.unwrap(),
+                "{file} {sc:?}: {a:?} against {b:?}"
+            );
+            // The hop's foot off its edges (measured: 0.5 → 0.1 % and 0.7 → 0.1 % of the
+            // samples); the jump's share is 0.1 % either way.
+            if sc == Scenario::Hop {
+                assert!(
+                    a.tipping_fraction.unwrap() < 0.5 * b.tipping_fraction.unwrap(),
+                    "{file}: {a:?} against {b:?}"
+                );
+            }
+        }
+    }
+}
