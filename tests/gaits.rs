@@ -498,3 +498,56 @@ fn touchdown_from_a_measured_state_is_corrected_within_the_stride() {
     );
     assert_eq!(*q.current(), *p.current());
 }
+
+/// A foot that meets the ground before the flight's planned end ends the flight there: the
+/// support phase starts at the next tick from the flight's planned end, the plan's clock
+/// jumps by the ticks skipped, and the rest of the plan is the same plan, that much
+/// earlier.
+#[test]
+fn a_flight_ended_early_skips_to_the_planned_touchdown_and_keeps_the_rest_of_the_plan() {
+    let body = RigidBody::point_mass(60.0, 9.81).unwrap();
+    let p = VerticalJumpParams::hopping();
+    let plan = vertical_jumps::<32>(&body, &p).unwrap();
+    let whole = samples(&body, plan);
+    let mut early = Planner::new(body, plan).unwrap();
+    let foot = p.foot;
+    // Into the first flight, 10 ticks before its planned end.
+    let first_flight = whole
+        .iter()
+        .position(|s| s.phase == Some(PhaseLabel::Flight))
+        .unwrap();
+    let end = first_flight
+        + whole[first_flight..]
+            .iter()
+            .position(|s| s.phase != Some(PhaseLabel::Flight))
+            .unwrap();
+    // Not in support, not the other foot, not earlier than allowed.
+    assert_eq!(early.end_flight_early(foot, 1000), 0, "in support");
+    while early.current().tick + 1 < whole[end - 10].tick {
+        early.advance([0.0; 2]).unwrap();
+    }
+    assert_eq!(early.current().phase, Some(PhaseLabel::Flight));
+    assert_eq!(
+        early.end_flight_early(foot.other(), 1000),
+        0,
+        "the other foot"
+    );
+    assert_eq!(early.end_flight_early(foot, 5), 0, "too early");
+    let skipped = early.end_flight_early(foot, 10);
+    assert_eq!(skipped, 10);
+    // The next sample is the planned touchdown's, to the bit, and so is every later one.
+    let next = *early.advance([0.0; 2]).unwrap();
+    assert_eq!(next, whole[end], "touchdown sample");
+    let mut k = end;
+    while let Ok(s) = early.advance([0.0; 2]) {
+        k += 1;
+        assert_eq!(*s, whole[k], "tick {k}");
+    }
+    assert_eq!(k + 1, whole.len());
+    // At the flight's last tick there is nothing to skip.
+    let mut late = Planner::new(body, plan).unwrap();
+    while late.current().tick + 1 < whole[end].tick {
+        late.advance([0.0; 2]).unwrap();
+    }
+    assert_eq!(late.end_flight_early(foot, 1000), 0);
+}

@@ -683,6 +683,37 @@ impl<const N: usize> Planner<N> {
         Ok(true)
     }
 
+    /// A foot met the ground before the planned end of the current flight: make the next
+    /// [`advance`](Self::advance) end the flight and enter the support phase that follows,
+    /// as if the flight's planned end were now. The ticks left of the flight are skipped:
+    /// the support phase starts from the flight's planned end state (or the state the
+    /// caller gives [`advance_with`](Self::advance_with)), and every later phase comes that
+    /// much earlier; [`Sample::tick`] and [`Sample::t`] jump by the ticks skipped, so they
+    /// keep indexing the plan's own time. Only `foot` ending the flight on its own
+    /// foothold does it: the next phase must be a support phase on `foot`, and at most
+    /// `max_ticks` ticks of the flight may be left (a contact earlier than that is no
+    /// touchdown). Returns the ticks skipped, 0 when nothing changed (not in a flight,
+    /// the next phase not `foot`'s support, too early, or the flight ends next tick
+    /// anyway). O(1).
+    pub fn end_flight_early(&mut self, foot: Foot, max_ticks: u64) -> u64 {
+        if self.finished || !matches!(self.mode, Mode::Flight { .. }) {
+            return 0;
+        }
+        let next_is_foot = matches!(
+            self.plan.phase(self.phase + 1).map(|p| &p.kind),
+            Some(PhaseKind::Support { foot: f, .. }) if *f == foot
+        );
+        let ticks = self.plan.phase_ticks(self.phase);
+        // The next advance takes tick `tick_in_phase + 1`; it ends the phase at `ticks`.
+        let left = ticks.saturating_sub(self.tick_in_phase + 1);
+        if !next_is_foot || left == 0 || left > max_ticks {
+            return 0;
+        }
+        self.tick_in_phase = ticks - 1;
+        self.tick += left;
+        left
+    }
+
     /// Deviations from the designed orbit of a periodic gait, measured so far.
     pub fn orbit_stats(&self) -> &OrbitStats {
         &self.orbit

@@ -809,7 +809,7 @@ fn plan_run(
 /// angular velocity), "paper" (the paper's eq. 7), "point_mass" (the baseline that
 /// ignores the angular-momentum rate) or "whole_body" (the point mass's CoM with the ZMP
 /// of the planned whole-body motion). log: write an MCAP
-/// file there, created before the run (the loop's topics /ezr/rt/* and /ezr/truth). Returns a Trajectory with, per tick: t (s); phase (int8, planned 0 support /
+/// file there, created before the run (the loop's topics /ezr/rt/* and /ezr/truth). Returns a Trajectory with, per tick: t (s, the plan's time: it jumps forward where a landing foot ended a flight early); phase (int8, planned 0 support /
 /// 1 flight); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
 /// planned and measured CoM, world, m); zmp_ref, zmp (N×2, planned and measured ZMP,
 /// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); "planned" is the

@@ -116,6 +116,18 @@ pub struct ControlGains {
     /// Share (≥ 0) of a swing sole's height error, measured last tick, added to its target.
     /// Measured: 1 to 3 pass everything; at 0 the runs land 22 ms early.
     pub swing_feedback: f64,
+    /// End a flight when the landing foot, read unloaded earlier in the flight, is loaded
+    /// again before the flight's planned end (in its last quarter), and start the support phase there: the plan's later phases come that
+    /// much earlier and its clock ([`Sample::t`]) jumps by the ticks skipped. Planned to
+    /// the tick, a foot that met the ground early was braked by a leg the plan still had
+    /// in the air, and the landing's crouch began late. Measured (default control, CoM /
+    /// ZMP error RMS mm, off → on): the jump 13.3 / 11.5 → 8.1 / 12.3 (shipped robot),
+    /// 6.7 / 9.5 → 6.0 / 9.5 (second robot); the hop 9.2 / 11.2 → 7.9 / 12.7 and 6.4 /
+    /// 8.2 → 5.7 / 9.6; Talos's jump and hop land on time and do not change. The run 46.2
+    /// / 91.5 → 42.1 / 95.5 (its share at the sole's edge 26.7 → 23.6 %), Talos's run 57.0 /
+    /// 119.3 → 50.4 / 92.9. The ZMP error counts the impact's ticks once the support phase
+    /// starts there.
+    pub touchdown_on_contact: bool,
     /// Start each support phase's commanded CoM height from the robot's real height and
     /// vertical speed at touchdown, returning to the plan by lift-off along a quintic.
     pub touchdown_reshoot: bool,
@@ -126,9 +138,8 @@ pub struct ControlGains {
 
 impl ControlGains {
     /// No feedback at all: the state observer, the ZMP, divergent-component and angular
-    /// stabilizers, the
-    /// ground-force and foot torque control, the touchdown restart and re-shoot, the torso compliance and
-    /// the swing feedback off. The servos track the plan's IK alone (the honest comparison
+    /// stabilizers, the ground-force and foot torque control, the touchdown restart,
+    /// re-shoot and touchdown on contact, the torso compliance and the swing feedback off. The servos track the plan's IK alone (the honest comparison
     /// of the planners' models; the robot bounces and falls).
     pub fn open_loop() -> Self {
         let mut g = Self::default();
@@ -140,6 +151,7 @@ impl ControlGains {
         g.foot.rate = 0.0;
         g.touchdown_reshoot = false;
         g.touchdown_reset = false;
+        g.touchdown_on_contact = false;
         g.torso_compliance = 0.0;
         g.swing_feedback = 0.0;
         g
@@ -188,6 +200,7 @@ impl Default for ControlGains {
             torso_compliance: 0.5,
             touchdown_reset: true,
             touchdown_reshoot: true,
+            touchdown_on_contact: true,
             swing_feedback: 2.0,
             ik_budget: IK_TICK_BUDGET,
             force: ForceControl {
@@ -402,6 +415,9 @@ pub struct Controller<const N: usize> {
     /// Time since this support phase's touchdown, s (infinite in the first, which starts
     /// on the ground).
     since_touchdown: f64,
+    /// Whether each foot has been read unloaded in the current flight (a touchdown on
+    /// contact needs the foot to have left the ground).
+    unloaded_in_flight: [bool; 2],
 }
 
 impl<const N: usize> Controller<N> {
@@ -433,6 +449,7 @@ impl<const N: usize> Controller<N> {
             attitude: None,
             ankle_int: [0.0; 2],
             since_touchdown: f64::INFINITY,
+            unloaded_in_flight: [false; 2],
         }
     }
 
@@ -600,6 +617,27 @@ impl<const N: usize> Controller<N> {
         // the measured one is no estimate (with it the run fell in four strides). The
         // planner enters the phase once, from that state (`advance_with`); the uncorrected
         // plan restarts from the same state.
+        // Touchdown on contact: a landing foot that was seen unloaded in this flight and is
+        // loaded again before the flight's planned end ends it now (in its last quarter;
+        // earlier a contact is no landing), for the plan and its uncorrected copy alike. A
+        // force reading that never fell (a foot that did not leave, a stuck sensor) ends
+        // nothing.
+        if cur.phase == Some(ezr_core::plan::PhaseLabel::Flight) {
+            let quarter = self.planner.plan().phase_ticks(cur.phase_index) / 4;
+            for f in [ezr_core::plan::Foot::Left, ezr_core::plan::Foot::Right] {
+                let loaded = feedback.foot_force[f.index()] >= FOOT_LOADED_FORCE;
+                if !loaded {
+                    self.unloaded_in_flight[f.index()] = true;
+                } else if self.gains.touchdown_on_contact
+                    && self.unloaded_in_flight[f.index()]
+                    && self.planner.end_flight_early(f, quarter) > 0
+                {
+                    self.nominal.end_flight_early(f, quarter);
+                }
+            }
+        } else {
+            self.unloaded_in_flight = [false; 2];
+        }
         let reset = self.gains.touchdown_reset;
         let dt = self.planner.plan().dt();
         let mut restart: Option<ezr_core::spherical::Cartesian> = None;

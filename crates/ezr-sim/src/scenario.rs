@@ -94,7 +94,9 @@ impl From<TaskError> for ScenarioError {
 /// One tick's planned and measured signals (world frame, SI units).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Record {
-    /// Time, s.
+    /// The plan's time, s ([`ezr_core::Sample::t`]): it runs with the simulation's clock
+    /// (`measured.t`, offset by the plan's start) but jumps forward over the ticks of a
+    /// flight ended early by a touchdown on contact (`ControlGains::touchdown_on_contact`).
     pub t: f64,
     /// Planned phase (support or flight).
     pub phase: Option<PhaseLabel>,
@@ -388,15 +390,16 @@ pub(crate) fn fall(meas: &Measurement, start_rpy: [f64; 3], start_z: f64) -> Opt
 }
 
 /// The spans `(first, end)` of consecutive records where `on` holds that last at least
-/// `min` seconds (`end` is the first record after the span, or the last record).
-fn runs(r: &[Record], on: &[bool], min: f64) -> Vec<(usize, usize)> {
+/// `min` seconds on the clock `t` (`end` is the first record after the span, or the last
+/// record).
+fn runs(t: &[f64], on: &[bool], min: f64) -> Vec<(usize, usize)> {
     let mut spans = vec![];
     let mut i = 0;
     while i < on.len() {
         if on[i] {
             let j = i + on[i..].iter().position(|a| !a).unwrap_or(on.len() - i);
-            let end = j.min(r.len() - 1);
-            if r[end].t - r[i].t >= min && end > i {
+            let end = j.min(t.len() - 1);
+            if t[end] - t[i] >= min && end > i {
                 spans.push((i, end));
             }
             i = j;
@@ -425,20 +428,25 @@ pub(crate) fn metrics(
         .iter()
         .map(|x| x.measured.feet[0].force_z + x.measured.feet[1].force_z < AIRBORNE_FORCE)
         .collect();
-    let spans = runs(r, &air, FLIGHT_MIN_DURATION);
+    // Measured spans on the simulation's clock; planned ones on the plan's, which jumps
+    // over the ticks of a flight ended early by a touchdown on contact
+    // (`ControlGains::touchdown_on_contact`): a planned flight lasts what it was planned.
+    let sim_t: Vec<f64> = r.iter().map(|x| x.measured.t).collect();
+    let plan_t: Vec<f64> = r.iter().map(|x| x.t).collect();
+    let spans = runs(&sim_t, &air, FLIGHT_MIN_DURATION);
     m.flights = spans.len();
-    m.flight_durations = spans.iter().map(|&(a, b)| r[b].t - r[a].t).collect();
+    m.flight_durations = spans.iter().map(|&(a, b)| sim_t[b] - sim_t[a]).collect();
     // The planned flights of the simulated span, measured the same way.
     let planned: Vec<bool> = r
         .iter()
         .map(|x| x.phase == Some(PhaseLabel::Flight))
         .collect();
-    let planned = runs(r, &planned, 0.0);
+    let planned = runs(&plan_t, &planned, 0.0);
     m.flight_time_error_max_s = (m.flights == planned.len()).then(|| {
         spans
             .iter()
             .zip(&planned)
-            .map(|(&(a, b), &(c, d))| ((r[b].t - r[a].t) - (r[d].t - r[c].t)).abs())
+            .map(|(&(a, b), &(c, d))| ((sim_t[b] - sim_t[a]) - (plan_t[d] - plan_t[c])).abs())
             .fold(0.0, f64::max)
     });
     // ZMP inside the stance sole (loaded support samples).

@@ -166,10 +166,13 @@ fn touchdowns(r: &[Record]) -> Vec<Touchdown> {
         }
         let loaded = |i: usize| r[i].measured.feet[leg].force_z >= FOOT_LOADED_FORCE;
         let found = (a + 1..=b).find(|&j| loaded(j) && !loaded(j - 1));
+        // The measured time on the plan's clock as it ran in this flight, before a
+        // touchdown on contact made it jump to the planned touchdown.
+        let offset = r[k - 1].t - r[k - 1].measured.t;
         out.push(Touchdown {
             planned_t: r[k].t,
             foot: leg,
-            measured_t: found.map(|j| r[j].t),
+            measured_t: found.map(|j| r[j].measured.t + offset),
             placement_error_m: found.map(|j| {
                 let s = r[j].soles[leg];
                 (s[0] - foothold[0]).hypot(s[1] - foothold[1])
@@ -320,6 +323,10 @@ mod tests {
                 Record {
                     t,
                     phase: Some(PhaseLabel::Flight),
+                    measured: Measurement {
+                        t,
+                        ..Measurement::default()
+                    },
                     ..Record::default()
                 }
             };
@@ -346,5 +353,58 @@ mod tests {
             (t.touchdowns_missed, t.touchdown_time_error_max_s),
             (1, None)
         );
+    }
+
+    /// A touchdown on contact ends the flight where the foot lands, 4 ms early: the plan's
+    /// clock jumps there to the planned touchdown, and the error is still the 4 ms.
+    #[test]
+    fn a_flight_ended_early_is_timed_against_the_planned_touchdown() {
+        let m = model();
+        let foothold = [0.3, 0.09, 0.0];
+        let mut r = vec![];
+        // Support on the right foot, ticks 0-9; flight 10-15 on the simulation's clock,
+        // planned 10-19; support on the left from tick 16, on the plan's clock from 20 ms
+        // after its start.
+        for k in 0..26 {
+            let sim = k as f64 * 1e-3;
+            // The plan's clock starts at 0.5 s (as a run's, in its first flight).
+            let plan = if k < 16 { sim + 0.5 } else { sim + 0.504 };
+            let mut x = if k < 10 {
+                support(
+                    plan,
+                    Foot::Right,
+                    [0.0, -0.09, 0.0],
+                    0.0,
+                    [0.0, -0.09],
+                    [0.0, -0.09],
+                    1.0,
+                )
+            } else if k >= 16 {
+                support(
+                    plan,
+                    Foot::Left,
+                    foothold,
+                    0.0,
+                    [0.3, 0.09],
+                    [0.3, 0.09],
+                    0.0,
+                )
+            } else {
+                Record {
+                    t: plan,
+                    phase: Some(PhaseLabel::Flight),
+                    ..Record::default()
+                }
+            };
+            x.measured.t = sim;
+            x.soles[0] = foothold;
+            x.measured.feet[0].force_z = if k >= 16 { 400.0 } else { 0.0 };
+            r.push(x);
+        }
+        let t = tracking(&m, &r);
+        let d = &t.touchdowns[0];
+        assert!((d.planned_t - 0.520).abs() < 1e-12, "{d:?}");
+        assert!((d.measured_t.unwrap() - 0.516).abs() < 1e-12, "{d:?}");
+        assert!((t.touchdown_time_error_max_s.unwrap() - 0.004).abs() < 1e-12);
     }
 }

@@ -12,11 +12,18 @@ fn planned_com_and_zmp_are_the_open_loop_plan_not_the_stabilized_one() {
     assert!(cfg.control.zmp.gain > 0.0);
     let (m, records) = simulate(&model, &cfg).unwrap();
     assert!(!m.fell && records.len() > 1000);
-    // The same plan, stepped without corrections (the hop has no touchdown restarts).
+    // The same plan, stepped without corrections (the hop has no touchdown restarts). A
+    // landing that ended a flight early made the plan's clock jump: the records skip
+    // those ticks of the plan, which is otherwise the same plan.
     let mut planner = prepare(&model, &cfg).unwrap().planner;
     let mut corrected = 0usize;
+    let mut skipped = 0usize;
     for r in &records {
-        let s = *planner.advance([0.0; 2]).unwrap();
+        let mut s = *planner.advance([0.0; 2]).unwrap();
+        while s.t < r.t - 1e-9 {
+            s = *planner.advance([0.0; 2]).unwrap();
+            skipped += 1;
+        }
         assert!((s.t - r.t).abs() < 1e-9, "{} vs {}", s.t, r.t);
         assert!(
             (0..3).all(|i| (s.com.p[i] - r.com_ref[i]).abs() < 1e-12),
@@ -36,8 +43,10 @@ fn planned_com_and_zmp_are_the_open_loop_plan_not_the_stabilized_one() {
             other => panic!("t = {}: {other:?}", r.t),
         }
     }
-    // The stabilizer did move the ZMP the planner was driven with.
+    // The stabilizer did move the ZMP the planner was driven with, and the feet landed
+    // early (touchdown on contact).
     assert!(corrected > 100, "{corrected}");
+    assert!(skipped > 8, "{skipped}");
     // The metrics measure against these: recomputed here from the records.
     let t = &m.tracking;
     assert!(t.support_samples > 1000);
