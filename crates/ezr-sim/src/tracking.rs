@@ -299,42 +299,57 @@ mod tests {
         assert!((t.com_error_rms_m.unwrap() - rms).abs() < 1e-12);
     }
 
+    /// Records of a right-foot support (ticks 0-9), a flight, and a left-foot support on
+    /// `foothold` from tick `land`, `n` ticks in all: tick `k` at `sim(k)` on the
+    /// simulation's clock and `plan(k)` on the plan's; the left foot loaded from `contact`.
+    fn stride(
+        n: usize,
+        land: usize,
+        contact: usize,
+        foothold: [f64; 3],
+        sim: impl Fn(usize) -> f64,
+        plan: impl Fn(usize) -> f64,
+    ) -> Vec<Record> {
+        (0..n)
+            .map(|k| {
+                let t = plan(k);
+                let mut x = if k < 10 {
+                    support(
+                        t,
+                        Foot::Right,
+                        [0.0, -0.09, 0.0],
+                        0.0,
+                        [0.0, -0.09],
+                        [0.0, -0.09],
+                        1.0,
+                    )
+                } else if k >= land {
+                    support(t, Foot::Left, foothold, 0.0, [0.3, 0.09], [0.3, 0.09], 0.0)
+                } else {
+                    Record {
+                        t,
+                        phase: Some(PhaseLabel::Flight),
+                        ..Record::default()
+                    }
+                };
+                x.measured.t = sim(k);
+                x.measured.feet[0].force_z = if k >= contact { 400.0 } else { 0.0 };
+                x
+            })
+            .collect()
+    }
+
     #[test]
     fn touchdowns_are_timed_and_placed_against_the_plan() {
         let m = model();
         let foothold = [0.3, 0.09, 0.0];
-        let mut r = vec![];
         // Support on the right foot, ticks 0-9; flight 10-19; support on the left 20-29.
-        for k in 0..30 {
-            let t = k as f64 * 1e-3;
-            let mut x = if k < 10 {
-                support(
-                    t,
-                    Foot::Right,
-                    [0.0, -0.09, 0.0],
-                    0.0,
-                    [0.0, -0.09],
-                    [0.0, -0.09],
-                    1.0,
-                )
-            } else if k >= 20 {
-                support(t, Foot::Left, foothold, 0.0, [0.3, 0.09], [0.3, 0.09], 0.0)
-            } else {
-                Record {
-                    t,
-                    phase: Some(PhaseLabel::Flight),
-                    measured: Measurement {
-                        t,
-                        ..Measurement::default()
-                    },
-                    ..Record::default()
-                }
-            };
-            // The left foot lands 3 ms early, 6 mm forward and 8 mm to the left of its
-            // foothold; it was in the air before.
+        // The left foot lands 3 ms early, 6 mm forward and 8 mm to the left of its
+        // foothold; it was in the air before.
+        let clock = |k: usize| k as f64 * 1e-3;
+        let mut r = stride(30, 20, 17, foothold, clock, clock);
+        for x in &mut r {
             x.soles[0] = [foothold[0] + 0.006, foothold[1] + 0.008, 0.0];
-            x.measured.feet[0].force_z = if k >= 17 { 400.0 } else { 0.0 };
-            r.push(x);
         }
         let t = tracking(&m, &r);
         assert_eq!(t.touchdowns.len(), 1);
@@ -361,45 +376,14 @@ mod tests {
     fn a_flight_ended_early_is_timed_against_the_planned_touchdown() {
         let m = model();
         let foothold = [0.3, 0.09, 0.0];
-        let mut r = vec![];
         // Support on the right foot, ticks 0-9; flight 10-15 on the simulation's clock,
         // planned 10-19; support on the left from tick 16, on the plan's clock from 20 ms
-        // after its start.
-        for k in 0..26 {
-            let sim = k as f64 * 1e-3;
-            // The plan's clock starts at 0.5 s (as a run's, in its first flight).
-            let plan = if k < 16 { sim + 0.5 } else { sim + 0.504 };
-            let mut x = if k < 10 {
-                support(
-                    plan,
-                    Foot::Right,
-                    [0.0, -0.09, 0.0],
-                    0.0,
-                    [0.0, -0.09],
-                    [0.0, -0.09],
-                    1.0,
-                )
-            } else if k >= 16 {
-                support(
-                    plan,
-                    Foot::Left,
-                    foothold,
-                    0.0,
-                    [0.3, 0.09],
-                    [0.3, 0.09],
-                    0.0,
-                )
-            } else {
-                Record {
-                    t: plan,
-                    phase: Some(PhaseLabel::Flight),
-                    ..Record::default()
-                }
-            };
-            x.measured.t = sim;
+        // after its start (which is at 0.5 s, as a run's, in its first flight).
+        let sim = |k: usize| k as f64 * 1e-3;
+        let plan = |k: usize| sim(k) + if k < 16 { 0.5 } else { 0.504 };
+        let mut r = stride(26, 16, 16, foothold, sim, plan);
+        for x in &mut r {
             x.soles[0] = foothold;
-            x.measured.feet[0].force_z = if k >= 16 { 400.0 } else { 0.0 };
-            r.push(x);
         }
         let t = tracking(&m, &r);
         let d = &t.touchdowns[0];
