@@ -585,14 +585,16 @@ impl Servo {
         self.last_phase = s.phase;
         self.since_touchdown += self.task.dt;
         let soft = landing_share(&self.task, &s, self.since_touchdown, fb.foot_force);
+        let (normal, landing) = (self.task.servo, self.task.landing_servo);
+        let leg_gains = soft.map(|w| normal.towards(&landing, w));
         let n = self.model.nq;
         let c = &mut self.command;
         c.mode = CommandMode::Track as u32;
         for i in 0..n {
-            let mut g = self.task.servo;
+            let mut g = normal;
             for (leg, l) in self.model.legs.iter().enumerate() {
-                if soft[leg] > 0.0 && l.q.contains(&i) {
-                    g = self.task.servo.towards(&self.task.landing_servo, soft[leg]);
+                if l.q.contains(&i) {
+                    g = leg_gains[leg];
                 }
             }
             c.q_ref[i] = self.q[i];

@@ -455,7 +455,7 @@ pub use ipc_driver::run_driver;
 #[cfg(feature = "ipc")]
 mod ipc_driver {
     use super::{DriverError, DriverOptions, SimDriver};
-    use crate::scenario::{Metrics, Record, ScenarioError, metrics, safe_stop};
+    use crate::scenario::{Metrics, Record, finish, safe_stop};
     use ezr_rt::ipc::{DriverPorts, receive_newest, send};
     use ezr_rt::msg::{
         CommandMode, JointCommand, LoopState, PlanTelemetry, SafeReason, Services, Status,
@@ -564,28 +564,21 @@ mod ipc_driver {
                 break;
             }
         }
-        let records = drv.take_records();
         let mut fell = drv.fell().is_some();
         if let Some((t, reason)) = safe {
             let (f, why) = safe_stop(t, reason, None);
             fell |= f;
             stop = Some(why);
         }
-        let mut m = metrics(
+        let out = finish(
             model,
-            &records,
-            fell,
+            &mut drv,
             start.flights_planned,
-            drv.start_rpy(),
-        );
-        m.stop_reason = stop;
-        m.commands = drv.digest();
-        m.ik_budget_exhausted = status.ik_budget_exhausted;
-        if let Some(sink) = drv.take_log() {
-            sink.finish_with_summary(Metrics::LOG_TOPIC, "ezr.Metrics", m.to_json())
-                .map_err(|e| DriverError::Scenario(ScenarioError::Log(e.to_string())))?;
-        }
+            (fell, stop),
+            status.ik_budget_exhausted,
+        )
+        .map_err(DriverError::Scenario)?;
         eprintln!("driver: command to next frame {}", answer.summary());
-        Ok((m, records))
+        Ok(out)
     }
 }

@@ -340,17 +340,30 @@ pub fn simulate_with(
             }
         }
     }
-    let records = drv.take_records();
-    let mut m = metrics(
+    finish(
         model,
-        &records,
-        fell,
+        &mut drv,
         start.flights_planned,
-        drv.start_rpy(),
-    );
+        (fell, stop),
+        servo.status().ik_budget_exhausted,
+    )
+}
+
+/// The end of a simulated run, in process or over iceoryx2: the metrics of `drv`'s
+/// records (with the run's `fell` and stop reason and the loop's count of ticks out of IK
+/// budget), written to the end of its log if it has one.
+pub(crate) fn finish(
+    model: &RobotModel,
+    drv: &mut SimDriver<'_>,
+    flights_planned: usize,
+    (fell, stop): (bool, Option<String>),
+    ik_budget_exhausted: u64,
+) -> Result<(Metrics, Vec<Record>), ScenarioError> {
+    let records = drv.take_records();
+    let mut m = metrics(model, &records, fell, flights_planned, drv.start_rpy());
     m.stop_reason = stop;
     m.commands = drv.digest();
-    m.ik_budget_exhausted = servo.status().ik_budget_exhausted;
+    m.ik_budget_exhausted = ik_budget_exhausted;
     if let Some(sink) = drv.take_log() {
         sink.finish_with_summary(Metrics::LOG_TOPIC, "ezr.Metrics", m.to_json())
             .map_err(|e| ScenarioError::Log(e.to_string()))?;
