@@ -586,7 +586,13 @@ impl Servo {
         self.since_touchdown += self.task.dt;
         let soft = landing_share(&self.task, &s, self.since_touchdown, fb.foot_force);
         let (normal, landing) = (self.task.servo, self.task.landing_servo);
-        let leg_gains = soft.map(|w| normal.towards(&landing, w));
+        let leg_gains = soft.map(|w| {
+            if w > 0.0 {
+                normal.towards(&landing, w)
+            } else {
+                normal
+            }
+        });
         let n = self.model.nq;
         let c = &mut self.command;
         c.mode = CommandMode::Track as u32;
