@@ -235,7 +235,7 @@ def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
     pm = ezr.simulate(scenario, robot=robot, planner="point_mass", torso="upright").metrics
     wb = ezr.simulate(scenario, robot=robot, planner="whole_body", torso="upright").metrics
     assert not pm["fell"] and not wb["fell"]
-    want = {"jump": (14.7, 11.8), "hop": (18.9, 16.0)}[scenario]
+    want = {"jump": (15.9, 14.0), "hop": (21.3, 18.7)}[scenario]
     assert (round(pm["zmp_error_rms_m"] * 1e3, 1), round(wb["zmp_error_rms_m"] * 1e3, 1)) == want
 
 
@@ -244,13 +244,13 @@ def test_on_talos_the_balanced_torso_cuts_the_tracking_errors(scenario):
     """The README's Talos figures for the balanced torso (the default), against the same
     control with the torso upright: ZMP and CoM error RMS, mm. Both fall by more than a
     third in both scenarios, the ZMP error below the whole-body model's with the torso
-    upright too (11.8 and 16.0 mm, test above)."""
+    upright too (14.0 and 18.7 mm, test above)."""
     robot = str(ERD / "talos.toml")
     up = ezr.simulate(scenario, robot=robot, torso="upright").metrics
     bal = ezr.simulate(scenario, robot=robot).metrics
     assert not up["fell"] and not bal["fell"]
     mm = lambda m: (round(m["zmp_error_rms_m"] * 1e3, 1), round(m["com_error_rms_m"] * 1e3, 1))
-    want = {"jump": ((14.7, 19.0), (9.0, 10.5)), "hop": ((18.9, 13.2), (11.5, 8.0))}[scenario]
+    want = {"jump": ((15.9, 14.1), (7.2, 7.8)), "hop": ((21.3, 13.0), (9.6, 7.3))}[scenario]
     assert (mm(up), mm(bal)) == want
 
 

@@ -207,6 +207,23 @@ impl SimRobot {
             }
             links.push(lb);
         }
+        // Each body's frame at its centre of mass (the links' frames offset in it): with
+        // the centre of mass off the body frame, rapier's multibody moved the whole robot's
+        // CoM with the legs' motion in the air (0.3 m/s of horizontal CoM speed from a
+        // swinging hip, no force acting; see the test `the_simulated_robot_conserves_its_
+        // linear_momentum_in_the_air`). About its own frame, it conserves it.
+        for (h, mp) in body_of_link_body.iter().zip(mprops.iter_mut()) {
+            let c = mp.local_com;
+            let shift = Isometry3::translation(c.x, c.y, c.z);
+            if let Some(b) = world.bodies.get_mut(*h) {
+                let pose: Isometry3<f64> = (*b.position()).into();
+                b.set_position(to_pose(&(pose * shift)), true);
+            }
+            for lb in links.iter_mut().filter(|lb| lb.body == *h) {
+                lb.in_body = shift.inverse() * lb.in_body;
+            }
+            mp.local_com = Vector::ZERO;
+        }
         for (h, mp) in body_of_link_body.iter().zip(&mprops) {
             if let Some(b) = world.bodies.get_mut(*h) {
                 b.set_additional_mass_properties(*mp, true);
@@ -246,10 +263,7 @@ impl SimRobot {
                 });
             rj.data
                 .set_local_frame1(to_pose(&(frame1 * to_x)))
-                .set_local_frame2(to_pose(&Isometry3::from_parts(
-                    nalgebra::Translation3::identity(),
-                    to_x,
-                )));
+                .set_local_frame2(to_pose(&(child.in_body * to_x)));
             let h = world
                 .insert_multibody_joint(parent.body, child.body, rj)
                 .ok_or_else(|| SimError::Joint {

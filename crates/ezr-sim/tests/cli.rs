@@ -22,18 +22,29 @@ fn cells(out: &str, planner: &str) -> Vec<String> {
         .collect()
 }
 
+/// Every printed row of a planner (the checks' and the tracking table's), its cells.
+fn rows(out: &str, planner: &str) -> Vec<Vec<String>> {
+    out.lines()
+        .filter(|l| l.starts_with(&format!("| {planner}")))
+        .map(|r| r.split('|').skip(2).map(|c| c.trim().to_string()).collect())
+        .collect()
+}
+
 /// With the ZMP stabilizer off the jump stays on the pole, and the two planners print the
-/// same metrics; with the default gain they do not, and neither falls (exit status 0).
+/// same metrics; with the default gain they do not (the tracking table parts in its last
+/// digit), and neither falls (exit status 0).
 #[test]
 fn zmp_gain_zero_makes_ezr_and_the_point_mass_coincide() {
     let off = ezr_sim(&["jump", "--quiet", "--zmp-gain", "0"]);
     assert!(off.status.success(), "{off:?}");
     let text = String::from_utf8_lossy(&off.stdout);
     assert_eq!(cells(&text, "EZR"), cells(&text, "point mass"));
+    assert_eq!(rows(&text, "EZR").len(), 2, "{text}");
+    assert_eq!(rows(&text, "EZR"), rows(&text, "point mass"));
     let on = ezr_sim(&["jump", "--quiet"]);
     assert!(on.status.success(), "{on:?}");
     let text = String::from_utf8_lossy(&on.stdout);
-    assert_ne!(cells(&text, "EZR"), cells(&text, "point mass"));
+    assert_ne!(rows(&text, "EZR"), rows(&text, "point mass"));
 }
 
 /// A gain out of range is refused before anything runs, naming the option and the range.

@@ -116,12 +116,25 @@ fn open_loop_on_the_pole_every_model_moves_the_robot_the_same() {
     assert!(ms.flights > ms.flights_planned, "{ms:?}");
 }
 
+/// With the stabilizers the paper's model tracks worse than the twist-free EZR on the jump
+/// and the hop (ZMP error RMS 6.5 against 6.3 mm, 7.9 against 7.4 mm on the shipped
+/// robot). Before the simulator conserved the robot's linear momentum in the air
+/// (`linear_momentum.rs`), the paper's model fell in both.
 #[test]
-fn with_the_stabilizers_the_papers_model_falls_on_the_jump_where_twist_free_ezr_does_not() {
+fn with_the_stabilizers_the_papers_model_tracks_worse_than_twist_free_ezr() {
     let m = robot("ezr_biped.toml");
-    let (paper, _) = run(&m, Scenario::Jump, PlannerKind::EzrPaper, false);
-    let (ezr, _) = run(&m, Scenario::Jump, PlannerKind::Ezr, false);
-    assert!(paper.fell && !ezr.fell, "{paper:?}");
+    for (sc, margin) in [(Scenario::Jump, 1e-4), (Scenario::Hop, 3e-4)] {
+        let (paper, _) = run(&m, sc, PlannerKind::EzrPaper, false);
+        let (ezr, _) = run(&m, sc, PlannerKind::Ezr, false);
+        assert!(!paper.fell && !ezr.fell, "{sc:?}: {paper:?}");
+        let rms = |x: &Metrics| x.tracking.zmp_error_rms_m.unwrap();
+        assert!(
+            rms(&paper) > rms(&ezr) + margin,
+            "{sc:?}: paper {} against twist-free {}",
+            rms(&paper),
+            rms(&ezr)
+        );
+    }
 }
 
 #[test]

@@ -134,7 +134,7 @@ fn paper_jump_on_the_second_robot() {
 /// support, where the angular-momentum rate is zero, so with the ZMP stabilizer off EZR and
 /// the point-mass planner produce the same plan and the same physics to the bit. With the
 /// stabilizer on (the default) its corrections move the ZMP off the pole and the plans
-/// differ.
+/// differ, by hundredths of a millimetre.
 #[test]
 fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
     let m = robot("ezr_small.toml");
@@ -159,14 +159,16 @@ fn at_the_pole_ezr_and_the_point_mass_baseline_coincide() {
     let c = run(PlannerKind::Ezr, gain);
     let d = run(PlannerKind::PointMass, gain);
     // They differ by what the angular-momentum rate does, not by round-off: the planned
-    // CoMs part by more than 0.1 mm (10⁸ times the CoM height's ulp) at some tick.
+    // CoMs part by more than 0.01 mm (10¹¹ times the CoM height's ulp) at some tick
+    // (measured: 0.026 mm; 0.1 mm and more before the simulator conserved the robot's
+    // linear momentum in the air, when the stabilizer moved the ZMP further).
     let apart =
         c.1.iter()
             .zip(&d.1)
             .flat_map(|(x, y)| (0..3).map(move |i| (x.com_driven[i] - y.com_driven[i]).abs()))
             .fold(0.0, f64::max);
     assert!(
-        apart > 1e-4,
+        apart > 1e-5,
         "EZR and the point mass plans part by only {apart} m"
     );
     assert!(!c.0.fell && !d.0.fell);
