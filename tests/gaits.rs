@@ -551,3 +551,203 @@ fn a_flight_ended_early_skips_to_the_planned_touchdown_and_keeps_the_rest_of_the
     }
     assert_eq!(late.end_flight_early(foot, 1000), 0);
 }
+
+/// The run's planner on the first tick of its second flight (phase 3), and its samples
+/// had nothing changed.
+fn at_a_flight_start() -> (RigidBody, Planner<32>, Vec<Sample>) {
+    let body = unsymmetric();
+    let p = RunParams {
+        strides: 6,
+        ..RunParams::default()
+    };
+    let (plan, _) = run::<32>(&body, &p).unwrap();
+    let whole = samples(&body, plan);
+    let mut pl = Planner::new(body, plan).unwrap();
+    while pl.current().phase_index != 3 {
+        pl.step([0.0; 2]).unwrap();
+    }
+    assert_eq!(pl.current().phase, Some(PhaseLabel::Flight));
+    (body, pl, whole)
+}
+
+/// A flight restarted on its first tick flies the state it is given, and its landing foot
+/// and every later foothold move by the shift; feet and CoM stay continuous from there.
+#[test]
+fn a_flight_restarted_at_lift_off_flies_the_measured_state_and_lands_on_the_moved_foothold() {
+    use ezr::core::planner::StepError;
+    use ezr::core::spherical::Cartesian;
+    let (_, start, whole) = at_a_flight_start();
+    let i0 = start.current().tick as usize;
+    let mut c: Cartesian = start.current().com;
+    c.p[0] -= 0.01;
+    c.v[0] -= 0.1;
+    c.v[1] += 0.02;
+    let shift = [-0.04, 0.015];
+    // Not on a flight's first tick: nothing changes.
+    let mut later = start;
+    later.step([0.0; 2]).unwrap();
+    let before = *later.current();
+    assert!(!later.restart_flight(&c, shift).unwrap());
+    assert_eq!(*later.current(), before);
+    // A state that is not finite: an error, the planner unchanged.
+    let mut bad = c;
+    bad.v[0] = f64::NAN;
+    let mut q = start;
+    assert_eq!(
+        q.restart_flight(&bad, shift),
+        Err(StepError::NonFinite { field: "com.v.x" })
+    );
+    assert_eq!(*q.current(), *start.current());
+    // The restart.
+    let mut pl = start;
+    assert!(pl.restart_flight(&c, shift).unwrap());
+    assert_eq!(pl.current().com.p, c.p);
+    assert_eq!(pl.current().com.v, c.v);
+    let mut out = vec![*pl.current()];
+    while let Ok(s) = pl.step([0.0; 2]) {
+        out.push(s);
+    }
+    // The flight is the projectile from the given state.
+    let g = G;
+    for s in out
+        .iter()
+        .take_while(|s| s.phase == Some(PhaseLabel::Flight))
+    {
+        let t = s.t - out[0].t;
+        for k in 0..2 {
+            assert!((s.com.p[k] - (c.p[k] + c.v[k] * t)).abs() < 1e-12);
+        }
+        assert!((s.com.p[2] - (c.p[2] + c.v[2] * t - 0.5 * g * t * t)).abs() < 1e-12);
+    }
+    // The landing foot lands on the moved foothold, and every later support stands on its
+    // planned foothold moved by the shift (the samples of an unchanged plan, same tick).
+    let mut supports = 0;
+    for s in &out {
+        let Some(f) = s.support_foot else { continue };
+        let planned = whole[s.tick as usize].feet[f.index()];
+        assert_eq!(whole[s.tick as usize].support_foot, Some(f));
+        for k in 0..2 {
+            assert!(
+                (s.feet[f.index()][k] - planned[k] - shift[k]).abs() < 1e-12,
+                "tick {}: stance foot at {:?}, planned {planned:?}",
+                s.tick,
+                s.feet[f.index()]
+            );
+        }
+        supports += 1;
+    }
+    assert!(supports > 500, "{supports}");
+    assert_eq!(out.last().unwrap().tick as usize + 1, whole.len());
+    assert_continuous(&out, whole[1].t - whole[0].t);
+    assert!(i0 > 0);
+}
+
+/// Where a touchdown at a velocity off the design should put the CoM: the foothold from
+/// `OrbitTarget::placement` asks a smaller deadbeat ZMP ramp than landing at the designed
+/// position (the least-squares minimum: moving it either way asks more), and both strides
+/// lift off on the design.
+#[test]
+fn a_foothold_placed_for_the_measured_velocity_asks_a_smaller_zmp_ramp() {
+    use ezr::core::plan::PhaseKind;
+    use ezr::core::spherical::Cartesian;
+    let (_, start, whole) = at_a_flight_start();
+    let next = start.current().phase_index + 1;
+    let (foothold, orbit) = match &start.plan().phase(next).unwrap().kind {
+        PhaseKind::Support {
+            foothold, phase, ..
+        } => (*foothold, *phase.orbit().unwrap()),
+        _ => panic!("not a support"),
+    };
+    let flight = start.plan().phase(next - 1).unwrap().duration();
+    let mut c: Cartesian = start.current().com;
+    c.v[0] -= 0.1;
+    c.v[1] += 0.02;
+    // The ramp the deadbeat correction asks for a touchdown at `rel` (CoM relative to the
+    // foothold) with this velocity: |gain · δ|.
+    let ramp = |rel: [f64; 2]| {
+        let d = [
+            rel[0] - orbit.touchdown[0],
+            rel[1] - orbit.touchdown[1],
+            c.v[0] - orbit.touchdown[2],
+            c.v[1] - orbit.touchdown[3],
+        ];
+        orbit
+            .gain
+            .iter()
+            .map(|row| row.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>().powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let placed = orbit.placement([c.v[0], c.v[1]]);
+    let design = [orbit.touchdown[0], orbit.touchdown[1]];
+    assert_eq!(
+        orbit.placement([orbit.touchdown[2], orbit.touchdown[3]]),
+        design
+    );
+    assert!(
+        ramp(placed) < 0.5 * ramp(design),
+        "{} {}",
+        ramp(placed),
+        ramp(design)
+    );
+    for k in 0..2 {
+        for e in [-1e-4, 1e-4] {
+            let mut p = placed;
+            p[k] += e;
+            assert!(ramp(p) > ramp(placed));
+        }
+    }
+    // Fly both: land at the designed position and where placed, and compare the ZMP the
+    // next support plans (its excursion from the unchanged plan's) and its lift-off.
+    let stride = |rel: [f64; 2]| {
+        let shift = [0, 1].map(|k| c.p[k] + c.v[k] * flight - rel[k] - foothold[k]);
+        let mut pl = start;
+        assert!(pl.restart_flight(&c, shift).unwrap());
+        let mut zmp: f64 = 0.0;
+        let mut last = *pl.current();
+        while pl.current().phase_index <= next {
+            let s = pl.step([0.0; 2]).unwrap();
+            if let (Some(z), Some(zw)) = (s.zmp, whole[s.tick as usize].zmp) {
+                if s.phase_index == next {
+                    zmp = zmp.max((z[0] - zw[0]).hypot(z[1] - zw[1]));
+                    last = s;
+                }
+            }
+        }
+        (zmp, last.com_support.unwrap())
+    };
+    let (zd, lo_d) = stride(design);
+    let (zp, lo_p) = stride(placed);
+    assert!(
+        zp < 0.5 * zd,
+        "ZMP excursion {zp} placed, {zd} at the design position"
+    );
+    // Both lift off near the design (deadbeat to first order): the placed one within
+    // 0.1 mm and 1 mm/s (measured: 0.01 mm, 0.07 mm/s), the one landed at the designed
+    // position, whose large ramp the linearisation serves worse, 3.7 mm and 24 mm/s off.
+    let end = whole
+        .iter()
+        .rfind(|s| s.phase_index == next)
+        .unwrap()
+        .com_support
+        .unwrap();
+    let off = |lo: &Cartesian| {
+        let p = (0..2)
+            .map(|k| (lo.p[k] - end.p[k]).abs())
+            .fold(0.0, f64::max);
+        let v = (0..2)
+            .map(|k| (lo.v[k] - end.v[k]).abs())
+            .fold(0.0, f64::max);
+        (p, v)
+    };
+    let (pp, vp) = off(&lo_p);
+    let (pd, vd) = off(&lo_d);
+    assert!(
+        pp < 1e-4 && vp < 1e-3,
+        "placed: {pp} m, {vp} m/s off the design"
+    );
+    assert!(
+        pd > 10.0 * pp && vd > 10.0 * vp,
+        "design position: {pd} m, {vd} m/s"
+    );
+}

@@ -282,3 +282,13 @@ def test_readme_robots_table_physics_cells_are_true():
                 m["zmp_inside_fraction"] * 100,
             )
             assert cell == want, (name, scenario, cell, want)
+
+
+def test_on_talos_the_run_keeps_its_com_within_10_mm_and_lands_within_2_cm():
+    """The tracking issue's run targets for the CoM and the foot placement on a robot we did
+    not make (the lift-off placement: see the README); its ZMP target (20 mm) is not met."""
+    m = ezr.simulate("run", robot=str(ERD / "talos.toml")).metrics
+    assert not m["fell"] and m["flights"] == m["flights_planned"] and m["touchdowns_missed"] == 0
+    assert m["com_error_rms_m"] <= 0.010  # measured 7.1 mm
+    assert m["touchdown_placement_error_max_m"] <= 0.02  # measured 0.9 cm
+    assert m["zmp_error_rms_m"] > 0.02  # measured 72.4 mm

@@ -188,6 +188,24 @@ def test_ten_stride_run_completes_in_physics():
     assert all(np.isfinite(v) for k, v in m.items() if isinstance(v, float))
 
 
+def test_the_runs_speed_is_recomputed_from_the_arrays():
+    # speed_mps: the CoM's horizontal distance over the time from the first measured
+    # lift-off to the last, recomputed here from
+    # the raw arrays. The robot runs slower than the designed 0.30 m / 0.28 s = 1.07 m/s
+    # (its plan steers by the footholds and gives way: see the README).
+    s = ezr.simulate("run")
+    m = s.metrics
+    # Airborne: under 5 N on both feet together for at least ten ticks.
+    air = s.grf.sum(axis=1) < 5.0
+    starts = [i for i in range(1, len(air) - 10) if air[i] and not air[i - 1] and air[i : i + 10].all()]
+    a, b = starts[0], starts[-1]
+    # Per tick (1 ms): `t` is the plan's clock, which skips the ticks of a flight ended early.
+    want = np.hypot(*(s.com[b, :2] - s.com[a, :2])) / ((b - a) * 0.001)
+    assert m["speed_mps"] == pytest.approx(want, rel=0.01)
+    assert 0.75 * 0.3 / 0.28 < m["speed_mps"] < 0.3 / 0.28
+    assert ezr.simulate("jump").metrics["speed_mps"] < 0.01
+
+
 def test_run_shape_from_python():
     # A shorter, slower run: 3 strides of 0.20 m with 0.25 s of support fly all three
     # planned flights; the shape is refused for the jump and a bad value names its field.

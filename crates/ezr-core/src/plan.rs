@@ -466,6 +466,52 @@ impl<const N: usize> Plan<N> {
     pub fn phase(&self, i: usize) -> Option<&Phase> {
         self.phases.get(i).and_then(Option::as_ref)
     }
+
+    /// Move where the feet go from flight phase `flight` on by `d` (world x-y, m), for a
+    /// foothold chosen in the air ([`crate::planner::Planner::restart_flight`]). Each foot
+    /// keeps the motion it is in until it lands: phase `flight`'s landing targets move;
+    /// after it every foothold and planted foot moves, and a swing motion moves once its
+    /// foot has landed or stood on a moved position (a swing that began from where the
+    /// foot was before stays as it was, so no reference jumps). A foot held off the CoM
+    /// ([`FootMotion::Tucked`]) moves with the CoM anyway. Heights and durations are
+    /// unchanged, so the plan stays valid. O(N).
+    pub fn translate_from(&mut self, flight: usize, d: [f64; 2]) {
+        let mut anchored = [false; 2];
+        for (k, slot) in self
+            .phases
+            .iter_mut()
+            .enumerate()
+            .take(self.len)
+            .skip(flight)
+        {
+            let Some(phase) = slot.as_mut() else { continue };
+            if let PhaseKind::Support { foothold, .. } = &mut phase.kind {
+                if k > flight {
+                    foothold[0] += d[0];
+                    foothold[1] += d[1];
+                }
+            }
+            for (f, motion) in phase.feet.iter_mut().enumerate() {
+                match motion {
+                    FootMotion::Planted(p) if k > flight => {
+                        p[0] += d[0];
+                        p[1] += d[1];
+                        anchored[f] = true;
+                    }
+                    FootMotion::Landing { target, .. } => {
+                        target[0] += d[0];
+                        target[1] += d[1];
+                        anchored[f] = true;
+                    }
+                    FootMotion::Swing { x, y, .. } if anchored[f] => {
+                        *x = x.shifted(d[0]);
+                        *y = y.shifted(d[1]);
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
     /// Ticks of phase `i`.
     pub fn phase_ticks(&self, i: usize) -> u64 {
         if i < self.len { self.ticks[i] } else { 0 }

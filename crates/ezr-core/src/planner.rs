@@ -410,6 +410,17 @@ impl<const N: usize> Planner<N> {
         feet: [([f64; 3], [f64; 3]); 2],
     ) -> Result<(Mode, Option<(f64, f64)>), StepError> {
         let phase = self.plan.phase(index).ok_or(StepError::BadPlan)?;
+        self.enter_phase(index, phase, com, feet)
+    }
+
+    /// [`enter`](Self::enter) with the phase given (phase `index` as it will be).
+    fn enter_phase(
+        &self,
+        index: usize,
+        phase: &Phase,
+        com: &Cartesian,
+        feet: [([f64; 3], [f64; 3]); 2],
+    ) -> Result<(Mode, Option<(f64, f64)>), StepError> {
         match &phase.kind {
             PhaseKind::Support {
                 foot,
@@ -712,6 +723,45 @@ impl<const N: usize> Planner<N> {
         self.tick_in_phase = ticks - 1;
         self.tick += left;
         left
+    }
+
+    /// Start the current flight again, on its first tick, from the measured lift-off
+    /// state `com` (world: m, m/s; the acceleration is gravity's in flight anyway), with
+    /// every later foothold moved by `shift` (world x-y, m; see [`Plan::translate_from`]):
+    /// the CoM then flies the projectile the robot really flies, and the landing foot is
+    /// placed by eq. (23) onto its moved foothold from it. With a shift from
+    /// [`crate::support::OrbitTarget::placement`], a periodic gait steers by where its
+    /// feet land. Returns `false` (nothing changed) when not on a flight's first tick;
+    /// on error (a state not finite, no upward speed, a landing that cannot be planned)
+    /// the planner is unchanged. O(N) in the plan's capacity, once per flight.
+    pub fn restart_flight(&mut self, com: &Cartesian, shift: [f64; 2]) -> Result<bool, StepError> {
+        if self.tick_in_phase != 0 || !matches!(self.mode, Mode::Flight { .. }) {
+            return Ok(false);
+        }
+        check_finite(com)?;
+        if !shift[0].is_finite() {
+            return Err(StepError::NonFinite { field: "shift.x" });
+        }
+        if !shift[1].is_finite() {
+            return Err(StepError::NonFinite { field: "shift.y" });
+        }
+        let index = self.phase;
+        let mut phase = *self.plan.phase(index).ok_or(StepError::BadPlan)?;
+        for motion in &mut phase.feet {
+            if let FootMotion::Landing { target, .. } = motion {
+                target[0] += shift[0];
+                target[1] += shift[1];
+            }
+        }
+        let feet = [
+            (self.current.feet[0], self.current.feet_velocity[0]),
+            (self.current.feet[1], self.current.feet_velocity[1]),
+        ];
+        let (mode, _) = self.enter_phase(index, &phase, com, feet)?;
+        self.plan.translate_from(index, shift);
+        self.mode = mode;
+        self.update_sample(false);
+        Ok(true)
     }
 
     /// Deviations from the designed orbit of a periodic gait, measured so far.

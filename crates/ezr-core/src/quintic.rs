@@ -125,6 +125,13 @@ impl Quintic {
         self.duration
     }
 
+    /// This quintic moved by the constant `d` (its rates unchanged).
+    pub fn shifted(&self, d: f64) -> Quintic {
+        let mut q = *self;
+        q.c[0] += d;
+        q
+    }
+
     /// Value, rate and second rate at local time `tau` (s). Outside `[0, duration]` the
     /// polynomial is evaluated as is; callers clamp.
     #[inline]

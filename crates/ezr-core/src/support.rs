@@ -195,6 +195,49 @@ pub struct OrbitTarget {
     pub gain: [[f64; 4]; 4],
 }
 
+impl OrbitTarget {
+    /// Where a touchdown at horizontal CoM velocity `v` (m/s, support frame axes) should
+    /// put the CoM relative to the foothold (m): the position `p` whose deviation from the
+    /// design, with the velocity's, asks the smallest deadbeat ZMP ramp, `|gain · δ|` least
+    /// in the sense of least squares over the ramp's four offsets. At the designed velocity
+    /// it is the designed position. Choosing the foothold in the air so that the CoM lands
+    /// there turns a velocity error into a foothold shift instead of a ZMP ramp (Raibert's
+    /// foot placement, made deadbeat on this orbit's own linearisation). A gain whose
+    /// position columns are degenerate (no ramp depends on the position) gives the design.
+    pub fn placement(&self, v: [f64; 2]) -> [f64; 2] {
+        let g = &self.gain;
+        let dv = [v[0] - self.touchdown[2], v[1] - self.touchdown[3]];
+        // Normal equations A δp = −b of min |G_p δp + G_v δv|: A = G_pᵀ G_p, b = G_pᵀ G_v δv.
+        let mut a = [[0.0; 2]; 2];
+        let mut b = [0.0; 2];
+        for row in g {
+            let gv = row[2] * dv[0] + row[3] * dv[1];
+            for i in 0..2 {
+                b[i] += row[i] * gv;
+                for j in 0..2 {
+                    a[i][j] += row[i] * row[j];
+                }
+            }
+        }
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        let scale = a[0][0].abs() + a[1][1].abs();
+        let design = [self.touchdown[0], self.touchdown[1]];
+        if !(det.abs() > 1e-12 * scale * scale) {
+            return design;
+        }
+        let dp = [
+            -(a[1][1] * b[0] - a[0][1] * b[1]) / det,
+            -(a[0][0] * b[1] - a[1][0] * b[0]) / det,
+        ];
+        let p = [design[0] + dp[0], design[1] + dp[1]];
+        if p.iter().all(|x| x.is_finite()) {
+            p
+        } else {
+            design
+        }
+    }
+}
+
 impl SupportPhase {
     /// Validate: the schedule covers `duration`, z > 0 m, `z̈ + g ≥ 0` (with `gravity` in
     /// m/s²), ZMP knots inside `polygon`.

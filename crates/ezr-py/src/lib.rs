@@ -827,7 +827,9 @@ fn plan_run(
 /// zmp_inside_fraction (information only: it cannot fail while a foot is flat),
 /// torso_roll_peak_deg, torso_pitch_peak_deg,
 /// backward_drift_per_jump_m (largest over the jumps, positive backwards),
-/// lateral_drift_per_jump_m, duration_s, stop_reason, ik_budget_exhausted; and the
+/// lateral_drift_per_jump_m, speed_mps (the measured CoM's mean horizontal speed from the
+/// first measured lift-off to the last, m/s; None with fewer than two flights),
+/// duration_s, stop_reason, ik_budget_exhausted; and the
 /// tracking metrics (see ezr_sim::tracking): support_samples, zmp_error_rms_m,
 /// zmp_error_max_m, tipping_fraction, com_error_rms_m, com_error_max_m, touchdowns (list
 /// of {planned_t, foot, measured_t, placement_error_m}), touchdowns_missed,
@@ -1015,6 +1017,7 @@ fn simulate(
     d.set_item("torso_pitch_peak_deg", m.torso_pitch_peak_deg)?;
     d.set_item("backward_drift_per_jump_m", m.backward_drift_per_jump_m)?;
     d.set_item("lateral_drift_per_jump_m", m.lateral_drift_per_jump_m)?;
+    d.set_item("speed_mps", m.speed_mps)?;
     d.set_item("duration_s", m.duration_s)?;
     d.set_item("stop_reason", m.stop_reason.clone())?;
     d.set_item("ik_budget_exhausted", m.ik_budget_exhausted)?;

@@ -4,10 +4,11 @@
 //! Keys: `robot` (role file, repeatable; default both shipped robots), `scenario`
 //! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass|whole-body), `zmp_gain`,
 //! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
-//! `reset` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
+//! `reset` (0|1), `liftoff_placement` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
 //! `landing_rate_feedforward` (0 to 1), `landing_kp`, `landing_kd` (factors), `foot_rate`
 //! (1/s, 0 disables the foot torque control), `torso`
-//! (upright|balanced). `open_loop=1` turns
+//! (upright|balanced). `breakdown=1` adds where the ZMP and the CoM errors come from.
+//! `open_loop=1` turns
 //! every stabilizer, restart and re-shoot off (the servos track the plan's IK alone).
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, PlannerKind, Scenario, Torso, simulate};
@@ -47,9 +48,9 @@ fn main() {
         scenarios = vec![Scenario::Jump, Scenario::Hop, Scenario::Run];
     }
     println!(
-        "| robot | scenario | fell | flights | ZMP rms/max mm | tip % | CoM rms/max mm | TD cm | TD ms |"
+        "| robot | scenario | fell | flights | ZMP rms/max mm | tip % | CoM rms/max mm | TD cm | TD ms | m/s |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for file in &robots {
         let model = RobotModel::from_role_file(file).expect("robot");
         for &sc in &scenarios {
@@ -82,6 +83,9 @@ fn main() {
             if let Some(v) = num("reshoot") {
                 c.touchdown_reshoot = v != 0.0;
             }
+            if let Some(v) = num("liftoff_placement") {
+                c.liftoff_placement = v != 0.0;
+            }
             if let Some(v) = num("reset") {
                 c.touchdown_reset = v != 0.0;
             }
@@ -90,6 +94,9 @@ fn main() {
             }
             if let Some(v) = num("swing_feedback") {
                 c.swing_feedback = v;
+            }
+            if let Some(v) = num("support_time") {
+                cfg.run.support_time = v;
             }
             if let Some(v) = num("landing_time") {
                 cfg.landing_time = v;
@@ -118,13 +125,15 @@ fn main() {
                 Ok((m, records)) => {
                     if num("breakdown") == Some(1.0) {
                         breakdown(&records, model.mass * 9.80665);
+                        com_breakdown(&records);
+                        support_profile(&records);
                     }
                     let t = &m.tracking;
                     let f = |v: Option<f64>, k: f64| {
                         v.map_or("-".to_string(), |v| format!("{:.1}", v * k))
                     };
                     println!(
-                        "| {name} | {sc:?} | {} | {}/{} | {} / {} | {} | {} / {} | {} | {} |",
+                        "| {name} | {sc:?} | {} | {}/{} | {} / {} | {} | {} / {} | {} | {} | {} |",
                         if m.fell { "FELL" } else { "no" },
                         m.flights,
                         m.flights_planned,
@@ -135,6 +144,7 @@ fn main() {
                         f(t.com_error_max_m, 1e3),
                         f(t.touchdown_placement_error_max_m, 1e2),
                         f(t.touchdown_time_error_max_s, 1e3),
+                        m.speed_mps.map_or("-".to_string(), |v| format!("{v:.2}")),
                     );
                 }
                 Err(e) => println!("| {name} | {sc:?} | error: {e} |"),
@@ -212,4 +222,88 @@ fn breakdown(r: &[ezr_sim::scenario::Record], weight: f64) {
         .map(|s| if s.is_infinite() { 0.0 } else { 1.0 })
         .collect();
     show("before the first flight", &first, 0.0, 0.5);
+}
+
+/// Where the CoM error comes from: its mean square per axis, in support and in flight.
+fn com_breakdown(r: &[ezr_sim::scenario::Record]) {
+    use ezr_core::plan::PhaseLabel;
+    let mut sum = [[0.0f64; 3]; 2];
+    let mut count = [0usize; 2];
+    for x in r {
+        let k = usize::from(x.phase == Some(PhaseLabel::Flight));
+        count[k] += 1;
+        for (i, s) in sum[k].iter_mut().enumerate() {
+            *s += (x.measured.com[i] - x.com_ref[i]).powi(2);
+        }
+    }
+    let total: f64 = sum.iter().flatten().sum();
+    for (k, label) in ["support", "flight "].iter().enumerate() {
+        if count[k] == 0 {
+            continue;
+        }
+        let share = |i: usize| 100.0 * sum[k][i] / total;
+        let rms = |i: usize| 1e3 * (sum[k][i] / count[k] as f64).sqrt();
+        println!(
+            "  CoM {label}: {:5} ticks; x {:4.1} % (RMS {:.1} mm), y {:4.1} % ({:.1}), z {:4.1} % ({:.1})",
+            count[k],
+            share(0),
+            rms(0),
+            share(1),
+            rms(1),
+            share(2),
+            rms(2)
+        );
+    }
+}
+
+/// Mean signed errors (measured − planned) by time since touchdown, 25 ms bins: the CoM's
+/// x and z (mm), its x velocity (differenced over one record, mm/s) and the ZMP's x over
+/// samples with more than 100 N on the feet (mm).
+fn support_profile(r: &[ezr_sim::scenario::Record]) {
+    use ezr_core::plan::PhaseLabel;
+    let mut start = None;
+    let mut bins = vec![[0.0f64; 6]; 12];
+    for k in 1..r.len() {
+        let sup = r[k].phase == Some(PhaseLabel::Support);
+        if sup && r[k - 1].phase != Some(PhaseLabel::Support) {
+            start = Some(r[k].t);
+        }
+        if !sup {
+            continue;
+        }
+        let Some(t0) = start else { continue };
+        let b = &mut bins[(((r[k].t - t0) / 0.025) as usize).min(11)];
+        let dt = r[k].measured.t - r[k - 1].measured.t;
+        b[0] += 1.0;
+        b[1] += r[k].measured.com[0] - r[k].com_ref[0];
+        b[2] += r[k].measured.com[2] - r[k].com_ref[2];
+        if dt > 0.0 && r[k - 1].phase == Some(PhaseLabel::Support) {
+            let vm = (r[k].measured.com[0] - r[k - 1].measured.com[0]) / dt;
+            let vp = (r[k].com_ref[0] - r[k - 1].com_ref[0]) / dt;
+            b[3] += vm - vp;
+        }
+        let fz = r[k].measured.feet[0].force_z + r[k].measured.feet[1].force_z;
+        if let (Some(zr), Some(zm), true) = (r[k].zmp_ref, r[k].measured.zmp, fz > 100.0) {
+            b[4] += zm[0] - zr[0];
+            b[5] += 1.0;
+        }
+    }
+    for (i, b) in bins.iter().enumerate() {
+        if b[0] > 0.0 {
+            println!(
+                "  since TD {:.3} s: n {:5}, CoM x {:6.1} mm, z {:6.1} mm, vx {:6.0} mm/s, ZMP x {:6.1} mm (n {})",
+                i as f64 * 0.025,
+                b[0],
+                1e3 * b[1] / b[0],
+                1e3 * b[2] / b[0],
+                1e3 * b[3] / b[0],
+                if b[5] > 0.0 {
+                    1e3 * b[4] / b[5]
+                } else {
+                    f64::NAN
+                },
+                b[5]
+            );
+        }
+    }
 }

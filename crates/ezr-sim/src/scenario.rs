@@ -152,8 +152,9 @@ pub struct Metrics {
     /// Fraction of loaded support samples with the measured ZMP inside the stance sole.
     /// Information only: a centre of pressure of contact forces is always inside the hull
     /// of the contact points. It is below 1 only where the ZMP lies in that hull but not
-    /// in this check's sole (a rectangle in world axes, ignoring the sole's heading, or
-    /// both feet loaded); see [`Metrics::tracking`] for what can fail.
+    /// in this check's sole (the stance sole's rectangle at its measured position and
+    /// heading, a contact skin wider: both feet loaded, a foot tilted onto its edge); see
+    /// [`Metrics::tracking`] for what can fail.
     pub zmp_inside_fraction: f64,
     /// How closely the robot followed the plan (ZMP, CoM, touchdowns).
     pub tracking: Tracking,
@@ -172,6 +173,12 @@ pub struct Metrics {
     pub backward_drift_per_jump_m: f64,
     /// Largest lateral CoM displacement over one jump less the planned CoM's, m.
     pub lateral_drift_per_jump_m: f64,
+    /// The measured CoM's mean horizontal speed (m/s, its distance over the time) from the
+    /// first measured lift-off to the last; `None` with fewer than two flights. Against a
+    /// run's designed speed (`stride_length / (support_time + flight_time)`): a run whose
+    /// plan follows the robot (the touchdown restart, the lift-off placement) keeps its
+    /// CoM near its plan at whatever speed the robot really runs, and this says which.
+    pub speed_mps: Option<f64>,
     /// Simulated time, s.
     pub duration_s: f64,
     /// Why the run stopped early, if it did.
@@ -211,6 +218,7 @@ impl Metrics {
             "torso_pitch_peak_deg": self.torso_pitch_peak_deg,
             "backward_drift_per_jump_m": self.backward_drift_per_jump_m,
             "lateral_drift_per_jump_m": self.lateral_drift_per_jump_m,
+            "speed_mps": self.speed_mps,
             "duration_s": self.duration_s, "stop_reason": self.stop_reason,
             "ik_budget_exhausted": self.ik_budget_exhausted,
             "support_samples": t.support_samples,
@@ -475,10 +483,15 @@ pub(crate) fn metrics(
         }
         total += 1;
         let leg = &model.legs[f.index()];
-        // The stance sole where it really is (a foot may slide a little).
+        // The stance sole where it really is and as it is turned (a foot may slide and
+        // twist a little: in the run up to 15° about the vertical, and a centre of
+        // pressure in a corner of the turned sole lay outside the world-axis rectangle).
         let c = x.soles[f.index()];
-        if (z[0] - c[0]).abs() <= leg.sole_size[0] / 2.0 + CONTACT_SKIN
-            && (z[1] - c[1]).abs() <= leg.sole_size[1] / 2.0 + CONTACT_SKIN
+        let (sn, cs) = x.sole_yaw[f.index()].sin_cos();
+        let (dx, dy) = (z[0] - c[0], z[1] - c[1]);
+        let (u, v) = (cs * dx + sn * dy, -sn * dx + cs * dy);
+        if u.abs() <= leg.sole_size[0] / 2.0 + CONTACT_SKIN
+            && v.abs() <= leg.sole_size[1] / 2.0 + CONTACT_SKIN
         {
             inside += 1;
         }
@@ -508,6 +521,13 @@ pub(crate) fn metrics(
         });
         m.backward_drift_per_jump_m = m.backward_drift_per_jump_m.max(-d[0]);
         m.lateral_drift_per_jump_m = m.lateral_drift_per_jump_m.max(d[1].abs());
+    }
+    // A run starts in the middle of its first flight: that one has no lift-off.
+    let liftoffs: Vec<usize> = starts.iter().copied().filter(|&a| a > 0).collect();
+    if let (Some(&a), Some(&b)) = (liftoffs.first(), liftoffs.last()) {
+        let dt = r[b].measured.t - r[a].measured.t;
+        let (p, q) = (r[a].measured.com, r[b].measured.com);
+        m.speed_mps = (b > a && dt > 0.0).then(|| (q[0] - p[0]).hypot(q[1] - p[1]) / dt);
     }
     m
 }

@@ -19,7 +19,10 @@
 //!   is the real sole centre's horizontal distance from the plan's foothold at that tick,
 //!   the time error the loading's time less the planned touchdown's. A plan that restarts
 //!   from the measured state at touchdown keeps its foothold and its touchdown time: both
-//!   are the plan's before the restart.
+//!   are the plan's before the restart. A flight restarted at lift-off moves the footholds
+//!   ahead (`ControlGains::liftoff_placement`): the foothold is the one of the plan the
+//!   robot flew that flight with, and how far the plan gave way shows in the run's speed
+//!   against its design ([`crate::scenario::Metrics::speed_mps`]).
 
 use crate::scenario::Record;
 use ezr_core::plan::PhaseLabel;

@@ -276,11 +276,19 @@ fn readme_tracking_table_is_true() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);
         for sc in [Scenario::Jump, Scenario::Hop, Scenario::Run] {
-            let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
+            let cfg = Config::for_robot(sc, &m).unwrap();
+            let (me, _) = simulate(&m, &cfg).unwrap();
             let t = &me.tracking;
             assert_eq!(t.touchdowns_missed, 0, "{file} {sc:?}");
+            // The designed speed: a run's stride over its period, none in place.
+            let designed = match sc {
+                Scenario::Run => {
+                    cfg.run.stride_length / (cfg.run.support_time + cfg.run.flight_time)
+                }
+                _ => 0.0,
+            };
             want.push(format!(
-                "| {} | {} | {:.1} / {:.1} | {:.1} | {:.1} / {:.1} | {:.2} | {:.0} |",
+                "| {} | {} | {:.1} / {:.1} | {:.1} | {:.1} / {:.1} | {:.2} | {:.0} | {:.2} ({:.2}) |",
                 file.trim_end_matches(".toml"),
                 format!("{sc:?}").to_lowercase(),
                 t.zmp_error_rms_m.unwrap() * 1e3,
@@ -290,6 +298,8 @@ fn readme_tracking_table_is_true() {
                 t.com_error_max_m.unwrap() * 1e3,
                 t.touchdown_placement_error_max_m.unwrap() * 1e2,
                 t.touchdown_time_error_max_s.unwrap() * 1e3,
+                me.speed_mps.unwrap(),
+                designed,
             ));
         }
     }
