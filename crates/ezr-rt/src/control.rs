@@ -698,7 +698,7 @@ impl<const N: usize> Controller<N> {
         let reset = self.gains.touchdown_reset;
         let dt = self.planner.plan().dt();
         let mut restart: Option<ezr_core::spherical::Cartesian> = None;
-        let s = *self
+        let mut s = *self
             .planner
             .advance_with(corr, &mut |td| {
                 if !(reset && td.periodic) {
@@ -715,23 +715,23 @@ impl<const N: usize> Controller<N> {
                 restart
             })
             .map_err(ControlError::Plan)?;
-        let plan = *self
+        let mut plan = *self
             .nominal
             .advance_with([0.0; 2], &mut |_| restart)
             .map_err(ControlError::Plan)?;
         // Lift-off of a periodic gait: the flight restarts from the measured CoM state and
         // the footholds move so that the CoM lands where the next support wants it for the
         // velocity the robot flies with (see `ControlGains::liftoff_placement`).
-        let (s, plan) = match self.liftoff_shift(&cur, &s, feedback) {
-            Some((com, shift)) => match self.planner.restart_flight(&com, shift) {
-                Ok(true) => {
-                    let _ = self.nominal.restart_flight(&com, shift);
-                    (*self.planner.current(), *self.nominal.current())
-                }
-                _ => (s, plan),
-            },
-            None => (s, plan),
-        };
+        if let Some((com, shift)) = self.liftoff_shift(&cur, &s, feedback) {
+            if let Ok(true) = self.planner.restart_flight(&com, shift) {
+                // The uncorrected plan flies the same state; should its landing not plan
+                // (its feet differ from the corrected plan's by the stabilizer's offsets),
+                // it keeps its planned flight.
+                let _ = self.nominal.restart_flight(&com, shift);
+                s = *self.planner.current();
+                plan = *self.nominal.current();
+            }
+        }
         // Angular-trajectory stabilizer (support only): in tilt coordinates about the planned
         // foothold. Measured about the real stance sole instead, the jump drifted back 2.2 cm
         // per jump instead of 0.9 and the run fell: about the foothold the stabilizer also

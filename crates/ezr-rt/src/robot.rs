@@ -750,7 +750,10 @@ impl RobotModel {
         )
     }
 
-    /// Rotation of a revolute joint by `q` rad about its axis.
+    /// Rotation of a revolute joint by `q` rad about its axis. Inlined into the forward
+    /// kinematics (called for every joint of every solve): left to the compiler, it was
+    /// once compiled out of line, +630 instructions per servo tick.
+    #[inline]
     pub(crate) fn joint_motion(axis: &Unit<Vector3<f64>>, q: f64) -> Isometry3<f64> {
         Isometry3::from_parts(
             Translation3::identity(),
