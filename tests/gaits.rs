@@ -751,3 +751,94 @@ fn a_foothold_placed_for_the_measured_velocity_asks_a_smaller_zmp_ramp() {
         "design position: {pd} m, {vd} m/s"
     );
 }
+
+/// A support phase re-planned at touchdown from a measured height and vertical speed: the
+/// height starts there and rejoins the plan at the end of the phase's first height
+/// segment, the rest of the phase as planned; the ZMP the planner resolves is the
+/// reference's with that height (recomputed from the samples with the point mass's ZMP
+/// equation); and what the phase cannot take is refused with the planner unchanged.
+#[test]
+fn a_support_phase_re_shot_at_touchdown_starts_from_the_measured_height() {
+    use ezr::core::planner::StepError;
+    use ezr::core::quintic::Boundary;
+    let body = point_mass();
+    let p = VerticalJumpParams::paper();
+    let plan = vertical_jumps::<32>(&body, &p).unwrap();
+    let whole = samples(&body, plan);
+    let mut pl = Planner::new(body, plan).unwrap();
+    // The first touchdown: the first support tick after a flight.
+    while pl.current().phase != Some(PhaseLabel::Flight) {
+        pl.step([0.0; 2]).unwrap();
+    }
+    while pl.current().phase == Some(PhaseLabel::Flight) {
+        pl.step([0.0; 2]).unwrap();
+    }
+    let td = *pl.current();
+    let foot = td.support_foot.unwrap().index();
+    let z0 = td.com.p[2] - td.feet[foot][2];
+    // Higher and slower than planned, as after an early contact.
+    let start = Boundary::new(z0 + 0.004, td.com.v[2] + 0.15, td.com.a[2]);
+    // Refused: not finite; a height below the foot; not on the phase's first tick.
+    let mut q = pl;
+    assert_eq!(
+        q.reshoot_touchdown(Boundary::new(f64::NAN, 0.0, 0.0)),
+        Err(StepError::NonFinite { field: "start.p" })
+    );
+    assert!(matches!(
+        q.reshoot_touchdown(Boundary::new(-0.1, 0.0, 0.0)),
+        Err(StepError::Support { .. })
+    ));
+    assert_eq!(*q.current(), td);
+    let mut later = pl;
+    later.step([0.0; 2]).unwrap();
+    let before = *later.current();
+    assert!(!later.reshoot_touchdown(start).unwrap());
+    assert_eq!(*later.current(), before);
+    // The re-shoot.
+    assert!(pl.reshoot_touchdown(start).unwrap());
+    let s0 = *pl.current();
+    assert!((s0.com.p[2] - td.feet[foot][2] - start.p).abs() < 1e-12);
+    assert!((s0.com.v[2] - start.v).abs() < 1e-12);
+    let mut out = vec![s0];
+    while let Ok(s) = pl.step([0.0; 2]) {
+        out.push(s);
+    }
+    // Rejoins the plan: the crouch's bottom and everything after it as planned.
+    let i0 = td.tick as usize;
+    let first = plan.phase(td.phase_index).map(|ph| match &ph.kind {
+        ezr::core::plan::PhaseKind::Support { phase, .. } => phase.z().segments()[0].duration(),
+        _ => unreachable!(),
+    });
+    let bottom = (first.unwrap() / 1e-3).round() as usize;
+    let mut moved = 0.0f64;
+    for (k, s) in out.iter().enumerate() {
+        let w = &whole[i0 + k];
+        assert_eq!(s.tick, w.tick);
+        let dz = (s.com.p[2] - w.com.p[2]).abs();
+        if k < bottom {
+            moved = moved.max(dz);
+        } else if s.phase_index == td.phase_index {
+            assert!(
+                dz < 1e-9,
+                "tick {k} after the touchdown: {dz} m off the plan"
+            );
+        }
+        // The point mass's ZMP equation on the samples: the reference (0, 0), with the
+        // re-shot height's acceleration.
+        // (Where the ground carries at least a tenth of the weight: at the free-fall
+        // touchdown the ZMP is undefined.)
+        if let (Some(_), Some(f), true) = (s.zmp, s.support_foot, s.com.a[2] + G > 0.1 * G) {
+            let o = s.feet[f.index()];
+            for i in 0..2 {
+                let x = s.com.p[i] - o[i];
+                let zmp = x - (s.com.p[2] - o[2]) * s.com.a[i] / (s.com.a[2] + G);
+                assert!(zmp.abs() < 1e-6, "tick {k}: ZMP {zmp} m");
+            }
+        }
+    }
+    assert!(moved > 3e-3, "the height barely moved: {moved}");
+    assert_eq!(out.last().unwrap().tick as usize + 1, whole.len());
+    // From the re-shot sample on, the CoM and the feet move continuously (the re-shot
+    // segment meets the next one).
+    assert_continuous(&out, whole[1].t - whole[0].t);
+}

@@ -235,7 +235,7 @@ def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
     pm = ezr.simulate(scenario, robot=robot, planner="point_mass", torso="upright").metrics
     wb = ezr.simulate(scenario, robot=robot, planner="whole_body", torso="upright").metrics
     assert not pm["fell"] and not wb["fell"]
-    want = {"jump": (15.9, 14.0), "hop": (21.3, 18.7)}[scenario]
+    want = {"jump": (14.1, 11.5), "hop": (21.8, 14.4)}[scenario]
     assert (round(pm["zmp_error_rms_m"] * 1e3, 1), round(wb["zmp_error_rms_m"] * 1e3, 1)) == want
 
 
@@ -244,13 +244,13 @@ def test_on_talos_the_balanced_torso_cuts_the_tracking_errors(scenario):
     """The README's Talos figures for the balanced torso (the default), against the same
     control with the torso upright: ZMP and CoM error RMS, mm. Both fall by more than a
     third in both scenarios, the ZMP error below the whole-body model's with the torso
-    upright too (14.0 and 18.7 mm, test above)."""
+    upright too (11.5 and 14.4 mm, test above)."""
     robot = str(ERD / "talos.toml")
     up = ezr.simulate(scenario, robot=robot, torso="upright").metrics
     bal = ezr.simulate(scenario, robot=robot).metrics
     assert not up["fell"] and not bal["fell"]
     mm = lambda m: (round(m["zmp_error_rms_m"] * 1e3, 1), round(m["com_error_rms_m"] * 1e3, 1))
-    want = {"jump": ((15.9, 14.1), (7.2, 7.8)), "hop": ((21.3, 13.0), (9.6, 7.3))}[scenario]
+    want = {"jump": ((14.1, 10.7), (6.7, 5.7)), "hop": ((21.7, 13.7), (8.6, 7.1))}[scenario]
     assert (mm(up), mm(bal)) == want
 
 
@@ -289,6 +289,6 @@ def test_on_talos_the_run_keeps_its_com_within_10_mm_and_lands_within_2_cm():
     not make (the lift-off placement: see the README); its ZMP target (20 mm) is not met."""
     m = ezr.simulate("run", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"] and m["flights"] == m["flights_planned"] and m["touchdowns_missed"] == 0
-    assert m["com_error_rms_m"] <= 0.010  # measured 7.1 mm
+    assert m["com_error_rms_m"] <= 0.010  # measured 7.2 mm
     assert m["touchdown_placement_error_max_m"] <= 0.02  # measured 0.9 cm
-    assert m["zmp_error_rms_m"] > 0.02  # measured 72.4 mm
+    assert m["zmp_error_rms_m"] > 0.02  # measured 66.8 mm

@@ -146,11 +146,15 @@ def test_zmp_gain_zero_keeps_the_jump_on_the_pole():
     assert a.metrics == b.metrics
     np.testing.assert_array_equal(a.com_ref, b.com_ref)
     c = ezr.simulate("jump")
-    # The stabilizer moves the CoM the robot is driven to by up to a millimetre (0.9 mm
-    # measured since the landing servos hand over gradually), far above round-off
-    # (1e-12 m), while the plan before feedback (com_ref) stays the same plan.
+    # The stabilizer moves the CoM the robot is driven to by up to a millimetre, far above
+    # round-off (1e-12 m), while the plan before feedback (com_ref) stays the same plan
+    # until the first touchdown, where the plan's height restarts from the robot's
+    # (the touchdown re-shoot), which each run measures for itself.
     assert np.max(np.abs(a.com_cmd - c.com_cmd)) > 1e-4
-    np.testing.assert_array_equal(a.com_ref, c.com_ref)
+    flight = np.flatnonzero(~a.zmp_valid)[0]
+    touchdown = flight + np.flatnonzero(a.zmp_valid[flight:])[0]
+    np.testing.assert_array_equal(a.com_ref[:touchdown], c.com_ref[:touchdown])
+    assert np.max(np.abs(a.com_ref[touchdown:] - c.com_ref[touchdown:])) > 0
 
 
 def test_sim_figures_from_a_log(jump, tmp_path):
@@ -225,8 +229,11 @@ def test_angular_momentum_models_from_python():
     wb = ezr.simulate("hop", planner="whole_body", torso="upright")
     assert not wb.metrics["fell"]
     n = min(len(pm.t), len(wb.t))
-    # The same plan for the CoM before any feedback; a ZMP shifted by the limbs' L-dot.
-    np.testing.assert_array_equal(wb.com_ref[:n], pm.com_ref[:n])
+    # The same plan for the CoM before any feedback (until the first touchdown, where each
+    # plan's height restarts from its own robot's); a ZMP shifted by the limbs' L-dot.
+    flight = np.flatnonzero(~pm.zmp_valid)[0]
+    touchdown = flight + np.flatnonzero(pm.zmp_valid[flight:])[0]
+    np.testing.assert_array_equal(wb.com_ref[:touchdown], pm.com_ref[:touchdown])
     both = pm.zmp_ref_valid[:n] & wb.zmp_ref_valid[:n]
     shift = np.abs(wb.zmp_ref[:n] - pm.zmp_ref[:n])[both]
     assert shift.max() > 0.01

@@ -512,6 +512,14 @@ impl<const N: usize> Plan<N> {
             }
         }
     }
+    /// Phase `i`, to change in place (the planner's re-planning keeps durations).
+    pub(crate) fn phase_mut(&mut self, i: usize) -> Option<&mut Phase> {
+        if i < self.len {
+            self.phases.get_mut(i).and_then(Option::as_mut)
+        } else {
+            None
+        }
+    }
     /// Ticks of phase `i`.
     pub fn phase_ticks(&self, i: usize) -> u64 {
         if i < self.len { self.ticks[i] } else { 0 }

@@ -6,6 +6,7 @@ use crate::angular::AngularVelocityModel;
 use crate::body::RigidBody;
 use crate::flight::{FlightError, Landing, projectile};
 use crate::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan};
+use crate::quintic::Boundary;
 use crate::spherical::{Angles, Cartesian, Tilt, angles_from_tilt, cartesian_from_tilt};
 use crate::support::{SupportError, SupportIntegrator, SupportState};
 use core::fmt;
@@ -759,6 +760,57 @@ impl<const N: usize> Planner<N> {
         ];
         let (mode, _) = self.enter_phase(index, &phase, com, feet)?;
         self.plan.translate_from(index, shift);
+        self.mode = mode;
+        self.update_sample(false);
+        Ok(true)
+    }
+
+    /// Re-plan the current support phase's height on its first tick from `start` (the
+    /// CoM's height above the foothold, m, its rate, m/s, and acceleration, m/s²: a
+    /// measured touchdown): the phase's first height segment runs from there to its
+    /// planned end, the rest of the phase as planned, and the ZMP equations resolve the
+    /// phase with that height from this tick on. The horizontal CoM state is kept.
+    /// Returns `false` (nothing changed) when not on a support phase's first tick; on
+    /// error (a value not finite, a height the phase cannot take: not above the foothold,
+    /// or asking the ground to pull) the planner is unchanged. O(1).
+    pub fn reshoot_touchdown(&mut self, start: Boundary) -> Result<bool, StepError> {
+        if self.tick_in_phase != 0 || !matches!(self.mode, Mode::Support { .. }) {
+            return Ok(false);
+        }
+        for (v, field) in [
+            (start.p, "start.p"),
+            (start.v, "start.v"),
+            (start.a, "start.a"),
+        ] {
+            if !v.is_finite() {
+                return Err(StepError::NonFinite { field });
+            }
+        }
+        let index = self.phase;
+        let mut phase = *self.plan.phase(index).ok_or(StepError::BadPlan)?;
+        let PhaseKind::Support {
+            foothold,
+            phase: sp,
+            ..
+        } = &mut phase.kind
+        else {
+            return Ok(false);
+        };
+        *sp = sp
+            .with_z_start(start, self.body.gravity())
+            .map_err(|error| StepError::Support {
+                phase: index,
+                error,
+            })?;
+        let mut com = self.current.com;
+        com.p[2] = foothold[2] + start.p;
+        com.v[2] = start.v;
+        let feet = [
+            (self.current.feet[0], self.current.feet_velocity[0]),
+            (self.current.feet[1], self.current.feet_velocity[1]),
+        ];
+        let (mode, _) = self.enter_phase(index, &phase, &com, feet)?;
+        *self.plan.phase_mut(index).ok_or(StepError::BadPlan)? = phase;
         self.mode = mode;
         self.update_sample(false);
         Ok(true)

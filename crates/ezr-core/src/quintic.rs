@@ -169,6 +169,28 @@ impl Quintic {
         m
     }
 
+    /// A lower bound of the value over `[0, duration]`, in O(1): the smallest of 9 equally
+    /// spaced values less `A h² / 8`, with `h` their spacing and `A = Σ k(k−1) |c_k| Tᵏ⁻²`
+    /// a bound of the second derivative (between two samples a function whose second
+    /// derivative stays within ±A lies at most `A h² / 8` below the lower one). Enough to
+    /// tell a segment well above a limit without [`Quintic::min_value`]'s search.
+    pub fn lower_bound(&self) -> f64 {
+        const PIECES: usize = 8;
+        let t = self.duration;
+        let h = t / PIECES as f64;
+        let mut lowest = f64::INFINITY;
+        for i in 0..=PIECES {
+            lowest = lowest.min(self.eval(h * i as f64).p);
+        }
+        let mut curvature = 0.0;
+        let mut tk = 1.0;
+        for (k, c) in self.c.iter().enumerate().skip(2) {
+            curvature += (k * (k - 1)) as f64 * c.abs() * tk;
+            tk *= t;
+        }
+        lowest - curvature * h * h / 8.0
+    }
+
     /// The smallest value over `[0, duration]`: endpoints and every local minimum, found by
     /// bisection on the rate within 64 equal sub-intervals (exact to rounding for the
     /// smooth segments used here).

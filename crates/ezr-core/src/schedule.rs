@@ -121,6 +121,18 @@ impl<const N: usize> Schedule<N> {
         self.push(q)
     }
 
+    /// This schedule with its first segment started from `start` instead (the segment's
+    /// duration and end, and every later segment, unchanged): a phase re-planned from a
+    /// measured state. An empty schedule comes back as it is.
+    pub fn with_start(&self, start: Boundary) -> Result<Self, QuinticError> {
+        let mut s = *self;
+        if self.len > 0 {
+            let q = self.seg[0];
+            s.seg[0] = Quintic::new(q.duration(), start, q.eval(q.duration()))?;
+        }
+        Ok(s)
+    }
+
     /// A one-segment schedule.
     pub fn single(q: Quintic) -> Self {
         let mut s = Self::new();

@@ -18,6 +18,7 @@
 
 use crate::angular::{AngularVelocityModel, angular_terms};
 use crate::body::RigidBody;
+use crate::quintic::Boundary;
 use crate::schedule::Schedule;
 use crate::zmp_reference::{SupportPolygon, ZmpReference};
 use core::fmt;
@@ -309,6 +310,44 @@ impl SupportPhase {
     pub fn with_orbit(mut self, orbit: OrbitTarget) -> Self {
         self.orbit = Some(orbit);
         self
+    }
+
+    /// This phase with its height schedule's first segment started from `start` (height
+    /// above the support point m, rate m/s, acceleration m/s²) instead, to the segment's
+    /// planned end ([`ZSchedule::with_start`]); the new segment is validated as
+    /// [`SupportPhase::new`] validates the schedule (z > 0, `z̈ + g ≥ 0` with `gravity` in
+    /// m/s²), the others were. O(1) for a segment well above the ground (its
+    /// [`Quintic::lower_bound`](crate::quintic::Quintic::lower_bound) positive), a
+    /// bounded search otherwise.
+    pub fn with_z_start(self, start: Boundary, gravity: f64) -> Result<Self, SupportError> {
+        for (v, field) in [
+            (start.p, "start.p"),
+            (start.v, "start.v"),
+            (start.a, "start.a"),
+        ] {
+            if !v.is_finite() {
+                return Err(SupportError::NonFinite { field });
+            }
+        }
+        if !gravity.is_finite() {
+            return Err(SupportError::NonFinite { field: "gravity" });
+        }
+        let z = self
+            .z
+            .with_start(start)
+            .map_err(|_| SupportError::NonFinite { field: "start" })?;
+        if let Some(q) = z.segments().first() {
+            let low = q.lower_bound();
+            let zmin = if low > 0.0 { low } else { q.min_value() };
+            if !(zmin > 0.0) {
+                return Err(SupportError::HeightNotPositive { z: zmin });
+            }
+            let amin = q.min_acceleration() + gravity;
+            if !(amin >= -PULL_TOL) {
+                return Err(SupportError::PullingForce { zdd_plus_g: amin });
+            }
+        }
+        Ok(SupportPhase { z, ..self })
     }
 
     /// Replace the ZMP reference (validated against the polygon).

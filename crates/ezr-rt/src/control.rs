@@ -126,7 +126,13 @@ pub struct ControlGains {
     /// 8.2 → 5.7 / 9.6; Talos's jump and hop land on time and do not change. The run 46.2
     /// / 91.5 → 42.1 / 95.5 (its share at the sole's edge 26.7 → 23.6 %), Talos's run 57.0 /
     /// 119.3 → 50.4 / 92.9. The ZMP error counts the impact's ticks once the support phase
-    /// starts there.
+    /// starts there. Off by default since the simulator conserves the robot's momentum in
+    /// the air and the touchdown re-shoot is the plan's: measured then (on → off, ZMP / CoM
+    /// error RMS mm), the jump 6.8 / 4.7 → 5.8 / 4.5 (shipped), 5.7 / 3.7 → 4.8 / 3.6
+    /// (second), 7.5 / 5.7 → 6.7 / 5.7 (Talos); the hop 7.7 / 5.8 → 6.4 / 5.5, 6.5 / 4.5 →
+    /// 5.2 / 4.4, 9.8 / 7.3 → 8.6 / 7.1; the run 84.7 / 7.4 → 75.1 / 7.1, 63.2 / 5.5 → 54.2 /
+    /// 5.1, 72.5 / 7.4 → 66.8 / 7.2 (Talos's run tips more: 24.9 → 28.8 %); the largest
+    /// jump ZMP error 108.7 → 32.0 mm, the impact's ticks.
     pub touchdown_on_contact: bool,
     /// Steer a periodic gait by its footholds: on the first tick of each flight that
     /// follows a support phase with an orbit target, the plan's flight restarts from the
@@ -141,10 +147,22 @@ pub struct ControlGains {
     /// 7.1, 6.4 → 0.9, 85.8 → 72.4 (Talos). The plan gives way: the footholds move back
     /// 4-5 cm per stride and the robot runs at 0.91 m/s for the designed 1.07 (0.79 for
     /// 0.93; Talos 0.94 for 1.09), where it ran at the designed speed 5-7 cm behind the
-    /// plan's footholds (`ezr_sim::scenario::Metrics::speed_mps`).
+    /// plan's footholds (`ezr_sim::scenario::Metrics::speed_mps`). These with the touchdown
+    /// on contact on, as it was; with it off (the default since), the run falls without
+    /// the placement, after 6-7 of its 10 flights.
     pub liftoff_placement: bool,
-    /// Start each support phase's commanded CoM height from the robot's real height and
-    /// vertical speed at touchdown, returning to the plan by lift-off along a quintic.
+    /// Start each support phase's CoM height from the robot's real height above its sole
+    /// and vertical speed at touchdown: the plan's height is re-planned from there
+    /// ([`Planner::reshoot_touchdown`], back on the plan at the end of the phase's first
+    /// height segment, the landing's crouch) and the ZMP is resolved with it. Where the
+    /// phase cannot take it (a pull), the commanded height is offset instead, back to the
+    /// plan by lift-off. Measured against that offset (the plan's ZMP resolved without it),
+    /// default control, ZMP / CoM error RMS mm: the jump 6.3 / 7.4 → 6.8 / 4.7 (shipped
+    /// robot), 5.3 / 5.3 → 5.7 / 3.7 (second), 7.2 / 7.8 → 7.5 / 5.7 (Talos); the hop 7.4 /
+    /// 5.9 → 7.7 / 5.8, 6.3 / 4.5 → 6.5 / 4.5, 9.6 / 7.3 → 9.8 / 7.3; the run 85.3 / 7.2 →
+    /// 84.7 / 7.4, 62.3 / 5.1 → 63.2 / 5.5, 72.4 / 7.1 → 72.5 / 7.4. The CoM error is taken
+    /// against the re-planned height: the flight's last ticks, before it, carry the
+    /// touchdown's own height error.
     pub touchdown_reshoot: bool,
     /// The inverse kinematics' work per tick, shared by every solve of the tick (the
     /// reach retries included): see [`IK_TICK_BUDGET`].
@@ -216,7 +234,7 @@ impl Default for ControlGains {
             torso_compliance: 0.5,
             touchdown_reset: true,
             touchdown_reshoot: true,
-            touchdown_on_contact: true,
+            touchdown_on_contact: false,
             liftoff_placement: true,
             swing_feedback: 2.0,
             ik_budget: IK_TICK_BUDGET,
@@ -732,6 +750,32 @@ impl<const N: usize> Controller<N> {
                 plan = *self.nominal.current();
             }
         }
+        // Touchdown re-shoot: the support phase's height re-planned from the robot's real
+        // height above its sole and its vertical speed (a foot that met the ground early has
+        // already braked the body; vertically the measured speed is what the leg has to take
+        // up, impact included), back on the plan by the end of the phase's first height
+        // segment (the landing's crouch), for the plan and its uncorrected copy alike. The
+        // ZMP is then resolved with the height the robot is commanded. A height the phase
+        // cannot take (a pull) keeps the plan, and the command is re-shot instead.
+        let mut reshot = false;
+        if let (true, true, Some(f)) = (
+            self.gains.touchdown_reshoot,
+            cur.phase != s.phase,
+            s.support_foot,
+        ) {
+            let sole_z = feedback.soles[f.index()].translation.z;
+            let start = Boundary::new(
+                feedback.com[2] - sole_z,
+                feedback.com_velocity[2],
+                s.com.a[2],
+            );
+            if let Ok(true) = self.planner.reshoot_touchdown(start) {
+                let _ = self.nominal.reshoot_touchdown(start);
+                s = *self.planner.current();
+                plan = *self.nominal.current();
+                reshot = true;
+            }
+        }
         // Angular-trajectory stabilizer (support only): in tilt coordinates about the planned
         // foothold. Measured about the real stance sole instead, the jump drifted back 2.2 cm
         // per jump instead of 0.9 and the run fell: about the foothold the stabilizer also
@@ -797,11 +841,13 @@ impl<const N: usize> Controller<N> {
                     .plan()
                     .phase(s.phase_index)
                     .map_or(0.0, |p| p.duration());
-                self.touchdown_offset = match self.gains.touchdown_reshoot {
-                    true => Quintic::new(ts, Boundary::new(e0, ed0, 0.0), Boundary::rest(0.0))
-                        .ok()
-                        .map(|q| (q, 0.0)),
-                    false => None,
+                self.touchdown_offset = match (self.gains.touchdown_reshoot, reshot) {
+                    (true, false) => {
+                        Quintic::new(ts, Boundary::new(e0, ed0, 0.0), Boundary::rest(0.0))
+                            .ok()
+                            .map(|q| (q, 0.0))
+                    }
+                    _ => None,
                 };
             }
             let mut blend = (0.0, 0.0);

@@ -220,38 +220,49 @@ fn to_touchdown(rig: &mut Rig) -> Sample {
 }
 
 /// Touchdown re-shoot: a robot landing 4 mm higher and 0.1 m/s slower downwards than
-/// planned gets a commanded height that starts at its own (offset e0 exactly) and is back
-/// on the plan, at rest relative to it, at lift-off.
+/// planned gets a plan whose height starts at its own (relative to the sole where it is)
+/// with its vertical speed, commanded as planned (no offset), and back on the plan made
+/// without the re-shoot by the end of the support phase.
 #[test]
-fn touchdown_reshoot_starts_at_the_real_height_and_ends_on_the_plan() {
+fn touchdown_reshoot_starts_the_plan_at_the_real_height_and_ends_on_the_plan() {
     let mut gains = ControlGains::default();
     gains.force.rate = 0.0;
     let mut rig = Rig::new(jump(), gains);
     let prev = to_touchdown(&mut rig);
+    let mut unshot = rig.ctl.planner;
     let mut fb = exact(&prev, [0.0, 200.0]);
     fb.com[2] += 0.004;
     fb.com_velocity[2] += 0.1;
     let cmd = rig.tick(&fb).unwrap();
     let s = cmd.sample;
     let o = s.feet[1];
-    // Relative to the sole where it is (the feedback's) against the planned foothold.
-    let e0 = (fb.com[2] - fb.soles[1].translation.z) - (s.com.p[2] - o[2]);
-    assert!((cmd.com_target[2] - s.com.p[2] - e0).abs() < 1e-12);
-    assert!(e0 > 0.003, "{e0}");
-    // The offset at the support's last tick (one tick before lift-off): on the plan.
+    let planned = unshot.step([0.0; 2]).unwrap();
+    assert_eq!(s.tick, planned.tick);
+    let real = fb.com[2] - fb.soles[1].translation.z;
+    assert!((s.com.p[2] - o[2] - real).abs() < 1e-12);
+    assert!((s.com.v[2] - fb.com_velocity[2]).abs() < 1e-12);
+    assert!(s.com.p[2] - planned.com.p[2] > 0.003);
+    assert!((cmd.com_target[2] - s.com.p[2]).abs() < 1e-12);
+    // The support's last tick (one tick before lift-off): on the plan made without it.
     let mut prev = s;
-    let mut offset = f64::NAN;
+    let mut last = (s, planned);
     loop {
         let cmd = rig
             .tick(&exact(&prev, [0.0, prev.grf_z.max(30.0)]))
             .unwrap();
+        let p = unshot.step([0.0; 2]).unwrap();
         if cmd.sample.phase != Some(PhaseLabel::Support) {
             break;
         }
-        offset = cmd.com_target[2] - cmd.sample.com.p[2];
+        last = (cmd.sample, p);
         prev = cmd.sample;
     }
-    assert!(offset.abs() < 1e-6, "{offset}");
+    assert!(
+        (last.0.com.p[2] - last.1.com.p[2]).abs() < 1e-6,
+        "{:?} against {:?}",
+        last.0.com,
+        last.1.com
+    );
 }
 
 /// In the air the IK holds the measured CoM height (predicted one tick on), not the
@@ -474,7 +485,8 @@ fn running_touchdown_restarts_the_plan_from_the_measured_com() {
                 cmd.sample.com.p[0]
             );
         } else {
-            assert_eq!(cmd.sample.com.p, planned_next.com.p);
+            // Horizontally as planned (the re-shoot moves only the height).
+            assert_eq!(cmd.sample.com.p[..2], planned_next.com.p[..2]);
         }
     }
 }

@@ -13,8 +13,9 @@ use ezr_rt::task::{Config, Scenario};
 fn a_foot_reading_loaded_through_a_flight_ends_no_flight() {
     let model = RobotModel::default_robot().unwrap();
     for scenario in [Scenario::Jump, Scenario::Hop] {
-        let task = Config::for_robot(scenario, &model).unwrap();
-        assert!(task.control.touchdown_on_contact);
+        let mut task = Config::for_robot(scenario, &model).unwrap();
+        // Off by default: this is the regression of the setting switched on.
+        task.control.touchdown_on_contact = true;
         let mut s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
         let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
         let (mut k, mut last_t) = (0u64, None::<f64>);

@@ -65,7 +65,16 @@ fn the_centre_of_pressure_follows_the_commanded_zmp_with_foot_torque_control() {
                 ta.zmp_error_rms_m.unwrap() < 0.9 * tb.zmp_error_rms_m.unwrap(),
                 "{file} {sc:?}: {ta:?} against {tb:?}"
             );
-            assert!(ta.tipping_fraction.unwrap() <= tb.tipping_fraction.unwrap());
+            // No more samples at the sole's edge (counted: the fractions' denominators, the
+            // loaded support samples, differ by a few; the jump has 5 of about 5180 either
+            // way).
+            let tips = |t: &ezr_sim::tracking::Tracking| {
+                (t.tipping_fraction.unwrap() * t.support_samples as f64).round()
+            };
+            assert!(
+                tips(&ta) <= tips(&tb),
+                "{file} {sc:?}: {ta:?} against {tb:?}"
+            );
         }
     }
 }

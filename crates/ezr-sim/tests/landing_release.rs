@@ -86,14 +86,13 @@ fn releasing_the_landing_servos_gradually_brings_the_zmp_closer_to_the_plan() {
                 a.zmp_error_rms_m.unwrap() < share * b.zmp_error_rms_m.unwrap(),
                 "{file} {sc:?}: {a:?} against {b:?}"
             );
-            // The hop's foot off its edges (measured: 0.5 → 0.1 % and 0.7 → 0.1 % of the
-            // samples); the jump's share is 0.1 % either way.
-            if sc == Scenario::Hop {
-                assert!(
-                    a.tipping_fraction.unwrap() < 0.5 * b.tipping_fraction.unwrap(),
-                    "{file}: {a:?} against {b:?}"
-                );
-            }
+            // The foot no more often at its edges. (Before the simulator conserved the
+            // robot's momentum in the air, the hop's share fell from 0.5 to 0.1 % and 0.7 to
+            // 0.1 % with the release; now it is 0.0 % either way.)
+            assert!(
+                a.tipping_fraction.unwrap() <= b.tipping_fraction.unwrap(),
+                "{file} {sc:?}: {a:?} against {b:?}"
+            );
         }
     }
 }

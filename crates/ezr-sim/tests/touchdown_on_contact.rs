@@ -8,28 +8,31 @@ fn robot(file: &str) -> RobotModel {
     RobotModel::from_role_file(format!("{dir}{file}")).unwrap()
 }
 
-/// What the user relies on: the CoM nearer the plan, against the same control with every
-/// support phase started at its planned tick; and the early landing still measured as
-/// early (the plan's clock jumps at the touchdown, the metrics do not).
+/// Off by default since the plan re-shoots its height at touchdown and the simulator
+/// conserves the robot's momentum in the air: ending a flight at the contact now counts
+/// the impact's ticks as support, and the ZMP error is larger with it (measured, on →
+/// off: RMS 6.8 → 5.8 mm in the jump, 7.7 → 6.4 in the hop; largest 108.7 → 32.0 mm),
+/// the CoM's no smaller (4.7 → 4.5, 5.8 → 5.5). Switched on, it still ends each landing's
+/// flight at the contact (one clock jump per landing) and the early landing is still
+/// measured as early (the plan's clock jumps at the touchdown, the metrics do not).
 #[test]
-fn starting_the_support_at_the_contact_brings_the_com_closer_and_the_timing_error_stays_seen() {
+fn ending_flights_at_the_contact_is_off_by_default_and_still_measured_right_when_on() {
     let m = robot("ezr_biped.toml");
-    for (sc, share) in [(Scenario::Jump, 0.8), (Scenario::Hop, 0.95)] {
-        let on = Config::for_robot(sc, &m).unwrap();
-        assert!(on.control.touchdown_on_contact);
-        let mut off = on;
-        off.control.touchdown_on_contact = false;
+    for sc in [Scenario::Jump, Scenario::Hop] {
+        let off = Config::for_robot(sc, &m).unwrap();
+        assert!(!off.control.touchdown_on_contact);
+        let mut on = off;
+        on.control.touchdown_on_contact = true;
         let (mon, ron) = simulate(&m, &on).unwrap();
         let (moff, _) = simulate(&m, &off).unwrap();
         assert!(!mon.fell && !moff.fell);
         let (a, b) = (&mon.tracking, &moff.tracking);
-        // Measured: 0.61 of the error in the jump, 0.86 in the hop.
         assert!(
-            a.com_error_rms_m.unwrap() < share * b.com_error_rms_m.unwrap(),
+            b.zmp_error_rms_m.unwrap() < 0.9 * a.zmp_error_rms_m.unwrap(),
             "{sc:?}: {a:?} against {b:?}"
         );
-        // The feet land early either way (measured: 5 ms in the jump, 8-9 in the hop), and
-        // each measure says so.
+        assert!(b.com_error_rms_m.unwrap() <= a.com_error_rms_m.unwrap());
+        // The feet land early either way (measured: 5-6 ms), and each measure says so.
         let (ta, tb) = (
             a.touchdown_time_error_max_s.unwrap(),
             b.touchdown_time_error_max_s.unwrap(),

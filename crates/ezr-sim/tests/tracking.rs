@@ -8,27 +8,48 @@ use ezr_sim::scenario::{Config, Scenario, simulate};
 #[test]
 fn planned_com_and_zmp_are_the_open_loop_plan_not_the_stabilized_one() {
     let model = RobotModel::default_robot().unwrap();
-    let cfg = Config::for_robot(Scenario::Hop, &model).unwrap();
+    let mut cfg = Config::for_robot(Scenario::Hop, &model).unwrap();
     assert!(cfg.control.zmp.gain > 0.0);
+    // With the plan's clock jumping at each early landing (off by default).
+    cfg.control.touchdown_on_contact = true;
     let (m, records) = simulate(&model, &cfg).unwrap();
     assert!(!m.fell && records.len() > 1000);
-    // The same plan, stepped without corrections (the hop has no touchdown restarts). A
-    // landing that ended a flight early made the plan's clock jump: the records skip
-    // those ticks of the plan, which is otherwise the same plan.
+    // The same plan, stepped without corrections. A landing that ended a flight early made
+    // the plan's clock jump: the records skip those ticks of the plan, which is otherwise
+    // the same plan. At each touchdown the plan's height restarts from the measured one
+    // (`ControlGains::touchdown_reshoot`): re-shot here from the records too, with what
+    // the controller read that tick (the last tick's measured CoM height above the stance
+    // sole, and its CoM speed differenced over a tick).
     let mut planner = prepare(&model, &cfg).unwrap().planner;
     let mut corrected = 0usize;
     let mut skipped = 0usize;
-    for r in &records {
+    let mut reshot = 0usize;
+    for (k, r) in records.iter().enumerate() {
+        let flying = planner.current().phase == Some(ezr_core::plan::PhaseLabel::Flight);
         let mut s = *planner.advance([0.0; 2]).unwrap();
         while s.t < r.t - 1e-9 {
             s = *planner.advance([0.0; 2]).unwrap();
             skipped += 1;
         }
+        if let (true, Some(f), true) = (flying, s.support_foot, k >= 2) {
+            let (a, b) = (&records[k - 1], &records[k - 2]);
+            let dt = a.measured.t - b.measured.t;
+            let start = ezr_core::quintic::Boundary::new(
+                a.measured.com[2] - a.soles[f.index()][2],
+                (a.measured.com[2] - b.measured.com[2]) / dt,
+                s.com.a[2],
+            );
+            assert!(planner.reshoot_touchdown(start).unwrap());
+            s = *planner.current();
+            reshot += 1;
+        }
         assert!((s.t - r.t).abs() < 1e-9, "{} vs {}", s.t, r.t);
         assert!(
             (0..3).all(|i| (s.com.p[i] - r.com_ref[i]).abs() < 1e-12),
-            "t = {}",
-            r.t
+            "t = {}: {:?} against {:?}",
+            r.t,
+            s.com.p,
+            r.com_ref
         );
         match (s.support_foot, s.zmp, r.zmp_ref) {
             (Some(f), Some(z), Some(zr)) => {
@@ -47,6 +68,7 @@ fn planned_com_and_zmp_are_the_open_loop_plan_not_the_stabilized_one() {
     // early (touchdown on contact).
     assert!(corrected > 100, "{corrected}");
     assert!(skipped > 8, "{skipped}");
+    assert_eq!(reshot, 8);
     // The metrics measure against these: recomputed here from the records.
     let t = &m.tracking;
     assert!(t.support_samples > 1000);

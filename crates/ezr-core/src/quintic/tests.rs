@@ -44,3 +44,35 @@ fn errors() {
     );
     assert!(Quintic::new(1e-300, Boundary::rest(0.0), Boundary::rest(1.0)).is_err());
 }
+
+/// `lower_bound` never exceeds the smallest value (found densely), and for a landing's
+/// crouch well above the ground it is positive, so the search is skipped.
+#[test]
+fn lower_bound_is_below_every_value() {
+    let cases = [
+        (0.2, Boundary::new(0.76, -0.6, -9.8), Boundary::rest(0.71)),
+        (
+            0.1,
+            Boundary::new(0.0, 3.0, 0.0),
+            Boundary::new(-0.2, -1.0, 5.0),
+        ),
+        (
+            1.5,
+            Boundary::new(1.0, -2.0, 4.0),
+            Boundary::new(0.5, 2.0, -3.0),
+        ),
+    ];
+    for (d, a, b) in cases {
+        let q = Quintic::new(d, a, b).unwrap();
+        let dense = (0..=10_000)
+            .map(|i| q.eval(d * i as f64 / 10_000.0).p)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            q.lower_bound() <= dense + 1e-12,
+            "{} > {dense}",
+            q.lower_bound()
+        );
+    }
+    let crouch = Quintic::new(0.2, Boundary::new(0.76, -0.6, -9.8), Boundary::rest(0.71)).unwrap();
+    assert!(crouch.lower_bound() > 0.5, "{}", crouch.lower_bound());
+}

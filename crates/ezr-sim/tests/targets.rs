@@ -1,0 +1,53 @@
+//! The tracking issue's targets, with the default control, where they are met: each
+//! assertion is one target at its value (ZMP error RMS at most 10 mm in the jump and the
+//! hop, CoM error RMS at most 5 mm, tipping at most 1 %, foot placement at most 2 cm, no
+//! fall). Those not met (the hop's CoM on the shipped robot, 5.5 mm; the run's ZMP) are
+//! in the README, not here. The run's CoM and placement: `liftoff_placement.rs`; Talos:
+//! `python/tests/test_robots.py`.
+use ezr_rt::robot::RobotModel;
+use ezr_sim::scenario::{Config, Scenario, simulate};
+
+fn robot(file: &str) -> RobotModel {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/");
+    RobotModel::from_role_file(format!("{dir}{file}")).unwrap()
+}
+
+#[test]
+fn jumps_and_hops_meet_the_zmp_tipping_and_placement_targets_on_both_shipped_robots() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        for sc in [Scenario::Jump, Scenario::Hop] {
+            let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
+            let t = &me.tracking;
+            assert!(
+                !me.fell && t.touchdowns_missed == 0,
+                "{file} {sc:?}: {me:?}"
+            );
+            assert!(t.zmp_error_rms_m.unwrap() <= 0.010, "{file} {sc:?}: {t:?}");
+            assert!(t.tipping_fraction.unwrap() <= 0.01, "{file} {sc:?}: {t:?}");
+            assert!(
+                t.touchdown_placement_error_max_m.unwrap() <= 0.02,
+                "{file} {sc:?}: {t:?}"
+            );
+        }
+    }
+}
+
+/// The CoM target (5 mm) in the jump on both shipped robots (measured 4.5 and 3.6 mm) and
+/// in the second robot's hop (4.4 mm). Before the touchdown re-shoot was made in the plan
+/// (a command offset back to the plan by lift-off, the ZMP resolved without it) the jump
+/// read 7.4 and 5.3 mm.
+#[test]
+fn the_com_stays_within_5_mm_of_its_plan_in_the_jump_and_the_second_robots_hop() {
+    for (file, sc) in [
+        ("ezr_biped.toml", Scenario::Jump),
+        ("ezr_small.toml", Scenario::Jump),
+        ("ezr_small.toml", Scenario::Hop),
+    ] {
+        let m = robot(file);
+        let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
+        assert!(!me.fell);
+        let rms = me.tracking.com_error_rms_m.unwrap();
+        assert!(rms <= 0.005, "{file} {sc:?}: CoM error RMS {rms} m");
+    }
+}
