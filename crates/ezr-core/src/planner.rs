@@ -777,15 +777,6 @@ impl<const N: usize> Planner<N> {
         if self.tick_in_phase != 0 || !matches!(self.mode, Mode::Support { .. }) {
             return Ok(false);
         }
-        for (v, field) in [
-            (start.p, "start.p"),
-            (start.v, "start.v"),
-            (start.a, "start.a"),
-        ] {
-            if !v.is_finite() {
-                return Err(StepError::NonFinite { field });
-            }
-        }
         let index = self.phase;
         let mut phase = *self.plan.phase(index).ok_or(StepError::BadPlan)?;
         let PhaseKind::Support {
@@ -798,9 +789,12 @@ impl<const N: usize> Planner<N> {
         };
         *sp = sp
             .with_z_start(start, self.body.gravity())
-            .map_err(|error| StepError::Support {
-                phase: index,
-                error,
+            .map_err(|error| match error {
+                SupportError::NonFinite { field } => StepError::NonFinite { field },
+                error => StepError::Support {
+                    phase: index,
+                    error,
+                },
             })?;
         let mut com = self.current.com;
         com.p[2] = foothold[2] + start.p;
