@@ -85,6 +85,12 @@ pub struct FootTorqueControl {
 }
 
 /// Stabilizer gains of the support phase.
+///
+/// The "measured" figures in these settings' docs were each taken when the setting was
+/// made, against the control of that day. Those from before the simulator conserved the
+/// robot's momentum in the air (commit f961387) came from a simulation whose CoM drifted
+/// with the legs' motion in flight: they say which way a setting moved the errors then,
+/// not what it does now. The README's tables are measured on the current simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlGains {
     /// ZMP stabilizer.

@@ -285,7 +285,8 @@ impl RunShape {
     }
 }
 
-/// A scenario run's settings.
+/// A scenario run's settings. (The measured figures in their docs: see the note on
+/// [`ControlGains`].)
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
     /// The gait.
