@@ -333,6 +333,12 @@ impl<const N: usize> Planner<N> {
         }
     }
 
+    /// The feet of the current sample, `[left, right]` (position m, velocity m/s, world):
+    /// where a phase re-entered on this tick starts them.
+    fn current_feet(&self) -> [([f64; 3], [f64; 3]); 2] {
+        [0, 1].map(|f| (self.current.feet[f], self.current.feet_velocity[f]))
+    }
+
     /// Write the sample of the current tick into `self.current`, in place.
     fn update_sample(&mut self, zmp_clamped: bool) {
         let Planner {
@@ -681,10 +687,7 @@ impl<const N: usize> Planner<N> {
             return Ok(false);
         }
         check_finite(com)?;
-        let feet = [
-            (self.current.feet[0], self.current.feet_velocity[0]),
-            (self.current.feet[1], self.current.feet_velocity[1]),
-        ];
+        let feet = self.current_feet();
         let (mode, dev) = self.enter(self.phase, com, feet)?;
         if let Some((p, v)) = dev {
             self.orbit.touchdown_position = self.orbit.touchdown_position.max(p);
@@ -754,10 +757,7 @@ impl<const N: usize> Planner<N> {
                 target[1] += shift[1];
             }
         }
-        let feet = [
-            (self.current.feet[0], self.current.feet_velocity[0]),
-            (self.current.feet[1], self.current.feet_velocity[1]),
-        ];
+        let feet = self.current_feet();
         let (mode, _) = self.enter_phase(index, &phase, com, feet)?;
         self.plan.translate_from(index, shift);
         self.mode = mode;
@@ -799,10 +799,7 @@ impl<const N: usize> Planner<N> {
         let mut com = self.current.com;
         com.p[2] = foothold[2] + start.p;
         com.v[2] = start.v;
-        let feet = [
-            (self.current.feet[0], self.current.feet_velocity[0]),
-            (self.current.feet[1], self.current.feet_velocity[1]),
-        ];
+        let feet = self.current_feet();
         let (mode, _) = self.enter_phase(index, &phase, &com, feet)?;
         *self.plan.phase_mut(index).ok_or(StepError::BadPlan)? = phase;
         self.mode = mode;

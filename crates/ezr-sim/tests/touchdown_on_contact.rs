@@ -33,21 +33,23 @@ fn ending_flights_at_the_contact_is_off_by_default_and_still_measured_right_when
         );
         assert!(b.com_error_rms_m.unwrap() <= a.com_error_rms_m.unwrap());
         // The feet land early either way (measured: 5-6 ms), and each measure says so.
-        let (ta, tb) = (
-            a.touchdown_time_error_max_s.unwrap(),
-            b.touchdown_time_error_max_s.unwrap(),
+        // Both early by 3 ms or more, within 1.5 ms of each other (on, off).
+        let early = |what: &str, on: Option<f64>, off: Option<f64>| {
+            let (on, off) = (on.unwrap(), off.unwrap());
+            assert!(
+                on >= 0.003 && (on - off).abs() <= 0.0015,
+                "{sc:?} {what}: {on} against {off}"
+            );
+        };
+        early(
+            "touchdown time",
+            a.touchdown_time_error_max_s,
+            b.touchdown_time_error_max_s,
         );
-        assert!(
-            ta >= 0.003 && (ta - tb).abs() <= 0.0015,
-            "{sc:?}: {ta} against {tb}"
-        );
-        let (fa, fb) = (
-            mon.flight_time_error_max_s.unwrap(),
-            moff.flight_time_error_max_s.unwrap(),
-        );
-        assert!(
-            fa >= 0.003 && (fa - fb).abs() <= 0.0015,
-            "{sc:?}: {fa} against {fb}"
+        early(
+            "flight time",
+            mon.flight_time_error_max_s,
+            moff.flight_time_error_max_s,
         );
         // The plan's clock did jump: some ticks' plan time runs ahead of the simulation's
         // by more than a tick.
