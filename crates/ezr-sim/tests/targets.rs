@@ -87,3 +87,76 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
         assert!(a.zmp_error_rms_m.unwrap() > 0.02, "{file}: {a:?}");
     }
 }
+
+/// `m` with each leg link's mass and inertia scaled by `share` and the mass taken off
+/// added to the trunk (whole-body mass unchanged): a robot whose legs carry little of
+/// the angular momentum about the CoM that the plans leave out. The mass goes to the
+/// heaviest other link.
+fn with_light_legs(mut m: RobotModel, share: f64) -> RobotModel {
+    let leg_joints: Vec<usize> = m
+        .legs
+        .iter()
+        .flat_map(|l| l.q.iter().map(|&qi| m.q_joints[qi]))
+        .collect();
+    let leg: Vec<bool> = m
+        .links
+        .iter()
+        .map(|l| l.parent_joint.is_some_and(|j| leg_joints.contains(&j)))
+        .collect();
+    let mut moved = 0.0;
+    for (link, _) in m.links.iter_mut().zip(&leg).filter(|(_, on)| **on) {
+        moved += (1.0 - share) * link.mass;
+        link.mass *= share;
+        link.inertia *= share;
+    }
+    // Into the heaviest other link (the torso of both shipped robots).
+    let trunk = (0..m.links.len())
+        .filter(|&i| !leg[i])
+        .max_by(|&a, &b| m.links[a].mass.total_cmp(&m.links[b].mass))
+        .unwrap();
+    m.links[trunk].mass += moved;
+    m
+}
+
+/// The oracle of the run's unmet targets: the swing legs' angular momentum, which no plan
+/// has. The plan's own whole-body motion (IK of each tick) gains 9.4 kg·m²/s of pitch
+/// momentum over each stance of the shipped robot's run and loses 6.9 in each flight,
+/// where nothing can change it: the knees bend one way, so a swing foot's path that is
+/// symmetric about mid-stance is not a symmetric leg motion. The robot cannot follow
+/// that: it lifts off slower than planned (0.90 m/s where the design says 1.07) and rolls on
+/// its toes for 21.5 % of each stance. The same robot with its legs at a fifth of their
+/// mass (the rest in the torso), everything else derived the same way from its model,
+/// runs at the designed speed within 5 % and tips in at most 1 % of its stance (measured
+/// 0.97 of it and 0.7 %; the second shipped robot likewise: 0.96 and 1.0 %, against 0.85
+/// and 18.6 % with its own legs): with the legs' momentum small, the plan is one the robot follows.
+#[test]
+fn the_runs_speed_loss_and_tipping_go_with_the_legs_momentum() {
+    let shipped = robot("ezr_biped.toml");
+    let light = with_light_legs(shipped.clone(), 0.2);
+    assert!((light.mass - shipped.mass).abs() < 1e-9);
+    let total: f64 = light.links.iter().map(|l| l.mass).sum();
+    assert!(
+        (total - shipped.mass).abs() < 1e-9,
+        "{total} {}",
+        shipped.mass
+    );
+    let run = |m: &RobotModel| {
+        let c = Config::for_robot(Scenario::Run, m).unwrap();
+        let design = c.run.stride_length / (c.run.support_time + c.run.flight_time);
+        let me = simulate(m, &c).unwrap().0;
+        assert!(!me.fell && me.flights == me.flights_planned, "{me:?}");
+        (
+            me.speed_mps.unwrap() / design,
+            me.tracking.tipping_fraction.unwrap(),
+        )
+    };
+    let ((hs, ht), (ls, lt)) = (run(&shipped), run(&light));
+    assert!(
+        (ls - 1.0).abs() <= 0.05,
+        "light legs: {ls} of the designed speed"
+    );
+    assert!(lt <= 0.01, "light legs: tipping {lt}");
+    // The shipped robot, as measured (0.84 of the design, 21.5 %).
+    assert!(hs <= 0.9, "shipped: {hs} of the designed speed");
+    assert!(ht >= 0.15, "shipped: tipping {ht}");
+}
