@@ -235,22 +235,23 @@ def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
     pm = ezr.simulate(scenario, robot=robot, planner="point_mass", torso="upright").metrics
     wb = ezr.simulate(scenario, robot=robot, planner="whole_body", torso="upright").metrics
     assert not pm["fell"] and not wb["fell"]
-    want = {"jump": (14.1, 11.5), "hop": (21.8, 14.4)}[scenario]
+    want = {"jump": (11.7, 9.7), "hop": (19.7, 15.5)}[scenario]
     assert (round(pm["zmp_error_rms_m"] * 1e3, 1), round(wb["zmp_error_rms_m"] * 1e3, 1)) == want
 
 
 @pytest.mark.parametrize("scenario", ["jump", "hop"])
 def test_on_talos_the_balanced_torso_cuts_the_tracking_errors(scenario):
     """The README's Talos figures for the balanced torso (the default), against the same
-    control with the torso upright: ZMP and CoM error RMS, mm. Both fall by more than a
-    third in both scenarios, the ZMP error below the whole-body model's with the torso
-    upright too (11.5 and 14.4 mm, test above)."""
+    control with the torso upright: ZMP and CoM error RMS, mm. The ZMP error halves or
+    better and the CoM error falls by more than a quarter in both scenarios, the ZMP error
+    below the whole-body model's with the torso upright too (9.7 and 15.5 mm, test
+    above)."""
     robot = str(ERD / "talos.toml")
     up = ezr.simulate(scenario, robot=robot, torso="upright").metrics
     bal = ezr.simulate(scenario, robot=robot).metrics
     assert not up["fell"] and not bal["fell"]
     mm = lambda m: (round(m["zmp_error_rms_m"] * 1e3, 1), round(m["com_error_rms_m"] * 1e3, 1))
-    want = {"jump": ((14.1, 10.7), (6.7, 5.7)), "hop": ((21.7, 13.7), (8.6, 7.1))}[scenario]
+    want = {"jump": ((11.6, 5.8), (5.9, 4.2)), "hop": ((19.7, 7.5), (7.5, 5.3))}[scenario]
     assert (mm(up), mm(bal)) == want
 
 
@@ -292,3 +293,20 @@ def test_on_talos_the_run_keeps_its_com_within_10_mm_and_lands_within_2_cm():
     assert m["com_error_rms_m"] <= 0.010  # measured 7.2 mm
     assert m["touchdown_placement_error_max_m"] <= 0.02  # measured 0.9 cm
     assert m["zmp_error_rms_m"] > 0.02  # measured 66.8 mm
+
+
+@pytest.mark.parametrize("scenario", ["jump", "hop"])
+def test_on_talos_jumps_and_hops_meet_the_zmp_tipping_and_placement_targets(scenario):
+    """The tracking issue's jump and hop targets at their values on a robot we did not
+    make, default control: ZMP error RMS at most 10 mm (measured 5.9 and 7.5), at most 1 %
+    of the loaded support samples at the sole's edge (0.0 %), every touchdown within 2 cm
+    of its foothold (0.18 and 0.17 cm), no fall. The CoM target (5 mm) holds in the jump
+    (4.2 mm), not in the hop (5.3 mm: the landing servos let the robot stay up to 9 mm
+    above the planned crouch)."""
+    m = ezr.simulate(scenario, robot=str(ERD / "talos.toml")).metrics
+    assert not m["fell"] and m["touchdowns_missed"] == 0
+    assert m["zmp_error_rms_m"] <= 0.010
+    assert m["tipping_fraction"] <= 0.01
+    assert m["touchdown_placement_error_max_m"] <= 0.02
+    if scenario == "jump":
+        assert m["com_error_rms_m"] <= 0.005

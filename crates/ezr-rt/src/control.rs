@@ -140,6 +140,21 @@ pub struct ControlGains {
     /// 5.1, 72.5 / 7.4 → 66.8 / 7.2 (Talos's run tips more: 24.9 → 28.8 %); the largest
     /// jump ZMP error 108.7 → 32.0 mm, the impact's ticks.
     pub touchdown_on_contact: bool,
+    /// In flight, solve the legs from the measured horizontal CoM (one tick ahead, as the
+    /// height), not the planned one, so that the landing foot goes to its planned world
+    /// foothold. Off, the IK puts the feet where planned relative to a body that is where
+    /// the plan says: a CoM a few mm behind its plan at lift-off landed its foot that much
+    /// behind the foothold, the support phase then followed the real sole, and the drift
+    /// added up from jump to jump (the shipped robot's jumping foot 4 mm behind and 2.6 mm
+    /// right of its foothold after five jumps, the CoM with it). No gain of its own. A
+    /// periodic gait's flight restarts from the measured CoM anyway
+    /// ([`ControlGains::liftoff_placement`]), so the run hardly changes. Measured (off →
+    /// on, default control, ZMP / CoM error RMS mm, largest placement error cm): the jump
+    /// 5.8 / 4.5, 0.48 → 4.7 / 3.7, 0.18 (shipped robot), 4.8 / 3.6, 0.39 → 3.9 / 2.8, 0.13
+    /// (second), 6.7 / 5.7, 0.57 → 5.9 / 4.2, 0.21 (Talos); the hop 6.4 / 5.5, 0.42 → 5.7
+    /// / 4.7, 0.17, 5.2 / 4.4, 0.34 → 4.4 / 3.6, 0.13, 8.6 / 7.1, 0.62 → 7.5 / 5.3, 0.22;
+    /// the runs within 0.1 mm.
+    pub land_on_foothold: bool,
     /// Steer a periodic gait by its footholds: on the first tick of each flight that
     /// follows a support phase with an orbit target, the plan's flight restarts from the
     /// measured CoM state and every later foothold moves so that the CoM lands where the
@@ -178,7 +193,8 @@ pub struct ControlGains {
 impl ControlGains {
     /// No feedback at all: the state observer, the ZMP, divergent-component and angular
     /// stabilizers, the ground-force and foot torque control, the touchdown restart,
-    /// re-shoot and touchdown on contact, the torso compliance and the swing feedback off. The servos track the plan's IK alone (the honest comparison
+    /// re-shoot and touchdown on contact, the landing on the foothold, the torso compliance
+    /// and the swing feedback off. The servos track the plan's IK alone (the honest comparison
     /// of the planners' models; the robot bounces and falls).
     pub fn open_loop() -> Self {
         let mut g = Self::default();
@@ -192,6 +208,7 @@ impl ControlGains {
         g.touchdown_reset = false;
         g.touchdown_on_contact = false;
         g.liftoff_placement = false;
+        g.land_on_foothold = false;
         g.torso_compliance = 0.0;
         g.swing_feedback = 0.0;
         g
@@ -242,6 +259,7 @@ impl Default for ControlGains {
             touchdown_reshoot: true,
             touchdown_on_contact: false,
             liftoff_placement: true,
+            land_on_foothold: true,
             swing_feedback: 2.0,
             ik_budget: IK_TICK_BUDGET,
             force: ForceControl {
@@ -903,9 +921,15 @@ impl<const N: usize> Controller<N> {
             // The CoM height is the measured one: the legs cannot move the CoM in the air,
             // and solving for the planned height put the landing foot as far below its
             // planned height as the robot flew below its plan (a few mm after a weak
-            // push-off), so it met the ground tens of ms early. The planned horizontal CoM
-            // is kept: the feet land where planned relative to the body.
-            target.com.z = feedback.com[2] + feedback.com_velocity[2] * self.planner.plan().dt();
+            // push-off), so it met the ground tens of ms early. Horizontally likewise with
+            // `land_on_foothold`: the feet go to their planned world footholds from where
+            // the body really is (without it, where planned relative to the body).
+            let ahead = |i: usize| feedback.com[i] + feedback.com_velocity[i] * dt;
+            target.com.z = ahead(2);
+            if self.gains.land_on_foothold {
+                target.com.x = ahead(0);
+                target.com.y = ahead(1);
+            }
             let (_, _, yaw) = feedback.base_rotation.euler_angles();
             target.base_rotation = feedback.base_rotation;
             for sole in &mut target.soles {

@@ -4,7 +4,7 @@
 //! Keys: `robot` (role file, repeatable; default both shipped robots), `scenario`
 //! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass|whole-body), `zmp_gain`,
 //! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
-//! `reset` (0|1), `liftoff_placement` (0|1), `touchdown_on_contact` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
+//! `reset` (0|1), `liftoff_placement` (0|1), `land_on_foothold` (0|1), `touchdown_on_contact` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
 //! `landing_rate_feedforward` (0 to 1), `landing_kp`, `landing_kd` (factors), `foot_rate`
 //! (1/s, 0 disables the foot torque control), `torso`
 //! (upright|balanced). `breakdown=1` adds where the ZMP and the CoM errors come from.
@@ -88,6 +88,9 @@ fn main() {
             }
             if let Some(v) = num("liftoff_placement") {
                 c.liftoff_placement = v != 0.0;
+            }
+            if let Some(v) = num("land_on_foothold") {
+                c.land_on_foothold = v != 0.0;
             }
             if let Some(v) = num("reset") {
                 c.touchdown_reset = v != 0.0;

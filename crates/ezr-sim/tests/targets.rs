@@ -1,8 +1,8 @@
 //! The tracking issue's targets, with the default control, where they are met: each
 //! assertion is one target at its value (ZMP error RMS at most 10 mm in the jump and the
 //! hop, CoM error RMS at most 5 mm, tipping at most 1 %, foot placement at most 2 cm, no
-//! fall). Those not met (the hop's CoM on the shipped robot, 5.5 mm; the run's ZMP) are
-//! in the README, not here. Talos: `python/tests/test_robots.py`.
+//! fall). Those not met (the run's ZMP and tipping; Talos's hop CoM, 5.3 mm) are in the
+//! README, not here. Talos: `python/tests/test_robots.py`.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, simulate};
 
@@ -32,22 +32,50 @@ fn jumps_and_hops_meet_the_zmp_tipping_and_placement_targets_on_both_shipped_rob
     }
 }
 
-/// The CoM target (5 mm) in the jump on both shipped robots (measured 4.5 and 3.6 mm) and
-/// in the second robot's hop (4.4 mm). Before the touchdown re-shoot was made in the plan
-/// (a command offset back to the plan by lift-off, the ZMP resolved without it) the jump
-/// read 7.4 and 5.3 mm.
+/// The CoM target (5 mm) in every jump and hop of both shipped robots (measured 3.7 and
+/// 4.7 mm on the shipped robot's jump and hop, 2.8 and 3.6 on the second's). Before the
+/// touchdown re-shoot was made in the plan (a command offset back to the plan by lift-off,
+/// the ZMP resolved without it) the jump read 7.4 and 5.3 mm; before the landing foot went
+/// to its planned world foothold (`ControlGains::land_on_foothold`) the shipped robot's
+/// hop read 5.5.
 #[test]
-fn the_com_stays_within_5_mm_of_its_plan_in_the_jump_and_the_second_robots_hop() {
-    for (file, sc) in [
-        ("ezr_biped.toml", Scenario::Jump),
-        ("ezr_small.toml", Scenario::Jump),
-        ("ezr_small.toml", Scenario::Hop),
-    ] {
+fn the_com_stays_within_5_mm_of_its_plan_in_every_jump_and_hop_of_both_shipped_robots() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);
-        let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
-        assert!(!me.fell);
-        let rms = me.tracking.com_error_rms_m.unwrap();
-        assert!(rms <= 0.005, "{file} {sc:?}: CoM error RMS {rms} m");
+        for sc in [Scenario::Jump, Scenario::Hop] {
+            let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
+            assert!(!me.fell);
+            let rms = me.tracking.com_error_rms_m.unwrap();
+            assert!(rms <= 0.005, "{file} {sc:?}: CoM error RMS {rms} m");
+        }
+    }
+}
+
+/// The landing foot goes to its planned world foothold (`ControlGains::land_on_foothold`):
+/// in flight the legs are solved from the measured horizontal CoM, not the planned one.
+/// Off, a CoM a few mm off its plan at lift-off put the foot that far off its foothold,
+/// the support phase followed the real sole, and the drift added up over the jumps
+/// (measured on the shipped robot, largest placement error 0.48 → 0.18 cm in the jump and
+/// 0.42 → 0.17 in the hop, CoM error RMS 4.5 → 3.7 and 5.5 → 4.7 mm).
+#[test]
+fn jumps_and_hops_land_on_their_planned_footholds_and_the_com_stays_with_the_plan() {
+    let m = robot("ezr_biped.toml");
+    for sc in [Scenario::Jump, Scenario::Hop] {
+        let on = Config::for_robot(sc, &m).unwrap();
+        assert!(on.control.land_on_foothold);
+        let mut off = on;
+        off.control.land_on_foothold = false;
+        let (a, _) = simulate(&m, &on).unwrap();
+        let (b, _) = simulate(&m, &off).unwrap();
+        assert!(!a.fell && !b.fell);
+        let (ta, tb) = (&a.tracking, &b.tracking);
+        let (pa, pb) = (
+            ta.touchdown_placement_error_max_m.unwrap(),
+            tb.touchdown_placement_error_max_m.unwrap(),
+        );
+        assert!(pa <= 0.003 && pa < 0.5 * pb, "{sc:?}: placement {pa} m against {pb} m off");
+        let (ca, cb) = (ta.com_error_rms_m.unwrap(), tb.com_error_rms_m.unwrap());
+        assert!(ca < cb - 0.0005, "{sc:?}: CoM error RMS {ca} m against {cb} m off");
     }
 }
 
