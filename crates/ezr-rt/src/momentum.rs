@@ -39,6 +39,7 @@ use crate::kinematics::{KinematicsData, centroidal_inertia, com};
 use crate::robot::RobotModel;
 use crate::task::{PLAN_PHASES, WalkError, walk_plan_with};
 use ezr_core::Planner;
+use ezr_core::plan::PhaseKind;
 use ezr_core::zmp_reference::SupportPolygon;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use std::fmt;
@@ -315,6 +316,17 @@ pub fn max_tilt_momentum(
 /// pitch only: the stance control owns the heading). A whole-body turn at rate `ω` adds
 /// `I_c ω` to `L`; turning the torso alone with the feet held adds less, hence the
 /// iterations. Each costs one IK walk of the plan, before the robot moves.
+///
+/// A periodic gait (a run: [`gait_cycle_ticks`]) balances `L` about its mean over one
+/// gait cycle, centred on the tick, instead of about zero (the turn rate `I_c⁻¹ L` about
+/// its mean, so that each iteration's turn is periodic). The legs' motion over a cycle
+/// has a mean pitch momentum that no periodic torso motion cancels: balanced to zero, the
+/// torso turned on by the mean's integral, 26° within the shipped robot's ten strides, and
+/// the second robot's run went out of the legs' reach at 2.37 s. About the mean the torso
+/// swings within each stride (−3.3° to 6.6° on the shipped robot) and the plan's `L` stays
+/// nearer that mean in flight and in support alike, as the point-mass ZMP assumes: the
+/// largest roll or pitch `L` of the walked run falls from 7.6 kg·m²/s (upright: 9.4
+/// gained in each stance, 6.9 lost in each flight) to 2.3 (second robot: 2.9 to 0.8).
 pub fn balanced_attitude(
     model: &RobotModel,
     planner: &Planner<PLAN_PHASES>,
@@ -323,6 +335,7 @@ pub fn balanced_attitude(
     let n = plan_ticks(planner)?;
     let dt = planner.plan().dt();
     let first_tick = planner.current().tick;
+    let cycle = gait_cycle_ticks(planner);
     let mut att = Attitude {
         first_tick,
         table: Arc::new(vec![UnitQuaternion::identity(); n]),
@@ -338,13 +351,25 @@ pub fn balanced_attitude(
             l_mid.extend(l);
             inertia.push(centroidal_inertia(model, data));
         })?;
+        // Each tick's turn rate `I_c⁻¹ L` (roll and pitch); a periodic gait's about its
+        // centred mean over a cycle, so that what it adds to the torso is periodic too.
+        let mut rate: Vec<Vector3<f64>> = l_mid
+            .iter()
+            .zip(&inertia)
+            .map(|(l, i)| {
+                // A composite inertia is positive definite; a degenerate one turns nothing.
+                let w = i.try_inverse().map_or_else(Vector3::zeros, |inv| inv * l);
+                Vector3::new(w.x, w.y, 0.0)
+            })
+            .collect();
+        if let Some(w) = cycle {
+            about_centred_mean(&mut rate, w);
+        }
         let mut turn = Vector3::zeros();
         for (k, t) in tilt.iter_mut().enumerate() {
             *t += turn;
-            if let (Some(l), Some(i)) = (l_mid.get(k), inertia.get(k)) {
-                // A composite inertia is positive definite; a degenerate one turns nothing.
-                let w = i.try_inverse().map_or_else(Vector3::zeros, |inv| inv * l);
-                turn -= Vector3::new(w.x, w.y, 0.0) * dt;
+            if let Some(w) = rate.get(k) {
+                turn -= w * dt;
             }
         }
         att.table = Arc::new(
@@ -356,6 +381,41 @@ pub fn balanced_attitude(
     Ok(att)
 }
 
+/// The ticks of one gait cycle of a periodic gait's plan (two strides, one per foot): from
+/// its first support phase with an orbit target to its third. `None` for a plan with fewer
+/// (jumps and hops, whose support phases have none).
+pub fn gait_cycle_ticks(planner: &Planner<PLAN_PHASES>) -> Option<usize> {
+    let plan = planner.plan();
+    let mut periodic = (0..plan.len()).filter(|&i| {
+        matches!(
+            plan.phase(i).map(|p| &p.kind),
+            Some(PhaseKind::Support { phase, .. }) if phase.orbit().is_some()
+        )
+    });
+    let first = periodic.next()?;
+    let third = periodic.nth(1)?;
+    let ticks: u64 = (first..third).map(|i| plan.phase_ticks(i)).sum();
+    usize::try_from(ticks).ok().filter(|&t| t > 1)
+}
+
+/// Each entry of `l` less the mean of the entries within `window / 2` of it (fewer at the
+/// ends): less its centred moving mean, O(n) by prefix sums.
+fn about_centred_mean(l: &mut [Vector3<f64>], window: usize) {
+    let n = l.len();
+    let mut sum = Vec::with_capacity(n + 1);
+    let mut acc = Vector3::zeros();
+    sum.push(acc);
+    for v in l.iter() {
+        acc += v;
+        sum.push(acc);
+    }
+    let half = window / 2;
+    for (k, v) in l.iter_mut().enumerate() {
+        let (a, b) = (k.saturating_sub(half), (k + half + 1).min(n));
+        *v -= (sum[b] - sum[a]) / (b - a) as f64;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -365,6 +425,26 @@ mod tests {
     fn posture(model: &RobotModel) -> (Vec<f64>, Isometry3<f64>) {
         let q = crate::setup::bent_knees(model, 0.6);
         (q, Isometry3::translation(0.1, -0.2, 0.8))
+    }
+
+    #[test]
+    fn the_centred_mean_of_a_periodic_signal_is_its_constant_part() {
+        // A constant plus a sine of period `w`: one period's mean is the constant, so away
+        // from the ends what is left is the sine (an odd window of w + 1 ticks holds one
+        // sample twice: its bias is at most a (w+1)-th of the amplitude).
+        let w = 100;
+        let f = |k: usize| 1.5 + (2.0 * std::f64::consts::PI * k as f64 / w as f64).sin();
+        let mut l: Vec<Vector3<f64>> = (0..5 * w).map(|k| Vector3::new(0.0, f(k), 2.0)).collect();
+        about_centred_mean(&mut l, w);
+        for (k, v) in l.iter().enumerate().skip(w).take(3 * w) {
+            let want = f(k) - 1.5;
+            assert!(
+                (v.y - want).abs() < 2.0 / w as f64,
+                "{k}: {} vs {want}",
+                v.y
+            );
+            assert!(v.z.abs() < 1e-12 && v.x.abs() < 1e-12);
+        }
     }
 
     #[test]

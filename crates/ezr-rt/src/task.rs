@@ -448,10 +448,14 @@ impl Torso {
     /// The default of each scenario: balanced for the jump and the hop, upright for the
     /// run. Measured on the shipped robots (ZMP / CoM error RMS, mm, default control):
     /// balanced, the jump goes from 26.4 / 22.2 to 20.5 / 15.9 and the hop from 31.2 /
-    /// 15.9 to 25.7 / 9.1, and the flights keep no pitch rate. The run's swing legs need
-    /// a torso that turns on by 26° within ten strides (their momentum does not cancel
-    /// over a stride); returned to upright over 1 s, its CoM error falls from 46 to 25 mm
-    /// but its ZMP error rises from 92 to 108 mm, so it stays upright.
+    /// 15.9 to 25.7 / 9.1, and the flights keep no pitch rate. The run stays upright: its
+    /// balanced torso (about the legs' mean momentum over a gait cycle, see
+    /// [`crate::momentum::balanced_attitude`]) runs nearer the designed speed and lands
+    /// on time, but its ZMP error is larger on both shipped robots. Measured (ZMP error
+    /// RMS mm, tipping, CoM error RMS mm, speed m/s; upright → balanced): 75.0, 21.4 %,
+    /// 7.1, 0.90 → 87.3, 20.9 %, 7.2, 1.01 (shipped, designed 1.07); 54.1, 18.6 %, 5.1,
+    /// 0.79 → 66.2, 18.6 %, 5.3, 0.88 (second, 0.93); Talos 66.8, 28.8 %, 7.2, 0.92 →
+    /// 67.8, 21.2 %, 6.9, 1.01 (1.09).
     pub fn default_for(scenario: Scenario) -> Self {
         match scenario {
             Scenario::Jump | Scenario::Hop => Torso::Balanced,

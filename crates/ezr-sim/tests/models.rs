@@ -310,3 +310,58 @@ fn with_the_balanced_torso_the_robot_takes_off_without_pitch_momentum() {
         );
     }
 }
+
+/// A run's balanced torso balances the legs' momentum about its mean over one gait cycle
+/// (`ezr_rt::momentum::gait_cycle_ticks`), not about zero. Regression: balanced about zero,
+/// the torso turned on by the integral of that mean, 26° within the shipped robot's ten
+/// strides, and the second robot's run went out of the legs' reach at 2.37 s. Now the
+/// planned torso swings within each stride (−3.3° to 6.6° on the shipped robot) and is
+/// back where it was a gait cycle later, and both robots run their ten strides with it.
+#[test]
+fn a_runs_balanced_torso_swings_within_each_stride_and_does_not_turn_on() {
+    use ezr_core::plan::PhaseLabel;
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let cfg = Config {
+            torso: Torso::Balanced,
+            ..Config::for_robot(Scenario::Run, &m).unwrap()
+        };
+        let start = prepare(&m, &cfg).unwrap();
+        let att = start.attitude.as_ref().unwrap();
+        let cycle = ezr_rt::momentum::gait_cycle_ticks(&start.planner).unwrap() as u64;
+        let plan = start.planner.plan();
+        let first_support = (0..plan.len())
+            .find(|&i| plan.phase(i).map(|p| p.label()) == Some(PhaseLabel::Support))
+            .unwrap();
+        let t0: u64 = (0..first_support).map(|i| plan.phase_ticks(i)).sum();
+        assert!(
+            t0 + 4 * cycle <= plan.total_ticks(),
+            "{file}: {t0} + 4 x {cycle}"
+        );
+        let pitch = |k: u64| att.at(k).euler_angles().1.to_degrees();
+        let (mut lo, mut hi, mut apart) = (f64::INFINITY, f64::NEG_INFINITY, 0.0_f64);
+        // The second cycle against the fourth: both clear of the plan's ends, where the
+        // cycle's mean is taken over fewer ticks.
+        for k in t0 + cycle..t0 + 2 * cycle {
+            let (a, b) = (pitch(k), pitch(k + 2 * cycle));
+            lo = lo.min(a);
+            hi = hi.max(a);
+            apart = apart.max((a - b).abs());
+        }
+        assert!(hi - lo > 3.0, "{file}: the torso swings {lo}..{hi}°");
+        assert!(
+            apart < 1.0,
+            "{file}: two cycles on, the torso is {apart}° off"
+        );
+        assert!(
+            att.max_tilt().to_degrees() < 12.0,
+            "{file}: {}°",
+            att.max_tilt().to_degrees()
+        );
+        let (me, _) = simulate(&m, &cfg).unwrap();
+        assert!(
+            !me.fell && me.flights == me.flights_planned,
+            "{file}: {me:?}"
+        );
+    }
+}

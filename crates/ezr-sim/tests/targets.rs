@@ -73,9 +73,15 @@ fn jumps_and_hops_land_on_their_planned_footholds_and_the_com_stays_with_the_pla
             ta.touchdown_placement_error_max_m.unwrap(),
             tb.touchdown_placement_error_max_m.unwrap(),
         );
-        assert!(pa <= 0.003 && pa < 0.5 * pb, "{sc:?}: placement {pa} m against {pb} m off");
+        assert!(
+            pa <= 0.003 && pa < 0.5 * pb,
+            "{sc:?}: placement {pa} m against {pb} m off"
+        );
         let (ca, cb) = (ta.com_error_rms_m.unwrap(), tb.com_error_rms_m.unwrap());
-        assert!(ca < cb - 0.0005, "{sc:?}: CoM error RMS {ca} m against {cb} m off");
+        assert!(
+            ca < cb - 0.0005,
+            "{sc:?}: CoM error RMS {ca} m against {cb} m off"
+        );
     }
 }
 
