@@ -242,6 +242,17 @@ impl Default for ControlGains {
     /// time constant of 20 ms brings back bounces in the jump and the hop.
     /// Without the divergent-component term any ZMP gain from 0.05 lost the jump: the
     /// support dynamics integrated the corrections and the plan ran away.
+    ///
+    /// Measured again with the landing foot sent to its foothold (`land_on_foothold`), ZMP /
+    /// CoM error RMS mm, tipping, gain 0.2 → 0: nothing falls. The jumps and hops track a
+    /// little closer without the ZMP stabilizer (shipped robot 4.7 / 3.7 → 4.7 / 3.4 and
+    /// 5.7 / 4.7 → 5.6 / 4.4; second 3.9 / 2.8 → 3.9 / 2.6 and 4.4 / 3.6 → 4.3 / 3.4; Talos
+    /// 5.9 / 4.2 → 5.6 / 3.8 and 7.5 / 5.3 → 7.1 / 4.9), the runs worse (75.0 / 7.1, 21.4 %
+    /// → 81.5 / 7.7, 22.3 %; 54.1 / 5.1, 18.6 % → 58.4 / 5.5, 19.6 %; Talos 66.8 / 7.2, 28.8
+    /// % → 72.2 / 7.6, 29.8 %). It stays on everywhere: the jumps' gains are a few tenths of
+    /// a mm, and it is the one feedback that moves the plan's CoM against a ZMP error (with
+    /// it off the CoM stays on the jump's pole, where EZR, the paper's model and the point
+    /// mass plan the same motion).
     fn default() -> Self {
         ControlGains {
             zmp: ZmpStabilizer {
