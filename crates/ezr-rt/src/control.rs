@@ -146,7 +146,9 @@ pub struct ControlGains {
     /// the plan says: a CoM a few mm behind its plan at lift-off landed its foot that much
     /// behind the foothold, the support phase then followed the real sole, and the drift
     /// added up from jump to jump (the shipped robot's jumping foot 4 mm behind and 2.6 mm
-    /// right of its foothold after five jumps, the CoM with it). No gain of its own. A
+    /// right of its foothold after five jumps, the CoM with it). No gain of its own. It needs
+    /// the driver's base-position estimate (`SensorFrame::base_valid`): without one the
+    /// servo's leg odometry keeps the planned CoM in flight, and this changes nothing. A
     /// periodic gait's flight restarts from the measured CoM anyway
     /// ([`ControlGains::liftoff_placement`]), so the run hardly changes. Measured (off →
     /// on, default control, ZMP / CoM error RMS mm, largest placement error cm): the jump

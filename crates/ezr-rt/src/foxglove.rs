@@ -18,7 +18,8 @@ use crate::robot::RobotModel;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 
-/// The topics and schema names, in the order [`Frames::messages`] returns them.
+/// The topics and schema names: [`Frames::tick`]'s three messages are `/tf`, `/tf/plan` and
+/// `/scene/markers`, in that order; [`Frames::robot_scene`]'s is `/scene/robot`.
 pub const TOPICS: [(&str, &str); 4] = [
     ("/tf", "foxglove.FrameTransforms"),
     ("/tf/plan", "foxglove.FrameTransforms"),
