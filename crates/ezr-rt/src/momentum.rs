@@ -33,7 +33,7 @@
 //! ZMP the commanded motion really has, with no shift, and the robot leaves the ground
 //! without the angular momentum that pitched it 3° forward in every flight. A run's legs
 //! carry a mean momentum over each gait cycle that no periodic torso motion cancels: there
-//! `L` is balanced about that mean instead, constant in flight and support alike. The torso
+//! `L` is balanced about that mean instead, in flight and support alike. The torso
 //! orientation is a table, one per tick, read like `δ`.
 
 use crate::ik::IkError;
