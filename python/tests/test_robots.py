@@ -242,8 +242,8 @@ def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
 @pytest.mark.parametrize("scenario", ["jump", "hop"])
 def test_on_talos_the_balanced_torso_cuts_the_tracking_errors(scenario):
     """The README's Talos figures for the balanced torso (the default), against the same
-    control with the torso upright: ZMP and CoM error RMS, mm. The ZMP error halves or
-    better and the CoM error falls by more than a quarter in both scenarios, the ZMP error
+    control with the torso upright: ZMP and CoM error RMS, mm. The ZMP error falls by about
+    half or more and the CoM error by more than a quarter in both scenarios, the ZMP error
     below the whole-body model's with the torso upright too (9.7 and 15.5 mm, test
     above)."""
     robot = str(ERD / "talos.toml")

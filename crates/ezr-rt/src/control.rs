@@ -148,14 +148,16 @@ pub struct ControlGains {
     /// added up from jump to jump (the shipped robot's jumping foot 4 mm behind and 2.6 mm
     /// right of its foothold after five jumps, the CoM with it). No gain of its own. It needs
     /// the driver's base-position estimate (`SensorFrame::base_valid`): without one the
-    /// servo's leg odometry keeps the planned CoM in flight, and this changes nothing. A
-    /// periodic gait's flight restarts from the measured CoM anyway
-    /// ([`ControlGains::liftoff_placement`]), so the run hardly changes. Measured (off →
-    /// on, default control, ZMP / CoM error RMS mm, largest placement error cm): the jump
-    /// 5.8 / 4.5, 0.48 → 4.7 / 3.7, 0.18 (shipped robot), 4.8 / 3.6, 0.39 → 3.9 / 2.8, 0.13
-    /// (second), 6.7 / 5.7, 0.57 → 5.9 / 4.2, 0.21 (Talos); the hop 6.4 / 5.5, 0.42 → 5.7
-    /// / 4.7, 0.17, 5.2 / 4.4, 0.34 → 4.4 / 3.6, 0.13, 8.6 / 7.1, 0.62 → 7.5 / 5.3, 0.22;
-    /// the runs within 0.1 mm.
+    /// servo's leg odometry puts the CoM where the plan has it in flight (but for the
+    /// velocity step of the lift-off tick, when the odometry switches from the stance sole
+    /// to the planned CoM), and this does next to nothing. A periodic gait's flight restarts
+    /// from the measured CoM anyway ([`ControlGains::liftoff_placement`]), so the runs'
+    /// tracking errors move by 0.1 mm at most (the shipped run's largest flight-time error
+    /// 13 → 6 ms, its drift per stride 1.6 → 1.9 cm). Measured (off → on, default control,
+    /// ZMP / CoM error RMS mm, largest placement error cm): the jump 5.8 / 4.5, 0.48 → 4.7 /
+    /// 3.7, 0.16 (shipped robot), 4.8 / 3.6, 0.39 → 3.9 / 2.8, 0.12 (second), 6.7 / 5.7, 0.57
+    /// → 5.9 / 4.2, 0.18 (Talos); the hop 6.4 / 5.5, 0.42 → 5.7 / 4.7, 0.16, 5.2 / 4.4, 0.34
+    /// → 4.4 / 3.6, 0.12, 8.6 / 7.1, 0.62 → 7.5 / 5.3, 0.17.
     pub land_on_foothold: bool,
     /// Steer a periodic gait by its footholds: on the first tick of each flight that
     /// follows a support phase with an orbit target, the plan's flight restarts from the

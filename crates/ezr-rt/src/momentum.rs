@@ -246,8 +246,8 @@ pub fn feedforward(
 }
 
 /// The torso orientation of each tick of a plan with which its whole-body motion has no
-/// angular momentum about the CoM in roll and pitch ([`balanced_attitude`]). Cheap to
-/// clone (shared).
+/// angular momentum about the CoM in roll and pitch (a run's: none about its mean over a
+/// gait cycle; [`balanced_attitude`]). Cheap to clone (shared).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Attitude {
     /// Tick of the plan's first sample.
@@ -383,9 +383,11 @@ pub fn balanced_attitude(
     Ok(att)
 }
 
-/// The ticks of one gait cycle of a periodic gait's plan (two strides, one per foot): from
-/// its first support phase with an orbit target to its third. `None` for a plan with fewer
-/// (jumps and hops, whose support phases have none).
+/// The ticks (of `plan().dt()`) of one gait cycle of a periodic gait's plan (two strides,
+/// one per foot): from its first support phase with an orbit target to its third, or twice
+/// its first stride (that support phase and the next phase) in a run of one or two strides.
+/// `None` for a plan with no such phase (jumps and hops: their support phases have no orbit
+/// target).
 pub fn gait_cycle_ticks(planner: &Planner<PLAN_PHASES>) -> Option<usize> {
     let plan = planner.plan();
     let mut periodic = (0..plan.len()).filter(|&i| {
@@ -395,13 +397,20 @@ pub fn gait_cycle_ticks(planner: &Planner<PLAN_PHASES>) -> Option<usize> {
         )
     });
     let first = periodic.next()?;
-    let third = periodic.nth(1)?;
-    let ticks: u64 = (first..third).map(|i| plan.phase_ticks(i)).sum();
+    let ticks: u64 = match periodic.nth(1) {
+        Some(third) => (first..third).map(|i| plan.phase_ticks(i)).sum(),
+        None => {
+            2 * (first..(first + 2).min(plan.len()))
+                .map(|i| plan.phase_ticks(i))
+                .sum::<u64>()
+        }
+    };
     usize::try_from(ticks).ok().filter(|&t| t > 1)
 }
 
-/// Each entry of `l` less the mean of the entries within `window / 2` of it (fewer at the
-/// ends): less its centred moving mean, O(n) by prefix sums.
+/// Each entry of `l` less the mean of the entries within `window / 2` of it (fewer within
+/// half a window of either end, where the mean is one-sided): less its centred moving
+/// mean, O(n) by prefix sums.
 fn about_centred_mean(l: &mut [Vector3<f64>], window: usize) {
     let n = l.len();
     let mut sum = Vec::with_capacity(n + 1);
@@ -431,15 +440,19 @@ mod tests {
 
     #[test]
     fn the_centred_mean_of_a_periodic_signal_is_its_constant_part() {
-        // A constant plus a sine of period `w`: one period's mean is the constant, so away
-        // from the ends what is left is the sine (an odd window of w + 1 ticks holds one
-        // sample twice: its bias is at most a (w+1)-th of the amplitude).
+        // A slow ramp plus a sine of period `w`: a centred period's mean is the ramp's value
+        // at the tick, so away from the ends what is left is the sine (an odd window of w + 1
+        // ticks holds one sample twice: its bias is at most a (w+1)-th of the amplitude). A
+        // mean over the whole signal, or over a window that is not centred, leaves part of
+        // the ramp.
         let w = 100;
-        let f = |k: usize| 1.5 + (2.0 * std::f64::consts::PI * k as f64 / w as f64).sin();
+        let f = |k: usize| {
+            1.5 + 0.01 * k as f64 + (2.0 * std::f64::consts::PI * k as f64 / w as f64).sin()
+        };
         let mut l: Vec<Vector3<f64>> = (0..5 * w).map(|k| Vector3::new(0.0, f(k), 2.0)).collect();
         about_centred_mean(&mut l, w);
         for (k, v) in l.iter().enumerate().skip(w).take(3 * w) {
-            let want = f(k) - 1.5;
+            let want = f(k) - 1.5 - 0.01 * k as f64;
             assert!(
                 (v.y - want).abs() < 2.0 / w as f64,
                 "{k}: {} vs {want}",

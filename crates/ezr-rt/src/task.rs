@@ -439,8 +439,9 @@ pub enum Torso {
     /// Upright (world roll and pitch zero): the limbs' angular momentum is in no plan.
     Upright,
     /// Turned so that the planned whole-body motion has no roll or pitch angular momentum
-    /// about its CoM ([`crate::momentum::balanced_attitude`]): the model's ZMP is the
-    /// motion's, and the robot takes off without angular momentum.
+    /// about its CoM (a run's: none about the legs' mean over a gait cycle;
+    /// [`crate::momentum::balanced_attitude`]): the model's ZMP is the motion's, and a jump
+    /// or a hop takes off without angular momentum.
     Balanced,
 }
 

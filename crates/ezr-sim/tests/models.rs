@@ -316,7 +316,8 @@ fn with_the_balanced_torso_the_robot_takes_off_without_pitch_momentum() {
 /// the torso turned on by the integral of that mean, 26° within the shipped robot's ten
 /// strides, and the second robot's run went out of the legs' reach at 2.37 s. Now the
 /// planned torso swings within each stride (−3.3° to 6.6° on the shipped robot) and is
-/// back where it was a gait cycle later, and both robots run their ten strides with it.
+/// back where it was two gait cycles later (the plan's second cycle against its fourth, in
+/// pitch), and both robots run their ten strides with it.
 #[test]
 fn a_runs_balanced_torso_swings_within_each_stride_and_does_not_turn_on() {
     use ezr_core::plan::PhaseLabel;
@@ -362,6 +363,33 @@ fn a_runs_balanced_torso_swings_within_each_stride_and_does_not_turn_on() {
         assert!(
             !me.fell && me.flights == me.flights_planned,
             "{file}: {me:?}"
+        );
+    }
+}
+
+/// Only a periodic gait's plan has a gait cycle to balance its torso over: two strides,
+/// one per foot (a run of one stride: twice its stride). Jumps and hops have none, so
+/// their balanced torso is balanced about zero as before.
+#[test]
+fn only_a_run_has_a_gait_cycle_of_two_strides() {
+    let m = robot("ezr_biped.toml");
+    for sc in [Scenario::Jump, Scenario::Hop] {
+        let start = prepare(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
+        assert_eq!(
+            ezr_rt::momentum::gait_cycle_ticks(&start.planner),
+            None,
+            "{sc:?}"
+        );
+    }
+    for strides in [10, 1] {
+        let mut cfg = Config::for_robot(Scenario::Run, &m).unwrap();
+        cfg.run.strides = strides;
+        let start = prepare(&m, &cfg).unwrap();
+        let stride = ((cfg.run.support_time + cfg.run.flight_time) / cfg.dt).round() as usize;
+        assert_eq!(
+            ezr_rt::momentum::gait_cycle_ticks(&start.planner),
+            Some(2 * stride),
+            "{strides} strides"
         );
     }
 }

@@ -55,8 +55,8 @@ fn the_com_stays_within_5_mm_of_its_plan_in_every_jump_and_hop_of_both_shipped_r
 /// in flight the legs are solved from the measured horizontal CoM, not the planned one.
 /// Off, a CoM a few mm off its plan at lift-off put the foot that far off its foothold,
 /// the support phase followed the real sole, and the drift added up over the jumps
-/// (measured on the shipped robot, largest placement error 0.48 → 0.18 cm in the jump and
-/// 0.42 → 0.17 in the hop, CoM error RMS 4.5 → 3.7 and 5.5 → 4.7 mm).
+/// (measured on the shipped robot, largest placement error 0.48 → 0.16 cm in the jump and
+/// 0.42 → 0.16 in the hop, CoM error RMS 4.5 → 3.7 and 5.5 → 4.7 mm).
 #[test]
 fn jumps_and_hops_land_on_their_planned_footholds_and_the_com_stays_with_the_plan() {
     let m = robot("ezr_biped.toml");
