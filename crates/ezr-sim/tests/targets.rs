@@ -11,8 +11,14 @@ fn robot(file: &str) -> RobotModel {
     RobotModel::from_role_file(format!("{dir}{file}")).unwrap()
 }
 
+/// Every jump and hop of both shipped robots meets the ZMP (10 mm), tipping (1 %),
+/// placement (2 cm) and CoM (5 mm) targets. The CoM measured 3.7 and 4.7 mm on the
+/// shipped robot's jump and hop, 2.8 and 3.6 on the second's. Before the touchdown re-shoot
+/// was made in the plan (a command offset back to the plan by lift-off, the ZMP resolved
+/// without it) the jump read 7.4 and 5.3 mm; before the landing foot went to its planned
+/// world foothold (`ControlGains::land_on_foothold`) the shipped robot's hop read 5.5.
 #[test]
-fn jumps_and_hops_meet_the_zmp_tipping_and_placement_targets_on_both_shipped_robots() {
+fn jumps_and_hops_meet_the_zmp_tipping_placement_and_com_targets_on_both_shipped_robots() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);
         for sc in [Scenario::Jump, Scenario::Hop] {
@@ -28,24 +34,7 @@ fn jumps_and_hops_meet_the_zmp_tipping_and_placement_targets_on_both_shipped_rob
                 t.touchdown_placement_error_max_m.unwrap() <= 0.02,
                 "{file} {sc:?}: {t:?}"
             );
-        }
-    }
-}
-
-/// The CoM target (5 mm) in every jump and hop of both shipped robots (measured 3.7 and
-/// 4.7 mm on the shipped robot's jump and hop, 2.8 and 3.6 on the second's). Before the
-/// touchdown re-shoot was made in the plan (a command offset back to the plan by lift-off,
-/// the ZMP resolved without it) the jump read 7.4 and 5.3 mm; before the landing foot went
-/// to its planned world foothold (`ControlGains::land_on_foothold`) the shipped robot's
-/// hop read 5.5.
-#[test]
-fn the_com_stays_within_5_mm_of_its_plan_in_every_jump_and_hop_of_both_shipped_robots() {
-    for file in ["ezr_biped.toml", "ezr_small.toml"] {
-        let m = robot(file);
-        for sc in [Scenario::Jump, Scenario::Hop] {
-            let (me, _) = simulate(&m, &Config::for_robot(sc, &m).unwrap()).unwrap();
-            assert!(!me.fell);
-            let rms = me.tracking.com_error_rms_m.unwrap();
+            let rms = t.com_error_rms_m.unwrap();
             assert!(rms <= 0.005, "{file} {sc:?}: CoM error RMS {rms} m");
         }
     }
