@@ -7,7 +7,10 @@
 //! `reset` (0|1), `liftoff_placement` (0|1), `land_on_foothold` (0|1), `touchdown_on_contact` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
 //! `landing_rate_feedforward` (0 to 1), `landing_kp`, `landing_kd` (factors), `foot_rate`
 //! (1/s, 0 disables the foot torque control), `torso`
-//! (upright|balanced). `breakdown=1` adds where the ZMP and the CoM errors come from.
+//! (upright|balanced). `dump=FILE` writes every tick's record as CSV (t, phase, support
+//! foot, CoM planned and measured, ZMP planned and measured, angular momentum, base
+//! roll-pitch-yaw, vertical forces, measured soles' centres and headings, the ZMP the planner
+//! was driven with, joint angles measured then referenced). `breakdown=1` adds where the ZMP and the CoM errors come from.
 //! `open_loop=1` turns
 //! every stabilizer, restart and re-shoot off (the servos track the plan's IK alone).
 use ezr_rt::robot::RobotModel;
@@ -110,6 +113,12 @@ fn main() {
             if let Some(v) = num("landing_release") {
                 cfg.landing_release = v;
             }
+            if let Some(v) = num("foot_after") {
+                cfg.control.foot.after_touchdown = v;
+            }
+            if let Some(v) = num("foot_tc") {
+                cfg.control.foot.time_constant = v;
+            }
             if let Some(v) = num("foot_rate") {
                 cfg.control.foot.rate = v;
             }
@@ -129,6 +138,9 @@ fn main() {
                 .to_string();
             match simulate(&model, &cfg) {
                 Ok((m, records)) => {
+                    if let Some(path) = get("dump").first() {
+                        dump(path, &records);
+                    }
                     if num("breakdown") == Some(1.0) {
                         breakdown(&records, model.mass * 9.80665);
                         com_breakdown(&records);
@@ -311,5 +323,38 @@ fn support_profile(r: &[ezr_sim::scenario::Record]) {
                 b[5]
             );
         }
+    }
+}
+
+/// Every tick's record as CSV, for analysis outside (see the module docs for the columns).
+fn dump(path: &str, r: &[ezr_sim::scenario::Record]) {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    for x in r {
+        let m = &x.measured;
+        let z = |v: Option<[f64; 2]>| v.map_or([f64::NAN; 2], |v| v);
+        let mut row: Vec<f64> = vec![
+            x.t,
+            x.phase.map_or(-1.0, |p| f64::from(u8::from(p == ezr_core::plan::PhaseLabel::Flight))),
+            x.support_foot.map_or(-1.0, |f| f64::from(u8::from(f == ezr_core::plan::Foot::Right))),
+        ];
+        row.extend(x.com_ref);
+        row.extend(m.com);
+        row.extend(z(x.zmp_ref));
+        row.extend(z(m.zmp));
+        row.extend(m.angular_momentum);
+        row.extend(m.base_rpy);
+        row.extend([m.feet[0].force_z, m.feet[1].force_z]);
+        row.extend(x.soles[0]);
+        row.extend(x.soles[1]);
+        row.extend(x.sole_yaw);
+        row.extend(z(x.zmp_cmd));
+        row.extend(&m.q);
+        row.extend(&x.q_ref);
+        let line: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
+        let _ = writeln!(out, "{}", line.join(","));
+    }
+    if let Err(e) = std::fs::write(path, out) {
+        eprintln!("dump {path}: {e}");
     }
 }
