@@ -384,12 +384,18 @@ impl Config {
         if c.landing_release > 0.0 {
             c.landing_release = sim.duration(c.landing_release, c.dt);
         }
-        // The foot torque control from the robot (see `FootTorqueControl`).
-        if c.control.foot.rate > 0.0 && c.servo.kd > 0.0 {
-            c.control.foot.rate = c.servo.kp / c.servo.kd;
+        // The foot torque control from the robot (see `FootTorqueControl`); a periodic
+        // gait's is deadbeat from touchdown (see `Config::new`).
+        if scenario == Scenario::Run {
+            c.control.foot.rate = 1.0 / c.dt;
+            c.control.foot.after_touchdown = 0.0;
+        } else {
+            if c.control.foot.rate > 0.0 && c.servo.kd > 0.0 {
+                c.control.foot.rate = c.servo.kp / c.servo.kd;
+            }
+            c.control.foot.after_touchdown = c.landing_time;
         }
         c.control.foot.time_constant = (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
-        c.control.foot.after_touchdown = c.landing_time;
         c.control.foot.limit = c.servo.max_torque;
         c.control.zmp.limit *= sim.length;
         c.control.force.limit *= sim.length;
@@ -398,18 +404,50 @@ impl Config {
         c
     }
 
-    /// Defaults for a scenario on the default robot: EZR, default gains, 1 kHz. The run
-    /// has no foot torque control: its planned ZMP is one the swing legs' momentum does not
-    /// let the robot reach (see the README's tracking section), and driving the centre of
-    /// pressure there tipped the foot more (measured on the shipped robot: 41 % of the
-    /// support samples at the sole's edge against 27 %, CoM error 83 mm against 46 mm),
-    /// and it switches its landing servos at once ([`Config::landing_release`] 0).
+    /// Defaults for a scenario on the default robot: EZR, default gains, 1 kHz.
+    ///
+    /// The run (a periodic gait: each support phase restarts from the measured CoM,
+    /// [`ControlGains::touchdown_reset`], and each flight from the measured lift-off,
+    /// [`ControlGains::liftoff_placement`]) differs in three settings, each derived from
+    /// that, none from a sweep:
+    /// - Its foot torque control acts from touchdown and is deadbeat: `rate = 1 / dt`, so
+    ///   each tick's ankle torque adds the whole `F_z` × CoP error (the integration step is
+    ///   capped at one). The CoM error a stance can build is undone at the next touchdown,
+    ///   so the centre of pressure can follow the plan's ZMP as tightly as the servos let
+    ///   it; in a jump or a hop nothing restarts the plan and the same setting lets the CoM
+    ///   drift (the shipped robot's jump 4.7 / 3.7 → 27.1 / 13.7 mm ZMP / CoM error RMS).
+    /// - Its angular-trajectory stabilizer is off: the restart at each touchdown puts the
+    ///   plan back on the robot's angle, and within a stance the stabilizer's CoM push
+    ///   competes with the centre of pressure the foot drives to the plan's ZMP.
+    /// - It switches its landing servos at once ([`Config::landing_release`] 0).
+    ///
+    /// With its balanced torso ([`Torso::default_for`]) the plan's ZMP is one the motion can
+    /// have. Measured on the shipped, the second robot and Talos (ZMP error RMS mm, tipping,
+    /// CoM error RMS mm, speed m/s), the control of the day before (upright torso, no foot
+    /// torque control, angular stabilizer 0.5) → balanced torso with it → and the foot
+    /// control from touchdown, deadbeat → and the angular stabilizer off:
+    /// - shipped: 75.0, 21.4 %, 7.1, 0.90 → 87.3, 20.9 %, 7.2, 1.01 → 21.8, 8.4 %, 8.6, 1.07
+    ///   → 15.3, 6.7 %, 8.9, 1.08 (designed 1.07);
+    /// - second: 54.1, 18.6 %, 5.1, 0.79 → 66.2, 18.6 %, 5.3, 0.88 → 18.2, 7.1 %, 6.5, 0.92
+    ///   → 13.7, 4.7 %, 6.7, 0.93 (0.93);
+    /// - Talos: 66.8, 28.8 %, 7.2, 0.92 → 67.8, 21.2 %, 6.9, 1.01 → 18.5, 2.7 %, 6.8, 1.07
+    ///   → 18.5, 3.7 %, 6.8, 1.07 (1.09).
+    ///
+    /// The foot control at the servos' `kp / kd` (the jump's derivation) from touchdown
+    /// left the shipped run at 42.3 mm; acting after the landing servos' time, 98.8 mm: the
+    /// first tenth of a second is where the centre of pressure has to be held. Upright, the
+    /// commanded motion's momentum is not the plan's and the foot cannot put the centre of
+    /// pressure on its ZMP: the shipped robot's run upright with this control, 67.3 mm,
+    /// 14.7 %, 7.2 mm, 0.95 m/s.
     pub fn new(scenario: Scenario) -> Self {
         let mut control = ControlGains::default();
+        let dt = 0.001;
         // The run switches its landing servos at once (see `Config::landing_release`).
         let landing_release = if scenario == Scenario::Run { 0.0 } else { 0.1 };
         if scenario == Scenario::Run {
-            control.foot.rate = 0.0;
+            control.foot.rate = 1.0 / dt;
+            control.foot.after_touchdown = 0.0;
+            control.angular.gain = 0.0;
         }
         Config {
             scenario,
@@ -426,7 +464,7 @@ impl Config {
             },
             landing_time: 0.1,
             landing_release,
-            dt: 0.001,
+            dt,
             stance: Stance::DEFAULT,
             torso: Torso::default_for(scenario),
         }
@@ -446,21 +484,26 @@ pub enum Torso {
 }
 
 impl Torso {
-    /// The default of each scenario: balanced for the jump and the hop, upright for the
-    /// run. Measured on the shipped robots (ZMP / CoM error RMS, mm, default control):
-    /// balanced, the jump goes from 26.4 / 22.2 to 20.5 / 15.9 and the hop from 31.2 /
-    /// 15.9 to 25.7 / 9.1, and the flights keep no pitch rate. The run stays upright: its
-    /// balanced torso (about the legs' mean momentum over a gait cycle, see
-    /// [`crate::momentum::balanced_attitude`]) runs nearer the designed speed and lands
-    /// on time, but its ZMP error is larger on both shipped robots. Measured (ZMP error
-    /// RMS mm, tipping, CoM error RMS mm, speed m/s; upright → balanced): 75.0, 21.4 %,
+    /// The default of every scenario: balanced. Measured on the shipped robots (ZMP / CoM
+    /// error RMS, mm, default control): balanced, the jump goes from 26.4 / 22.2 to 20.5 /
+    /// 15.9 and the hop from 31.2 / 15.9 to 25.7 / 9.1, and the flights keep no pitch rate.
+    ///
+    /// The run's torso is balanced about the legs' mean momentum over a gait cycle (see
+    /// [`crate::momentum::balanced_attitude`]). Upright, the commanded motion's pitch
+    /// momentum (the legs' swing, recomputed from the joint references) ran from −7 to +9
+    /// kg·m²/s within each stance of the shipped robot while its plan's ZMP assumes next
+    /// to none: no control could put the centre of pressure on that ZMP, and the run had
+    /// its foot torque control off. Balanced, the plan's ZMP is one the motion can have,
+    /// and the run drives its centre of pressure there (see [`Config::new`]). Measured
+    /// with the run's control of that day (ZMP error RMS mm, tipping, CoM error RMS mm,
+    /// speed m/s; upright → balanced, both without the foot torque control): 75.0, 21.4 %,
     /// 7.1, 0.90 → 87.3, 20.9 %, 7.2, 1.01 (shipped, designed 1.07); 54.1, 18.6 %, 5.1,
     /// 0.79 → 66.2, 18.6 %, 5.3, 0.88 (second, 0.93); Talos 66.8, 28.8 %, 7.2, 0.92 →
-    /// 67.8, 21.2 %, 6.9, 1.01 (1.09).
+    /// 67.8, 21.2 %, 6.9, 1.01 (1.09). With the run's control of today, upright against
+    /// balanced: see [`Config::new`].
     pub fn default_for(scenario: Scenario) -> Self {
         match scenario {
-            Scenario::Jump | Scenario::Hop => Torso::Balanced,
-            Scenario::Run => Torso::Upright,
+            Scenario::Jump | Scenario::Hop | Scenario::Run => Torso::Balanced,
         }
     }
 }

@@ -61,11 +61,16 @@ fn the_balanced_torso_cancels_the_planned_roll_and_pitch_momentum_of_jumps_and_h
 }
 
 #[test]
-fn an_upright_torso_has_no_table_and_the_run_is_upright_by_default() {
+fn an_upright_torso_has_no_table_and_every_scenario_is_balanced_by_default() {
     let m = RobotModel::default_robot().unwrap();
     let run = Config::for_robot(Scenario::Run, &m).unwrap();
-    assert_eq!(run.torso, Torso::Upright);
-    assert!(prepare(&m, &run).unwrap().attitude.is_none());
+    assert_eq!(run.torso, Torso::Balanced);
+    assert!(prepare(&m, &run).unwrap().attitude.is_some());
+    let upright_run = Config {
+        torso: Torso::Upright,
+        ..run
+    };
+    assert!(prepare(&m, &upright_run).unwrap().attitude.is_none());
     let jump = Config {
         torso: Torso::Upright,
         ..Config::for_robot(Scenario::Jump, &m).unwrap()

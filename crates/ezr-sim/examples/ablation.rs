@@ -10,7 +10,7 @@
 //! (upright|balanced). `dump=FILE` writes every tick's record as CSV (t, phase, support
 //! foot, CoM planned and measured, ZMP planned and measured, angular momentum, base
 //! roll-pitch-yaw, vertical forces, measured soles' centres and headings, the ZMP the planner
-//! was driven with, joint angles measured then referenced). `breakdown=1` adds where the ZMP and the CoM errors come from.
+//! was driven with, the planned foothold, joint angles measured then referenced). `breakdown=1` adds where the ZMP and the CoM errors come from.
 //! `open_loop=1` turns
 //! every stabilizer, restart and re-shoot off (the servos track the plan's IK alone).
 use ezr_rt::robot::RobotModel;
@@ -349,6 +349,7 @@ fn dump(path: &str, r: &[ezr_sim::scenario::Record]) {
         row.extend(x.soles[1]);
         row.extend(x.sole_yaw);
         row.extend(z(x.zmp_cmd));
+        row.extend(x.stance_sole.map_or([f64::NAN; 3], |v| v));
         row.extend(&m.q);
         row.extend(&x.q_ref);
         let line: Vec<String> = row.iter().map(|v| format!("{v}")).collect();

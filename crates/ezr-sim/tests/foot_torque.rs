@@ -80,7 +80,7 @@ fn the_centre_of_pressure_follows_the_commanded_zmp_with_foot_torque_control() {
 }
 
 #[test]
-fn the_foot_torque_control_is_derived_from_the_robot_and_off_in_the_run() {
+fn the_foot_torque_control_is_derived_from_the_robot_and_deadbeat_from_touchdown_in_the_run() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);
         let c = Config::for_robot(Scenario::Jump, &m).unwrap();
@@ -90,13 +90,13 @@ fn the_foot_torque_control_is_derived_from_the_robot_and_off_in_the_run() {
         assert!((f.time_constant - (c.stance.z_stand / g).sqrt()).abs() < 1e-12);
         assert_eq!(f.after_touchdown, c.landing_time);
         assert_eq!(f.limit, c.servo.max_torque);
-        assert_eq!(
-            Config::for_robot(Scenario::Run, &m)
-                .unwrap()
-                .control
-                .foot
-                .rate,
-            0.0
-        );
+        // The run's: each tick adds the whole F_z × CoP error, from touchdown, and its
+        // angular-trajectory stabilizer is off (see `Config::new`).
+        let run = Config::for_robot(Scenario::Run, &m).unwrap();
+        assert!((run.control.foot.rate * run.dt - 1.0).abs() < 1e-12);
+        assert_eq!(run.control.foot.after_touchdown, 0.0);
+        assert_eq!(run.control.foot.time_constant, f.time_constant);
+        assert_eq!(run.control.angular.gain, 0.0);
+        assert!(c.control.angular.gain > 0.0);
     }
 }

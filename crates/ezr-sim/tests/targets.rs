@@ -1,10 +1,10 @@
 //! The tracking issue's targets, with the default control, where they are met: each
 //! assertion is one target at its value (ZMP error RMS at most 10 mm in the jump and the
 //! hop, CoM error RMS at most 5 mm, tipping at most 1 %, foot placement at most 2 cm, no
-//! fall). Those not met (the run's ZMP and tipping; Talos's hop CoM, 5.3 mm) are in the
-//! README, not here. Talos: `python/tests/test_robots.py`.
+//! fall), the run's ZMP (20 mm) and CoM (10 mm) too. Those not met (the run's tipping;
+//! Talos's hop CoM, 5.3 mm) are in the README, not here. Talos: `python/tests/test_robots.py`.
 use ezr_rt::robot::RobotModel;
-use ezr_sim::scenario::{Config, Scenario, simulate};
+use ezr_sim::scenario::{Config, Scenario, Torso, simulate};
 
 fn robot(file: &str) -> RobotModel {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/");
@@ -77,8 +77,9 @@ fn jumps_and_hops_land_on_their_planned_footholds_and_the_com_stays_with_the_pla
 /// Lift-off placement (`ControlGains::liftoff_placement`): the run steers by where its
 /// feet land, not by a ZMP ramp the sole cannot hold.
 ///
-/// The tracking issue's run targets for the CoM (RMS at most 10 mm) and the foot placement
-/// (at most 2 cm) hold on both shipped robots with the default control. Without the
+/// The tracking issue's run targets for the ZMP (RMS at most 20 mm), the CoM (RMS at most
+/// 10 mm) and the foot placement (at most 2 cm) hold on both shipped robots with the
+/// default control. Without the
 /// placement the run falls (after 6 and 7 of its 10 flights): the robot lifts off slower
 /// than planned every stride, and a plan that keeps its world footholds leaves it further
 /// behind them each stride. (With the touchdown on contact on, as it was, it ran on, 4-7 cm
@@ -98,16 +99,52 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
         assert_eq!(mon.flights, mon.flights_planned);
         let a = &mon.tracking;
         assert_eq!(a.touchdowns_missed, 0);
-        // Measured: CoM 7.1 mm, placement 0.8 cm on the shipped robot; 5.1 mm, 0.6 cm on
+        // Measured: CoM 8.9 mm, placement 0.5 cm on the shipped robot; 6.7 mm, 0.4 cm on
         // the second.
         assert!(a.com_error_rms_m.unwrap() <= 0.010, "{file}: {a:?}");
         assert!(
             a.touchdown_placement_error_max_m.unwrap() <= 0.02,
             "{file}: {a:?}"
         );
-        // The ZMP error stays far from the run's 20 mm target (75.1 and 54.2 mm): the swing
-        // leg's momentum (see the README).
-        assert!(a.zmp_error_rms_m.unwrap() > 0.02, "{file}: {a:?}");
+        // The ZMP target (RMS at most 20 mm): measured 15.3 and 13.7 mm (see
+        // `the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it`).
+        assert!(a.zmp_error_rms_m.unwrap() <= 0.02, "{file}: {a:?}");
+    }
+}
+
+/// What makes the run's ZMP follow its plan: a torso balanced so that the commanded
+/// whole-body motion has the momentum its plan's ZMP assumes, and stance feet that drive
+/// their centre of pressure to that ZMP from touchdown, deadbeat (`Config::new`). Upright,
+/// the commanded motion's pitch momentum ran from −7 to +9 kg·m²/s within each stance of
+/// the shipped robot (the legs' swing, recomputed from the joint references), which no
+/// centre of pressure on the plan's ZMP can give. Measured with the default control (ZMP
+/// error RMS mm, tipping, speed of the designed): 15.3, 6.7 %, 1.01 (shipped) and 13.7, 4.7
+/// %, 1.00 (second); upright 67.3, 14.7 %, 0.89 and 54.6, 13.4 %, 0.89; without the foot
+/// torque control 87.0, 19.5 %, 0.93 and 65.8, 17.2 %, 0.92. The run tips more than the 1 %
+/// target (the outer edge of the sole in the last 10-20 ms before lift-off): see the README.
+#[test]
+fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let on = Config::for_robot(Scenario::Run, &m).unwrap();
+        assert_eq!(on.torso, Torso::Balanced);
+        let design = on.run.stride_length / (on.run.support_time + on.run.flight_time);
+        let mut upright = on;
+        upright.torso = Torso::Upright;
+        let mut loose = on;
+        loose.control.foot.rate = 0.0;
+        let run = |c: &Config| {
+            let me = simulate(&m, c).unwrap().0;
+            assert!(!me.fell && me.flights == me.flights_planned, "{file}: {me:?}");
+            (me.tracking.zmp_error_rms_m.unwrap(), me.speed_mps.unwrap() / design)
+        };
+        let (zmp, speed) = run(&on);
+        assert!(zmp <= 0.020, "{file}: ZMP error RMS {zmp} m");
+        assert!((speed - 1.0).abs() <= 0.05, "{file}: {speed} of the designed speed");
+        for (label, c) in [("upright", &upright), ("no foot torque control", &loose)] {
+            let (z, _) = run(c);
+            assert!(z > 2.0 * 0.020, "{file} {label}: ZMP error RMS {z} m");
+        }
     }
 }
 
@@ -141,19 +178,13 @@ fn with_light_legs(mut m: RobotModel, share: f64) -> RobotModel {
     m
 }
 
-/// The oracle of the run's unmet targets: the swing legs' angular momentum, which no plan
-/// has. The plan's own whole-body motion (IK of each tick) gains 9.4 kg·m²/s of pitch
-/// momentum over each stance of the shipped robot's run and loses 6.9 in each flight,
-/// where nothing can change it: the knees bend one way, so a swing foot's path that is
-/// symmetric about mid-stance is not a symmetric leg motion. The robot cannot follow
-/// that: it lifts off slower than planned (0.90 m/s where the design says 1.07) and rolls on
-/// its toes for 21.5 % of each stance. The same robot with its legs at a fifth of their
-/// mass (the rest in the torso), everything else derived the same way from its model,
-/// runs at the designed speed within 5 % and tips in at most 1 % of its stance (measured
-/// 0.97 of it and 0.7 %; the second shipped robot likewise: 0.96 and 1.0 %, against 0.85
-/// and 18.6 % with its own legs): with the legs' momentum small, the plan is one the robot follows.
+/// The oracle of the run's one unmet target, tipping: the legs' momentum. The same robot
+/// with its legs at a fifth of their mass (the rest in the torso), everything else derived
+/// the same way from its model, tips in at most 1 % of its stance, where the shipped robot
+/// tips in more than 5 % of it (measured with the default control: 0.5 % against 6.7 %; ZMP
+/// error RMS 16.5 and 15.3 mm, CoM 3.9 and 8.9 mm).
 #[test]
-fn the_runs_speed_loss_and_tipping_go_with_the_legs_momentum() {
+fn the_runs_tipping_goes_with_the_legs_momentum() {
     let shipped = robot("ezr_biped.toml");
     let light = with_light_legs(shipped.clone(), 0.2);
     assert!((light.mass - shipped.mass).abs() < 1e-9);
@@ -163,23 +194,13 @@ fn the_runs_speed_loss_and_tipping_go_with_the_legs_momentum() {
         "{total} {}",
         shipped.mass
     );
-    let run = |m: &RobotModel| {
+    let tipping = |m: &RobotModel| {
         let c = Config::for_robot(Scenario::Run, m).unwrap();
-        let design = c.run.stride_length / (c.run.support_time + c.run.flight_time);
         let me = simulate(m, &c).unwrap().0;
         assert!(!me.fell && me.flights == me.flights_planned, "{me:?}");
-        (
-            me.speed_mps.unwrap() / design,
-            me.tracking.tipping_fraction.unwrap(),
-        )
+        me.tracking.tipping_fraction.unwrap()
     };
-    let ((hs, ht), (ls, lt)) = (run(&shipped), run(&light));
-    assert!(
-        (ls - 1.0).abs() <= 0.05,
-        "light legs: {ls} of the designed speed"
-    );
+    let (ht, lt) = (tipping(&shipped), tipping(&light));
     assert!(lt <= 0.01, "light legs: tipping {lt}");
-    // The shipped robot, as measured (0.84 of the design, 21.5 %).
-    assert!(hs <= 0.9, "shipped: {hs} of the designed speed");
-    assert!(ht >= 0.15, "shipped: tipping {ht}");
+    assert!(ht > 0.05, "shipped: tipping {ht}");
 }
