@@ -120,7 +120,39 @@ impl Stance {
         }
     }
 
-    /// The sole as the plans' support polygon (support frame: centred on the sole).
+    /// The polygon the plans keep their ZMP in (support frame: centred on the sole): the
+    /// sole less `margin` (m) on every side, so that a correction of up to `margin` on
+    /// each axis (the ZMP stabilizer's limit, [`crate::control::ZmpStabilizer::limit`])
+    /// still commands a ZMP on the sole. The margin is cut to a quarter of each side (at
+    /// least the middle half of the sole is planned on) and a negative or NaN one is 0.
+    ///
+    /// Planned on the whole sole, a run's deadbeat stride correction ramped its ZMP to
+    /// within 5-10 mm of the sole's outer edge before every lift-off (the robot lifts off
+    /// with 20-35 mm/s more sideways speed than planned, and the next touchdown's
+    /// correction takes it out in one stride): the foot rolled onto that edge in 6.7 % of
+    /// the shipped robot's stance (4.7 % the second robot's, 3.7 % Talos's). With the
+    /// margin the ramp stops at it, the rest of the correction is left to the next
+    /// strides' foot placement, and the run tips in 0.7 %, 0.7 % and 1.8 % of its stance.
+    /// The jumps and hops, whose ZMP stays near the sole's centre, do not change.
+    pub fn plan_polygon(&self, margin: f64) -> SupportPolygon {
+        let m = |side: f64| {
+            if margin > 0.0 {
+                margin.min(0.25 * side)
+            } else {
+                0.0
+            }
+        };
+        let (mx, my) = (m(self.sole[0]), m(self.sole[1]));
+        let p = self.polygon();
+        SupportPolygon {
+            x_min: p.x_min + mx,
+            x_max: p.x_max - mx,
+            y_min: p.y_min + my,
+            y_max: p.y_max - my,
+        }
+    }
+
+    /// The sole as a support polygon (support frame: centred on the sole).
     pub fn polygon(&self) -> SupportPolygon {
         SupportPolygon {
             x_min: -0.5 * self.sole[0],
@@ -322,6 +354,10 @@ pub struct Config {
     /// back 3.8 cm per stride, beyond the paper's 3.7: its plan stays one the robot cannot
     /// follow (see [`Config::new`]).
     pub landing_release: f64,
+    /// How far inside the sole the plans keep their ZMP, m ([`Stance::plan_polygon`]):
+    /// the ZMP stabilizer's limit ([`crate::control::ZmpStabilizer::limit`]), so that its
+    /// largest correction still commands a ZMP on the sole.
+    pub sole_margin: f64,
     /// Control and physics period, s.
     pub dt: f64,
     /// How the robot stands and the scale of its gaits.
@@ -398,6 +434,7 @@ impl Config {
         c.control.foot.time_constant = (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
         c.control.foot.limit = c.servo.max_torque;
         c.control.zmp.limit *= sim.length;
+        c.sole_margin = c.control.zmp.limit;
         c.control.force.limit *= sim.length;
         c.control.force.rate *= sim.time;
         c.control.force.time_constant *= sim.time;
@@ -464,6 +501,7 @@ impl Config {
             },
             landing_time: 0.1,
             landing_release,
+            sole_margin: control.zmp.limit,
             dt,
             stance: Stance::DEFAULT,
             torso: Torso::default_for(scenario),
@@ -509,7 +547,8 @@ impl Torso {
 }
 
 /// The scenario's gait for `body`, standing as `stance` with the right foot the stance
-/// foot at `(0, −foot_y, 0)` (see [`prepare`]), the body's angular velocity from `model`.
+/// foot at `(0, −foot_y, 0)` (see [`prepare`]), the body's angular velocity from `model`,
+/// its ZMP kept `margin` (m) inside the sole ([`Stance::plan_polygon`]).
 fn plan<const N: usize>(
     scenario: Scenario,
     shape: &RunShape,
@@ -517,11 +556,13 @@ fn plan<const N: usize>(
     dt: f64,
     stance: &Stance,
     model: AngularVelocityModel,
+    margin: f64,
 ) -> Result<Plan<N>, TaskError> {
     match scenario {
         Scenario::Jump | Scenario::Hop => {
             let p = VerticalJumpParams {
                 model,
+                sole: stance.plan_polygon(margin),
                 ..jump_params(scenario, dt, stance)
             };
             vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
@@ -531,11 +572,12 @@ fn plan<const N: usize>(
             // stride) and the caps on duration and samples before planning.
             let p = RunParams {
                 model,
+                sole: stance.plan_polygon(margin),
                 ..shape.params(dt, stance)
             };
-            run::<N>(body, &p)
-                .map(|(p, _)| p)
-                .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, shape, e)))
+            run::<N>(body, &p).map(|(p, _)| p).map_err(|e| {
+                TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e))
+            })
         }
     }
 }
@@ -587,12 +629,19 @@ fn explain_run<const N: usize>(
     body: &RigidBody,
     dt: f64,
     stance: &Stance,
+    margin: f64,
     shape: &RunShape,
     error: RunError,
 ) -> String {
     type Get = fn(&RunShape) -> f64;
     type Set = fn(&mut RunShape, f64);
-    let plans = |s: &RunShape| run::<N>(body, &s.params(dt, stance)).is_ok();
+    let plans = |s: &RunShape| {
+        let p = RunParams {
+            sole: stance.plan_polygon(margin),
+            ..s.params(dt, stance)
+        };
+        run::<N>(body, &p).is_ok()
+    };
     let tick = |x: f64| (x / dt).round() * dt;
     let mm = |x: f64| (x * 1e3).round() * 1e-3;
     let params: [(&str, &str, Get, Set, &dyn Fn(f64) -> f64); 3] = [
@@ -801,6 +850,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
             cfg.dt,
             stance,
             cfg.planner.angular_velocity(),
+            cfg.sole_margin,
         )?,
     )
     .map_err(|e| plan_err(&e))?;
@@ -846,6 +896,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
             cfg.dt,
             stance,
             cfg.planner.angular_velocity(),
+            cfg.sole_margin,
         )?,
     )
     .map_err(|e| plan_err(&e))?;

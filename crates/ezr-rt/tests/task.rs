@@ -55,3 +55,24 @@ fn a_flight_too_long_names_flight_time_and_the_longest_that_plans() {
         "{x}"
     );
 }
+
+/// The plans keep their ZMP the ZMP stabilizer's limit inside the sole
+/// (`Stance::plan_polygon`), cut to a quarter of each side; no margin is the sole.
+#[test]
+fn the_plans_polygon_is_the_sole_less_the_stabilizers_limit() {
+    let m = RobotModel::default_robot().unwrap();
+    let cfg = Config::for_robot(Scenario::Run, &m).unwrap();
+    assert_eq!(cfg.sole_margin, cfg.control.zmp.limit);
+    let s = cfg.stance;
+    let sole = s.polygon();
+    let p = s.plan_polygon(0.03);
+    assert!((p.x_max - (sole.x_max - 0.03)).abs() < 1e-12);
+    assert!((p.y_min - (sole.y_min + 0.03)).abs() < 1e-12);
+    // Cut to a quarter of each side: the 0.12 m wide sole keeps its middle 0.06 m.
+    let wide = s.plan_polygon(0.05);
+    assert!((wide.y_max - 0.25 * s.sole[1]).abs() < 1e-12, "{wide:?}");
+    assert!((wide.x_max - (sole.x_max - 0.05)).abs() < 1e-12, "{wide:?}");
+    for none in [0.0, -0.01, f64::NAN] {
+        assert_eq!(s.plan_polygon(none), sole);
+    }
+}

@@ -6,7 +6,8 @@
 //! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
 //! `reset` (0|1), `liftoff_placement` (0|1), `land_on_foothold` (0|1), `touchdown_on_contact` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
 //! `landing_rate_feedforward` (0 to 1), `landing_kp`, `landing_kd` (factors), `foot_rate`
-//! (1/s, 0 disables the foot torque control), `torso`
+//! (1/s, 0 disables the foot torque control), `foot_after` (s), `foot_tc` (s),
+//! `sole_margin` (m), `torso`
 //! (upright|balanced). `dump=FILE` writes every tick's record as CSV (t, phase, support
 //! foot, CoM planned and measured, ZMP planned and measured, angular momentum, base
 //! roll-pitch-yaw, vertical forces, measured soles' centres and headings, the ZMP the planner
@@ -112,6 +113,9 @@ fn main() {
             }
             if let Some(v) = num("landing_release") {
                 cfg.landing_release = v;
+            }
+            if let Some(v) = num("sole_margin") {
+                cfg.sole_margin = v;
             }
             if let Some(v) = num("foot_after") {
                 cfg.control.foot.after_touchdown = v;

@@ -1,8 +1,8 @@
 //! The tracking issue's targets, with the default control, where they are met: each
 //! assertion is one target at its value (ZMP error RMS at most 10 mm in the jump and the
 //! hop, CoM error RMS at most 5 mm, tipping at most 1 %, foot placement at most 2 cm, no
-//! fall), the run's ZMP (20 mm) and CoM (10 mm) too. Those not met (the run's tipping;
-//! Talos's hop CoM, 5.3 mm) are in the README, not here. Talos: `python/tests/test_robots.py`.
+//! fall), the run's ZMP (20 mm), tipping (1 %) and CoM (10 mm) too. The one not met
+//! (Talos's hop CoM, 5.3 mm) is in the README, not here. Talos: `python/tests/test_robots.py`.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, Torso, simulate};
 
@@ -77,8 +77,8 @@ fn jumps_and_hops_land_on_their_planned_footholds_and_the_com_stays_with_the_pla
 /// Lift-off placement (`ControlGains::liftoff_placement`): the run steers by where its
 /// feet land, not by a ZMP ramp the sole cannot hold.
 ///
-/// The tracking issue's run targets for the ZMP (RMS at most 20 mm), the CoM (RMS at most
-/// 10 mm) and the foot placement (at most 2 cm) hold on both shipped robots with the
+/// The tracking issue's run targets for the ZMP (RMS at most 20 mm), tipping (at most 1 %),
+/// the CoM (RMS at most 10 mm) and the foot placement (at most 2 cm) hold on both shipped robots with the
 /// default control. Without the
 /// placement the run falls (after 6 and 7 of its 10 flights): the robot lifts off slower
 /// than planned every stride, and a plan that keeps its world footholds leaves it further
@@ -106,9 +106,12 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
             a.touchdown_placement_error_max_m.unwrap() <= 0.02,
             "{file}: {a:?}"
         );
-        // The ZMP target (RMS at most 20 mm): measured 15.3 and 13.7 mm (see
-        // `the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it`).
+        // The ZMP (RMS at most 20 mm) and tipping (at most 1 %) targets: measured 15.1 mm,
+        // 0.7 % and 13.1 mm, 0.7 % (see
+        // `the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it` and
+        // `the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat`).
         assert!(a.zmp_error_rms_m.unwrap() <= 0.02, "{file}: {a:?}");
+        assert!(a.tipping_fraction.unwrap() <= 0.01, "{file}: {a:?}");
     }
 }
 
@@ -118,10 +121,9 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
 /// the commanded motion's pitch momentum ran from −7 to +9 kg·m²/s within each stance of
 /// the shipped robot (the legs' swing, recomputed from the joint references), which no
 /// centre of pressure on the plan's ZMP can give. Measured with the default control (ZMP
-/// error RMS mm, tipping, speed of the designed): 15.3, 6.7 %, 1.01 (shipped) and 13.7, 4.7
-/// %, 1.00 (second); upright 67.3, 14.7 %, 0.89 and 54.6, 13.4 %, 0.89; without the foot
-/// torque control 87.0, 19.5 %, 0.93 and 65.8, 17.2 %, 0.92. The run tips more than the 1 %
-/// target (the outer edge of the sole in the last 10-20 ms before lift-off): see the README.
+/// error RMS mm, speed of the designed): 15.1, 1.01 (shipped) and 13.1, 1.00 (second);
+/// upright 62.1, 0.88 and 52.2, 0.88; without the foot torque control 84.9, 0.93 and 63.7,
+/// 0.92.
 #[test]
 fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
@@ -148,59 +150,28 @@ fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
     }
 }
 
-/// `m` with each leg link's mass and inertia scaled by `share` and the mass taken off
-/// added to the trunk (whole-body mass unchanged): a robot whose legs carry little of
-/// the angular momentum about the CoM that the plans leave out. The mass goes to the
-/// heaviest other link.
-fn with_light_legs(mut m: RobotModel, share: f64) -> RobotModel {
-    let leg_joints: Vec<usize> = m
-        .legs
-        .iter()
-        .flat_map(|l| l.q.iter().map(|&qi| m.q_joints[qi]))
-        .collect();
-    let leg: Vec<bool> = m
-        .links
-        .iter()
-        .map(|l| l.parent_joint.is_some_and(|j| leg_joints.contains(&j)))
-        .collect();
-    let mut moved = 0.0;
-    for (link, _) in m.links.iter_mut().zip(&leg).filter(|(_, on)| **on) {
-        moved += (1.0 - share) * link.mass;
-        link.mass *= share;
-        link.inertia *= share;
-    }
-    // Into the heaviest other link (the torso of both shipped robots).
-    let trunk = (0..m.links.len())
-        .filter(|&i| !leg[i])
-        .max_by(|&a, &b| m.links[a].mass.total_cmp(&m.links[b].mass))
-        .unwrap();
-    m.links[trunk].mass += moved;
-    m
-}
-
-/// The oracle of the run's one unmet target, tipping: the legs' momentum. The same robot
-/// with its legs at a fifth of their mass (the rest in the torso), everything else derived
-/// the same way from its model, tips in at most 1 % of its stance, where the shipped robot
-/// tips in more than 5 % of it (measured with the default control: 0.5 % against 6.7 %; ZMP
-/// error RMS 16.5 and 15.3 mm, CoM 3.9 and 8.9 mm).
+/// The run's tipping target (at most 1 % of the loaded support samples within 10 mm of the
+/// sole's edge) holds because its plan keeps its ZMP the ZMP stabilizer's limit inside the
+/// sole (`Config::sole_margin`, `Stance::plan_polygon`). Planned on the whole sole, the
+/// deadbeat stride correction ramped the ZMP to within 5-10 mm of the outer edge before
+/// every lift-off and the foot rolled onto it (measured: 6.7 % and 4.7 % on the shipped and
+/// the second robot, against 0.7 % and 0.7 % with the margin; the ZMP and CoM errors
+/// within 0.5 mm either way).
 #[test]
-fn the_runs_tipping_goes_with_the_legs_momentum() {
-    let shipped = robot("ezr_biped.toml");
-    let light = with_light_legs(shipped.clone(), 0.2);
-    assert!((light.mass - shipped.mass).abs() < 1e-9);
-    let total: f64 = light.links.iter().map(|l| l.mass).sum();
-    assert!(
-        (total - shipped.mass).abs() < 1e-9,
-        "{total} {}",
-        shipped.mass
-    );
-    let tipping = |m: &RobotModel| {
-        let c = Config::for_robot(Scenario::Run, m).unwrap();
-        let me = simulate(m, &c).unwrap().0;
-        assert!(!me.fell && me.flights == me.flights_planned, "{me:?}");
-        me.tracking.tipping_fraction.unwrap()
-    };
-    let (ht, lt) = (tipping(&shipped), tipping(&light));
-    assert!(lt <= 0.01, "light legs: tipping {lt}");
-    assert!(ht > 0.05, "shipped: tipping {ht}");
+fn the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let on = Config::for_robot(Scenario::Run, &m).unwrap();
+        assert!(on.sole_margin > 0.0);
+        let mut off = on;
+        off.sole_margin = 0.0;
+        let tipping = |c: &Config| {
+            let me = simulate(&m, c).unwrap().0;
+            assert!(!me.fell && me.flights == me.flights_planned, "{file}: {me:?}");
+            me.tracking.tipping_fraction.unwrap()
+        };
+        let (a, b) = (tipping(&on), tipping(&off));
+        assert!(a <= 0.01, "{file}: tipping {a}");
+        assert!(b > 0.03, "{file}: tipping {b} without the margin");
+    }
 }
