@@ -252,7 +252,8 @@ def simulate(
     flight_time), checked before anything is simulated). planner "point-mass" is accepted
     too, as on the command line. torso: "balanced" (roll and pitch turned so that the
     planned whole-body motion has no angular momentum in them), "upright", or None (the
-    scenario's default: balanced for "jump" and "hop", upright for "run"). Per-tick
+    default: balanced for every scenario, a run's about the legs' mean momentum over a
+    gait cycle). Per-tick
     arrays: t (s);
     phase, support_foot (planned); com_ref, com (N×3, m); zmp_ref, zmp (N×2, world, m; 0 where
     undefined) with zmp_ref_valid, zmp_valid ("planned": the plan before any feedback

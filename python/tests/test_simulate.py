@@ -195,8 +195,8 @@ def test_ten_stride_run_completes_in_physics():
 def test_the_runs_speed_is_recomputed_from_the_arrays():
     # speed_mps: the CoM's horizontal distance over the time from the first measured
     # lift-off to the last, recomputed here from
-    # the raw arrays. The robot runs slower than the designed 0.30 m / 0.28 s = 1.07 m/s
-    # (its plan steers by the footholds and gives way: see the README).
+    # the raw arrays. The robot runs at the designed 0.30 m / 0.28 s = 1.07 m/s within 5 %
+    # (measured 1.08: see the README).
     s = ezr.simulate("run")
     m = s.metrics
     # Airborne: under 5 N on both feet together for at least ten ticks.
@@ -206,7 +206,7 @@ def test_the_runs_speed_is_recomputed_from_the_arrays():
     # Per tick (1 ms): `t` is the plan's clock, which skips the ticks of a flight ended early.
     want = np.hypot(*(s.com[b, :2] - s.com[a, :2])) / ((b - a) * 0.001)
     assert m["speed_mps"] == pytest.approx(want, rel=0.01)
-    assert 0.75 * 0.3 / 0.28 < m["speed_mps"] < 0.3 / 0.28
+    assert abs(m["speed_mps"] / (0.3 / 0.28) - 1.0) <= 0.05
     assert ezr.simulate("jump").metrics["speed_mps"] < 0.01
 
 

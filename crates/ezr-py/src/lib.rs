@@ -844,7 +844,8 @@ fn plan_run(
 /// anything is simulated). ``planner`` may also be spelt "point-mass", as on the command
 /// line. ``torso``: "balanced" (roll and pitch turned so that the planned whole-body
 /// motion has no angular momentum about its CoM in them), "upright", or None (the
-/// scenario's default: balanced for "jump" and "hop", upright for "run").
+/// scenario's default: balanced for every scenario; a run's about the legs' mean
+/// momentum over a gait cycle).
 #[pyfunction]
 #[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None))]
 #[allow(clippy::too_many_arguments)]

@@ -575,9 +575,9 @@ fn plan<const N: usize>(
                 sole: stance.plan_polygon(margin),
                 ..shape.params(dt, stance)
             };
-            run::<N>(body, &p).map(|(p, _)| p).map_err(|e| {
-                TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e))
-            })
+            run::<N>(body, &p)
+                .map(|(p, _)| p)
+                .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e)))
         }
     }
 }

@@ -339,8 +339,12 @@ fn dump(path: &str, r: &[ezr_sim::scenario::Record]) {
         let z = |v: Option<[f64; 2]>| v.map_or([f64::NAN; 2], |v| v);
         let mut row: Vec<f64> = vec![
             x.t,
-            x.phase.map_or(-1.0, |p| f64::from(u8::from(p == ezr_core::plan::PhaseLabel::Flight))),
-            x.support_foot.map_or(-1.0, |f| f64::from(u8::from(f == ezr_core::plan::Foot::Right))),
+            x.phase.map_or(-1.0, |p| {
+                f64::from(u8::from(p == ezr_core::plan::PhaseLabel::Flight))
+            }),
+            x.support_foot.map_or(-1.0, |f| {
+                f64::from(u8::from(f == ezr_core::plan::Foot::Right))
+            }),
         ];
         row.extend(x.com_ref);
         row.extend(m.com);

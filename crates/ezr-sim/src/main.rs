@@ -82,7 +82,7 @@ struct Args {
     /// jump stays on the pole, where EZR and the point-mass baseline coincide.
     #[arg(long, value_parser = zmp_gain)]
     zmp_gain: Option<f64>,
-    /// The torso in support (default: balanced for jump and hop, upright for run).
+    /// The torso in support (default: balanced).
     #[arg(long, value_enum)]
     torso: Option<TorsoArg>,
     /// Run only: number of strides (1 to 32, ezr_core::gait::MAX_STRIDES; default 10).

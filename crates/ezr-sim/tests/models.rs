@@ -236,8 +236,7 @@ fn readme_models_table_is_true() {
         .collect();
     let m = robot("ezr_biped.toml");
     let mut want = vec![];
-    // The torso: `None` is each scenario's default (balanced in the jump and the hop,
-    // upright in the run).
+    // The torso: `None` is each scenario's default (balanced).
     for (name, p, torso) in [
         ("ezr", PlannerKind::Ezr, None),
         ("paper", PlannerKind::EzrPaper, None),

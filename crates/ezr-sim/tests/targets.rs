@@ -137,12 +137,21 @@ fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
         loose.control.foot.rate = 0.0;
         let run = |c: &Config| {
             let me = simulate(&m, c).unwrap().0;
-            assert!(!me.fell && me.flights == me.flights_planned, "{file}: {me:?}");
-            (me.tracking.zmp_error_rms_m.unwrap(), me.speed_mps.unwrap() / design)
+            assert!(
+                !me.fell && me.flights == me.flights_planned,
+                "{file}: {me:?}"
+            );
+            (
+                me.tracking.zmp_error_rms_m.unwrap(),
+                me.speed_mps.unwrap() / design,
+            )
         };
         let (zmp, speed) = run(&on);
         assert!(zmp <= 0.020, "{file}: ZMP error RMS {zmp} m");
-        assert!((speed - 1.0).abs() <= 0.05, "{file}: {speed} of the designed speed");
+        assert!(
+            (speed - 1.0).abs() <= 0.05,
+            "{file}: {speed} of the designed speed"
+        );
         for (label, c) in [("upright", &upright), ("no foot torque control", &loose)] {
             let (z, _) = run(c);
             assert!(z > 2.0 * 0.020, "{file} {label}: ZMP error RMS {z} m");
@@ -167,7 +176,10 @@ fn the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat() {
         off.sole_margin = 0.0;
         let tipping = |c: &Config| {
             let me = simulate(&m, c).unwrap().0;
-            assert!(!me.fell && me.flights == me.flights_planned, "{file}: {me:?}");
+            assert!(
+                !me.fell && me.flights == me.flights_planned,
+                "{file}: {me:?}"
+            );
             me.tracking.tipping_fraction.unwrap()
         };
         let (a, b) = (tipping(&on), tipping(&off));
