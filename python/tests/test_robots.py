@@ -288,14 +288,14 @@ def test_readme_robots_table_physics_cells_are_true():
 def test_on_talos_the_run_meets_its_zmp_com_and_placement_targets():
     """The tracking issue's run targets for the ZMP, the CoM and the foot placement on a
     robot we did not make (the balanced torso, the foot holding its centre of pressure, the
-    lift-off placement: see the README). Its tipping target (1 %) is not met: 1.8 % of the
+    lift-off placement: see the README). Its tipping target (1 %) is not met: 1.7 % of the
     loaded support samples at the sole's edge, most in the first 25 ms after touchdown."""
     m = ezr.simulate("run", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"] and m["flights"] == m["flights_planned"] and m["touchdowns_missed"] == 0
-    assert m["zmp_error_rms_m"] <= 0.020  # measured 19.2 mm (66.8 upright, before)
-    assert m["com_error_rms_m"] <= 0.010  # measured 6.8 mm
+    assert m["zmp_error_rms_m"] <= 0.020  # measured 17.6 mm (66.8 upright, before)
+    assert m["com_error_rms_m"] <= 0.010  # measured 5.6 mm
     assert m["touchdown_placement_error_max_m"] <= 0.02  # measured 0.6 cm
-    assert m["tipping_fraction"] > 0.01  # measured 1.8 %
+    assert m["tipping_fraction"] > 0.01  # measured 1.7 %
 
 
 @pytest.mark.parametrize("scenario", ["jump", "hop"])

@@ -445,7 +445,7 @@ impl Config {
     ///
     /// The run (a periodic gait: each support phase restarts from the measured CoM,
     /// [`ControlGains::touchdown_reset`], and each flight from the measured lift-off,
-    /// [`ControlGains::liftoff_placement`]) differs in three settings, each derived from
+    /// [`ControlGains::liftoff_placement`]) differs in four settings, each following from
     /// that, none from a sweep:
     /// - Its foot torque control acts from touchdown and is deadbeat: `rate = 1 / dt`, so
     ///   each tick's ankle torque adds the whole `F_z` × CoP error (the integration step is
@@ -457,6 +457,12 @@ impl Config {
     ///   plan back on the robot's angle, and within a stance the stabilizer's CoM push
     ///   competes with the centre of pressure the foot drives to the plan's ZMP.
     /// - It switches its landing servos at once ([`Config::landing_release`] 0).
+    /// - Its support phases do not re-plan their height at touchdown
+    ///   ([`ControlGains::touchdown_reshoot`] off): the touchdown restart already starts each
+    ///   one from the measured CoM. With the run's other settings and the sole's margin
+    ///   (ZMP error RMS mm, tipping, CoM error RMS mm; re-shoot on → off): shipped 15.1,
+    ///   0.7 %, 8.9 → 13.6, 0.5 %, 6.9; second 13.1, 0.7 %, 6.7 → 11.0, 0.7 %, 5.2; Talos
+    ///   19.2, 1.8 %, 6.8 → 17.6, 1.7 %, 5.6.
     ///
     /// With its balanced torso ([`Torso::default_for`]) the plan's ZMP is one the motion can
     /// have. Measured on the shipped, the second robot and Talos (ZMP error RMS mm, tipping,
@@ -485,6 +491,7 @@ impl Config {
             control.foot.rate = 1.0 / dt;
             control.foot.after_touchdown = 0.0;
             control.angular.gain = 0.0;
+            control.touchdown_reshoot = false;
         }
         Config {
             scenario,

@@ -99,15 +99,15 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
         assert_eq!(mon.flights, mon.flights_planned);
         let a = &mon.tracking;
         assert_eq!(a.touchdowns_missed, 0);
-        // Measured: CoM 8.9 mm, placement 0.5 cm on the shipped robot; 6.7 mm, 0.4 cm on
+        // Measured: CoM 6.9 mm, placement 0.5 cm on the shipped robot; 5.2 mm, 0.4 cm on
         // the second.
         assert!(a.com_error_rms_m.unwrap() <= 0.010, "{file}: {a:?}");
         assert!(
             a.touchdown_placement_error_max_m.unwrap() <= 0.02,
             "{file}: {a:?}"
         );
-        // The ZMP (RMS at most 20 mm) and tipping (at most 1 %) targets: measured 15.1 mm,
-        // 0.7 % and 13.1 mm, 0.7 % (see
+        // The ZMP (RMS at most 20 mm) and tipping (at most 1 %) targets: measured 13.6 mm,
+        // 0.5 % and 11.0 mm, 0.7 % (see
         // `the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it` and
         // `the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat`).
         assert!(a.zmp_error_rms_m.unwrap() <= 0.02, "{file}: {a:?}");
@@ -121,8 +121,8 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
 /// the commanded motion's pitch momentum ran from −7 to +9 kg·m²/s within each stance of
 /// the shipped robot (the legs' swing, recomputed from the joint references), which no
 /// centre of pressure on the plan's ZMP can give. Measured with the default control (ZMP
-/// error RMS mm, speed of the designed): 15.1, 1.01 (shipped) and 13.1, 1.00 (second);
-/// upright 62.1, 0.88 and 52.2, 0.88; without the foot torque control 84.9, 0.93 and 63.7,
+/// error RMS mm, speed of the designed): 13.6, 1.00 (shipped) and 11.0, 1.00 (second);
+/// upright 57.6, 0.87 and 47.4, 0.87; without the foot torque control 83.6, 0.93 and 62.6,
 /// 0.92.
 #[test]
 fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
@@ -163,9 +163,9 @@ fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
 /// sole's edge) holds because its plan keeps its ZMP the ZMP stabilizer's limit inside the
 /// sole (`Config::sole_margin`, `Stance::plan_polygon`). Planned on the whole sole, the
 /// deadbeat stride correction ramped the ZMP to within 5-10 mm of the outer edge before
-/// every lift-off and the foot rolled onto it (measured: 6.7 % and 4.7 % on the shipped and
-/// the second robot, against 0.7 % and 0.7 % with the margin; the ZMP and CoM errors
-/// within 0.5 mm either way).
+/// every lift-off and the foot rolled onto it (measured: 5.5 % and 3.4 % on the shipped and
+/// the second robot, against 0.5 % and 0.7 % with the margin; the ZMP and CoM errors
+/// within 0.1 mm either way).
 #[test]
 fn the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
@@ -185,5 +185,47 @@ fn the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat() {
         let (a, b) = (tipping(&on), tipping(&off));
         assert!(a <= 0.01, "{file}: tipping {a}");
         assert!(b > 0.03, "{file}: tipping {b} without the margin");
+    }
+}
+
+/// A heuristic the run no longer needs, removed and measured: the touchdown re-shoot
+/// (`ControlGains::touchdown_reshoot`), which re-plans a support phase's height from the
+/// robot's at touchdown. The run's touchdown restart already starts each support phase
+/// from the measured CoM; with the re-shoot on as well the CoM error is larger on both
+/// shipped robots (measured: 8.9 against 6.9 mm, 6.7 against 5.2) and the ZMP error too
+/// (15.1 against 13.6, 13.1 against 11.0). The jumps and the hops keep it (see
+/// `ControlGains::touchdown_reshoot`).
+#[test]
+fn the_run_needs_no_touchdown_reshoot() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let off = Config::for_robot(Scenario::Run, &m).unwrap();
+        assert!(!off.control.touchdown_reshoot && off.control.touchdown_reset);
+        assert!(
+            Config::for_robot(Scenario::Jump, &m)
+                .unwrap()
+                .control
+                .touchdown_reshoot
+        );
+        let mut on = off;
+        on.control.touchdown_reshoot = true;
+        let track = |c: &Config| {
+            let me = simulate(&m, c).unwrap().0;
+            assert!(
+                !me.fell && me.flights == me.flights_planned,
+                "{file}: {me:?}"
+            );
+            let t = me.tracking;
+            (t.zmp_error_rms_m.unwrap(), t.com_error_rms_m.unwrap())
+        };
+        let ((zoff, coff), (zon, con)) = (track(&off), track(&on));
+        assert!(
+            coff < con - 0.001,
+            "{file}: CoM {coff} against {con} m with the re-shoot"
+        );
+        assert!(
+            zoff < zon,
+            "{file}: ZMP {zoff} against {zon} m with the re-shoot"
+        );
     }
 }
