@@ -114,8 +114,9 @@ def test_romeo_is_refused_by_the_check_with_the_joint_named_before_any_physics()
     ankles = {"LAnklePitch", "RAnklePitch"}
     for name in ["jump", "hop", "run"]:
         s = c["scenarios"][name]
-        # Romeo's ankle pitch allows -0.52 rad: with the torso upright, a crouch (or the
-        # run's inclined stance leg, or a lifted free foot) needs more.
+        # Romeo's ankle pitch allows -0.52 rad: with the default torso (balanced, a lean of
+        # a few degrees), a crouch (or the run's inclined stance leg, or a lifted free foot)
+        # needs more.
         assert not s["feasible"] and s["joint"] in ankles, (name, s["reason"])
         assert s["joint"] in s["reason"] and "infeasible" in s["reason"]
     # The run's reason gives the range it would need against the limits.

@@ -196,7 +196,7 @@ def test_the_runs_speed_is_recomputed_from_the_arrays():
     # speed_mps: the CoM's horizontal distance over the time from the first measured
     # lift-off to the last, recomputed here from
     # the raw arrays. The robot runs at the designed 0.30 m / 0.28 s = 1.07 m/s within 5 %
-    # (measured 1.08: see the README).
+    # (measured 1.07: see the README).
     s = ezr.simulate("run")
     m = s.metrics
     # Airborne: under 5 N on both feet together for at least ten ticks.

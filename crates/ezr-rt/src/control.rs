@@ -33,6 +33,8 @@ pub struct ZmpStabilizer {
 /// Angular-trajectory stabilizer: commands the CoM at `reference + gain · (reference −
 /// measured)` in the zenith/azimuth tilt (`tan θ (cos φ, sin φ)`, support frame), so that a
 /// CoM lagging behind its planned angle is pushed back onto it. Clamped to ±`limit` in tilt.
+/// Off (gain 0) in the run, whose plan restarts from the measured CoM at every touchdown
+/// (see [`crate::task::Config::new`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AngularStabilizer {
     /// Dimensionless gain (0 disables).
@@ -65,10 +67,12 @@ pub struct ForceControl {
 /// `rate` and leaks away with `time_constant`; it acts once the foot is loaded and
 /// `after_touchdown` seconds after a touchdown (not during the impact), within `limit`.
 ///
-/// [`crate::task::Config::scaled`] derives it from the robot: `rate = kp / kd` of its
-/// servos (the integral as fast as the servo's own damping time, not faster), the leak
-/// the standing pendulum's time constant `√(z_stand / g)`, `after_touchdown` the landing
-/// servos' time, `limit` the servos' torque limit. Measured (ZMP error RMS, default
+/// In the jump and the hop [`crate::task::Config::scaled`] derives it from the robot:
+/// `rate = kp / kd` of its servos (the integral as fast as the servo's own damping time,
+/// not faster), the leak the standing pendulum's time constant `√(z_stand / g)`,
+/// `after_touchdown` the landing servos' time, `limit` the servos' torque limit. A run's is
+/// deadbeat from touchdown (`rate = 1 / dt`, `after_touchdown` 0: see
+/// [`crate::task::Config::new`]). Measured (ZMP error RMS, default
 /// control): the shipped robot's jump 20.5 → 12.9 mm, hop 25.7 → 18.2; the second robot's
 /// 15.3 → 10.4 and 21.1 → 17.0; Talos's 11.0 → 9.9 and 16.7 → 17.3. Acting from touchdown,
 /// Talos's jump was worse (12.1 mm): the impact's centre of pressure is no target.
@@ -101,15 +105,18 @@ pub struct ControlGains {
     /// robot's drift and the robot falls after one to four jumps (with or without the ZMP
     /// stabilizer), so it is off by default.
     pub observer: f64,
-    /// Angular-trajectory stabilizer.
+    /// Angular-trajectory stabilizer (off in the run: see [`crate::task::Config::new`]).
     pub angular: AngularStabilizer,
-    /// Share (0 to 1) of the torso's measured roll and pitch that the stance IK keeps
-    /// instead of commanding the torso upright. At 0 the hip servos right a tilted torso at
+    /// Share (0 to 1) of the torso's measured deviation from its planned roll and pitch
+    /// (upright, or balanced: [`crate::task::Torso`]) that the stance IK keeps instead of
+    /// commanding the planned attitude. At 0 the hip servos right a tilted torso at
     /// once, and their reaction tips the stance foot onto its edge (the references put the
     /// sole at the torso's tilt); at 1 nothing rights the torso. Measured on the jump and
     /// the hop, both robots: 0.2 to 0.7 all pass, with 99.0-99.9 % of the ZMP inside the
-    /// sole against 98.8-99.3 % at 0; 1 falls. With the run: 0.2 to 0.5 pass everything,
-    /// 0.7 loses the second robot's run (92.9 % ZMP inside).
+    /// sole against 98.8-99.3 % at 0; 1 falls. With the run (upright then): 0.2 to 0.5 pass
+    /// everything, 0.7 loses the second robot's run (92.9 % ZMP inside). With today's run
+    /// control (shipped robot, ZMP error RMS mm, tipping): 0 → 24.4, 5.6 %; 0.25 → 22.4,
+    /// 2.3 %; 0.5 → 15.1, 0.7 %; 1 falls (measured with the re-shoot still on).
     pub torso_compliance: f64,
     /// Vertical ground-force control of the stance leg.
     pub force: ForceControl,
@@ -170,11 +177,14 @@ pub struct ControlGains {
     /// error RMS 51.9 → 7.2 mm, largest placement error 7.3 → 0.8 cm, ZMP error RMS 95.6 →
     /// 85.3 mm (shipped robot); 37.5 → 5.1, 5.2 → 0.6, 73.9 → 62.3 (second robot); 46.3 →
     /// 7.1, 6.4 → 0.9, 85.8 → 72.4 (Talos). The plan gives way: the footholds move back
-    /// 4-5 cm per stride and the robot runs at 0.91 m/s for the designed 1.07 (0.79 for
+    /// 4-5 cm per stride and the robot ran at 0.91 m/s for the designed 1.07 (0.79 for
     /// 0.93; Talos 0.94 for 1.09), where it ran at the designed speed 5-7 cm behind the
     /// plan's footholds (`ezr_sim::scenario::Metrics::speed_mps`). These with the touchdown
-    /// on contact on, as it was; with it off (the default since), the run falls without
-    /// the placement, after 6-7 of its 10 flights.
+    /// on contact on and the run's torso upright, as it was; with the touchdown on contact
+    /// off (the default since), the run fell without the placement, after 6-7 of its 10
+    /// flights, and with the run's control of today (balanced, the foot holding its centre
+    /// of pressure) it runs at its designed speed (1.07 for 1.07; 0.93 for 0.93; Talos 1.06
+    /// for 1.09) and still falls without the placement.
     pub liftoff_placement: bool,
     /// Start each support phase's CoM height from the robot's real height above its sole
     /// and vertical speed at touchdown: the plan's height is re-planned from there
@@ -187,7 +197,10 @@ pub struct ControlGains {
     /// 5.9 → 7.7 / 5.8, 6.3 / 4.5 → 6.5 / 4.5, 9.6 / 7.3 → 9.8 / 7.3; the run 85.3 / 7.2 →
     /// 84.7 / 7.4, 62.3 / 5.1 → 63.2 / 5.5, 72.4 / 7.1 → 72.5 / 7.4. The CoM error is taken
     /// against the re-planned height: the flight's last ticks, before it, carry the
-    /// touchdown's own height error.
+    /// touchdown's own height error. On in the jump and the hop; off in the run
+    /// ([`crate::task::Config::new`]), whose touchdown restart already starts each support
+    /// phase from the measured CoM (re-shoot on → off, ZMP / CoM error RMS mm: shipped 15.1 /
+    /// 8.9 → 13.6 / 6.9, second 13.1 / 6.7 → 11.0 / 5.2, Talos 19.2 / 6.8 → 17.6 / 5.6).
     pub touchdown_reshoot: bool,
     /// The inverse kinematics' work per tick, shared by every solve of the tick (the
     /// reach retries included): see [`IK_TICK_BUDGET`].
@@ -234,7 +247,9 @@ pub const IK_TICK_BUDGET: IkBudget = IkBudget {
 impl Default for ControlGains {
     /// Angular-trajectory stabilizer gain 0.5; torso compliance 0.5; ZMP stabilizer gain 0.2
     /// with divergent-component gain 1; ground-force control 0.07 s, 25 ms, ±3 cm; swing
-    /// feedback 2; touchdown restart and re-shoot on.
+    /// feedback 2; touchdown restart and re-shoot on. The run overrides three of them
+    /// ([`crate::task::Config::new`]): angular gain 0, the foot torque control deadbeat from
+    /// touchdown, the re-shoot off.
     ///
     /// Measured on the six scenarios (jump, hop, run, on both shipped robots), one setting
     /// moved at a time, everything else default. Every check passes with: ZMP gain 0.1 to

@@ -19,7 +19,8 @@
 //!
 //! The table is computed once, before the robot moves, for the plan as planned (a run's
 //! touchdown restarts from the measured state change the motion it was made for): the IK of each tick's planned
-//! sample (torso upright, as the support control commands it), each link's velocity from
+//! sample (the torso at the attitude the support control commands: upright, or the
+//! balanced table), each link's velocity from
 //! consecutive postures, the centroidal angular momentum `L` ([`momentum`]), its rate by
 //! central difference and `δ` ([`Feedforward`]): one `[f64; 2]` per tick, read each tick
 //! by [`crate::control::Controller`] (no work in the tick).

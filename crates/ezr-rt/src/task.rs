@@ -129,11 +129,13 @@ impl Stance {
     /// Planned on the whole sole, a run's deadbeat stride correction ramped its ZMP to
     /// within 5-10 mm of the sole's outer edge before every lift-off (the robot lifts off
     /// with 20-35 mm/s more sideways speed than planned, and the next touchdown's
-    /// correction takes it out in one stride): the foot rolled onto that edge in 6.7 % of
-    /// the shipped robot's stance (4.7 % the second robot's, 3.7 % Talos's). With the
-    /// margin the ramp stops at it, the rest of the correction is left to the next
-    /// strides' foot placement, and the run tips in 0.7 %, 0.7 % and 1.8 % of its stance.
-    /// The jumps and hops, whose ZMP stays near the sole's centre, do not change.
+    /// correction takes it out in one stride): the foot rolled onto that edge in 5.5 % of
+    /// the shipped robot's stance (3.4 % the second robot's) with the run's default control.
+    /// With the margin the ramp stops at it, the rest of the correction is left to the next
+    /// strides' foot placement, and the run tips in 0.5 % and 0.7 % of its stance (Talos
+    /// 1.7 %), its ZMP and CoM errors within 0.1 mm. (Measured first with the run's
+    /// re-shoot still on: 6.7, 4.7 and 3.7 % → 0.7, 0.7 and 1.8 %.) The jumps and hops,
+    /// whose ZMP stays near the sole's centre, do not change.
     pub fn plan_polygon(&self, margin: f64) -> SupportPolygon {
         let m = |side: f64| {
             if margin > 0.0 {
@@ -348,11 +350,11 @@ pub struct Config {
     /// 14.0 → 8.2 and 0.7 → 0.1 % (second robot), 14.8 → 10.8 and 0.6 → 0.2 % (Talos); the
     /// jump 12.9 → 11.5, 10.4 → 9.5, 9.9 → 9.0. The price: the hop's CoM error rises by
     /// 1.4, 1.6 and −0.2 mm (a softer push-off) and its touchdowns come up to 4 ms earlier.
-    /// 0 in the run: there the ZMP and CoM errors fall too (91.5 / 46.2 → 89.9 / 34.8 mm
-    /// shipped, 119.3 / 57.0 → 66.2 / 40.3 Talos), but the share at the sole's edge rises
-    /// (26.7 → 32.4 %, second robot 21.9 → 33.0 %) and a run with 0.18 s supports drifts
-    /// back 3.8 cm per stride, beyond the paper's 3.7: its plan stays one the robot cannot
-    /// follow (see [`Config::new`]).
+    /// 0 in the run, measured with the upright run of then (not again since): there the ZMP
+    /// and CoM errors fell too (91.5 / 46.2 → 89.9 / 34.8 mm
+    /// shipped, 119.3 / 57.0 → 66.2 / 40.3 Talos), but the share at the sole's edge rose
+    /// (26.7 → 32.4 %, second robot 21.9 → 33.0 %) and a run with 0.18 s supports drifted
+    /// back 3.8 cm per stride, beyond the paper's 3.7.
     pub landing_release: f64,
     /// How far inside the sole the plans keep their ZMP, m ([`Stance::plan_polygon`]):
     /// the ZMP stabilizer's limit ([`crate::control::ZmpStabilizer::limit`]), so that its
@@ -445,8 +447,9 @@ impl Config {
     ///
     /// The run (a periodic gait: each support phase restarts from the measured CoM,
     /// [`ControlGains::touchdown_reset`], and each flight from the measured lift-off,
-    /// [`ControlGains::liftoff_placement`]) differs in four settings, each following from
-    /// that, none from a sweep:
+    /// [`ControlGains::liftoff_placement`]) differs in four settings. Three follow from
+    /// that (none from a sweep); the fourth, the landing servos' switch, is kept from an
+    /// earlier measurement:
     /// - Its foot torque control acts from touchdown and is deadbeat: `rate = 1 / dt`, so
     ///   each tick's ankle torque adds the whole `F_z` × CoP error (the integration step is
     ///   capped at one). The CoM error a stance can build is undone at the next touchdown,
@@ -456,19 +459,22 @@ impl Config {
     /// - Its angular-trajectory stabilizer is off: the restart at each touchdown puts the
     ///   plan back on the robot's angle, and within a stance the stabilizer's CoM push
     ///   competes with the centre of pressure the foot drives to the plan's ZMP.
-    /// - It switches its landing servos at once ([`Config::landing_release`] 0).
     /// - Its support phases do not re-plan their height at touchdown
     ///   ([`ControlGains::touchdown_reshoot`] off): the touchdown restart already starts each
     ///   one from the measured CoM. With the run's other settings and the sole's margin
     ///   (ZMP error RMS mm, tipping, CoM error RMS mm; re-shoot on → off): shipped 15.1,
     ///   0.7 %, 8.9 → 13.6, 0.5 %, 6.9; second 13.1, 0.7 %, 6.7 → 11.0, 0.7 %, 5.2; Talos
     ///   19.2, 1.8 %, 6.8 → 17.6, 1.7 %, 5.6.
+    /// - It switches its landing servos at once ([`Config::landing_release`] 0; measured
+    ///   with the upright run of then, not again since).
     ///
     /// With its balanced torso ([`Torso::default_for`]) the plan's ZMP is one the motion can
     /// have. Measured on the shipped, the second robot and Talos (ZMP error RMS mm, tipping,
-    /// CoM error RMS mm, speed m/s), the control of the day before (upright torso, no foot
-    /// torque control, angular stabilizer 0.5) → balanced torso with it → and the foot
-    /// control from touchdown, deadbeat → and the angular stabilizer off:
+    /// CoM error RMS mm, speed m/s), the control before these changes (commit 8e91e6c:
+    /// upright torso, no foot torque control, angular stabilizer 0.5) → balanced torso with
+    /// it → and the foot control from touchdown, deadbeat → and the angular stabilizer off
+    /// (all with the re-shoot on and without the sole's margin,
+    /// [`Config::sole_margin`]):
     /// - shipped: 75.0, 21.4 %, 7.1, 0.90 → 87.3, 20.9 %, 7.2, 1.01 → 21.8, 8.4 %, 8.6, 1.07
     ///   → 15.3, 6.7 %, 8.9, 1.08 (designed 1.07);
     /// - second: 54.1, 18.6 %, 5.1, 0.79 → 66.2, 18.6 %, 5.3, 0.88 → 18.2, 7.1 %, 6.5, 0.92
@@ -476,12 +482,13 @@ impl Config {
     /// - Talos: 66.8, 28.8 %, 7.2, 0.92 → 67.8, 21.2 %, 6.9, 1.01 → 18.5, 2.7 %, 6.8, 1.07
     ///   → 18.5, 3.7 %, 6.8, 1.07 (1.09).
     ///
-    /// The foot control at the servos' `kp / kd` (the jump's derivation) from touchdown
-    /// left the shipped run at 42.3 mm; acting after the landing servos' time, 98.8 mm: the
-    /// first tenth of a second is where the centre of pressure has to be held. Upright, the
-    /// commanded motion's momentum is not the plan's and the foot cannot put the centre of
-    /// pressure on its ZMP: the shipped robot's run upright with this control, 67.3 mm,
-    /// 14.7 %, 7.2 mm, 0.95 m/s.
+    /// At those steps the foot control at the servos' `kp / kd` (the jump's derivation)
+    /// from touchdown left the shipped run at 42.3 mm; acting after the landing servos'
+    /// time, 98.8 mm: the first tenth of a second is where the centre of pressure has to be
+    /// held. Upright, the commanded motion's momentum is not the plan's and the foot cannot
+    /// put the centre of pressure on its ZMP: the shipped robot's run upright with today's
+    /// control (the margin, no re-shoot), 57.6 mm, 7.7 %, 7.8 mm, 0.93 m/s, against 13.6 mm,
+    /// 0.5 %, 6.9 mm, 1.07 m/s balanced.
     pub fn new(scenario: Scenario) -> Self {
         let mut control = ControlGains::default();
         let dt = 0.001;

@@ -57,9 +57,9 @@ enum PlannerArg {
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum TorsoArg {
     /// Roll and pitch turned so that the planned motion has no angular momentum in them
-    /// (the jump's and the hop's default).
+    /// (the default; a run's about the legs' mean over a gait cycle).
     Balanced,
-    /// Upright (the run's default).
+    /// Upright.
     Upright,
 }
 

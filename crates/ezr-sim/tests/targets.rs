@@ -1,8 +1,9 @@
 //! The tracking issue's targets, with the default control, where they are met: each
 //! assertion is one target at its value (ZMP error RMS at most 10 mm in the jump and the
 //! hop, CoM error RMS at most 5 mm, tipping at most 1 %, foot placement at most 2 cm, no
-//! fall), the run's ZMP (20 mm), tipping (1 %) and CoM (10 mm) too. The one not met
-//! (Talos's hop CoM, 5.3 mm) is in the README, not here. Talos: `python/tests/test_robots.py`.
+//! fall), the run's ZMP (20 mm), tipping (1 %) and CoM (10 mm) too. The ones not met
+//! (Talos's hop CoM, 5.3 mm; Talos's run tipping, 1.7 %) are in the README and in
+//! `python/tests/test_robots.py`, not here. Talos: `python/tests/test_robots.py`.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, Torso, simulate};
 
@@ -79,10 +80,10 @@ fn jumps_and_hops_land_on_their_planned_footholds_and_the_com_stays_with_the_pla
 ///
 /// The tracking issue's run targets for the ZMP (RMS at most 20 mm), tipping (at most 1 %),
 /// the CoM (RMS at most 10 mm) and the foot placement (at most 2 cm) hold on both shipped robots with the
-/// default control. Without the
-/// placement the run falls (after 6 and 7 of its 10 flights): the robot lifts off slower
-/// than planned every stride, and a plan that keeps its world footholds leaves it further
-/// behind them each stride. (With the touchdown on contact on, as it was, it ran on, 4-7 cm
+/// default control. Without the placement the run falls. (Measured with the upright run of
+/// then: after 6 and 7 of its 10 flights; the robot lifted off slower than planned every
+/// stride, and a plan that keeps its world footholds left it further behind them each
+/// stride.) (With the touchdown on contact on, as it was, it ran on, 4-7 cm
 /// behind the footholds with its CoM 38-52 mm from its plan.)
 #[test]
 fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
