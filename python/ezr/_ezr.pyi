@@ -267,7 +267,9 @@ def simulate(
     planned flight counts differ), zmp_inside_fraction (information only: a centre of
     pressure of contact forces is always inside the contact hull),
     torso_roll_peak_deg, torso_pitch_peak_deg, backward_drift_per_jump_m,
-    lateral_drift_per_jump_m, duration_s, stop_reason, ik_budget_exhausted (control ticks
+    lateral_drift_per_jump_m, speed_mps (the measured CoM's mean horizontal speed from the
+    first measured lift-off to the last, m/s; None with fewer than two flights), duration_s,
+    stop_reason, ik_budget_exhausted (control ticks
     whose IK ran out of its per-tick budget and commanded its best posture); tracking:
     support_samples (loaded support samples, vertical force >= 20 % of the weight),
     zmp_error_rms_m, zmp_error_max_m (|measured - planned| ZMP over them), tipping_fraction
