@@ -285,8 +285,9 @@ impl RunShape {
 
     /// The run's parameters at control period `dt` for a robot standing as `stance`: the
     /// feet `2 foot_y` apart, the CoM at `z_stand`, the swing foot's lift and the
-    /// touchdown speed of [`RunParams::default`] scaled by dynamic similarity.
-    fn params(&self, dt: f64, stance: &Stance) -> RunParams {
+    /// touchdown speed of [`RunParams::default`] scaled by dynamic similarity, the ZMP kept
+    /// `margin` (m) inside the sole ([`Stance::plan_polygon`]).
+    fn params(&self, dt: f64, stance: &Stance, margin: f64) -> RunParams {
         let d = RunParams::default();
         let sim = &stance.similarity;
         RunParams {
@@ -299,7 +300,7 @@ impl RunShape {
             flight_time: self.flight_time,
             foot_height: d.foot_height * sim.length,
             touchdown_speed: d.touchdown_speed * sim.time,
-            sole: stance.polygon(),
+            sole: stance.plan_polygon(margin),
             ..d
         }
     }
@@ -315,7 +316,8 @@ impl RunShape {
     // handed back), which this check never returns; the others are small.
     #[allow(clippy::result_large_err)]
     pub fn check(&self, dt: f64) -> Result<(), RunError> {
-        self.params(dt, &Stance::DEFAULT).check(PLAN_PHASES)
+        // The margin does not enter the counts and times checked here.
+        self.params(dt, &Stance::DEFAULT, 0.0).check(PLAN_PHASES)
     }
 }
 
@@ -425,8 +427,7 @@ impl Config {
         // The foot torque control from the robot (see `FootTorqueControl`); a periodic
         // gait's is deadbeat from touchdown (see `Config::new`).
         if scenario == Scenario::Run {
-            c.control.foot.rate = 1.0 / c.dt;
-            c.control.foot.after_touchdown = 0.0;
+            deadbeat_from_touchdown(&mut c.control.foot, c.dt);
         } else {
             if c.control.foot.rate > 0.0 && c.servo.kd > 0.0 {
                 c.control.foot.rate = c.servo.kp / c.servo.kd;
@@ -495,8 +496,7 @@ impl Config {
         // The run switches its landing servos at once (see `Config::landing_release`).
         let landing_release = if scenario == Scenario::Run { 0.0 } else { 0.1 };
         if scenario == Scenario::Run {
-            control.foot.rate = 1.0 / dt;
-            control.foot.after_touchdown = 0.0;
+            deadbeat_from_touchdown(&mut control.foot, dt);
             control.angular.gain = 0.0;
             control.touchdown_reshoot = false;
         }
@@ -521,6 +521,13 @@ impl Config {
             torso: Torso::default_for(scenario),
         }
     }
+}
+
+/// A periodic gait's foot torque control ([`Config::new`]): from touchdown, each tick at
+/// control period `dt` (s) adding the whole `F_z` × CoP error.
+fn deadbeat_from_touchdown(foot: &mut crate::control::FootTorqueControl, dt: f64) {
+    foot.rate = 1.0 / dt;
+    foot.after_touchdown = 0.0;
 }
 
 /// The torso's roll and pitch the support control commands.
@@ -586,8 +593,7 @@ fn plan<const N: usize>(
             // stride) and the caps on duration and samples before planning.
             let p = RunParams {
                 model,
-                sole: stance.plan_polygon(margin),
-                ..shape.params(dt, stance)
+                ..shape.params(dt, stance, margin)
             };
             run::<N>(body, &p)
                 .map(|(p, _)| p)
@@ -649,13 +655,7 @@ fn explain_run<const N: usize>(
 ) -> String {
     type Get = fn(&RunShape) -> f64;
     type Set = fn(&mut RunShape, f64);
-    let plans = |s: &RunShape| {
-        let p = RunParams {
-            sole: stance.plan_polygon(margin),
-            ..s.params(dt, stance)
-        };
-        run::<N>(body, &p).is_ok()
-    };
+    let plans = |s: &RunShape| run::<N>(body, &s.params(dt, stance, margin)).is_ok();
     let tick = |x: f64| (x / dt).round() * dt;
     let mm = |x: f64| (x * 1e3).round() * 1e-3;
     let params: [(&str, &str, Get, Set, &dyn Fn(f64) -> f64); 3] = [
