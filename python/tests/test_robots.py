@@ -229,14 +229,17 @@ def test_bad_frames_are_refused_by_name(tmp_path):
 
 
 @pytest.mark.parametrize("scenario", ["jump", "hop"])
-def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
-    """The README's Talos figures: with the torso upright, the whole-body model's planned
-    ZMP is nearer the measured one than the point mass's, by millimetres."""
+def test_on_talos_with_the_torso_upright_the_whole_body_zmp_is_no_closer_in_the_jump(scenario):
+    """The README's Talos figures, torso upright: the ZMP error RMS (mm) with the point
+    mass's and with the whole-body model's planned ZMP. The whole-body model is closer in
+    the hop only. Before the angular stabilizer's integral it was closer in both (11.7
+    against 9.7 mm in the jump, 19.7 against 15.5 in the hop): the integral holds off the
+    point mass's steady error too."""
     robot = str(ERD / "talos.toml")
     pm = ezr.simulate(scenario, robot=robot, planner="point_mass", torso="upright").metrics
     wb = ezr.simulate(scenario, robot=robot, planner="whole_body", torso="upright").metrics
     assert not pm["fell"] and not wb["fell"]
-    want = {"jump": (11.7, 9.7), "hop": (19.7, 15.5)}[scenario]
+    want = {"jump": (8.8, 8.9), "hop": (16.1, 15.5)}[scenario]
     assert (round(pm["zmp_error_rms_m"] * 1e3, 1), round(wb["zmp_error_rms_m"] * 1e3, 1)) == want
 
 
@@ -244,15 +247,14 @@ def test_on_talos_the_whole_body_zmp_is_closer_to_the_measured_one(scenario):
 def test_on_talos_the_balanced_torso_cuts_the_tracking_errors(scenario):
     """The README's Talos figures for the balanced torso (the default), against the same
     control with the torso upright: ZMP and CoM error RMS, mm. The ZMP error falls by about
-    half or more and the CoM error by more than a quarter in both scenarios, the ZMP error
-    below the whole-body model's with the torso upright too (9.7 and 15.5 mm, test
-    above)."""
+    half or more and the CoM error by a tenth in both scenarios, the ZMP error below the
+    whole-body model's with the torso upright too (8.9 and 15.5 mm, test above)."""
     robot = str(ERD / "talos.toml")
     up = ezr.simulate(scenario, robot=robot, torso="upright").metrics
     bal = ezr.simulate(scenario, robot=robot).metrics
     assert not up["fell"] and not bal["fell"]
     mm = lambda m: (round(m["zmp_error_rms_m"] * 1e3, 1), round(m["com_error_rms_m"] * 1e3, 1))
-    want = {"jump": ((11.6, 5.8), (5.9, 4.2)), "hop": ((19.7, 7.5), (7.5, 5.3))}[scenario]
+    want = {"jump": ((8.8, 3.6), (4.7, 3.3)), "hop": ((16.0, 5.0), (6.1, 4.4))}[scenario]
     assert (mm(up), mm(bal)) == want
 
 
@@ -289,28 +291,31 @@ def test_readme_robots_table_physics_cells_are_true():
 def test_on_talos_the_run_meets_its_zmp_com_and_placement_targets():
     """The tracking issue's run targets for the ZMP, the CoM and the foot placement on a
     robot we did not make (the balanced torso, the foot holding its centre of pressure, the
-    lift-off placement: see the README). Its tipping target (1 %) is not met: 1.7 % of the
-    loaded support samples at the sole's edge, most in the first 25 ms after touchdown."""
+    lift-off placement: see the README). Its tipping target (1 %) is not met: 1.1 % of the
+    loaded support samples at the sole's edge (19 of 1808). 13 of them are the first
+    landing after the run's start in mid-air (its injected state has the torso 3.5° less
+    pitched and 2 kg·m²/s more pitch momentum than every later flight), 5 the second
+    landing, 1 a lift-off: the later strides have 1 in about 1450."""
     m = ezr.simulate("run", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"] and m["flights"] == m["flights_planned"] and m["touchdowns_missed"] == 0
-    assert m["zmp_error_rms_m"] <= 0.020  # measured 17.6 mm (66.8 upright, before)
+    assert m["zmp_error_rms_m"] <= 0.020  # measured 16.0 mm (66.8 upright, before)
     assert m["com_error_rms_m"] <= 0.010  # measured 5.6 mm
     assert m["touchdown_placement_error_max_m"] <= 0.02  # measured 0.6 cm
-    assert m["tipping_fraction"] > 0.01  # measured 1.7 %
+    assert m["tipping_fraction"] > 0.01  # measured 1.1 %
 
 
 @pytest.mark.parametrize("scenario", ["jump", "hop"])
-def test_on_talos_jumps_and_hops_meet_the_zmp_tipping_and_placement_targets(scenario):
+def test_on_talos_jumps_and_hops_meet_the_zmp_tipping_placement_and_com_targets(scenario):
     """The tracking issue's jump and hop targets at their values on a robot we did not
-    make, default control: ZMP error RMS at most 10 mm (measured 5.9 and 7.5), at most 1 %
+    make, default control: ZMP error RMS at most 10 mm (measured 4.7 and 6.1), at most 1 %
     of the loaded support samples at the sole's edge (0.0 %), every touchdown within 2 cm
-    of its foothold (0.18 and 0.17 cm), no fall. The CoM target (5 mm) holds in the jump
-    (4.2 mm), not in the hop (5.3 mm: the landing servos let the robot stay up to 9 mm
-    above the planned crouch)."""
+    of its foothold (0.18 and 0.17 cm), CoM error RMS at most 5 mm (3.3 and 4.4), no fall.
+    The hop's CoM read 5.3 mm before the angular stabilizer's integral: its stance sole
+    rolls 0.2° on the ground under the single-leg load, which put the robot 2.7 mm
+    sideways on average."""
     m = ezr.simulate(scenario, robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"] and m["touchdowns_missed"] == 0
     assert m["zmp_error_rms_m"] <= 0.010
     assert m["tipping_fraction"] <= 0.01
     assert m["touchdown_placement_error_max_m"] <= 0.02
-    if scenario == "jump":
-        assert m["com_error_rms_m"] <= 0.005
+    assert m["com_error_rms_m"] <= 0.005

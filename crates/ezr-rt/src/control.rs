@@ -30,17 +30,27 @@ pub struct ZmpStabilizer {
     pub dcm_gain: f64,
 }
 
-/// Angular-trajectory stabilizer: commands the CoM at `reference + gain · (reference −
-/// measured)` in the zenith/azimuth tilt (`tan θ (cos φ, sin φ)`, support frame), so that a
-/// CoM lagging behind its planned angle is pushed back onto it. Clamped to ±`limit` in tilt.
-/// Off (gain 0) in the run, whose plan restarts from the measured CoM at every touchdown
-/// (see [`crate::task::Config::new`]).
+/// Angular-trajectory stabilizer: commands the CoM at `reference + gain · (e + ∫ e dt /
+/// integral_time)`, `e = reference − measured` in the zenith/azimuth tilt
+/// (`tan θ (cos φ, sin φ)`, support frame, about the planned foothold), so that a CoM
+/// lagging behind its planned angle is pushed back onto it. Clamped to ±`limit` in tilt;
+/// the integral is held within `limit / gain` and only runs in support.
+///
+/// The integral removes what a proportional push only shares out: a steady tilt. Measured on
+/// Talos's hop: its stance sole rolls 0.2° on the ground under the single-leg load (the
+/// contact's give), which puts the whole robot 3 mm outwards; with the push alone the CoM
+/// error kept a −2.7 mm sideways mean. Its time is derived, not swept: the standing
+/// pendulum's time constant `√(z_stand / g)` ([`crate::task::Config::scaled`]), the time in
+/// which the robot's own dynamics act on a tilt. Off (gain 0) in the run, whose plan
+/// restarts from the measured CoM at every touchdown (see [`crate::task::Config::new`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AngularStabilizer {
-    /// Dimensionless gain (0 disables).
+    /// Dimensionless gain (0 disables, the integral too).
     pub gain: f64,
     /// Largest tilt correction (tan θ units).
     pub limit: f64,
+    /// Time constant of the integral term, s (0, negative or not finite disables it).
+    pub integral_time: f64,
 }
 
 /// Ground-force control of the stance leg: the commanded CoM height moves by `Δz` (m),
@@ -245,7 +255,9 @@ pub const IK_TICK_BUDGET: IkBudget = IkBudget {
 };
 
 impl Default for ControlGains {
-    /// Angular-trajectory stabilizer gain 0.5; torso compliance 0.5; ZMP stabilizer gain 0.2
+    /// Angular-trajectory stabilizer gain 0.5 with its integral over the default robot's
+    /// pendulum time constant (0.2793 s; [`crate::task::Config::scaled`] derives each
+    /// robot's); torso compliance 0.5; ZMP stabilizer gain 0.2
     /// with divergent-component gain 1; ground-force control 0.07 s, 25 ms, ±3 cm; swing
     /// feedback 2; touchdown restart and re-shoot on. The run overrides three of them
     /// ([`crate::task::Config::new`]): angular gain 0, the foot torque control deadbeat from
@@ -279,9 +291,12 @@ impl Default for ControlGains {
                 limit: 0.03,
                 dcm_gain: 1.0,
             },
+            // The integral's time: the default robot's `√(0.765 m / g)` (see
+            // `AngularStabilizer`).
             angular: AngularStabilizer {
                 gain: 0.5,
                 limit: 0.05,
+                integral_time: 0.2793,
             },
             observer: 0.0,
             torso_compliance: 0.5,
@@ -501,6 +516,9 @@ pub struct Controller<const N: usize> {
     attitude: Option<Attitude>,
     /// The foot torque control's integrated ankle torques (the leg's last two joints), N·m.
     ankle_int: [f64; 2],
+    /// The angular-trajectory stabilizer's integral of the tilt error (tan θ · 1, support
+    /// axes; see [`AngularStabilizer`]).
+    tilt_int: [f64; 2],
     /// Time since this support phase's touchdown, s (infinite in the first, which starts
     /// on the ground).
     since_touchdown: f64,
@@ -537,6 +555,7 @@ impl<const N: usize> Controller<N> {
             feedforward: None,
             attitude: None,
             ankle_int: [0.0; 2],
+            tilt_int: [0.0; 2],
             since_touchdown: f64::INFINITY,
             unloaded_in_flight: [false; 2],
         }
@@ -841,10 +860,21 @@ impl<const N: usize> Controller<N> {
             let z_meas = feedback.com[2] - o[2];
             if z_ref > 0.0 && z_meas > 0.0 {
                 let g = self.gains.angular;
+                let ti = g.integral_time;
+                let ki = if g.gain > 0.0 && ti > 0.0 && ti.is_finite() {
+                    dt / ti
+                } else {
+                    0.0
+                };
                 for i in 0..2 {
                     let t_ref = (s.com.p[i] - o[i]) / z_ref;
                     let t_meas = (feedback.com[i] - o[i]) / z_meas;
-                    off[i] = z_ref * (g.gain * (t_ref - t_meas)).clamp(-g.limit, g.limit);
+                    let e = t_ref - t_meas;
+                    if ki > 0.0 {
+                        let cap = g.limit / g.gain;
+                        self.tilt_int[i] = (self.tilt_int[i] + ki * e).clamp(-cap, cap);
+                    }
+                    off[i] = z_ref * (g.gain * (e + self.tilt_int[i])).clamp(-g.limit, g.limit);
                 }
             }
         }

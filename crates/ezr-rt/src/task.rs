@@ -352,11 +352,17 @@ pub struct Config {
     /// 14.0 → 8.2 and 0.7 → 0.1 % (second robot), 14.8 → 10.8 and 0.6 → 0.2 % (Talos); the
     /// jump 12.9 → 11.5, 10.4 → 9.5, 9.9 → 9.0. The price: the hop's CoM error rises by
     /// 1.4, 1.6 and −0.2 mm (a softer push-off) and its touchdowns come up to 4 ms earlier.
-    /// 0 in the run, measured with the upright run of then (not again since): there the ZMP
-    /// and CoM errors fell too (91.5 / 46.2 → 89.9 / 34.8 mm
-    /// shipped, 119.3 / 57.0 → 66.2 / 40.3 Talos), but the share at the sole's edge rose
-    /// (26.7 → 32.4 %, second robot 21.9 → 33.0 %) and a run with 0.18 s supports drifted
-    /// back 3.8 cm per stride, beyond the paper's 3.7.
+    ///
+    /// The run's is the normal servos' own time constant `kd / kp` (10 ms on the default
+    /// robot, scaled like every time): the time in which a servo takes up a position error,
+    /// so the gains change no faster than the servo acts. Switched at once, as it was, a
+    /// single tick at the switch threw the centre of pressure to the heel in most of
+    /// Talos's stances. Measured (ZMP error RMS mm, tipping; at once → `kd / kp`): shipped
+    /// 13.6, 0.5 % → 13.1, 0.4 %; second 11.0, 0.7 % → 10.2, 0.6 %; Talos 17.6, 1.7 % →
+    /// 16.0, 1.1 % (the CoM errors within 0.1 mm). A release as long as the landing time
+    /// leaves the run's 0.2 s stance soft throughout: 17.7 mm, 6.4 % (shipped). The jumps
+    /// and the hops keep the longer one: at `kd / kp` their ZMP errors rise (the shipped
+    /// robot's jump 4.7 → 6.9 mm, hop 5.2 → 8.9).
     pub landing_release: f64,
     /// How far inside the sole the plans keep their ZMP, m ([`Stance::plan_polygon`]):
     /// the ZMP stabilizer's limit ([`crate::control::ZmpStabilizer::limit`]), so that its
@@ -434,7 +440,9 @@ impl Config {
             }
             c.control.foot.after_touchdown = c.landing_time;
         }
-        c.control.foot.time_constant = (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
+        let pendulum = (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
+        c.control.foot.time_constant = pendulum;
+        c.control.angular.integral_time = pendulum;
         c.control.foot.limit = c.servo.max_torque;
         c.control.zmp.limit *= sim.length;
         c.sole_margin = c.control.zmp.limit;
@@ -449,8 +457,8 @@ impl Config {
     /// The run (a periodic gait: each support phase restarts from the measured CoM,
     /// [`ControlGains::touchdown_reset`], and each flight from the measured lift-off,
     /// [`ControlGains::liftoff_placement`]) differs in four settings. Three follow from
-    /// that (none from a sweep); the fourth, the landing servos' switch, is kept from an
-    /// earlier measurement:
+    /// that (none from a sweep); the fourth, the landing servos' release, is the servos'
+    /// own time constant:
     /// - Its foot torque control acts from touchdown and is deadbeat: `rate = 1 / dt`, so
     ///   each tick's ankle torque adds the whole `F_z` × CoP error (the integration step is
     ///   capped at one). The CoM error a stance can build is undone at the next touchdown,
@@ -466,8 +474,9 @@ impl Config {
     ///   (ZMP error RMS mm, tipping, CoM error RMS mm; re-shoot on → off): shipped 15.1,
     ///   0.7 %, 8.9 → 13.6, 0.5 %, 6.9; second 13.1, 0.7 %, 6.7 → 11.0, 0.7 %, 5.2; Talos
     ///   19.2, 1.8 %, 6.8 → 17.6, 1.7 %, 5.6.
-    /// - It switches its landing servos at once ([`Config::landing_release`] 0; measured
-    ///   with the upright run of then, not again since).
+    /// - It releases its landing servos over the normal servos' time constant `kd / kp`
+    ///   instead of the landing time ([`Config::landing_release`]): its stance is too short
+    ///   for the longer release.
     ///
     /// With its balanced torso ([`Torso::default_for`]) the plan's ZMP is one the motion can
     /// have. Measured on the shipped, the second robot and Talos (ZMP error RMS mm, tipping,
@@ -493,8 +502,14 @@ impl Config {
     pub fn new(scenario: Scenario) -> Self {
         let mut control = ControlGains::default();
         let dt = 0.001;
-        // The run switches its landing servos at once (see `Config::landing_release`).
-        let landing_release = if scenario == Scenario::Run { 0.0 } else { 0.1 };
+        // The run releases its landing servos over the servos' time constant (see
+        // `Config::landing_release`).
+        let servo = ServoGains::default();
+        let landing_release = if scenario == Scenario::Run {
+            servo.kd / servo.kp
+        } else {
+            0.1
+        };
         if scenario == Scenario::Run {
             deadbeat_from_touchdown(&mut control.foot, dt);
             control.angular.gain = 0.0;
@@ -505,7 +520,7 @@ impl Config {
             run: RunShape::default(),
             planner: PlannerKind::Ezr,
             control,
-            servo: ServoGains::default(),
+            servo,
             landing_servo: ServoGains {
                 kp: 6000.0,
                 kd: 300.0,

@@ -3,7 +3,7 @@
 //!
 //! Keys: `robot` (role file, repeatable; default both shipped robots), `scenario`
 //! (jump|hop|run, repeatable; default all), `planner` (ezr|paper|point-mass|whole-body), `zmp_gain`,
-//! `angular_gain`, `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
+//! `angular_gain`, `angular_integral` (s, 0 disables), `force_rate` (0 disables the ground-force control), `reshoot` (0|1),
 //! `reset` (0|1), `liftoff_placement` (0|1), `land_on_foothold` (0|1), `touchdown_on_contact` (0|1), `compliance`, `swing_feedback`, `landing_time` (s), `landing_release` (s),
 //! `landing_rate_feedforward` (0 to 1), `landing_kp`, `landing_kd` (factors), `foot_rate`
 //! (1/s, 0 disables the foot torque control), `foot_after` (s), `foot_tc` (s),
@@ -77,6 +77,9 @@ fn main() {
             }
             if let Some(v) = num("zmp_gain") {
                 c.zmp.gain = v;
+            }
+            if let Some(v) = num("angular_integral") {
+                c.angular.integral_time = v;
             }
             if let Some(v) = num("angular_gain") {
                 c.angular.gain = v;
@@ -168,6 +171,9 @@ fn main() {
                         f(t.touchdown_time_error_max_s, 1e3),
                         m.speed_mps.map_or("-".to_string(), |v| format!("{v:.2}")),
                     );
+                    if let (true, Some(why)) = (m.fell, &m.stop_reason) {
+                        println!("  stopped: {why}");
+                    }
                 }
                 Err(e) => println!("| {name} | {sc:?} | error: {e} |"),
             }

@@ -51,9 +51,10 @@ fn the_stance_servos_stiffen_without_a_step_after_landing() {
         .servo
         .towards(&cfg.landing_servo, share(lt + 0.5 * rel, [0.0; 2])[1]);
     assert!((mid.kp - 0.5 * (cfg.servo.kp + cfg.landing_servo.kp)).abs() < 1e-9 * mid.kp);
-    // The run releases at once (see `Config::landing_release`).
+    // The run releases over the servos' time constant (see `Config::landing_release` and
+    // the test below).
     let run = Config::for_robot(Scenario::Run, &robot("ezr_biped.toml")).unwrap();
-    assert_eq!(run.landing_release, 0.0);
+    assert!((run.landing_release - run.servo.kd / run.servo.kp).abs() <= 0.5 * run.dt);
     // Released at once when asked to (0 s), and never a NaN share.
     let mut at_once = cfg;
     at_once.landing_release = 0.0;
@@ -94,5 +95,39 @@ fn releasing_the_landing_servos_gradually_brings_the_zmp_closer_to_the_plan() {
                 "{file} {sc:?}: {a:?} against {b:?}"
             );
         }
+    }
+}
+
+/// The run's landing servos hand over to the normal ones over the servos' own time
+/// constant `kd / kp` (`Config::landing_release`), not in one tick: switched at once, the
+/// stiffness step on a leg with the landing's position error threw the centre of pressure
+/// across the sole at every switch (measured, ZMP error max against the plan: 123.6 → 60.2
+/// mm on the shipped robot, 102.9 → 49.2 on the second; Talos's run tipping 1.7 → 1.1 %).
+#[test]
+fn the_runs_landing_servos_release_over_the_servos_time_constant() {
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        let on = Config::for_robot(Scenario::Run, &m).unwrap();
+        let tau = on.servo.kd / on.servo.kp;
+        assert!(
+            (on.landing_release - tau).abs() <= 0.5 * on.dt,
+            "{file}: release {} s, kd / kp {tau} s",
+            on.landing_release
+        );
+        let mut off = on;
+        off.landing_release = 0.0;
+        let worst = |c: &Config| {
+            let me = simulate(&m, c).unwrap().0;
+            assert!(
+                !me.fell && me.flights == me.flights_planned,
+                "{file}: {me:?}"
+            );
+            me.tracking.zmp_error_max_m.unwrap()
+        };
+        let (a, b) = (worst(&on), worst(&off));
+        assert!(
+            a <= 0.08 && b > 0.1,
+            "{file}: ZMP error max {a} m, {b} m switched at once"
+        );
     }
 }

@@ -116,16 +116,40 @@ fn open_loop_on_the_pole_every_model_moves_the_robot_the_same() {
     assert!(ms.flights > ms.flights_planned, "{ms:?}");
 }
 
-/// With the stabilizers the paper's model tracks worse than the twist-free EZR on the jump
-/// and the hop (ZMP error RMS 6.5 against 6.3 mm, 7.9 against 7.4 mm on the shipped
-/// robot). Before the simulator conserved the robot's linear momentum in the air
-/// (`linear_momentum.rs`), the paper's model fell in both.
+/// With the stabilizers and without the angular stabilizer's integral, the paper's model
+/// tracks worse than the twist-free EZR on the jump and the hop (ZMP error RMS 5.1 against
+/// 4.7 mm, 8.0 against 5.7 mm on the shipped robot). Before the simulator conserved the
+/// robot's linear momentum in the air (`linear_momentum.rs`), the paper's model fell in
+/// both.
+///
+/// Its pass in closed loop is luck: the stabilizers' corrections move the plan off the pole,
+/// where the paper's chart is singular (the README's models section). Measured: with the
+/// angular gain at 0.51 instead of 0.5 both fail within 0.2 s (the hop's plan leaves its
+/// 60° zenith range at 0.06 s, the jump's robot falls at 0.17 s); with the integral (the
+/// default) the jump's plan leaves its zenith range after 4.9 s, while the twist-free EZR
+/// jumps all five.
 #[test]
-fn with_the_stabilizers_the_papers_model_tracks_worse_than_twist_free_ezr() {
+fn with_the_stabilizers_the_papers_model_tracks_worse_than_twist_free_ezr_and_is_fragile() {
     let m = robot("ezr_biped.toml");
+    let with = |sc, planner, integral: bool, angular_gain: f64| {
+        let mut cfg = Config {
+            planner,
+            ..Config::for_robot(sc, &m).unwrap()
+        };
+        if !integral {
+            cfg.control.angular.integral_time = 0.0;
+        }
+        cfg.control.angular.gain = angular_gain;
+        simulate(&m, &cfg).unwrap().0
+    };
+    let gain = Config::for_robot(Scenario::Jump, &m)
+        .unwrap()
+        .control
+        .angular
+        .gain;
     for (sc, margin) in [(Scenario::Jump, 1e-4), (Scenario::Hop, 3e-4)] {
-        let (paper, _) = run(&m, sc, PlannerKind::EzrPaper, false);
-        let (ezr, _) = run(&m, sc, PlannerKind::Ezr, false);
+        let paper = with(sc, PlannerKind::EzrPaper, false, gain);
+        let ezr = with(sc, PlannerKind::Ezr, false, gain);
         assert!(!paper.fell && !ezr.fell, "{sc:?}: {paper:?}");
         let rms = |x: &Metrics| x.tracking.zmp_error_rms_m.unwrap();
         assert!(
@@ -134,18 +158,42 @@ fn with_the_stabilizers_the_papers_model_tracks_worse_than_twist_free_ezr() {
             rms(&paper),
             rms(&ezr)
         );
+        let nudged = with(sc, PlannerKind::EzrPaper, false, gain * 1.02);
+        assert!(nudged.fell && nudged.duration_s < 0.2, "{sc:?}: {nudged:?}");
+        assert!(
+            !with(sc, PlannerKind::Ezr, false, gain * 1.02).fell,
+            "{sc:?}"
+        );
     }
+    let jump = with(Scenario::Jump, PlannerKind::EzrPaper, true, gain);
+    let why = jump.stop_reason.clone().unwrap_or_default();
+    assert!(jump.fell && why.contains("zenith angle"), "{jump:?}");
+    let ezr = with(Scenario::Jump, PlannerKind::Ezr, true, gain);
+    assert!(!ezr.fell && ezr.flights == ezr.flights_planned, "{ezr:?}");
 }
 
 #[test]
 fn the_whole_body_zmp_is_closer_to_the_measured_one_than_the_point_mass_zmp_on_jumps_and_hops() {
     // With the torso upright, the motion the whole-body shift was made for (balanced,
-    // the motion has no such shift to model).
+    // the motion has no such shift to model). Without the angular stabilizer's integral:
+    // with it the point mass's steady error is held off too, and the ZMP errors no longer
+    // part one way (measured, point mass / whole body, mm: the shipped robot's jump 9.4 /
+    // 9.8, hop 17.8 / 17.6; the second's 7.4 / 7.8 and 13.1 / 14.0), while the CoM errors
+    // still do (3.6 / 3.4, 5.0 / 4.5, 2.7 / 2.5, 3.6 / 3.3).
+    let run_with = |m: &RobotModel, sc: Scenario, planner: PlannerKind, torso: Torso| {
+        let mut cfg = Config {
+            planner,
+            torso,
+            ..Config::for_robot(sc, m).unwrap()
+        };
+        cfg.control.angular.integral_time = 0.0;
+        simulate(m, &cfg).unwrap()
+    };
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
         let m = robot(file);
         for sc in [Scenario::Jump, Scenario::Hop] {
-            let (pm, _) = run_with(&m, sc, PlannerKind::PointMass, false, Torso::Upright);
-            let (wb, _) = run_with(&m, sc, PlannerKind::WholeBody, false, Torso::Upright);
+            let (pm, _) = run_with(&m, sc, PlannerKind::PointMass, Torso::Upright);
+            let (wb, _) = run_with(&m, sc, PlannerKind::WholeBody, Torso::Upright);
             assert!(!pm.fell && !wb.fell);
             let (a, b) = (pm.tracking, wb.tracking);
             assert!(

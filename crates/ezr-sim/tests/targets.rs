@@ -1,9 +1,9 @@
 //! The tracking issue's targets, with the default control, where they are met: each
 //! assertion is one target at its value (ZMP error RMS at most 10 mm in the jump and the
 //! hop, CoM error RMS at most 5 mm, tipping at most 1 %, foot placement at most 2 cm, no
-//! fall), the run's ZMP (20 mm), tipping (1 %) and CoM (10 mm) too. The ones not met
-//! (Talos's hop CoM, 5.3 mm; Talos's run tipping, 1.7 %) are in the README and in
-//! `python/tests/test_robots.py`, not here. Talos: `python/tests/test_robots.py`.
+//! fall), the run's ZMP (20 mm), tipping (1 %) and CoM (10 mm) too. The one not met
+//! (Talos's run tipping, 1.1 %) is in the README and in `python/tests/test_robots.py`,
+//! not here. Talos: `python/tests/test_robots.py`.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, Torso, simulate};
 
@@ -41,17 +41,64 @@ fn jumps_and_hops_meet_the_zmp_tipping_placement_and_com_targets_on_both_shipped
     }
 }
 
+/// The angular-trajectory stabilizer's integral (`AngularStabilizer::integral_time`, the
+/// standing pendulum's time constant): the jumps and hops keep no steady horizontal CoM
+/// offset. A proportional push alone leaves a share of any steady tilt (a sole that rolls a
+/// fraction of a degree on the ground puts the whole robot millimetres off); measured on
+/// the shipped robot, the horizontal mean of the CoM error over the gait 1.8 → 0.4 mm in
+/// the jump, 1.9 → 0.7 in the hop; its RMS 3.7 → 3.2 and 4.7 → 4.3 mm (Talos's hop 5.3 →
+/// 4.4, `python/tests/test_robots.py`).
+#[test]
+fn jumps_and_hops_keep_no_steady_com_offset_with_the_angular_integral() {
+    let m = robot("ezr_biped.toml");
+    for sc in [Scenario::Jump, Scenario::Hop] {
+        let on = Config::for_robot(sc, &m).unwrap();
+        let want = (on.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
+        assert!((on.control.angular.integral_time - want).abs() < 1e-12);
+        let mut off = on;
+        off.control.angular.integral_time = 0.0;
+        let bias = |cfg: &Config| {
+            let (me, rec) = simulate(&m, cfg).unwrap();
+            assert!(!me.fell, "{sc:?}");
+            let n = rec.len() as f64;
+            let mean = [0, 1].map(|i| {
+                rec.iter()
+                    .map(|r| r.measured.com[i] - r.com_ref[i])
+                    .sum::<f64>()
+                    / n
+            });
+            (mean[0].hypot(mean[1]), me.tracking.com_error_rms_m.unwrap())
+        };
+        let ((b_on, rms_on), (b_off, rms_off)) = (bias(&on), bias(&off));
+        assert!(
+            b_on <= 0.001 && b_on < 0.5 * b_off,
+            "{sc:?}: steady CoM offset {b_on} m, {b_off} m without the integral"
+        );
+        assert!(
+            rms_on < rms_off - 0.0003,
+            "{sc:?}: CoM error RMS {rms_on} m, {rms_off} m without the integral"
+        );
+    }
+}
+
 /// The landing foot goes to its planned world foothold (`ControlGains::land_on_foothold`):
 /// in flight the legs are solved from the measured horizontal CoM, not the planned one.
 /// Off, a CoM a few mm off its plan at lift-off put the foot that far off its foothold,
 /// the support phase followed the real sole, and the drift added up over the jumps
 /// (measured on the shipped robot, largest placement error 0.48 → 0.16 cm in the jump and
 /// 0.42 → 0.16 in the hop, CoM error RMS 4.5 → 3.7 and 5.5 → 4.7 mm).
+///
+/// Checked without the angular stabilizer's integral (`AngularStabilizer::integral_time`),
+/// which holds the CoM on its plan by itself and so takes up most of the same drift: with
+/// it, off → on measured 0.20 → 0.16 cm (jump) and 0.3 → 0.2 (hop), CoM error RMS 3.2 mm
+/// and 4.3 mm either way; Talos's hop 0.3 → 0.2 cm. The foot is still sent to its
+/// foothold.
 #[test]
 fn jumps_and_hops_land_on_their_planned_footholds_and_the_com_stays_with_the_plan() {
     let m = robot("ezr_biped.toml");
     for sc in [Scenario::Jump, Scenario::Hop] {
-        let on = Config::for_robot(sc, &m).unwrap();
+        let mut on = Config::for_robot(sc, &m).unwrap();
+        on.control.angular.integral_time = 0.0;
         assert!(on.control.land_on_foothold);
         let mut off = on;
         off.control.land_on_foothold = false;
