@@ -34,7 +34,9 @@ pub struct ZmpStabilizer {
 /// integral_time)`, `e = reference − measured` in the zenith/azimuth tilt
 /// (`tan θ (cos φ, sin φ)`, support frame, about the planned foothold), so that a CoM
 /// lagging behind its planned angle is pushed back onto it. Clamped to ±`limit` in tilt;
-/// the integral is held within `limit / gain` and only runs in support.
+/// the integral is held within `limit / gain`, only runs in support, and is kept from one
+/// support phase to the next (a steady tilt is the same in every stance; reset at each
+/// touchdown it tracked worse in every jump and hop: Talos's hop 4.4 → 4.9 mm CoM error).
 ///
 /// The integral removes what a proportional push only shares out: a steady tilt. Measured on
 /// Talos's hop: its stance sole rolls 0.2° on the ground under the single-leg load (the
@@ -174,7 +176,10 @@ pub struct ControlGains {
     /// ZMP / CoM error RMS mm, largest placement error cm): the jump 5.8 / 4.5, 0.48 → 4.7 /
     /// 3.7, 0.16 (shipped robot), 4.8 / 3.6, 0.39 → 3.9 / 2.8, 0.12 (second), 6.7 / 5.7, 0.57
     /// → 5.9 / 4.2, 0.18 (Talos); the hop 6.4 / 5.5, 0.42 → 5.7 / 4.7, 0.16, 5.2 / 4.4, 0.34
-    /// → 4.4 / 3.6, 0.12, 8.6 / 7.1, 0.62 → 7.5 / 5.3, 0.17.
+    /// → 4.4 / 3.6, 0.12, 8.6 / 7.1, 0.62 → 7.5 / 5.3, 0.17. With the angular stabilizer's
+    /// integral, which holds the CoM on its plan by itself, it does less: the shipped
+    /// robot's jump 0.20 → 0.16 cm, its hop 0.3 → 0.2, the CoM errors the same to 0.1 mm
+    /// (`crates/ezr-sim/tests/targets.rs`).
     pub land_on_foothold: bool,
     /// Steer a periodic gait by its footholds: on the first tick of each flight that
     /// follows a support phase with an orbit target, the plan's flight restarts from the
@@ -210,7 +215,8 @@ pub struct ControlGains {
     /// touchdown's own height error. On in the jump and the hop; off in the run
     /// ([`crate::task::Config::new`]), whose touchdown restart already starts each support
     /// phase from the measured CoM (re-shoot on → off, ZMP / CoM error RMS mm: shipped 15.1 /
-    /// 8.9 → 13.6 / 6.9, second 13.1 / 6.7 → 11.0 / 5.2, Talos 19.2 / 6.8 → 17.6 / 5.6).
+    /// 8.9 → 13.6 / 6.9, second 13.1 / 6.7 → 11.0 / 5.2, Talos 19.2 / 6.8 → 17.6 / 5.6; the
+    /// landing servos then switched in one tick).
     pub touchdown_reshoot: bool,
     /// The inverse kinematics' work per tick, shared by every solve of the tick (the
     /// reach retries included): see [`IK_TICK_BUDGET`].
@@ -264,7 +270,8 @@ impl Default for ControlGains {
     /// touchdown, the re-shoot off.
     ///
     /// Measured on the six scenarios (jump, hop, run, on both shipped robots), one setting
-    /// moved at a time, everything else default. Every check passes with: ZMP gain 0.1 to
+    /// moved at a time, everything else default (before the angular stabilizer's
+    /// integral). Every check passes with: ZMP gain 0.1 to
     /// 0.3 (0 loses the run; before the run passed, 0.5 lost the hop and 1.0 the jump);
     /// angular gain 0.3 to 0.7; force rate 0.05 to 0.1 s and time constant 20 to 30 ms
     /// (0.04 s or 15 ms bring back bounces in the hop); landing servo time 0.08 to 0.12 s.

@@ -133,7 +133,8 @@ impl Stance {
     /// the shipped robot's stance (3.4 % the second robot's) with the run's default control.
     /// With the margin the ramp stops at it, the rest of the correction is left to the next
     /// strides' foot placement, and the run tips in 0.5 % and 0.7 % of its stance (Talos
-    /// 1.7 %), its ZMP and CoM errors within 0.1 mm. (Measured first with the run's
+    /// 1.7 %; 0.4, 0.6 and 1.1 % since its landing servos release over `kd / kp`,
+    /// [`Config::landing_release`]), its ZMP and CoM errors within 0.1 mm. (Measured first with the run's
     /// re-shoot still on: 6.7, 4.7 and 3.7 % → 0.7, 0.7 and 1.8 %.) The jumps and hops,
     /// whose ZMP stays near the sole's centre, do not change.
     pub fn plan_polygon(&self, margin: f64) -> SupportPolygon {
@@ -385,7 +386,7 @@ impl Config {
     /// | setting | scales by |
     /// |---|---|
     /// | run stride length, swing-foot height, jump crouch depth and foot clearance, ZMP and force-control limits | `λ` |
-    /// | run support and flight times, jump and hop phase times, landing time, force-control rate and time constant | `√λ` (whole ticks) |
+    /// | run support and flight times, jump and hop phase times, landing time and release, force-control rate and time constant | `√λ` (whole ticks) |
     /// | run touchdown speed | `√λ` |
     /// | servo torque limit | `μ λ` (torque ∝ m g L) |
     /// | servo stiffness `kp` (normal and landing) | `ι / λ`, `ι = J / J₀` |
@@ -396,8 +397,11 @@ impl Config {
     /// the default robot's closed-loop frequency `√(kp / J)` in units of the robot's own
     /// time, and its damping ratio `kd / (2 √(kp J))` (see [`Similarity`]). For a scaled
     /// copy (`J ∝ m L²`) these are `μ λ` and `μ λ √λ`. Dimensionless gains (ZMP, angular,
-    /// compliance, swing feedback) are the same for every robot. Explicit settings made
-    /// on the returned value override all this.
+    /// compliance, swing feedback) are the same for every robot. Two settings are derived
+    /// from the robot's standing height instead of scaled: the foot torque control's leak
+    /// and the angular stabilizer's integral time, both the standing pendulum's time
+    /// constant `√(z_stand / g)`. Explicit settings made on the returned value override
+    /// all this.
     pub fn for_robot(scenario: Scenario, model: &RobotModel) -> Result<Self, SetupError> {
         Self::for_robot_at(scenario, model, Self::new(scenario).dt)
     }
@@ -464,7 +468,8 @@ impl Config {
     ///   capped at one). The CoM error a stance can build is undone at the next touchdown,
     ///   so the centre of pressure can follow the plan's ZMP as tightly as the servos let
     ///   it; in a jump or a hop nothing restarts the plan and the same setting lets the CoM
-    ///   drift (the shipped robot's jump 4.7 / 3.7 → 27.1 / 13.7 mm ZMP / CoM error RMS).
+    ///   drift (the shipped robot's jump 4.7 / 3.7 → 27.1 / 13.7 mm ZMP / CoM error RMS,
+    ///   measured before the angular stabilizer's integral).
     /// - Its angular-trajectory stabilizer is off: the restart at each touchdown puts the
     ///   plan back on the robot's angle, and within a stance the stabilizer's CoM push
     ///   competes with the centre of pressure the foot drives to the plan's ZMP.
@@ -473,7 +478,8 @@ impl Config {
     ///   one from the measured CoM. With the run's other settings and the sole's margin
     ///   (ZMP error RMS mm, tipping, CoM error RMS mm; re-shoot on → off): shipped 15.1,
     ///   0.7 %, 8.9 → 13.6, 0.5 %, 6.9; second 13.1, 0.7 %, 6.7 → 11.0, 0.7 %, 5.2; Talos
-    ///   19.2, 1.8 %, 6.8 → 17.6, 1.7 %, 5.6.
+    ///   19.2, 1.8 %, 6.8 → 17.6, 1.7 %, 5.6 (the landing servos then switched in one
+    ///   tick).
     /// - It releases its landing servos over the normal servos' time constant `kd / kp`
     ///   instead of the landing time ([`Config::landing_release`]): its stance is too short
     ///   for the longer release.
@@ -497,8 +503,8 @@ impl Config {
     /// time, 98.8 mm: the first tenth of a second is where the centre of pressure has to be
     /// held. Upright, the commanded motion's momentum is not the plan's and the foot cannot
     /// put the centre of pressure on its ZMP: the shipped robot's run upright with today's
-    /// control (the margin, no re-shoot), 57.6 mm, 7.7 %, 7.8 mm, 0.93 m/s, against 13.6 mm,
-    /// 0.5 %, 6.9 mm, 1.07 m/s balanced.
+    /// control, 57.9 mm, 7.7 %, 7.9 mm, 0.93 m/s, against 13.1 mm, 0.4 %, 6.8 mm, 1.07 m/s
+    /// balanced.
     pub fn new(scenario: Scenario) -> Self {
         let mut control = ControlGains::default();
         let dt = 0.001;

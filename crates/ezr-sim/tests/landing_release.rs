@@ -82,7 +82,8 @@ fn releasing_the_landing_servos_gradually_brings_the_zmp_closer_to_the_plan() {
             let (moff, _) = simulate(&m, &off).unwrap();
             assert!(!mon.fell && !moff.fell);
             let (a, b) = (mon.tracking, moff.tracking);
-            // Measured: 0.70 and 0.59 of the error in the hop, 0.89 and 0.91 in the jump.
+            // Measured: 0.64 and 0.63 of the error in the hop, 0.73 and 0.66 in the jump
+            // (0.70 and 0.59, 0.89 and 0.91 before the angular stabilizer's integral).
             assert!(
                 a.zmp_error_rms_m.unwrap() < share * b.zmp_error_rms_m.unwrap(),
                 "{file} {sc:?}: {a:?} against {b:?}"
@@ -101,8 +102,9 @@ fn releasing_the_landing_servos_gradually_brings_the_zmp_closer_to_the_plan() {
 /// The run's landing servos hand over to the normal ones over the servos' own time
 /// constant `kd / kp` (`Config::landing_release`), not in one tick: switched at once, the
 /// stiffness step on a leg with the landing's position error threw the centre of pressure
-/// across the sole at every switch (measured, ZMP error max against the plan: 123.6 → 60.2
-/// mm on the shipped robot, 102.9 → 49.2 on the second; Talos's run tipping 1.7 → 1.1 %).
+/// towards the sole's edge for a tick (the heel in most of Talos's stances). Measured, the
+/// largest ZMP error against the plan: 123.6 → 60.2 mm on the shipped robot, 102.9 → 49.2
+/// on the second (Talos's run tipping 1.7 → 1.1 %, not checked here).
 #[test]
 fn the_runs_landing_servos_release_over_the_servos_time_constant() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {

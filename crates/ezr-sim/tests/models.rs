@@ -173,7 +173,7 @@ fn with_the_stabilizers_the_papers_model_tracks_worse_than_twist_free_ezr_and_is
 }
 
 #[test]
-fn the_whole_body_zmp_is_closer_to_the_measured_one_than_the_point_mass_zmp_on_jumps_and_hops() {
+fn without_the_angular_integral_the_whole_body_zmp_beats_the_point_mass_on_jumps_and_hops() {
     // With the torso upright, the motion the whole-body shift was made for (balanced,
     // the motion has no such shift to model). Without the angular stabilizer's integral:
     // with it the point mass's steady error is held off too, and the ZMP errors no longer

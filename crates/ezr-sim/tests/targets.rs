@@ -13,8 +13,9 @@ fn robot(file: &str) -> RobotModel {
 }
 
 /// Every jump and hop of both shipped robots meets the ZMP (10 mm), tipping (1 %),
-/// placement (2 cm) and CoM (5 mm) targets. The CoM measured 3.7 and 4.7 mm on the
-/// shipped robot's jump and hop, 2.8 and 3.6 on the second's. Before the touchdown re-shoot
+/// placement (2 cm) and CoM (5 mm) targets. The CoM measured 3.2 and 4.3 mm on the
+/// shipped robot's jump and hop, 2.4 and 3.3 on the second's (3.7 and 4.7, 2.8 and 3.6
+/// before the angular stabilizer's integral). Before the touchdown re-shoot
 /// was made in the plan (a command offset back to the plan by lift-off, the ZMP resolved
 /// without it) the jump read 7.4 and 5.3 mm; before the landing foot went to its planned
 /// world foothold (`ControlGains::land_on_foothold`) the shipped robot's hop read 5.5.
@@ -147,15 +148,15 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
         assert_eq!(mon.flights, mon.flights_planned);
         let a = &mon.tracking;
         assert_eq!(a.touchdowns_missed, 0);
-        // Measured: CoM 6.9 mm, placement 0.5 cm on the shipped robot; 5.2 mm, 0.4 cm on
+        // Measured: CoM 6.8 mm, placement 0.5 cm on the shipped robot; 5.2 mm, 0.4 cm on
         // the second.
         assert!(a.com_error_rms_m.unwrap() <= 0.010, "{file}: {a:?}");
         assert!(
             a.touchdown_placement_error_max_m.unwrap() <= 0.02,
             "{file}: {a:?}"
         );
-        // The ZMP (RMS at most 20 mm) and tipping (at most 1 %) targets: measured 13.6 mm,
-        // 0.5 % and 11.0 mm, 0.7 % (see
+        // The ZMP (RMS at most 20 mm) and tipping (at most 1 %) targets: measured 13.1 mm,
+        // 0.4 % and 10.2 mm, 0.6 % (see
         // `the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it` and
         // `the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat`).
         assert!(a.zmp_error_rms_m.unwrap() <= 0.02, "{file}: {a:?}");
@@ -169,8 +170,8 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
 /// the commanded motion's pitch momentum ran from −7 to +9 kg·m²/s within each stance of
 /// the shipped robot (the legs' swing, recomputed from the joint references), which no
 /// centre of pressure on the plan's ZMP can give. Measured with the default control (ZMP
-/// error RMS mm, speed of the designed): 13.6, 1.00 (shipped) and 11.0, 1.00 (second);
-/// upright 57.6, 0.87 and 47.4, 0.87; without the foot torque control 83.6, 0.93 and 62.6,
+/// error RMS mm, speed of the designed): 13.1, 1.00 (shipped) and 10.2, 1.00 (second);
+/// upright 57.9, 0.87 and 47.3, 0.87; without the foot torque control 85.6, 0.93 and 63.1,
 /// 0.92.
 #[test]
 fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
@@ -211,9 +212,10 @@ fn the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it() {
 /// sole's edge) holds because its plan keeps its ZMP the ZMP stabilizer's limit inside the
 /// sole (`Config::sole_margin`, `Stance::plan_polygon`). Planned on the whole sole, the
 /// deadbeat stride correction ramped the ZMP to within 5-10 mm of the outer edge before
-/// every lift-off and the foot rolled onto it (measured: 5.5 % and 3.4 % on the shipped and
-/// the second robot, against 0.5 % and 0.7 % with the margin; the ZMP and CoM errors
-/// within 0.1 mm either way).
+/// every lift-off and the foot rolled onto it (measured: 7.4 % and 3.7 % on the shipped and
+/// the second robot, against 0.4 % and 0.6 % with the margin; the ZMP errors within 0.4 mm
+/// and the CoM errors within 0.1 mm either way; 5.5 % and 3.4 % against 0.5 % and 0.7 %
+/// with the landing servos switched in one tick, as they were).
 #[test]
 fn the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
@@ -240,8 +242,8 @@ fn the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat() {
 /// (`ControlGains::touchdown_reshoot`), which re-plans a support phase's height from the
 /// robot's at touchdown. The run's touchdown restart already starts each support phase
 /// from the measured CoM; with the re-shoot on as well the CoM error is larger on both
-/// shipped robots (measured: 8.9 against 6.9 mm, 6.7 against 5.2) and the ZMP error too
-/// (15.1 against 13.6, 13.1 against 11.0). The jumps and the hops keep it (see
+/// shipped robots (measured: 8.9 against 6.8 mm, 6.7 against 5.2) and the ZMP error too
+/// (14.0 against 13.1, 12.0 against 10.2). The jumps and the hops keep it (see
 /// `ControlGains::touchdown_reshoot`).
 #[test]
 fn the_run_needs_no_touchdown_reshoot() {
