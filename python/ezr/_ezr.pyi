@@ -57,7 +57,7 @@ class Trajectory:
     ground reaction force m(z̈+g).
 
     Gait results (``plan_jump``, ``plan_hop``, ``plan_run``) carry: t (s); phase (int8,
-    0 support / 1 flight); phase_index; support_foot (int8, -1 none / 0 left / 1 right);
+    0 support / 1 flight / 2 stand, double support); phase_index; support_foot (int8, -1 none / 0 left / 1 right);
     com, com_velocity, com_acceleration (N×3, world, m, m/s, m/s²); foot_left, foot_right,
     swing_foot (N×3, world sole centres, m; in flight the swing foot is the one landing
     next); zmp (N×2, support frame, m; 0 in flight as in the paper's plots); zmp_world (N×2,

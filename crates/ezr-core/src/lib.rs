@@ -17,6 +17,7 @@
 //! - [`quintic`], [`schedule`]: quintic segments and piecewise schedules.
 //! - [`zmp_reference`]: support polygon and piecewise-linear ZMP references.
 //! - [`flight`]: the flight phase (projectile CoM, foot placement eq. 23).
+//! - [`stand`]: double support (both feet down, the ZMP in both soles' box).
 //! - [`plan`]: phases and plans (sequences of phases); [`gait`]: jump, hop and run builders.
 //! - [`planner`]: the tick API (`step()` one control period, bulk `fill`).
 //!
@@ -41,6 +42,7 @@ pub mod planner;
 pub mod quintic;
 pub mod schedule;
 pub mod spherical;
+pub mod stand;
 pub mod support;
 pub mod zmp;
 pub mod zmp_reference;

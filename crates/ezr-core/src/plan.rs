@@ -91,6 +91,31 @@ pub enum PhaseKind {
         /// Duration, s.
         duration: f64,
     },
+    /// Double support: both feet planted ([`FootMotion::Planted`]); the support frame is the
+    /// world frame translated to `origin`, a point on the ground between the soles. The
+    /// CoM moves as in single support (the ZMP equations hold about any point of the
+    /// ground), its ZMP reference and polygon relative to `origin` (the polygon within both
+    /// soles' hull: [`SupportPolygon::double_support`](crate::zmp_reference::SupportPolygon::double_support)).
+    Stand {
+        /// The support frame's origin, world, m (its height the ground's).
+        origin: [f64; 3],
+        /// The phase itself (z(t) relative to `origin`, ZMP reference).
+        phase: SupportPhase,
+    },
+}
+
+impl PhaseKind {
+    /// A support or stand phase's own data and its support frame's origin (the foothold or
+    /// the stand's origin, world, m); `None` for a flight.
+    pub fn support(&self) -> Option<(&SupportPhase, [f64; 3])> {
+        match self {
+            PhaseKind::Support {
+                foothold, phase, ..
+            } => Some((phase, *foothold)),
+            PhaseKind::Stand { origin, phase } => Some((phase, *origin)),
+            PhaseKind::Flight { .. } => None,
+        }
+    }
 }
 
 /// One phase: its kind and both feet's motion (`[left, right]`).
@@ -106,15 +131,16 @@ impl Phase {
     /// Duration, s.
     pub fn duration(&self) -> f64 {
         match &self.kind {
-            PhaseKind::Support { phase, .. } => phase.duration(),
+            PhaseKind::Support { phase, .. } | PhaseKind::Stand { phase, .. } => phase.duration(),
             PhaseKind::Flight { duration } => *duration,
         }
     }
-    /// `"support"` or `"flight"`.
+    /// Support, flight or stand.
     pub fn label(&self) -> PhaseLabel {
         match self.kind {
             PhaseKind::Support { .. } => PhaseLabel::Support,
             PhaseKind::Flight { .. } => PhaseLabel::Flight,
+            PhaseKind::Stand { .. } => PhaseLabel::Stand,
         }
     }
 }
@@ -126,6 +152,8 @@ pub enum PhaseLabel {
     Support,
     /// Flight.
     Flight,
+    /// Double support.
+    Stand,
 }
 
 /// Shortest control tick a plan accepts, s (100 kHz). Finer ticks only multiply the
@@ -203,8 +231,14 @@ pub enum PlanError {
         /// The tick, s.
         dt: f64,
     },
-    /// The first phase must be a support phase (a plan starts on the ground).
+    /// The first phase must be a support or stand phase (a plan starts on the ground).
     FirstPhaseNotSupport,
+    /// A stand phase must have both feet planted ([`FootMotion::Planted`]) at the height of
+    /// its origin (within 1e-9 m).
+    StandFeetNotPlanted {
+        /// Phase index.
+        index: usize,
+    },
     /// Two flights in a row: merge them into one.
     ConsecutiveFlights {
         /// Index of the second flight.
@@ -256,8 +290,15 @@ impl fmt::Display for PlanError {
                 "phase {index}: duration {duration} s must be a whole number (>= 1) of ticks dt = {dt} s"
             ),
             PlanError::FirstPhaseNotSupport => {
-                write!(f, "the first phase of a plan must be a support phase")
+                write!(
+                    f,
+                    "the first phase of a plan must be a support or stand phase"
+                )
             }
+            PlanError::StandFeetNotPlanted { index } => write!(
+                f,
+                "phase {index}: a stand needs both feet planted at its origin's height"
+            ),
             PlanError::ConsecutiveFlights { index } => {
                 write!(
                     f,
@@ -364,12 +405,20 @@ impl<const N: usize> Plan<N> {
         }
         let ticks = k as u64;
         let total = self.checked_total(index, ticks)?;
+        if let PhaseKind::Stand { origin, .. } = &phase.kind {
+            let planted = phase.feet.iter().all(
+                |m| matches!(m, FootMotion::Planted(p) if (p[2] - origin[2]).abs() <= PLAN_TOL),
+            );
+            if !planted {
+                return Err(PlanError::StandFeetNotPlanted { index });
+            }
+        }
         match (
             index.checked_sub(1).and_then(|i| self.phases[i]),
             &phase.kind,
         ) {
             (None, PhaseKind::Flight { .. }) => return Err(PlanError::FirstPhaseNotSupport),
-            (None, PhaseKind::Support { .. }) => {}
+            (None, PhaseKind::Support { .. } | PhaseKind::Stand { .. }) => {}
             (Some(prev), kind) => {
                 let (h, vz) = self.end_height(&prev, index - 1);
                 match kind {
@@ -385,6 +434,10 @@ impl<const N: usize> Plan<N> {
                         foothold,
                         phase: sp,
                         ..
+                    }
+                    | PhaseKind::Stand {
+                        origin: foothold,
+                        phase: sp,
                     } => {
                         let b = sp.z().eval(0.0);
                         for (quantity, a, s) in [
@@ -436,6 +489,10 @@ impl<const N: usize> Plan<N> {
         match &p.kind {
             PhaseKind::Support {
                 foothold, phase, ..
+            }
+            | PhaseKind::Stand {
+                origin: foothold,
+                phase,
             } => {
                 let b = phase.z().eval(phase.duration());
                 (foothold[2] + b.p, b.v)
@@ -485,7 +542,11 @@ impl<const N: usize> Plan<N> {
             .skip(flight)
         {
             let Some(phase) = slot.as_mut() else { continue };
-            if let PhaseKind::Support { foothold, .. } = &mut phase.kind {
+            if let PhaseKind::Support { foothold, .. }
+            | PhaseKind::Stand {
+                origin: foothold, ..
+            } = &mut phase.kind
+            {
                 if k > flight {
                     foothold[0] += d[0];
                     foothold[1] += d[1];

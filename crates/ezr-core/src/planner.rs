@@ -24,13 +24,14 @@ pub struct Sample {
     /// Index of the phase this sample belongs to (a boundary sample belongs to the phase
     /// that starts there, except the plan's last sample).
     pub phase_index: usize,
-    /// Support or flight (`None` only in `Sample::default()`).
+    /// Support, flight or stand (`None` only in `Sample::default()`).
     pub phase: Option<PhaseLabel>,
-    /// Stance foot, `None` in flight.
+    /// Stance foot, `None` in flight and in a stand (both feet down).
     pub support_foot: Option<Foot>,
     /// CoM position (m), velocity (m/s), acceleration (m/s²), world frame.
     pub com: Cartesian,
-    /// CoM relative to the support point, support frame; `None` in flight.
+    /// CoM relative to the support point (a stand's origin), support frame; `None` in
+    /// flight.
     pub com_support: Option<Cartesian>,
     /// θ, φ and their rates (rad, rad/s, rad/s²) about the support point; `None` in flight.
     pub angles: Option<Angles>,
@@ -118,10 +119,12 @@ impl core::error::Error for FillError {}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Mode {
+    /// Single support on `Some(foot)`, or a stand (`None`, both feet down), about
+    /// `foothold` (the stand's origin).
     Support {
         integ: SupportIntegrator,
         foothold: [f64; 3],
-        foot: Foot,
+        foot: Option<Foot>,
     },
     Flight {
         lo: Cartesian,
@@ -212,15 +215,17 @@ pub struct Planner<const N: usize> {
     orbit: OrbitStats,
 }
 
-fn support_of(phase: &Phase) -> Result<(&crate::support::SupportPhase, [f64; 3], Foot), StepError> {
-    match &phase.kind {
-        PhaseKind::Support {
-            foot,
-            foothold,
-            phase,
-        } => Ok((phase, *foothold, *foot)),
-        PhaseKind::Flight { .. } => Err(StepError::BadPlan),
-    }
+/// A support or stand phase's data, its support frame's origin (world, m) and its stance
+/// foot (`None` for a stand).
+fn support_of(
+    phase: &Phase,
+) -> Result<(&crate::support::SupportPhase, [f64; 3], Option<Foot>), StepError> {
+    let foot = match &phase.kind {
+        PhaseKind::Support { foot, .. } => Some(*foot),
+        _ => None,
+    };
+    let (sp, origin) = phase.kind.support().ok_or(StepError::BadPlan)?;
+    Ok((sp, origin, foot))
 }
 
 /// Foot position and velocity (world) of `motion` at local time `tau` with CoM `com`.
@@ -369,7 +374,7 @@ impl<const N: usize> Planner<N> {
                 foothold,
                 foot,
             } => {
-                let PhaseKind::Support { phase: sp, .. } = &phase.kind else {
+                let Some((sp, _)) = phase.kind.support() else {
                     *s = Sample::default();
                     return;
                 };
@@ -383,7 +388,7 @@ impl<const N: usize> Planner<N> {
                 let rel = cartesian_from_tilt(&tilt, zb.to_array());
                 let angles = angles_from_tilt(&tilt, *phi_hint);
                 *phi_hint = angles.phi;
-                s.support_foot = Some(*foot);
+                s.support_foot = *foot;
                 s.com = offset(&rel, foothold);
                 s.com_support = Some(rel);
                 s.angles = Some(angles);
@@ -429,11 +434,8 @@ impl<const N: usize> Planner<N> {
         feet: [([f64; 3], [f64; 3]); 2],
     ) -> Result<(Mode, Option<(f64, f64)>), StepError> {
         match &phase.kind {
-            PhaseKind::Support {
-                foot,
-                foothold,
-                phase: sp,
-            } => {
+            PhaseKind::Support { .. } | PhaseKind::Stand { .. } => {
+                let (sp, foothold, foot) = support_of(phase)?;
                 let zb = sp.z().eval(0.0);
                 let mut st = SupportState::default();
                 for i in 0..2 {
@@ -450,8 +452,8 @@ impl<const N: usize> Planner<N> {
                 Ok((
                     Mode::Support {
                         integ,
-                        foothold: *foothold,
-                        foot: *foot,
+                        foothold,
+                        foot,
                     },
                     dev,
                 ))

@@ -143,6 +143,38 @@ impl SupportPolygon {
         ]
     }
 
+    /// The ZMP box of a double support, relative to `origin` (world x-y, m): the left sole
+    /// centred at `left`, the right at `right` (world x-y, m), each with the polygon
+    /// `sole` of the left foot (the right foot's is its [`mirrored`](Self::mirrored) copy).
+    /// Its x range is where both soles overlap in x; its y range runs from the right
+    /// sole's right edge to the left sole's left edge. Each of its corners lies in one
+    /// sole, so the box lies in the soles' convex hull (it is the hull for soles side by
+    /// side). [`ZmpReferenceError::EmptyPolygon`] when the soles do not overlap in x or the
+    /// left one is not to the left of the right one.
+    pub fn double_support(
+        left: [f64; 2],
+        right: [f64; 2],
+        sole: &SupportPolygon,
+        origin: [f64; 2],
+    ) -> Result<Self, ZmpReferenceError> {
+        let r = sole.mirrored();
+        let x_min = (left[0] + sole.x_min).max(right[0] + r.x_min);
+        let x_max = (left[0] + sole.x_max).min(right[0] + r.x_max);
+        // The left sole's whole y range must lie left of the right one's for the box to
+        // join them.
+        if !(left[1] + sole.y_min >= right[1] + r.y_min
+            && left[1] + sole.y_max >= right[1] + r.y_max)
+        {
+            return Err(ZmpReferenceError::EmptyPolygon);
+        }
+        Self::new(
+            x_min - origin[0],
+            x_max - origin[0],
+            right[1] + r.y_min - origin[1],
+            left[1] + sole.y_max - origin[1],
+        )
+    }
+
     /// Mirror across the x axis (y → −y): the polygon of the other foot.
     pub fn mirrored(&self) -> Self {
         SupportPolygon {

@@ -332,7 +332,8 @@ fn collect<const N: usize>(
         }
         phase.push(match s.phase {
             Some(PhaseLabel::Flight) => 1i8,
-            _ => 0,
+            Some(PhaseLabel::Stand) => 2,
+            Some(PhaseLabel::Support) | None => 0,
         });
         phase_index.push(s.phase_index as f64);
         support.push(match s.support_foot {
@@ -810,7 +811,7 @@ fn plan_run(
 /// ignores the angular-momentum rate) or "whole_body" (the point mass's CoM with the ZMP
 /// of the planned whole-body motion). log: write an MCAP
 /// file there, created before the run (the loop's topics /ezr/rt/* and /ezr/truth). Returns a Trajectory with, per tick: t (s, the plan's time: it jumps forward where a landing foot ended a flight early); phase (int8, planned 0 support /
-/// 1 flight); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
+/// 1 flight / 2 stand); support_foot (int8, planned, -1 none / 0 left / 1 right); com_ref, com (N×3,
 /// planned and measured CoM, world, m); zmp_ref, zmp (N×2, planned and measured ZMP,
 /// world, m, 0 where undefined) with zmp_ref_valid, zmp_valid (bool); "planned" is the
 /// plan before any feedback moved it (no stabilizer correction); zmp_cmd (N×2, the ZMP
@@ -998,7 +999,11 @@ fn simulate(
     c.i8s.push((
         "phase",
         recs.iter()
-            .map(|r| i8::from(r.phase == Some(PhaseLabel::Flight)))
+            .map(|r| match r.phase {
+                Some(PhaseLabel::Flight) => 1i8,
+                Some(PhaseLabel::Stand) => 2,
+                Some(PhaseLabel::Support) | None => 0,
+            })
             .collect(),
     ));
     c.i8s.push((

@@ -75,7 +75,7 @@ typedef struct {
 
 typedef struct {
     uint32_t version;
-    uint32_t phase;            /* 0 none, 1 support, 2 flight */
+    uint32_t phase;            /* 0 none, 1 support, 2 flight, 3 stand */
     int32_t support_foot;      /* 0 left, 1 right, -1 none */
     uint32_t zmp_valid;
     uint64_t command_sequence;

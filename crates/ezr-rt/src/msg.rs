@@ -307,7 +307,8 @@ pub struct Status {
 pub struct PlanTelemetry {
     /// [`INTERFACE_VERSION`].
     pub version: u32,
-    /// 0: no phase (before the start or after the end), 1: support, 2: flight.
+    /// 0: no phase (before the start or after the end), 1: support, 2: flight, 3: stand
+    /// (double support).
     pub phase: u32,
     /// Planned stance foot: 0 left, 1 right, −1 none (flight).
     pub support_foot: i32,

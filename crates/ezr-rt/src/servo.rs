@@ -616,6 +616,7 @@ impl Servo {
             None => 0,
             Some(PhaseLabel::Support) => 1,
             Some(PhaseLabel::Flight) => 2,
+            Some(PhaseLabel::Stand) => 3,
         };
         p.support_foot = s.support_foot.map_or(-1, |f| f.index() as i32);
         let plan = cmd.plan;
