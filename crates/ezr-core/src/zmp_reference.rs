@@ -160,8 +160,8 @@ impl SupportPolygon {
         let r = sole.mirrored();
         let x_min = (left[0] + sole.x_min).max(right[0] + r.x_min);
         let x_max = (left[0] + sole.x_max).min(right[0] + r.x_max);
-        // The left sole's whole y range must lie left of the right one's for the box to
-        // join them.
+        // The left sole must not reach further right, nor less far left, than the right
+        // one: otherwise the feet are crossed and the box would not join them.
         if !(left[1] + sole.y_min >= right[1] + r.y_min
             && left[1] + sole.y_max >= right[1] + r.y_max)
         {

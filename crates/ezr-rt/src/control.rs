@@ -260,6 +260,11 @@ pub const IK_TICK_BUDGET: IkBudget = IkBudget {
     factorizations: 3,
 };
 
+/// The default robot's standing pendulum time constant `√(z_stand / g)`, s (z_stand 0.765 m):
+/// the foot torque control's leak and the angular stabilizer's integral time in
+/// [`ControlGains::default`] ([`crate::task::Config::scaled`] derives each robot's).
+pub const DEFAULT_PENDULUM_TIME: f64 = 0.2793;
+
 impl Default for ControlGains {
     /// Angular-trajectory stabilizer gain 0.5 with its integral over the default robot's
     /// pendulum time constant (0.2793 s; [`crate::task::Config::scaled`] derives each
@@ -298,12 +303,12 @@ impl Default for ControlGains {
                 limit: 0.03,
                 dcm_gain: 1.0,
             },
-            // The integral's time: the default robot's `√(0.765 m / g)` (see
+            // The integral's time: the default robot's pendulum time (see
             // `AngularStabilizer`).
             angular: AngularStabilizer {
                 gain: 0.5,
                 limit: 0.05,
-                integral_time: 0.2793,
+                integral_time: DEFAULT_PENDULUM_TIME,
             },
             observer: 0.0,
             torso_compliance: 0.5,
@@ -320,10 +325,10 @@ impl Default for ControlGains {
                 limit: 0.03,
             },
             // The default robot's (see `FootTorqueControl`): its servos' kp / kd = 20000 /
-            // 200, √(0.765 m / g), its landing time.
+            // 200, its pendulum time, its landing time.
             foot: FootTorqueControl {
                 rate: 100.0,
-                time_constant: 0.2793,
+                time_constant: DEFAULT_PENDULUM_TIME,
                 after_touchdown: 0.1,
                 limit: 400.0,
             },
