@@ -326,15 +326,30 @@ impl core::error::Error for PlanError {}
 /// Tolerance of the plan's continuity checks (m, m/s).
 pub const PLAN_TOL: f64 = 1e-9;
 
-/// A validated sequence of up to `N` phases, ticked every `dt` seconds, starting from
-/// `initial` (tilt state relative to the first foothold) with azimuth hint `phi0` (rad, used
-/// while the CoM is exactly above the foot).
+/// A validated sequence of phases, ticked every `dt` seconds, starting from `initial` (tilt
+/// state relative to the first foothold) with azimuth hint `phi0` (rad, used while the CoM
+/// is exactly above the foot).
+///
+/// Phases have global indices `0, 1, 2, …` in the order they were pushed. The plan holds at
+/// most `N` of them at once: a plan built before its first tick holds all of its phases;
+/// a rolling plan (the [`sequencer`](crate::sequencer)'s) appends phases while it runs and
+/// retires those already run ([`retire_before`](Self::retire_before)), so it can run for
+/// ever in fixed memory. The caps ([`MAX_DURATION`], [`MAX_SAMPLES`]) apply to the phases
+/// held.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plan<const N: usize> {
+    /// Phase `i` (global index) in slot `i % N`, for `first <= i < len`.
     phases: [Option<Phase>; N],
     ticks: [u64; N],
-    /// Sum of `ticks[..len]`, at most `MAX_SAMPLES - 1`.
+    /// World CoM height (m) and vertical speed (m/s) at the end of each held phase.
+    ends: [(f64, f64); N],
+    /// Ticks of every phase pushed so far, retired ones included.
     total: u64,
+    /// Ticks of the retired phases (global indices below `first`).
+    retired: u64,
+    /// Global index of the oldest phase held.
+    first: usize,
+    /// Phases pushed so far (the next phase's global index).
     len: usize,
     dt: f64,
     model: AngularVelocityModel,
@@ -373,7 +388,10 @@ impl<const N: usize> Plan<N> {
         Ok(Plan {
             phases: [None; N],
             ticks: [0; N],
+            ends: [(0.0, 0.0); N],
             total: 0,
+            retired: 0,
+            first: 0,
             len: 0,
             dt,
             model,
@@ -383,10 +401,11 @@ impl<const N: usize> Plan<N> {
         })
     }
 
-    /// Append a phase after checking it (see [`PlanError`]). On error the plan is unchanged.
+    /// Append a phase after checking it (see [`PlanError`]): it gets global index
+    /// [`len`](Self::len). On error the plan is unchanged.
     pub fn push(&mut self, phase: Phase) -> Result<(), PlanError> {
         let index = self.len;
-        if index == N {
+        if index - self.first >= N {
             return Err(PlanError::Full { rejected: phase });
         }
         let d = phase.duration();
@@ -413,14 +432,14 @@ impl<const N: usize> Plan<N> {
                 return Err(PlanError::StandFeetNotPlanted { index });
             }
         }
-        match (
-            index.checked_sub(1).and_then(|i| self.phases[i]),
-            &phase.kind,
-        ) {
+        let prev = index
+            .checked_sub(1)
+            .and_then(|i| self.phase(i).map(|p| (*p, self.ends[i % N])));
+        let start = match (&prev, &phase.kind) {
             (None, PhaseKind::Flight { .. }) => return Err(PlanError::FirstPhaseNotSupport),
-            (None, PhaseKind::Support { .. } | PhaseKind::Stand { .. }) => {}
-            (Some(prev), kind) => {
-                let (h, vz) = self.end_height(&prev, index - 1);
+            (None, PhaseKind::Support { .. } | PhaseKind::Stand { .. }) => (0.0, 0.0),
+            (Some((prev, (h, vz))), kind) => {
+                let (h, vz) = (*h, *vz);
                 match kind {
                     PhaseKind::Flight { .. } => {
                         if matches!(prev.kind, PhaseKind::Flight { .. }) {
@@ -455,16 +474,20 @@ impl<const N: usize> Plan<N> {
                         }
                     }
                 }
+                (h, vz)
             }
-        }
-        self.phases[index] = Some(phase);
-        self.ticks[index] = ticks;
+        };
+        let end = self.end_height(&phase, start);
+        self.phases[index % N] = Some(phase);
+        self.ticks[index % N] = ticks;
+        self.ends[index % N] = end;
         self.total = total;
         self.len += 1;
         Ok(())
     }
 
-    /// The plan's total ticks with `ticks` more for phase `index`, within the caps.
+    /// The plan's total ticks with `ticks` more for phase `index`, the held phases within
+    /// the caps.
     fn checked_total(&self, index: usize, ticks: u64) -> Result<u64, PlanError> {
         let too_many = |samples| PlanError::TooManySamples {
             index,
@@ -472,8 +495,9 @@ impl<const N: usize> Plan<N> {
             dt: self.dt,
         };
         let total = self.total.checked_add(ticks).ok_or(too_many(u64::MAX))?;
-        let samples = total.checked_add(1).ok_or(too_many(u64::MAX))?;
-        let duration = total as f64 * self.dt;
+        let held = total - self.retired;
+        let samples = held.checked_add(1).ok_or(too_many(u64::MAX))?;
+        let duration = held as f64 * self.dt;
         if !(duration <= MAX_DURATION + PLAN_TOL) {
             return Err(PlanError::TooLong { index, duration });
         }
@@ -484,8 +508,9 @@ impl<const N: usize> Plan<N> {
         Ok(total)
     }
 
-    /// World CoM height (m) and vertical speed (m/s) at the end of phase `i`.
-    fn end_height(&self, p: &Phase, i: usize) -> (f64, f64) {
+    /// World CoM height (m) and vertical speed (m/s) at the end of phase `p`, which starts
+    /// at `start` (height, vertical speed: the previous phase's end).
+    fn end_height(&self, p: &Phase, start: (f64, f64)) -> (f64, f64) {
         match &p.kind {
             PhaseKind::Support {
                 foothold, phase, ..
@@ -499,10 +524,7 @@ impl<const N: usize> Plan<N> {
             }
             PhaseKind::Flight { duration } => {
                 // A flight always follows a support (checked in `push`).
-                let (h0, v0) = match i.checked_sub(1).and_then(|j| self.phases[j]) {
-                    Some(prev) => self.end_height(&prev, i - 1),
-                    None => (0.0, 0.0),
-                };
+                let (h0, v0) = start;
                 (
                     h0 + v0 * duration - 0.5 * self.gravity * duration * duration,
                     v0 - self.gravity * duration,
@@ -511,7 +533,27 @@ impl<const N: usize> Plan<N> {
         }
     }
 
-    /// Number of phases.
+    /// Forget the phases before global index `index` (at most up to the newest phase, which
+    /// is always kept), making room for as many new ones. Their indices stay used: phase
+    /// `i` keeps its index. O(N).
+    pub fn retire_before(&mut self, index: usize) {
+        let stop = index.min(self.len.saturating_sub(1));
+        while self.first < stop {
+            let slot = self.first % N;
+            self.retired += self.ticks[slot];
+            self.phases[slot] = None;
+            self.ticks[slot] = 0;
+            self.first += 1;
+        }
+    }
+
+    /// Global index of the oldest phase held (0 unless phases were retired).
+    pub fn first(&self) -> usize {
+        self.first
+    }
+
+    /// Number of phases pushed so far, retired ones included: the global indices are
+    /// `0..len()`, those from [`first`](Self::first) on held.
     pub fn len(&self) -> usize {
         self.len
     }
@@ -519,9 +561,13 @@ impl<const N: usize> Plan<N> {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
-    /// Phase `i`.
+    /// Phase `i` (global index); `None` when retired or not pushed yet.
     pub fn phase(&self, i: usize) -> Option<&Phase> {
-        self.phases.get(i).and_then(Option::as_ref)
+        if i >= self.first && i < self.len {
+            self.phases[i % N].as_ref()
+        } else {
+            None
+        }
     }
 
     /// Move where the feet go from flight phase `flight` on by `d` (world x-y, m), for a
@@ -534,14 +580,10 @@ impl<const N: usize> Plan<N> {
     /// unchanged, so the plan stays valid. O(N).
     pub fn translate_from(&mut self, flight: usize, d: [f64; 2]) {
         let mut anchored = [false; 2];
-        for (k, slot) in self
-            .phases
-            .iter_mut()
-            .enumerate()
-            .take(self.len)
-            .skip(flight)
-        {
-            let Some(phase) = slot.as_mut() else { continue };
+        for k in flight.max(self.first)..self.len {
+            let Some(phase) = self.phases[k % N].as_mut() else {
+                continue;
+            };
             if let PhaseKind::Support { foothold, .. }
             | PhaseKind::Stand {
                 origin: foothold, ..
@@ -575,31 +617,38 @@ impl<const N: usize> Plan<N> {
     }
     /// Phase `i`, to change in place (the planner's re-planning keeps durations).
     pub(crate) fn phase_mut(&mut self, i: usize) -> Option<&mut Phase> {
-        if i < self.len {
-            self.phases.get_mut(i).and_then(Option::as_mut)
+        if i >= self.first && i < self.len {
+            self.phases[i % N].as_mut()
         } else {
             None
         }
     }
-    /// Ticks of phase `i`.
+    /// Ticks of phase `i` (global index; 0 when retired or not pushed).
     pub fn phase_ticks(&self, i: usize) -> u64 {
-        if i < self.len { self.ticks[i] } else { 0 }
+        if i >= self.first && i < self.len {
+            self.ticks[i % N]
+        } else {
+            0
+        }
     }
-    /// Total ticks of the plan (samples = ticks + 1, the initial one included); at most
-    /// [`MAX_SAMPLES`]` - 1`.
+    /// Total ticks of the plan's phases pushed so far, retired ones included (samples =
+    /// ticks + 1, the initial one included); at most [`MAX_SAMPLES`]` - 1` for a plan that
+    /// retired nothing.
     pub fn total_ticks(&self) -> u64 {
         self.total
     }
     /// Samples the plan yields, the initial one included: `total_ticks() + 1`, at most
-    /// [`MAX_SAMPLES`] (checked to fit `usize` as each phase was appended).
+    /// [`MAX_SAMPLES`] (checked to fit `usize` as each phase was appended) for a plan that
+    /// retired nothing; saturating at `usize::MAX` for a rolling one.
     pub fn sample_count(&self) -> usize {
-        // `push` checked that `total + 1` fits `usize`; the fallback is never taken.
+        // Without retirement `push` checked that `total + 1` fits `usize`.
         usize::try_from(self.total)
             .ok()
             .and_then(|t| t.checked_add(1))
             .unwrap_or(usize::MAX)
     }
-    /// Duration of the plan, s (`total_ticks() · dt`), at most [`MAX_DURATION`].
+    /// Duration of the plan, s (`total_ticks() · dt`), at most [`MAX_DURATION`] for a plan
+    /// that retired nothing.
     pub fn duration(&self) -> f64 {
         self.total as f64 * self.dt
     }

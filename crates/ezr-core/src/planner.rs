@@ -5,7 +5,7 @@
 use crate::angular::AngularVelocityModel;
 use crate::body::RigidBody;
 use crate::flight::{FlightError, Landing, projectile};
-use crate::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan};
+use crate::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan, PlanError};
 use crate::quintic::Boundary;
 use crate::spherical::{Angles, Cartesian, Tilt, angles_from_tilt, cartesian_from_tilt};
 use crate::support::{SupportError, SupportIntegrator, SupportState};
@@ -198,6 +198,34 @@ fn start_support(
     }
 }
 
+/// Why [`Planner::push_phase`] refused a phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PushPhaseError {
+    /// The planner already took the plan's last tick: a finished planner does not resume.
+    /// The phase is handed back.
+    Finished {
+        /// The phase not appended.
+        rejected: Phase,
+    },
+    /// The plan refused it (see [`PlanError`]; [`PlanError::Full`] hands it back).
+    Plan(PlanError),
+}
+
+impl fmt::Display for PushPhaseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PushPhaseError::Finished { .. } => {
+                write!(
+                    f,
+                    "the planner has finished its plan: it takes no more phases"
+                )
+            }
+            PushPhaseError::Plan(e) => write!(f, "{e}"),
+        }
+    }
+}
+impl core::error::Error for PushPhaseError {}
+
 /// Runs a [`Plan`] tick by tick for a [`RigidBody`]. Holds all its state inline (no
 /// allocation); `step` is O(1).
 #[derive(Clone, Copy, Debug)]
@@ -293,6 +321,29 @@ impl<const N: usize> Planner<N> {
     pub fn plan(&self) -> &Plan<N> {
         &self.plan
     }
+    /// Append `phase` to the plan while it runs (a rolling plan: the
+    /// [`sequencer`](crate::sequencer)'s), checked like [`Plan::push`]. A phase appended
+    /// before the current one's last tick is entered from it as if it had been there from
+    /// the start. On error nothing changes; [`PlanError::Full`] hands the phase back
+    /// (retire the phases already run to make room).
+    pub fn push_phase(&mut self, phase: Phase) -> Result<(), PushPhaseError> {
+        if self.finished {
+            return Err(PushPhaseError::Finished { rejected: phase });
+        }
+        self.plan.push(phase).map_err(PushPhaseError::Plan)
+    }
+
+    /// Forget the phases before the current one ([`Plan::retire_before`]), making room for
+    /// [`push_phase`](Self::push_phase). O(N).
+    pub fn retire_done(&mut self) {
+        self.plan.retire_before(self.phase);
+    }
+
+    /// Global index of the current phase.
+    pub fn phase_index(&self) -> usize {
+        self.phase
+    }
+
     /// The body.
     pub fn body(&self) -> &RigidBody {
         &self.body

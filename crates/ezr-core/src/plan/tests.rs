@@ -179,3 +179,69 @@ fn tick_sums_are_exact_and_the_planner_agrees() {
     }
     assert_eq!(n, 876);
 }
+
+/// A rolling plan: a planner of capacity 2 runs five phases, each appended while the one
+/// before runs and the run phases retired; indices stay global, the retired phases are
+/// gone, the window is full at N, and the samples are those of the same plan built whole.
+#[test]
+fn a_rolling_plan_runs_more_phases_than_its_capacity_with_global_indices() {
+    let dt = 1e-3;
+    let body = RigidBody::point_mass(60.0, G).unwrap();
+    let mut whole = plan::<8>(dt).unwrap();
+    for _ in 0..5 {
+        whole.push(stand(0.05)).unwrap();
+    }
+    let mut rolling = plan::<2>(dt).unwrap();
+    rolling.push(stand(0.05)).unwrap();
+    rolling.push(stand(0.05)).unwrap();
+    // Two held: full, the phase handed back.
+    assert!(matches!(
+        rolling.push(stand(0.05)),
+        Err(PlanError::Full { .. })
+    ));
+    let mut a = Planner::new(body, whole).unwrap();
+    let mut b = Planner::new(body, rolling).unwrap();
+    let mut pushed = 2;
+    while !a.is_finished() {
+        let sa = *a.advance([0.0; 2]).unwrap();
+        let sb = *b.advance([0.0; 2]).unwrap();
+        assert_eq!(sa, sb, "tick {}", sa.tick);
+        if b.phase_index() + 1 == pushed && pushed < 5 {
+            b.retire_done();
+            assert_eq!(b.plan().first(), b.phase_index());
+            assert!(b.plan().phase(b.phase_index() - 1).is_none());
+            b.push_phase(stand(0.05)).unwrap();
+            pushed += 1;
+        }
+    }
+    assert!(b.is_finished());
+    assert_eq!(b.current().phase_index, 4);
+    assert_eq!(b.plan().len(), 5);
+    assert_eq!(b.plan().total_ticks(), 250);
+    // A finished planner takes no more phases.
+    assert!(matches!(
+        b.push_phase(stand(0.05)),
+        Err(crate::planner::PushPhaseError::Finished { .. })
+    ));
+}
+
+/// The caps apply to the phases held: a rolling plan goes past `MAX_DURATION` in all.
+#[test]
+fn a_rolling_plan_is_capped_by_the_phases_it_holds_not_by_all_it_ran() {
+    let mut p = plan::<2>(0.1).unwrap();
+    for i in 0..8 {
+        p.retire_before(i);
+        p.push(stand(250.0)).unwrap();
+    }
+    assert!((p.duration() - 2000.0).abs() < 1e-9);
+    assert_eq!((p.first(), p.len()), (6, 8));
+    // The same phases held at once: the third would make 750 s, refused, the plan unchanged.
+    let mut q = plan::<8>(0.1).unwrap();
+    q.push(stand(250.0)).unwrap();
+    q.push(stand(250.0)).unwrap();
+    assert!(matches!(
+        q.push(stand(250.0)),
+        Err(PlanError::TooLong { index: 2, .. })
+    ));
+    assert_eq!(q.len(), 2);
+}
