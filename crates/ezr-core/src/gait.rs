@@ -43,7 +43,7 @@ impl fmt::Display for InvalidParameter {
     }
 }
 
-fn check(
+pub(crate) fn check(
     field: &'static str,
     value: f64,
     ok: bool,
@@ -164,12 +164,16 @@ fn check_size(duration: f64, set_by: &'static str, dt: f64) -> Result<(), GaitLi
     Ok(())
 }
 
-fn check_dt(dt: f64) -> Result<(), InvalidParameter> {
+pub(crate) fn check_dt(dt: f64) -> Result<(), InvalidParameter> {
     check("dt", dt, (MIN_DT..=MAX_DT).contains(&dt), DT_RANGE)
 }
 
 /// A duration parameter: `> 0 s` (`>= 0 s` when `zero_ok`) and at most [`MAX_DURATION`].
-fn check_time(field: &'static str, value: f64, zero_ok: bool) -> Result<(), InvalidParameter> {
+pub(crate) fn check_time(
+    field: &'static str,
+    value: f64,
+    zero_ok: bool,
+) -> Result<(), InvalidParameter> {
     let low = if zero_ok { value >= 0.0 } else { value > 0.0 };
     let allowed = if zero_ok {
         ">= 0 s and <= 600 s"
@@ -782,7 +786,7 @@ pub struct RunReport {
 pub const SHOOTING_STEPS: u64 = 20;
 
 /// Lift-off tilt state after integrating `phase` from `init` in `steps` RK4 steps.
-fn integrate_support(
+pub(crate) fn integrate_support(
     body: &RigidBody,
     model: AngularVelocityModel,
     phase: &SupportPhase,
@@ -797,7 +801,7 @@ fn integrate_support(
 }
 
 /// Support-frame CoM state `[x, y, ẋ, ẏ]` of a tilt state at height `zb`.
-fn rel_state(st: &SupportState, zb: Boundary) -> [f64; 4] {
+pub(crate) fn rel_state(st: &SupportState, zb: Boundary) -> [f64; 4] {
     let c = cartesian_from_tilt(
         &Tilt {
             s: st.s,
@@ -810,7 +814,7 @@ fn rel_state(st: &SupportState, zb: Boundary) -> [f64; 4] {
 }
 
 /// Tilt state of a support-frame CoM state `[x, y, ẋ, ẏ]` at height `zb`.
-fn tilt_state(r: [f64; 4], zb: Boundary) -> SupportState {
+pub(crate) fn tilt_state(r: [f64; 4], zb: Boundary) -> SupportState {
     let s = [r[0] / zb.p, r[1] / zb.p];
     SupportState {
         s,
@@ -939,6 +943,105 @@ impl Shooter<'_> {
     }
 }
 
+/// A polygon that holds any ZMP a design tries (±1 km): the shooting's, whose ZMP ramp is
+/// only checked against the sole once found.
+pub(crate) fn wide_polygon() -> SupportPolygon {
+    SupportPolygon {
+        x_min: -1e3,
+        x_max: 1e3,
+        y_min: -1e3,
+        y_max: 1e3,
+    }
+}
+
+/// The periodic touchdown and lift-off states `[x, y, ẋ, ẏ]` (relative to a right
+/// foothold, m and m/s) of a run with support height `zq` (a time-symmetric quintic from
+/// `(z, −v, −g)` to `(z, v, −g)`), flight time `tf` (s), stride length `len` and lateral
+/// offset `w` (m), on the point-mass support dynamics with the ZMP at the sole centre: odd
+/// sagittal and even lateral motion about mid-stance. Linear in `(len, w)`.
+pub(crate) fn periodic_states(
+    body: &RigidBody,
+    model: AngularVelocityModel,
+    zq: &Quintic,
+    tf: f64,
+    len: f64,
+    w: f64,
+) -> Result<([f64; 4], [f64; 4]), RunError> {
+    let g = body.gravity();
+    let ts = zq.duration();
+    let z0 = zq.eval(0.0);
+    let z1 = zq.eval(ts);
+    let (zn, zd) = (z0.p, z0.v);
+    let wide = wide_polygon();
+    let zero = ZmpKnots::constant(0.0, 0.0, &wide).map_err(|_| RunError::NoPeriodicDesign)?;
+    let shoot_phase = SupportPhase::new(ts, ZSchedule::single(*zq), zero, wide, g)
+        .map_err(|error| RunError::Support { stride: 0, error })?;
+    // Point-mass transition matrix of s'' = (g s − 2 ż ṡ)/z over the support (x axis).
+    let pm = RigidBody::point_mass(body.mass(), g).map_err(|_| RunError::NoPeriodicDesign)?;
+    let mut phi = [[0.0; 2]; 2];
+    for (col, init) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
+        let st = SupportState {
+            s: [init[0], 0.0],
+            sd: [init[1], 0.0],
+        };
+        let end = integrate_support(&pm, model, &shoot_phase, st, SHOOTING_STEPS)
+            .map_err(|error| RunError::Support { stride: 0, error })?;
+        phi[0][col] = end.s[0];
+        phi[1][col] = end.sd[0];
+    }
+    // Sagittal (odd): (Φ11 + 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = −L.
+    // Lateral (even): (Φ11 − 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = w.
+    let solve2 =
+        |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
+            let det = a11 * a22 - a12 * a21;
+            if !(det.abs() > 1e-12) {
+                return Err(RunError::NoPeriodicDesign);
+            }
+            Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
+        };
+    let fr = [2.0 * zn - zd * tf, -zn * tf];
+    let [ax, bx] = solve2(phi[0][0] + 1.0, phi[0][1], fr[0], fr[1], 0.0, -len)?;
+    let [ay, by] = solve2(phi[0][0] - 1.0, phi[0][1], fr[0], fr[1], 0.0, w)?;
+    let td = rel_state(
+        &SupportState {
+            s: [ax, ay],
+            sd: [bx, by],
+        },
+        z0,
+    );
+    let lo = rel_state(
+        &SupportState {
+            s: [-ax, ay],
+            sd: [bx, -by],
+        },
+        z1,
+    );
+    Ok((td, lo))
+}
+
+/// Height of a swing foot's sole above its start at time `t` of a swing lasting `t_swing`
+/// (s): `h s²(1 − s)³ / max + v T s²(1 − s)` (s = t/T, h = `foot_height` m, v =
+/// `touchdown_speed` m/s), with its first two time derivatives. It leaves the ground
+/// quickly (a trailing foot that hugs the ground is pushed into it as the body rises faster
+/// than planned), peaks near h at s ≈ 0.4 and lands at v. A polynomial of degree 5 in t: a
+/// quintic between any two of its points is the curve itself.
+pub(crate) fn swing_height(
+    t: f64,
+    t_swing: f64,
+    foot_height: f64,
+    touchdown_speed: f64,
+) -> Boundary {
+    let s = (t / t_swing).clamp(0.0, 1.0);
+    let r = 1.0 - s;
+    // h · s²(1 − s)³ / max + v_td T s²(1 − s), with its first two derivatives in s.
+    let c = foot_height * 3125.0 / 108.0;
+    let d = touchdown_speed * t_swing;
+    let f = c * s * s * r * r * r + d * s * s * r;
+    let f1 = c * (2.0 * s * r * r * r - 3.0 * s * s * r * r) + d * (2.0 * s - 3.0 * s * s);
+    let f2 = c * (2.0 * r * r * r - 12.0 * s * r * r + 6.0 * s * s * r) + d * (2.0 - 6.0 * s);
+    Boundary::new(f, f1 / t_swing, f2 / (t_swing * t_swing))
+}
+
 /// Build a periodic run. The support z(t) is one time-symmetric quintic from touchdown
 /// `(z_nominal, −v, −g)` to lift-off `(z_nominal, v, −g)` with `v = g T_f / 2`. The periodic
 /// touchdown and lift-off states are designed on the point-mass support dynamics with the
@@ -964,59 +1067,13 @@ pub fn run<const N: usize>(
     let vz = 0.5 * g * tf;
     let zq = Quintic::new(ts, Boundary::new(zn, -vz, -g), Boundary::new(zn, vz, -g))?;
     let zs = ZSchedule::single(zq);
-    let wide = SupportPolygon {
-        x_min: -1e3,
-        x_max: 1e3,
-        y_min: -1e3,
-        y_max: 1e3,
-    };
+    let wide = wide_polygon();
     let zero = ZmpKnots::constant(0.0, 0.0, &wide).map_err(|_| RunError::NoPeriodicDesign)?;
     let shoot_phase = SupportPhase::new(ts, zs, zero, wide, g)
         .map_err(|error| RunError::Support { stride: 0, error })?;
-    // Point-mass transition matrix of s'' = (g s − 2 ż ṡ)/z over the support (x axis).
-    let pm = RigidBody::point_mass(body.mass(), g).map_err(|_| RunError::NoPeriodicDesign)?;
-    let mut phi = [[0.0; 2]; 2];
-    for (col, init) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
-        let st = SupportState {
-            s: [init[0], 0.0],
-            sd: [init[1], 0.0],
-        };
-        let end = integrate_support(&pm, p.model, &shoot_phase, st, SHOOTING_STEPS)
-            .map_err(|error| RunError::Support { stride: 0, error })?;
-        phi[0][col] = end.s[0];
-        phi[1][col] = end.sd[0];
-    }
-    let zd = -vz;
-    // Sagittal (odd): (Φ11 + 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = −L.
-    // Lateral (even): (Φ11 − 1) a + Φ12 b = 0 ; 2 z a − (ż a + z b) T_f = w.
-    let solve2 =
-        |a11: f64, a12: f64, a21: f64, a22: f64, b1: f64, b2: f64| -> Result<[f64; 2], RunError> {
-            let det = a11 * a22 - a12 * a21;
-            if !(det.abs() > 1e-12) {
-                return Err(RunError::NoPeriodicDesign);
-            }
-            Ok([(b1 * a22 - a12 * b2) / det, (a11 * b2 - a21 * b1) / det])
-        };
-    let fr = [2.0 * zn - zd * tf, -zn * tf];
-    let [ax, bx] = solve2(phi[0][0] + 1.0, phi[0][1], fr[0], fr[1], 0.0, -len)?;
-    let [ay, by] = solve2(phi[0][0] - 1.0, phi[0][1], fr[0], fr[1], 0.0, w)?;
+    let (td_right, lo_right) = periodic_states(body, p.model, &zq, tf, len, w)?;
     let z0 = zq.eval(0.0);
     let z1 = zq.eval(ts);
-    // Designed states relative to the right foothold.
-    let td_right = rel_state(
-        &SupportState {
-            s: [ax, ay],
-            sd: [bx, by],
-        },
-        z0,
-    );
-    let lo_right = rel_state(
-        &SupportState {
-            s: [-ax, ay],
-            sd: [bx, -by],
-        },
-        z1,
-    );
     let mirror = |r: [f64; 4]| [r[0], -r[1], r[2], -r[3]];
     let side = |f: Foot| if f == Foot::Right { -0.5 * w } else { 0.5 * w };
     let foothold = |k: usize, f: Foot| [k as f64 * len, side(f), 0.0];
@@ -1089,24 +1146,11 @@ pub fn run<const N: usize>(
     //   (eq. (23)). So in every flight one foot speeds up and the other slows down: their
     //   reactions on the body cancel, where a foot already at rest over its foothold before
     //   the flight left the trailing leg's reaction to pitch the body forward in the air.
-    // - height `h s²(1 − s)³ / max + v T s²(1 − s)` (s = t/T, v = `touchdown_speed`): it
-    //   leaves the ground quickly (a trailing foot that hugs the ground is pushed into it as
-    //   the body rises faster than planned), peaks near h at s ≈ 0.4 and lands at v.
+    // - height [`swing_height`].
     let tw = tf + ts;
     let t_swing = tw + tf;
     let prog = Quintic::new(t_swing, Boundary::rest(0.0), Boundary::rest(2.0 * len))?;
-    let v_td = p.touchdown_speed;
-    let height = |t: f64| -> Boundary {
-        let s = (t / t_swing).clamp(0.0, 1.0);
-        let r = 1.0 - s;
-        // h · s²(1 − s)³ / max + v_td T s²(1 − s), with its first two derivatives in s.
-        let c = p.foot_height * 3125.0 / 108.0;
-        let d = v_td * t_swing;
-        let f = c * s * s * r * r * r + d * s * s * r;
-        let f1 = c * (2.0 * s * r * r * r - 3.0 * s * s * r * r) + d * (2.0 * s - 3.0 * s * s);
-        let f2 = c * (2.0 * r * r * r - 12.0 * s * r * r + 6.0 * s * s * r) + d * (2.0 - 6.0 * s);
-        Boundary::new(f, f1 / t_swing, f2 / (t_swing * t_swing))
-    };
+    let height = |t: f64| swing_height(t, t_swing, p.foot_height, p.touchdown_speed);
     let piece = |q: &Quintic, a: f64, b: f64, off: f64| -> Result<Quintic, QuinticError> {
         let (s, e) = (q.eval(a), q.eval(b));
         Quintic::new(
