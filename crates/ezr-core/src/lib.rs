@@ -20,6 +20,7 @@
 //! - [`stand`]: double support (both feet down, the ZMP in both soles' box).
 //! - [`plan`]: phases and plans (sequences of phases); [`gait`]: jump, hop and run builders.
 //! - [`planner`]: the tick API (`step()` one control period, bulk `fill`).
+//! - [`sequencer`]: commanded gaits (stand, run at a speed, stop) on a rolling plan.
 //!
 //! Frames: *world* (x forward, y left, z up, origin on the ground) and *support* (origin at
 //! the stance sole centre, axes parallel to world). Units: SI throughout.
@@ -41,6 +42,7 @@ pub mod plan;
 pub mod planner;
 pub mod quintic;
 pub mod schedule;
+pub mod sequencer;
 pub mod spherical;
 pub mod stand;
 pub mod support;

@@ -1,0 +1,1369 @@
+//! The gait sequencer: commanded gaits, tick by tick. The robot starts standing at rest on
+//! both feet; a [`GaitCommand`] given at any tick is applied at the next phase boundary
+//! where it is feasible: stand, or run at a forward speed (accelerating and decelerating
+//! stride by stride), and back to a standstill on both feet.
+//!
+//! # How
+//! The sequencer drives a [`Planner`] over a rolling [`Plan`]: whenever the planner enters
+//! a phase, the sequencer retires the phases run and appends the one after it, designed
+//! from the designed end of the phase just entered. Each appended support or stand phase
+//! carries an [`OrbitTarget`]: the planner corrects its ZMP ramp at entry from the actual
+//! start state, deadbeat to first order (the error a design leaves, the simulation's
+//! measured touchdowns), so designs chain without drifting.
+//!
+//! A design is O(1): every phase type (standing, shifting onto a foot, pushing off, a
+//! running stance, a landing stance) has a fixed height schedule and duration, so its end
+//! state `[x, y, ẋ, ẏ]` (relative to its support point) is, to first order,
+//! `A · start + B · q + c` with `q = [X₀, Y₀, X₁, Y₁]` the ZMP ramp. `A`, `B`, `c` are found
+//! once, in [`Sequencer::new`], by central differences of the full body (its inertia
+//! included) integrated at the control tick: about rest for standing, shifting, pushing
+//! off and landing; for the running stance about the periodic orbit of each of
+//! [`STANCE_SPEEDS`] speeds on each foot (the body's inertia terms grow with the speed:
+//! linearized about rest only, strides started 1.8 mm and 1.0 cm/s off their design at
+//! 1.5 m/s; about the nearest orbit, 0.14 mm and 1.1 mm/s). A phase's ramp is then
+//! `B⁻¹ (target − A · start − c)` and its deadbeat gain `B⁻¹ A`.
+//!
+//! Running strides follow the point-mass periodic orbit of the commanded speed
+//! ([`gait::run`](crate::gait::run)'s design, linear in the stride length): each stride
+//! starts from the previous one's lift-off and ends on the lift-off state of a speed `v'`,
+//! whose ramp is affine in `v'`. The sequencer takes the `v'` nearest the command whose
+//! ramp keeps the ZMP inside the sole, [`SequencerParams::zmp_margin`] from its edges
+//! (the room the deadbeat corrections need): so the speed changes over as many strides
+//! as the sole allows, and a command beyond it is reported [`Limit::SpeedClamped`]. The
+//! next foothold is where the flight carries the CoM, less the new orbit's touchdown
+//! offset. A stop decelerates until a landing stance (to rest above the stance foot, the
+//! other foot set down beside it) fits the sole, then shifts the CoM between the feet.
+//!
+//! Not yet: turning (yaw rate), lateral speed, jumps and hops on command.
+
+use crate::Sample;
+use crate::angular::AngularVelocityModel;
+use crate::body::RigidBody;
+use crate::flight::FootZ;
+use crate::gait::{
+    DEFAULT_SOLE, InvalidParameter, RunError, check, check_dt, check_time, periodic_states,
+    rel_state, swing_height, tilt_state, wide_polygon,
+};
+use crate::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
+use crate::planner::{Planner, PushPhaseError, StepError, Touchdown};
+use crate::quintic::{Boundary, Quintic, QuinticError};
+use crate::spherical::Cartesian;
+use crate::stand::{StandError, stand_phase};
+use crate::support::{
+    OrbitTarget, SupportError, SupportIntegrator, SupportPhase, SupportState, ZSchedule, ZmpKnots,
+};
+use crate::zmp_reference::SupportPolygon;
+use core::fmt;
+#[allow(unused_imports)]
+use nalgebra::{ComplexField, RealField};
+use nalgebra::{Matrix4, Vector4};
+
+/// Phases the sequencer's rolling plan holds: the one running and the one after it (and
+/// room to spare).
+pub const SEQUENCER_PHASES: usize = 4;
+
+/// Speeds at which the running stance is linearized (module docs), from 0 to
+/// [`SequencerParams::max_speed`]: a stride's design uses the one nearest its touchdown
+/// speed, so its first-order map is off by at most a twelfth of the largest speed.
+pub const STANCE_SPEEDS: usize = 7;
+
+/// What the operator asks for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GaitCommand {
+    /// Stand on both feet at rest; from running: decelerate, land and come to a standstill.
+    Stand,
+    /// Run forward (world +x) at `speed` m/s (the mean speed over a stride), from 0 to
+    /// [`SequencerParams::max_speed`].
+    Run {
+        /// Forward speed, m/s.
+        speed: f64,
+    },
+}
+
+/// Why a command was refused (the previous command stays in force).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CommandError {
+    /// A parameter is outside its range (or not finite).
+    Invalid(InvalidParameter),
+}
+
+impl fmt::Display for CommandError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CommandError::Invalid(e) => write!(f, "gait command: {e}"),
+        }
+    }
+}
+impl core::error::Error for CommandError {}
+
+/// What keeps the motion from doing what the command asks right now (the caller reads it
+/// in [`CommandStatus::limit`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Limit {
+    /// The commanded speed is more than one stride away within the sole: the stride being
+    /// designed runs at `speed` (m/s), the nearest the sole allows, on the way to it.
+    SpeedClamped {
+        /// The speed of the stride designed, m/s.
+        speed: f64,
+    },
+    /// A stop is deferred: a landing stance from this stride's touchdown would need a ZMP
+    /// outside the sole; the run decelerates first.
+    StopDeferred,
+    /// No speed puts this stride's ZMP ramp inside the sole with the margin: the speed
+    /// nearest to it is planned and the planner clamps the ZMP at the sole's edge (the
+    /// stride leaves its orbit; the next one corrects). Only after large disturbances.
+    NoFeasibleStride {
+        /// The speed planned, m/s.
+        speed: f64,
+    },
+}
+
+/// What the sequencer is doing about the newest command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandStatus {
+    /// The newest command accepted.
+    pub requested: GaitCommand,
+    /// What the newest designed phase does: [`GaitCommand::Stand`] while standing, landing
+    /// or shifting; [`GaitCommand::Run`] with the designed stride's speed while pushing
+    /// off or running.
+    pub applied: GaitCommand,
+    /// Why `applied` differs from `requested`, if a limit says so (`None` also while a
+    /// command waits for its phase boundary, at most one phase).
+    pub limit: Option<Limit>,
+    /// Global index of the newest designed phase.
+    pub phase_index: usize,
+}
+
+/// Parameters of the sequencer (SI units; world frame x forward, y left, z up).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SequencerParams {
+    /// Control period, s.
+    pub dt: f64,
+    /// Angular velocity model.
+    pub model: AngularVelocityModel,
+    /// Sole of each foot about its centre (the right foot's; the left one is its mirror), m.
+    pub sole: SupportPolygon,
+    /// Lateral distance between the feet's centre lines, standing and running, m (> 0).
+    pub stance_width: f64,
+    /// CoM height above the ground while standing, m (> 0).
+    pub stand_height: f64,
+    /// Length of each standing phase, s: a stand is a sequence of them, and a command to
+    /// run waits for the end of the current one (> 0).
+    pub hold_time: f64,
+    /// Time to shift the CoM from between the feet to above one foot (or back), in double
+    /// support, s (> 0).
+    pub shift_time: f64,
+    /// Push-off stance, from standing height at rest to the run's lift-off, s (> 0).
+    pub push_time: f64,
+    /// Landing stance, from the run's touchdown to rest at standing height, s (> 0).
+    pub land_time: f64,
+    /// Running stance time, s (> 0).
+    pub support_time: f64,
+    /// Running flight time, s (> 0).
+    pub flight_time: f64,
+    /// CoM height at touchdown and lift-off while running, m (> 0).
+    pub z_nominal: f64,
+    /// Swing foot lift, m (> 0), as [`RunParams::foot_height`](crate::gait::RunParams).
+    pub foot_height: f64,
+    /// Landing foot's downward speed at touchdown, m/s (≥ 0), as
+    /// [`RunParams::touchdown_speed`](crate::gait::RunParams).
+    pub touchdown_speed: f64,
+    /// Share of a support polygon's half extent (along x and along y) that the designed ZMP
+    /// keeps off each edge, 0 to 1 (exclusive): the room left for the planner's deadbeat
+    /// corrections and the stabilizers. The default, 0.25, is chosen (not derived): it
+    /// keeps the designed ZMP within ±82.5 mm × ±45 mm of the default 0.22 m × 0.12 m
+    /// sole's centre, 27.5 mm and 15 mm off its edges.
+    pub zmp_margin: f64,
+    /// Largest speed a command may ask, m/s (≥ 0).
+    pub max_speed: f64,
+    /// The foot that pushes off first.
+    pub first_foot: Foot,
+}
+
+impl Default for SequencerParams {
+    /// The default robot's run ([`RunParams::default`](crate::gait::RunParams)'s stride
+    /// timing, height and width), standing 2 cm lower than its running height.
+    fn default() -> Self {
+        SequencerParams {
+            dt: 0.001,
+            model: AngularVelocityModel::TwistFree,
+            sole: DEFAULT_SOLE,
+            stance_width: 0.16,
+            stand_height: 0.76,
+            hold_time: 0.2,
+            shift_time: 1.0,
+            push_time: 0.4,
+            land_time: 0.4,
+            support_time: 0.2,
+            flight_time: 0.08,
+            z_nominal: 0.78,
+            foot_height: 0.06,
+            touchdown_speed: 0.3,
+            zmp_margin: 0.25,
+            max_speed: 3.0,
+            first_foot: Foot::Right,
+        }
+    }
+}
+
+impl SequencerParams {
+    /// Check every parameter's range, naming the first one out of it.
+    pub fn check(&self) -> Result<(), InvalidParameter> {
+        let p = self;
+        check_dt(p.dt)?;
+        check(
+            "stance_width",
+            p.stance_width,
+            p.stance_width > 0.0,
+            "> 0 m",
+        )?;
+        check(
+            "stand_height",
+            p.stand_height,
+            p.stand_height > 0.0,
+            "> 0 m",
+        )?;
+        check("z_nominal", p.z_nominal, p.z_nominal > 0.0, "> 0 m")?;
+        for (field, v) in [
+            ("hold_time", p.hold_time),
+            ("shift_time", p.shift_time),
+            ("push_time", p.push_time),
+            ("land_time", p.land_time),
+            ("support_time", p.support_time),
+            ("flight_time", p.flight_time),
+        ] {
+            check_time(field, v, false)?;
+        }
+        check("foot_height", p.foot_height, p.foot_height > 0.0, "> 0 m")?;
+        check(
+            "touchdown_speed",
+            p.touchdown_speed,
+            p.touchdown_speed >= 0.0,
+            ">= 0 m/s",
+        )?;
+        check(
+            "zmp_margin",
+            p.zmp_margin,
+            (0.0..1.0).contains(&p.zmp_margin),
+            "0 to 1 (exclusive)",
+        )?;
+        check("max_speed", p.max_speed, p.max_speed >= 0.0, ">= 0 m/s")?;
+        Ok(())
+    }
+}
+
+/// Why a sequencer could not be built or could not go on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SequencerError {
+    /// A parameter is outside its range.
+    Invalid(InvalidParameter),
+    /// A phase type has no invertible ZMP-to-end-state map (`phase` names it): its ZMP ramp
+    /// cannot steer its end state (a degenerate duration or height).
+    Uncontrollable {
+        /// `"stand"`, `"shift"`, `"push-off"`, `"stance"` or `"landing"`.
+        phase: &'static str,
+    },
+    /// No periodic run exists for these stride parameters.
+    Run(RunError),
+    /// A height schedule or a foot trajectory could not be built.
+    Quintic(QuinticError),
+    /// A stand phase could not be built (the feet, the standing ZMP box).
+    Stand(StandError),
+    /// A support phase is infeasible (height, a pull on the ground, the ZMP).
+    Support(SupportError),
+    /// The plan refused a designed phase.
+    Plan(PlanError),
+    /// The planner refused a designed phase (it had finished).
+    Push(PushPhaseError),
+    /// The planner failed.
+    Step(StepError),
+}
+
+impl fmt::Display for SequencerError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SequencerError::Invalid(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Uncontrollable { phase } => write!(
+                f,
+                "sequencer: the {phase} phase's ZMP ramp cannot steer its end state"
+            ),
+            SequencerError::Run(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Quintic(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Stand(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Support(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Plan(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Push(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Step(e) => write!(f, "sequencer: {e}"),
+        }
+    }
+}
+impl core::error::Error for SequencerError {}
+
+impl From<QuinticError> for SequencerError {
+    fn from(e: QuinticError) -> Self {
+        SequencerError::Quintic(e)
+    }
+}
+
+/// ZMP knots of a designed phase, evenly spaced over it (its start and end included).
+const KNOTS: usize = 5;
+
+/// ZMP values at the [`KNOTS`] knots, `[x, y]` each (support frame, m).
+type Knots = [[f64; 2]; KNOTS];
+
+/// A phase type's first-order map: end = `a · start + Σ k_j · zmp_j + c` (states `[x, y,
+/// ẋ, ẏ]` relative to the support point, m and m/s; `zmp_j` the ZMP at knot `j`, m, linear
+/// in between). The ZMP ramp `q = [X₀, Y₀, X₁, Y₁]` of a design (and of the planner's
+/// deadbeat correction) is a combination of knots: its map `b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Linear {
+    a: Matrix4<f64>,
+    /// End-state change per metre of ZMP at knot `j` along x (`[j][0]`) and y (`[j][1]`).
+    k: [[Vector4<f64>; 2]; KNOTS],
+    b_inv: Matrix4<f64>,
+    c: Vector4<f64>,
+    /// `b⁻¹ a`: the deadbeat gain.
+    gain: [[f64; 4]; 4],
+    z: ZSchedule,
+    duration: f64,
+}
+
+fn v4(r: [f64; 4]) -> Vector4<f64> {
+    Vector4::new(r[0], r[1], r[2], r[3])
+}
+fn a4(v: &Vector4<f64>) -> [f64; 4] {
+    [v[0], v[1], v[2], v[3]]
+}
+
+/// Time of knot `j` in a phase of `d` seconds, as a fraction of it.
+fn knot_fraction(j: usize) -> f64 {
+    j as f64 / (KNOTS - 1) as f64
+}
+
+/// The knots of the ramp `q` (`[X₀, Y₀, X₁, Y₁]`, m).
+fn ramp_knots(q: &[f64; 4]) -> Knots {
+    let mut k = [[0.0; 2]; KNOTS];
+    for (j, kj) in k.iter_mut().enumerate() {
+        let w = knot_fraction(j);
+        *kj = [q[0] + w * (q[2] - q[0]), q[1] + w * (q[3] - q[1])];
+    }
+    k
+}
+
+impl Linear {
+    /// The map of a phase with height schedule `z`, by finite differences of `body` at the
+    /// control tick `dt` about rest with the ZMP at the support point.
+    fn new(
+        body: &RigidBody,
+        model: AngularVelocityModel,
+        z: ZSchedule,
+        dt: f64,
+        name: &'static str,
+    ) -> Result<Self, SequencerError> {
+        Self::about(body, model, z, dt, name, [0.0; 4], &[[0.0; 2]; KNOTS])
+    }
+
+    /// The map of a phase with height schedule `z`, by finite differences of `body` at the
+    /// control tick `dt` about the motion from `s0` (`[x, y, ẋ, ẏ]`, support frame) with
+    /// the ZMP knots `n0`: exact at that motion, first order about it.
+    fn about(
+        body: &RigidBody,
+        model: AngularVelocityModel,
+        z: ZSchedule,
+        dt: f64,
+        name: &'static str,
+        s0: [f64; 4],
+        n0: &Knots,
+    ) -> Result<Self, SequencerError> {
+        let duration = z.duration();
+        let wide = wide_polygon();
+        let ticks = (duration / dt).round() as u64;
+        let (z0, z1) = (z.eval(0.0), z.eval(duration));
+        let g = body.gravity();
+        let end = |start: [f64; 4], knots: &Knots| -> Result<Vector4<f64>, SequencerError> {
+            let zmp = knots_of(knots, duration);
+            let zmp = ZmpKnots::new(&zmp, &wide)
+                .map_err(|_| SequencerError::Uncontrollable { phase: name })?;
+            let sp =
+                SupportPhase::new(duration, z, zmp, wide, g).map_err(SequencerError::Support)?;
+            let mut it = SupportIntegrator::new(body, model, &sp, tilt_state(start, z0), dt)
+                .map_err(SequencerError::Support)?;
+            for _ in 0..ticks {
+                it.step(body, model, &sp, [0.0; 2])
+                    .map_err(SequencerError::Support)?;
+            }
+            Ok(v4(rel_state(it.state(), z1)))
+        };
+        let base = end(s0, n0)?;
+        // Central steps of 1 mm and 1 cm/s: the maps are linear for a point mass, and the
+        // body's inertia terms are smooth about the motion.
+        let h = [1e-3, 1e-3, 1e-2, 1e-2];
+        let mut a = Matrix4::zeros();
+        for i in 0..4 {
+            let (mut up, mut down) = (s0, s0);
+            up[i] += h[i];
+            down[i] -= h[i];
+            a.set_column(i, &((end(up, n0)? - end(down, n0)?) / (2.0 * h[i])));
+        }
+        let mut k = [[Vector4::zeros(); 2]; KNOTS];
+        for j in 0..KNOTS {
+            for axis in 0..2 {
+                let (mut up, mut down) = (*n0, *n0);
+                up[j][axis] += 1e-3;
+                down[j][axis] -= 1e-3;
+                k[j][axis] = (end(s0, &up)? - end(s0, &down)?) / 2e-3;
+            }
+        }
+        let mut b = Matrix4::zeros();
+        for (j, kj) in k.iter().enumerate() {
+            let w = knot_fraction(j);
+            for axis in 0..2 {
+                let col0 = b.column(axis) + kj[axis] * (1.0 - w);
+                let col1 = b.column(2 + axis) + kj[axis] * w;
+                b.set_column(axis, &col0);
+                b.set_column(2 + axis, &col1);
+            }
+        }
+        let b_inv = b
+            .try_inverse()
+            .ok_or(SequencerError::Uncontrollable { phase: name })?;
+        let mut c = base - a * v4(s0);
+        for (kj, nj) in k.iter().zip(n0) {
+            c -= kj[0] * nj[0] + kj[1] * nj[1];
+        }
+        let m = b_inv * a;
+        let mut gain = [[0.0; 4]; 4];
+        for (r, row) in gain.iter_mut().enumerate() {
+            for (col, v) in row.iter_mut().enumerate() {
+                *v = m[(r, col)];
+            }
+        }
+        if !gain.iter().flatten().all(|v| v.is_finite()) {
+            return Err(SequencerError::Uncontrollable { phase: name });
+        }
+        Ok(Linear {
+            a,
+            k,
+            b_inv,
+            c,
+            gain,
+            z,
+            duration,
+        })
+    }
+
+    /// The end-state share of the knots `n`.
+    fn of_knots(&self, n: &Knots) -> Vector4<f64> {
+        let mut e = Vector4::zeros();
+        for (kj, nj) in self.k.iter().zip(n) {
+            e += kj[0] * nj[0] + kj[1] * nj[1];
+        }
+        e
+    }
+
+    /// The knots from `start` to `target`: the nominal `n` plus the ZMP ramp that steers
+    /// the end onto `target`; and the orbit target that holds it.
+    fn design(&self, start: [f64; 4], target: [f64; 4], n: &Knots) -> (Knots, OrbitTarget) {
+        let q = self.b_inv * (v4(target) - self.a * v4(start) - self.c - self.of_knots(n));
+        let r = ramp_knots(&a4(&q));
+        let mut kn = *n;
+        for (k, rj) in kn.iter_mut().zip(&r) {
+            k[0] += rj[0];
+            k[1] += rj[1];
+        }
+        (
+            kn,
+            OrbitTarget {
+                touchdown: start,
+                liftoff: target,
+                gain: self.gain,
+            },
+        )
+    }
+
+    /// The ZMP ramp (no nominal knots) from `start` to `t0 + v · t1`, as `q0 + v · q1`.
+    fn design_affine(&self, start: [f64; 4], t0: [f64; 4], t1: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+        let q0 = self.b_inv * (v4(t0) - self.a * v4(start) - self.c);
+        let q1 = self.b_inv * v4(t1);
+        (a4(&q0), a4(&q1))
+    }
+}
+
+/// The state `x0 + v x1` of an orbit affine in the speed `v` (the right foot's), for foot
+/// `f` (the left one mirrored in y).
+fn orbit_state(x: &[[f64; 4]; 2], f: Foot, v: f64) -> [f64; 4] {
+    let mut r = [0.0; 4];
+    for (i, ri) in r.iter_mut().enumerate() {
+        *ri = x[0][i] + v * x[1][i];
+    }
+    if f == Foot::Left {
+        r[1] = -r[1];
+        r[3] = -r[3];
+    }
+    r
+}
+
+/// Speed `i` of [`STANCE_SPEEDS`] from 0 to `max`, m/s.
+fn stance_speed(max: f64, i: usize) -> f64 {
+    max * i as f64 / (STANCE_SPEEDS - 1) as f64
+}
+
+/// Knots `(t, X, Y)` of the values `n` over a phase of `d` seconds.
+fn knots_of(n: &Knots, d: f64) -> [[f64; 3]; KNOTS] {
+    let mut k = [[0.0; 3]; KNOTS];
+    for (j, kj) in k.iter_mut().enumerate() {
+        *kj = [d * knot_fraction(j), n[j][0], n[j][1]];
+    }
+    k
+}
+
+/// The nominal knots of a shift of the CoM from `from` to `to` (`[x, y, ẋ, ẏ]`, support
+/// frame, m and m/s) over `d` seconds at height `z` (m): the linear inverted pendulum's
+/// ZMP `p − (z/g) p̈` of the quintic from one to the other (no acceleration at either end).
+fn shift_knots(
+    from: [f64; 4],
+    to: [f64; 4],
+    d: f64,
+    z: f64,
+    g: f64,
+) -> Result<Knots, QuinticError> {
+    let mut n = [[0.0; 2]; KNOTS];
+    for axis in 0..2 {
+        let q = Quintic::new(
+            d,
+            Boundary::new(from[axis], from[2 + axis], 0.0),
+            Boundary::new(to[axis], to[2 + axis], 0.0),
+        )?;
+        for (j, nj) in n.iter_mut().enumerate() {
+            let b = q.eval(d * knot_fraction(j));
+            nj[axis] = b.p - z / g * b.a;
+        }
+    }
+    Ok(n)
+}
+
+/// `b − a`, knot by knot.
+fn knot_diff(a: &Knots, b: &Knots) -> Knots {
+    let mut d = *b;
+    for (dj, aj) in d.iter_mut().zip(a) {
+        dj[0] -= aj[0];
+        dj[1] -= aj[1];
+    }
+    d
+}
+
+/// The `p` minimising `|u − M p|` (least squares; `M` 4×2); 0 when `M`'s columns are
+/// degenerate.
+fn fit_position(m: &[[f64; 2]; 4], u: &[f64; 4]) -> [f64; 2] {
+    let (mut a, mut b) = ([[0.0; 2]; 2], [0.0; 2]);
+    for (row, ui) in m.iter().zip(u) {
+        for i in 0..2 {
+            b[i] += row[i] * ui;
+            for j in 0..2 {
+                a[i][j] += row[i] * row[j];
+            }
+        }
+    }
+    let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+    let scale = a[0][0].abs() + a[1][1].abs();
+    if !(det.abs() > 1e-12 * scale * scale) {
+        return [0.0; 2];
+    }
+    [
+        (a[1][1] * b[0] - a[0][1] * b[1]) / det,
+        (a[0][0] * b[1] - a[1][0] * b[0]) / det,
+    ]
+}
+
+/// The interval of `v` where every knot of `n0 + v n1` lies in `box_`, intersected with
+/// `[lo, hi]`; `None` if empty.
+fn feasible_speeds(
+    n0: &Knots,
+    n1: &Knots,
+    box_: &[[f64; 2]; 2],
+    lo: f64,
+    hi: f64,
+) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (lo, hi);
+    for (a, b) in n0.iter().zip(n1) {
+        for axis in 0..2 {
+            let [u, w] = box_[axis];
+            if b[axis].abs() < 1e-12 {
+                if !(a[axis] >= u && a[axis] <= w) {
+                    return None;
+                }
+                continue;
+            }
+            let (x, y) = ((u - a[axis]) / b[axis], (w - a[axis]) / b[axis]);
+            lo = lo.max(x.min(y));
+            hi = hi.min(x.max(y));
+        }
+    }
+    if lo <= hi { Some((lo, hi)) } else { None }
+}
+
+/// Whether the point `k` lies in `box_`.
+fn fits2(k: &[f64; 2], box_: &[[f64; 2]; 2]) -> bool {
+    (0..2).all(|i| k[i] >= box_[i][0] && k[i] <= box_[i][1])
+}
+
+/// The largest violation of `box_` by the knots `n0 + v n1`, m.
+fn violation(n0: &Knots, n1: &Knots, v: f64, box_: &[[f64; 2]; 2]) -> f64 {
+    let mut m = 0.0f64;
+    for (a, b) in n0.iter().zip(n1) {
+        for axis in 0..2 {
+            let x = a[axis] + v * b[axis];
+            m = m.max(box_[axis][0] - x).max(x - box_[axis][1]);
+        }
+    }
+    m
+}
+
+/// A foot's trajectory boundary in x, y, z (world, m, m/s, m/s²).
+type FootBoundary = [Boundary; 3];
+
+fn rest_at(p: [f64; 3]) -> FootBoundary {
+    [
+        Boundary::rest(p[0]),
+        Boundary::rest(p[1]),
+        Boundary::rest(p[2]),
+    ]
+}
+
+/// The nominal swing of a foot from `from` to `to` over `t` seconds starting at local swing
+/// time 0: rest to rest along quintics in x and y, height [`swing_height`] above the
+/// ground.
+#[derive(Clone, Copy, Debug)]
+struct SwingCurve {
+    from: [f64; 3],
+    to: [f64; 3],
+    t: f64,
+    height: f64,
+    land_speed: f64,
+}
+
+impl SwingCurve {
+    fn at(&self, tau: f64) -> Result<FootBoundary, QuinticError> {
+        let x = Quintic::new(
+            self.t,
+            Boundary::rest(self.from[0]),
+            Boundary::rest(self.to[0]),
+        )?;
+        let y = Quintic::new(
+            self.t,
+            Boundary::rest(self.from[1]),
+            Boundary::rest(self.to[1]),
+        )?;
+        let h = swing_height(tau, self.t, self.height, self.land_speed);
+        Ok([
+            x.eval(tau),
+            y.eval(tau),
+            Boundary::new(self.from[2] + h.p, h.v, h.a),
+        ])
+    }
+}
+
+/// A swing piece from `a` to `b` over `d` seconds.
+fn piece(d: f64, a: &FootBoundary, b: &FootBoundary) -> Result<FootMotion, QuinticError> {
+    Ok(FootMotion::Swing {
+        x: Quintic::new(d, a[0], b[0])?,
+        y: Quintic::new(d, a[1], b[1])?,
+        z: Quintic::new(d, a[2], b[2])?,
+    })
+}
+
+/// The newest designed phase, from which the next one is designed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Tail {
+    /// Standing between the feet, at rest (designed).
+    Hold,
+    /// Shifting onto `foot` (designed to end at rest above it).
+    Shift(Foot),
+    /// Pushing off on `foot`.
+    PushOff(Foot),
+    /// Running stance on `foot`.
+    Stance(Foot),
+    /// Flight; `lands` lands next.
+    Flight { lands: Foot },
+    /// Landing stance on `foot`.
+    Land(Foot),
+}
+
+/// Runs commanded gaits tick by tick: a [`Planner`] over a rolling plan, and the designs
+/// that extend it (module docs). Holds everything inline: no allocation; each tick is a
+/// planner tick, plus one O(1) design at each phase boundary.
+#[derive(Clone, Copy, Debug)]
+pub struct Sequencer {
+    planner: Planner<SEQUENCER_PHASES>,
+    params: SequencerParams,
+    gravity: f64,
+    hold: Linear,
+    shift: Linear,
+    push: Linear,
+    /// The running stance's map on each foot ([`Foot::index`]), about the periodic orbit
+    /// of each speed of [`STANCE_SPEEDS`] evenly spaced from 0 to the largest.
+    stances: [[Linear; STANCE_SPEEDS]; 2],
+    land: Linear,
+    /// The right foot's periodic touchdown and lift-off states: `x0 + v · x1`.
+    orbit_td: [[f64; 4]; 2],
+    orbit_lo: [[f64; 4]; 2],
+    requested: GaitCommand,
+    status: CommandStatus,
+    tail: Tail,
+    /// Designed world CoM `[x, y, ẋ, ẏ]` at the tail's end.
+    tail_end: [f64; 4],
+    /// Speed of the tail's stride (0 standing), m/s.
+    tail_speed: f64,
+    /// Where each foot is, or lands next (world, m).
+    footholds: [[f64; 3]; 2],
+    /// The swinging foot's boundary at the tail's end, and its last foothold.
+    swing: Option<(Foot, FootBoundary)>,
+    /// Phase index the sequencer last extended the plan from.
+    entered: usize,
+}
+
+impl Sequencer {
+    /// A robot of `body` standing at rest with its sole centres at `(0, ±stance_width/2,
+    /// 0)` (left foot at +y) and its CoM `stand_height` above their midpoint, the origin.
+    /// Finds the phase maps (module docs): about 50 full-body integrations of a phase,
+    /// once; no tick does this.
+    pub fn new(body: RigidBody, params: SequencerParams) -> Result<Self, SequencerError> {
+        params.check().map_err(SequencerError::Invalid)?;
+        let p = &params;
+        let g = body.gravity();
+        let vz = 0.5 * g * p.flight_time;
+        let (zs, zn) = (p.stand_height, p.z_nominal);
+        let flat = |d: f64| -> Result<ZSchedule, SequencerError> {
+            Ok(ZSchedule::single(Quintic::constant(d, zs)?))
+        };
+        let run_z = Quintic::new(
+            p.support_time,
+            Boundary::new(zn, -vz, -g),
+            Boundary::new(zn, vz, -g),
+        )?;
+        let push_z = Quintic::new(p.push_time, Boundary::rest(zs), Boundary::new(zn, vz, -g))?;
+        let land_z = Quintic::new(p.land_time, Boundary::new(zn, -vz, -g), Boundary::rest(zs))?;
+        let m = p.model;
+        let hold = Linear::new(&body, m, flat(p.hold_time)?, p.dt, "stand")?;
+        let shift = Linear::new(&body, m, flat(p.shift_time)?, p.dt, "shift")?;
+        let push = Linear::new(&body, m, ZSchedule::single(push_z), p.dt, "push-off")?;
+        let stance = Linear::new(&body, m, ZSchedule::single(run_z), p.dt, "stance")?;
+        let land = Linear::new(&body, m, ZSchedule::single(land_z), p.dt, "landing")?;
+        let w = p.stance_width;
+        let stride_time = p.support_time + p.flight_time;
+        let (td0, lo0) = periodic_states(&body, m, &run_z, p.flight_time, 0.0, w)
+            .map_err(SequencerError::Run)?;
+        let (td1, lo1) = periodic_states(&body, m, &run_z, p.flight_time, stride_time, w)
+            .map_err(SequencerError::Run)?;
+        let d = |a: [f64; 4], b: [f64; 4]| [b[0] - a[0], b[1] - a[1], b[2] - a[2], b[3] - a[3]];
+        let (orbit_td, orbit_lo) = ([td0, d(td0, td1)], [lo0, d(lo0, lo1)]);
+        // The stance about each speed's orbit: its ZMP knots the rest map's design from
+        // touchdown to lift-off, then the map about that motion.
+        let mut stances = [[stance; STANCE_SPEEDS]; 2];
+        for (fi, maps) in stances.iter_mut().enumerate() {
+            let f = if fi == Foot::Right.index() {
+                Foot::Right
+            } else {
+                Foot::Left
+            };
+            for (i, map) in maps.iter_mut().enumerate() {
+                let v = stance_speed(p.max_speed, i);
+                let (td, lo) = (orbit_state(&orbit_td, f, v), orbit_state(&orbit_lo, f, v));
+                let (n, _) = stance.design(td, lo, &[[0.0; 2]; KNOTS]);
+                *map = Linear::about(&body, m, stance.z, p.dt, "stance", td, &n)?;
+            }
+        }
+        let feet = [[0.0, 0.5 * w, 0.0], [0.0, -0.5 * w, 0.0]];
+        let first = Self::stand_to(&hold, p, g, feet, [0.0; 4], [0.0; 4])?;
+        let mut plan =
+            Plan::<SEQUENCER_PHASES>::new(p.dt, p.model, SupportState::default(), 0.0, g)
+                .map_err(SequencerError::Plan)?;
+        plan.push(first).map_err(SequencerError::Plan)?;
+        let planner = Planner::new(body, plan).map_err(SequencerError::Step)?;
+        let status = CommandStatus {
+            requested: GaitCommand::Stand,
+            applied: GaitCommand::Stand,
+            limit: None,
+            phase_index: 0,
+        };
+        let mut s = Sequencer {
+            planner,
+            params,
+            gravity: g,
+            hold,
+            shift,
+            push,
+            stances,
+            land,
+            orbit_td,
+            orbit_lo,
+            requested: GaitCommand::Stand,
+            status,
+            tail: Tail::Hold,
+            tail_end: [0.0; 4],
+            tail_speed: 0.0,
+            footholds: feet,
+            swing: None,
+            entered: 0,
+        };
+        s.extend()?;
+        Ok(s)
+    }
+
+    /// Ask for `command`; it applies from the next phase boundary where it is feasible. On
+    /// error the previous command stays in force.
+    pub fn command(&mut self, command: GaitCommand) -> Result<(), CommandError> {
+        if let GaitCommand::Run { speed } = command {
+            let max = self.params.max_speed;
+            if !(speed.is_finite() && (0.0..=max).contains(&speed)) {
+                return Err(CommandError::Invalid(InvalidParameter {
+                    field: "speed",
+                    value: speed,
+                    allowed: "0 m/s to SequencerParams::max_speed",
+                }));
+            }
+        }
+        self.requested = command;
+        self.status.requested = command;
+        Ok(())
+    }
+
+    /// Advance one control period (see [`Planner::advance`]) and, on entering a phase,
+    /// design the next one.
+    pub fn advance(&mut self, zmp_correction: [f64; 2]) -> Result<&Sample, SequencerError> {
+        self.advance_with(zmp_correction, &mut |_: &Touchdown| None)
+    }
+
+    /// [`advance`](Self::advance) with a say in how support phases start (see
+    /// [`Planner::advance_with`]: the simulation's measured touchdowns).
+    pub fn advance_with(
+        &mut self,
+        zmp_correction: [f64; 2],
+        touchdown: &mut dyn FnMut(&Touchdown) -> Option<Cartesian>,
+    ) -> Result<&Sample, SequencerError> {
+        self.planner
+            .advance_with(zmp_correction, touchdown)
+            .map_err(SequencerError::Step)?;
+        if self.planner.phase_index() != self.entered {
+            self.entered = self.planner.phase_index();
+            self.planner.retire_done();
+            self.extend()?;
+        }
+        Ok(self.planner.current())
+    }
+
+    /// The current sample.
+    pub fn current(&self) -> &Sample {
+        self.planner.current()
+    }
+    /// The planner (its plan holds the phase running and the next one).
+    pub fn planner(&self) -> &Planner<SEQUENCER_PHASES> {
+        &self.planner
+    }
+    /// What the sequencer does about the newest command.
+    pub fn status(&self) -> &CommandStatus {
+        &self.status
+    }
+    /// The parameters.
+    pub fn params(&self) -> &SequencerParams {
+        &self.params
+    }
+
+    /// A stand on `feet` with the map `lin` from `start` to `target` (relative to the feet's
+    /// midpoint), the ZMP that of a quintic shift between them plus the steering ramp, its
+    /// orbit target attached.
+    fn stand_to(
+        lin: &Linear,
+        p: &SequencerParams,
+        g: f64,
+        feet: [[f64; 3]; 2],
+        start: [f64; 4],
+        target: [f64; 4],
+    ) -> Result<Phase, SequencerError> {
+        let (kn, orbit) = Self::stand_knots(lin, p, g, start, target)?;
+        Self::stand_with(lin, p, g, feet, &kn, orbit)
+    }
+
+    /// The knots and orbit target of [`stand_to`](Self::stand_to).
+    fn stand_knots(
+        lin: &Linear,
+        p: &SequencerParams,
+        g: f64,
+        start: [f64; 4],
+        target: [f64; 4],
+    ) -> Result<(Knots, OrbitTarget), SequencerError> {
+        let n = shift_knots(start, target, lin.duration, p.stand_height, g)?;
+        Ok(lin.design(start, target, &n))
+    }
+
+    /// A stand on `feet` with the map `lin`, knots `kn` and `orbit`.
+    fn stand_with(
+        lin: &Linear,
+        p: &SequencerParams,
+        g: f64,
+        feet: [[f64; 3]; 2],
+        kn: &Knots,
+        orbit: OrbitTarget,
+    ) -> Result<Phase, SequencerError> {
+        let mut phase = stand_phase(feet, &p.sole, lin.z, &knots_of(kn, lin.duration), g)
+            .map_err(SequencerError::Stand)?;
+        if let PhaseKind::Stand { phase: sp, .. } = &mut phase.kind {
+            *sp = sp.with_orbit(orbit);
+        }
+        Ok(phase)
+    }
+
+    fn sole_of(&self, f: Foot) -> SupportPolygon {
+        match f {
+            Foot::Right => self.params.sole,
+            Foot::Left => self.params.sole.mirrored(),
+        }
+    }
+
+    /// The periodic orbit's touchdown or lift-off state of foot `f` at speed `v`.
+    fn orbit(&self, lo: bool, f: Foot, v: f64) -> [f64; 4] {
+        orbit_state(if lo { &self.orbit_lo } else { &self.orbit_td }, f, v)
+    }
+
+    /// The running stance's map on `f` nearest the speed `v`.
+    fn stance_map(&self, f: Foot, v: f64) -> &Linear {
+        let max = self.params.max_speed;
+        let i = if max > 0.0 {
+            ((v / max) * (STANCE_SPEEDS - 1) as f64).round()
+        } else {
+            0.0
+        };
+        let i = if i.is_finite() {
+            i.clamp(0.0, (STANCE_SPEEDS - 1) as f64) as usize
+        } else {
+            0
+        };
+        &self.stances[f.index()][i]
+    }
+
+    /// The orbit's `[x0, x1]` (affine in the speed) for foot `f`.
+    fn orbit_affine(&self, lo: bool, f: Foot) -> ([f64; 4], [f64; 4]) {
+        let a = self.orbit(lo, f, 0.0);
+        let b = self.orbit(lo, f, 1.0);
+        (a, [b[0] - a[0], b[1] - a[1], b[2] - a[2], b[3] - a[3]])
+    }
+
+    /// The commanded speed (0 for a stand).
+    fn requested_speed(&self) -> f64 {
+        match self.requested {
+            GaitCommand::Run { speed } => speed,
+            GaitCommand::Stand => 0.0,
+        }
+    }
+
+    /// World state relative to a support point.
+    fn rel(world: [f64; 4], o: [f64; 3]) -> [f64; 4] {
+        [world[0] - o[0], world[1] - o[1], world[2], world[3]]
+    }
+    fn world(rel: [f64; 4], o: [f64; 3]) -> [f64; 4] {
+        [rel[0] + o[0], rel[1] + o[1], rel[2], rel[3]]
+    }
+
+    fn midpoint(&self) -> [f64; 3] {
+        let [l, r] = self.footholds;
+        [0.5 * (l[0] + r[0]), 0.5 * (l[1] + r[1]), l[2]]
+    }
+
+    /// Design the phase after the newest one and append it.
+    fn extend(&mut self) -> Result<(), SequencerError> {
+        let run = matches!(self.requested, GaitCommand::Run { .. });
+        let (phase, tail, end, speed, limit) = match self.tail {
+            Tail::Hold if run => self.design_shift(self.params.first_foot)?,
+            Tail::Hold => self.design_hold()?,
+            Tail::Shift(f) if run => self.design_push(f)?,
+            Tail::Shift(_) => self.design_hold()?,
+            Tail::PushOff(f) | Tail::Stance(f) => self.design_flight(f)?,
+            Tail::Flight { lands } => self.design_touchdown(lands)?,
+            Tail::Land(_) => self.design_hold()?,
+        };
+        self.planner
+            .push_phase(phase)
+            .map_err(SequencerError::Push)?;
+        self.tail = tail;
+        self.tail_end = end;
+        self.tail_speed = speed;
+        self.status.applied = match tail {
+            Tail::PushOff(_) | Tail::Stance(_) | Tail::Flight { .. } => GaitCommand::Run { speed },
+            _ => GaitCommand::Stand,
+        };
+        self.status.limit = limit;
+        self.status.phase_index = self.planner.plan().len() - 1;
+        Ok(())
+    }
+
+    /// The result of a design: the phase, the new tail, its designed world end state, its
+    /// speed and the limit met.
+    #[allow(clippy::type_complexity)]
+    fn design_hold(
+        &mut self,
+    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+        let o = self.midpoint();
+        let start = Self::rel(self.tail_end, o);
+        // From above a foot (a shift, a landing) back between the feet: the shift's map.
+        let lin = match self.tail {
+            Tail::Shift(_) | Tail::Land(_) => &self.shift,
+            _ => &self.hold,
+        };
+        let phase = Self::stand_to(
+            lin,
+            &self.params,
+            self.gravity,
+            self.footholds,
+            start,
+            [0.0; 4],
+        )?;
+        self.swing = None;
+        Ok((phase, Tail::Hold, Self::world([0.0; 4], o), 0.0, None))
+    }
+
+    /// Where a push-off on `f` towards the run's lift-off at speed `v` starts, at rest
+    /// (relative to the foothold, m): the position whose push-off needs the smallest ZMP
+    /// ramp (least squares over its four offsets); and that ramp. Both affine in `v`. The
+    /// ZMP moves from under the CoM (the shift before ends in balance) to the ramp's start
+    /// as the other foot lifts.
+    fn push_start(&self, f: Foot, v: f64) -> ([f64; 2], [f64; 4]) {
+        let u = self.push.b_inv * (v4(self.orbit(true, f, v)) - self.push.c);
+        // q = u − G p, G the deadbeat gain's position columns.
+        let g = &self.push.gain;
+        let m = [0, 1, 2, 3].map(|i| [g[i][0], g[i][1]]);
+        let p = fit_position(&m, &a4(&u));
+        let q = [0, 1, 2, 3].map(|i| u[i] - m[i][0] * p[0] - m[i][1] * p[1]);
+        (p, q)
+    }
+
+    /// Where a landing stance from `start` (relative to the foothold) comes to rest (m): the
+    /// position whose landing needs the smallest ZMP ramp; and that ramp.
+    fn land_rest(&self, start: [f64; 4]) -> ([f64; 2], [f64; 4]) {
+        let l = &self.land;
+        let u = l.b_inv * (-(l.a * v4(start)) - l.c);
+        // q = u + H p, H the first two columns of b⁻¹: fit u − (−H) p.
+        let m = [0, 1, 2, 3].map(|i| [-l.b_inv[(i, 0)], -l.b_inv[(i, 1)]]);
+        let p = fit_position(&m, &a4(&u));
+        let q = [0, 1, 2, 3].map(|i| u[i] - m[i][0] * p[0] - m[i][1] * p[1]);
+        (p, q)
+    }
+
+    /// Shift onto `f` for a push-off: the shift ends at rest where the push-off towards the
+    /// run's lift-off at speed `v` needs the smallest ZMP ramp ([`push_start`](Self::push_start)).
+    /// Everything is affine in `v`: `v` is the speed nearest the command whose shift keeps
+    /// its ZMP in the double-support box and whose push-off keeps it in the sole, both
+    /// inside the margin.
+    #[allow(clippy::type_complexity)]
+    fn design_shift(
+        &mut self,
+        f: Foot,
+    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+        let p = self.params;
+        let o = self.midpoint();
+        let start = Self::rel(self.tail_end, o);
+        let foot = self.footholds[f.index()];
+        // The push-off's start for lift-off speed v, relative to the midpoint.
+        let target = |v: f64| {
+            let (s, _) = self.push_start(f, v);
+            [s[0] + foot[0] - o[0], s[1] + foot[1] - o[1], 0.0, 0.0]
+        };
+        let (k0, _) = Self::stand_knots(&self.shift, &p, self.gravity, start, target(0.0))?;
+        let (k1, _) = Self::stand_knots(&self.shift, &p, self.gravity, start, target(1.0))?;
+        let (p0, p1) = (
+            ramp_knots(&self.push_start(f, 0.0).1),
+            ramp_knots(&self.push_start(f, 1.0).1),
+        );
+        let [l, r] = self.footholds;
+        let box_ =
+            SupportPolygon::double_support([l[0], l[1]], [r[0], r[1]], &p.sole, [o[0], o[1]])
+                .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))?;
+        let (v, limit) = self.choose(&[
+            (&k0, &knot_diff(&k0, &k1), self.inside(&box_)),
+            (&p0, &knot_diff(&p0, &p1), self.inside(&self.sole_of(f))),
+        ]);
+        let end = target(v);
+        let phase = Self::stand_to(&self.shift, &p, self.gravity, self.footholds, start, end)?;
+        Ok((phase, Tail::Shift(f), Self::world(end, o), v, limit))
+    }
+
+    /// The part of `poly` a design may use: [`SequencerParams::zmp_margin`] of its half
+    /// extent off each edge.
+    fn inside(&self, poly: &SupportPolygon) -> [[f64; 2]; 2] {
+        let m = self.params.zmp_margin;
+        let (hx, hy) = (
+            0.5 * (poly.x_max - poly.x_min),
+            0.5 * (poly.y_max - poly.y_min),
+        );
+        [
+            [poly.x_min + m * hx, poly.x_max - m * hx],
+            [poly.y_min + m * hy, poly.y_max - m * hy],
+        ]
+    }
+
+    /// The next foothold of the foot landing after a stance on `f` that ends on the
+    /// orbit's lift-off of speed `v`, relative to `f`'s foothold.
+    fn next_foothold(&self, f: Foot, v: f64) -> [f64; 3] {
+        let lo = self.orbit(true, f, v);
+        let td = self.orbit(false, f.other(), v);
+        let tf = self.params.flight_time;
+        let o = self.footholds[f.index()];
+        [
+            o[0] + lo[0] + lo[2] * tf - td[0],
+            o[1] + lo[1] + lo[3] * tf - td[1],
+            o[2],
+        ]
+    }
+
+    /// A single-support phase on `f` with the map `lin`, ZMP knots `kn` and `orbit`; the
+    /// other foot as `other`.
+    fn support_phase(
+        &self,
+        lin: &Linear,
+        f: Foot,
+        kn: &Knots,
+        orbit: OrbitTarget,
+        other: FootMotion,
+    ) -> Result<Phase, SequencerError> {
+        let sole = self.sole_of(f);
+        let d = lin.duration;
+        // The designed ramp may lie outside the sole (an infeasible stride): the planner
+        // clamps it there, so the phase's own knots are clamped too.
+        let mut k = *kn;
+        for kj in k.iter_mut() {
+            *kj = sole.clamp(*kj);
+        }
+        let knots = ZmpKnots::new(&knots_of(&k, d), &sole)
+            .map_err(|_| SequencerError::Uncontrollable { phase: "stance" })?;
+        let sp = SupportPhase::new(d, lin.z, knots, sole, self.gravity)
+            .map_err(SequencerError::Support)?
+            .with_orbit(orbit);
+        let fh = self.footholds[f.index()];
+        let mut feet = [FootMotion::Planted(fh); 2];
+        feet[f.other().index()] = other;
+        Ok(Phase {
+            kind: PhaseKind::Support {
+                foot: f,
+                foothold: fh,
+                phase: sp,
+            },
+            feet,
+        })
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn design_push(
+        &mut self,
+        f: Foot,
+    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+        let fh = self.footholds[f.index()];
+        let start = Self::rel(self.tail_end, fh);
+        let (v, limit) = (self.tail_speed, self.status.limit);
+        let target = self.orbit(true, f, v);
+        let (kn, orbit) = self.push.design(start, target, &[[0.0; 2]; KNOTS]);
+        let o = f.other();
+        let next = self.next_foothold(f, v);
+        let p = &self.params;
+        let curve = SwingCurve {
+            from: self.footholds[o.index()],
+            to: next,
+            t: p.push_time + p.flight_time,
+            height: p.foot_height,
+            land_speed: p.touchdown_speed,
+        };
+        let (b0, b1) = (curve.at(0.0)?, curve.at(p.push_time)?);
+        let phase = self.support_phase(&self.push, f, &kn, orbit, piece(p.push_time, &b0, &b1)?)?;
+        self.footholds[o.index()] = next;
+        self.swing = Some((o, b1));
+        Ok((phase, Tail::PushOff(f), Self::world(target, fh), v, limit))
+    }
+
+    /// The speed nearest the command whose ramp `q0 + v q1` fits the sole of `f` with the
+    /// margin, and the limit met.
+    fn choose_speed(&self, f: Foot, q0: &[f64; 4], q1: &[f64; 4]) -> (f64, Option<Limit>) {
+        let b = self.inside(&self.sole_of(f));
+        self.choose(&[(&ramp_knots(q0), &ramp_knots(q1), b)])
+    }
+
+    /// The speed nearest the command whose knots `n0 + v n1` lie in their box, for every
+    /// `(n0, n1, box)` of `constraints`; and the limit met.
+    fn choose(&self, constraints: &[(&Knots, &Knots, [[f64; 2]; 2])]) -> (f64, Option<Limit>) {
+        let want = self.requested_speed();
+        let mut range = Some((0.0, self.params.max_speed));
+        for (n0, n1, b) in constraints {
+            range = range.and_then(|(lo, hi)| feasible_speeds(n0, n1, b, lo, hi));
+        }
+        match range {
+            Some((lo, hi)) => {
+                let v = want.clamp(lo, hi);
+                let limit = if (v - want).abs() > 1e-9 {
+                    Some(Limit::SpeedClamped { speed: v })
+                } else {
+                    None
+                };
+                (v, limit)
+            }
+            None => {
+                // The speed of least violation, on a grid of the range (O(1)).
+                let (mut best, mut worst) = (0.0, f64::INFINITY);
+                let n = 64;
+                for k in 0..=n {
+                    let v = self.params.max_speed * k as f64 / n as f64;
+                    let e = constraints
+                        .iter()
+                        .fold(0.0f64, |m, (n0, n1, b)| m.max(violation(n0, n1, v, b)));
+                    if e < worst {
+                        (best, worst) = (v, e);
+                    }
+                }
+                (best, Some(Limit::NoFeasibleStride { speed: best }))
+            }
+        }
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn design_flight(
+        &mut self,
+        f: Foot,
+    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+        let p = self.params;
+        let tf = p.flight_time;
+        let o = f.other();
+        let fh = self.footholds[f.index()];
+        // The stance foot trails along a swing towards where it would land two strides on
+        // at this speed (the next stance corrects its course once that foothold is known).
+        let stride = self.footholds[o.index()][0] - fh[0];
+        let t_swing = 2.0 * tf + p.support_time;
+        let trail = SwingCurve {
+            from: fh,
+            to: [fh[0] + 2.0 * stride, fh[1], fh[2]],
+            t: t_swing,
+            height: p.foot_height,
+            land_speed: p.touchdown_speed,
+        };
+        let (b0, b1) = (trail.at(0.0)?, trail.at(tf)?);
+        // The landing foot: from where its swing is to its foothold, by eq. (23), at the
+        // height its swing curve has over the flight's span.
+        let (_, swing_end) = self
+            .swing
+            .unwrap_or((o, rest_at(self.footholds[o.index()])));
+        let land_t = match self.tail {
+            Tail::PushOff(_) => p.push_time + tf,
+            _ => t_swing,
+        };
+        let hz0 = swing_end[2];
+        let hz1 = swing_height(land_t, land_t, p.foot_height, p.touchdown_speed);
+        let mut z = FootZ::new();
+        z.push(Quintic::new(
+            tf,
+            hz0,
+            Boundary::new(self.footholds[o.index()][2] + hz1.p, hz1.v, hz1.a),
+        )?)
+        .map_err(|_| SequencerError::Uncontrollable { phase: "flight" })?;
+        let mut feet = [FootMotion::Planted(fh); 2];
+        feet[f.index()] = piece(tf, &b0, &b1)?;
+        feet[o.index()] = FootMotion::Landing {
+            target: self.footholds[o.index()],
+            z,
+        };
+        let phase = Phase {
+            kind: PhaseKind::Flight { duration: tf },
+            feet,
+        };
+        let lo = self.tail_end;
+        let end = [lo[0] + lo[2] * tf, lo[1] + lo[3] * tf, lo[2], lo[3]];
+        self.swing = Some((f, b1));
+        Ok((
+            phase,
+            Tail::Flight { lands: o },
+            end,
+            self.tail_speed,
+            self.status.limit,
+        ))
+    }
+
+    /// After a flight, landing on `f`: a running stance, or a landing stance for a stop
+    /// when it fits the sole.
+    #[allow(clippy::type_complexity)]
+    fn design_touchdown(
+        &mut self,
+        f: Foot,
+    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+        let p = self.params;
+        let fh = self.footholds[f.index()];
+        let start = Self::rel(self.tail_end, fh);
+        let o = f.other();
+        let (_, swing_start) = self
+            .swing
+            .unwrap_or((o, rest_at(self.footholds[o.index()])));
+        let mut deferred = false;
+        if self.requested == GaitCommand::Stand {
+            // A landing stance to rest ([`land_rest`]), the other foot set down beside the
+            // stance foot by its end; then a stand brings the CoM between the feet. Taken
+            // when both keep their ZMP inside the margin.
+            let (rest, _) = self.land_rest(start);
+            let end = [rest[0], rest[1], 0.0, 0.0];
+            let (kn, orbit) = self.land.design(start, end, &[[0.0; 2]; KNOTS]);
+            let side = if o == Foot::Left { 1.0 } else { -1.0 };
+            let down = [fh[0], fh[1] + side * p.stance_width, fh[2]];
+            let mut feet = self.footholds;
+            feet[o.index()] = down;
+            let mid = [0.5 * (fh[0] + down[0]), 0.5 * (fh[1] + down[1]), fh[2]];
+            let settle_start = Self::rel(Self::world(end, fh), mid);
+            let (sk, _) = Self::stand_knots(&self.shift, &p, self.gravity, settle_start, [0.0; 4])?;
+            let [l, r] = feet;
+            let box_ = SupportPolygon::double_support(
+                [l[0], l[1]],
+                [r[0], r[1]],
+                &p.sole,
+                [mid[0], mid[1]],
+            )
+            .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))?;
+            let (sole_in, box_in) = (self.inside(&self.sole_of(f)), self.inside(&box_));
+            if kn.iter().all(|k| fits2(k, &sole_in)) && sk.iter().all(|k| fits2(k, &box_in)) {
+                let other = piece(p.land_time, &swing_start, &rest_at(down))?;
+                let phase = self.support_phase(&self.land, f, &kn, orbit, other)?;
+                self.footholds = feet;
+                self.swing = None;
+                return Ok((phase, Tail::Land(f), Self::world(end, fh), 0.0, None));
+            }
+            deferred = true;
+        }
+        let lin = *self.stance_map(f, self.tail_speed);
+        let (t0, t1) = self.orbit_affine(true, f);
+        let (q0, q1) = lin.design_affine(start, t0, t1);
+        let (v, limit) = self.choose_speed(f, &q0, &q1);
+        let limit = if deferred && !matches!(limit, Some(Limit::NoFeasibleStride { .. })) {
+            Some(Limit::StopDeferred)
+        } else {
+            limit
+        };
+        let target = self.orbit(true, f, v);
+        let (kn, orbit) = lin.design(start, target, &[[0.0; 2]; KNOTS]);
+        let next = self.next_foothold(f, v);
+        // The swing foot: from where its trailing left it to where its curve towards the
+        // new foothold is at the stance's end.
+        let t_swing = 2.0 * p.flight_time + p.support_time;
+        let from = self.footholds[o.index()];
+        let curve = SwingCurve {
+            from,
+            to: next,
+            t: t_swing,
+            height: p.foot_height,
+            land_speed: p.touchdown_speed,
+        };
+        let b1 = curve.at(p.flight_time + p.support_time)?;
+        let phase = self.support_phase(
+            &lin,
+            f,
+            &kn,
+            orbit,
+            piece(p.support_time, &swing_start, &b1)?,
+        )?;
+        self.footholds[o.index()] = next;
+        self.swing = Some((o, b1));
+        Ok((phase, Tail::Stance(f), Self::world(target, fh), v, limit))
+    }
+}
+
+#[cfg(test)]
+mod tests;

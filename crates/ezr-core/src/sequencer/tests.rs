@@ -1,0 +1,277 @@
+//! Unit tests of the parent module: the commanded timeline stand → run → faster → stop →
+//! stand against what it was asked (speeds from the CoM samples, rest at the end, the ZMP
+//! never clamped), the ZMP recomputed from the CoM samples of a point mass, the feet, the
+//! command and parameter errors, and a stop during the shift onto the first foot.
+use super::*;
+use crate::body::Inertia;
+use crate::plan::PhaseLabel;
+
+extern crate std;
+use std::vec::Vec;
+
+const DT: f64 = 0.001;
+
+fn body() -> RigidBody {
+    // A human-scale body with an unsymmetrical inertia tensor (products of inertia).
+    let i = Inertia::from_urdf(6.0, 0.1, 0.3, 5.5, -0.2, 1.8);
+    RigidBody::new(60.0, i, 9.81).unwrap()
+}
+
+/// Run `ticks` ticks, giving `commands` (tick, command) on their ticks; the samples from
+/// the first, and the status after each tick.
+fn run(
+    body: RigidBody,
+    commands: &[(u64, GaitCommand)],
+    ticks: u64,
+) -> (Sequencer, Vec<Sample>, Vec<CommandStatus>) {
+    let mut s = Sequencer::new(body, SequencerParams::default()).unwrap();
+    let mut out = std::vec![*s.current()];
+    let mut status = std::vec![*s.status()];
+    for k in 0..ticks {
+        for (t, c) in commands {
+            if *t == k {
+                s.command(*c).unwrap();
+            }
+        }
+        out.push(*s.advance([0.0; 2]).unwrap());
+        status.push(*s.status());
+    }
+    (s, out, status)
+}
+
+/// Ticks of the touchdowns (a flight's last sample is followed by a support's first).
+fn touchdowns(out: &[Sample]) -> Vec<usize> {
+    (1..out.len())
+        .filter(|&k| {
+            out[k - 1].phase == Some(PhaseLabel::Flight)
+                && out[k].phase == Some(PhaseLabel::Support)
+        })
+        .collect()
+}
+
+/// Mean forward CoM speed over the last `n` strides (touchdown to touchdown) before tick
+/// `before`, m/s.
+fn mean_speed(out: &[Sample], before: usize, n: usize) -> f64 {
+    let td: Vec<usize> = touchdowns(out)
+        .into_iter()
+        .filter(|&k| k < before)
+        .collect();
+    assert!(td.len() > n, "only {} touchdowns before {before}", td.len());
+    let (a, b) = (td[td.len() - 1 - n], td[td.len() - 1]);
+    (out[b].com.p[0] - out[a].com.p[0]) / ((b - a) as f64 * DT)
+}
+
+const TIMELINE: [(u64, GaitCommand); 3] = [
+    (500, GaitCommand::Run { speed: 1.0 }),
+    (5000, GaitCommand::Run { speed: 1.5 }),
+    (8000, GaitCommand::Stand),
+];
+
+/// The timeline of the issue without its turn and jumps, from standing: the steady strides
+/// run at the commanded speeds (within 1 %: the orbit's speed is the design's), the speed
+/// changes over strides that the sole limits (reported as clamped), the stop is deferred
+/// until a landing fits, and the robot ends standing at rest between its feet, both feet
+/// flat. The ZMP the planner used never had to be clamped to its polygon: every designed
+/// phase, with the deadbeat corrections, kept it inside.
+#[test]
+fn from_standing_it_runs_at_the_commanded_speeds_and_stops_standing_at_rest() {
+    let (s, out, status) = run(body(), &TIMELINE, 13_000);
+    // Steady strides: the three before each change of command.
+    for (until, speed) in [(5000, 1.0), (8000, 1.5)] {
+        let v = mean_speed(&out, until, 3);
+        assert!((v - speed).abs() < 0.01 * speed, "{v} for {speed}");
+    }
+    // The first strides accelerate, each at most what the sole allows, reported.
+    let clamped: Vec<f64> = status
+        .iter()
+        .filter_map(|st| match st.limit {
+            Some(Limit::SpeedClamped { speed }) => Some(speed),
+            _ => None,
+        })
+        .collect();
+    assert!(!clamped.is_empty());
+    assert!(
+        clamped
+            .windows(2)
+            .all(|w| w[1] >= w[0] - 1e-12 || w[1] < 1.0)
+    );
+    assert!(
+        status
+            .iter()
+            .any(|st| st.limit == Some(Limit::StopDeferred))
+    );
+    assert!(
+        status
+            .iter()
+            .all(|st| !matches!(st.limit, Some(Limit::NoFeasibleStride { .. })))
+    );
+    // It started standing and ends standing at rest.
+    let last = out.last().unwrap();
+    assert_eq!(last.phase, Some(PhaseLabel::Stand));
+    assert!(
+        last.com.v.iter().all(|v| v.abs() < 1e-3),
+        "{:?}",
+        last.com.v
+    );
+    let [l, r] = last.feet;
+    assert!((l[0] - r[0]).abs() < 1e-9 && l[2] == 0.0 && r[2] == 0.0);
+    assert!((l[1] - r[1] - 0.16).abs() < 1e-9);
+    let mid = [0.5 * (l[0] + r[0]), 0.5 * (l[1] + r[1])];
+    assert!((last.com.p[0] - mid[0]).abs() < 1e-3 && (last.com.p[1] - mid[1]).abs() < 1e-3);
+    assert!(last.feet_velocity.iter().flatten().all(|v| *v == 0.0));
+    assert!(l[0] > 7.0, "it ran {} m", l[0]);
+    assert_eq!(s.status().applied, GaitCommand::Stand);
+    // The ZMP was never clamped.
+    assert!(out.iter().all(|x| !x.zmp_clamped));
+    // The designs chain: each support starts within 0.5 mm and 5 mm/s of its design (the
+    // first-order maps' error, corrected deadbeat at the next boundary; measured 0.14 mm
+    // and 1.1 mm/s, and 1.8 mm and 1.0 cm/s with the stance linearized about rest only).
+    let o = s.planner().orbit_stats();
+    assert!(o.strides > 40, "{o:?}");
+    assert!(
+        o.touchdown_position < 5e-4 && o.touchdown_velocity < 5e-3,
+        "{o:?}"
+    );
+}
+
+/// The ZMP recomputed from the CoM samples alone (central differences) for a point mass,
+/// `X = x − z ẍ / (z̈ + g)` about the ground, against the ZMP the sequencer reports, in
+/// every support and stand sample of the timeline; and in flight, `z̈ = −g`.
+#[test]
+fn the_zmp_recomputed_from_the_com_samples_matches_in_every_phase() {
+    let pm = RigidBody::point_mass(60.0, 9.81).unwrap();
+    let (_, out, _) = run(pm, &TIMELINE, 13_000);
+    let (mut worst, mut checked, mut flight) = (0.0f64, 0, 0);
+    for k in 1..out.len() - 1 {
+        let (a, b, c) = (&out[k - 1], &out[k], &out[k + 1]);
+        // Only inside a phase (the acceleration jumps at boundaries).
+        if a.phase_index != b.phase_index || b.phase_index != c.phase_index {
+            continue;
+        }
+        let acc = [0, 1, 2].map(|i| (c.com.p[i] - 2.0 * b.com.p[i] + a.com.p[i]) / (DT * DT));
+        match (b.zmp, b.com_support) {
+            (Some(zmp), Some(rel)) => {
+                let origin = [b.com.p[0] - rel.p[0], b.com.p[1] - rel.p[1]];
+                let z = rel.p[2];
+                for i in 0..2 {
+                    let x = b.com.p[i] - z * acc[i] / (acc[2] + 9.81);
+                    worst = worst.max((x - (origin[i] + zmp[i])).abs());
+                }
+                checked += 1;
+            }
+            _ => {
+                assert!((acc[2] + 9.81).abs() < 1e-4, "{:?}", acc);
+                flight += 1;
+            }
+        }
+    }
+    assert!(checked > 9000 && flight > 1000, "{checked} {flight}");
+    assert!(worst < 1e-3, "ZMP recomputed differs by {worst} m");
+}
+
+/// The feet: each moves continuously (no jump between ticks beyond 8 m/s · dt: the swing foot peaks at 1.875 · 2 strides / (2 T_f + T_s), 4.4 m/s at 1.5 m/s), never
+/// below the ground, and a stance foot stays on its foothold.
+#[test]
+fn the_feet_move_continuously_and_stay_above_the_ground() {
+    let (_, out, _) = run(body(), &TIMELINE, 13_000);
+    for w in out.windows(2) {
+        for f in 0..2 {
+            let d: f64 = (0..3)
+                .map(|i| (w[1].feet[f][i] - w[0].feet[f][i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(d < 8.0 * DT, "tick {}: foot {f} jumps {d} m", w[1].tick);
+            assert!(
+                w[1].feet[f][2] > -1e-9,
+                "tick {}: foot {f} below ground",
+                w[1].tick
+            );
+        }
+        if let (Some(f), Some(g)) = (w[0].support_foot, w[1].support_foot) {
+            if f == g && w[0].phase_index == w[1].phase_index {
+                assert_eq!(w[0].feet[f.index()], w[1].feet[f.index()]);
+                assert_eq!(w[1].feet[f.index()][2], 0.0);
+            }
+        }
+    }
+}
+
+/// A stop while the CoM shifts onto the first foot: the push-off is never taken, and the
+/// robot comes back to rest between its feet.
+#[test]
+fn a_stop_during_the_shift_brings_the_com_back_between_the_feet() {
+    let commands = [
+        (100, GaitCommand::Run { speed: 1.0 }),
+        (300, GaitCommand::Stand),
+    ];
+    let (_, out, _) = run(body(), &commands, 4000);
+    assert!(out.iter().all(|x| x.phase == Some(PhaseLabel::Stand)));
+    assert!(
+        out.iter().any(|x| x.com.p[1].abs() > 0.01),
+        "it never shifted"
+    );
+    let last = out.last().unwrap();
+    assert!(
+        last.com.p.iter().take(2).all(|v| v.abs() < 1e-3),
+        "{:?}",
+        last.com.p
+    );
+    assert!(last.com.v.iter().all(|v| v.abs() < 1e-3));
+}
+
+/// A command out of range is refused naming the field, and the previous one stays.
+#[test]
+fn a_bad_command_is_refused_and_the_previous_one_stays() {
+    let mut s = Sequencer::new(body(), SequencerParams::default()).unwrap();
+    s.command(GaitCommand::Run { speed: 1.0 }).unwrap();
+    for bad in [f64::NAN, -0.1, 3.5, f64::INFINITY] {
+        match s.command(GaitCommand::Run { speed: bad }) {
+            Err(CommandError::Invalid(e)) => assert_eq!(e.field, "speed"),
+            other => panic!("{other:?}"),
+        }
+    }
+    assert_eq!(s.status().requested, GaitCommand::Run { speed: 1.0 });
+    let e = Sequencer::new(
+        body(),
+        SequencerParams {
+            zmp_margin: 1.0,
+            ..SequencerParams::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(
+        e,
+        SequencerError::Invalid(InvalidParameter {
+            field: "zmp_margin",
+            ..
+        })
+    ));
+    let e = Sequencer::new(
+        body(),
+        SequencerParams {
+            push_time: f64::NAN,
+            ..SequencerParams::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(
+        e,
+        SequencerError::Invalid(InvalidParameter {
+            field: "push_time",
+            ..
+        })
+    ));
+}
+
+/// The rolling plan never holds more than the phase running and the next one.
+#[test]
+fn the_rolling_plan_holds_two_phases() {
+    let mut s = Sequencer::new(body(), SequencerParams::default()).unwrap();
+    s.command(GaitCommand::Run { speed: 1.0 }).unwrap();
+    for _ in 0..3000 {
+        s.advance([0.0; 2]).unwrap();
+        let plan = s.planner().plan();
+        assert_eq!(plan.len() - plan.first(), 2);
+        assert_eq!(plan.first(), s.planner().phase_index());
+    }
+}
