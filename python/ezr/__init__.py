@@ -11,6 +11,7 @@ strides and ``MAX_CYCLES`` jumps.
 """
 
 from ._ezr import (
+    MAX_COMMANDS,
     MAX_CYCLES,
     MAX_DT,
     MAX_DURATION,
@@ -23,6 +24,7 @@ from ._ezr import (
     Trajectory,
     check_robot,
     default_sole,
+    plan_commands,
     plan_hop,
     plan_jump,
     plan_run,
@@ -35,10 +37,13 @@ from ._ezr import (
 SUPPORT = 0
 #: ``Trajectory.phase`` value of a flight sample.
 FLIGHT = 1
+#: ``Trajectory.phase`` value of a stand sample (double support).
+STAND = 2
 #: ``Trajectory.support_foot`` values.
 NO_FOOT, LEFT, RIGHT = -1, 0, 1
 
 __all__ = [
+    "MAX_COMMANDS",
     "MAX_CYCLES",
     "MAX_DT",
     "MAX_DURATION",
@@ -54,11 +59,13 @@ __all__ = [
     "plan_hop",
     "plan_jump",
     "plan_run",
+    "plan_commands",
     "support_phase",
     "simulate",
     "robot_inertia",
     "SUPPORT",
     "FLIGHT",
+    "STAND",
     "NO_FOOT",
     "LEFT",
     "RIGHT",

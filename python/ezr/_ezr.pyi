@@ -24,6 +24,8 @@ MAX_STRIDES: int
 """Most strides of a run, in ``plan_run``, ``simulate`` and the command lines (32)."""
 MAX_CYCLES: int
 """Most jumps or hops in ``plan_jump`` and ``plan_hop`` (31)."""
+MAX_COMMANDS: int
+"""Most commands of a timeline in ``plan_commands`` (64)."""
 
 class EzrError(ValueError):
     """A planner input or state outside its allowed range; the message names the field."""
@@ -62,7 +64,9 @@ class Trajectory:
     swing_foot (N×3, world sole centres, m; in flight the swing foot is the one landing
     next); zmp (N×2, support frame, m; 0 in flight as in the paper's plots); zmp_world (N×2,
     m; 0 in flight); theta, phi and rates (0 in flight); grf_z (N; 0 in flight).
-    ``plan_run`` adds ``report``: a dict of the periodicity figures.
+    ``plan_run`` adds ``report``: a dict of the periodicity figures. ``plan_commands``
+    adds requested, applied (int8, 0 stand / 1 run), requested_speed, applied_speed
+    (m/s), limit (int8) and zmp_clamped (int8), and ``report``.
     """
 
     t: F64
@@ -197,6 +201,40 @@ def plan_run(
     lasts at most 600 s and yields at most 1e7 samples. ``report`` holds the lift-off error
     and the stride-to-stride deviation. Raises EzrError (e.g. when the periodic ZMP leaves
     the sole)."""
+
+GaitName = Literal["stand", "run"]
+
+def plan_commands(
+    body: RigidBody,
+    commands: Sequence[tuple[float, GaitName] | tuple[float, GaitName, dict[str, float] | None]],
+    *,
+    dt: float = 0.001,
+    duration: float | None = None,
+    stance_width: float | None = None,
+    stand_height: float | None = None,
+    support_time: float | None = None,
+    flight_time: float | None = None,
+    z_nominal: float | None = None,
+    zmp_margin: float | None = None,
+    max_speed: float | None = None,
+    first_foot: FootName = "right",
+    angular_velocity: AngularVelocity = "twist_free",
+) -> Trajectory:
+    """Commanded gaits planned tick by tick by the gait sequencer, from standing at rest on
+    both feet (sole centres at y = ±stance_width/2, CoM stand_height above the origin).
+
+    commands: ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0, non-decreasing),
+    gait "stand" or "run" with params ``{"speed": m/s}`` (0 to max_speed, default 3); at
+    most ``MAX_COMMANDS``. Each is given at the tick nearest its time and applies from the
+    next phase boundary where it is feasible. duration: default 5 s after the last command.
+    Defaults: stance_width 0.16 m, stand_height 0.76 m, support_time 0.20 s, flight_time
+    0.08 s, z_nominal 0.78 m, zmp_margin 0.25 (share of the sole's half extent the designed
+    ZMP keeps off each edge). Per tick: requested, applied (int8, 0 stand / 1 run),
+    requested_speed, applied_speed (m/s), limit (int8: 0 none, 1 speed clamped, 2 stop
+    deferred, 3 no feasible stride), zmp_clamped (int8). ``report``: strides,
+    touchdown/liftoff position (m) and velocity (m/s) errors against the designs,
+    zmp_clamped_ticks, ended_at_rest. Turning, jumps and hops on command are not
+    implemented yet: EzrError. Raises EzrError naming the command or parameter."""
 
 def default_sole() -> tuple[float, float, float, float]:
     """The default sole (x_min, x_max, y_min, y_max), m: 0.22 m × 0.12 m, centred."""

@@ -1365,5 +1365,119 @@ impl Sequencer {
     }
 }
 
+/// Commands a front end's timeline holds at most (`ezr.plan_commands`, `ezr-sim commands`).
+pub const MAX_COMMANDS: usize = 64;
+
+/// Why [`Timeline::push`] refused a command (handed back in `rejected`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimelineError {
+    /// The timeline holds its capacity `N` already.
+    Full {
+        /// The command not added, with its time (s).
+        rejected: (f64, GaitCommand),
+    },
+    /// The time is not finite, negative, or before the previous command's.
+    Time {
+        /// The command not added, with its time (s).
+        rejected: (f64, GaitCommand),
+        /// The previous command's time, s (0 for the first).
+        previous: f64,
+    },
+}
+
+impl fmt::Display for TimelineError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TimelineError::Full { rejected } => write!(
+                f,
+                "command timeline: full, the command at t = {} s is not added",
+                rejected.0
+            ),
+            TimelineError::Time { rejected, previous } => write!(
+                f,
+                "command timeline: t = {} s: allowed finite, >= 0 and >= the previous command's {previous} s",
+                rejected.0
+            ),
+        }
+    }
+}
+impl core::error::Error for TimelineError {}
+
+/// Commands at given times (s from the start, non-decreasing), at most `N`: a scripted
+/// operator. [`due`](Self::due) hands each out once its time has come.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Timeline<const N: usize> {
+    items: [(f64, GaitCommand); N],
+    len: usize,
+    next: usize,
+}
+
+impl<const N: usize> Default for Timeline<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> Timeline<N> {
+    /// An empty timeline.
+    pub const fn new() -> Self {
+        Timeline {
+            items: [(0.0, GaitCommand::Stand); N],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// Add `command` at time `t` (s); refused, and handed back, when full or out of order.
+    pub fn push(&mut self, t: f64, command: GaitCommand) -> Result<(), TimelineError> {
+        let previous = if self.len > 0 {
+            self.items[self.len - 1].0
+        } else {
+            0.0
+        };
+        if !(t.is_finite() && t >= previous) {
+            return Err(TimelineError::Time {
+                rejected: (t, command),
+                previous,
+            });
+        }
+        match self.items.get_mut(self.len) {
+            Some(slot) => {
+                *slot = (t, command);
+                self.len += 1;
+                Ok(())
+            }
+            None => Err(TimelineError::Full {
+                rejected: (t, command),
+            }),
+        }
+    }
+
+    /// The commands, in order.
+    pub fn commands(&self) -> &[(f64, GaitCommand)] {
+        &self.items[..self.len]
+    }
+
+    /// Time of the last command, s (0 when empty).
+    pub fn last_time(&self) -> f64 {
+        self.commands().last().map_or(0.0, |c| c.0)
+    }
+
+    /// The newest command whose time is at most `t` (s) and not handed out yet, if any
+    /// (of commands due together the last one: the ones before it are skipped). At most `N`
+    /// steps per call.
+    pub fn due(&mut self, t: f64) -> Option<GaitCommand> {
+        let mut out = None;
+        while let Some((tc, c)) = self.commands().get(self.next).copied() {
+            if tc > t {
+                break;
+            }
+            out = Some(c);
+            self.next += 1;
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests;

@@ -12,6 +12,7 @@ use ezr_core::plan::{
 };
 use ezr_core::planner::OrbitStats;
 use ezr_core::quintic::{Boundary, Quintic};
+use ezr_core::sequencer::{GaitCommand, Limit, MAX_COMMANDS, Sequencer, SequencerParams, Timeline};
 use ezr_core::spherical::{Angles, tilt_from_angles};
 use ezr_core::support::{SupportPhase, SupportState, ZMP_KNOTS, ZSchedule, ZmpKnots};
 use ezr_core::zmp_reference::SupportPolygon;
@@ -275,7 +276,6 @@ fn collect<const N: usize>(
     planner: &mut Planner<N>,
     support_only: bool,
 ) -> Result<Columns, ezr_core::planner::StepError> {
-    let n = planner.sample_count();
     // The foot that lands at the end of each flight (the next support's foot), else the
     // previous support's: the "swing foot" of flight samples.
     let plan = planner.plan();
@@ -290,24 +290,67 @@ fn collect<const N: usize>(
                 .unwrap_or(Foot::Right)
         })
         .collect();
-    let mut t = Vec::with_capacity(n);
-    let mut phase = Vec::with_capacity(n);
-    let mut phase_index = Vec::with_capacity(n);
-    let mut support = Vec::with_capacity(n);
-    let mut ang = [(); 6].map(|_| Vec::with_capacity(n));
-    let mut rel = [(); 6].map(|_| Vec::with_capacity(n));
-    let mut com = Vec::with_capacity(3 * n);
-    let mut comv = Vec::with_capacity(3 * n);
-    let mut coma = Vec::with_capacity(3 * n);
-    let mut feet = [Vec::with_capacity(3 * n), Vec::with_capacity(3 * n)];
-    let mut swing = Vec::with_capacity(3 * n);
-    let mut zmp = Vec::with_capacity(2 * n);
-    let mut zmpw = Vec::with_capacity(2 * n);
-    let mut grf = Vec::with_capacity(n);
-    let mut push = |s: &Sample| {
-        t.push(s.t);
+    let landing = |s: &Sample| {
+        landing_foot
+            .get(s.phase_index)
+            .copied()
+            .unwrap_or(Foot::Right)
+    };
+    let mut c = Collector::new(planner.sample_count(), support_only);
+    c.push(planner.current(), landing(planner.current()));
+    while !planner.is_finished() {
+        let s = planner.advance([0.0; 2])?;
+        c.push(s, landing(s));
+    }
+    Ok(c.finish())
+}
+
+/// The named columns of samples, gathered one by one.
+struct Collector {
+    support_only: bool,
+    t: Vec<f64>,
+    phase: Vec<i8>,
+    phase_index: Vec<f64>,
+    support: Vec<i8>,
+    ang: [Vec<f64>; 6],
+    rel: [Vec<f64>; 6],
+    com: Vec<f64>,
+    comv: Vec<f64>,
+    coma: Vec<f64>,
+    feet: [Vec<f64>; 2],
+    swing: Vec<f64>,
+    zmp: Vec<f64>,
+    zmpw: Vec<f64>,
+    grf: Vec<f64>,
+}
+
+impl Collector {
+    fn new(n: usize, support_only: bool) -> Self {
+        Collector {
+            support_only,
+            t: Vec::with_capacity(n),
+            phase: Vec::with_capacity(n),
+            phase_index: Vec::with_capacity(n),
+            support: Vec::with_capacity(n),
+            ang: [(); 6].map(|_| Vec::with_capacity(n)),
+            rel: [(); 6].map(|_| Vec::with_capacity(n)),
+            com: Vec::with_capacity(3 * n),
+            comv: Vec::with_capacity(3 * n),
+            coma: Vec::with_capacity(3 * n),
+            feet: [Vec::with_capacity(3 * n), Vec::with_capacity(3 * n)],
+            swing: Vec::with_capacity(3 * n),
+            zmp: Vec::with_capacity(2 * n),
+            zmpw: Vec::with_capacity(2 * n),
+            grf: Vec::with_capacity(n),
+        }
+    }
+
+    /// Add sample `s`; `landing` is the foot that lands at the end of its flight (the
+    /// swing foot of a flight sample).
+    fn push(&mut self, s: &Sample, landing: Foot) {
+        self.t.push(s.t);
         let a = s.angles.unwrap_or_default();
-        for (c, v) in ang.iter_mut().zip([
+        for (c, v) in self.ang.iter_mut().zip([
             a.theta,
             a.phi,
             a.theta_dot,
@@ -318,109 +361,105 @@ fn collect<const N: usize>(
             c.push(v);
         }
         let r = s.com_support.unwrap_or_default();
-        for (c, v) in rel
+        for (c, v) in self
+            .rel
             .iter_mut()
             .zip([r.p[0], r.p[1], r.p[2], r.v[0], r.v[1], r.v[2]])
         {
             c.push(v);
         }
         let z = s.zmp.unwrap_or_default();
-        grf.push(s.grf_z);
-        if support_only {
-            zmp.extend_from_slice(&z);
+        self.grf.push(s.grf_z);
+        if self.support_only {
+            self.zmp.extend_from_slice(&z);
             return;
         }
-        phase.push(match s.phase {
+        self.phase.push(match s.phase {
             Some(PhaseLabel::Flight) => 1i8,
             Some(PhaseLabel::Stand) => 2,
             Some(PhaseLabel::Support) | None => 0,
         });
-        phase_index.push(s.phase_index as f64);
-        support.push(match s.support_foot {
+        self.phase_index.push(s.phase_index as f64);
+        self.support.push(match s.support_foot {
             None => -1i8,
             Some(f) => f.index() as i8,
         });
-        com.extend_from_slice(&s.com.p);
-        comv.extend_from_slice(&s.com.v);
-        coma.extend_from_slice(&s.com.a);
-        for (col, p) in feet.iter_mut().zip(&s.feet) {
+        self.com.extend_from_slice(&s.com.p);
+        self.comv.extend_from_slice(&s.com.v);
+        self.coma.extend_from_slice(&s.com.a);
+        for (col, p) in self.feet.iter_mut().zip(&s.feet) {
             col.extend_from_slice(p);
         }
         // Swing foot: the non-stance foot in support; in flight the foot that lands next.
         let sw = match s.support_foot {
             Some(f) => f.other(),
-            None => landing_foot
-                .get(s.phase_index)
-                .copied()
-                .unwrap_or(Foot::Right),
+            None => landing,
         };
-        swing.extend_from_slice(&s.feet[sw.index()]);
-        zmp.extend_from_slice(&z);
-        let fh = match s.support_foot {
-            Some(f) => s.feet[f.index()],
-            None => [0.0; 3],
-        };
-        if s.zmp.is_some() {
-            zmpw.extend_from_slice(&[fh[0] + z[0], fh[1] + z[1]]);
-        } else {
-            zmpw.extend_from_slice(&[0.0, 0.0]);
+        self.swing.extend_from_slice(&s.feet[sw.index()]);
+        self.zmp.extend_from_slice(&z);
+        // The ZMP's frame origin (a support's foothold, a stand's point between the feet):
+        // where the CoM is less its position in that frame.
+        match (s.zmp, s.com_support) {
+            (Some(_), Some(rel)) => self
+                .zmpw
+                .extend_from_slice(&[s.com.p[0] - rel.p[0] + z[0], s.com.p[1] - rel.p[1] + z[1]]),
+            _ => self.zmpw.extend_from_slice(&[0.0, 0.0]),
         }
-    };
-    push(planner.current());
-    while !planner.is_finished() {
-        push(planner.advance([0.0; 2])?);
     }
-    let [theta, phi, theta_dot, phi_dot, theta_ddot, phi_ddot] = ang;
-    let [x, y, z, x_dot, y_dot, z_dot] = rel;
-    let mut c = Columns {
-        n: t.len(),
-        ..Columns::default()
-    };
-    c.f.push(("t", 1, t));
-    for (name, v) in [
-        ("theta", theta),
-        ("phi", phi),
-        ("theta_dot", theta_dot),
-        ("phi_dot", phi_dot),
-        ("theta_ddot", theta_ddot),
-        ("phi_ddot", phi_ddot),
-        ("grf_z", grf),
-    ] {
-        c.f.push((name, 1, v));
-    }
-    if support_only {
+
+    fn finish(self) -> Columns {
+        let [theta, phi, theta_dot, phi_dot, theta_ddot, phi_ddot] = self.ang;
+        let [x, y, z, x_dot, y_dot, z_dot] = self.rel;
+        let mut c = Columns {
+            n: self.t.len(),
+            ..Columns::default()
+        };
+        c.f.push(("t", 1, self.t));
         for (name, v) in [
-            ("x", x),
-            ("y", y),
-            ("z", z),
-            ("x_dot", x_dot),
-            ("y_dot", y_dot),
-            ("z_dot", z_dot),
+            ("theta", theta),
+            ("phi", phi),
+            ("theta_dot", theta_dot),
+            ("phi_dot", phi_dot),
+            ("theta_ddot", theta_ddot),
+            ("phi_ddot", phi_ddot),
+            ("grf_z", self.grf),
         ] {
             c.f.push((name, 1, v));
         }
-        let (zx, zy): (Vec<f64>, Vec<f64>) = zmp.chunks(2).map(|p| (p[0], p[1])).unzip();
-        c.f.push(("zmp_x", 1, zx));
-        c.f.push(("zmp_y", 1, zy));
-    } else {
-        let [fl, fr] = feet;
-        for (name, w, v) in [
-            ("phase_index", 1, phase_index),
-            ("com", 3, com),
-            ("com_velocity", 3, comv),
-            ("com_acceleration", 3, coma),
-            ("foot_left", 3, fl),
-            ("foot_right", 3, fr),
-            ("swing_foot", 3, swing),
-            ("zmp", 2, zmp),
-            ("zmp_world", 2, zmpw),
-        ] {
-            c.f.push((name, w, v));
+        if self.support_only {
+            for (name, v) in [
+                ("x", x),
+                ("y", y),
+                ("z", z),
+                ("x_dot", x_dot),
+                ("y_dot", y_dot),
+                ("z_dot", z_dot),
+            ] {
+                c.f.push((name, 1, v));
+            }
+            let (zx, zy): (Vec<f64>, Vec<f64>) = self.zmp.chunks(2).map(|p| (p[0], p[1])).unzip();
+            c.f.push(("zmp_x", 1, zx));
+            c.f.push(("zmp_y", 1, zy));
+        } else {
+            let [fl, fr] = self.feet;
+            for (name, w, v) in [
+                ("phase_index", 1, self.phase_index),
+                ("com", 3, self.com),
+                ("com_velocity", 3, self.comv),
+                ("com_acceleration", 3, self.coma),
+                ("foot_left", 3, fl),
+                ("foot_right", 3, fr),
+                ("swing_foot", 3, self.swing),
+                ("zmp", 2, self.zmp),
+                ("zmp_world", 2, self.zmpw),
+            ] {
+                c.f.push((name, w, v));
+            }
+            c.i8s.push(("phase", self.phase));
+            c.i8s.push(("support_foot", self.support));
         }
-        c.i8s.push(("phase", phase));
-        c.i8s.push(("support_foot", support));
+        c
     }
-    Ok(c)
 }
 
 /// Arrays of a planned phase or gait, as attributes (numpy float64 / int8 arrays, one row
@@ -800,6 +839,266 @@ fn plan_run(
     d.set_item("touchdown", rep.touchdown.to_vec())?;
     d.set_item("liftoff", rep.liftoff.to_vec())?;
     d.set_item("integrations", rep.integrations)?;
+    to_py(py, c, Some(("report", d.unbind())))
+}
+
+/// One command of a timeline given from Python: `(t, gait)` or `(t, gait, params)`.
+fn command_item(i: usize, item: &Bound<'_, PyAny>) -> PyResult<(f64, GaitCommand)> {
+    let what = "(t, gait) or (t, gait, params)";
+    let name = format!("commands[{i}]");
+    let parts = items(&name, item, 3, what)?
+        .filter(|p| p.len() >= 2)
+        .ok_or_else(|| err(format_args!("{name} must be {what}, got {}", show(item))))?;
+    let t: f64 = parts[0].extract().map_err(|_| {
+        err(format_args!(
+            "{name}: t must be a number (s), got {}",
+            show(&parts[0])
+        ))
+    })?;
+    let gait: String = parts[1].extract().map_err(|_| {
+        err(format_args!(
+            "{name}: gait must be \"stand\" or \"run\", got {}",
+            show(&parts[1])
+        ))
+    })?;
+    let params = match parts.get(2) {
+        None => None,
+        Some(p) if p.is_none() => None,
+        Some(p) => Some(p.cast::<PyDict>().map_err(|_| {
+            err(format_args!(
+                "{name}: params must be a dict, got {}",
+                show(p)
+            ))
+        })?),
+    };
+    match gait.as_str() {
+        "stand" | "run" => {}
+        "jump" | "hop" => {
+            return Err(err(format_args!(
+                "{name}: gait {gait:?} on command is not implemented yet (allowed \"stand\", \"run\")"
+            )));
+        }
+        other => {
+            return Err(err(format_args!(
+                "{name}: gait = {other:?}: allowed \"stand\" or \"run\""
+            )));
+        }
+    }
+    let mut speed = None;
+    if let Some(d) = params {
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                err(format_args!(
+                    "{name}: params keys must be strings, got {}",
+                    show(&k)
+                ))
+            })?;
+            let x: f64 = v.extract().map_err(|_| {
+                err(format_args!(
+                    "{name}: params[{key:?}] must be a number, got {}",
+                    show(&v)
+                ))
+            })?;
+            match (gait.as_str(), key.as_str()) {
+                ("run", "speed") => speed = Some(x),
+                ("run", "yaw_rate") if x == 0.0 => {}
+                ("run", "yaw_rate") => {
+                    return Err(err(format_args!(
+                        "{name}: yaw_rate = {}: turning is not implemented yet (allowed 0)",
+                        num(x)
+                    )));
+                }
+                (g, k) => {
+                    return Err(err(format_args!(
+                        "{name}: {g:?} takes no parameter {k:?} (run takes \"speed\", m/s)"
+                    )));
+                }
+            }
+        }
+    }
+    // The gait is "stand" or "run" (checked above).
+    let c = if gait == "run" {
+        GaitCommand::Run {
+            speed: speed
+                .ok_or_else(|| err(format_args!("{name}: run needs params {{\"speed\": m/s}}")))?,
+        }
+    } else {
+        GaitCommand::Stand
+    };
+    Ok((t, c))
+}
+
+fn limit_code(l: Option<Limit>) -> i8 {
+    match l {
+        None => 0,
+        Some(Limit::SpeedClamped { .. }) => 1,
+        Some(Limit::StopDeferred) => 2,
+        Some(Limit::NoFeasibleStride { .. }) => 3,
+    }
+}
+
+fn command_code(c: GaitCommand) -> (i8, f64) {
+    match c {
+        GaitCommand::Stand => (0, 0.0),
+        GaitCommand::Run { speed } => (1, speed),
+    }
+}
+
+/// Plan a timeline of commands tick by tick with the gait sequencer (ezr_core::sequencer),
+/// from standing at rest on both feet (sole centres at y = ±stance_width/2, the CoM
+/// stand_height above their midpoint, the origin).
+///
+/// commands: a sequence of ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0,
+/// non-decreasing), gait "stand" or "run" with params ``{"speed": m/s}`` (0 to max_speed);
+/// at most 64. A command is given at the tick nearest its time and applies from the next
+/// phase boundary where it is feasible. duration (s): default 5 s after the last command.
+/// The arrays are plan_run's (t, phase: 0 support / 1 flight / 2 stand, support_foot, com,
+/// ..., zmp, zmp_world) and per tick: requested, applied (int8, 0 stand / 1 run),
+/// requested_speed, applied_speed (m/s; applied is the newest designed phase's),
+/// limit (int8: 0 none, 1 speed clamped, 2 stop deferred, 3 no feasible stride) and
+/// zmp_clamped (int8, 1 where the planner clamped the ZMP to its polygon). ``report``:
+/// touchdown and lift-off errors against the designs (m, m/s), strides, zmp_clamped_ticks,
+/// ended_at_rest (the last sample standing with the CoM slower than 1 mm/s). Raises
+/// EzrError naming the command or parameter out of range.
+#[pyfunction]
+#[pyo3(signature = (body, commands, *, dt = 0.001, duration = None, stance_width = None, stand_height = None, support_time = None, flight_time = None, z_nominal = None, zmp_margin = None, max_speed = None, first_foot = "right", angular_velocity = "twist_free"))]
+#[allow(clippy::too_many_arguments)]
+fn plan_commands(
+    py: Python<'_>,
+    body: &PyRigidBody,
+    commands: &Bound<'_, PyAny>,
+    dt: f64,
+    duration: Option<f64>,
+    stance_width: Option<f64>,
+    stand_height: Option<f64>,
+    support_time: Option<f64>,
+    flight_time: Option<f64>,
+    z_nominal: Option<f64>,
+    zmp_margin: Option<f64>,
+    max_speed: Option<f64>,
+    first_foot: &str,
+    angular_velocity: &str,
+) -> PyResult<Trajectory> {
+    let what = "a sequence of (t, gait, params)";
+    let list = items("commands", commands, MAX_COMMANDS + 1, what)?.ok_or_else(|| {
+        err(format_args!(
+            "commands must be {what}, got {}",
+            show(commands)
+        ))
+    })?;
+    if list.len() > MAX_COMMANDS {
+        return Err(err(format_args!(
+            "commands: more than {MAX_COMMANDS}: allowed 0 to {MAX_COMMANDS}"
+        )));
+    }
+    let mut timeline = Timeline::<MAX_COMMANDS>::new();
+    for (i, item) in list.iter().enumerate() {
+        let (t, c) = command_item(i, item)?;
+        timeline
+            .push(t, c)
+            .map_err(|e| err(format_args!("commands[{i}]: {e}")))?;
+    }
+    let d = SequencerParams::default();
+    let p = SequencerParams {
+        dt,
+        model: model(angular_velocity)?,
+        stance_width: stance_width.unwrap_or(d.stance_width),
+        stand_height: stand_height.unwrap_or(d.stand_height),
+        support_time: support_time.unwrap_or(d.support_time),
+        flight_time: flight_time.unwrap_or(d.flight_time),
+        z_nominal: z_nominal.unwrap_or(d.z_nominal),
+        zmp_margin: zmp_margin.unwrap_or(d.zmp_margin),
+        max_speed: max_speed.unwrap_or(d.max_speed),
+        first_foot: foot(first_foot)?,
+        ..d
+    };
+    let duration = duration.unwrap_or(timeline.last_time() + 5.0);
+    check_plan_size(duration, dt)?;
+    // Commands check against max_speed when given: check them all before planning.
+    for (i, (_, c)) in timeline.commands().iter().enumerate() {
+        if let GaitCommand::Run { speed } = c {
+            if !(speed.is_finite() && (0.0..=p.max_speed).contains(speed)) {
+                return Err(err(format_args!(
+                    "commands[{i}]: speed = {} m/s: allowed 0 to max_speed = {} m/s",
+                    num(*speed),
+                    num(p.max_speed)
+                )));
+            }
+        }
+    }
+    let b = body.inner;
+    let ticks = (duration / dt).round() as usize;
+    let (c, extra, report) = py
+        .detach(move || -> Result<_, String> {
+            let mut s = Sequencer::new(b, p).map_err(|e| e.to_string())?;
+            let mut col = Collector::new(ticks + 1, false);
+            let mut req = Vec::with_capacity(ticks + 1);
+            let mut app = Vec::with_capacity(ticks + 1);
+            let mut req_v = Vec::with_capacity(ticks + 1);
+            let mut app_v = Vec::with_capacity(ticks + 1);
+            let mut lim = Vec::with_capacity(ticks + 1);
+            let mut clamped = Vec::with_capacity(ticks + 1);
+            // The foot landing after a flight: the next phase's (the plan holds it).
+            let landing = |s: &Sequencer, x: &Sample| match s
+                .planner()
+                .plan()
+                .phase(x.phase_index + 1)
+                .map(|p| &p.kind)
+            {
+                Some(PhaseKind::Support { foot, .. }) => *foot,
+                _ => Foot::Right,
+            };
+            let mut record = |s: &Sequencer| {
+                let x = s.current();
+                col.push(x, landing(s, x));
+                let st = s.status();
+                let (rc, rv) = command_code(st.requested);
+                let (ac, av) = command_code(st.applied);
+                req.push(rc);
+                req_v.push(rv);
+                app.push(ac);
+                app_v.push(av);
+                lim.push(limit_code(st.limit));
+                clamped.push(x.zmp_clamped as i8);
+            };
+            record(&s);
+            for k in 0..ticks {
+                // The command due at the tick nearest its time.
+                if let Some(c) = timeline.due((k as f64 + 0.5) * dt) {
+                    s.command(c).map_err(|e| e.to_string())?;
+                }
+                s.advance([0.0; 2]).map_err(|e| e.to_string())?;
+                record(&s);
+            }
+            let last = *s.current();
+            let at_rest =
+                last.phase == Some(PhaseLabel::Stand) && last.com.v.iter().all(|v| v.abs() < 1e-3);
+            let n_clamped = clamped.iter().filter(|&&c| c != 0).count();
+            let extra = (req, app, req_v, app_v, lim, clamped);
+            Ok((
+                col.finish(),
+                extra,
+                (*s.planner().orbit_stats(), at_rest, n_clamped),
+            ))
+        })
+        .map_err(err)?;
+    let mut c = c;
+    let (req, app, req_v, app_v, lim, clamped) = extra;
+    c.f.push(("requested_speed", 1, req_v));
+    c.f.push(("applied_speed", 1, app_v));
+    c.i8s.push(("requested", req));
+    c.i8s.push(("applied", app));
+    c.i8s.push(("limit", lim));
+    c.i8s.push(("zmp_clamped", clamped));
+    let (orbit, at_rest, n_clamped) = report;
+    let d = PyDict::new(py);
+    d.set_item("strides", orbit.strides)?;
+    d.set_item("touchdown_position_error_m", orbit.touchdown_position)?;
+    d.set_item("touchdown_velocity_error_mps", orbit.touchdown_velocity)?;
+    d.set_item("liftoff_position_error_m", orbit.liftoff_position)?;
+    d.set_item("liftoff_velocity_error_mps", orbit.liftoff_velocity)?;
+    d.set_item("zmp_clamped_ticks", n_clamped)?;
+    d.set_item("ended_at_rest", at_rest)?;
     to_py(py, c, Some(("report", d.unbind())))
 }
 
@@ -1262,6 +1561,7 @@ fn _ezr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_jump, m)?)?;
     m.add_function(wrap_pyfunction!(plan_hop, m)?)?;
     m.add_function(wrap_pyfunction!(plan_run, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_commands, m)?)?;
     m.add_function(wrap_pyfunction!(default_sole, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(check_robot, m)?)?;
@@ -1274,5 +1574,6 @@ fn _ezr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_SAMPLES", MAX_SAMPLES)?;
     m.add("MAX_STRIDES", MAX_STRIDES)?;
     m.add("MAX_CYCLES", MAX_CYCLES)?;
+    m.add("MAX_COMMANDS", MAX_COMMANDS)?;
     Ok(())
 }

@@ -275,3 +275,39 @@ fn the_rolling_plan_holds_two_phases() {
         assert_eq!(plan.first(), s.planner().phase_index());
     }
 }
+
+/// A timeline hands each command out once, the newest of those due, and refuses (handing
+/// back) commands out of order, not finite, or past its capacity.
+#[test]
+fn a_timeline_hands_out_due_commands_once_and_refuses_bad_ones() {
+    let mut t = Timeline::<3>::new();
+    let run1 = GaitCommand::Run { speed: 1.0 };
+    let run2 = GaitCommand::Run { speed: 2.0 };
+    t.push(0.5, run1).unwrap();
+    t.push(0.5, run2).unwrap();
+    assert_eq!(
+        t.push(0.4, GaitCommand::Stand),
+        Err(TimelineError::Time {
+            rejected: (0.4, GaitCommand::Stand),
+            previous: 0.5
+        })
+    );
+    assert!(matches!(
+        t.push(f64::NAN, GaitCommand::Stand),
+        Err(TimelineError::Time { .. })
+    ));
+    t.push(2.0, GaitCommand::Stand).unwrap();
+    assert_eq!(
+        t.push(3.0, run1),
+        Err(TimelineError::Full {
+            rejected: (3.0, run1)
+        })
+    );
+    assert_eq!(t.last_time(), 2.0);
+    assert_eq!(t.due(0.49), None);
+    assert_eq!(t.due(0.5), Some(run2));
+    assert_eq!(t.due(1.0), None);
+    assert_eq!(t.due(5.0), Some(GaitCommand::Stand));
+    assert_eq!(t.due(6.0), None);
+    assert_eq!(t.commands().len(), 3);
+}

@@ -1,0 +1,101 @@
+"""ezr.plan_commands: commanded gaits planned tick by tick, checked from its own arrays
+(speeds from the CoM samples, the ZMP recomputed from the CoM of a point mass, rest at the
+end) and its errors."""
+
+import numpy as np
+import pytest
+
+import ezr
+
+G = 9.81
+TIMELINE = [(0.5, "stand"), (0.5, "run", {"speed": 1.0}), (5.0, "run", {"speed": 1.5}), (8.0, "stand")]
+
+
+def touchdowns(r):
+    """Indices of the first support sample after each flight."""
+    ph = r.phase
+    return np.nonzero((ph[:-1] == ezr.FLIGHT) & (ph[1:] == ezr.SUPPORT))[0] + 1
+
+
+def mean_speed(r, before, n=3):
+    td = [k for k in touchdowns(r) if r.t[k] < before]
+    a, b = td[-1 - n], td[-1]
+    return (r.com[b, 0] - r.com[a, 0]) / (r.t[b] - r.t[a])
+
+
+@pytest.fixture(scope="module")
+def planned():
+    body = ezr.RigidBody(60.0, [[5.2, -0.35, 0.42], [-0.35, 4.9, -0.28], [0.42, -0.28, 1.1]])
+    return ezr.plan_commands(body, TIMELINE)
+
+
+def test_commanded_speeds_are_run_and_it_ends_standing_at_rest(planned):
+    r = planned
+    assert r.t[-1] == pytest.approx(13.0)
+    assert r.phase[0] == ezr.STAND and r.phase[-1] == ezr.STAND
+    for before, speed in [(5.0, 1.0), (8.0, 1.5)]:
+        assert mean_speed(r, before) == pytest.approx(speed, rel=0.01)
+    # The per-tick command columns: requested follows the timeline, applied reaches it.
+    k = np.searchsorted(r.t, 4.9)
+    assert r.requested[k] == 1 and r.requested_speed[k] == 1.0
+    assert r.applied[k] == 1 and r.applied_speed[k] == pytest.approx(1.0)
+    assert r.requested[-1] == 0 and r.applied[-1] == 0
+    # Accelerations clamped by the sole, the stop deferred, never an infeasible stride.
+    assert (r.limit == 1).any() and (r.limit == 2).any() and not (r.limit == 3).any()
+    assert r.report["ended_at_rest"] and r.report["zmp_clamped_ticks"] == 0
+    assert not r.zmp_clamped.any()
+    assert np.abs(r.com_velocity[-1]).max() < 1e-3
+    # Both feet flat, side by side, the CoM between them.
+    fl, fr = r.foot_left[-1], r.foot_right[-1]
+    assert fl[2] == 0.0 and fr[2] == 0.0 and fl[0] == pytest.approx(fr[0])
+    assert fl[1] - fr[1] == pytest.approx(0.16)
+    assert r.com[-1, :2] == pytest.approx(0.5 * (fl[:2] + fr[:2]), abs=1e-3)
+    assert r.report["strides"] > 40
+    assert r.report["touchdown_position_error_m"] < 5e-4
+
+
+def test_the_zmp_recomputed_from_the_com_of_a_point_mass_matches():
+    r = ezr.plan_commands(ezr.RigidBody(60.0, np.zeros((3, 3))), TIMELINE)
+    dt = r.t[1] - r.t[0]
+    acc = (r.com[2:] - 2 * r.com[1:-1] + r.com[:-2]) / dt**2
+    pi = r.phase_index
+    inside = (pi[:-2] == pi[1:-1]) & (pi[1:-1] == pi[2:])
+    ground = inside & (r.phase[1:-1] != ezr.FLIGHT)
+    com = r.com[1:-1]
+    zmp = com[:, :2] - com[:, 2:3] * acc[:, :2] / (acc[:, 2:3] + G)
+    err = np.abs(zmp[ground] - r.zmp_world[1:-1][ground]).max()
+    assert ground.sum() > 9000 and err < 1e-3
+    flight = inside & (r.phase[1:-1] == ezr.FLIGHT)
+    assert flight.sum() > 1000 and np.abs(acc[flight, 2] + G).max() < 1e-4
+
+
+@pytest.mark.parametrize(
+    "commands, needle",
+    [
+        ([(0.0, "walk")], 'gait = "walk"'),
+        ([(0.0, "jump", {"flight_time": 0.1})], "not implemented"),
+        ([(0.0, "run")], "needs params"),
+        ([(0.0, "run", {"speed": 3.5})], "speed = 3.5 m/s: allowed 0 to max_speed"),
+        ([(0.0, "run", {"speed": float("nan")})], "speed"),
+        ([(0.0, "run", {"speed": 1.0, "yaw_rate": 0.3})], "yaw_rate"),
+        ([(0.0, "run", {"pace": 1.0})], '"pace"'),
+        ([(1.0, "stand"), (0.5, "stand")], "commands[1]"),
+        ([(-1.0, "stand")], "commands[0]"),
+        ([(0.0,)], "commands[0] must be"),
+        ("run", "commands must be"),
+        ([(float(i), "stand") for i in range(65)], "more than 64"),
+    ],
+)
+def test_bad_commands_are_refused_naming_them(commands, needle):
+    body = ezr.RigidBody(60.0, np.zeros((3, 3)))
+    with pytest.raises(ezr.EzrError) as e:
+        ezr.plan_commands(body, commands, duration=1.0)
+    assert needle in str(e.value)
+
+
+def test_bad_parameters_are_refused_naming_them():
+    body = ezr.RigidBody(60.0, np.zeros((3, 3)))
+    for kw, needle in [({"zmp_margin": 1.0}, "zmp_margin"), ({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration")]:
+        with pytest.raises(ezr.EzrError) as e:
+            ezr.plan_commands(body, [], **kw)
+        assert needle in str(e.value)
