@@ -72,8 +72,9 @@ pub const STANCE_SPEEDS: usize = 7;
 pub enum GaitCommand {
     /// Stand on both feet at rest; from running: decelerate, land and come to a standstill.
     Stand,
-    /// Run forward (world +x) at `speed` m/s (the mean speed over a stride), from 0 to
-    /// [`SequencerParams::max_speed`].
+    /// Run forward (world +x) at `speed` m/s (the mean speed over a stride), ≥ 0: above
+    /// [`SequencerParams::max_speed`] it runs at that speed, reported as
+    /// [`Limit::SpeedClamped`].
     Run {
         /// Forward speed, m/s.
         speed: f64,
@@ -153,9 +154,14 @@ pub struct SequencerParams {
     /// Time to shift the CoM from between the feet to above one foot (or back), in double
     /// support, s (> 0).
     pub shift_time: f64,
-    /// Push-off stance, from standing height at rest to the run's lift-off, s (> 0).
+    /// Longest push-off stance, from standing height at rest to the run's lift-off, s
+    /// (> 0). The sequencer takes the longest of 1, 7/8, ... 3/8 of it (whole ticks) whose
+    /// push from rest keeps its ZMP inside the sole with the margin: on a narrow sole the
+    /// run's lateral lift-off velocity needs a short push.
     pub push_time: f64,
-    /// Landing stance, from the run's touchdown to rest at standing height, s (> 0).
+    /// Longest landing stance, from the run's touchdown to rest at standing height, s
+    /// (> 0): the sequencer takes the longest fraction that fits the sole, as for
+    /// [`push_time`](Self::push_time).
     pub land_time: f64,
     /// Running stance time, s (> 0).
     pub support_time: f64,
@@ -174,7 +180,8 @@ pub struct SequencerParams {
     /// keeps the designed ZMP within ±82.5 mm × ±45 mm of the default 0.22 m × 0.12 m
     /// sole's centre, 27.5 mm and 15 mm off its edges.
     pub zmp_margin: f64,
-    /// Largest speed a command may ask, m/s (≥ 0).
+    /// Largest speed the sequencer runs, m/s (≥ 0): a faster command runs at it
+    /// ([`Limit::SpeedClamped`]).
     pub max_speed: f64,
     /// The foot that pushes off first.
     pub first_foot: Foot,
@@ -191,7 +198,7 @@ impl Default for SequencerParams {
             stance_width: 0.16,
             stand_height: 0.76,
             hold_time: 0.2,
-            shift_time: 1.0,
+            shift_time: 0.7,
             push_time: 0.4,
             land_time: 0.4,
             support_time: 0.2,
@@ -265,6 +272,14 @@ pub enum SequencerError {
     },
     /// No periodic run exists for these stride parameters.
     Run(RunError),
+    /// The periodic run at `speed` (a speed the sequencer linearizes its stance about, up
+    /// to [`SequencerParams::max_speed`]) cannot be planned: a lower `max_speed` can.
+    Orbit {
+        /// The speed, m/s.
+        speed: f64,
+        /// Why its stance cannot be planned.
+        error: SupportError,
+    },
     /// A height schedule or a foot trajectory could not be built.
     Quintic(QuinticError),
     /// A stand phase could not be built (the feet, the standing ZMP box).
@@ -288,6 +303,11 @@ impl fmt::Display for SequencerError {
                 "sequencer: the {phase} phase's ZMP ramp cannot steer its end state"
             ),
             SequencerError::Run(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Orbit { speed, error } => write!(
+                f,
+                "sequencer: max_speed: the periodic run at {speed} m/s cannot be planned \
+                 ({error}); allowed a lower max_speed"
+            ),
             SequencerError::Quintic(e) => write!(f, "sequencer: {e}"),
             SequencerError::Stand(e) => write!(f, "sequencer: {e}"),
             SequencerError::Support(e) => write!(f, "sequencer: {e}"),
@@ -501,6 +521,47 @@ fn orbit_state(x: &[[f64; 4]; 2], f: Foot, v: f64) -> [f64; 4] {
         r[3] = -r[3];
     }
     r
+}
+
+/// The push-off durations tried, as fractions of [`SequencerParams::push_time`], longest
+/// first (see [`Sequencer::new`]).
+const PUSH_FRACTIONS: [f64; 6] = [1.0, 0.875, 0.75, 0.625, 0.5, 0.375];
+
+/// Where a push-off with the map `push` towards the lift-off state `lo` starts, at rest
+/// (relative to the foothold, m): the position whose push needs the smallest ZMP ramp
+/// (least squares over its four offsets); and that ramp.
+fn push_fit(push: &Linear, lo: [f64; 4]) -> ([f64; 2], [f64; 4]) {
+    let u = push.b_inv * (v4(lo) - push.c);
+    // q = u − G p, G the deadbeat gain's position columns.
+    let g = &push.gain;
+    let m = [0, 1, 2, 3].map(|i| [g[i][0], g[i][1]]);
+    let p = fit_position(&m, &a4(&u));
+    let q = [0, 1, 2, 3].map(|i| u[i] - m[i][0] * p[0] - m[i][1] * p[1]);
+    (p, q)
+}
+
+/// Where a landing with the map `land` from `start` (relative to the foothold) comes to
+/// rest (m): the position whose landing needs the smallest ZMP ramp; and that ramp.
+fn land_fit(land: &Linear, start: [f64; 4]) -> ([f64; 2], [f64; 4]) {
+    let l = land;
+    let u = l.b_inv * (-(l.a * v4(start)) - l.c);
+    // q = u + H p, H the first two columns of b⁻¹: fit u − (−H) p.
+    let m = [0, 1, 2, 3].map(|i| [-l.b_inv[(i, 0)], -l.b_inv[(i, 1)]]);
+    let p = fit_position(&m, &a4(&u));
+    let q = [0, 1, 2, 3].map(|i| u[i] - m[i][0] * p[0] - m[i][1] * p[1]);
+    (p, q)
+}
+
+/// The part of `poly` a design may use: `margin` of its half extent off each edge.
+fn inside(poly: &SupportPolygon, margin: f64) -> [[f64; 2]; 2] {
+    let (hx, hy) = (
+        0.5 * (poly.x_max - poly.x_min),
+        0.5 * (poly.y_max - poly.y_min),
+    );
+    [
+        [poly.x_min + margin * hx, poly.x_max - margin * hx],
+        [poly.y_min + margin * hy, poly.y_max - margin * hy],
+    ]
 }
 
 /// Speed `i` of [`STANCE_SPEEDS`] from 0 to `max`, m/s.
@@ -720,6 +781,8 @@ pub struct Sequencer {
     swing: Option<(Foot, FootBoundary)>,
     /// Phase index the sequencer last extended the plan from.
     entered: usize,
+    /// Whether the newest phase is a stand after a stand (at rest between the feet).
+    settled: bool,
 }
 
 impl Sequencer {
@@ -741,14 +804,10 @@ impl Sequencer {
             Boundary::new(zn, -vz, -g),
             Boundary::new(zn, vz, -g),
         )?;
-        let push_z = Quintic::new(p.push_time, Boundary::rest(zs), Boundary::new(zn, vz, -g))?;
-        let land_z = Quintic::new(p.land_time, Boundary::new(zn, -vz, -g), Boundary::rest(zs))?;
         let m = p.model;
         let hold = Linear::new(&body, m, flat(p.hold_time)?, p.dt, "stand")?;
         let shift = Linear::new(&body, m, flat(p.shift_time)?, p.dt, "shift")?;
-        let push = Linear::new(&body, m, ZSchedule::single(push_z), p.dt, "push-off")?;
         let stance = Linear::new(&body, m, ZSchedule::single(run_z), p.dt, "stance")?;
-        let land = Linear::new(&body, m, ZSchedule::single(land_z), p.dt, "landing")?;
         let w = p.stance_width;
         let stride_time = p.support_time + p.flight_time;
         let (td0, lo0) = periodic_states(&body, m, &run_z, p.flight_time, 0.0, w)
@@ -757,6 +816,52 @@ impl Sequencer {
             .map_err(SequencerError::Run)?;
         let d = |a: [f64; 4], b: [f64; 4]| [b[0] - a[0], b[1] - a[1], b[2] - a[2], b[3] - a[3]];
         let (orbit_td, orbit_lo) = ([td0, d(td0, td1)], [lo0, d(lo0, lo1)]);
+        // The push-off: the longest of PUSH_FRACTIONS of push_time whose push from rest
+        // into the run's lift-off (at speed 0, either foot) keeps its ZMP ramp in the
+        // sole's inner part; on a narrow sole the lateral lift-off velocity needs a short
+        // push (the CoM cannot start far enough inboard of a ZMP it must stay on).
+        let mut push = None;
+        for fr in PUSH_FRACTIONS {
+            let t = ((p.push_time * fr / p.dt).round() * p.dt).max(p.dt);
+            let z = Quintic::new(t, Boundary::rest(zs), Boundary::new(zn, vz, -g))?;
+            let lin = Linear::new(&body, m, ZSchedule::single(z), p.dt, "push-off")?;
+            let fits = [Foot::Right, Foot::Left].iter().all(|&f| {
+                let sole = match f {
+                    Foot::Right => p.sole,
+                    Foot::Left => p.sole.mirrored(),
+                };
+                let (_, q) = push_fit(&lin, orbit_state(&orbit_lo, f, 0.0));
+                let b = inside(&sole, p.zmp_margin);
+                ramp_knots(&q).iter().all(|k| fits2(k, &b))
+            });
+            push = Some(lin);
+            if fits {
+                break;
+            }
+        }
+        let push = push.ok_or(SequencerError::Uncontrollable { phase: "push-off" })?;
+        // The landing likewise: the longest whose landing from the run's touchdown (at
+        // speed 0, either foot) to rest keeps its ZMP ramp in the sole's inner part.
+        let mut land = None;
+        for fr in PUSH_FRACTIONS {
+            let t = ((p.land_time * fr / p.dt).round() * p.dt).max(p.dt);
+            let z = Quintic::new(t, Boundary::new(zn, -vz, -g), Boundary::rest(zs))?;
+            let lin = Linear::new(&body, m, ZSchedule::single(z), p.dt, "landing")?;
+            let fits = [Foot::Right, Foot::Left].iter().all(|&f| {
+                let sole = match f {
+                    Foot::Right => p.sole,
+                    Foot::Left => p.sole.mirrored(),
+                };
+                let (_, q) = land_fit(&lin, orbit_state(&orbit_td, f, 0.0));
+                let b = inside(&sole, p.zmp_margin);
+                ramp_knots(&q).iter().all(|k| fits2(k, &b))
+            });
+            land = Some(lin);
+            if fits {
+                break;
+            }
+        }
+        let land = land.ok_or(SequencerError::Uncontrollable { phase: "landing" })?;
         // The stance about each speed's orbit: its ZMP knots the rest map's design from
         // touchdown to lift-off, then the map about that motion.
         let mut stances = [[stance; STANCE_SPEEDS]; 2];
@@ -770,7 +875,15 @@ impl Sequencer {
                 let v = stance_speed(p.max_speed, i);
                 let (td, lo) = (orbit_state(&orbit_td, f, v), orbit_state(&orbit_lo, f, v));
                 let (n, _) = stance.design(td, lo, &[[0.0; 2]; KNOTS]);
-                *map = Linear::about(&body, m, stance.z, p.dt, "stance", td, &n)?;
+                *map =
+                    Linear::about(&body, m, stance.z, p.dt, "stance", td, &n).map_err(
+                        |e| match e {
+                            SequencerError::Support(error) => {
+                                SequencerError::Orbit { speed: v, error }
+                            }
+                            e => e,
+                        },
+                    )?;
             }
         }
         let feet = [[0.0, 0.5 * w, 0.0], [0.0, -0.5 * w, 0.0]];
@@ -805,6 +918,7 @@ impl Sequencer {
             footholds: feet,
             swing: None,
             entered: 0,
+            settled: false,
         };
         s.extend()?;
         Ok(s)
@@ -814,12 +928,11 @@ impl Sequencer {
     /// error the previous command stays in force.
     pub fn command(&mut self, command: GaitCommand) -> Result<(), CommandError> {
         if let GaitCommand::Run { speed } = command {
-            let max = self.params.max_speed;
-            if !(speed.is_finite() && (0.0..=max).contains(&speed)) {
+            if !(speed.is_finite() && speed >= 0.0) {
                 return Err(CommandError::Invalid(InvalidParameter {
                     field: "speed",
                     value: speed,
-                    allowed: "0 m/s to SequencerParams::max_speed",
+                    allowed: ">= 0 m/s (above SequencerParams::max_speed it runs at max_speed: Limit::SpeedClamped)",
                 }));
             }
         }
@@ -867,6 +980,11 @@ impl Sequencer {
     /// The parameters.
     pub fn params(&self) -> &SequencerParams {
         &self.params
+    }
+    /// Whether the newest designed phase is a stand that starts and ends at rest between
+    /// the feet (a stand after a stand): nothing moves until a command to run.
+    pub fn is_settled(&self) -> bool {
+        self.settled
     }
 
     /// A stand on `feet` with the map `lin` from `start` to `target` (relative to the feet's
@@ -981,6 +1099,9 @@ impl Sequencer {
             Tail::Flight { lands } => self.design_touchdown(lands)?,
             Tail::Land(_) => self.design_hold()?,
         };
+        if tail != Tail::Hold {
+            self.settled = false;
+        }
         self.planner
             .push_phase(phase)
             .map_err(SequencerError::Push)?;
@@ -1018,6 +1139,7 @@ impl Sequencer {
             [0.0; 4],
         )?;
         self.swing = None;
+        self.settled = self.tail == Tail::Hold;
         Ok((phase, Tail::Hold, Self::world([0.0; 4], o), 0.0, None))
     }
 
@@ -1027,25 +1149,13 @@ impl Sequencer {
     /// ZMP moves from under the CoM (the shift before ends in balance) to the ramp's start
     /// as the other foot lifts.
     fn push_start(&self, f: Foot, v: f64) -> ([f64; 2], [f64; 4]) {
-        let u = self.push.b_inv * (v4(self.orbit(true, f, v)) - self.push.c);
-        // q = u − G p, G the deadbeat gain's position columns.
-        let g = &self.push.gain;
-        let m = [0, 1, 2, 3].map(|i| [g[i][0], g[i][1]]);
-        let p = fit_position(&m, &a4(&u));
-        let q = [0, 1, 2, 3].map(|i| u[i] - m[i][0] * p[0] - m[i][1] * p[1]);
-        (p, q)
+        push_fit(&self.push, self.orbit(true, f, v))
     }
 
     /// Where a landing stance from `start` (relative to the foothold) comes to rest (m): the
     /// position whose landing needs the smallest ZMP ramp; and that ramp.
     fn land_rest(&self, start: [f64; 4]) -> ([f64; 2], [f64; 4]) {
-        let l = &self.land;
-        let u = l.b_inv * (-(l.a * v4(start)) - l.c);
-        // q = u + H p, H the first two columns of b⁻¹: fit u − (−H) p.
-        let m = [0, 1, 2, 3].map(|i| [-l.b_inv[(i, 0)], -l.b_inv[(i, 1)]]);
-        let p = fit_position(&m, &a4(&u));
-        let q = [0, 1, 2, 3].map(|i| u[i] - m[i][0] * p[0] - m[i][1] * p[1]);
-        (p, q)
+        land_fit(&self.land, start)
     }
 
     /// Shift onto `f` for a push-off: the shift ends at rest where the push-off towards the
@@ -1089,15 +1199,7 @@ impl Sequencer {
     /// The part of `poly` a design may use: [`SequencerParams::zmp_margin`] of its half
     /// extent off each edge.
     fn inside(&self, poly: &SupportPolygon) -> [[f64; 2]; 2] {
-        let m = self.params.zmp_margin;
-        let (hx, hy) = (
-            0.5 * (poly.x_max - poly.x_min),
-            0.5 * (poly.y_max - poly.y_min),
-        );
-        [
-            [poly.x_min + m * hx, poly.x_max - m * hx],
-            [poly.y_min + m * hy, poly.y_max - m * hy],
-        ]
+        inside(poly, self.params.zmp_margin)
     }
 
     /// The next foothold of the foot landing after a stance on `f` that ends on the
@@ -1166,12 +1268,13 @@ impl Sequencer {
         let curve = SwingCurve {
             from: self.footholds[o.index()],
             to: next,
-            t: p.push_time + p.flight_time,
+            t: self.push.duration + p.flight_time,
             height: p.foot_height,
             land_speed: p.touchdown_speed,
         };
-        let (b0, b1) = (curve.at(0.0)?, curve.at(p.push_time)?);
-        let phase = self.support_phase(&self.push, f, &kn, orbit, piece(p.push_time, &b0, &b1)?)?;
+        let tp = self.push.duration;
+        let (b0, b1) = (curve.at(0.0)?, curve.at(tp)?);
+        let phase = self.support_phase(&self.push, f, &kn, orbit, piece(tp, &b0, &b1)?)?;
         self.footholds[o.index()] = next;
         self.swing = Some((o, b1));
         Ok((phase, Tail::PushOff(f), Self::world(target, fh), v, limit))
@@ -1247,7 +1350,7 @@ impl Sequencer {
             .swing
             .unwrap_or((o, rest_at(self.footholds[o.index()])));
         let land_t = match self.tail {
-            Tail::PushOff(_) => p.push_time + tf,
+            Tail::PushOff(_) => self.push.duration + tf,
             _ => t_swing,
         };
         let hz0 = swing_end[2];
@@ -1320,7 +1423,7 @@ impl Sequencer {
             .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))?;
             let (sole_in, box_in) = (self.inside(&self.sole_of(f)), self.inside(&box_));
             if kn.iter().all(|k| fits2(k, &sole_in)) && sk.iter().all(|k| fits2(k, &box_in)) {
-                let other = piece(p.land_time, &swing_start, &rest_at(down))?;
+                let other = piece(self.land.duration, &swing_start, &rest_at(down))?;
                 let phase = self.support_phase(&self.land, f, &kn, orbit, other)?;
                 self.footholds = feet;
                 self.swing = None;
@@ -1367,6 +1470,12 @@ impl Sequencer {
 
 /// Commands a front end's timeline holds at most (`ezr.plan_commands`, `ezr-sim commands`).
 pub const MAX_COMMANDS: usize = 64;
+
+/// A front end's timeline: [`MAX_COMMANDS`] commands. (Spelt with the literal: a struct
+/// field of type `Timeline<MAX_COMMANDS>` in another crate crashes rustc 1.95's MIR
+/// check; the assertion below keeps the two equal.)
+pub type CommandTimeline = Timeline<64>;
+const _: () = assert!(MAX_COMMANDS == 64);
 
 /// Why [`Timeline::push`] refused a command (handed back in `rejected`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -1477,6 +1586,110 @@ impl<const N: usize> Timeline<N> {
         }
         out
     }
+}
+
+/// Why [`plan_timeline`] could not give a whole plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlanTimelineError {
+    /// The sequencer failed (at construction, or designing a phase).
+    Sequencer(SequencerError),
+    /// A command was refused (out of range).
+    Command(CommandError),
+    /// The timeline needs more phases than the plan holds.
+    TooManyPhases {
+        /// The plan's capacity.
+        capacity: usize,
+        /// Time (s) at which the plan was full.
+        at: f64,
+    },
+    /// `duration` is not finite and positive, or above
+    /// [`MAX_DURATION`](crate::plan::MAX_DURATION).
+    Duration {
+        /// The duration given, s.
+        duration: f64,
+    },
+    /// The whole plan refused a designed phase.
+    Plan(PlanError),
+}
+
+impl fmt::Display for PlanTimelineError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanTimelineError::Sequencer(e) => write!(f, "{e}"),
+            PlanTimelineError::Command(e) => write!(f, "{e}"),
+            PlanTimelineError::TooManyPhases { capacity, at } => write!(
+                f,
+                "command timeline: more than {capacity} phases (full at t = {at} s): \
+                 allowed a timeline of at most {capacity} phases"
+            ),
+            PlanTimelineError::Duration { duration } => write!(
+                f,
+                "command timeline: duration = {duration} s: allowed > 0 to {} s",
+                crate::plan::MAX_DURATION
+            ),
+            PlanTimelineError::Plan(e) => write!(f, "command timeline: {e}"),
+        }
+    }
+}
+impl core::error::Error for PlanTimelineError {}
+
+/// The whole plan of a scripted timeline: the sequencer run with each command given at
+/// the tick nearest its time, every phase it designed copied, in order, into one plan,
+/// until `duration` seconds (the phase running then and the one after it included) or,
+/// sooner, once every command is given, the last one a stand, and the robot is
+/// [settled](Sequencer::is_settled) (the plan ends with a stand at rest).
+/// The designs are the live sequencer's (they chain from the designed ends, not from the
+/// motion), so a planner over this plan, with the same touchdown corrections, moves as one
+/// over the rolling plan: for hosts that want the whole motion before the first tick (a
+/// feasibility check over the plan, a precomputed torso attitude).
+pub fn plan_timeline<const N: usize, const M: usize>(
+    body: RigidBody,
+    params: SequencerParams,
+    timeline: &Timeline<M>,
+    duration: f64,
+) -> Result<Plan<N>, PlanTimelineError> {
+    if !(duration > 0.0 && duration <= crate::plan::MAX_DURATION) {
+        return Err(PlanTimelineError::Duration { duration });
+    }
+    let mut s = Sequencer::new(body, params).map_err(PlanTimelineError::Sequencer)?;
+    let mut timeline = *timeline;
+    let mut whole = Plan::<N>::new(
+        params.dt,
+        params.model,
+        SupportState::default(),
+        0.0,
+        body.gravity(),
+    )
+    .map_err(PlanTimelineError::Plan)?;
+    let dt = params.dt;
+    let ticks = (duration / dt).round() as u64;
+    let copy = |s: &Sequencer, whole: &mut Plan<N>, t: f64| {
+        let plan = s.planner().plan();
+        while whole.len() < plan.len() {
+            let Some(phase) = plan.phase(whole.len()) else {
+                break;
+            };
+            whole.push(*phase).map_err(|e| match e {
+                PlanError::Full { .. } => PlanTimelineError::TooManyPhases { capacity: N, at: t },
+                e => PlanTimelineError::Plan(e),
+            })?;
+        }
+        Ok(())
+    };
+    copy(&s, &mut whole, 0.0)?;
+    for k in 0..ticks {
+        let t = k as f64 * dt;
+        if let Some(c) = timeline.due(t + 0.5 * dt) {
+            s.command(c).map_err(PlanTimelineError::Command)?;
+        }
+        s.advance([0.0; 2]).map_err(PlanTimelineError::Sequencer)?;
+        copy(&s, &mut whole, t + dt)?;
+        let done = timeline.next == timeline.len;
+        if done && s.requested == GaitCommand::Stand && s.is_settled() {
+            break;
+        }
+    }
+    Ok(whole)
 }
 
 #[cfg(test)]

@@ -219,18 +219,34 @@ fn a_stop_during_the_shift_brings_the_com_back_between_the_feet() {
     assert!(last.com.v.iter().all(|v| v.abs() < 1e-3));
 }
 
-/// A command out of range is refused naming the field, and the previous one stays.
+/// A command out of range is refused naming the field, and the previous one stays; one
+/// above the largest speed runs at it, reported as clamped.
 #[test]
 fn a_bad_command_is_refused_and_the_previous_one_stays() {
     let mut s = Sequencer::new(body(), SequencerParams::default()).unwrap();
     s.command(GaitCommand::Run { speed: 1.0 }).unwrap();
-    for bad in [f64::NAN, -0.1, 3.5, f64::INFINITY] {
+    for bad in [f64::NAN, -0.1, f64::INFINITY] {
         match s.command(GaitCommand::Run { speed: bad }) {
             Err(CommandError::Invalid(e)) => assert_eq!(e.field, "speed"),
             other => panic!("{other:?}"),
         }
     }
     assert_eq!(s.status().requested, GaitCommand::Run { speed: 1.0 });
+    let p = SequencerParams {
+        max_speed: 1.2,
+        ..SequencerParams::default()
+    };
+    let mut s = Sequencer::new(body(), p).unwrap();
+    s.command(GaitCommand::Run { speed: 3.5 }).unwrap();
+    let mut fastest = 0.0f64;
+    for _ in 0..6000 {
+        s.advance([0.0; 2]).unwrap();
+        if let GaitCommand::Run { speed } = s.status().applied {
+            fastest = fastest.max(speed);
+            assert!(matches!(s.status().limit, Some(Limit::SpeedClamped { .. })));
+        }
+    }
+    assert!((fastest - 1.2).abs() < 1e-9, "{fastest}");
     let e = Sequencer::new(
         body(),
         SequencerParams {
@@ -310,4 +326,46 @@ fn a_timeline_hands_out_due_commands_once_and_refuses_bad_ones() {
     assert_eq!(t.due(5.0), Some(GaitCommand::Stand));
     assert_eq!(t.due(6.0), None);
     assert_eq!(t.commands().len(), 3);
+}
+
+/// The whole plan of the timeline, run by a plain planner, gives the live sequencer's
+/// samples, tick for tick.
+#[test]
+fn the_whole_plan_of_a_timeline_runs_as_the_live_sequencer() {
+    let mut tl = Timeline::<4>::new();
+    for (k, c) in TIMELINE {
+        tl.push(k as f64 * DT, c).unwrap();
+    }
+    // It ends once settled after the stop, with a stand at rest, before the 13 s given.
+    let ticks = 13_000;
+    let whole =
+        plan_timeline::<64, 4>(body(), SequencerParams::default(), &tl, ticks as f64 * DT).unwrap();
+    let (_, live, _) = run(body(), &TIMELINE, ticks);
+    let mut p = Planner::new(body(), whole).unwrap();
+    assert_eq!(p.current(), &live[0]);
+    let mut n = 0;
+    for x in &live[1..] {
+        let y = *p.advance([0.0; 2]).unwrap();
+        n += 1;
+        if p.is_finished() {
+            // The plan's last sample ends its last phase; the live one starts the next
+            // stand there: the same motion.
+            assert_eq!((y.com.p, y.com.v, y.feet), (x.com.p, x.com.v, x.feet));
+            break;
+        }
+        assert_eq!(&y, x);
+    }
+    assert!(p.is_finished() && n > 9000 && n < 13_000, "{n} ticks");
+    let last = p.current();
+    assert_eq!(last.phase, Some(PhaseLabel::Stand));
+    assert!(
+        last.com.v.iter().all(|v| v.abs() < 1e-3),
+        "{:?}",
+        last.com.v
+    );
+    let e = plan_timeline::<8, 4>(body(), SequencerParams::default(), &tl, 10.0).unwrap_err();
+    assert!(
+        matches!(e, PlanTimelineError::TooManyPhases { capacity: 8, .. }),
+        "{e:?}"
+    );
 }
