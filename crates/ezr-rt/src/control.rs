@@ -495,14 +495,15 @@ pub const IK_REACH_MAX: f64 = 0.03;
 /// tick two ways).
 #[derive(Clone, Debug)]
 pub struct Controller<const N: usize> {
-    /// The planner.
-    pub planner: Planner<N>,
+    /// The planner (boxed: a plan of many phases is large, and a controller held inline
+    /// on a thread's stack overflowed its default 2 MB).
+    pub planner: Box<Planner<N>>,
     gains: ControlGains,
     data: KinematicsData,
     base: Vector3<f64>,
     correction: [f64; 2],
     /// The same plan run without corrections: the reference the ZMP stabilizer returns to.
-    nominal: Planner<N>,
+    nominal: Box<Planner<N>>,
     /// The stance sole's yaw (rad) when it was first loaded in the current support phase.
     stance_yaw: Option<f64>,
     /// Ground-force control's CoM height offset, m.
@@ -549,12 +550,12 @@ impl<const N: usize> Controller<N> {
         base: Vector3<f64>,
     ) -> Self {
         Controller {
-            planner,
+            planner: Box::new(planner),
             gains,
             data: KinematicsData::new(model),
             base,
             correction: [0.0; 2],
-            nominal: planner,
+            nominal: Box::new(planner),
             stance_yaw: None,
             force_dz: 0.0,
             q_start: vec![0.0; model.nq],
@@ -607,6 +608,35 @@ impl<const N: usize> Controller<N> {
                 let p = sample.feet[f];
                 Isometry3::translation(p[0], p[1], p[2])
             }),
+        }
+    }
+
+    /// The torso's target in support and standing: towards the plan's roll and pitch
+    /// (upright, or the balanced torso's at plan tick `tick`: [`crate::task::Torso`]) and
+    /// the world heading, keeping a share of its measured deviation
+    /// ([`ControlGains::torso_compliance`]).
+    fn torso_target(&self, feedback: &Feedback, tick: u64) -> UnitQuaternion<f64> {
+        let keep = self.gains.torso_compliance.clamp(0.0, 1.0);
+        let (roll, pitch, _) = feedback.base_rotation.euler_angles();
+        let (roll0, pitch0) = self.attitude.as_ref().map_or((0.0, 0.0), |a| {
+            let (r, p, _) = a.at(tick).euler_angles();
+            (r, p)
+        });
+        UnitQuaternion::from_euler_angles(
+            roll0 + keep * (roll - roll0),
+            pitch0 + keep * (pitch - pitch0),
+            0.0,
+        )
+    }
+
+    /// The origin of a sample's ZMP frame (world, m): a support's planned foothold, a
+    /// stand's point between the feet (the CoM less its position in that frame); `None`
+    /// in flight.
+    fn zmp_origin(s: &Sample) -> Option<[f64; 3]> {
+        match (s.support_foot, s.com_support) {
+            (Some(f), _) => Some(s.feet[f.index()]),
+            (None, Some(rel)) if s.zmp.is_some() => Some([0, 1, 2].map(|i| s.com.p[i] - rel.p[i])),
+            _ => None,
         }
     }
 
@@ -747,16 +777,15 @@ impl<const N: usize> Controller<N> {
                 .map_err(ControlError::Plan)?;
         }
         let cur = *self.planner.current();
-        // ZMP stabilizer (support only): reference − measured, in the support frame.
+        // ZMP stabilizer (support and standing): reference − measured, in the ZMP's frame.
         let mut corr = [0.0; 2];
-        if let (Some(f), Some(zref), Some(zm)) = (cur.support_foot, cur.zmp, feedback.zmp) {
+        if let (Some(o), Some(zref), Some(zm)) = (Self::zmp_origin(&cur), cur.zmp, feedback.zmp) {
             if !zm.iter().all(|v| v.is_finite()) {
                 return Err(ControlError::NonFinite { field: "zmp" });
             }
             // The ZMP the planned whole-body motion has (see `crate::momentum`).
             let shift = self.zmp_shift(cur.tick);
             let zref = [zref[0] + shift[0], zref[1] + shift[1]];
-            let o = cur.feet[f.index()];
             let g = self.gains.zmp;
             let nominal = self.nominal.current();
             let height = (cur.com.p[2] - o[2]).max(0.1);
@@ -967,17 +996,7 @@ impl<const N: usize> Controller<N> {
             // The torso towards the plan's roll and pitch (upright, or the balanced torso's:
             // `Torso`) and the world heading, keeping a share of its measured deviation
             // (see `ControlGains::torso_compliance`).
-            let keep = self.gains.torso_compliance.clamp(0.0, 1.0);
-            let (roll, pitch, _) = feedback.base_rotation.euler_angles();
-            let (roll0, pitch0) = self.attitude.as_ref().map_or((0.0, 0.0), |a| {
-                let (r, p, _) = a.at(s.tick).euler_angles();
-                (r, p)
-            });
-            target.base_rotation = UnitQuaternion::from_euler_angles(
-                roll0 + keep * (roll - roll0),
-                pitch0 + keep * (pitch - pitch0),
-                0.0,
-            );
+            target.base_rotation = self.torso_target(feedback, s.tick);
             // Planned support but the foot has not touched down yet (the robot flew higher
             // or longer than planned): reach for the ground under the real CoM instead of
             // pulling the foot up into the planned absorption. Once down, it counts as down
@@ -986,6 +1005,12 @@ impl<const N: usize> Controller<N> {
             if self.stance_yaw.is_none() {
                 target.com.z = target.com.z.max(feedback.com[2]);
             }
+        } else if s.phase == Some(ezr_core::plan::PhaseLabel::Stand) {
+            // Standing on both feet: the CoM and the flat feet where planned (world
+            // heading), the torso as in support. (Handled as a flight, as it was before
+            // stands existed, the CoM target followed the measured height down: a standing
+            // robot sank 25 cm in a second.)
+            target.base_rotation = self.torso_target(feedback, s.tick);
         } else {
             // Flight: the base attitude is free. Solve with the measured one so that the
             // feet are commanded level, and let the feet follow the base's yaw: commanding a

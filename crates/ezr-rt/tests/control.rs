@@ -202,7 +202,7 @@ fn to_touchdown(rig: &mut Rig) -> Sample {
     let mut seen_flight = false;
     loop {
         let next_is_support = seen_flight && prev.phase == Some(PhaseLabel::Flight) && {
-            let mut p = rig.ctl.planner;
+            let mut p = *rig.ctl.planner;
             p.step([0.0; 2]).unwrap().phase == Some(PhaseLabel::Support)
         };
         if next_is_support {
@@ -229,7 +229,7 @@ fn touchdown_reshoot_starts_the_plan_at_the_real_height_and_ends_on_the_plan() {
     gains.force.rate = 0.0;
     let mut rig = Rig::new(jump(), gains);
     let prev = to_touchdown(&mut rig);
-    let mut unshot = rig.ctl.planner;
+    let mut unshot = *rig.ctl.planner;
     let mut fb = exact(&prev, [0.0, 200.0]);
     fb.com[2] += 0.004;
     fb.com_velocity[2] += 0.1;
@@ -351,7 +351,7 @@ fn drop_the_stance_sole(budget: IkBudget) -> (bool, bool) {
         let mut prev = *rig.ctl.planner.current();
         // To 5 ticks before lift-off.
         loop {
-            let mut p = rig.ctl.planner;
+            let mut p = *rig.ctl.planner;
             let mut left = 0;
             while p.current().phase == Some(PhaseLabel::Support) && left < 6 {
                 p.step([0.0; 2]).unwrap();
@@ -470,7 +470,7 @@ fn running_touchdown_restarts_the_plan_from_the_measured_com() {
         let mut fb = exact(&prev, [0.0; 2]);
         fb.com[0] -= 0.005;
         let planned_next = {
-            let mut p = rig.ctl.planner;
+            let mut p = *rig.ctl.planner;
             p.step([0.0; 2]).unwrap()
         };
         let cmd = rig.tick(&fb).unwrap();
