@@ -322,6 +322,7 @@ impl Frames {
             (1, 0) => "support (left)",
             (1, 1) => "support (right)",
             (2, _) => "flight",
+            (3, _) => "stand",
             _ => "",
         };
         let above = Isometry3::translation(com_m.x, com_m.y, com_m.z + 0.6);

@@ -14,16 +14,21 @@ use crate::robot::RobotModel;
 use crate::setup::{Setup, SetupError, Similarity, bent_knees, setup};
 use ezr_core::angular::AngularVelocityModel;
 use ezr_core::gait::{RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
-use ezr_core::plan::{PhaseLabel, Plan};
+use ezr_core::plan::{Foot, PhaseLabel, Plan};
+use ezr_core::sequencer::{
+    CommandTimeline, GaitCommand, MAX_COMMANDS, SequencerParams, plan_timeline,
+};
 use ezr_core::zmp_reference::SupportPolygon;
 use ezr_core::{Planner, RigidBody, Sample};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::fmt;
 
-/// Phases a scenario's plan may hold: [`ezr_core::gait::GAIT_PHASES`], the capacity of
-/// every front end's plans, so a run has 1 to
-/// [`MAX_STRIDES`](ezr_core::gait::MAX_STRIDES) strides here as in Python.
-pub const PLAN_PHASES: usize = ezr_core::gait::GAIT_PHASES;
+/// Phases a scenario's plan may hold: [`ezr_core::gait::GAIT_PHASES`] (the capacity of
+/// every front end's fixed gaits: a run has 1 to
+/// [`MAX_STRIDES`](ezr_core::gait::MAX_STRIDES) strides here as in Python) and 32 more
+/// for [`Scenario::Commands`]: the example timeline plans 66 phases on the shipped robot
+/// (three stands, a shift and a push-off, 27 strides, a landing and two stands).
+pub const PLAN_PHASES: usize = ezr_core::gait::GAIT_PHASES + 32;
 
 /// Joint position servo: `τ = kp (q_ref − q) + kd (f q̇_ref − q̇) + τ_ff`, clamped to
 /// ±`max_torque`, with `f` the [`ServoGains::rate_feedforward`] share.
@@ -175,6 +180,55 @@ pub enum Scenario {
     Hop,
     /// A 10-stride run.
     Run,
+    /// Commanded gaits from standing on both feet: [`Config::commands`] (stand, run at a
+    /// speed, stop), planned whole by the gait sequencer
+    /// ([`plan_timeline`](ezr_core::sequencer::plan_timeline)) with the run's stride.
+    Commands,
+}
+
+impl Scenario {
+    /// Whether the scenario runs strides whose supports restart from the measured
+    /// touchdown (a run, commanded gaits): the run's control settings ([`Config::new`]).
+    pub fn is_running(self) -> bool {
+        matches!(self, Scenario::Run | Scenario::Commands)
+    }
+}
+
+/// The shipped example timeline (the commanded-gaits issue's, without its turn and jumps,
+/// which the sequencer does not do yet): stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at
+/// 8 s stop and stand.
+pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 4] = [
+    (0.0, GaitCommand::Stand),
+    (1.0, GaitCommand::Run { speed: 1.0 }),
+    (4.0, GaitCommand::Run { speed: 1.5 }),
+    (8.0, GaitCommand::Stand),
+];
+
+/// `timeline` with its run speeds times `factor` (its times kept): [`Config::scaled`]
+/// gives a robot the example at the shipped robot's Froude number (speeds × `√λ`).
+pub fn scaled_timeline(timeline: &CommandTimeline, factor: f64) -> CommandTimeline {
+    let mut t = CommandTimeline::new();
+    for &(at, c) in timeline.commands() {
+        let c = match c {
+            GaitCommand::Run { speed } => GaitCommand::Run {
+                speed: speed * factor,
+            },
+            c => c,
+        };
+        // The same number of commands, in the same order.
+        let _ = t.push(at, c);
+    }
+    t
+}
+
+/// [`EXAMPLE_COMMANDS`] as a timeline.
+pub fn example_timeline() -> CommandTimeline {
+    let mut t = CommandTimeline::new();
+    for (at, c) in EXAMPLE_COMMANDS {
+        // Four commands in order: within the capacity and the ordering.
+        let _ = t.push(at, c);
+    }
+    t
 }
 
 /// Which planner.
@@ -318,7 +372,10 @@ impl RunShape {
     #[allow(clippy::result_large_err)]
     pub fn check(&self, dt: f64) -> Result<(), RunError> {
         // The margin does not enter the counts and times checked here.
-        self.params(dt, &Stance::DEFAULT, 0.0).check(PLAN_PHASES)
+        // The fixed gaits' capacity (1 to MAX_STRIDES strides, as in Python), not the
+        // larger PLAN_PHASES that command timelines need.
+        self.params(dt, &Stance::DEFAULT, 0.0)
+            .check(ezr_core::gait::GAIT_PHASES)
     }
 }
 
@@ -328,8 +385,16 @@ impl RunShape {
 pub struct Config {
     /// The gait.
     pub scenario: Scenario,
-    /// The run's shape ([`Scenario::Run`] only).
+    /// The run's shape ([`Scenario::Run`]; [`Scenario::Commands`] takes its support and
+    /// flight times).
     pub run: RunShape,
+    /// The commands of [`Scenario::Commands`] (default [`EXAMPLE_COMMANDS`], its speeds
+    /// scaled by `√λ` in [`Config::scaled`]: the same Froude number on every robot).
+    pub commands: CommandTimeline,
+    /// How long [`Scenario::Commands`] plans past its last command, s (default 4 s,
+    /// scaled by `√λ`: a stop from 1.5 m/s decelerates, lands and settles between the feet
+    /// in about 2.5 s).
+    pub commands_settle: f64,
     /// The planner.
     pub planner: PlannerKind,
     /// Stabilizer gains.
@@ -436,7 +501,9 @@ impl Config {
         }
         // The foot torque control from the robot (see `FootTorqueControl`); a periodic
         // gait's is deadbeat from touchdown (see `Config::new`).
-        if scenario == Scenario::Run {
+        c.commands_settle = sim.duration(c.commands_settle, c.dt);
+        c.commands = scaled_timeline(&c.commands, sim.time);
+        if scenario.is_running() {
             deadbeat_from_touchdown(&mut c.control.foot, c.dt);
         } else {
             if c.control.foot.rate > 0.0 && c.servo.kd > 0.0 {
@@ -511,12 +578,12 @@ impl Config {
         // The run releases its landing servos over the servos' time constant (see
         // `Config::landing_release`).
         let servo = ServoGains::default();
-        let landing_release = if scenario == Scenario::Run {
+        let landing_release = if scenario.is_running() {
             servo.kd / servo.kp
         } else {
             0.1
         };
-        if scenario == Scenario::Run {
+        if scenario.is_running() {
             deadbeat_from_touchdown(&mut control.foot, dt);
             control.angular.gain = 0.0;
             control.touchdown_reshoot = false;
@@ -524,6 +591,8 @@ impl Config {
         Config {
             scenario,
             run: RunShape::default(),
+            commands: example_timeline(),
+            commands_settle: 4.0,
             planner: PlannerKind::Ezr,
             control,
             servo,
@@ -583,29 +652,25 @@ impl Torso {
     /// balanced: see [`Config::new`].
     pub fn default_for(scenario: Scenario) -> Self {
         match scenario {
-            Scenario::Jump | Scenario::Hop | Scenario::Run => Torso::Balanced,
+            Scenario::Jump | Scenario::Hop | Scenario::Run | Scenario::Commands => Torso::Balanced,
         }
     }
 }
 
-/// The scenario's gait for `body`, standing as `stance` with the right foot the stance
-/// foot at `(0, −foot_y, 0)` (see [`prepare`]), the body's angular velocity from `model`,
-/// its ZMP kept `margin` (m) inside the sole ([`Stance::plan_polygon`]).
-fn plan<const N: usize>(
-    scenario: Scenario,
-    shape: &RunShape,
-    body: &RigidBody,
-    dt: f64,
-    stance: &Stance,
-    model: AngularVelocityModel,
-    margin: f64,
-) -> Result<Plan<N>, TaskError> {
-    match scenario {
+/// The scenario's gait for `body`, standing as `cfg.stance` with the right foot the stance
+/// foot at `(0, −foot_y, 0)` (see [`prepare`]), the body's angular velocity from
+/// `cfg.planner`, its ZMP kept `cfg.sole_margin` (m) inside the sole
+/// ([`Stance::plan_polygon`]).
+fn plan<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskError> {
+    let (dt, stance, margin) = (cfg.dt, &cfg.stance, cfg.sole_margin);
+    let model = cfg.planner.angular_velocity();
+    let shape = &cfg.run;
+    match cfg.scenario {
         Scenario::Jump | Scenario::Hop => {
             let p = VerticalJumpParams {
                 model,
                 sole: stance.plan_polygon(margin),
-                ..jump_params(scenario, dt, stance)
+                ..jump_params(cfg.scenario, dt, stance)
             };
             vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
         }
@@ -616,10 +681,53 @@ fn plan<const N: usize>(
                 model,
                 ..shape.params(dt, stance, margin)
             };
+            // As many strides as every front end's fixed gaits hold (see PLAN_PHASES).
+            p.check(ezr_core::gait::GAIT_PHASES).map_err(|e| {
+                TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e))
+            })?;
             run::<N>(body, &p)
                 .map(|(p, _)| p)
                 .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e)))
         }
+        Scenario::Commands => {
+            let duration = cfg.commands.last_time() + cfg.commands_settle;
+            plan_timeline::<N, MAX_COMMANDS>(*body, sequencer_params(cfg), &cfg.commands, duration)
+                .map_err(|e| TaskError::Plan(e.to_string()))
+        }
+    }
+}
+
+/// The gait sequencer's settings for a robot standing as `cfg.stance`: the run's stride
+/// ([`RunShape::params`]: support and flight times, height, foot spacing, swing, sole less
+/// the margin), standing 2 cm · `λ` lower than it runs, the sequencer's default stand,
+/// shift, push-off and landing times scaled by `√λ`, and speeds up to 1.6 m/s · `√λ`:
+/// measured, not derived (in closed loop the shipped robot runs 1.5 m/s and goes out of
+/// its legs' reach at 1.8 m/s; the second one, λ = 0.75, at 1.3 and 1.5 m/s: the bound
+/// scales as a speed does).
+pub fn sequencer_params(cfg: &Config) -> SequencerParams {
+    let (dt, stance) = (cfg.dt, &cfg.stance);
+    let rp = cfg.run.params(dt, stance, cfg.sole_margin);
+    let sim = &stance.similarity;
+    let t = |x: f64| sim.duration(x, dt);
+    let d = SequencerParams::default();
+    SequencerParams {
+        dt,
+        model: cfg.planner.angular_velocity(),
+        sole: rp.sole,
+        stance_width: rp.lateral_offset,
+        stand_height: rp.z_nominal - 0.02 * sim.length,
+        hold_time: t(d.hold_time),
+        shift_time: t(d.shift_time),
+        push_time: t(d.push_time),
+        land_time: t(d.land_time),
+        support_time: rp.support_time,
+        flight_time: rp.flight_time,
+        z_nominal: rp.z_nominal,
+        foot_height: rp.foot_height,
+        touchdown_speed: rp.touchdown_speed,
+        first_foot: Foot::Right,
+        max_speed: 1.6 * sim.time,
+        ..d
     }
 }
 
@@ -876,19 +984,8 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     // plan with the body's composite inertia at that posture.
     let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
         .map_err(|e| plan_err(&e))?;
-    let mut first = Planner::new(
-        provisional,
-        plan::<PLAN_PHASES>(
-            cfg.scenario,
-            &cfg.run,
-            &provisional,
-            cfg.dt,
-            stance,
-            cfg.planner.angular_velocity(),
-            cfg.sole_margin,
-        )?,
-    )
-    .map_err(|e| plan_err(&e))?;
+    let mut first = Planner::new(provisional, plan::<PLAN_PHASES>(cfg, &provisional)?)
+        .map_err(|e| plan_err(&e))?;
     let walk_from = first;
     // A run is planned on its periodic orbit; a robot cannot stand still on it. Start in
     // the middle of the first flight, where the whole robot moves as one body with the
@@ -922,19 +1019,8 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         }
         PlannerKind::PointMass | PlannerKind::WholeBody => provisional,
     };
-    let mut planner = Planner::new(
-        body,
-        plan::<PLAN_PHASES>(
-            cfg.scenario,
-            &cfg.run,
-            &body,
-            cfg.dt,
-            stance,
-            cfg.planner.angular_velocity(),
-            cfg.sole_margin,
-        )?,
-    )
-    .map_err(|e| plan_err(&e))?;
+    let mut planner =
+        Planner::new(body, plan::<PLAN_PHASES>(cfg, &body)?).map_err(|e| plan_err(&e))?;
     // The torso's orientation over the plan, before anything moves.
     let attitude = match cfg.torso {
         Torso::Upright => None,
@@ -1161,13 +1247,19 @@ pub fn feasibility_with(
 /// [`FOOT_LOADED_FORCE`](crate::contact::FOOT_LOADED_FORCE) (`foot_force`, vertical, N) 1:
 /// a foot still on the ground after its planned lift-off keeps the soft servo until it
 /// leaves (stiffening a loaded leg kicks the robot up). The others 0: a soft swing leg
-/// sags under its own weight and drags its foot.
+/// sags under its own weight and drags its foot. In a stand phase (both feet planned on
+/// the ground) both legs 0.
 pub fn landing_share(
     cfg: &Config,
     sample: &Sample,
     since_touchdown: f64,
     foot_force: [f64; 2],
 ) -> [f64; 2] {
+    // Standing on both feet (a stand phase) is no landing: both legs hold the normal gains
+    // (on the landing gains a standing robot sagged 8 cm in a second and toppled).
+    if sample.phase == Some(PhaseLabel::Stand) {
+        return [0.0; 2];
+    }
     [0, 1].map(|leg| {
         let stance = sample.support_foot.map(|f| f.index()) == Some(leg);
         if stance {

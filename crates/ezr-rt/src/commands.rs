@@ -1,0 +1,261 @@
+//! Command timelines from files and front ends: the gait names and parameters an operator
+//! writes (`stand`, `run` with `speed`), checked and turned into
+//! [`GaitCommand`]s, and the TOML timeline of `ezr-sim commands FILE`:
+//!
+//! ```toml
+//! [[command]]
+//! t = 0.0          # s from the start
+//! gait = "stand"
+//!
+//! [[command]]
+//! t = 1.0
+//! gait = "run"
+//! speed = 1.0      # m/s
+//!
+//! [[command]]
+//! t = 8.0
+//! gait = "stand"   # stop: decelerate, land and stand
+//! ```
+
+use ezr_core::sequencer::{CommandTimeline, GaitCommand, MAX_COMMANDS};
+use serde::Deserialize;
+use std::fmt;
+
+/// Why a command could not be made from a gait name and its parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CommandSpecError {
+    /// The gait is not one the sequencer knows.
+    UnknownGait {
+        /// The name given.
+        gait: String,
+    },
+    /// The gait is known but not yet commandable (`jump`, `hop`).
+    NotImplemented {
+        /// The name given.
+        gait: String,
+    },
+    /// A parameter the gait does not take, or a value it cannot have yet.
+    Parameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Why, with the allowed values.
+        reason: String,
+    },
+}
+
+impl fmt::Display for CommandSpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CommandSpecError::UnknownGait { gait } => {
+                write!(f, "gait = {gait:?}: allowed \"stand\" or \"run\"")
+            }
+            CommandSpecError::NotImplemented { gait } => write!(
+                f,
+                "gait {gait:?} on command is not implemented yet (allowed \"stand\", \"run\")"
+            ),
+            CommandSpecError::Parameter { name, reason } => write!(f, "{name}: {reason}"),
+        }
+    }
+}
+impl std::error::Error for CommandSpecError {}
+
+/// The parameters a command may carry (SI units); `None` where not given.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CommandSpec {
+    /// Forward speed of `run`, m/s (required for it).
+    pub speed: Option<f64>,
+    /// Turn rate of `run`, rad/s: only 0 is accepted (turning is not implemented yet).
+    pub yaw_rate: Option<f64>,
+    /// Flight time of `jump` and `hop`, s (not implemented yet).
+    pub flight_time: Option<f64>,
+}
+
+/// The command of `gait` (`"stand"` or `"run"`) with `spec`: a run needs a finite speed
+/// ≥ 0 (above the sequencer's `max_speed` it runs at that,
+/// [`Limit::SpeedClamped`](ezr_core::sequencer::Limit::SpeedClamped)).
+pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, CommandSpecError> {
+    let none = |name: &'static str, v: Option<f64>| match v {
+        None => Ok(()),
+        Some(_) => Err(CommandSpecError::Parameter {
+            name,
+            reason: format!("{gait:?} takes no {name}"),
+        }),
+    };
+    match gait {
+        "stand" => {
+            none("speed", spec.speed)?;
+            none("yaw_rate", spec.yaw_rate)?;
+            none("flight_time", spec.flight_time)?;
+            Ok(GaitCommand::Stand)
+        }
+        "run" => {
+            none("flight_time", spec.flight_time)?;
+            if let Some(w) = spec.yaw_rate {
+                if w != 0.0 {
+                    return Err(CommandSpecError::Parameter {
+                        name: "yaw_rate",
+                        reason: format!("{w} rad/s: turning is not implemented yet (allowed 0)"),
+                    });
+                }
+            }
+            let speed = spec.speed.ok_or_else(|| CommandSpecError::Parameter {
+                name: "speed",
+                reason: "\"run\" needs a speed, m/s".into(),
+            })?;
+            if !(speed.is_finite() && speed >= 0.0) {
+                return Err(CommandSpecError::Parameter {
+                    name: "speed",
+                    reason: format!(
+                        "{speed} m/s: allowed >= 0 (above the robot's largest speed it runs at that)"
+                    ),
+                });
+            }
+            Ok(GaitCommand::Run { speed })
+        }
+        "jump" | "hop" => Err(CommandSpecError::NotImplemented { gait: gait.into() }),
+        other => Err(CommandSpecError::UnknownGait { gait: other.into() }),
+    }
+}
+
+/// Why a timeline file could not be read.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CommandsFileError {
+    /// Not TOML of the expected shape (the message names the key or line).
+    Syntax(String),
+    /// Entry `index` (from 0) is not a command.
+    Command {
+        /// The entry's index.
+        index: usize,
+        /// Why.
+        error: CommandSpecError,
+    },
+    /// Entry `index`'s time is not finite, negative or before the previous one's.
+    Time {
+        /// The entry's index.
+        index: usize,
+        /// The time given, s.
+        t: f64,
+    },
+    /// More than [`MAX_COMMANDS`] entries.
+    TooMany {
+        /// How many the file has.
+        count: usize,
+    },
+}
+
+impl fmt::Display for CommandsFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CommandsFileError::Syntax(e) => write!(f, "command timeline: {e}"),
+            CommandsFileError::Command { index, error } => {
+                write!(f, "command timeline: command[{index}]: {error}")
+            }
+            CommandsFileError::Time { index, t } => write!(
+                f,
+                "command timeline: command[{index}]: t = {t} s: allowed finite, >= 0 and >= the previous command's"
+            ),
+            CommandsFileError::TooMany { count } => write!(
+                f,
+                "command timeline: {count} commands: allowed at most {MAX_COMMANDS}"
+            ),
+        }
+    }
+}
+impl std::error::Error for CommandsFileError {}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    #[serde(default)]
+    command: Vec<Entry>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Entry {
+    t: f64,
+    gait: String,
+    speed: Option<f64>,
+    yaw_rate: Option<f64>,
+    flight_time: Option<f64>,
+}
+
+/// A timeline from TOML text (module docs): `[[command]]` tables with `t` (s), `gait` and
+/// the gait's parameters.
+pub fn parse_commands(text: &str) -> Result<CommandTimeline, CommandsFileError> {
+    let file: File = toml::from_str(text).map_err(|e| CommandsFileError::Syntax(e.to_string()))?;
+    if file.command.len() > MAX_COMMANDS {
+        return Err(CommandsFileError::TooMany {
+            count: file.command.len(),
+        });
+    }
+    let mut timeline = CommandTimeline::new();
+    for (index, e) in file.command.iter().enumerate() {
+        let spec = CommandSpec {
+            speed: e.speed,
+            yaw_rate: e.yaw_rate,
+            flight_time: e.flight_time,
+        };
+        let c = gait_command(&e.gait, &spec)
+            .map_err(|error| CommandsFileError::Command { index, error })?;
+        timeline
+            .push(e.t, c)
+            .map_err(|_| CommandsFileError::Time { index, t: e.t })?;
+    }
+    Ok(timeline)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_example_file_parses_to_the_example_timeline() {
+        let text = include_str!("../../../examples/commands.toml");
+        let t = parse_commands(text).unwrap();
+        assert_eq!(t.commands(), &crate::task::EXAMPLE_COMMANDS[..]);
+    }
+
+    #[test]
+    fn bad_files_are_refused_naming_the_entry() {
+        let cases = [
+            (
+                "[[command]]\nt = 0.0\ngait = \"walk\"\n",
+                "command[0]: gait = \"walk\"",
+            ),
+            ("[[command]]\nt = 0.0\ngait = \"run\"\n", "needs a speed"),
+            (
+                "[[command]]\nt = 0.0\ngait = \"jump\"\nflight_time = 0.1\n",
+                "not implemented",
+            ),
+            (
+                "[[command]]\nt = 0.0\ngait = \"run\"\nspeed = 1.0\nyaw_rate = 0.3\n",
+                "turning",
+            ),
+            (
+                "[[command]]\nt = 0.0\ngait = \"stand\"\nspeed = 1.0\n",
+                "takes no speed",
+            ),
+            (
+                "[[command]]\nt = 1.0\ngait = \"stand\"\n[[command]]\nt = 0.5\ngait = \"stand\"\n",
+                "command[1]: t = 0.5",
+            ),
+            ("[[command]]\nt = 0.0\ngait = \"stand\"\npace = 2\n", "pace"),
+            (
+                "[[command]]\nt = 0.0\ngait = \"run\"\nspeed = -1.0\n",
+                "speed: -1 m/s",
+            ),
+        ];
+        for (text, needle) in cases {
+            let e = parse_commands(text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{e:?} should name {needle:?}");
+        }
+        let many: String = (0..65)
+            .map(|i| format!("[[command]]\nt = {i}.0\ngait = \"stand\"\n"))
+            .collect();
+        assert_eq!(
+            parse_commands(&many).unwrap_err(),
+            CommandsFileError::TooMany { count: 65 }
+        );
+    }
+}
