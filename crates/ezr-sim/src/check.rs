@@ -97,6 +97,11 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
                     cfg.stance.z_stand
                 )
             }
+            Scenario::Commands => format!(
+                "{} commands over {:.1} s",
+                cfg.commands.commands().len(),
+                cfg.commands.last_time() + cfg.commands_settle
+            ),
         };
         let name = format!("{:?}", sc.scenario).to_lowercase();
         let _ = writeln!(

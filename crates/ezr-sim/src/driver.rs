@@ -380,6 +380,7 @@ impl<'m> SimDriver<'m> {
                 phase: match plan.phase {
                     1 => Some(PhaseLabel::Support),
                     2 => Some(PhaseLabel::Flight),
+                    3 => Some(PhaseLabel::Stand),
                     _ => None,
                 },
                 support_foot: match plan.support_foot {
@@ -572,6 +573,7 @@ mod ipc_driver {
         }
         let out = finish(
             model,
+            cfg,
             &mut drv,
             start.flights_planned,
             (fell, stop),

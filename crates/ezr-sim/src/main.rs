@@ -6,6 +6,7 @@
 //! ezr-sim run --stride-length 0.25 --support-time 0.22   # another run
 //! ezr-sim jump --driver & ezr-rt loop jump    # the same jump, the loop in its own process
 //! ezr-sim check --robot my_robot.toml        # set-up and feasible gaits, no physics
+//! ezr-sim commands examples/commands.toml    # a command timeline from standing
 //! ```
 //! Exit status: 0 when the robot did not fall, 1 when it fell, 2 on errors.
 
@@ -29,6 +30,9 @@ enum Gait {
     Hop,
     /// A 10-stride run.
     Run,
+    /// A timeline of commanded gaits from standing (FILE, TOML; default the shipped
+    /// example: stand, run at 1.0 then 1.5 m/s, stop and stand).
+    Commands,
     /// No simulation: load the robot, print its set-up (mass, CoM, reachable CoM heights,
     /// the start posture's joint margins), the scaled gaits and which are feasible.
     Check,
@@ -69,6 +73,9 @@ enum TorsoArg {
 struct Args {
     /// The gait to run.
     scenario: Gait,
+    /// The command timeline of `commands` (TOML: `[[command]]` tables of t, gait and its
+    /// parameters, as examples/commands.toml).
+    file: Option<PathBuf>,
     /// Robot role file (TOML naming the URDF); default: the shipped robots/ezr_biped.toml.
     #[arg(long)]
     robot: Option<PathBuf>,
@@ -164,6 +171,26 @@ fn tracking_row(name: &str, m: &Metrics) -> String {
 
 /// The robot of `--robot` (the shipped default without it); on error the message is
 /// printed and the exit status (2) returned.
+fn commands_rows(name: &str, m: &Metrics) -> String {
+    let mut out = String::new();
+    for c in &m.command_results {
+        let cmd = match c.gait {
+            "run" => format!("run {:.2} m/s", c.speed),
+            g => g.to_string(),
+        };
+        out += &format!(
+            "| {name:<10} | {:>6.2} | {cmd:<12} | {:>12} | {:>12} | {:>14} |\n",
+            c.t,
+            c.measured_speed_mps
+                .map_or_else(|| "-".to_string(), |v| format!("{v:.3}")),
+            c.transition_s
+                .map_or_else(|| "never".to_string(), |v| format!("{v:.2}")),
+            if m.ended_standing { "yes" } else { "no" },
+        );
+    }
+    out
+}
+
 fn load(args: &Args) -> Result<RobotModel, ExitCode> {
     match &args.robot {
         Some(p) => RobotModel::from_role_file(p),
@@ -199,7 +226,29 @@ fn main() -> ExitCode {
         Gait::Jump => Scenario::Jump,
         Gait::Hop => Scenario::Hop,
         Gait::Run => Scenario::Run,
+        Gait::Commands => Scenario::Commands,
         Gait::Check => return check(&args),
+    };
+    let timeline = match (&args.file, scenario) {
+        (None, _) => None,
+        (Some(f), Scenario::Commands) => {
+            match std::fs::read_to_string(f)
+                .map_err(|e| format!("{}: {e}", f.display()))
+                .and_then(|text| {
+                    ezr_rt::commands::parse_commands(&text)
+                        .map_err(|e| format!("{}: {e}", f.display()))
+                }) {
+                Ok(t) => Some(t),
+                Err(e) => {
+                    eprintln!("ezr-sim: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        (Some(_), _) => {
+            eprintln!("ezr-sim: a FILE applies to `commands` only");
+            return ExitCode::from(2);
+        }
     };
     // The run's options replacing a shape's values.
     let options = |shape: RunShape| {
@@ -234,6 +283,9 @@ fn main() -> ExitCode {
         }
     };
     base_cfg.run = options(base_cfg.run).unwrap_or(base_cfg.run);
+    if let Some(t) = timeline {
+        base_cfg.commands = t;
+    }
     match args.torso {
         Some(TorsoArg::Balanced) => base_cfg.torso = ezr_sim::scenario::Torso::Balanced,
         Some(TorsoArg::Upright) => base_cfg.torso = ezr_sim::scenario::Torso::Upright,
@@ -349,6 +401,7 @@ fn main() -> ExitCode {
     let mut rows = vec![];
     let mut tracking = vec![];
     let mut budget = vec![];
+    let mut commands = vec![];
     let mut fell = false;
     for (k, ((name, _), result)) in planners.iter().zip(results).enumerate() {
         let (metrics, _records) = match result {
@@ -375,6 +428,9 @@ fn main() -> ExitCode {
             println!("{name}: stopped at {why}");
         }
         fell |= metrics.fell;
+        if !metrics.command_results.is_empty() {
+            commands.push(commands_rows(name, &metrics));
+        }
         rows.push(row(name, &metrics));
         tracking.push(tracking_row(name, &metrics));
     }
@@ -398,6 +454,20 @@ fn main() -> ExitCode {
     );
     for r in tracking {
         println!("{r}");
+    }
+    if !commands.is_empty() {
+        println!(
+            "Commands, measured (speed: mean over the strides from the first within 10 % of the command to the next command):"
+        );
+        println!(
+            "| planner    | t s    | command      | measured m/s | transition s | ended standing |"
+        );
+        println!(
+            "|------------|--------|--------------|--------------|--------------|----------------|"
+        );
+        for c in commands {
+            print!("{c}");
+        }
     }
     if !budget.is_empty() {
         let b = ezr_rt::control::IK_TICK_BUDGET;

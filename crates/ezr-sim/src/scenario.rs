@@ -189,6 +189,34 @@ pub struct Metrics {
     /// Ticks whose IK ran out of its per-tick budget and commanded its best posture
     /// (the servo's `Status::ik_budget_exhausted`).
     pub ik_budget_exhausted: u64,
+    /// The robot ended standing: not fallen, both feet loaded (each at least
+    /// [`LOADED_SUPPORT_SHARE`] of the weight) with their soles within 5 mm of the ground,
+    /// and the measured CoM's horizontal speed over the last 50 ms below 0.05 m/s.
+    pub ended_standing: bool,
+    /// Per command of [`Scenario::Commands`], what the robot did (empty otherwise).
+    pub command_results: Vec<CommandResult>,
+}
+
+/// What the simulated robot did about one command of a timeline.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CommandResult {
+    /// The command's time (plan time), s.
+    pub t: f64,
+    /// `"stand"` or `"run"`.
+    pub gait: &'static str,
+    /// The commanded forward speed, m/s (0 for a stand).
+    pub speed: f64,
+    /// A run's measured mean horizontal CoM speed over its steady strides, m/s: from the
+    /// start of the first stride (measured lift-off to lift-off) within 10 % of the
+    /// command to the last lift-off before the next command; `None` when no stride got
+    /// within 10 %, and for a stand.
+    pub measured_speed_mps: Option<f64>,
+    /// How long the transition took, s: for a run, from the command to the lift-off ending
+    /// the first stride whose measured speed is within 10 % of the command; for a stand,
+    /// to the first tick from which the measured CoM's horizontal speed stays below
+    /// 0.05 m/s until the next command (0 when it already stands); `None` when it never
+    /// got there.
+    pub transition_s: Option<f64>,
 }
 
 impl Metrics {
@@ -228,6 +256,11 @@ impl Metrics {
             "touchdowns": touchdowns, "touchdowns_missed": t.touchdowns_missed,
             "touchdown_placement_error_max_m": t.touchdown_placement_error_max_m,
             "touchdown_time_error_max_s": t.touchdown_time_error_max_s,
+            "ended_standing": self.ended_standing,
+            "commands": self.command_results.iter().map(|c| serde_json::json!({
+                "t": c.t, "gait": c.gait, "speed": c.speed,
+                "measured_speed_mps": c.measured_speed_mps, "transition_s": c.transition_s,
+            })).collect::<Vec<_>>(),
         })
         .to_string()
     }
@@ -350,6 +383,7 @@ pub fn simulate_with(
     }
     finish(
         model,
+        cfg,
         &mut drv,
         start.flights_planned,
         (fell, stop),
@@ -362,6 +396,7 @@ pub fn simulate_with(
 /// budget), written to the end of its log if it has one.
 pub(crate) fn finish(
     model: &RobotModel,
+    cfg: &Config,
     drv: &mut SimDriver<'_>,
     flights_planned: usize,
     (fell, stop): (bool, Option<String>),
@@ -369,6 +404,10 @@ pub(crate) fn finish(
 ) -> Result<(Metrics, Vec<Record>), ScenarioError> {
     let records = drv.take_records();
     let mut m = metrics(model, &records, fell, flights_planned, drv.start_rpy());
+    m.ended_standing = !fell && ended_standing(model, &records);
+    if cfg.scenario == Scenario::Commands {
+        m.command_results = command_results(cfg, &records);
+    }
     m.stop_reason = stop;
     m.commands = drv.digest();
     m.ik_budget_exhausted = ik_budget_exhausted;
@@ -377,6 +416,99 @@ pub(crate) fn finish(
             .map_err(|e| ScenarioError::Log(e.to_string()))?;
     }
     Ok((m, records))
+}
+
+/// The measured CoM's horizontal speed over the 50 ms before record `k` (fewer at the
+/// start), m/s.
+fn com_speed(r: &[Record], k: usize) -> f64 {
+    let Some(b) = r.get(k) else { return 0.0 };
+    let a = r[..=k]
+        .iter()
+        .rposition(|x| b.measured.t - x.measured.t >= 0.05)
+        .unwrap_or(0);
+    let dt = b.measured.t - r[a].measured.t;
+    if dt.is_nan() || dt <= 0.0 {
+        return 0.0;
+    }
+    let (p, q) = (r[a].measured.com, b.measured.com);
+    (q[0] - p[0]).hypot(q[1] - p[1]) / dt
+}
+
+/// See [`Metrics::ended_standing`] (the fall is checked by the caller).
+fn ended_standing(model: &RobotModel, r: &[Record]) -> bool {
+    let Some(last) = r.last() else { return false };
+    let weight = model.mass * ezr_core::body::STANDARD_GRAVITY;
+    let feet_down = (0..2).all(|f| {
+        last.measured.feet[f].force_z >= LOADED_SUPPORT_SHARE * weight
+            && last.soles[f][2].abs() < 0.005
+    });
+    feet_down && com_speed(r, r.len() - 1) < 0.05
+}
+
+/// See [`Metrics::command_results`].
+fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
+    use ezr_core::sequencer::GaitCommand;
+    let air: Vec<bool> = r
+        .iter()
+        .map(|x| x.measured.feet[0].force_z + x.measured.feet[1].force_z < AIRBORNE_FORCE)
+        .collect();
+    let sim_t: Vec<f64> = r.iter().map(|x| x.measured.t).collect();
+    // Measured lift-offs: the first record of each flight.
+    let liftoffs: Vec<usize> = runs(&sim_t, &air, FLIGHT_MIN_DURATION)
+        .iter()
+        .map(|s| s.0)
+        .collect();
+    let cmds = cfg.commands.commands();
+    let end_t = r.last().map_or(0.0, |x| x.t);
+    cmds.iter()
+        .enumerate()
+        .map(|(i, &(t, c))| {
+            let until = cmds.get(i + 1).map_or(f64::INFINITY, |n| n.0);
+            let span: Vec<usize> = liftoffs
+                .iter()
+                .copied()
+                .filter(|&k| r[k].t >= t && r[k].t < until)
+                .collect();
+            let stride_speed = |a: usize, b: usize| {
+                let (p, q) = (r[a].measured.com, r[b].measured.com);
+                (q[0] - p[0]).hypot(q[1] - p[1]) / (r[b].measured.t - r[a].measured.t)
+            };
+            match c {
+                GaitCommand::Run { speed } => {
+                    // The first stride within 10 % of the command ends the transition; the
+                    // steady strides run from its start to the span's last lift-off.
+                    let first = span
+                        .windows(2)
+                        .position(|w| (stride_speed(w[0], w[1]) - speed).abs() <= 0.1 * speed);
+                    CommandResult {
+                        t,
+                        gait: "run",
+                        speed,
+                        measured_speed_mps: first
+                            .map(|i| stride_speed(span[i], span[span.len() - 1])),
+                        transition_s: first.map(|i| r[span[i + 1]].t - t),
+                    }
+                }
+                GaitCommand::Stand => {
+                    // The last record of the span from which the CoM stays slow.
+                    let ks: Vec<usize> = (0..r.len())
+                        .filter(|&k| r[k].t >= t && r[k].t < until.min(end_t + 1.0))
+                        .collect();
+                    let settled = ks
+                        .iter()
+                        .rposition(|&k| com_speed(r, k) >= 0.05)
+                        .map_or(ks.first().copied(), |p| ks.get(p + 1).copied());
+                    CommandResult {
+                        t,
+                        gait: "stand",
+                        speed: 0.0,
+                        measured_speed_mps: None,
+                        transition_s: settled.map(|k| (r[k].t - t).max(0.0)),
+                    }
+                }
+            }
+        })
+        .collect()
 }
 
 /// How a run that the servo ended in its safe state at plan time `t` (s) for `reason` is

@@ -63,17 +63,35 @@ fn zmp_gain_out_of_range_is_refused() {
 /// every column).
 #[test]
 fn readme_main_job_block_is_what_the_binary_prints() {
+    readme_block_is_printed("jump", &["jump", "--quiet"]);
+}
+
+/// The README's commanded-gaits block is exactly what `ezr-sim commands` prints with the
+/// shipped example timeline.
+#[test]
+fn readme_commands_block_is_what_the_binary_prints() {
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/commands.toml");
+    let file = file.to_str().unwrap();
+    readme_block_is_printed(
+        "commands",
+        &["commands", file, "--planner", "ezr", "--quiet"],
+    );
+}
+
+/// The README's block after `<!-- metrics:{marker} -->` is what `ezr-sim args` prints.
+fn readme_block_is_printed(marker: &str, args: &[&str]) {
     let readme = std::fs::read_to_string(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
     )
     .unwrap();
     let block = readme
-        .split("<!-- metrics:jump -->")
+        .split(&format!("<!-- metrics:{marker} -->"))
         .nth(1)
         .and_then(|b| b.split("```text").nth(1))
         .and_then(|b| b.split("```").next())
         .unwrap();
-    let out = ezr_sim(&["jump", "--quiet"]);
+    let out = ezr_sim(args);
     assert!(out.status.success(), "{out:?}");
     let printed = String::from_utf8_lossy(&out.stdout);
     let want: Vec<&str> = block

@@ -212,7 +212,7 @@ fn readme_hop_and_second_robot_figures_are_true() {
         let (me, _) = simulate(&m, &Config::for_robot(scenario, &m).unwrap()).unwrap();
         let hops = match scenario {
             Scenario::Hop => format!("{} hops, ", me.flights),
-            Scenario::Run => format!("{} flights, ", me.flights),
+            Scenario::Run | Scenario::Commands => format!("{} flights, ", me.flights),
             Scenario::Jump => String::new(),
         };
         let want = format!(

@@ -1,0 +1,52 @@
+//! Commanded gaits in physics, from standing on the floor: the shipped example timeline
+//! (stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop; its speeds scaled by `√λ`
+//! on the second robot) on both shipped robots, checked from the measured motion: no fall,
+//! each run command's steady strides within 10 % of its speed, the stop settled, ending
+//! standing on both feet, the CoM and the touchdowns tracked as the tracking issue asks of
+//! a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm). Not checked here because they do not
+//! hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured 24.1 mm / 1.5 % and
+//! 19.5 mm / 1.3 %: the push-off and landing stances and the accelerating strides).
+use ezr_rt::robot::RobotModel;
+use ezr_sim::scenario::{Config, Scenario, simulate};
+
+fn check(model: &RobotModel) {
+    let cfg = Config::for_robot(Scenario::Commands, model).unwrap();
+    let (m, records) = simulate(model, &cfg).unwrap();
+    let name = &model.name;
+    assert!(!m.fell, "{name}: {:?}", m.stop_reason);
+    // It started standing on both feet, at rest (no velocity injected).
+    let first = &records[0];
+    assert_eq!(first.phase, Some(ezr_core::plan::PhaseLabel::Stand));
+    assert!(first.measured.feet.iter().all(|f| f.force_z > 0.0));
+    assert!(m.ended_standing, "{name}: did not end standing");
+    assert_eq!(m.command_results.len(), 4);
+    for c in &m.command_results {
+        match c.gait {
+            "run" => {
+                let v = c.measured_speed_mps.unwrap_or(0.0);
+                assert!((v - c.speed).abs() <= 0.1 * c.speed, "{name}: {c:?}");
+                assert!(c.transition_s.is_some(), "{name}: {c:?}");
+            }
+            _ => assert!(c.transition_s.is_some(), "{name}: {c:?}"),
+        }
+    }
+    let t = &m.tracking;
+    assert!(t.com_error_rms_m.unwrap() <= 0.010, "{name}: {t:?}");
+    assert!(
+        t.touchdown_placement_error_max_m.unwrap() <= 0.02,
+        "{name}: {t:?}"
+    );
+    assert_eq!(t.touchdowns_missed, 0, "{name}");
+    assert!(m.flights >= 25, "{name}: {} flights", m.flights);
+}
+
+#[test]
+fn the_example_timeline_runs_from_standing_to_standing_on_the_shipped_robot() {
+    check(&RobotModel::default_robot().unwrap());
+}
+
+#[test]
+fn the_example_timeline_runs_from_standing_to_standing_on_the_second_robot() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ezr_small.toml");
+    check(&RobotModel::from_role_file(&path).unwrap());
+}
