@@ -224,8 +224,8 @@ def plan_commands(
     both feet (sole centres at y = ±stance_width/2, CoM stand_height above the origin).
 
     commands: ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0, non-decreasing),
-    gait "stand" or "run" with params ``{"speed": m/s}`` (0 to max_speed, default 3); at
-    most ``MAX_COMMANDS``. Each is given at the tick nearest its time and applies from the
+    gait "stand" or "run" with params ``{"speed": m/s}`` (>= 0; above max_speed, default 3,
+    it runs at max_speed, limit 1); at most ``MAX_COMMANDS``. Each is given at the tick nearest its time and applies from the
     next phase boundary where it is feasible. duration: default 5 s after the last command.
     Defaults: stance_width 0.16 m, stand_height 0.76 m, support_time 0.20 s, flight_time
     0.08 s, z_nominal 0.78 m, zmp_margin 0.25 (share of the sole's half extent the designed
@@ -262,7 +262,7 @@ def robot_inertia(
     q (name → rad, others 0), its base link at the world origin with the world's axes."""
 
 def simulate(
-    scenario: Literal["jump", "hop", "run"],
+    scenario: Literal["jump", "hop", "run", "commands"],
     robot: str | None = None,
     planner: Literal["ezr", "paper", "point_mass", "point-mass", "whole_body", "whole-body"] = "ezr",
     log: str | None = None,
@@ -272,8 +272,18 @@ def simulate(
     support_time: float | None = None,
     flight_time: float | None = None,
     torso: Literal["balanced", "upright"] | None = None,
+    commands: Sequence[tuple[float, GaitName] | tuple[float, GaitName, dict[str, float] | None]] | None = None,
 ) -> Trajectory:
     """Run a scenario in rapier physics with the control block in the loop.
+
+    scenario "commands": a command timeline from standing on both feet, as
+    ``plan_commands``'s ``commands`` (None: the shipped example, stand, run at 1.0 m/s, at
+    4 s at 1.5 m/s, at 8 s stop, its speeds scaled by √λ for another robot), planned whole
+    by the gait sequencer; ``metrics`` then adds ended_standing (both feet loaded and flat,
+    CoM slower than 0.05 m/s) and commands (per command: t, gait, speed, measured_speed_mps
+    over its steady strides, from the first within 10 % of the command to the next command;
+    transition_s to the end of that first stride, or for a stand until the CoM stays below
+    0.05 m/s; None where never reached).
 
     robot: a role file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr"
     (twist-free angular velocity), "paper" (the paper's eq. 7), "point_mass" (the baseline

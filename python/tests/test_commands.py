@@ -72,12 +72,13 @@ def test_the_zmp_recomputed_from_the_com_of_a_point_mass_matches():
 @pytest.mark.parametrize(
     "commands, needle",
     [
-        ([(0.0, "walk")], 'gait = "walk"'),
+        ([(0.0, "walk")], 'commands[0]: gait = "walk"'),
         ([(0.0, "jump", {"flight_time": 0.1})], "not implemented"),
-        ([(0.0, "run")], "needs params"),
-        ([(0.0, "run", {"speed": 3.5})], "speed = 3.5 m/s: allowed 0 to max_speed"),
+        ([(0.0, "run")], "needs a speed"),
+        ([(0.0, "run", {"speed": -0.5})], "speed: -0.5 m/s: allowed >= 0"),
         ([(0.0, "run", {"speed": float("nan")})], "speed"),
         ([(0.0, "run", {"speed": 1.0, "yaw_rate": 0.3})], "yaw_rate"),
+        ([(0.0, "stand", {"speed": 1.0})], "takes no speed"),
         ([(0.0, "run", {"pace": 1.0})], '"pace"'),
         ([(1.0, "stand"), (0.5, "stand")], "commands[1]"),
         ([(-1.0, "stand")], "commands[0]"),
@@ -93,9 +94,48 @@ def test_bad_commands_are_refused_naming_them(commands, needle):
     assert needle in str(e.value)
 
 
+def test_a_speed_above_the_largest_runs_at_it_reported_clamped():
+    body = ezr.RigidBody(60.0, np.zeros((3, 3)))
+    r = ezr.plan_commands(body, [(0.0, "run", {"speed": 5.0})], duration=6.0, max_speed=1.2)
+    assert r.applied_speed.max() == pytest.approx(1.2)
+    running = r.applied == 1
+    assert (r.limit[running] == 1).all()
+    assert mean_speed(r, 6.0) == pytest.approx(1.2, rel=0.01)
+
+
 def test_bad_parameters_are_refused_naming_them():
     body = ezr.RigidBody(60.0, np.zeros((3, 3)))
     for kw, needle in [({"zmp_margin": 1.0}, "zmp_margin"), ({"dt": 0.0}, "dt"), ({"duration": -1.0}, "duration")]:
         with pytest.raises(ezr.EzrError) as e:
             ezr.plan_commands(body, [], **kw)
         assert needle in str(e.value)
+
+
+def test_a_timeline_in_physics_from_standing_to_standing():
+    """ezr.simulate("commands", commands=...): the robot starts standing at rest, runs at the
+    commanded speed (recomputed here from the measured CoM and contact forces), stops and
+    ends standing on both feet."""
+    r = ezr.simulate("commands", commands=[(0.0, "stand"), (1.0, "run", {"speed": 1.0}), (6.0, "stand")])
+    m = r.metrics
+    assert not m["fell"] and m["ended_standing"]
+    assert [c["gait"] for c in m["commands"]] == ["stand", "run", "stand"]
+    assert r.phase[0] == ezr.STAND and r.phase[-1] == ezr.STAND
+    assert (r.grf[0] > 0).all() and (r.grf[-1] > 0.2 * r.grf[-1].sum()).all()
+    # Steady strides between 4 and 6 s, from the measured lift-offs (total GRF below 20 N).
+    air = r.grf.sum(axis=1) < 20.0
+    lo = np.nonzero(air[1:] & ~air[:-1])[0] + 1
+    lo = lo[(r.t[lo] > 4.0) & (r.t[lo] < 6.0)]
+    assert len(lo) >= 5
+    v = np.hypot(*(r.com[lo[-1], :2] - r.com[lo[0], :2])) / (r.t[lo[-1]] - r.t[lo[0]])
+    assert v == pytest.approx(1.0, rel=0.1)
+    assert m["commands"][1]["measured_speed_mps"] == pytest.approx(v, rel=0.05)
+    # At rest at the end: the measured CoM over the last 50 ms.
+    k = np.searchsorted(r.t, r.t[-1] - 0.05)
+    assert np.hypot(*(r.com[-1, :2] - r.com[k, :2])) / (r.t[-1] - r.t[k]) < 0.05
+
+
+def test_commands_belong_to_the_commands_scenario():
+    with pytest.raises(ezr.EzrError, match="commands"):
+        ezr.simulate("run", commands=[(0.0, "stand")])
+    with pytest.raises(ezr.EzrError, match=r"commands\[0\]"):
+        ezr.simulate("commands", commands=[(0.0, "hop", {"flight_time": 0.1})])

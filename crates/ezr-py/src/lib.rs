@@ -12,7 +12,9 @@ use ezr_core::plan::{
 };
 use ezr_core::planner::OrbitStats;
 use ezr_core::quintic::{Boundary, Quintic};
-use ezr_core::sequencer::{GaitCommand, Limit, MAX_COMMANDS, Sequencer, SequencerParams, Timeline};
+use ezr_core::sequencer::{
+    CommandTimeline, GaitCommand, Limit, MAX_COMMANDS, Sequencer, SequencerParams,
+};
 use ezr_core::spherical::{Angles, tilt_from_angles};
 use ezr_core::support::{SupportPhase, SupportState, ZMP_KNOTS, ZSchedule, ZmpKnots};
 use ezr_core::zmp_reference::SupportPolygon;
@@ -871,20 +873,7 @@ fn command_item(i: usize, item: &Bound<'_, PyAny>) -> PyResult<(f64, GaitCommand
             ))
         })?),
     };
-    match gait.as_str() {
-        "stand" | "run" => {}
-        "jump" | "hop" => {
-            return Err(err(format_args!(
-                "{name}: gait {gait:?} on command is not implemented yet (allowed \"stand\", \"run\")"
-            )));
-        }
-        other => {
-            return Err(err(format_args!(
-                "{name}: gait = {other:?}: allowed \"stand\" or \"run\""
-            )));
-        }
-    }
-    let mut speed = None;
+    let mut spec = ezr_rt::commands::CommandSpec::default();
     if let Some(d) = params {
         for (k, v) in d.iter() {
             let key: String = k.extract().map_err(|_| {
@@ -899,33 +888,45 @@ fn command_item(i: usize, item: &Bound<'_, PyAny>) -> PyResult<(f64, GaitCommand
                     show(&v)
                 ))
             })?;
-            match (gait.as_str(), key.as_str()) {
-                ("run", "speed") => speed = Some(x),
-                ("run", "yaw_rate") if x == 0.0 => {}
-                ("run", "yaw_rate") => {
+            match key.as_str() {
+                "speed" => spec.speed = Some(x),
+                "yaw_rate" => spec.yaw_rate = Some(x),
+                "flight_time" => spec.flight_time = Some(x),
+                other => {
                     return Err(err(format_args!(
-                        "{name}: yaw_rate = {}: turning is not implemented yet (allowed 0)",
-                        num(x)
-                    )));
-                }
-                (g, k) => {
-                    return Err(err(format_args!(
-                        "{name}: {g:?} takes no parameter {k:?} (run takes \"speed\", m/s)"
+                        "{name}: no parameter {other:?} (allowed \"speed\", \"yaw_rate\", \"flight_time\")"
                     )));
                 }
             }
         }
     }
-    // The gait is "stand" or "run" (checked above).
-    let c = if gait == "run" {
-        GaitCommand::Run {
-            speed: speed
-                .ok_or_else(|| err(format_args!("{name}: run needs params {{\"speed\": m/s}}")))?,
-        }
-    } else {
-        GaitCommand::Stand
-    };
+    let c = ezr_rt::commands::gait_command(&gait, &spec)
+        .map_err(|e| err(format_args!("{name}: {e}")))?;
     Ok((t, c))
+}
+
+/// A command timeline given from Python: a sequence of `(t, gait[, params])`.
+fn timeline_arg(commands: &Bound<'_, PyAny>) -> PyResult<CommandTimeline> {
+    let what = "a sequence of (t, gait, params)";
+    let list = items("commands", commands, MAX_COMMANDS + 1, what)?.ok_or_else(|| {
+        err(format_args!(
+            "commands must be {what}, got {}",
+            show(commands)
+        ))
+    })?;
+    if list.len() > MAX_COMMANDS {
+        return Err(err(format_args!(
+            "commands: more than {MAX_COMMANDS}: allowed 0 to {MAX_COMMANDS}"
+        )));
+    }
+    let mut timeline = CommandTimeline::new();
+    for (i, item) in list.iter().enumerate() {
+        let (t, c) = command_item(i, item)?;
+        timeline
+            .push(t, c)
+            .map_err(|e| err(format_args!("commands[{i}]: {e}")))?;
+    }
+    Ok(timeline)
 }
 
 fn limit_code(l: Option<Limit>) -> i8 {
@@ -949,7 +950,8 @@ fn command_code(c: GaitCommand) -> (i8, f64) {
 /// stand_height above their midpoint, the origin).
 ///
 /// commands: a sequence of ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0,
-/// non-decreasing), gait "stand" or "run" with params ``{"speed": m/s}`` (0 to max_speed);
+/// non-decreasing), gait "stand" or "run" with params ``{"speed": m/s}`` (>= 0; above
+/// max_speed it runs at max_speed, limit 1);
 /// at most 64. A command is given at the tick nearest its time and applies from the next
 /// phase boundary where it is feasible. duration (s): default 5 s after the last command.
 /// The arrays are plan_run's (t, phase: 0 support / 1 flight / 2 stand, support_foot, com,
@@ -979,25 +981,7 @@ fn plan_commands(
     first_foot: &str,
     angular_velocity: &str,
 ) -> PyResult<Trajectory> {
-    let what = "a sequence of (t, gait, params)";
-    let list = items("commands", commands, MAX_COMMANDS + 1, what)?.ok_or_else(|| {
-        err(format_args!(
-            "commands must be {what}, got {}",
-            show(commands)
-        ))
-    })?;
-    if list.len() > MAX_COMMANDS {
-        return Err(err(format_args!(
-            "commands: more than {MAX_COMMANDS}: allowed 0 to {MAX_COMMANDS}"
-        )));
-    }
-    let mut timeline = Timeline::<MAX_COMMANDS>::new();
-    for (i, item) in list.iter().enumerate() {
-        let (t, c) = command_item(i, item)?;
-        timeline
-            .push(t, c)
-            .map_err(|e| err(format_args!("commands[{i}]: {e}")))?;
-    }
+    let mut timeline = timeline_arg(commands)?;
     let d = SequencerParams::default();
     let p = SequencerParams {
         dt,
@@ -1014,18 +998,6 @@ fn plan_commands(
     };
     let duration = duration.unwrap_or(timeline.last_time() + 5.0);
     check_plan_size(duration, dt)?;
-    // Commands check against max_speed when given: check them all before planning.
-    for (i, (_, c)) in timeline.commands().iter().enumerate() {
-        if let GaitCommand::Run { speed } = c {
-            if !(speed.is_finite() && (0.0..=p.max_speed).contains(speed)) {
-                return Err(err(format_args!(
-                    "commands[{i}]: speed = {} m/s: allowed 0 to max_speed = {} m/s",
-                    num(*speed),
-                    num(p.max_speed)
-                )));
-            }
-        }
-    }
     let b = body.inner;
     let ticks = (duration / dt).round() as usize;
     let (c, extra, report) = py
@@ -1147,7 +1119,7 @@ fn plan_commands(
 /// scenario's default: balanced for every scenario; a run's about the legs' mean
 /// momentum over a gait cycle).
 #[pyfunction]
-#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None))]
+#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None, commands = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -1161,7 +1133,17 @@ fn simulate(
     support_time: Option<f64>,
     flight_time: Option<f64>,
     torso: Option<&str>,
+    commands: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Trajectory> {
+    let timeline = match commands {
+        Some(c) if scenario == "commands" => Some(timeline_arg(c)?),
+        Some(_) => {
+            return Err(err(format_args!(
+                "commands applies to the \"commands\" scenario only"
+            )));
+        }
+        None => None,
+    };
     let torso = match torso {
         None => None,
         Some("balanced") => Some(ezr_sim::scenario::Torso::Balanced),
@@ -1182,9 +1164,10 @@ fn simulate(
         "jump" => Scenario::Jump,
         "hop" => Scenario::Hop,
         "run" => Scenario::Run,
+        "commands" => Scenario::Commands,
         other => {
             return Err(err(format_args!(
-                "scenario = {other:?}: allowed \"jump\", \"hop\" or \"run\""
+                "scenario = {other:?}: allowed \"jump\", \"hop\", \"run\" or \"commands\""
             )));
         }
     };
@@ -1223,6 +1206,9 @@ fn simulate(
         }
         if let Some(t) = torso {
             cfg.torso = t;
+        }
+        if let Some(t) = timeline {
+            cfg.commands = t;
         }
         let opts = ezr_sim::scenario::RunOptions {
             log,
@@ -1349,6 +1335,18 @@ fn simulate(
         tds.append(e)?;
     }
     d.set_item("touchdowns", tds)?;
+    d.set_item("ended_standing", m.ended_standing)?;
+    let cmds = PyList::empty(py);
+    for r in &m.command_results {
+        let e = PyDict::new(py);
+        e.set_item("t", r.t)?;
+        e.set_item("gait", r.gait)?;
+        e.set_item("speed", r.speed)?;
+        e.set_item("measured_speed_mps", r.measured_speed_mps)?;
+        e.set_item("transition_s", r.transition_s)?;
+        cmds.append(e)?;
+    }
+    d.set_item("commands", cmds)?;
     let t = to_py(py, c, Some(("metrics", d.unbind())))?;
     // Boolean validity masks and the soles as N×2×3.
     let arrays = t.arrays.bind(py);
