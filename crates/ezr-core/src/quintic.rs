@@ -200,7 +200,15 @@ impl Quintic {
         let mut m = self.eval(0.0).p.min(self.eval(self.duration).p);
         for i in 0..n {
             let (mut lo, mut hi) = (at(i), at(i + 1));
-            if !(self.eval(lo).v <= 0.0 && self.eval(hi).v >= 0.0) {
+            let (vl, vh) = (self.eval(lo).v, self.eval(hi).v);
+            // A rate exactly 0 at `lo` (a flat segment, a start at rest) is a minimum
+            // candidate there; only a rate crossing from below 0 is bisected. (Bisecting
+            // every flat sub-interval cost a constant stand 5120 evaluations, 0.1 M
+            // instructions, in one control tick of the gait sequencer.)
+            if vl == 0.0 {
+                m = m.min(self.eval(lo).p);
+            }
+            if !(vl < 0.0 && vh >= 0.0) {
                 continue;
             }
             for _ in 0..80 {

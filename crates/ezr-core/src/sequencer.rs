@@ -527,6 +527,36 @@ fn orbit_state(x: &[[f64; 4]; 2], f: Foot, v: f64) -> [f64; 4] {
 /// first (see [`Sequencer::new`]).
 const PUSH_FRACTIONS: [f64; 6] = [1.0, 0.875, 0.75, 0.625, 0.5, 0.375];
 
+/// The map `map_of(t)` of the longest `t` among [`PUSH_FRACTIONS`] of `longest` (whole
+/// ticks) whose ZMP ramp `ramp(map, foot)` keeps inside the sole of either foot with the
+/// margin; the shortest when none does.
+fn longest_fitting(
+    p: &SequencerParams,
+    longest: f64,
+    name: &'static str,
+    map_of: &dyn Fn(f64) -> Result<Linear, SequencerError>,
+    ramp: &dyn Fn(&Linear, Foot) -> [f64; 4],
+) -> Result<Linear, SequencerError> {
+    let mut chosen = None;
+    for fr in PUSH_FRACTIONS {
+        let t = ((longest * fr / p.dt).round() * p.dt).max(p.dt);
+        let lin = map_of(t)?;
+        let fits = [Foot::Right, Foot::Left].iter().all(|&f| {
+            let sole = match f {
+                Foot::Right => p.sole,
+                Foot::Left => p.sole.mirrored(),
+            };
+            let b = inside(&sole, p.zmp_margin);
+            ramp_knots(&ramp(&lin, f)).iter().all(|k| fits2(k, &b))
+        });
+        chosen = Some(lin);
+        if fits {
+            break;
+        }
+    }
+    chosen.ok_or(SequencerError::Uncontrollable { phase: name })
+}
+
 /// Where a push-off with the map `push` towards the lift-off state `lo` starts, at rest
 /// (relative to the foothold, m): the position whose push needs the smallest ZMP ramp
 /// (least squares over its four offsets); and that ramp.
@@ -820,48 +850,28 @@ impl Sequencer {
         // into the run's lift-off (at speed 0, either foot) keeps its ZMP ramp in the
         // sole's inner part; on a narrow sole the lateral lift-off velocity needs a short
         // push (the CoM cannot start far enough inboard of a ZMP it must stay on).
-        let mut push = None;
-        for fr in PUSH_FRACTIONS {
-            let t = ((p.push_time * fr / p.dt).round() * p.dt).max(p.dt);
-            let z = Quintic::new(t, Boundary::rest(zs), Boundary::new(zn, vz, -g))?;
-            let lin = Linear::new(&body, m, ZSchedule::single(z), p.dt, "push-off")?;
-            let fits = [Foot::Right, Foot::Left].iter().all(|&f| {
-                let sole = match f {
-                    Foot::Right => p.sole,
-                    Foot::Left => p.sole.mirrored(),
-                };
-                let (_, q) = push_fit(&lin, orbit_state(&orbit_lo, f, 0.0));
-                let b = inside(&sole, p.zmp_margin);
-                ramp_knots(&q).iter().all(|k| fits2(k, &b))
-            });
-            push = Some(lin);
-            if fits {
-                break;
-            }
-        }
-        let push = push.ok_or(SequencerError::Uncontrollable { phase: "push-off" })?;
+        let push = longest_fitting(
+            p,
+            p.push_time,
+            "push-off",
+            &|t| {
+                let z = Quintic::new(t, Boundary::rest(zs), Boundary::new(zn, vz, -g))?;
+                Linear::new(&body, m, ZSchedule::single(z), p.dt, "push-off")
+            },
+            &|lin, f| push_fit(lin, orbit_state(&orbit_lo, f, 0.0)).1,
+        )?;
         // The landing likewise: the longest whose landing from the run's touchdown (at
         // speed 0, either foot) to rest keeps its ZMP ramp in the sole's inner part.
-        let mut land = None;
-        for fr in PUSH_FRACTIONS {
-            let t = ((p.land_time * fr / p.dt).round() * p.dt).max(p.dt);
-            let z = Quintic::new(t, Boundary::new(zn, -vz, -g), Boundary::rest(zs))?;
-            let lin = Linear::new(&body, m, ZSchedule::single(z), p.dt, "landing")?;
-            let fits = [Foot::Right, Foot::Left].iter().all(|&f| {
-                let sole = match f {
-                    Foot::Right => p.sole,
-                    Foot::Left => p.sole.mirrored(),
-                };
-                let (_, q) = land_fit(&lin, orbit_state(&orbit_td, f, 0.0));
-                let b = inside(&sole, p.zmp_margin);
-                ramp_knots(&q).iter().all(|k| fits2(k, &b))
-            });
-            land = Some(lin);
-            if fits {
-                break;
-            }
-        }
-        let land = land.ok_or(SequencerError::Uncontrollable { phase: "landing" })?;
+        let land = longest_fitting(
+            p,
+            p.land_time,
+            "landing",
+            &|t| {
+                let z = Quintic::new(t, Boundary::new(zn, -vz, -g), Boundary::rest(zs))?;
+                Linear::new(&body, m, ZSchedule::single(z), p.dt, "landing")
+            },
+            &|lin, f| land_fit(lin, orbit_state(&orbit_td, f, 0.0)).1,
+        )?;
         // The stance about each speed's orbit: its ZMP knots the rest map's design from
         // touchdown to lift-off, then the map about that motion.
         let mut stances = [[stance; STANCE_SPEEDS]; 2];

@@ -32,6 +32,28 @@ fn meets_its_boundaries() {
     );
 }
 
+/// min_value against a dense sampling where the rate is exactly 0: a constant (every
+/// sub-interval flat), a start at rest that dips before it rises (the minimum inside), and
+/// a rest-to-rest rise (the minimum at the start).
+#[test]
+fn min_value_where_the_rate_is_zero() {
+    let cases = [
+        Quintic::constant(0.4, 0.76).unwrap(),
+        Quintic::new(0.4, Boundary::rest(0.76), Boundary::new(0.78, 0.39, -9.81)).unwrap(),
+        Quintic::new(0.4, Boundary::rest(0.70), Boundary::rest(0.78)).unwrap(),
+    ];
+    for q in cases {
+        let dense = (0..=10_000)
+            .map(|i| q.eval(0.4 * i as f64 / 1e4).p)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (q.min_value() - dense).abs() < 1e-9,
+            "{} vs {dense}",
+            q.min_value()
+        );
+    }
+}
+
 #[test]
 fn errors() {
     assert_eq!(
