@@ -5,10 +5,13 @@
 //! is one tick's instructions).
 //!
 //! ```text
-//! cargo run --release --example tick_cost -- planner|servo-mock|servo-sim jump|hop|run [ROBOT.toml]
+//! cargo run --release --example tick_cost -- planner|sequencer|servo-mock|servo-sim jump|hop|run|commands [ROBOT.toml]
 //! ```
 //! - `planner`: `Planner::advance_with`, restarting each touchdown of a periodic support
 //!   phase from a measured state (as the control block does), on the task's plan.
+//! - `sequencer`: `Sequencer::advance` (the live gait sequencer: a planner tick, and at
+//!   each phase boundary the design of the phase after the next), over the `commands`
+//!   scenario's timeline, each command given before its tick.
 //! - `servo-mock`: `Servo::tick` fed in lockstep by the mock driver (a kinematic echo that
 //!   loads the planned stance foot).
 //! - `servo-sim`: `Servo::tick` fed in lockstep by the simulated robot (rapier physics).
@@ -23,6 +26,7 @@ use ezr::rt::servo::{Servo, ServoConfig};
 use ezr::rt::task::{Config, Scenario, prepare};
 use ezr::sim::driver::SimDriver;
 use ezr_core::planner::{Planner, Touchdown};
+use ezr_core::sequencer::Sequencer;
 use ezr_core::spherical::Cartesian;
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -50,6 +54,11 @@ fn measured_planner_tick<const N: usize>(p: &mut Planner<N>) -> bool {
 }
 
 #[inline(never)]
+fn measured_sequencer_tick(s: &mut Sequencer) -> bool {
+    s.advance([0.0; 2]).is_ok()
+}
+
+#[inline(never)]
 fn measured_servo_tick(s: &mut Servo, frame: Option<&SensorFrame>, now_ns: u64) {
     s.tick(black_box(frame), true, now_ns);
 }
@@ -74,7 +83,7 @@ fn servo_ticks(servo: &mut Servo, link: &mut dyn DriverLink, dt_ns: u64) -> (u64
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: tick_cost planner|servo-mock|servo-sim jump|hop|run [ROBOT.toml]";
+    let usage = "usage: tick_cost planner|sequencer|servo-mock|servo-sim jump|hop|run|commands [ROBOT.toml]";
     let (Some(mode), Some(sc)) = (args.get(1), args.get(2)) else {
         eprintln!("{usage}");
         return ExitCode::from(2);
@@ -83,6 +92,7 @@ fn main() -> ExitCode {
         "jump" => Scenario::Jump,
         "hop" => Scenario::Hop,
         "run" => Scenario::Run,
+        "commands" => Scenario::Commands,
         _ => {
             eprintln!("{usage}");
             return ExitCode::from(2);
@@ -121,6 +131,27 @@ fn main() -> ExitCode {
                     .to_string(),
                 )
             }),
+        "sequencer" => prepare(&model, &cfg)
+            .map_err(|e| e.to_string())
+            .and_then(|start| {
+                let p = ezr::rt::task::sequencer_params(&cfg);
+                let mut s = Sequencer::new(*start.planner.body(), p).map_err(|e| e.to_string())?;
+                let mut timeline = cfg.commands;
+                let duration = timeline.last_time() + cfg.commands_settle;
+                let ticks = (duration / cfg.dt).round() as u64;
+                let mut k = 0u64;
+                while k < ticks {
+                    if let Some(c) = timeline.due((k as f64 + 0.5) * cfg.dt) {
+                        s.command(c).map_err(|e| e.to_string())?;
+                    }
+                    if !measured_sequencer_tick(&mut s) {
+                        return Ok((k, "failed".to_string()));
+                    }
+                    k += 1;
+                    ezr_tick_cost_mark(k);
+                }
+                Ok((k, "finished".to_string()))
+            }),
         "servo-mock" | "servo-sim" => Servo::new(model.clone(), cfg, ServoConfig::default())
             .map_err(|e| e.to_string())
             .and_then(|mut servo| {
@@ -133,7 +164,11 @@ fn main() -> ExitCode {
                     let mut d = SimDriver::new(&model, &cfg, &start).map_err(|e| e.to_string())?;
                     servo_ticks(&mut servo, &mut d, dt_ns)
                 };
-                Ok((k, format!("{st:?}")))
+                let why = servo
+                    .control_error()
+                    .map(|e| format!(" ({})", e.named(&model)))
+                    .unwrap_or_default();
+                Ok((k, format!("{st:?}{why}")))
             }),
         _ => Err(usage.to_string()),
     };

@@ -319,3 +319,22 @@ def test_on_talos_jumps_and_hops_meet_the_zmp_tipping_placement_and_com_targets(
     assert m["tipping_fraction"] <= 0.01
     assert m["touchdown_placement_error_max_m"] <= 0.02
     assert m["com_error_rms_m"] <= 0.005
+
+
+def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
+    """The commanded-gaits example (stand, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop;
+    speeds scaled by √λ, 1.01 and 1.51 m/s) on a robot we did not make, from standing on
+    the floor: no fall, each run command's steady strides within 10 % of its speed
+    (measured 0.919 and 1.457 m/s), the stop settled, ended standing on both feet, CoM
+    error RMS at most 10 mm (5.6) and every touchdown within 2 cm of its foothold (0.7 cm).
+    Its ZMP error RMS (20.8 mm) and tipping (2.1 %) miss the run's targets, as on the
+    shipped robots."""
+    m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
+    assert not m["fell"], m["stop_reason"]
+    assert m["ended_standing"] and m["touchdowns_missed"] == 0
+    for c in m["commands"]:
+        assert c["transition_s"] is not None, c
+        if c["gait"] == "run":
+            assert c["measured_speed_mps"] == pytest.approx(c["speed"], rel=0.1), c
+    assert m["com_error_rms_m"] <= 0.010
+    assert m["touchdown_placement_error_max_m"] <= 0.02

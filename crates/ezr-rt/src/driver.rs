@@ -3,7 +3,8 @@
 //! references per command (a first-order servo), its base
 //! is left to the loop's leg odometry (`base_valid = 0`), and the foot the plan stands on
 //! (from the loop's plan telemetry; the start's stance foot before the plan runs) carries
-//! the robot's weight at the sole centre; in a planned flight neither foot does. Faults can be injected (see [`MockFaults`]).
+//! the robot's weight at the sole centre; in a planned stand (double support) each foot
+//! carries half of it; in a planned flight neither foot does. Faults can be injected (see [`MockFaults`]).
 //!
 //! Like a real force sensor, its force reading is never exactly constant: it carries a
 //! deterministic dither of a few mN, so only an injected freeze looks frozen to the loop.
@@ -74,6 +75,8 @@ pub struct MockDriver {
     weight: f64,
     /// The loaded foot (`None`: a planned flight, no load).
     stance: Option<usize>,
+    /// A planned stand: both feet loaded, half the weight each.
+    both: bool,
     /// Commands applied.
     pub commands: u64,
     /// The last command applied.
@@ -103,6 +106,7 @@ impl MockDriver {
             published: 0,
             weight: model.mass * ezr_core::body::STANDARD_GRAVITY,
             stance: Some(start.sample.support_foot.map_or(1, |f| f.index())),
+            both: start.sample.phase == Some(ezr_core::plan::PhaseLabel::Stand),
             commands: 0,
             last_command: JointCommand::default(),
         })
@@ -123,12 +127,19 @@ impl MockDriver {
     }
 
     /// Take the plan's stance foot from the loop's telemetry: the next frames load it (in a
-    /// planned flight, no foot); a telemetry without a phase (before the start, after the
-    /// end) keeps the foot loaded so far.
+    /// planned flight, no foot; in a stand, both); a telemetry without a phase (before the
+    /// start, after the end) keeps the feet loaded so far.
     pub fn note_plan(&mut self, plan: &PlanTelemetry) {
         match plan.phase {
-            1 => self.stance = usize::try_from(plan.support_foot).ok().filter(|&f| f < 2),
-            2 => self.stance = None,
+            1 => {
+                self.stance = usize::try_from(plan.support_foot).ok().filter(|&f| f < 2);
+                self.both = false;
+            }
+            2 => {
+                self.stance = None;
+                self.both = false;
+            }
+            3 => self.both = true,
             _ => {}
         }
     }
@@ -145,8 +156,13 @@ impl MockDriver {
         f.stamp_ns = stamp_ns;
         f.version = self.faults.version.unwrap_or(INTERFACE_VERSION);
         f.foot_wrench = [[0.0; 6]; 2];
-        if let Some(leg) = self.stance {
-            f.foot_wrench[leg][2] = self.weight + 1e-3 * (k % 7) as f64;
+        let dither = 1e-3 * (k % 7) as f64;
+        if self.both {
+            for w in &mut f.foot_wrench {
+                w[2] = 0.5 * self.weight + dither;
+            }
+        } else if let Some(leg) = self.stance {
+            f.foot_wrench[leg][2] = self.weight + dither;
         }
         if self.faults.freeze_after.is_some_and(|s| k >= s) {
             let held = *self.frozen.get_or_insert(f);
