@@ -182,7 +182,7 @@ pub enum Scenario {
     Run,
     /// Commanded gaits from standing on both feet: [`Config::commands`] (stand, run at a
     /// speed, stop), planned whole by the gait sequencer
-    /// ([`plan_timeline`](ezr_core::sequencer::plan_timeline)) with the run's stride.
+    /// ([`plan_timeline`]) with the run's stride.
     Commands,
 }
 
@@ -698,7 +698,7 @@ fn plan<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskE
 }
 
 /// The gait sequencer's settings for a robot standing as `cfg.stance`: the run's stride
-/// ([`RunShape::params`]: support and flight times, height, foot spacing, swing, sole less
+/// (the run shape's parameters: support and flight times, height, foot spacing, swing, sole less
 /// the margin), standing 2 cm · `λ` lower than it runs, the sequencer's default stand,
 /// shift, push-off and landing times scaled by `√λ`, and speeds up to 1.6 m/s · `√λ`:
 /// measured, not derived (in closed loop the shipped robot runs 1.5 m/s and goes out of

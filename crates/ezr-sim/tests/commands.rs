@@ -5,7 +5,11 @@
 //! standing on both feet, the CoM and the touchdowns tracked as the tracking issue asks of
 //! a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm). Not checked here because they do not
 //! hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured 24.1 mm / 1.5 % and
-//! 19.5 mm / 1.3 %: the push-off and landing stances and the accelerating strides).
+//! 19.5 mm / 1.3 %). Per stance on the shipped robot the ZMP error RMS grows with the
+//! speed: 16-24 mm up to 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm
+//! in the landing stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`)
+//! reads 24.2 mm and 1.3 % too, against 13 mm at its 1.07 m/s: the control at that speed,
+//! not the sequencer's designs.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, simulate};
 
