@@ -559,3 +559,56 @@ fn a_posture_far_from_its_target_for_ik_far_ticks_in_a_row_fails() {
         }
     }
 }
+
+/// The shipped robot standing on both feet (sole centres at y = ±9 cm), a point-mass
+/// planner: 1 s of stands from the gait sequencer.
+fn stand() -> Planner<16> {
+    use ezr_core::sequencer::{GaitCommand, SequencerParams, Timeline, plan_timeline};
+    let m = robot();
+    let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
+    let p = SequencerParams {
+        stance_width: 0.18,
+        stand_height: 0.72,
+        z_nominal: 0.74,
+        ..SequencerParams::default()
+    };
+    let mut t = Timeline::<1>::new();
+    t.push(0.0, GaitCommand::Stand).unwrap();
+    Planner::new(body, plan_timeline::<16, 1>(body, p, &t, 1.0).unwrap()).unwrap()
+}
+
+/// Regression: a stand phase was controlled as a flight, the CoM target the measured
+/// height (a standing robot sank 25 cm in a second in physics and toppled). Standing, a
+/// CoM measured 3 mm low is commanded back to the planned height, with both soles where
+/// planned and flat; and the ZMP stabilizer acts in the stand's frame: a measured ZMP 1 cm
+/// behind the planned one corrects the planner's ZMP forward.
+#[test]
+fn a_stand_commands_the_planned_com_height_not_the_measured_one() {
+    let mut rig = Rig::new(stand(), ControlGains::default());
+    let s = *rig.ctl.planner.current();
+    assert_eq!(s.phase, Some(PhaseLabel::Stand));
+    let half = 0.5 * s.grf_z;
+    let mut fb = exact(&s, [half, half]);
+    fb.com[2] -= 0.003;
+    // The stand's ZMP in the world: its frame's origin (the CoM less its stand-frame
+    // position) plus the ZMP; measured 1 cm behind it.
+    let (rel, z) = (s.com_support.unwrap(), s.zmp.unwrap());
+    fb.zmp = Some([
+        s.com.p[0] - rel.p[0] + z[0] - 0.01,
+        s.com.p[1] - rel.p[1] + z[1],
+    ]);
+    let cmd = rig.tick(&fb).unwrap();
+    assert_eq!(cmd.sample.phase, Some(PhaseLabel::Stand));
+    assert!(
+        (cmd.com_target[2] - cmd.sample.com.p[2]).abs() < 1e-9,
+        "{:?}",
+        cmd.com_target
+    );
+    assert!(
+        cmd.zmp_correction[0] > 0.0 && cmd.zmp_correction[1].abs() < 1e-9,
+        "{:?}",
+        cmd.zmp_correction
+    );
+    let h = rig.sole_heights(UnitQuaternion::identity(), cmd.com_target);
+    assert!(h.iter().all(|z| z.abs() < 1e-3), "{h:?}");
+}

@@ -301,3 +301,43 @@ fn missed_deadlines_before_the_start_are_counted_but_do_not_go_safe() {
     assert_eq!(s.state(), LoopState::Waiting);
     assert_eq!(s.status().deadline_misses, 150);
 }
+
+/// The mock driver loads both feet with half the weight each while the plan stands (a
+/// command timeline starts standing), one foot in support, none in flight.
+#[test]
+fn the_mock_driver_loads_both_feet_in_a_planned_stand() {
+    let model = RobotModel::default_robot().unwrap();
+    let task = Config::for_robot(Scenario::Commands, &model).unwrap();
+    let s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
+    let weight = model.mass * ezr_core::body::STANDARD_GRAVITY;
+    let f = d.next_frame(0).unwrap();
+    for w in f.foot_wrench {
+        assert!((w[2] - 0.5 * weight).abs() < 0.01, "{:?}", f.foot_wrench);
+    }
+    let mut plan = ezr_rt::msg::PlanTelemetry {
+        phase: 1,
+        support_foot: 1,
+        ..Default::default()
+    };
+    d.note_plan(&plan);
+    let f = d.next_frame(MS).unwrap();
+    assert!(f.foot_wrench[0][2] == 0.0 && (f.foot_wrench[1][2] - weight).abs() < 0.01);
+    plan.phase = 3;
+    d.note_plan(&plan);
+    let f = d.next_frame(2 * MS).unwrap();
+    assert!(
+        f.foot_wrench
+            .iter()
+            .all(|w| (w[2] - 0.5 * weight).abs() < 0.01)
+    );
+    plan.phase = 2;
+    d.note_plan(&plan);
+    assert!(
+        d.next_frame(3 * MS)
+            .unwrap()
+            .foot_wrench
+            .iter()
+            .all(|w| w[2] == 0.0)
+    );
+}
