@@ -4,6 +4,7 @@
 //! ezr-rt loop jump                   # serve the jump to whichever driver publishes on ezr/*
 //! ezr-rt loop hop --prefix robot2 --rate 1000 --stale-periods 5
 //! ezr-rt mock-driver jump --periods 3000      # kinematic echo, for bring-up and tests
+//! ezr-rt loop commands --commands examples/commands.toml   # a command timeline, from standing
 //! ```
 //! `ezr-sim jump --driver` is the simulated robot as a driver. Exit status of `loop`: 0 when
 //! the plan ran to its end, 3 when the loop went safe before, 4 when no driver came
@@ -30,6 +31,9 @@ enum Gait {
     Hop,
     /// A 10-stride run.
     Run,
+    /// A command timeline from standing (`--commands FILE`, TOML as ezr-sim's; default
+    /// the shipped example), planned whole: the same FILE must be given to the driver.
+    Commands,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -62,6 +66,10 @@ struct Common {
     /// Rate, Hz (the control period is its inverse).
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
+    /// The command timeline of `commands` (TOML: `[[command]]` tables of t, gait and its
+    /// parameters, as examples/commands.toml).
+    #[arg(long, value_name = "FILE")]
+    commands: Option<PathBuf>,
 }
 
 #[derive(ClapArgs)]
@@ -156,6 +164,18 @@ fn task(c: &Common) -> Result<(RobotModel, Config), String> {
         Gait::Jump => Scenario::Jump,
         Gait::Hop => Scenario::Hop,
         Gait::Run => Scenario::Run,
+        Gait::Commands => Scenario::Commands,
+    };
+    let timeline = match (&c.commands, scenario) {
+        (None, _) => None,
+        (Some(f), Scenario::Commands) => {
+            let text = std::fs::read_to_string(f).map_err(|e| format!("{}: {e}", f.display()))?;
+            Some(
+                ezr_rt::commands::parse_commands(&text)
+                    .map_err(|e| format!("{}: {e}", f.display()))?,
+            )
+        }
+        (Some(_), _) => return Err("--commands applies to `commands` only".into()),
     };
     if !(c.rate.is_finite() && (10.0..=20_000.0).contains(&c.rate)) {
         return Err(format!("--rate {}: allowed 10 to 20000 Hz", c.rate));
@@ -168,6 +188,9 @@ fn task(c: &Common) -> Result<(RobotModel, Config), String> {
         PlannerArg::WholeBody => PlannerKind::WholeBody,
         PlannerArg::PointMass => PlannerKind::PointMass,
     };
+    if let Some(t) = timeline {
+        cfg.commands = t;
+    }
     Ok((model, cfg))
 }
 

@@ -95,3 +95,63 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     assert_eq!(line("driver applied "), m.commands.to_string());
     assert_eq!(line("driver metrics "), format!("{m:?}"));
 }
+
+/// The example command timeline over iceoryx2 between two processes (`ezr-sim commands
+/// FILE --driver`, `ezr-rt loop commands --commands FILE`), from standing to standing: no
+/// fall, every planned flight flown, ended standing. (Scripted: the loop runs the
+/// timeline's whole plan; live commands over their own service are not implemented yet.)
+#[test]
+fn the_example_command_timeline_runs_over_iceoryx2_from_standing_to_standing() {
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/commands.toml");
+    let file = file.to_str().unwrap();
+    let prefix = format!("ezr_test_cmd_{}", std::process::id());
+    let driver = Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
+        .args(["commands", file, "--driver", "--quiet", "--prefix", &prefix])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // As in the jump's test: a loaded machine stalls a process now and then.
+    let lp = Command::new(ezr_rt())
+        .args(["loop", "commands", "--commands", file, "--no-realtime"])
+        .args([
+            "--stale-periods",
+            "200",
+            "--miss-limit",
+            "1000",
+            "--frame-wait-us",
+            "1000000",
+        ])
+        .args(["--linger-ticks", "100", "--prefix", &prefix])
+        .output()
+        .unwrap();
+    let out = driver.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let loop_text = String::from_utf8_lossy(&lp.stdout);
+    assert!(lp.status.success(), "loop: {loop_text}\ndriver: {text}");
+    assert!(loop_text.contains("plan completed"), "{loop_text}");
+    assert!(
+        out.status.success(),
+        "driver: {text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("| EZR") && l.contains('/'))
+        .unwrap_or_else(|| panic!("no metrics row: {text}"));
+    let cols: Vec<&str> = row.split('|').map(str::trim).collect();
+    assert_eq!(cols[2], "no", "{row}");
+    let (flown, planned) = cols[3].split_once('/').unwrap();
+    assert_eq!(flown.trim(), planned.trim(), "{row}");
+    // The commands table: every row ended standing.
+    let ended: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| EZR") && (l.contains("run ") || l.contains("stand")))
+        .collect();
+    assert_eq!(ended.len(), 4, "{text}");
+    assert!(
+        ended.iter().all(|l| l.trim_end().ends_with("yes |")),
+        "{text}"
+    );
+}
