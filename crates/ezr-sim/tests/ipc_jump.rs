@@ -20,11 +20,14 @@ fn ezr_rt() -> PathBuf {
     p
 }
 
-#[test]
-fn the_jump_runs_over_iceoryx2_between_two_processes() {
-    let prefix = format!("ezr_test_e2e_{}", std::process::id());
+/// The simulated robot as a driver (`ezr-sim {driver_args} --driver`) and the loop
+/// (`ezr-rt loop {loop_args}`) on a fresh service prefix, each to its end: the driver's and
+/// the loop's output, both checked to have succeeded with the plan completed.
+fn run_pair(name: &str, driver_args: &[&str], loop_args: &[&str]) -> (String, String) {
+    let prefix = format!("ezr_test_{name}_{}", std::process::id());
     let driver = Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
-        .args(["jump", "--driver", "--quiet", "--prefix", &prefix])
+        .args(driver_args)
+        .args(["--driver", "--quiet", "--prefix", &prefix])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -35,16 +38,29 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     // 0.2 s), and the stale limit (200 periods, default 3) and the miss limit (1000 ticks,
     // default 10) let the late ticks pass.
     let lp = Command::new(ezr_rt())
-        .args(["loop", "jump", "--no-realtime", "--stale-periods", "200"])
+        .arg("loop")
+        .args(loop_args)
+        .args(["--no-realtime", "--stale-periods", "200"])
         .args(["--miss-limit", "1000", "--frame-wait-us", "1000000"])
         .args(["--linger-ticks", "100", "--prefix", &prefix])
         .output()
         .unwrap();
     let out = driver.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    let loop_text = String::from_utf8_lossy(&lp.stdout);
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let loop_text = String::from_utf8_lossy(&lp.stdout).to_string();
     assert!(lp.status.success(), "loop: {loop_text}\ndriver: {text}");
     assert!(loop_text.contains("plan completed"), "{loop_text}");
+    assert!(
+        out.status.success(),
+        "driver: {text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (text, loop_text)
+}
+
+#[test]
+fn the_jump_runs_over_iceoryx2_between_two_processes() {
+    let (text, loop_text) = run_pair("e2e", &["jump"], &["jump"]);
     // The driver stops with the plan: a normal end, never reported as a dead driver.
     assert!(!loop_text.contains("DriverDead"), "{loop_text}");
     // The timing report: compute time and wake-up latency quantiles, misses.
@@ -57,11 +73,6 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
     ] {
         assert!(loop_text.contains(key), "{key}: {loop_text}");
     }
-    assert!(
-        out.status.success(),
-        "driver: {text}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let row = text
         .lines()
         .find(|l| l.starts_with("| EZR"))
@@ -105,36 +116,10 @@ fn the_example_command_timeline_runs_over_iceoryx2_from_standing_to_standing() {
     let file =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/commands.toml");
     let file = file.to_str().unwrap();
-    let prefix = format!("ezr_test_cmd_{}", std::process::id());
-    let driver = Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
-        .args(["commands", file, "--driver", "--quiet", "--prefix", &prefix])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // As in the jump's test: a loaded machine stalls a process now and then.
-    let lp = Command::new(ezr_rt())
-        .args(["loop", "commands", "--commands", file, "--no-realtime"])
-        .args([
-            "--stale-periods",
-            "200",
-            "--miss-limit",
-            "1000",
-            "--frame-wait-us",
-            "1000000",
-        ])
-        .args(["--linger-ticks", "100", "--prefix", &prefix])
-        .output()
-        .unwrap();
-    let out = driver.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    let loop_text = String::from_utf8_lossy(&lp.stdout);
-    assert!(lp.status.success(), "loop: {loop_text}\ndriver: {text}");
-    assert!(loop_text.contains("plan completed"), "{loop_text}");
-    assert!(
-        out.status.success(),
-        "driver: {text}{}",
-        String::from_utf8_lossy(&out.stderr)
+    let (text, _) = run_pair(
+        "cmd",
+        &["commands", file],
+        &["commands", "--commands", file],
     );
     let row = text
         .lines()
