@@ -152,7 +152,11 @@ pub struct SequencerParams {
     /// run waits for the end of the current one (> 0).
     pub hold_time: f64,
     /// Time to shift the CoM from between the feet to above one foot (or back), in double
-    /// support, s (> 0).
+    /// support, s (> 0). The default, 0.7 s, is chosen, not derived: the sequencer checks
+    /// that the shift's ZMP stays in the double-support box, and 0.7 s was picked (from
+    /// 1.0) so that the example timeline's first command reaches its speed before the next
+    /// one (measured: 0.714 m/s over the last strides before 4 s with 1.0 s, 0.86 with
+    /// 0.7 s; 0.6 and 0.5 s gave no more).
     pub shift_time: f64,
     /// Longest push-off stance, from standing height at rest to the run's lift-off, s
     /// (> 0). The sequencer takes the longest of 1, 7/8, ... 3/8 of it (whole ticks) whose
@@ -763,6 +767,10 @@ fn piece(d: f64, a: &FootBoundary, b: &FootBoundary) -> Result<FootMotion, Quint
     })
 }
 
+/// A design: the phase, the new tail, its designed world end state `[x, y, ẋ, ẏ]` (m,
+/// m/s), its stride's speed (m/s, 0 standing) and the limit met.
+type Designed = (Phase, Tail, [f64; 4], f64, Option<Limit>);
+
 /// The newest designed phase, from which the next one is designed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Tail {
@@ -1127,12 +1135,8 @@ impl Sequencer {
         Ok(())
     }
 
-    /// The result of a design: the phase, the new tail, its designed world end state, its
-    /// speed and the limit met.
-    #[allow(clippy::type_complexity)]
-    fn design_hold(
-        &mut self,
-    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+    /// A stand back between the feet, at rest.
+    fn design_hold(&mut self) -> Result<Designed, SequencerError> {
         let o = self.midpoint();
         let start = Self::rel(self.tail_end, o);
         // From above a foot (a shift, a landing) back between the feet: the shift's map.
@@ -1173,11 +1177,7 @@ impl Sequencer {
     /// Everything is affine in `v`: `v` is the speed nearest the command whose shift keeps
     /// its ZMP in the double-support box and whose push-off keeps it in the sole, both
     /// inside the margin.
-    #[allow(clippy::type_complexity)]
-    fn design_shift(
-        &mut self,
-        f: Foot,
-    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+    fn design_shift(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let p = self.params;
         let o = self.midpoint();
         let start = Self::rel(self.tail_end, o);
@@ -1262,11 +1262,7 @@ impl Sequencer {
         })
     }
 
-    #[allow(clippy::type_complexity)]
-    fn design_push(
-        &mut self,
-        f: Foot,
-    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+    fn design_push(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let fh = self.footholds[f.index()];
         let start = Self::rel(self.tail_end, fh);
         let (v, limit) = (self.tail_speed, self.status.limit);
@@ -1333,11 +1329,7 @@ impl Sequencer {
         }
     }
 
-    #[allow(clippy::type_complexity)]
-    fn design_flight(
-        &mut self,
-        f: Foot,
-    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+    fn design_flight(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let p = self.params;
         let tf = p.flight_time;
         let o = f.other();
@@ -1396,11 +1388,7 @@ impl Sequencer {
 
     /// After a flight, landing on `f`: a running stance, or a landing stance for a stop
     /// when it fits the sole.
-    #[allow(clippy::type_complexity)]
-    fn design_touchdown(
-        &mut self,
-        f: Foot,
-    ) -> Result<(Phase, Tail, [f64; 4], f64, Option<Limit>), SequencerError> {
+    fn design_touchdown(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let p = self.params;
         let fh = self.footholds[f.index()];
         let start = Self::rel(self.tail_end, fh);
