@@ -451,7 +451,10 @@ impl From<GaitLimit> for JumpError {
     }
 }
 
-fn z_schedule(start: Boundary, pieces: &[(f64, Boundary)]) -> Result<ZSchedule, ScheduleError> {
+pub(crate) fn z_schedule(
+    start: Boundary,
+    pieces: &[(f64, Boundary)],
+) -> Result<ZSchedule, ScheduleError> {
     let mut z = ZSchedule::new();
     let mut from = start;
     for &(d, to) in pieces {

@@ -34,7 +34,11 @@
 //! offset. A stop decelerates until a landing stance (to rest above the stance foot, the
 //! other foot set down beside it) fits the sole, then shifts the CoM between the feet.
 //!
-//! Not yet: turning (yaw rate), lateral speed, jumps and hops on command.
+//! Jumps and hops ([`GaitCommand::Jump`], [`GaitCommand::Hop`]) start and end standing:
+//! the CoM shifts over the jumping foot, the other foot lifts, the one-legged jumps with
+//! the commanded flight time, and back (the `jump` submodule's docs).
+//!
+//! Not yet: turning (yaw rate), lateral speed.
 
 use crate::Sample;
 use crate::angular::AngularVelocityModel;
@@ -47,6 +51,7 @@ use crate::gait::{
 use crate::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
 use crate::planner::{Planner, PushPhaseError, StepError, Touchdown};
 use crate::quintic::{Boundary, Quintic, QuinticError};
+use crate::schedule::ScheduleError;
 use crate::spherical::Cartesian;
 use crate::stand::{StandError, stand_phase};
 use crate::support::{
@@ -78,6 +83,27 @@ pub enum GaitCommand {
     Run {
         /// Forward speed, m/s.
         speed: f64,
+    },
+    /// Jump `count` times on [`SequencerParams::first_foot`] (the paper's one-legged
+    /// vertical jump, [`SequencerParams::jump`]), each flight `flight_time` s (> 0; above
+    /// the shape's `max_flight_time` it flies that long, [`Limit::FlightTimeClamped`]),
+    /// then stand again on both feet. From standing: the CoM shifts over the foot, the
+    /// other foot lifts, the jumps, the free foot is set down, the CoM shifts back. While
+    /// running, the run stops first. Each call starts `count` jumps; a later command ends
+    /// them at the next landing.
+    Jump {
+        /// Flight time of each jump, s.
+        flight_time: f64,
+        /// Number of jumps (≥ 1).
+        count: u32,
+    },
+    /// Hop `count` times on one leg as [`Jump`](Self::Jump) does, with a short bouncing
+    /// support between the flights ([`SequencerParams::hop`]).
+    Hop {
+        /// Flight time of each hop, s.
+        flight_time: f64,
+        /// Number of hops (≥ 1).
+        count: u32,
     },
 }
 
@@ -117,6 +143,12 @@ pub enum Limit {
         /// The speed planned, m/s.
         speed: f64,
     },
+    /// The commanded flight time is longer than the jump's or the hop's
+    /// [`JumpShape::max_flight_time`]: the takeoff designed flies `flight_time` (s).
+    FlightTimeClamped {
+        /// The flight time designed, s.
+        flight_time: f64,
+    },
 }
 
 /// What the sequencer is doing about the newest command.
@@ -125,8 +157,10 @@ pub struct CommandStatus {
     /// The newest command accepted.
     pub requested: GaitCommand,
     /// What the newest designed phase does: [`GaitCommand::Stand`] while standing, landing
-    /// or shifting; [`GaitCommand::Run`] with the designed stride's speed while pushing
-    /// off or running.
+    /// or shifting (and balancing on one leg); [`GaitCommand::Run`] with the designed
+    /// stride's speed while pushing off or running; [`GaitCommand::Jump`] or
+    /// [`GaitCommand::Hop`] with the designed flight time and `count` 1 (the jump being
+    /// designed) from a takeoff's support through its flight.
     pub applied: GaitCommand,
     /// Why `applied` differs from `requested`, if a limit says so (`None` also while a
     /// command waits for its phase boundary, at most one phase).
@@ -187,8 +221,12 @@ pub struct SequencerParams {
     /// Largest speed the sequencer runs, m/s (≥ 0): a faster command runs at it
     /// ([`Limit::SpeedClamped`]).
     pub max_speed: f64,
-    /// The foot that pushes off first.
+    /// The foot that pushes off first, and the jumping foot.
     pub first_foot: Foot,
+    /// The shape of a commanded jump (default [`JumpShape::jump`], the paper's).
+    pub jump: JumpShape,
+    /// The shape of a commanded hop (default [`JumpShape::hop`]).
+    pub hop: JumpShape,
 }
 
 impl Default for SequencerParams {
@@ -213,6 +251,8 @@ impl Default for SequencerParams {
             zmp_margin: 0.25,
             max_speed: 3.0,
             first_foot: Foot::Right,
+            jump: JumpShape::jump(),
+            hop: JumpShape::hop(),
         }
     }
 }
@@ -259,9 +299,42 @@ impl SequencerParams {
             "0 to 1 (exclusive)",
         )?;
         check("max_speed", p.max_speed, p.max_speed >= 0.0, ">= 0 m/s")?;
+        p.jump.check(p.stand_height, &JUMP_FIELDS)?;
+        p.hop.check(p.stand_height, &HOP_FIELDS)?;
         Ok(())
     }
 }
+
+/// Field names of [`SequencerParams::jump`] in [`JumpShape::check`]'s order.
+const JUMP_FIELDS: [&str; 12] = [
+    "jump.flight_time",
+    "jump.max_flight_time",
+    "jump.support_time",
+    "jump.crouch_depth",
+    "jump.crouch_time",
+    "jump.rest_time",
+    "jump.push_time",
+    "jump.rise_time",
+    "jump.foot_clearance",
+    "jump.touchdown_speed",
+    "jump.landing_load",
+    "jump.support_time",
+];
+/// Field names of [`SequencerParams::hop`], as [`JUMP_FIELDS`].
+const HOP_FIELDS: [&str; 12] = [
+    "hop.flight_time",
+    "hop.max_flight_time",
+    "hop.support_time",
+    "hop.crouch_depth",
+    "hop.crouch_time",
+    "hop.rest_time",
+    "hop.push_time",
+    "hop.rise_time",
+    "hop.foot_clearance",
+    "hop.touchdown_speed",
+    "hop.landing_load",
+    "hop.support_time",
+];
 
 /// Why a sequencer could not be built or could not go on.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -271,7 +344,7 @@ pub enum SequencerError {
     /// A phase type has no invertible ZMP-to-end-state map (`phase` names it): its ZMP ramp
     /// cannot steer its end state (a degenerate duration or height).
     Uncontrollable {
-        /// `"stand"`, `"shift"`, `"push-off"`, `"stance"` or `"landing"`.
+        /// `"stand"`, `"shift"`, `"push-off"`, `"stance"`, `"landing"`, `"jump"` or `"hop"`.
         phase: &'static str,
     },
     /// No periodic run exists for these stride parameters.
@@ -286,6 +359,19 @@ pub enum SequencerError {
     },
     /// A height schedule or a foot trajectory could not be built.
     Quintic(QuinticError),
+    /// A jump's or a hop's height schedule could not be built (its durations).
+    Schedule(ScheduleError),
+    /// The jump's (`field` `"jump"`) or the hop's (`"hop"`) longest flight cannot be
+    /// planned: its push or its landing would pull on the ground (a shorter
+    /// `max_flight_time`, a longer push, can).
+    FlightTime {
+        /// `"jump"` or `"hop"`.
+        field: &'static str,
+        /// Its `max_flight_time`, s.
+        flight_time: f64,
+        /// Why its support cannot be planned.
+        error: SupportError,
+    },
     /// A stand phase could not be built (the feet, the standing ZMP box).
     Stand(StandError),
     /// A support phase is infeasible (height, a pull on the ground, the ZMP).
@@ -313,6 +399,16 @@ impl fmt::Display for SequencerError {
                  ({error}); allowed a lower max_speed"
             ),
             SequencerError::Quintic(e) => write!(f, "sequencer: {e}"),
+            SequencerError::Schedule(e) => write!(f, "sequencer: {e}"),
+            SequencerError::FlightTime {
+                field,
+                flight_time,
+                error,
+            } => write!(
+                f,
+                "sequencer: {field}.max_flight_time = {flight_time} s: its push or landing \
+                 cannot be planned ({error}); allowed a shorter flight"
+            ),
             SequencerError::Stand(e) => write!(f, "sequencer: {e}"),
             SequencerError::Support(e) => write!(f, "sequencer: {e}"),
             SequencerError::Plan(e) => write!(f, "sequencer: {e}"),
@@ -786,6 +882,18 @@ enum Tail {
     Flight { lands: Foot },
     /// Landing stance on `foot`.
     Land(Foot),
+    /// Shifting onto `foot` to rest above its sole's centre, for a jump.
+    Balance(Foot),
+    /// On `foot` at rest, the other one lifting.
+    Lift(Foot),
+    /// On `foot`, ending in a jump's or a hop's lift-off.
+    Takeoff(Foot),
+    /// A jump's or a hop's flight, landing back on `foot`.
+    JumpFlight(Foot),
+    /// On `foot`, landing from the last jump and rising to rest.
+    Perched(Foot),
+    /// On `foot` at rest, the other one set down.
+    SetDown(Foot),
 }
 
 /// Runs commanded gaits tick by tick: a [`Planner`] over a rolling plan, and the designs
@@ -803,6 +911,17 @@ pub struct Sequencer {
     /// of each speed of [`STANCE_SPEEDS`] evenly spaced from 0 to the largest.
     stances: [[Linear; STANCE_SPEEDS]; 2],
     land: Linear,
+    /// From between the feet to rest above one sole's centre ([`jump::balance_time`]).
+    balance: Linear,
+    /// The jump's and the hop's supports ([`Vertical::index`]).
+    jump_maps: [JumpMaps; 2],
+    /// Jumps or hops of the newest command not designed yet.
+    jumps_left: u32,
+    /// The free foot's offset from the CoM while on one leg (world axes, m).
+    tuck: [f64; 3],
+    /// Flight time of the newest designed takeoff, s, and its gait.
+    jump_tf: f64,
+    vertical: Vertical,
     /// The right foot's periodic touchdown and lift-off states: `x0 + v · x1`.
     orbit_td: [[f64; 4]; 2],
     orbit_lo: [[f64; 4]; 2],
@@ -904,6 +1023,11 @@ impl Sequencer {
                     )?;
             }
         }
+        let balance = Linear::new(&body, m, flat(balance_time(p, g)?)?, p.dt, "shift")?;
+        let jump_maps = [
+            JumpMaps::new(&body, p, &p.jump, "jump")?,
+            JumpMaps::new(&body, p, &p.hop, "hop")?,
+        ];
         let feet = [[0.0, 0.5 * w, 0.0], [0.0, -0.5 * w, 0.0]];
         let first = Self::stand_to(&hold, p, g, feet, [0.0; 4], [0.0; 4])?;
         let mut plan =
@@ -926,6 +1050,12 @@ impl Sequencer {
             push,
             stances,
             land,
+            balance,
+            jump_maps,
+            jumps_left: 0,
+            tuck: [0.0; 3],
+            jump_tf: p.jump.flight_time,
+            vertical: Vertical::Jump,
             orbit_td,
             orbit_lo,
             requested: GaitCommand::Stand,
@@ -953,6 +1083,25 @@ impl Sequencer {
                     allowed: ">= 0 m/s (above SequencerParams::max_speed it runs at max_speed: Limit::SpeedClamped)",
                 }));
             }
+        }
+        if let GaitCommand::Jump { flight_time, count } | GaitCommand::Hop { flight_time, count } =
+            command
+        {
+            if !(flight_time.is_finite() && flight_time > 0.0) {
+                return Err(CommandError::Invalid(InvalidParameter {
+                    field: "flight_time",
+                    value: flight_time,
+                    allowed: "> 0 s (above the shape's max_flight_time it flies that long: Limit::FlightTimeClamped)",
+                }));
+            }
+            if count == 0 {
+                return Err(CommandError::Invalid(InvalidParameter {
+                    field: "count",
+                    value: 0.0,
+                    allowed: ">= 1",
+                }));
+            }
+            self.jumps_left = count;
         }
         self.requested = command;
         self.status.requested = command;
@@ -1088,7 +1237,7 @@ impl Sequencer {
     fn requested_speed(&self) -> f64 {
         match self.requested {
             GaitCommand::Run { speed } => speed,
-            GaitCommand::Stand => 0.0,
+            _ => 0.0,
         }
     }
 
@@ -1108,14 +1257,24 @@ impl Sequencer {
     /// Design the phase after the newest one and append it.
     fn extend(&mut self) -> Result<(), SequencerError> {
         let run = matches!(self.requested, GaitCommand::Run { .. });
+        let jump = self.jumping();
+        let first = self.params.first_foot;
         let (phase, tail, end, speed, limit) = match self.tail {
-            Tail::Hold if run => self.design_shift(self.params.first_foot)?,
+            Tail::Hold if run => self.design_shift(first)?,
+            Tail::Hold if jump => self.design_balance(first)?,
             Tail::Hold => self.design_hold()?,
             Tail::Shift(f) if run => self.design_push(f)?,
             Tail::Shift(_) => self.design_hold()?,
             Tail::PushOff(f) | Tail::Stance(f) => self.design_flight(f)?,
             Tail::Flight { lands } => self.design_touchdown(lands)?,
             Tail::Land(_) => self.design_hold()?,
+            Tail::Balance(f) if jump => self.design_lift(f)?,
+            Tail::Balance(_) | Tail::SetDown(_) => self.design_hold()?,
+            Tail::Lift(f) | Tail::Perched(f) if jump => self.design_takeoff(f, None)?,
+            Tail::Lift(f) | Tail::Perched(f) => self.design_set_down(f)?,
+            Tail::Takeoff(f) => self.design_jump_flight(f)?,
+            Tail::JumpFlight(f) if jump => self.design_takeoff(f, Some(self.jump_tf))?,
+            Tail::JumpFlight(f) => self.design_rise(f)?,
         };
         if tail != Tail::Hold {
             self.settled = false;
@@ -1128,6 +1287,7 @@ impl Sequencer {
         self.tail_speed = speed;
         self.status.applied = match tail {
             Tail::PushOff(_) | Tail::Stance(_) | Tail::Flight { .. } => GaitCommand::Run { speed },
+            Tail::Takeoff(_) | Tail::JumpFlight(_) => self.applied_vertical(),
             _ => GaitCommand::Stand,
         };
         self.status.limit = limit;
@@ -1142,6 +1302,7 @@ impl Sequencer {
         // From above a foot (a shift, a landing) back between the feet: the shift's map.
         let lin = match self.tail {
             Tail::Shift(_) | Tail::Land(_) => &self.shift,
+            Tail::Balance(_) | Tail::SetDown(_) => &self.balance,
             _ => &self.hold,
         };
         let phase = Self::stand_to(
@@ -1226,11 +1387,13 @@ impl Sequencer {
         ]
     }
 
-    /// A single-support phase on `f` with the map `lin`, ZMP knots `kn` and `orbit`; the
-    /// other foot as `other`.
+    /// A single-support phase on `f` with the map `lin` (its duration), height schedule `z`
+    /// (`lin`'s own, or one of the same duration the map is first order about), ZMP knots
+    /// `kn` and `orbit`; the other foot as `other`.
     fn support_phase(
         &self,
         lin: &Linear,
+        z: ZSchedule,
         f: Foot,
         kn: &Knots,
         orbit: OrbitTarget,
@@ -1246,7 +1409,7 @@ impl Sequencer {
         }
         let knots = ZmpKnots::new(&knots_of(&k, d), &sole)
             .map_err(|_| SequencerError::Uncontrollable { phase: "stance" })?;
-        let sp = SupportPhase::new(d, lin.z, knots, sole, self.gravity)
+        let sp = SupportPhase::new(d, z, knots, sole, self.gravity)
             .map_err(SequencerError::Support)?
             .with_orbit(orbit);
         let fh = self.footholds[f.index()];
@@ -1280,7 +1443,8 @@ impl Sequencer {
         };
         let tp = self.push.duration;
         let (b0, b1) = (curve.at(0.0)?, curve.at(tp)?);
-        let phase = self.support_phase(&self.push, f, &kn, orbit, piece(tp, &b0, &b1)?)?;
+        let phase =
+            self.support_phase(&self.push, self.push.z, f, &kn, orbit, piece(tp, &b0, &b1)?)?;
         self.footholds[o.index()] = next;
         self.swing = Some((o, b1));
         Ok((phase, Tail::PushOff(f), Self::world(target, fh), v, limit))
@@ -1397,7 +1561,7 @@ impl Sequencer {
             .swing
             .unwrap_or((o, rest_at(self.footholds[o.index()])));
         let mut deferred = false;
-        if self.requested == GaitCommand::Stand {
+        if !matches!(self.requested, GaitCommand::Run { .. }) {
             // A landing stance to rest ([`land_rest`]), the other foot set down beside the
             // stance foot by its end; then a stand brings the CoM between the feet. Taken
             // when both keep their ZMP inside the margin.
@@ -1422,7 +1586,7 @@ impl Sequencer {
             let (sole_in, box_in) = (self.inside(&self.sole_of(f)), self.inside(&box_));
             if kn.iter().all(|k| fits2(k, &sole_in)) && sk.iter().all(|k| fits2(k, &box_in)) {
                 let other = piece(self.land.duration, &swing_start, &rest_at(down))?;
-                let phase = self.support_phase(&self.land, f, &kn, orbit, other)?;
+                let phase = self.support_phase(&self.land, self.land.z, f, &kn, orbit, other)?;
                 self.footholds = feet;
                 self.swing = None;
                 return Ok((phase, Tail::Land(f), Self::world(end, fh), 0.0, None));
@@ -1455,6 +1619,7 @@ impl Sequencer {
         let b1 = curve.at(p.flight_time + p.support_time)?;
         let phase = self.support_phase(
             &lin,
+            lin.z,
             f,
             &kn,
             orbit,
@@ -1683,12 +1848,17 @@ pub fn plan_timeline<const N: usize, const M: usize>(
         s.advance([0.0; 2]).map_err(PlanTimelineError::Sequencer)?;
         copy(&s, &mut whole, t + dt)?;
         let done = timeline.next == timeline.len;
-        if done && s.requested == GaitCommand::Stand && s.is_settled() {
+        if done && !matches!(s.requested, GaitCommand::Run { .. }) && !s.jumping() && s.is_settled()
+        {
             break;
         }
     }
     Ok(whole)
 }
+
+mod jump;
+pub use jump::JumpShape;
+use jump::{JumpMaps, Vertical, balance_time};
 
 #[cfg(test)]
 mod tests;

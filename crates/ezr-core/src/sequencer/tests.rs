@@ -141,6 +141,27 @@ fn from_standing_it_runs_at_the_commanded_speeds_and_stops_standing_at_rest() {
 fn the_zmp_recomputed_from_the_com_samples_matches_in_every_phase() {
     let pm = RigidBody::point_mass(60.0, 9.81).unwrap();
     let (_, out, _) = run(pm, &TIMELINE, 13_000);
+    let (checked, flight) = assert_zmp_recomputes(&out);
+    assert!(checked > 9000 && flight > 1000, "{checked} {flight}");
+    // And in the jumps and hops (crouch, push, landing, the one-leg balance).
+    let (_, out, _) = run(pm, &JUMPS, 10_000);
+    let (checked, flight) = assert_zmp_recomputes(&out);
+    assert!(checked > 8000 && flight > 200, "{checked} {flight}");
+    let hops = [(
+        0,
+        GaitCommand::Hop {
+            flight_time: 0.1,
+            count: 3,
+        },
+    )];
+    let (_, out, _) = run(pm, &hops, 9_000);
+    let (checked, flight) = assert_zmp_recomputes(&out);
+    assert!(checked > 6000 && flight > 250, "{checked} {flight}");
+}
+
+/// [`the_zmp_recomputed_from_the_com_samples_matches_in_every_phase`] on `out`: the
+/// support samples checked and the flight samples.
+fn assert_zmp_recomputes(out: &[Sample]) -> (usize, usize) {
     let (mut worst, mut checked, mut flight) = (0.0f64, 0, 0);
     for k in 1..out.len() - 1 {
         let (a, b, c) = (&out[k - 1], &out[k], &out[k + 1]);
@@ -165,8 +186,8 @@ fn the_zmp_recomputed_from_the_com_samples_matches_in_every_phase() {
             }
         }
     }
-    assert!(checked > 9000 && flight > 1000, "{checked} {flight}");
     assert!(worst < 1e-3, "ZMP recomputed differs by {worst} m");
+    (checked, flight)
 }
 
 /// The feet: each moves continuously (no jump between ticks beyond 8 m/s · dt: the swing foot peaks at 1.875 · 2 strides / (2 T_f + T_s), 4.4 m/s at 1.5 m/s), never
@@ -174,13 +195,24 @@ fn the_zmp_recomputed_from_the_com_samples_matches_in_every_phase() {
 #[test]
 fn the_feet_move_continuously_and_stay_above_the_ground() {
     let (_, out, _) = run(body(), &TIMELINE, 13_000);
+    assert_feet_continuous(&out, 8.0);
+    // Jumping, the free foot is held off the CoM (peak 0.6 m/s in the push) and the
+    // jumping foot lifts 2 cm in flight: no foot moves faster than 2 m/s, so a free foot
+    // taken over from its lift or handed to its set-down off by 2 mm would show.
+    let (_, out, _) = run(body(), &JUMPS, 10_000);
+    assert_feet_continuous(&out, 2.0);
+}
+
+/// No foot of `out` moves more than `speed` (m/s) · dt in a tick or is below the ground; a
+/// stance foot stays on its foothold.
+fn assert_feet_continuous(out: &[Sample], speed: f64) {
     for w in out.windows(2) {
         for f in 0..2 {
             let d: f64 = (0..3)
                 .map(|i| (w[1].feet[f][i] - w[0].feet[f][i]).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            assert!(d < 8.0 * DT, "tick {}: foot {f} jumps {d} m", w[1].tick);
+            assert!(d < speed * DT, "tick {}: foot {f} jumps {d} m", w[1].tick);
             assert!(
                 w[1].feet[f][2] > -1e-9,
                 "tick {}: foot {f} below ground",
@@ -366,6 +398,252 @@ fn the_whole_plan_of_a_timeline_runs_as_the_live_sequencer() {
     let e = plan_timeline::<8, 4>(body(), SequencerParams::default(), &tl, 10.0).unwrap_err();
     assert!(
         matches!(e, PlanTimelineError::TooManyPhases { capacity: 8, .. }),
+        "{e:?}"
+    );
+}
+
+/// The jump of the timeline: from standing, `count` jumps of 0.12 s (the paper's).
+const JUMPS: [(u64, GaitCommand); 1] = [(
+    200,
+    GaitCommand::Jump {
+        flight_time: 0.12,
+        count: 2,
+    },
+)];
+
+/// Runs of consecutive flight samples: (first tick, ticks) each.
+fn flights(out: &[Sample]) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut k = 0;
+    while k < out.len() {
+        if out[k].phase == Some(PhaseLabel::Flight) {
+            let start = k;
+            while k < out.len() && out[k].phase == Some(PhaseLabel::Flight) {
+                k += 1;
+            }
+            runs.push((start, k - start));
+        } else {
+            k += 1;
+        }
+    }
+    runs
+}
+
+/// Standing at rest between the feet at `(0, ±0.08)`, both feet flat and still.
+fn assert_standing_at_rest(last: &Sample) {
+    assert_eq!(last.phase, Some(PhaseLabel::Stand));
+    assert!(
+        last.com.v.iter().all(|v| v.abs() < 1e-3),
+        "{:?}",
+        last.com.v
+    );
+    let [l, r] = last.feet;
+    assert!(
+        (l[0] - r[0]).abs() < 1e-9 && l[2] == 0.0 && r[2] == 0.0,
+        "{l:?} {r:?}"
+    );
+    assert!((l[1] - r[1] - 0.16).abs() < 1e-9);
+    let mid = [0.5 * (l[0] + r[0]), 0.5 * (l[1] + r[1])];
+    assert!((last.com.p[0] - mid[0]).abs() < 1e-3 && (last.com.p[1] - mid[1]).abs() < 1e-3);
+    assert!(last.feet_velocity.iter().flatten().all(|v| *v == 0.0));
+}
+
+/// Stand → jump twice → stand: the CoM balances over the right foot, the left one lifts,
+/// exactly two flights of the commanded time, each lifting off straight up (horizontal
+/// CoM speed below 1 mm/s) above the right sole's centre, the free foot held clear of the
+/// ground, and the robot ends standing at rest between its feet where it started; the
+/// status reports the jump while it is designed; the ZMP never clamped.
+#[test]
+fn from_standing_it_jumps_twice_and_stands_again() {
+    let (s, out, status) = run(body(), &JUMPS, 10_000);
+    let fl = flights(&out);
+    assert_eq!(fl.len(), 2, "{fl:?}");
+    for &(k, n) in &fl {
+        // Samples of a flight: its ticks; the first is the lift-off.
+        assert_eq!(n, 120, "flight of {n} ticks");
+        let lo = &out[k];
+        assert!(
+            lo.com.v[0].abs() < 1e-3 && lo.com.v[1].abs() < 1e-3,
+            "{:?}",
+            lo.com.v
+        );
+        assert!(
+            (lo.com.p[0]).abs() < 1e-3 && (lo.com.p[1] + 0.08).abs() < 1e-3,
+            "{:?}",
+            lo.com.p
+        );
+        assert!(
+            (lo.com.v[2] - 0.5 * 9.81 * 0.12).abs() < 0.01,
+            "{}",
+            lo.com.v[2]
+        );
+    }
+    // On one leg, the free (left) foot is clear of the ground by the swing's lift.
+    let one_leg: Vec<&Sample> = out
+        .iter()
+        .filter(|x| x.support_foot == Some(Foot::Right) && x.phase == Some(PhaseLabel::Support))
+        .collect();
+    assert!(one_leg.len() > 2000, "{}", one_leg.len());
+    let lowest_between = fl[0].0 + fl[0].1..fl[1].0;
+    for x in &out[lowest_between] {
+        assert!(
+            x.feet[0][2] > 0.05,
+            "tick {}: free foot at {}",
+            x.tick,
+            x.feet[0][2]
+        );
+    }
+    assert!(status.iter().any(|st| st.applied
+        == GaitCommand::Jump {
+            flight_time: 0.12,
+            count: 1
+        }));
+    assert!(status.iter().all(|st| st.limit.is_none()));
+    assert!(out.iter().all(|x| !x.zmp_clamped));
+    assert_standing_at_rest(out.last().unwrap());
+    assert!(out.last().unwrap().feet[0][0].abs() < 1e-9);
+    assert!(s.is_settled());
+    assert_eq!(s.status().applied, GaitCommand::Stand);
+}
+
+/// Hops: three flights of the commanded 0.1 s with one bouncing support of the hop's
+/// support time between them; then standing at rest.
+#[test]
+fn hops_bounce_between_flights_of_the_commanded_time() {
+    let hops = [(
+        0,
+        GaitCommand::Hop {
+            flight_time: 0.1,
+            count: 3,
+        },
+    )];
+    let (_, out, _) = run(body(), &hops, 9_000);
+    let fl = flights(&out);
+    assert_eq!(fl.len(), 3, "{fl:?}");
+    let support = (JumpShape::hop().support_time / DT).round() as usize;
+    for w in fl.windows(2) {
+        assert_eq!(w[0].1, 100);
+        assert_eq!(w[1].0 - (w[0].0 + w[0].1), support);
+    }
+    assert!(out.iter().all(|x| !x.zmp_clamped));
+    assert_standing_at_rest(out.last().unwrap());
+}
+
+/// A flight time beyond the shape's longest flies the longest, reported as clamped; a
+/// flight time off the nominal one (the maps' operating point) still lifts off straight
+/// up and lands back at rest.
+#[test]
+fn a_flight_time_beyond_the_longest_is_clamped_and_off_nominal_ones_stay_vertical() {
+    let max = JumpShape::jump().max_flight_time;
+    let cmds = [(
+        0,
+        GaitCommand::Jump {
+            flight_time: 0.5,
+            count: 1,
+        },
+    )];
+    let (_, out, status) = run(body(), &cmds, 8_000);
+    let fl = flights(&out);
+    assert_eq!(fl.len(), 1);
+    assert_eq!(fl[0].1, (max / DT).round() as usize);
+    assert!(
+        status
+            .iter()
+            .any(|st| st.limit == Some(Limit::FlightTimeClamped { flight_time: max }))
+    );
+    let lo = &out[fl[0].0];
+    assert!(
+        lo.com.v[0].abs() < 1e-3 && lo.com.v[1].abs() < 1e-3,
+        "{:?}",
+        lo.com.v
+    );
+    assert_standing_at_rest(out.last().unwrap());
+}
+
+/// A jump commanded while running: the run stops (a landing stance), the robot stands,
+/// then jumps, and ends standing at rest.
+#[test]
+fn a_jump_while_running_stops_the_run_first() {
+    let cmds = [
+        (100, GaitCommand::Run { speed: 1.0 }),
+        (
+            3000,
+            GaitCommand::Jump {
+                flight_time: 0.12,
+                count: 1,
+            },
+        ),
+    ];
+    let (_, out, _) = run(body(), &cmds, 14_000);
+    let fl = flights(&out);
+    // The last flight is the jump's, after a stand.
+    let (k, n) = *fl.last().unwrap();
+    assert_eq!(n, 120);
+    let (j, m) = fl[fl.len() - 2];
+    assert!(fl.len() > 10, "{} flights", fl.len());
+    assert!(
+        out[j + m..k]
+            .iter()
+            .any(|x| x.phase == Some(PhaseLabel::Stand))
+    );
+    assert!(out[k].com.v[0].abs() < 1e-3);
+    assert!(out.iter().all(|x| !x.zmp_clamped));
+    assert_standing_at_rest(out.last().unwrap());
+}
+
+/// A jump or hop command out of range is refused naming its field; the previous command
+/// stays.
+#[test]
+fn a_bad_jump_command_is_refused_naming_its_field() {
+    let mut s = Sequencer::new(body(), SequencerParams::default()).unwrap();
+    for (bad, field) in [
+        (
+            GaitCommand::Jump {
+                flight_time: f64::NAN,
+                count: 1,
+            },
+            "flight_time",
+        ),
+        (
+            GaitCommand::Hop {
+                flight_time: 0.0,
+                count: 1,
+            },
+            "flight_time",
+        ),
+        (
+            GaitCommand::Jump {
+                flight_time: 0.1,
+                count: 0,
+            },
+            "count",
+        ),
+    ] {
+        match s.command(bad) {
+            Err(CommandError::Invalid(e)) => assert_eq!(e.field, field),
+            other => panic!("{other:?}"),
+        }
+    }
+    assert_eq!(s.status().requested, GaitCommand::Stand);
+    let e = Sequencer::new(
+        body(),
+        SequencerParams {
+            hop: JumpShape {
+                crouch_depth: 2.0,
+                ..JumpShape::hop()
+            },
+            ..SequencerParams::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SequencerError::Invalid(InvalidParameter {
+                field: "hop.crouch_depth",
+                ..
+            })
+        ),
         "{e:?}"
     );
 }
