@@ -74,7 +74,7 @@ def test_the_zmp_recomputed_from_the_com_of_a_point_mass_matches():
     "commands, needle",
     [
         ([(0.0, "walk")], 'commands[0]: gait = "walk"'),
-        ([(0.0, "jump", {"flight_time": 0.1})], "not implemented"),
+        ([(0.0, "jump", {"speed": 1.0, "flight_time": 0.1})], "takes no speed"),
         ([(0.0, "run")], "needs a speed"),
         ([(0.0, "run", {"speed": -0.5})], "speed: -0.5 m/s: allowed >= 0"),
         ([(0.0, "run", {"speed": float("nan")})], "speed"),
@@ -140,4 +140,52 @@ def test_commands_belong_to_the_commands_scenario():
     with pytest.raises(ezr.EzrError, match="commands"):
         ezr.simulate("run", commands=[(0.0, "stand")])
     with pytest.raises(ezr.EzrError, match=r"commands\[0\]"):
-        ezr.simulate("commands", commands=[(0.0, "hop", {"flight_time": 0.1})])
+        ezr.simulate("commands", commands=[(0.0, "hop", {"flight_time": 0.1, "count": 0})])
+
+
+def flight_runs(r):
+    """(first index, samples) of each run of flight samples."""
+    f = np.concatenate([[False], r.phase == ezr.FLIGHT, [False]])
+    d = np.diff(f.astype(int))
+    starts, ends = np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
+    return list(zip(starts, ends - starts))
+
+
+def test_a_commanded_jump_flies_twice_straight_up_and_ends_standing():
+    # From standing: two one-legged jumps of 0.12 s, then standing again, checked from
+    # the arrays: the flights' length, the lift-off (vertical speed g T_f / 2, no
+    # horizontal speed, above the right sole), the free foot off the ground between
+    # them, and rest between the feet at the end.
+    body = ezr.RigidBody(60.0, [[5.2, -0.35, 0.42], [-0.35, 4.9, -0.28], [0.42, -0.28, 1.1]])
+    r = ezr.plan_commands(body, [(0.2, "jump", {"flight_time": 0.12, "count": 2})], duration=10.0)
+    runs = flight_runs(r)
+    assert len(runs) == 2
+    for k, n in runs:
+        assert n == 120
+        assert r.com_velocity[k, 2] == pytest.approx(0.5 * G * 0.12, abs=0.01)
+        assert np.abs(r.com_velocity[k, :2]).max() < 1e-3
+        assert r.com[k, 0] == pytest.approx(r.foot_right[k, 0], abs=1e-3)
+        assert r.com[k, 1] == pytest.approx(r.foot_right[k, 1], abs=1e-3)
+    (a, n), (b, _) = runs
+    assert r.foot_left[a + n : b, 2].min() > 0.05
+    assert (r.requested == 2).any() and (r.applied == 2).any()
+    assert r.applied_flight_time[a] == pytest.approx(0.12)
+    assert r.report["ended_at_rest"] and not r.zmp_clamped.any()
+    fl, fr = r.foot_left[-1], r.foot_right[-1]
+    assert fl[2] == 0.0 and fr[2] == 0.0 and fl[1] - fr[1] == pytest.approx(0.16)
+
+
+def test_a_flight_time_beyond_the_longest_is_clamped_and_bad_jumps_are_refused():
+    body = ezr.RigidBody(60.0, np.zeros((3, 3)))
+    r = ezr.plan_commands(body, [(0.0, "hop", {"flight_time": 0.5})], duration=8.0)
+    runs = flight_runs(r)
+    assert len(runs) == 1 and runs[0][1] == 200
+    assert (r.limit == 4).any()
+    for params, needle in [
+        ({"count": 2}, "needs a flight_time"),
+        ({"flight_time": 0.1, "count": 0}, "count: 0"),
+        ({"flight_time": 0.1, "count": 1.5}, "whole number"),
+        ({"flight_time": -1.0}, "flight_time: -1 s"),
+    ]:
+        with pytest.raises(ezr.EzrError, match=needle):
+            ezr.plan_commands(body, [(0.0, "jump", params)])

@@ -624,6 +624,7 @@ impl<const N: usize> Planner<N> {
                             foot: *foot,
                             foothold: *foothold,
                             periodic: sp.orbit().is_some(),
+                            after_flight: matches!(self.mode, Mode::Flight { .. }),
                             com,
                         };
                         match touchdown(&td) {
@@ -883,6 +884,8 @@ pub struct Touchdown {
     pub foothold: [f64; 3],
     /// Whether it has an orbit target (a periodic gait's support).
     pub periodic: bool,
+    /// Whether it follows a flight (a touchdown proper), not a stand or another support.
+    pub after_flight: bool,
     /// The planned CoM state at touchdown (the end of the flight), world (m, m/s, m/s²).
     pub com: Cartesian,
 }

@@ -859,7 +859,7 @@ fn command_item(i: usize, item: &Bound<'_, PyAny>) -> PyResult<(f64, GaitCommand
     })?;
     let gait: String = parts[1].extract().map_err(|_| {
         err(format_args!(
-            "{name}: gait must be \"stand\" or \"run\", got {}",
+            "{name}: gait must be \"stand\", \"run\", \"jump\" or \"hop\", got {}",
             show(&parts[1])
         ))
     })?;
@@ -892,9 +892,17 @@ fn command_item(i: usize, item: &Bound<'_, PyAny>) -> PyResult<(f64, GaitCommand
                 "speed" => spec.speed = Some(x),
                 "yaw_rate" => spec.yaw_rate = Some(x),
                 "flight_time" => spec.flight_time = Some(x),
+                "count" => {
+                    if !(x.fract() == 0.0 && x >= 0.0 && x <= u32::MAX as f64) {
+                        return Err(err(format_args!(
+                            "{name}: params[\"count\"] = {x}: allowed a whole number >= 1"
+                        )));
+                    }
+                    spec.count = Some(x as u32);
+                }
                 other => {
                     return Err(err(format_args!(
-                        "{name}: no parameter {other:?} (allowed \"speed\", \"yaw_rate\", \"flight_time\")"
+                        "{name}: no parameter {other:?} (allowed \"speed\", \"yaw_rate\", \"flight_time\", \"count\")"
                     )));
                 }
             }
@@ -935,13 +943,17 @@ fn limit_code(l: Option<Limit>) -> i8 {
         Some(Limit::SpeedClamped { .. }) => 1,
         Some(Limit::StopDeferred) => 2,
         Some(Limit::NoFeasibleStride { .. }) => 3,
+        Some(Limit::FlightTimeClamped { .. }) => 4,
     }
 }
 
-fn command_code(c: GaitCommand) -> (i8, f64) {
+/// A command's code (0 stand, 1 run, 2 jump, 3 hop), speed (m/s) and flight time (s).
+fn command_code(c: GaitCommand) -> (i8, f64, f64) {
     match c {
-        GaitCommand::Stand => (0, 0.0),
-        GaitCommand::Run { speed } => (1, speed),
+        GaitCommand::Stand => (0, 0.0, 0.0),
+        GaitCommand::Run { speed } => (1, speed, 0.0),
+        GaitCommand::Jump { flight_time, .. } => (2, 0.0, flight_time),
+        GaitCommand::Hop { flight_time, .. } => (3, 0.0, flight_time),
     }
 }
 
@@ -950,14 +962,17 @@ fn command_code(c: GaitCommand) -> (i8, f64) {
 /// stand_height above their midpoint, the origin).
 ///
 /// commands: a sequence of ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0,
-/// non-decreasing), gait "stand" or "run" with params ``{"speed": m/s}`` (>= 0; above
-/// max_speed it runs at max_speed, limit 1);
+/// non-decreasing), gait "stand", "run" with params ``{"speed": m/s}`` (>= 0; above
+/// max_speed it runs at max_speed, limit 1), "jump" or "hop" with ``{"flight_time": s,
+/// "count": n}`` (flight_time > 0, above the shape's longest, 0.2 s, it flies that, limit
+/// 4; count >= 1, default 1: from standing, on the right foot, then standing again);
 /// at most 64. A command is given at the tick nearest its time and applies from the next
 /// phase boundary where it is feasible. duration (s): default 5 s after the last command.
 /// The arrays are plan_run's (t, phase: 0 support / 1 flight / 2 stand, support_foot, com,
-/// ..., zmp, zmp_world) and per tick: requested, applied (int8, 0 stand / 1 run),
-/// requested_speed, applied_speed (m/s; applied is the newest designed phase's),
-/// limit (int8: 0 none, 1 speed clamped, 2 stop deferred, 3 no feasible stride) and
+/// ..., zmp, zmp_world) and per tick: requested, applied (int8, 0 stand / 1 run / 2 jump /
+/// 3 hop), requested_speed, applied_speed (m/s), requested_flight_time,
+/// applied_flight_time (s; applied is the newest designed phase's), limit (int8: 0 none,
+/// 1 speed clamped, 2 stop deferred, 3 no feasible stride, 4 flight time clamped) and
 /// zmp_clamped (int8, 1 where the planner clamped the ZMP to its polygon). ``report``:
 /// touchdown and lift-off errors against the designs (m, m/s), strides, zmp_clamped_ticks,
 /// ended_at_rest (the last sample standing with the CoM slower than 1 mm/s). Raises
@@ -1008,6 +1023,8 @@ fn plan_commands(
             let mut app = Vec::with_capacity(ticks + 1);
             let mut req_v = Vec::with_capacity(ticks + 1);
             let mut app_v = Vec::with_capacity(ticks + 1);
+            let mut req_f = Vec::with_capacity(ticks + 1);
+            let mut app_f = Vec::with_capacity(ticks + 1);
             let mut lim = Vec::with_capacity(ticks + 1);
             let mut clamped = Vec::with_capacity(ticks + 1);
             // The foot landing after a flight: the next phase's (the plan holds it).
@@ -1024,12 +1041,14 @@ fn plan_commands(
                 let x = s.current();
                 col.push(x, landing(s, x));
                 let st = s.status();
-                let (rc, rv) = command_code(st.requested);
-                let (ac, av) = command_code(st.applied);
+                let (rc, rv, rf) = command_code(st.requested);
+                let (ac, av, af) = command_code(st.applied);
                 req.push(rc);
                 req_v.push(rv);
+                req_f.push(rf);
                 app.push(ac);
                 app_v.push(av);
+                app_f.push(af);
                 lim.push(limit_code(st.limit));
                 clamped.push(x.zmp_clamped as i8);
             };
@@ -1046,7 +1065,7 @@ fn plan_commands(
             let at_rest =
                 last.phase == Some(PhaseLabel::Stand) && last.com.v.iter().all(|v| v.abs() < 1e-3);
             let n_clamped = clamped.iter().filter(|&&c| c != 0).count();
-            let extra = (req, app, req_v, app_v, lim, clamped);
+            let extra = (req, app, req_v, app_v, req_f, app_f, lim, clamped);
             Ok((
                 col.finish(),
                 extra,
@@ -1055,9 +1074,11 @@ fn plan_commands(
         })
         .map_err(err)?;
     let mut c = c;
-    let (req, app, req_v, app_v, lim, clamped) = extra;
+    let (req, app, req_v, app_v, req_f, app_f, lim, clamped) = extra;
     c.f.push(("requested_speed", 1, req_v));
     c.f.push(("applied_speed", 1, app_v));
+    c.f.push(("requested_flight_time", 1, req_f));
+    c.f.push(("applied_flight_time", 1, app_f));
     c.i8s.push(("requested", req));
     c.i8s.push(("applied", app));
     c.i8s.push(("limit", lim));
@@ -1344,6 +1365,10 @@ fn simulate(
         e.set_item("speed", r.speed)?;
         e.set_item("measured_speed_mps", r.measured_speed_mps)?;
         e.set_item("transition_s", r.transition_s)?;
+        e.set_item("flight_time", r.flight_time)?;
+        e.set_item("count", r.count)?;
+        e.set_item("flights", r.flights)?;
+        e.set_item("measured_flight_time_s", r.measured_flight_time_s)?;
         cmds.append(e)?;
     }
     d.set_item("commands", cmds)?;

@@ -1,5 +1,6 @@
 //! Command timelines from files and front ends: the gait names and parameters an operator
-//! writes (`stand`, `run` with `speed`), checked and turned into
+//! writes (`stand`, `run` with `speed`, `jump` and `hop` with `flight_time` and `count`),
+//! checked and turned into
 //! [`GaitCommand`]s, and the TOML timeline of `ezr-sim commands FILE`:
 //!
 //! ```toml
@@ -15,6 +16,12 @@
 //! [[command]]
 //! t = 8.0
 //! gait = "stand"   # stop: decelerate, land and stand
+//!
+//! [[command]]
+//! t = 12.0
+//! gait = "jump"    # on one leg, then stand again
+//! flight_time = 0.12  # s
+//! count = 2
 //! ```
 
 use ezr_core::sequencer::{CommandTimeline, GaitCommand, MAX_COMMANDS};
@@ -26,11 +33,6 @@ use std::fmt;
 pub enum CommandSpecError {
     /// The gait is not one the sequencer knows.
     UnknownGait {
-        /// The name given.
-        gait: String,
-    },
-    /// The gait is known but not yet commandable (`jump`, `hop`).
-    NotImplemented {
         /// The name given.
         gait: String,
     },
@@ -47,12 +49,11 @@ impl fmt::Display for CommandSpecError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CommandSpecError::UnknownGait { gait } => {
-                write!(f, "gait = {gait:?}: allowed \"stand\" or \"run\"")
+                write!(
+                    f,
+                    "gait = {gait:?}: allowed \"stand\", \"run\", \"jump\" or \"hop\""
+                )
             }
-            CommandSpecError::NotImplemented { gait } => write!(
-                f,
-                "gait {gait:?} on command is not implemented yet (allowed \"stand\", \"run\")"
-            ),
             CommandSpecError::Parameter { name, reason } => write!(f, "{name}: {reason}"),
         }
     }
@@ -66,13 +67,18 @@ pub struct CommandSpec {
     pub speed: Option<f64>,
     /// Turn rate of `run`, rad/s: only 0 is accepted (turning is not implemented yet).
     pub yaw_rate: Option<f64>,
-    /// Flight time of `jump` and `hop`, s (not implemented yet).
+    /// Flight time of each `jump` or `hop`, s (required for them).
     pub flight_time: Option<f64>,
+    /// Number of jumps or hops (default 1).
+    pub count: Option<u32>,
 }
 
-/// The command of `gait` (`"stand"` or `"run"`) with `spec`: a run needs a finite speed
-/// ≥ 0 (above the sequencer's `max_speed` it runs at that,
-/// [`Limit::SpeedClamped`](ezr_core::sequencer::Limit::SpeedClamped)).
+/// The command of `gait` (`"stand"`, `"run"`, `"jump"` or `"hop"`) with `spec`: a run
+/// needs a finite speed ≥ 0 (above the sequencer's `max_speed` it runs at that,
+/// [`Limit::SpeedClamped`](ezr_core::sequencer::Limit::SpeedClamped)); a jump or a hop a
+/// flight time > 0 (above the shape's longest it flies that,
+/// [`Limit::FlightTimeClamped`](ezr_core::sequencer::Limit::FlightTimeClamped)) and a count
+/// ≥ 1 (default 1).
 pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, CommandSpecError> {
     let none = |name: &'static str, v: Option<f64>| match v {
         None => Ok(()),
@@ -81,15 +87,24 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
             reason: format!("{gait:?} takes no {name}"),
         }),
     };
+    let none_count = |v: Option<u32>| match v {
+        None => Ok(()),
+        Some(_) => Err(CommandSpecError::Parameter {
+            name: "count",
+            reason: format!("{gait:?} takes no count"),
+        }),
+    };
     match gait {
         "stand" => {
             none("speed", spec.speed)?;
             none("yaw_rate", spec.yaw_rate)?;
             none("flight_time", spec.flight_time)?;
+            none_count(spec.count)?;
             Ok(GaitCommand::Stand)
         }
         "run" => {
             none("flight_time", spec.flight_time)?;
+            none_count(spec.count)?;
             if let Some(w) = spec.yaw_rate {
                 if w != 0.0 {
                     return Err(CommandSpecError::Parameter {
@@ -112,7 +127,36 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
             }
             Ok(GaitCommand::Run { speed })
         }
-        "jump" | "hop" => Err(CommandSpecError::NotImplemented { gait: gait.into() }),
+        "jump" | "hop" => {
+            none("speed", spec.speed)?;
+            none("yaw_rate", spec.yaw_rate)?;
+            let flight_time = spec
+                .flight_time
+                .ok_or_else(|| CommandSpecError::Parameter {
+                    name: "flight_time",
+                    reason: format!("{gait:?} needs a flight_time, s"),
+                })?;
+            if !(flight_time.is_finite() && flight_time > 0.0) {
+                return Err(CommandSpecError::Parameter {
+                    name: "flight_time",
+                    reason: format!(
+                        "{flight_time} s: allowed > 0 (above the robot's longest flight it flies that)"
+                    ),
+                });
+            }
+            let count = spec.count.unwrap_or(1);
+            if count == 0 {
+                return Err(CommandSpecError::Parameter {
+                    name: "count",
+                    reason: "0: allowed >= 1".into(),
+                });
+            }
+            Ok(if gait == "jump" {
+                GaitCommand::Jump { flight_time, count }
+            } else {
+                GaitCommand::Hop { flight_time, count }
+            })
+        }
         other => Err(CommandSpecError::UnknownGait { gait: other.into() }),
     }
 }
@@ -178,6 +222,7 @@ struct Entry {
     speed: Option<f64>,
     yaw_rate: Option<f64>,
     flight_time: Option<f64>,
+    count: Option<u32>,
 }
 
 /// A timeline from TOML text (module docs): `[[command]]` tables with `t` (s), `gait` and
@@ -195,6 +240,7 @@ pub fn parse_commands(text: &str) -> Result<CommandTimeline, CommandsFileError> 
             speed: e.speed,
             yaw_rate: e.yaw_rate,
             flight_time: e.flight_time,
+            count: e.count,
         };
         let c = gait_command(&e.gait, &spec)
             .map_err(|error| CommandsFileError::Command { index, error })?;
@@ -217,6 +263,32 @@ mod tests {
     }
 
     #[test]
+    fn a_jump_and_a_hop_parse_with_their_flight_time_and_count() {
+        let text = "[[command]]\nt = 1.0\ngait = \"jump\"\nflight_time = 0.12\ncount = 2\n\
+                    [[command]]\nt = 9.0\ngait = \"hop\"\nflight_time = 0.1\n";
+        let t = parse_commands(text).unwrap();
+        assert_eq!(
+            t.commands(),
+            &[
+                (
+                    1.0,
+                    GaitCommand::Jump {
+                        flight_time: 0.12,
+                        count: 2
+                    }
+                ),
+                (
+                    9.0,
+                    GaitCommand::Hop {
+                        flight_time: 0.1,
+                        count: 1
+                    }
+                ),
+            ][..]
+        );
+    }
+
+    #[test]
     fn bad_files_are_refused_naming_the_entry() {
         let cases = [
             (
@@ -225,8 +297,20 @@ mod tests {
             ),
             ("[[command]]\nt = 0.0\ngait = \"run\"\n", "needs a speed"),
             (
-                "[[command]]\nt = 0.0\ngait = \"jump\"\nflight_time = 0.1\n",
-                "not implemented",
+                "[[command]]\nt = 0.0\ngait = \"jump\"\ncount = 2\n",
+                "needs a flight_time",
+            ),
+            (
+                "[[command]]\nt = 0.0\ngait = \"hop\"\nflight_time = 0.1\ncount = 0\n",
+                "count: 0",
+            ),
+            (
+                "[[command]]\nt = 0.0\ngait = \"hop\"\nflight_time = -0.1\n",
+                "flight_time: -0.1 s",
+            ),
+            (
+                "[[command]]\nt = 0.0\ngait = \"run\"\nspeed = 1.0\ncount = 2\n",
+                "takes no count",
             ),
             (
                 "[[command]]\nt = 0.0\ngait = \"run\"\nspeed = 1.0\nyaw_rate = 0.3\n",

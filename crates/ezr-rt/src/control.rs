@@ -9,6 +9,7 @@ use crate::kinematics::KinematicsData;
 use crate::kinematics::forward;
 use crate::momentum::{Attitude, Feedforward};
 use crate::robot::RobotModel;
+use ezr_core::plan::PhaseLabel;
 use ezr_core::planner::{Planner, Sample, StepError};
 use ezr_core::quintic::{Boundary, Quintic};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
@@ -119,6 +120,15 @@ pub struct ControlGains {
     pub observer: f64,
     /// Angular-trajectory stabilizer (off in the run: see [`crate::task::Config::new`]).
     pub angular: AngularStabilizer,
+    /// Angular-trajectory stabilizer of the phases that no touchdown restarts from the
+    /// measured state: stands (about the stand's origin) and single supports entered from
+    /// a stand (the one-leg balance before a commanded jump); `angular` acts in the others.
+    /// The same gains as `angular` by default; the run's control turns `angular` off and
+    /// keeps this. Without it the commanded jump's balance over one foot fell on the
+    /// shipped robot: the loaded leg's servos sagged, the base rolled 6.6° outward and the
+    /// measured CoM ran 4 cm past the planned one over the foot's outer edge before the
+    /// other foot lifted.
+    pub rest_angular: AngularStabilizer,
     /// Share (0 to 1) of the torso's measured deviation from its planned roll and pitch
     /// (upright, or balanced: [`crate::task::Torso`]) that the stance IK keeps instead of
     /// commanding the planned attitude. At 0 the hip servos right a tilted torso at
@@ -235,6 +245,7 @@ impl ControlGains {
         g.zmp.gain = 0.0;
         g.zmp.dcm_gain = 0.0;
         g.angular.gain = 0.0;
+        g.rest_angular.gain = 0.0;
         g.force.rate = 0.0;
         g.foot.rate = 0.0;
         g.touchdown_reshoot = false;
@@ -306,6 +317,11 @@ impl Default for ControlGains {
             // The integral's time: the default robot's pendulum time (see
             // `AngularStabilizer`).
             angular: AngularStabilizer {
+                gain: 0.5,
+                limit: 0.05,
+                integral_time: DEFAULT_PENDULUM_TIME,
+            },
+            rest_angular: AngularStabilizer {
                 gain: 0.5,
                 limit: 0.05,
                 integral_time: DEFAULT_PENDULUM_TIME,
@@ -532,6 +548,10 @@ pub struct Controller<const N: usize> {
     /// The angular-trajectory stabilizer's integral of the tilt error (tan θ · 1, support
     /// axes; see [`AngularStabilizer`]).
     tilt_int: [f64; 2],
+    /// Whether the support running was entered from a flight (its plan restarts from the
+    /// measured touchdown, [`ControlGains::angular`] acts), not from a stand
+    /// ([`ControlGains::rest_angular`]).
+    restarted: bool,
     /// Time since this support phase's touchdown, s (infinite in the first, which starts
     /// on the ground).
     since_touchdown: f64,
@@ -569,6 +589,7 @@ impl<const N: usize> Controller<N> {
             attitude: None,
             ankle_int: [0.0; 2],
             tilt_int: [0.0; 2],
+            restarted: false,
             since_touchdown: f64::INFINITY,
             unloaded_in_flight: [false; 2],
         }
@@ -833,7 +854,11 @@ impl<const N: usize> Controller<N> {
         let mut s = *self
             .planner
             .advance_with(corr, &mut |td| {
-                if !(reset && td.periodic) {
+                // Only a touchdown proper: a support entered from a stand (the shift onto a
+                // foot before a push-off or a jump) has no landing to correct, and restarted
+                // from the measured CoM the commanded jump's lift phase started 2.4 cm off
+                // its design, more than the sole's ZMP could bring back.
+                if !(reset && td.periodic && td.after_flight) {
                     return None;
                 }
                 let real = feedback.soles[td.foot.index()].translation;
@@ -895,12 +920,35 @@ impl<const N: usize> Controller<N> {
         // per jump instead of 0.9 and the run fell: about the foothold the stabilizer also
         // holds the robot near where the plan puts it.
         let mut off = [0.0; 2];
-        if let Some(f) = s.support_foot {
-            let o = s.feet[f.index()];
+        if cur.phase != s.phase {
+            match s.phase {
+                Some(PhaseLabel::Stand) => self.restarted = false,
+                Some(PhaseLabel::Support) if cur.phase == Some(PhaseLabel::Flight) => {
+                    self.restarted = true
+                }
+                _ => {}
+            }
+        }
+        // About the stance foothold, or a stand's origin (the CoM less its support-frame
+        // position).
+        let origin = match (s.support_foot, s.phase, s.com_support) {
+            (Some(f), _, _) => Some(s.feet[f.index()]),
+            (None, Some(PhaseLabel::Stand), Some(rel)) => Some([
+                s.com.p[0] - rel.p[0],
+                s.com.p[1] - rel.p[1],
+                s.com.p[2] - rel.p[2],
+            ]),
+            _ => None,
+        };
+        if let Some(o) = origin {
             let z_ref = s.com.p[2] - o[2];
             let z_meas = feedback.com[2] - o[2];
             if z_ref > 0.0 && z_meas > 0.0 {
-                let g = self.gains.angular;
+                let g = if s.support_foot.is_some() && self.restarted {
+                    self.gains.angular
+                } else {
+                    self.gains.rest_angular
+                };
                 let ti = g.integral_time;
                 let ki = if g.gain > 0.0 && ti > 0.0 && ti.is_finite() {
                     dt / ti

@@ -16,7 +16,7 @@ use ezr_core::angular::AngularVelocityModel;
 use ezr_core::gait::{RunError, RunParams, VerticalJumpParams, run, vertical_jumps};
 use ezr_core::plan::{Foot, PhaseLabel, Plan};
 use ezr_core::sequencer::{
-    CommandTimeline, GaitCommand, MAX_COMMANDS, SequencerParams, plan_timeline,
+    CommandTimeline, GaitCommand, JumpShape, MAX_COMMANDS, SequencerParams, plan_timeline,
 };
 use ezr_core::zmp_reference::SupportPolygon;
 use ezr_core::{Planner, RigidBody, Sample};
@@ -194,9 +194,10 @@ impl Scenario {
     }
 }
 
-/// The shipped example timeline (the commanded-gaits issue's, without its turn and jumps,
-/// which the sequencer does not do yet): stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at
-/// 8 s stop and stand.
+/// The shipped example timeline (the commanded-gaits issue's, without its turn, which the
+/// sequencer does not do yet, and its jumps, which it plans but the simulated robot does
+/// not yet balance on one leg from standing: see `ezr-sim commands`'s notes in the
+/// README): stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop and stand.
 pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 4] = [
     (0.0, GaitCommand::Stand),
     (1.0, GaitCommand::Run { speed: 1.0 }),
@@ -204,14 +205,23 @@ pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 4] = [
     (8.0, GaitCommand::Stand),
 ];
 
-/// `timeline` with its run speeds times `factor` (its times kept): [`Config::scaled`]
-/// gives a robot the example at the shipped robot's Froude number (speeds × `√λ`).
+/// `timeline` with its run speeds and its flight times times `factor` (its times kept):
+/// [`Config::scaled`] gives a robot the example at the shipped robot's Froude number
+/// (speeds and durations × `√λ`).
 pub fn scaled_timeline(timeline: &CommandTimeline, factor: f64) -> CommandTimeline {
     let mut t = CommandTimeline::new();
     for &(at, c) in timeline.commands() {
         let c = match c {
             GaitCommand::Run { speed } => GaitCommand::Run {
                 speed: speed * factor,
+            },
+            GaitCommand::Jump { flight_time, count } => GaitCommand::Jump {
+                flight_time: flight_time * factor,
+                count,
+            },
+            GaitCommand::Hop { flight_time, count } => GaitCommand::Hop {
+                flight_time: flight_time * factor,
+                count,
             },
             c => c,
         };
@@ -482,6 +492,25 @@ impl Config {
         Ok(Self::scaled(scenario, Stance::of(model, &s), dt))
     }
 
+    /// How long [`Scenario::Commands`] plans at most, s: to the last command, then
+    /// [`commands_settle`](Self::commands_settle); twice that after a last command to jump
+    /// or hop (it shifts over a foot, lifts the other, jumps, sets it down and shifts
+    /// back: 7.6 s for the example's two jumps on the shipped robot), plus each jump's
+    /// support and longest flight. The plan ends sooner once the robot stands settled.
+    pub fn commands_duration(&self) -> f64 {
+        let last = self.commands.last_time();
+        let extra = match self.commands.commands().last() {
+            Some((_, GaitCommand::Jump { count, .. } | GaitCommand::Hop { count, .. })) => {
+                let p = sequencer_params(self);
+                let per = p.jump.support_time.max(p.hop.support_time)
+                    + p.jump.max_flight_time.max(p.hop.max_flight_time);
+                self.commands_settle + *count as f64 * per
+            }
+            _ => 0.0,
+        };
+        (last + self.commands_settle + extra).min(ezr_core::plan::MAX_DURATION)
+    }
+
     /// The defaults scaled to a robot standing as `stance`, at control period `dt` (s)
     /// (see [`Config::for_robot`]).
     pub fn scaled(scenario: Scenario, stance: Stance, dt: f64) -> Self {
@@ -514,6 +543,7 @@ impl Config {
         let pendulum = (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
         c.control.foot.time_constant = pendulum;
         c.control.angular.integral_time = pendulum;
+        c.control.rest_angular.integral_time = pendulum;
         c.control.foot.limit = c.servo.max_torque;
         c.control.zmp.limit *= sim.length;
         c.sole_margin = c.control.zmp.limit;
@@ -690,7 +720,7 @@ fn plan<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskE
                 .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e)))
         }
         Scenario::Commands => {
-            let duration = cfg.commands.last_time() + cfg.commands_settle;
+            let duration = cfg.commands_duration();
             plan_timeline::<N, MAX_COMMANDS>(*body, sequencer_params(cfg), &cfg.commands, duration)
                 .map_err(|e| TaskError::Plan(e.to_string()))
         }
@@ -700,7 +730,9 @@ fn plan<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskE
 /// The gait sequencer's settings for a robot standing as `cfg.stance`: the run's stride
 /// (the run shape's parameters: support and flight times, height, foot spacing, swing, sole less
 /// the margin), standing 2 cm · `λ` lower than it runs, the sequencer's default stand,
-/// shift, push-off and landing times scaled by `√λ`, and speeds up to 1.6 m/s · `√λ`:
+/// shift, push-off and landing times scaled by `√λ`, the jump's and the hop's shapes those
+/// of [`jump_params`] (flights up to the sequencer's default longest · `√λ`), and speeds
+/// up to 1.6 m/s · `√λ`:
 /// measured, not derived (in closed loop the shipped robot runs 1.5 m/s and goes out of
 /// its legs' reach at 1.8 m/s; the second one, λ = 0.75, at 1.3 and 1.5 m/s: the bound
 /// scales as a speed does).
@@ -727,6 +759,14 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
         touchdown_speed: rp.touchdown_speed,
         first_foot: Foot::Right,
         max_speed: 1.6 * sim.time,
+        jump: JumpShape {
+            max_flight_time: t(d.jump.max_flight_time),
+            ..JumpShape::of(&jump_params(Scenario::Jump, dt, stance))
+        },
+        hop: JumpShape {
+            max_flight_time: t(d.hop.max_flight_time),
+            ..JumpShape::of(&jump_params(Scenario::Hop, dt, stance))
+        },
         ..d
     }
 }

@@ -612,3 +612,43 @@ fn a_stand_commands_the_planned_com_height_not_the_measured_one() {
     let h = rig.sole_heights(UnitQuaternion::identity(), cmd.com_target);
     assert!(h.iter().all(|z| z.abs() < 1e-3), "{h:?}");
 }
+
+/// Regression: a stand had no CoM feedback in the commanded gaits' (the run's) control,
+/// whose angular-trajectory stabilizer is off: in physics the commanded jump's balance
+/// over one foot ran the measured CoM 4 cm past the planned one (the loaded leg's servos
+/// sagged) and the robot tipped over the foot's edge. With the run's gains, a stand whose
+/// CoM is measured 1 cm left of its plan commands it right of the plan
+/// (`ControlGains::rest_angular`), and not with that stabilizer off.
+#[test]
+fn a_stand_pulls_a_measured_com_error_back_with_the_run_gains() {
+    use ezr_rt::task::{Config, Scenario};
+    let run_gains = Config::new(Scenario::Commands).control;
+    assert_eq!(run_gains.angular.gain, 0.0);
+    for (gains, acts) in [
+        (run_gains, true),
+        (
+            ControlGains {
+                rest_angular: ezr_rt::control::AngularStabilizer {
+                    gain: 0.0,
+                    ..run_gains.rest_angular
+                },
+                ..run_gains
+            },
+            false,
+        ),
+    ] {
+        let mut rig = Rig::new(stand(), gains);
+        let s = *rig.ctl.planner.current();
+        let half = 0.5 * s.grf_z;
+        let mut fb = exact(&s, [half, half]);
+        fb.com[1] += 0.01;
+        let cmd = rig.tick(&fb).unwrap();
+        assert_eq!(cmd.sample.phase, Some(PhaseLabel::Stand));
+        let d = cmd.com_target[1] - cmd.sample.com.p[1];
+        if acts {
+            assert!(d < -1e-3, "{d}");
+        } else {
+            assert!(d.abs() < 1e-9, "{d}");
+        }
+    }
+}

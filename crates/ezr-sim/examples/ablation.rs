@@ -80,9 +80,11 @@ fn main() {
             }
             if let Some(v) = num("angular_integral") {
                 c.angular.integral_time = v;
+                c.rest_angular.integral_time = v;
             }
             if let Some(v) = num("angular_gain") {
                 c.angular.gain = v;
+                c.rest_angular.gain = v;
             }
             if let Some(v) = num("force_rate") {
                 c.force.rate = v;

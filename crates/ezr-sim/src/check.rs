@@ -100,7 +100,7 @@ pub fn report(model: &RobotModel, c: &RobotCheck) -> String {
             Scenario::Commands => format!(
                 "{} commands over {:.1} s",
                 cfg.commands.commands().len(),
-                cfg.commands.last_time() + cfg.commands_settle
+                cfg.commands_duration()
             ),
         };
         let name = format!("{:?}", sc.scenario).to_lowercase();

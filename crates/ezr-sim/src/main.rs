@@ -174,15 +174,24 @@ fn tracking_row(name: &str, m: &Metrics) -> String {
 fn commands_rows(name: &str, m: &Metrics) -> String {
     let mut out = String::new();
     for c in &m.command_results {
-        let cmd = match c.gait {
-            "run" => format!("run {:.2} m/s", c.speed),
-            g => g.to_string(),
+        let (cmd, measured) = match c.gait {
+            "run" => (
+                format!("run {:.2} m/s", c.speed),
+                c.measured_speed_mps
+                    .map_or_else(|| "-".to_string(), |v| format!("{v:.3} m/s")),
+            ),
+            "jump" | "hop" => (
+                format!("{} {}×{:.3} s", c.gait, c.count, c.flight_time),
+                c.measured_flight_time_s.map_or_else(
+                    || "no flight".to_string(),
+                    |v| format!("{}×{v:.3} s", c.flights),
+                ),
+            ),
+            g => (g.to_string(), "-".to_string()),
         };
         out += &format!(
-            "| {name:<10} | {:>6.2} | {cmd:<12} | {:>12} | {:>12} | {:>14} |\n",
+            "| {name:<10} | {:>6.2} | {cmd:<15} | {measured:>13} | {:>12} | {:>14} |\n",
             c.t,
-            c.measured_speed_mps
-                .map_or_else(|| "-".to_string(), |v| format!("{v:.3}")),
             c.transition_s
                 .map_or_else(|| "never".to_string(), |v| format!("{v:.2}")),
             if m.ended_standing { "yes" } else { "no" },
@@ -457,13 +466,13 @@ fn main() -> ExitCode {
     }
     if !commands.is_empty() {
         println!(
-            "Commands, measured (speed: mean over the strides from the first within 10 % of the command to the next command):"
+            "Commands, measured (run: mean speed over the strides from the first within 10 % of the command to the next command; jump, hop: flights × mean flight time):"
         );
         println!(
-            "| planner    | t s    | command      | measured m/s | transition s | ended standing |"
+            "| planner    | t s    | command         | measured      | transition s | ended standing |"
         );
         println!(
-            "|------------|--------|--------------|--------------|--------------|----------------|"
+            "|------------|--------|-----------------|---------------|--------------|----------------|"
         );
         for c in commands {
             print!("{c}");

@@ -202,7 +202,7 @@ pub struct Metrics {
 pub struct CommandResult {
     /// The command's time (plan time), s.
     pub t: f64,
-    /// `"stand"` or `"run"`.
+    /// `"stand"`, `"run"`, `"jump"` or `"hop"`.
     pub gait: &'static str,
     /// The commanded forward speed, m/s (0 for a stand).
     pub speed: f64,
@@ -213,10 +213,22 @@ pub struct CommandResult {
     pub measured_speed_mps: Option<f64>,
     /// How long the transition took, s: for a run, from the command to the lift-off ending
     /// the first stride whose measured speed is within 10 % of the command; for a stand,
-    /// to the first tick from which the measured CoM's horizontal speed stays below
-    /// 0.05 m/s until the next command (0 when it already stands); `None` when it never
-    /// got there.
+    /// a jump or a hop, to the first tick from which the measured CoM's horizontal speed
+    /// stays below 0.05 m/s until the next command (0 when it already stands; a jump's
+    /// counts from the command to standing again on both feet); `None` when it never got
+    /// there.
     pub transition_s: Option<f64>,
+    /// A jump's or a hop's commanded flight time, s (0 otherwise).
+    pub flight_time: f64,
+    /// A jump's or a hop's commanded count (0 otherwise).
+    pub count: u32,
+    /// Measured flights between this command and the next (contact forces below the
+    /// airborne threshold for at least the shortest flight; every command, a run's strides
+    /// included).
+    pub flights: usize,
+    /// A jump's or a hop's measured mean flight time, s (`None` without a flight, and for
+    /// a stand or a run).
+    pub measured_flight_time_s: Option<f64>,
 }
 
 impl Metrics {
@@ -260,6 +272,8 @@ impl Metrics {
             "commands": self.command_results.iter().map(|c| serde_json::json!({
                 "t": c.t, "gait": c.gait, "speed": c.speed,
                 "measured_speed_mps": c.measured_speed_mps, "transition_s": c.transition_s,
+                "flight_time": c.flight_time, "count": c.count, "flights": c.flights,
+                "measured_flight_time_s": c.measured_flight_time_s,
             })).collect::<Vec<_>>(),
         })
         .to_string()
@@ -453,11 +467,9 @@ fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
         .map(|x| x.measured.feet[0].force_z + x.measured.feet[1].force_z < AIRBORNE_FORCE)
         .collect();
     let sim_t: Vec<f64> = r.iter().map(|x| x.measured.t).collect();
-    // Measured lift-offs: the first record of each flight.
-    let liftoffs: Vec<usize> = runs(&sim_t, &air, FLIGHT_MIN_DURATION)
-        .iter()
-        .map(|s| s.0)
-        .collect();
+    // Measured flights: the first record of each and the one after its last.
+    let measured = runs(&sim_t, &air, FLIGHT_MIN_DURATION);
+    let liftoffs: Vec<usize> = measured.iter().map(|s| s.0).collect();
     let cmds = cfg.commands.commands();
     let end_t = r.last().map_or(0.0, |x| x.t);
     cmds.iter()
@@ -469,6 +481,22 @@ fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
                 .copied()
                 .filter(|&k| r[k].t >= t && r[k].t < until)
                 .collect();
+            let in_span: Vec<&(usize, usize)> = measured
+                .iter()
+                .filter(|s| r[s.0].t >= t && r[s.0].t < until)
+                .collect();
+            let flights = in_span.len();
+            let settled_after = || {
+                // The last record of the span from which the CoM stays slow.
+                let ks: Vec<usize> = (0..r.len())
+                    .filter(|&k| r[k].t >= t && r[k].t < until.min(end_t + 1.0))
+                    .collect();
+                let settled = ks
+                    .iter()
+                    .rposition(|&k| com_speed(r, k) >= 0.05)
+                    .map_or(ks.first().copied(), |p| ks.get(p + 1).copied());
+                settled.map(|k| (r[k].t - t).max(0.0))
+            };
             let stride_speed = |a: usize, b: usize| {
                 let (p, q) = (r[a].measured.com, r[b].measured.com);
                 (q[0] - p[0]).hypot(q[1] - p[1]) / (r[b].measured.t - r[a].measured.t)
@@ -487,23 +515,37 @@ fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
                         measured_speed_mps: first
                             .map(|i| stride_speed(span[i], span[span.len() - 1])),
                         transition_s: first.map(|i| r[span[i + 1]].t - t),
+                        flights,
+                        ..CommandResult::default()
                     }
                 }
-                GaitCommand::Stand => {
-                    // The last record of the span from which the CoM stays slow.
-                    let ks: Vec<usize> = (0..r.len())
-                        .filter(|&k| r[k].t >= t && r[k].t < until.min(end_t + 1.0))
-                        .collect();
-                    let settled = ks
+                GaitCommand::Stand => CommandResult {
+                    t,
+                    gait: "stand",
+                    transition_s: settled_after(),
+                    flights,
+                    ..CommandResult::default()
+                },
+                GaitCommand::Jump { flight_time, count }
+                | GaitCommand::Hop { flight_time, count } => {
+                    let durations: Vec<f64> = in_span
                         .iter()
-                        .rposition(|&k| com_speed(r, k) >= 0.05)
-                        .map_or(ks.first().copied(), |p| ks.get(p + 1).copied());
+                        .map(|s| sim_t[s.1.min(sim_t.len() - 1)] - sim_t[s.0])
+                        .collect();
                     CommandResult {
                         t,
-                        gait: "stand",
-                        speed: 0.0,
-                        measured_speed_mps: None,
-                        transition_s: settled.map(|k| (r[k].t - t).max(0.0)),
+                        gait: if matches!(c, GaitCommand::Jump { .. }) {
+                            "jump"
+                        } else {
+                            "hop"
+                        },
+                        transition_s: settled_after(),
+                        flight_time,
+                        count,
+                        flights,
+                        measured_flight_time_s: (!durations.is_empty())
+                            .then(|| durations.iter().sum::<f64>() / durations.len() as f64),
+                        ..CommandResult::default()
                     }
                 }
             }

@@ -279,18 +279,23 @@ impl JumpMaps {
 
 /// Multiples of [`SequencerParams::shift_time`] tried for the balance over one foot,
 /// shortest first (see [`balance_time`]).
-const BALANCE_FACTORS: [f64; 7] = [1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0];
+const BALANCE_FACTORS: [f64; 5] = [1.0, 1.25, 1.5, 1.75, 2.0];
 
 /// The duration of the shift from between the feet to rest above one sole's centre (and
 /// back): the shortest of [`BALANCE_FACTORS`] × `shift_time` (whole ticks) whose ZMP (the
 /// linear inverted pendulum's of the quintic shift) keeps inside both soles' hull with the
-/// margin; the longest when none does. (A shift onto a point must overshoot it: the ZMP
-/// runs `z/g · ẍ` past the CoM while it decelerates.)
+/// margin, and on the outer side inside the foot's own sole with the margin; the longest
+/// when none does (the planner then holds the ZMP at the sole's edge). A shift onto a
+/// point must overshoot it: the ZMP runs `z/g · ẍ` past the CoM while it decelerates,
+/// and the foot's centre lies on the hull's inner box when the margin is a quarter of
+/// the hull's half width.
 pub(super) fn balance_time(p: &SequencerParams, g: f64) -> Result<f64, SequencerError> {
     let w = p.stance_width;
     let box_ = SupportPolygon::double_support([0.0, 0.5 * w], [0.0, -0.5 * w], &p.sole, [0.0, 0.0])
         .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))?;
-    let b = inside(&box_, p.zmp_margin);
+    let mut b = inside(&box_, p.zmp_margin);
+    // The right foot's sole about the midpoint: its inner part bounds the overshoot.
+    b[1][0] = -0.5 * w + inside(&p.sole, p.zmp_margin)[1][0];
     let mut t = p.shift_time;
     for k in BALANCE_FACTORS {
         t = ((p.shift_time * k / p.dt).round() * p.dt).max(p.dt);

@@ -647,3 +647,40 @@ fn a_bad_jump_command_is_refused_naming_its_field() {
         "{e:?}"
     );
 }
+
+/// A support entered from a stand (the one-leg balance before a jump) is not a touchdown:
+/// the planner tells its host so (`Touchdown::after_flight`), and a host restarting its
+/// supports from the measured CoM only at touchdowns leaves it on its design. (Regression:
+/// restarted from the measured CoM, 2.4 cm off after the balance in physics, the commanded
+/// jump's lift phase left the sole's reach and the robot fell.)
+#[test]
+fn a_support_entered_from_a_stand_is_not_a_touchdown() {
+    let mut s = Sequencer::new(body(), SequencerParams::default()).unwrap();
+    let mut seen = Vec::new();
+    for k in 0..10_000u64 {
+        if k == 200 {
+            s.command(JUMPS[0].1).unwrap();
+        }
+        let before = s.current().phase;
+        s.advance_with([0.0; 2], &mut |td: &Touchdown| {
+            seen.push((before, td.after_flight));
+            None
+        })
+        .unwrap();
+    }
+    // The lift (from the balance's stand), the set-down (from the rise's support), the
+    // first takeoff (from the lift) and the two landings (after flights).
+    assert!(seen.contains(&(Some(PhaseLabel::Stand), false)), "{seen:?}");
+    assert_eq!(
+        seen.iter()
+            .filter(|(p, a)| *a && *p == Some(PhaseLabel::Flight))
+            .count(),
+        2,
+        "{seen:?}"
+    );
+    assert!(
+        seen.iter()
+            .all(|(p, a)| *a == (*p == Some(PhaseLabel::Flight))),
+        "{seen:?}"
+    );
+}
