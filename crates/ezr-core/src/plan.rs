@@ -576,7 +576,8 @@ impl<const N: usize> Plan<N> {
     /// after it every foothold and planted foot moves, and a swing motion moves once its
     /// foot has landed or stood on a moved position (a swing that began from where the
     /// foot was before stays as it was, so no reference jumps). A foot held off the CoM
-    /// ([`FootMotion::Tucked`]) moves with the CoM anyway. Heights and durations are
+    /// ([`FootMotion::Tucked`]) moves with the CoM anyway, and so does a swing that starts
+    /// from there (a free foot set down after one-legged jumps). Heights and durations are
     /// unchanged, so the plan stays valid. O(N).
     pub fn translate_from(&mut self, flight: usize, d: [f64; 2]) {
         let mut anchored = [false; 2];
@@ -610,6 +611,9 @@ impl<const N: usize> Plan<N> {
                         *x = x.shifted(d[0]);
                         *y = y.shifted(d[1]);
                     }
+                    // Held off the CoM, it moves with it: a swing from there (setting a
+                    // free foot down after one-legged jumps) starts where it now is.
+                    FootMotion::Tucked(_) => anchored[f] = true,
                     _ => {}
                 }
             }

@@ -516,8 +516,16 @@ impl Linear {
         };
         let base = end(s0, n0)?;
         // Central steps of 1 mm and 1 cm/s: the maps are linear for a point mass, and the
-        // body's inertia terms are smooth about the motion.
-        let h = [1e-3, 1e-3, 1e-2, 1e-2];
+        // body's inertia terms are smooth about the motion. Over a long phase a step grows
+        // like the pendulum's cosh(t / √(z/g)) (a 2.1 s stand: ×900, out of the chart's
+        // range): the steps are divided by that growth.
+        let growth = if z0.p > 0.0 && g > 0.0 {
+            (duration / (z0.p / g).sqrt()).cosh().clamp(1.0, 1e4)
+        } else {
+            1.0
+        };
+        let h = [1e-3, 1e-3, 1e-2, 1e-2].map(|x| x / growth);
+        let hk = 1e-3 / growth;
         let mut a = Matrix4::zeros();
         for i in 0..4 {
             let (mut up, mut down) = (s0, s0);
@@ -529,9 +537,9 @@ impl Linear {
         for j in 0..KNOTS {
             for axis in 0..2 {
                 let (mut up, mut down) = (*n0, *n0);
-                up[j][axis] += 1e-3;
-                down[j][axis] -= 1e-3;
-                k[j][axis] = (end(s0, &up)? - end(s0, &down)?) / 2e-3;
+                up[j][axis] += hk;
+                down[j][axis] -= hk;
+                k[j][axis] = (end(s0, &up)? - end(s0, &down)?) / (2.0 * hk);
             }
         }
         let mut b = Matrix4::zeros();

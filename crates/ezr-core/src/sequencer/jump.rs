@@ -279,23 +279,28 @@ impl JumpMaps {
 
 /// Multiples of [`SequencerParams::shift_time`] tried for the balance over one foot,
 /// shortest first (see [`balance_time`]).
-const BALANCE_FACTORS: [f64; 5] = [1.0, 1.25, 1.5, 1.75, 2.0];
+const BALANCE_FACTORS: [f64; 9] = [1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0];
 
 /// The duration of the shift from between the feet to rest above one sole's centre (and
 /// back): the shortest of [`BALANCE_FACTORS`] × `shift_time` (whole ticks) whose ZMP (the
 /// linear inverted pendulum's of the quintic shift) keeps inside both soles' hull with the
-/// margin, and on the outer side inside the foot's own sole with the margin; the longest
-/// when none does (the planner then holds the ZMP at the sole's edge). A shift onto a
-/// point must overshoot it: the ZMP runs `z/g · ẍ` past the CoM while it decelerates,
-/// and the foot's centre lies on the hull's inner box when the margin is a quarter of
-/// the hull's half width.
+/// margin, and runs past the foot's centre by at most the margin's share of the sole's
+/// half width; the longest when none does (the planner then holds the ZMP at the sole's
+/// edge). A shift onto a point must overshoot it (the ZMP runs `z/g · ẍ` past the CoM
+/// while it decelerates), and the overshoot comes out of the room the margin keeps for
+/// the stabilizers: on the shipped robot's sole (±3 cm across after the control's own
+/// margin), 1.225 s overshot by 1.6 cm and the robot, whose ZMP the stabilizers hold to
+/// about 2 cm, tipped over the sole's outer edge and fell shifting back after its jumps;
+/// 1.4 s (1 cm) stood, tipping 14 % of its support samples; the margin's 7.5 mm takes
+/// 1.75 s.
 pub(super) fn balance_time(p: &SequencerParams, g: f64) -> Result<f64, SequencerError> {
     let w = p.stance_width;
     let box_ = SupportPolygon::double_support([0.0, 0.5 * w], [0.0, -0.5 * w], &p.sole, [0.0, 0.0])
         .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))?;
     let mut b = inside(&box_, p.zmp_margin);
-    // The right foot's sole about the midpoint: its inner part bounds the overshoot.
-    b[1][0] = -0.5 * w + inside(&p.sole, p.zmp_margin)[1][0];
+    // The right foot's centre about the midpoint, less the margin's share of its sole.
+    let half = 0.5 * (p.sole.y_max - p.sole.y_min);
+    b[1][0] = -0.5 * w + p.sole.y_min + half - p.zmp_margin * half;
     let mut t = p.shift_time;
     for k in BALANCE_FACTORS {
         t = ((p.shift_time * k / p.dt).round() * p.dt).max(p.dt);
@@ -385,7 +390,7 @@ impl Sequencer {
     }
 
     /// The requested vertical gait, its shape and its flight time (clamped to the shape's
-    /// longest, with the limit met).
+    /// longest, with the limit met; whole ticks, the nearest).
     fn vertical(&self) -> (Vertical, JumpShape, f64, Option<Limit>) {
         let (kind, tf) = match self.requested {
             GaitCommand::Hop { flight_time, .. } => (Vertical::Hop, flight_time),
@@ -396,8 +401,11 @@ impl Sequencer {
             Vertical::Jump => self.params.jump,
             Vertical::Hop => self.params.hop,
         };
+        // Flights last whole ticks: the nearest to the command (at least one).
+        let dt = self.params.dt;
+        let ticks = |t: f64| ((t / dt).round()).max(1.0) * dt;
         if tf > shape.max_flight_time {
-            let t = shape.max_flight_time;
+            let t = ticks(shape.max_flight_time);
             (
                 kind,
                 shape,
@@ -405,7 +413,7 @@ impl Sequencer {
                 Some(Limit::FlightTimeClamped { flight_time: t }),
             )
         } else {
-            (kind, shape, tf, None)
+            (kind, shape, ticks(tf), None)
         }
     }
 

@@ -558,6 +558,27 @@ fn a_flight_time_beyond_the_longest_is_clamped_and_off_nominal_ones_stay_vertica
         lo.com.v
     );
     assert_standing_at_rest(out.last().unwrap());
+    // A flight time between ticks flies the nearest whole number of them (0.1039 s:
+    // 104 ticks), off the maps' nominal 0.12 s, still straight up.
+    let cmds = [(
+        0,
+        GaitCommand::Jump {
+            flight_time: 0.12 * 0.75f64.sqrt(),
+            count: 1,
+        },
+    )];
+    let (_, out, status) = run(body(), &cmds, 8_000);
+    let fl = flights(&out);
+    assert_eq!(fl.len(), 1);
+    assert_eq!(fl[0].1, 104);
+    assert!(status.iter().all(|st| st.limit.is_none()));
+    let lo = &out[fl[0].0];
+    assert!(
+        lo.com.v[0].abs() < 1e-3 && lo.com.v[1].abs() < 1e-3,
+        "{:?}",
+        lo.com.v
+    );
+    assert_standing_at_rest(out.last().unwrap());
 }
 
 /// A jump commanded while running: the run stops (a landing stance), the robot stands,
