@@ -120,9 +120,10 @@ pub struct ControlGains {
     pub observer: f64,
     /// Angular-trajectory stabilizer (off in the run: see [`crate::task::Config::new`]).
     pub angular: AngularStabilizer,
-    /// Angular-trajectory stabilizer of the phases that no touchdown restarts from the
-    /// measured state: stands (about the stand's origin) and single supports entered from
-    /// a stand (the one-leg balance before a commanded jump); `angular` acts in the others.
+    /// Angular-trajectory stabilizer of stands (about the stand's origin) and of supports
+    /// designed to start and end with the CoM horizontally at rest (a commanded gait's
+    /// one-leg balance, its jumps' and hops' supports); `angular` acts in the others (a
+    /// running stance, a push-off, a landing for a stop, every support of a fixed gait).
     /// The same gains as `angular` by default; the run's control turns `angular` off and
     /// keeps this. Without it the commanded jump's balance over one foot fell on the
     /// shipped robot: the loaded leg's servos sagged, the base rolled 6.6° outward and the
@@ -144,6 +145,16 @@ pub struct ControlGains {
     pub force: ForceControl,
     /// Foot torque control of the stance foot.
     pub foot: FootTorqueControl,
+    /// Foot torque control of a support designed to start and end with the CoM
+    /// horizontally at rest (as [`rest_angular`](Self::rest_angular)); `foot` acts in the
+    /// others. The jump's
+    /// (integrating at the servos' `kp / kd`) by default; the run's control makes `foot`
+    /// deadbeat from touchdown and keeps this. With the deadbeat control in those
+    /// supports the shipped robot's commanded two jumps (stand, jump twice, stand) ended in
+    /// a fall, the CoM drifting 10.7 cm sideways over the jumps and the stance sole's edge
+    /// loaded for 34 % of the support samples; with this one it stands: no fall, 0.11 cm
+    /// drift, 18.8 % at the edge, ZMP error RMS 39.2 → 28.2 mm, CoM 29.2 → 12.8 mm.
+    pub rest_foot: FootTorqueControl,
     /// Start each support phase of a periodic gait (one with an orbit target: running)
     /// from the measured CoM state, so that the planner's deadbeat stride correction acts
     /// on the robot (see `Planner::advance_with`).
@@ -248,6 +259,7 @@ impl ControlGains {
         g.rest_angular.gain = 0.0;
         g.force.rate = 0.0;
         g.foot.rate = 0.0;
+        g.rest_foot.rate = 0.0;
         g.touchdown_reshoot = false;
         g.touchdown_reset = false;
         g.touchdown_on_contact = false;
@@ -342,6 +354,12 @@ impl Default for ControlGains {
             },
             // The default robot's (see `FootTorqueControl`): its servos' kp / kd = 20000 /
             // 200, its pendulum time, its landing time.
+            rest_foot: FootTorqueControl {
+                rate: 100.0,
+                time_constant: DEFAULT_PENDULUM_TIME,
+                after_touchdown: 0.1,
+                limit: 400.0,
+            },
             foot: FootTorqueControl {
                 rate: 100.0,
                 time_constant: DEFAULT_PENDULUM_TIME,
@@ -548,10 +566,12 @@ pub struct Controller<const N: usize> {
     /// The angular-trajectory stabilizer's integral of the tilt error (tan θ · 1, support
     /// axes; see [`AngularStabilizer`]).
     tilt_int: [f64; 2],
-    /// Whether the support running was entered from a flight (its plan restarts from the
-    /// measured touchdown, [`ControlGains::angular`] acts), not from a stand
-    /// ([`ControlGains::rest_angular`]).
-    restarted: bool,
+    /// Whether the support running is designed to start and end with the CoM horizontally
+    /// at rest (its orbit target's touchdown and lift-off velocities zero: a commanded
+    /// gait's one-leg balance, a jump's or a hop's support):
+    /// [`ControlGains::rest_angular`] and [`ControlGains::rest_foot`] act, not
+    /// [`ControlGains::angular`] and [`ControlGains::foot`].
+    to_rest: bool,
     /// Time since this support phase's touchdown, s (infinite in the first, which starts
     /// on the ground).
     since_touchdown: f64,
@@ -589,7 +609,7 @@ impl<const N: usize> Controller<N> {
             attitude: None,
             ankle_int: [0.0; 2],
             tilt_int: [0.0; 2],
-            restarted: false,
+            to_rest: false,
             since_touchdown: f64::INFINITY,
             unloaded_in_flight: [false; 2],
         }
@@ -674,7 +694,11 @@ impl<const N: usize> Controller<N> {
         dt: f64,
         tau: &mut [f64],
     ) {
-        let g = self.gains.foot;
+        let g = if self.to_rest {
+            self.gains.rest_foot
+        } else {
+            self.gains.foot
+        };
         let Some(l) = model.legs.get(leg) else { return };
         let cop = feedback.foot_cop.get(leg).copied().flatten();
         let fz = feedback.foot_force.get(leg).copied().unwrap_or(0.0);
@@ -920,14 +944,17 @@ impl<const N: usize> Controller<N> {
         // per jump instead of 0.9 and the run fell: about the foothold the stabilizer also
         // holds the robot near where the plan puts it.
         let mut off = [0.0; 2];
-        if cur.phase != s.phase {
-            match s.phase {
-                Some(PhaseLabel::Stand) => self.restarted = false,
-                Some(PhaseLabel::Support) if cur.phase == Some(PhaseLabel::Flight) => {
-                    self.restarted = true
+        if cur.phase_index != s.phase_index {
+            self.to_rest = match self.planner.plan().phase(s.phase_index).map(|p| &p.kind) {
+                Some(ezr_core::plan::PhaseKind::Support { phase, .. }) => {
+                    phase.orbit().is_some_and(|o| {
+                        [o.touchdown[2], o.touchdown[3], o.liftoff[2], o.liftoff[3]]
+                            .iter()
+                            .all(|v| v.abs() < 1e-9)
+                    })
                 }
-                _ => {}
-            }
+                _ => false,
+            };
         }
         // About the stance foothold, or a stand's origin (the CoM less its support-frame
         // position).
@@ -944,10 +971,10 @@ impl<const N: usize> Controller<N> {
             let z_ref = s.com.p[2] - o[2];
             let z_meas = feedback.com[2] - o[2];
             if z_ref > 0.0 && z_meas > 0.0 {
-                let g = if s.support_foot.is_some() && self.restarted {
-                    self.gains.angular
-                } else {
+                let g = if s.support_foot.is_none() || self.to_rest {
                     self.gains.rest_angular
+                } else {
+                    self.gains.angular
                 };
                 let ti = g.integral_time;
                 let ki = if g.gain > 0.0 && ti > 0.0 && ti.is_finite() {

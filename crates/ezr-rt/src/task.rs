@@ -25,9 +25,10 @@ use std::fmt;
 
 /// Phases a scenario's plan may hold: [`ezr_core::gait::GAIT_PHASES`] (the capacity of
 /// every front end's fixed gaits: a run has 1 to
-/// [`MAX_STRIDES`](ezr_core::gait::MAX_STRIDES) strides here as in Python) and 32 more
+/// [`MAX_STRIDES`](ezr_core::gait::MAX_STRIDES) strides here as in Python) and 64 more
 /// for [`Scenario::Commands`]: the example timeline plans 66 phases on the shipped robot
-/// (three stands, a shift and a push-off, 27 strides, a landing and two stands).
+/// (three stands, a shift and a push-off, 27 strides, a landing and two stands), and with
+/// two jumps after it more than 96 on the second robot (its strides are shorter).
 pub const PLAN_PHASES: usize = ezr_core::gait::GAIT_PHASES + 32;
 
 /// Joint position servo: `τ = kp (q_ref − q) + kd (f q̇_ref − q̇) + τ_ff`, clamped to
@@ -195,14 +196,22 @@ impl Scenario {
 }
 
 /// The shipped example timeline (the commanded-gaits issue's, without its turn, which the
-/// sequencer does not do yet, and its jumps, which it plans but the simulated robot does
-/// not yet balance on one leg from standing: see `ezr-sim commands`'s notes in the
-/// README): stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop and stand.
-pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 4] = [
+/// sequencer does not do yet): stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop
+/// and stand, at 11.5 s jump twice on one leg (0.12 s flights, the paper's) and stand
+/// again. (The jump waits for the stop to settle: 3.4 s on the shipped robot; each 0.2 s
+/// of standing after that is a phase of the plan.)
+pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 5] = [
     (0.0, GaitCommand::Stand),
     (1.0, GaitCommand::Run { speed: 1.0 }),
     (4.0, GaitCommand::Run { speed: 1.5 }),
     (8.0, GaitCommand::Stand),
+    (
+        11.5,
+        GaitCommand::Jump {
+            flight_time: 0.12,
+            count: 2,
+        },
+    ),
 ];
 
 /// `timeline` with its run speeds and its flight times times `factor` (its times kept):
@@ -235,7 +244,7 @@ pub fn scaled_timeline(timeline: &CommandTimeline, factor: f64) -> CommandTimeli
 pub fn example_timeline() -> CommandTimeline {
     let mut t = CommandTimeline::new();
     for (at, c) in EXAMPLE_COMMANDS {
-        // Four commands in order: within the capacity and the ordering.
+        // Five commands in order: within the capacity and the ordering.
         let _ = t.push(at, c);
     }
     t
@@ -532,19 +541,27 @@ impl Config {
         // gait's is deadbeat from touchdown (see `Config::new`).
         c.commands_settle = sim.duration(c.commands_settle, c.dt);
         c.commands = scaled_timeline(&c.commands, sim.time);
-        if scenario.is_running() {
-            deadbeat_from_touchdown(&mut c.control.foot, c.dt);
-        } else {
-            if c.control.foot.rate > 0.0 && c.servo.kd > 0.0 {
-                c.control.foot.rate = c.servo.kp / c.servo.kd;
+        // A support entered from a stand keeps the jump's (see `ControlGains::rest_foot`).
+        for (foot, periodic) in [
+            (&mut c.control.foot, scenario.is_running()),
+            (&mut c.control.rest_foot, false),
+        ] {
+            if periodic {
+                deadbeat_from_touchdown(foot, c.dt);
+            } else {
+                if foot.rate > 0.0 && c.servo.kd > 0.0 {
+                    foot.rate = c.servo.kp / c.servo.kd;
+                }
+                foot.after_touchdown = c.landing_time;
             }
-            c.control.foot.after_touchdown = c.landing_time;
         }
         let pendulum = (c.stance.z_stand / ezr_core::body::STANDARD_GRAVITY).sqrt();
         c.control.foot.time_constant = pendulum;
+        c.control.rest_foot.time_constant = pendulum;
         c.control.angular.integral_time = pendulum;
         c.control.rest_angular.integral_time = pendulum;
         c.control.foot.limit = c.servo.max_torque;
+        c.control.rest_foot.limit = c.servo.max_torque;
         c.control.zmp.limit *= sim.length;
         c.sole_margin = c.control.zmp.limit;
         c.control.force.limit *= sim.length;
