@@ -136,6 +136,29 @@ def test_a_timeline_in_physics_from_standing_to_standing():
     assert np.hypot(*(r.com[-1, :2] - r.com[k, :2])) / (r.t[-1] - r.t[k]) < 0.05
 
 
+def test_a_commanded_jump_in_physics_flies_twice_and_stands_again():
+    """ezr.simulate("commands") with a jump from standing: two flights recomputed from the
+    measured contact forces (total GRF below 20 N for at least 50 ms), each within 10 % of
+    the commanded 0.12 s and straight up (the measured CoM moves less than 2 cm sideways
+    in the air), the metrics' own count and mean flight time equal to them, and the robot
+    standing on both feet at the end."""
+    r = ezr.simulate("commands", commands=[(0.0, "stand"), (0.5, "jump", {"flight_time": 0.12, "count": 2})])
+    m = r.metrics
+    assert not m["fell"] and m["ended_standing"], m["stop_reason"]
+    air = np.concatenate([[False], r.grf.sum(axis=1) < 20.0, [False]])
+    d = np.diff(air.astype(int))
+    starts, ends = np.nonzero(d == 1)[0], np.nonzero(d == -1)[0]
+    flights = [(a, b) for a, b in zip(starts, ends) if r.t[b - 1] - r.t[a] >= 0.05]
+    assert len(flights) == 2
+    durations = [r.t[b] - r.t[a] for a, b in flights]
+    for (a, b), tf in zip(flights, durations):
+        assert tf == pytest.approx(0.12, rel=0.1)
+        assert np.hypot(*(r.com[b, :2] - r.com[a, :2])) < 0.02
+    (c,) = [c for c in m["commands"] if c["gait"] == "jump"]
+    assert c["flights"] == 2 and c["count"] == 2
+    assert c["measured_flight_time_s"] == pytest.approx(np.mean(durations), abs=0.002)
+
+
 def test_commands_belong_to_the_commands_scenario():
     with pytest.raises(ezr.EzrError, match="commands"):
         ezr.simulate("run", commands=[(0.0, "stand")])

@@ -322,19 +322,25 @@ def test_on_talos_jumps_and_hops_meet_the_zmp_tipping_placement_and_com_targets(
 
 
 def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
-    """The commanded-gaits example (stand, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop;
-    speeds scaled by √λ, 1.01 and 1.51 m/s) on a robot we did not make, from standing on
-    the floor: no fall, each run command's steady strides within 10 % of its speed
-    (measured 0.919 and 1.457 m/s), the stop settled, ended standing on both feet, CoM
-    error RMS at most 10 mm (5.6) and every touchdown within 2 cm of its foothold (0.7 cm).
-    Its ZMP error RMS (20.8 mm) and tipping (2.1 %) miss the run's targets, as on the
-    shipped robots."""
+    """The commanded-gaits example (stand, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop,
+    at 11.5 s jump twice with 0.12 s flights; speeds and flight times scaled by √λ: 1.01
+    and 1.51 m/s, 0.121 s) on a robot we did not make, from standing on the floor: no
+    fall, each run command's steady strides within 10 % of its speed (measured 0.919 and
+    1.457 m/s) with its CoM error RMS at most 10 mm (4.5 and 6.0), the stop settled, both
+    jumps flown within 10 % of their flight time (0.117 s), ended standing on both feet,
+    every touchdown within 2 cm of its foothold (0.7 cm). Its ZMP error RMS (23.5 mm) and
+    tipping (5.4 %; the jump's span 27.2 mm, 10.5 %, CoM 10.9 mm) miss the targets, as on
+    the shipped robots."""
     m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"] and m["touchdowns_missed"] == 0
+    assert [c["gait"] for c in m["commands"]] == ["stand", "run", "run", "stand", "jump"]
     for c in m["commands"]:
         assert c["transition_s"] is not None, c
         if c["gait"] == "run":
             assert c["measured_speed_mps"] == pytest.approx(c["speed"], rel=0.1), c
-    assert m["com_error_rms_m"] <= 0.010
+            assert c["com_error_rms_m"] <= 0.010, c
+        if c["gait"] == "jump":
+            assert c["flights"] == c["count"] == 2, c
+            assert c["measured_flight_time_s"] == pytest.approx(c["flight_time"], rel=0.1), c
     assert m["touchdown_placement_error_max_m"] <= 0.02

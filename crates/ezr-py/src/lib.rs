@@ -1369,6 +1369,9 @@ fn simulate(
         e.set_item("count", r.count)?;
         e.set_item("flights", r.flights)?;
         e.set_item("measured_flight_time_s", r.measured_flight_time_s)?;
+        e.set_item("zmp_error_rms_m", r.tracking.zmp_error_rms_m)?;
+        e.set_item("tipping_fraction", r.tracking.tipping_fraction)?;
+        e.set_item("com_error_rms_m", r.tracking.com_error_rms_m)?;
         cmds.append(e)?;
     }
     d.set_item("commands", cmds)?;

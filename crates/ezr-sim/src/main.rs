@@ -189,11 +189,17 @@ fn commands_rows(name: &str, m: &Metrics) -> String {
             ),
             g => (g.to_string(), "-".to_string()),
         };
+        let tr = &c.tracking;
+        let mm = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{:.1}", v * 1e3));
         out += &format!(
-            "| {name:<10} | {:>6.2} | {cmd:<15} | {measured:>13} | {:>12} | {:>14} |\n",
+            "| {name:<10} | {:>6.2} | {cmd:<15} | {measured:>13} | {:>12} | {:>10} | {:>6} | {:>10} | {:>14} |\n",
             c.t,
             c.transition_s
                 .map_or_else(|| "never".to_string(), |v| format!("{v:.2}")),
+            mm(tr.zmp_error_rms_m),
+            tr.tipping_fraction
+                .map_or_else(|| "-".to_string(), |v| format!("{:.1}", v * 1e2)),
+            mm(tr.com_error_rms_m),
             if m.ended_standing { "yes" } else { "no" },
         );
     }
@@ -466,13 +472,13 @@ fn main() -> ExitCode {
     }
     if !commands.is_empty() {
         println!(
-            "Commands, measured (run: mean speed over the strides from the first within 10 % of the command to the next command; jump, hop: flights × mean flight time):"
+            "Commands, measured (run: mean speed over the strides from the first within 10 % of the command to the next command; jump, hop: flights × mean flight time; tracking from the command to the next):"
         );
         println!(
-            "| planner    | t s    | command         | measured      | transition s | ended standing |"
+            "| planner    | t s    | command         | measured      | transition s | ZMP rms mm | tip %  | CoM rms mm | ended standing |"
         );
         println!(
-            "|------------|--------|-----------------|---------------|--------------|----------------|"
+            "|------------|--------|-----------------|---------------|--------------|------------|--------|------------|----------------|"
         );
         for c in commands {
             print!("{c}");

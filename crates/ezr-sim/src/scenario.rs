@@ -229,6 +229,9 @@ pub struct CommandResult {
     /// A jump's or a hop's measured mean flight time, s (`None` without a flight, and for
     /// a stand or a run).
     pub measured_flight_time_s: Option<f64>,
+    /// The tracking metrics ([`crate::tracking::tracking`]) over the records from this
+    /// command's time to the next command's (to the end for the last).
+    pub tracking: Tracking,
 }
 
 impl Metrics {
@@ -274,6 +277,9 @@ impl Metrics {
                 "measured_speed_mps": c.measured_speed_mps, "transition_s": c.transition_s,
                 "flight_time": c.flight_time, "count": c.count, "flights": c.flights,
                 "measured_flight_time_s": c.measured_flight_time_s,
+                "zmp_error_rms_m": c.tracking.zmp_error_rms_m,
+                "tipping_fraction": c.tracking.tipping_fraction,
+                "com_error_rms_m": c.tracking.com_error_rms_m,
             })).collect::<Vec<_>>(),
         })
         .to_string()
@@ -420,7 +426,7 @@ pub(crate) fn finish(
     let mut m = metrics(model, &records, fell, flights_planned, drv.start_rpy());
     m.ended_standing = !fell && ended_standing(model, &records);
     if cfg.scenario == Scenario::Commands {
-        m.command_results = command_results(cfg, &records);
+        m.command_results = command_results(model, cfg, &records);
     }
     m.stop_reason = stop;
     m.commands = drv.digest();
@@ -460,7 +466,7 @@ fn ended_standing(model: &RobotModel, r: &[Record]) -> bool {
 }
 
 /// See [`Metrics::command_results`].
-fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
+fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
     use ezr_core::sequencer::GaitCommand;
     let air: Vec<bool> = r
         .iter()
@@ -486,6 +492,11 @@ fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
                 .filter(|s| r[s.0].t >= t && r[s.0].t < until)
                 .collect();
             let flights = in_span.len();
+            let (a, b) = (
+                r.partition_point(|x| x.t < t),
+                r.partition_point(|x| x.t < until),
+            );
+            let tracking = crate::tracking::tracking(model, &r[a..b.max(a)]);
             let settled_after = || {
                 // The last record of the span from which the CoM stays slow.
                 let ks: Vec<usize> = (0..r.len())
@@ -516,6 +527,7 @@ fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
                             .map(|i| stride_speed(span[i], span[span.len() - 1])),
                         transition_s: first.map(|i| r[span[i + 1]].t - t),
                         flights,
+                        tracking,
                         ..CommandResult::default()
                     }
                 }
@@ -524,6 +536,7 @@ fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
                     gait: "stand",
                     transition_s: settled_after(),
                     flights,
+                    tracking,
                     ..CommandResult::default()
                 },
                 GaitCommand::Jump { flight_time, count }
@@ -545,6 +558,7 @@ fn command_results(cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
                         flights,
                         measured_flight_time_s: (!durations.is_empty())
                             .then(|| durations.iter().sum::<f64>() / durations.len() as f64),
+                        tracking,
                         ..CommandResult::default()
                     }
                 }

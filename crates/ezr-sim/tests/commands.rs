@@ -1,11 +1,15 @@
 //! Commanded gaits in physics, from standing on the floor: the shipped example timeline
-//! (stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop; its speeds scaled by `√λ`
-//! on the second robot) on both shipped robots, checked from the measured motion: no fall,
-//! each run command's steady strides within 10 % of its speed, the stop settled, ending
-//! standing on both feet, the CoM and the touchdowns tracked as the tracking issue asks of
-//! a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm). Not checked here because they do not
-//! hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured 24.1 mm / 1.5 % and
-//! 19.5 mm / 1.3 %). Per stance on the shipped robot the ZMP error RMS grows with the
+//! (stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop, at 11.5 s jump twice on
+//! one leg; its speeds and flight times scaled by `√λ` on the second robot) on both
+//! shipped robots, checked from the measured motion: no fall, each run command's steady
+//! strides within 10 % of its speed, the stop settled, the jump's two flights measured
+//! within 10 % of the commanded flight time, ending standing on both feet, the CoM of each
+//! run command and the touchdowns tracked as the tracking issue asks of a run (CoM RMS ≤
+//! 10 mm, foot placement ≤ 2 cm). Not checked here because they do not hold yet: the run's
+//! ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured over the whole timeline 27.5 mm / 14.7 %
+//! on the shipped robot), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤ 5 mm, tipping
+//! ≤ 1 %: its commanded span reads 32.0 mm, 13.7 mm, 34.7 %; the one-leg balance before
+//! the first push, 37.6 mm and 16.3 mm, is the worst part, the landings 8-14 mm). Per stance on the shipped robot the ZMP error RMS grows with the
 //! speed: 16-24 mm up to 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm
 //! in the landing stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`)
 //! reads 24.2 mm and 1.3 % too, against 13 mm at its 1.07 m/s: the control at that speed,
@@ -23,19 +27,29 @@ fn check(model: &RobotModel) {
     assert_eq!(first.phase, Some(ezr_core::plan::PhaseLabel::Stand));
     assert!(first.measured.feet.iter().all(|f| f.force_z > 0.0));
     assert!(m.ended_standing, "{name}: did not end standing");
-    assert_eq!(m.command_results.len(), 4);
+    assert_eq!(m.command_results.len(), 5);
     for c in &m.command_results {
         match c.gait {
             "run" => {
                 let v = c.measured_speed_mps.unwrap_or(0.0);
                 assert!((v - c.speed).abs() <= 0.1 * c.speed, "{name}: {c:?}");
                 assert!(c.transition_s.is_some(), "{name}: {c:?}");
+                let com = c.tracking.com_error_rms_m.unwrap();
+                assert!(com <= 0.010, "{name}: {c:?}");
+            }
+            "jump" => {
+                assert_eq!(c.flights, c.count as usize, "{name}: {c:?}");
+                let tf = c.measured_flight_time_s.unwrap();
+                assert!(
+                    (tf - c.flight_time).abs() <= 0.1 * c.flight_time,
+                    "{name}: {c:?}"
+                );
+                assert!(c.transition_s.is_some(), "{name}: {c:?}");
             }
             _ => assert!(c.transition_s.is_some(), "{name}: {c:?}"),
         }
     }
     let t = &m.tracking;
-    assert!(t.com_error_rms_m.unwrap() <= 0.010, "{name}: {t:?}");
     assert!(
         t.touchdown_placement_error_max_m.unwrap() <= 0.02,
         "{name}: {t:?}"
