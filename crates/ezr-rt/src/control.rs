@@ -152,8 +152,10 @@ pub struct ControlGains {
     /// deadbeat from touchdown and keeps this. With the deadbeat control in those
     /// supports the shipped robot's commanded two jumps (stand, jump twice, stand) ended in
     /// a fall, the CoM drifting 10.7 cm sideways over the jumps and the stance sole's edge
-    /// loaded for 34 % of the support samples; with this one it stands: no fall, 0.11 cm
-    /// drift, 18.8 % at the edge, ZMP error RMS 39.2 → 28.2 mm, CoM 29.2 → 12.8 mm.
+    /// loaded for 34 % of the support samples; with this one it stands: no fall, 0.03 cm
+    /// drift, 18.9 % at the edge, ZMP error RMS 39.2 → 28.3 mm, CoM 29.2 → 12.3 mm
+    /// (measured with the 1.225 s balance of that day; with today's 1.75 s: 25.2 mm,
+    /// 12.7 %, 10.3 mm).
     pub rest_foot: FootTorqueControl,
     /// Start each support phase of a periodic gait (one with an orbit target: running)
     /// from the measured CoM state, so that the planner's deadbeat stride correction acts
