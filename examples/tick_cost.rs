@@ -137,7 +137,7 @@ fn main() -> ExitCode {
                 let p = ezr::rt::task::sequencer_params(&cfg);
                 let mut s = Sequencer::new(*start.planner.body(), p).map_err(|e| e.to_string())?;
                 let mut timeline = cfg.commands;
-                let duration = timeline.last_time() + cfg.commands_settle;
+                let duration = cfg.commands_duration();
                 let ticks = (duration / cfg.dt).round() as u64;
                 let mut k = 0u64;
                 while k < ticks {
