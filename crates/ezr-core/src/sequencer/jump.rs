@@ -348,15 +348,29 @@ impl Sequencer {
         Ok((phase, Tail::Balance(f), Self::world(end, o), 0.0, None))
     }
 
-    /// A support on `f` at standing height and rest over `lin`'s duration, the other foot
-    /// moving as `other`.
-    fn rest_on(&self, f: Foot, other: FootMotion) -> Result<(Phase, [f64; 4]), SequencerError> {
+    /// A support on `f` with the map `lin` and height schedule `z` that ends with the CoM
+    /// horizontally at rest above the sole's centre, the other foot moving as `other`; and
+    /// its designed world end state.
+    fn rest_on(
+        &self,
+        f: Foot,
+        lin: &Linear,
+        z: ZSchedule,
+        other: FootMotion,
+    ) -> Result<(Phase, [f64; 4]), SequencerError> {
         let fh = self.footholds[f.index()];
         let start = Self::rel(self.tail_end, fh);
-        let lin = self.shift;
         let (kn, orbit) = lin.design(start, [0.0; 4], &[[0.0; 2]; KNOTS]);
-        let phase = self.support_phase(&lin, lin.z, f, &kn, orbit, other)?;
+        let phase = self.support_phase(lin, z, f, &kn, orbit, other)?;
         Ok((phase, Self::world([0.0; 4], fh)))
+    }
+
+    /// The shape of the vertical gait `kind`.
+    fn shape(&self, kind: Vertical) -> JumpShape {
+        match kind {
+            Vertical::Jump => self.params.jump,
+            Vertical::Hop => self.params.hop,
+        }
     }
 
     /// Lift the other foot straight up, the CoM at rest above `f`.
@@ -365,7 +379,12 @@ impl Sequencer {
         let down = self.footholds[f.other().index()];
         let up = [down[0], down[1], down[2] + self.lift_height()];
         let d = self.shift.duration;
-        let (phase, end) = self.rest_on(f, piece(d, &rest_at(down), &rest_at(up))?)?;
+        let (phase, end) = self.rest_on(
+            f,
+            &self.shift,
+            self.shift.z,
+            piece(d, &rest_at(down), &rest_at(up))?,
+        )?;
         self.tuck = [
             up[0] - fh[0],
             up[1] - fh[1],
@@ -385,7 +404,12 @@ impl Sequencer {
             fh[2] + self.params.stand_height + t[2],
         ];
         let d = self.shift.duration;
-        let (phase, end) = self.rest_on(f, piece(d, &rest_at(up), &rest_at(down))?)?;
+        let (phase, end) = self.rest_on(
+            f,
+            &self.shift,
+            self.shift.z,
+            piece(d, &rest_at(up), &rest_at(down))?,
+        )?;
         Ok((phase, Tail::SetDown(f), end, 0.0, None))
     }
 
@@ -397,10 +421,7 @@ impl Sequencer {
             GaitCommand::Jump { flight_time, .. } => (Vertical::Jump, flight_time),
             _ => (self.vertical, self.jump_tf),
         };
-        let shape = match kind {
-            Vertical::Jump => self.params.jump,
-            Vertical::Hop => self.params.hop,
-        };
+        let shape = self.shape(kind);
         // Flights last whole ticks: the nearest to the command (at least one).
         let dt = self.params.dt;
         let ticks = |t: f64| ((t / dt).round()).max(1.0) * dt;
@@ -433,29 +454,17 @@ impl Sequencer {
             maps.first
         };
         let z = shape.schedule(self.params.stand_height, self.gravity, landed, Some(tf))?;
-        let fh = self.footholds[f.index()];
-        let start = Self::rel(self.tail_end, fh);
-        let (kn, orbit) = lin.design(start, [0.0; 4], &[[0.0; 2]; KNOTS]);
-        let phase = self.support_phase(&lin, z, f, &kn, orbit, FootMotion::Tucked(self.tuck))?;
+        let (phase, end) = self.rest_on(f, &lin, z, FootMotion::Tucked(self.tuck))?;
         self.jumps_left = self.jumps_left.saturating_sub(1);
         self.jump_tf = tf;
         self.vertical = kind;
-        Ok((
-            phase,
-            Tail::Takeoff(f),
-            Self::world([0.0; 4], fh),
-            0.0,
-            limit,
-        ))
+        Ok((phase, Tail::Takeoff(f), end, 0.0, limit))
     }
 
     /// The flight after a takeoff on `f`: the jumping foot lifts and lands back on its
     /// foothold (placed by eq. (23) from the lift-off), the free foot held off the CoM.
     pub(super) fn design_jump_flight(&mut self, f: Foot) -> Result<Designed, SequencerError> {
-        let shape = match self.vertical {
-            Vertical::Jump => self.params.jump,
-            Vertical::Hop => self.params.hop,
-        };
+        let shape = self.shape(self.vertical);
         let tf = self.jump_tf;
         let fh = self.footholds[f.index()];
         let half = 0.5 * tf;
@@ -483,10 +492,7 @@ impl Sequencer {
     /// After the last flight, landing on `f` and rising to rest at standing height.
     pub(super) fn design_rise(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let kind = self.vertical;
-        let shape = match kind {
-            Vertical::Jump => self.params.jump,
-            Vertical::Hop => self.params.hop,
-        };
+        let shape = self.shape(kind);
         let lin = self.jump_maps[kind.index()].last;
         let z = shape.schedule(
             self.params.stand_height,
@@ -494,17 +500,8 @@ impl Sequencer {
             Some(self.jump_tf),
             None,
         )?;
-        let fh = self.footholds[f.index()];
-        let start = Self::rel(self.tail_end, fh);
-        let (kn, orbit) = lin.design(start, [0.0; 4], &[[0.0; 2]; KNOTS]);
-        let phase = self.support_phase(&lin, z, f, &kn, orbit, FootMotion::Tucked(self.tuck))?;
-        Ok((
-            phase,
-            Tail::Perched(f),
-            Self::world([0.0; 4], fh),
-            0.0,
-            None,
-        ))
+        let (phase, end) = self.rest_on(f, &lin, z, FootMotion::Tucked(self.tuck))?;
+        Ok((phase, Tail::Perched(f), end, 0.0, None))
     }
 
     /// What a takeoff or a flight of the vertical gait applies.

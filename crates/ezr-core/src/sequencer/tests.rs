@@ -107,19 +107,8 @@ fn from_standing_it_runs_at_the_commanded_speeds_and_stops_standing_at_rest() {
     );
     // It started standing and ends standing at rest.
     let last = out.last().unwrap();
-    assert_eq!(last.phase, Some(PhaseLabel::Stand));
-    assert!(
-        last.com.v.iter().all(|v| v.abs() < 1e-3),
-        "{:?}",
-        last.com.v
-    );
-    let [l, r] = last.feet;
-    assert!((l[0] - r[0]).abs() < 1e-9 && l[2] == 0.0 && r[2] == 0.0);
-    assert!((l[1] - r[1] - 0.16).abs() < 1e-9);
-    let mid = [0.5 * (l[0] + r[0]), 0.5 * (l[1] + r[1])];
-    assert!((last.com.p[0] - mid[0]).abs() < 1e-3 && (last.com.p[1] - mid[1]).abs() < 1e-3);
-    assert!(last.feet_velocity.iter().flatten().all(|v| *v == 0.0));
-    assert!(l[0] > 7.0, "it ran {} m", l[0]);
+    assert_standing_at_rest(last);
+    assert!(last.feet[0][0] > 7.0, "it ran {} m", last.feet[0][0]);
     assert_eq!(s.status().applied, GaitCommand::Stand);
     // The ZMP was never clamped.
     assert!(out.iter().all(|x| !x.zmp_clamped));
@@ -429,6 +418,29 @@ fn flights(out: &[Sample]) -> Vec<(usize, usize)> {
     runs
 }
 
+/// One jump of `flight_time` s commanded from standing: the samples and statuses.
+fn one_jump(flight_time: f64) -> (Vec<Sample>, Vec<CommandStatus>) {
+    let cmds = [(
+        0,
+        GaitCommand::Jump {
+            flight_time,
+            count: 1,
+        },
+    )];
+    let (_, out, status) = run(body(), &cmds, 8_000);
+    (out, status)
+}
+
+/// A lift-off straight up: horizontal CoM speed below 1 mm/s.
+fn assert_vertical(lo: &Sample) {
+    assert!(
+        lo.com.v[0].abs() < 1e-3 && lo.com.v[1].abs() < 1e-3,
+        "tick {}: {:?}",
+        lo.tick,
+        lo.com.v
+    );
+}
+
 /// Standing at rest between the feet at `(0, ±0.08)`, both feet flat and still.
 fn assert_standing_at_rest(last: &Sample) {
     assert_eq!(last.phase, Some(PhaseLabel::Stand));
@@ -535,14 +547,7 @@ fn hops_bounce_between_flights_of_the_commanded_time() {
 #[test]
 fn a_flight_time_beyond_the_longest_is_clamped_and_off_nominal_ones_stay_vertical() {
     let max = JumpShape::jump().max_flight_time;
-    let cmds = [(
-        0,
-        GaitCommand::Jump {
-            flight_time: 0.5,
-            count: 1,
-        },
-    )];
-    let (_, out, status) = run(body(), &cmds, 8_000);
+    let (out, status) = one_jump(0.5);
     let fl = flights(&out);
     assert_eq!(fl.len(), 1);
     assert_eq!(fl[0].1, (max / DT).round() as usize);
@@ -551,33 +556,16 @@ fn a_flight_time_beyond_the_longest_is_clamped_and_off_nominal_ones_stay_vertica
             .iter()
             .any(|st| st.limit == Some(Limit::FlightTimeClamped { flight_time: max }))
     );
-    let lo = &out[fl[0].0];
-    assert!(
-        lo.com.v[0].abs() < 1e-3 && lo.com.v[1].abs() < 1e-3,
-        "{:?}",
-        lo.com.v
-    );
+    assert_vertical(&out[fl[0].0]);
     assert_standing_at_rest(out.last().unwrap());
     // A flight time between ticks flies the nearest whole number of them (0.1039 s:
     // 104 ticks), off the maps' nominal 0.12 s, still straight up.
-    let cmds = [(
-        0,
-        GaitCommand::Jump {
-            flight_time: 0.12 * 0.75f64.sqrt(),
-            count: 1,
-        },
-    )];
-    let (_, out, status) = run(body(), &cmds, 8_000);
+    let (out, status) = one_jump(0.12 * 0.75f64.sqrt());
     let fl = flights(&out);
     assert_eq!(fl.len(), 1);
     assert_eq!(fl[0].1, 104);
     assert!(status.iter().all(|st| st.limit.is_none()));
-    let lo = &out[fl[0].0];
-    assert!(
-        lo.com.v[0].abs() < 1e-3 && lo.com.v[1].abs() < 1e-3,
-        "{:?}",
-        lo.com.v
-    );
+    assert_vertical(&out[fl[0].0]);
     assert_standing_at_rest(out.last().unwrap());
 }
 
