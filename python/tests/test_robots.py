@@ -328,9 +328,9 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     fall, each run command's steady strides within 10 % of its speed (measured 0.919 and
     1.457 m/s) with its CoM error RMS at most 10 mm (4.5 and 6.0), the stop settled, both
     jumps flown within 10 % of their flight time (0.117 s), ended standing on both feet,
-    every touchdown within 2 cm of its foothold (0.7 cm). Its ZMP error RMS (23.5 mm) and
-    tipping (5.4 %; the jump's span 27.2 mm, 10.5 %, CoM 10.9 mm) miss the targets, as on
-    the shipped robots."""
+    every touchdown within 2 cm of its foothold (0.7 cm), the whole timeline's CoM error
+    RMS at most 10 mm (7.4). Its ZMP error RMS (21.7 mm) and tipping (4.3 %; the jump's
+    span 23.2 mm, 7.6 %, CoM 9.5 mm) miss the targets, as on the shipped robots."""
     m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"] and m["touchdowns_missed"] == 0
@@ -344,3 +344,4 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
             assert c["flights"] == c["count"] == 2, c
             assert c["measured_flight_time_s"] == pytest.approx(c["flight_time"], rel=0.1), c
     assert m["touchdown_placement_error_max_m"] <= 0.02
+    assert m["com_error_rms_m"] <= 0.010

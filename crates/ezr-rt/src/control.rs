@@ -157,6 +157,13 @@ pub struct ControlGains {
     /// (measured with the 1.225 s balance of that day; with today's 1.75 s: 25.2 mm,
     /// 12.7 %, 10.3 mm).
     pub rest_foot: FootTorqueControl,
+    /// DCM feedback of a support at rest (as [`rest_angular`](Self::rest_angular)): the
+    /// foot torque control drives the centre of pressure to the plan's ZMP plus this gain
+    /// times the measured divergent component of motion's error `ξ − ξ_plan` (`ξ = c +
+    /// ċ / ω`). With the linear pendulum's `ξ̇ = ω (ξ − p)`, the error then decays at
+    /// `ω (k − 1)`: the default 2 decays it with the pendulum's own time `1 / ω`, derived,
+    /// not swept; 0 disables it.
+    pub rest_dcm_gain: f64,
     /// Start each support phase of a periodic gait (one with an orbit target: running)
     /// from the measured CoM state, so that the planner's deadbeat stride correction acts
     /// on the robot (see `Planner::advance_with`).
@@ -262,6 +269,7 @@ impl ControlGains {
         g.force.rate = 0.0;
         g.foot.rate = 0.0;
         g.rest_foot.rate = 0.0;
+        g.rest_dcm_gain = 0.0;
         g.touchdown_reshoot = false;
         g.touchdown_reset = false;
         g.touchdown_on_contact = false;
@@ -356,6 +364,7 @@ impl Default for ControlGains {
             },
             // The default robot's (see `FootTorqueControl`): its servos' kp / kd = 20000 /
             // 200, its pendulum time, its landing time.
+            rest_dcm_gain: 2.0,
             rest_foot: FootTorqueControl {
                 rate: 100.0,
                 time_constant: DEFAULT_PENDULUM_TIME,
@@ -733,6 +742,36 @@ impl<const N: usize> Controller<N> {
                 *t += self.ankle_int[j];
             }
         }
+    }
+
+    /// The foot torque control's target in a support at rest ([`ControlGains::rest_dcm_gain`]):
+    /// the plan's ZMP `zmp` (about the sole centre, world axes, m) moved by the gain times
+    /// the measured divergent component of motion's error, `ξ = c + ċ / ω`, `ω = √(g / z)`
+    /// at the planned height above the stance foothold.
+    fn dcm_target(
+        &self,
+        s: &Sample,
+        feedback: &Feedback,
+        f: ezr_core::plan::Foot,
+        zmp: [f64; 2],
+    ) -> [f64; 2] {
+        let k = self.gains.rest_dcm_gain;
+        let z = s.com.p[2] - s.feet[f.index()][2];
+        let g = self.planner.body().gravity();
+        if !(k > 0.0 && z > 0.0 && g > 0.0) {
+            return zmp;
+        }
+        let w = (g / z).sqrt();
+        let mut out = zmp;
+        for (i, o) in out.iter_mut().enumerate() {
+            let xi = feedback.com[i] + feedback.com_velocity[i] / w;
+            let xi_ref = s.com.p[i] + s.com.v[i] / w;
+            let v = *o + k * (xi - xi_ref);
+            if v.is_finite() {
+                *o = v;
+            }
+        }
+        out
     }
 
     /// The measured CoM state to restart a flight just entered from, and the foothold shift
@@ -1236,6 +1275,11 @@ impl<const N: usize> Controller<N> {
                 let sole = target.soles[f.index()].translation.vector;
                 let point = sole + Vector3::new(z[0], z[1], 0.0);
                 stance_torques(model, &self.data, f.index(), &point, &force, tau);
+                let z = if self.to_rest {
+                    self.dcm_target(&s, feedback, f, z)
+                } else {
+                    z
+                };
                 self.foot_torque(model, feedback, f.index(), z, dt, tau);
             }
         }

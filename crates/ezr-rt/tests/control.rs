@@ -652,3 +652,88 @@ fn a_stand_pulls_a_measured_com_error_back_with_the_run_gains() {
         }
     }
 }
+
+/// The shipped robot's point-mass plan of a jump commanded from standing (its balance
+/// over the right foot, the other foot lifting, ...), as `stand` builds its stands.
+fn jump_from_standing() -> Planner<16> {
+    use ezr_core::sequencer::{GaitCommand, SequencerParams, Timeline, plan_timeline};
+    let m = robot();
+    let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
+    let p = SequencerParams {
+        stance_width: 0.18,
+        stand_height: 0.72,
+        z_nominal: 0.74,
+        ..SequencerParams::default()
+    };
+    let mut t = Timeline::<1>::new();
+    t.push(
+        0.0,
+        GaitCommand::Jump {
+            flight_time: 0.12,
+            count: 1,
+        },
+    )
+    .unwrap();
+    Planner::new(body, plan_timeline::<16, 1>(body, p, &t, 12.0).unwrap()).unwrap()
+}
+
+/// Regression: in the one-leg balance before a commanded jump the foot torque control
+/// drove the centre of pressure to the plan's ZMP while the CoM swayed ±2 cm about the
+/// foot, pushing it further off (in physics, a third of the jump's support samples at the
+/// sole's edge). In a support at rest its target is the plan's ZMP plus
+/// `rest_dcm_gain` × the measured DCM error: the same robot measured 5 mm to the left of
+/// its plan gets other ankle torques than measured on it, and with the gain at 0 the
+/// same (the CoM stabilizer off in both, so the DCM feedback is the only difference).
+#[test]
+fn a_support_at_rest_drives_the_centre_of_pressure_by_the_dcm_error() {
+    for (k, differs) in [(2.0, true), (0.0, false)] {
+        let gains = ControlGains {
+            rest_dcm_gain: k,
+            rest_angular: ezr_rt::control::AngularStabilizer {
+                gain: 0.0,
+                ..ControlGains::default().rest_angular
+            },
+            ..ControlGains::default()
+        };
+        let (mut on, mut off) = (
+            Rig::new(jump_from_standing(), gains),
+            Rig::new(jump_from_standing(), gains),
+        );
+        let mut prev = *on.ctl.planner.current();
+        let mut in_support = 0;
+        let mut taus = None;
+        for _ in 0..6000 {
+            let loaded = if prev.support_foot.is_some() {
+                [0.0, prev.grf_z]
+            } else {
+                [0.5 * prev.grf_z; 2]
+            };
+            let mut fb = exact(&prev, loaded);
+            fb.foot_cop = [Some([0.0, 0.0]); 2];
+            let mut moved = fb;
+            if prev.phase == Some(PhaseLabel::Support) {
+                in_support += 1;
+                moved.com[1] += 0.005;
+            }
+            let a = on.tick(&moved).unwrap();
+            off.tick(&fb).unwrap();
+            // 0.2 s into the lift: past the foot control's landing time.
+            if in_support == 200 {
+                taus = Some((on.tau.clone(), off.tau.clone()));
+                break;
+            }
+            prev = a.sample;
+        }
+        let (a, b) = taus.expect("no support phase reached");
+        let d = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        if differs {
+            assert!(d > 1.0, "k = {k}: torques differ by {d} N m");
+        } else {
+            assert!(d < 1e-9, "k = {k}: torques differ by {d} N m");
+        }
+    }
+}

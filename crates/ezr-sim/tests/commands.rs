@@ -3,13 +3,14 @@
 //! one leg; its speeds and flight times scaled by `√λ` on the second robot) on both
 //! shipped robots, checked from the measured motion: no fall, each run command's steady
 //! strides within 10 % of its speed, the stop settled, the jump's two flights measured
-//! within 10 % of the commanded flight time, ending standing on both feet, the CoM of each
-//! run command and the touchdowns tracked as the tracking issue asks of a run (CoM RMS ≤
-//! 10 mm, foot placement ≤ 2 cm). Not checked here because they do not hold yet: the run's
-//! ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured over the whole timeline 27.5 mm / 14.7 %
-//! on the shipped robot), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤ 5 mm, tipping
-//! ≤ 1 %: its commanded span reads 32.0 mm, 13.7 mm, 34.7 %; the one-leg balance before
-//! the first push, 37.6 mm and 16.3 mm, is the worst part, the landings 8-14 mm). Per stance on the shipped robot the ZMP error RMS grows with the
+//! within 10 % of the commanded flight time, ending standing on both feet, the CoM (of the
+//! whole timeline and of each run command) and the touchdowns tracked as the tracking
+//! issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm). Not checked here because
+//! they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured over the
+//! whole timeline 21.8 mm / 1.9 % on the shipped robot, 20.7 mm / 7.9 % on the second),
+//! and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤ 5 mm, tipping ≤ 1 %: its commanded
+//! span reads 17.9 mm, 8.3 mm, 2.5 % on the shipped robot and 22.6 mm, 10.4 mm, 19.0 % on
+//! the second). Per stance on the shipped robot the ZMP error RMS grows with the
 //! speed: 16-24 mm up to 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm
 //! in the landing stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`)
 //! reads 24.2 mm and 1.3 % too, against 13 mm at its 1.07 m/s: the control at that speed,
@@ -50,6 +51,7 @@ fn check(model: &RobotModel) {
         }
     }
     let t = &m.tracking;
+    assert!(t.com_error_rms_m.unwrap() <= 0.010, "{name}: {t:?}");
     assert!(
         t.touchdown_placement_error_max_m.unwrap() <= 0.02,
         "{name}: {t:?}"
