@@ -277,8 +277,9 @@ impl Frames {
             );
         }
         if plan.zmp_valid != 0 {
+            // The planned ZMP is world already, on the stance sole's ground.
             let s = plan.stance_sole;
-            let z = Vector3::new(s[0] + plan.zmp_ref[0], s[1] + plan.zmp_ref[1], s[2]);
+            let z = Vector3::new(plan.zmp_ref[0], plan.zmp_ref[1], s[2]);
             push(
                 &mut e,
                 "spheres",
@@ -335,5 +336,43 @@ impl Frames {
         );
         let markers = json!({"deletions": [], "entities": [Value::Object(e)]});
         [tf, tf_plan, markers]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression: the planned ZMP marker was drawn at the stance sole plus the (already
+    /// world) planned ZMP, twice the foothold away from where the plan put it.
+    #[test]
+    fn the_planned_zmp_marker_is_where_the_plan_puts_it() {
+        let mut frames = Frames::new(RobotModel::default_robot().unwrap());
+        let plan = PlanTelemetry {
+            zmp_valid: 1,
+            stance_sole: [1.0, -0.09, 0.0],
+            zmp_ref: [1.01, -0.08],
+            ..PlanTelemetry::default()
+        };
+        let [_, _, markers] = frames.tick(
+            0,
+            &SensorFrame::default(),
+            &JointCommand::default(),
+            &plan,
+            None,
+        );
+        let spheres = markers["entities"][0]["spheres"].as_array().unwrap();
+        let at = |s: &Value| {
+            let p = &s["pose"]["position"];
+            [
+                p["x"].as_f64().unwrap(),
+                p["y"].as_f64().unwrap(),
+                p["z"].as_f64().unwrap(),
+            ]
+        };
+        assert!(
+            spheres.iter().any(|s| at(s) == [1.01, -0.08, 0.0]),
+            "{spheres:?}"
+        );
     }
 }

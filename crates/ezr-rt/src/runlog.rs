@@ -262,8 +262,9 @@ pub fn loop_messages(e: &LogEntry, names: &[String]) -> [Option<serde_json::Valu
             "stance_sole": (p.zmp_valid != 0).then_some(p.stance_sole),
             "grf_ref": p.grf_ref,
             "zmp_cmd": (p.zmp_valid != 0).then_some(p.zmp_cmd),
-            "zmp_ref_world": (p.zmp_valid != 0)
-                .then(|| [p.stance_sole[0] + p.zmp_ref[0], p.stance_sole[1] + p.zmp_ref[1]]),
+            // `zmp_ref` is world already (see `PlanTelemetry::zmp_ref`); this key once added
+            // the stance sole to it a second time.
+            "zmp_ref_world": (p.zmp_valid != 0).then_some(p.zmp_ref),
             "com_cmd": p.com_cmd, "com_driven": p.com_driven, "feet_ref": p.feet_ref,
         })),
         Some(serde_json::json!({

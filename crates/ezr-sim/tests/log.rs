@@ -69,10 +69,17 @@ fn the_simulation_log_holds_every_tick_on_the_loop_topics_and_the_truth() {
                 assert!(close(&v["com_ref"], &r.com_ref), "{v}");
                 assert!(close(&v["com_cmd"], &r.com_cmd), "{v}");
                 match (r.zmp_ref, r.zmp_cmd) {
-                    (Some(zr), Some(zc)) => assert!(
-                        close(&v["zmp_ref"], &zr) && close(&v["zmp_cmd"], &zc),
-                        "{v}"
-                    ),
+                    (Some(zr), Some(zc)) => {
+                        assert!(
+                            close(&v["zmp_ref"], &zr) && close(&v["zmp_cmd"], &zc),
+                            "{v}"
+                        );
+                        // Regression: the world ZMP key added the stance sole to the
+                        // (already world) reference a second time.
+                        assert!(close(&v["zmp_ref_world"], &zr), "{v}");
+                        let sole = r.stance_sole.unwrap();
+                        assert!((zr[0] - sole[0]).hypot(zr[1] - sole[1]) < 0.2, "{v}");
+                    }
                     _ => assert!(v["zmp_ref"].is_null() && v["zmp_cmd"].is_null(), "{v}"),
                 }
                 assert_eq!(
