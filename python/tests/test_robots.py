@@ -329,8 +329,9 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     1.457 m/s) with its CoM error RMS at most 10 mm (4.5 and 6.0), the stop settled, both
     jumps flown within 10 % of their flight time (0.117 s), ended standing on both feet,
     every touchdown within 2 cm of its foothold (0.7 cm), the whole timeline's CoM error
-    RMS at most 10 mm (7.4). Its ZMP error RMS (21.7 mm) and tipping (4.3 %; the jump's
-    span 23.2 mm, 7.6 %, CoM 9.5 mm) miss the targets, as on the shipped robots."""
+    RMS at most 10 mm (7.4). Its ZMP error RMS (26.3 mm over support and stand samples)
+    and tipping (2.9 %; the jump's span 30.7 mm, 4.0 %, CoM 9.5 mm) miss the targets, as
+    on the shipped robots."""
     m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"] and m["touchdowns_missed"] == 0

@@ -1109,8 +1109,8 @@ fn plan_commands(
 /// plan before any feedback moved it (no stabilizer correction); zmp_cmd (N×2, the ZMP
 /// the planner was driven with: planned plus the ZMP stabilizer's correction), com_cmd
 /// (N×3, the CoM target given to the IK); feet_ref (N×2×3, the planned sole centres);
-/// foothold (N×3, the plan's stance sole centre,
-/// world, m, 0 in flight); grf (N×2, measured
+/// foothold (N×3, the plan's stance sole centre, in a stand the origin of its ZMP between
+/// the soles, world, m, 0 in flight); grf (N×2, measured
 /// vertical force per foot [left, right], N); grf_ref (N, planned, N); base_rpy (N×3,
 /// rad); q_ref, q (N×nq, rad); soles (N×2×3, measured sole centres, m); sole_yaw (N×2,
 /// measured sole headings, rad); angular_momentum (N×3, the simulated whole body's about

@@ -77,12 +77,12 @@ typedef struct {
     uint32_t version;
     uint32_t phase;            /* 0 none, 1 support, 2 flight, 3 stand */
     int32_t support_foot;      /* 0 left, 1 right, -1 none */
-    uint32_t zmp_valid;
+    uint32_t zmp_valid;        /* 1: zmp_ref, zmp_cmd, stance_sole set (support or stand) */
     uint64_t command_sequence;
     double t;
     double com_ref[3];
     double zmp_ref[2];
-    double stance_sole[3];
+    double stance_sole[3];     /* the foothold; a stand's origin between the soles */
     double grf_ref;
     double zmp_cmd[2];         /* zmp_ref + the ZMP stabilizer's correction (v2) */
     double com_cmd[3];         /* the CoM target given to the IK (v2) */

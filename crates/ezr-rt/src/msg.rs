@@ -312,7 +312,7 @@ pub struct PlanTelemetry {
     pub phase: u32,
     /// Planned stance foot: 0 left, 1 right, −1 none (flight).
     pub support_foot: i32,
-    /// 1 when `zmp_ref`, `zmp_cmd` and `stance_sole` are set (support), 0 otherwise.
+    /// 1 when `zmp_ref`, `zmp_cmd` and `stance_sole` are set (support or stand), 0 otherwise.
     pub zmp_valid: u32,
     /// The sequence of the command published with this telemetry.
     pub command_sequence: u64,
@@ -325,7 +325,8 @@ pub struct PlanTelemetry {
     /// ZMP reference about the planned foothold, plus the whole-body shift of the
     /// planner's model (`PlannerKind::WholeBody`; zero otherwise).
     pub zmp_ref: [f64; 2],
-    /// Planned stance sole centre (the foothold), world, m (see `zmp_valid`).
+    /// Planned stance sole centre (the foothold; in a stand the stand's origin between the
+    /// soles), world, m (see `zmp_valid`).
     pub stance_sole: [f64; 3],
     /// Planned vertical ground reaction force, N.
     pub grf_ref: f64,

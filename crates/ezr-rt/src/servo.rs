@@ -625,9 +625,18 @@ impl Servo {
         p.com_driven = s.com.p;
         p.feet_ref = plan.feet;
         p.grf_ref = plan.grf_z;
-        match (plan.support_foot, plan.zmp, s.zmp) {
-            (Some(f), Some(z), Some(zc)) => {
-                let sole = plan.feet[f.index()];
+        // A stand's ZMP is about its frame's origin (the CoM less its stand-frame position).
+        let origin = match (plan.support_foot, plan.com_support) {
+            (Some(f), _) => Some(plan.feet[f.index()]),
+            (None, Some(rel)) if plan.phase == Some(PhaseLabel::Stand) => Some([
+                plan.com.p[0] - rel.p[0],
+                plan.com.p[1] - rel.p[1],
+                plan.com.p[2] - rel.p[2],
+            ]),
+            _ => None,
+        };
+        match (origin, plan.zmp, s.zmp) {
+            (Some(sole), Some(z), Some(zc)) => {
                 let d = cmd.zmp_shift;
                 p.zmp_valid = 1;
                 p.zmp_ref = [sole[0] + z[0] + d[0], sole[1] + z[1] + d[1]];

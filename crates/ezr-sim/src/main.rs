@@ -459,7 +459,7 @@ fn main() -> ExitCode {
         println!("{r}");
     }
     println!(
-        "Tracking, measured against the plan before feedback (ZMP over loaded support samples):"
+        "Tracking, measured against the plan before feedback (ZMP over loaded support and stand samples):"
     );
     println!(
         "| planner    | ZMP rms/max mm  | tip %  | CoM rms/max mm  | TD cm   | TD ms   | TD missed  |"

@@ -8,10 +8,11 @@
 //! contact forces is inside the support polygon by physics whatever the robot does.
 //!
 //! - **ZMP error**: `|measured − planned|` (world x-y) over the loaded support samples
-//!   (planned support, measured ZMP, vertical ground force at least
+//!   (planned support or stand, measured ZMP, vertical ground force at least
 //!   [`TRACKED_SUPPORT_SHARE`] of the weight).
 //! - **Tipping**: the share of those samples with the measured ZMP less than [`TIP_MARGIN`]
-//!   inside the stance sole's edge (or outside it), the real sole's position and heading.
+//!   inside the stance sole's edge (or outside it), the real sole's position and heading;
+//!   in a stand, inside the edge of both real soles' convex hull.
 //! - **CoM error**: `|measured − planned|` (3-D) over every tracked tick, flights included.
 //! - **Touchdowns**: at each planned touchdown (a planned flight followed by a support
 //!   phase) the planned stance foot's first loading ([`FOOT_LOADED_FORCE`] after a tick
@@ -95,21 +96,30 @@ pub fn tracking(model: &RobotModel, r: &[Record]) -> Tracking {
     let mut zmp = vec![];
     let mut tips = 0usize;
     for x in r {
-        let (Some(f), Some(z), Some(zr)) = (x.support_foot, x.measured.zmp, x.zmp_ref) else {
+        let (Some(z), Some(zr)) = (x.measured.zmp, x.zmp_ref) else {
             continue;
         };
+        let stand = x.phase == Some(PhaseLabel::Stand);
+        if x.support_foot.is_none() && !stand {
+            continue;
+        }
         let fz = x.measured.feet[0].force_z + x.measured.feet[1].force_z;
         if fz < TRACKED_SUPPORT_SHARE * weight {
             continue;
         }
         zmp.push((z[0] - zr[0]).hypot(z[1] - zr[1]));
-        // The measured ZMP in the real stance sole's frame (flat on the ground).
-        let leg = &model.legs[f.index()];
-        let c = x.soles[f.index()];
-        let (s, co) = x.sole_yaw[f.index()].sin_cos();
-        let (dx, dy) = (z[0] - c[0], z[1] - c[1]);
-        let (u, v) = (co * dx + s * dy, -s * dx + co * dy);
-        let inside = (0.5 * leg.sole_size[0] - u.abs()).min(0.5 * leg.sole_size[1] - v.abs());
+        let inside = match x.support_foot {
+            // The measured ZMP in the real stance sole's frame (flat on the ground).
+            Some(f) => {
+                let leg = &model.legs[f.index()];
+                let c = x.soles[f.index()];
+                let (s, co) = x.sole_yaw[f.index()].sin_cos();
+                let (dx, dy) = (z[0] - c[0], z[1] - c[1]);
+                let (u, v) = (co * dx + s * dy, -s * dx + co * dy);
+                (0.5 * leg.sole_size[0] - u.abs()).min(0.5 * leg.sole_size[1] - v.abs())
+            }
+            None => inside_hull(&sole_corners(model, x), z),
+        };
         if inside < TIP_MARGIN {
             tips += 1;
         }
@@ -144,6 +154,68 @@ pub fn tracking(model: &RobotModel, r: &[Record]) -> Tracking {
         touchdown_time_error_max_s: rms_max(&time).1,
         touchdowns,
     }
+}
+
+/// The corners of both real soles of `x` (world x-y, m), each sole's rectangle at its
+/// centre and heading.
+fn sole_corners(model: &RobotModel, x: &Record) -> [[f64; 2]; 8] {
+    let mut out = [[0.0; 2]; 8];
+    for f in 0..2 {
+        let [l, w] = model.legs[f].sole_size;
+        let c = x.soles[f];
+        let (s, co) = x.sole_yaw[f].sin_cos();
+        for (k, (u, v)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+            .iter()
+            .enumerate()
+        {
+            let (a, b) = (0.5 * l * u, 0.5 * w * v);
+            out[4 * f + k] = [c[0] + co * a - s * b, c[1] + s * a + co * b];
+        }
+    }
+    out
+}
+
+/// How far `p` lies inside the convex hull of `pts` (m; negative outside): the least
+/// distance to the lines of the hull's edges (Andrew's monotone chain).
+fn inside_hull(pts: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let mut v: Vec<[f64; 2]> = pts.to_vec();
+    v.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(v.iter())
+        } else {
+            Box::new(v.iter().rev())
+        };
+        for &q in it {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        return f64::NEG_INFINITY;
+    }
+    // Counter-clockwise: a point inside lies left of every edge.
+    (0..hull.len())
+        .map(|i| {
+            let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            if len > 0.0 {
+                cross(a, b, p) / len
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The planned touchdowns of `r` and the measured ones (see the module documentation).
@@ -286,6 +358,39 @@ mod tests {
         assert_eq!(t(along), Some(0.0));
         // Outside the sole is tipping too.
         assert_eq!(t([c[0] + l, c[1]]), Some(1.0));
+    }
+
+    /// Stands count too: the ZMP error against the stand's planned ZMP, and tipping
+    /// against both real soles' hull (feet side by side at y = ±0.09: the hull's outer
+    /// edge is the outer sole's side, its front the soles' toes; between the feet is
+    /// inside).
+    #[test]
+    fn stand_samples_are_tracked_against_both_soles_hull() {
+        let m = model();
+        let [l, w] = m.legs[1].sole_size;
+        let stand = |z: [f64; 2]| {
+            let mut x = support(0.0, Foot::Right, [0.0; 3], 0.0, [0.0, 0.0], z, 0.5);
+            x.phase = Some(PhaseLabel::Stand);
+            x.support_foot = None;
+            x.soles = [[0.0, 0.09, 0.0], [0.0, -0.09, 0.0]];
+            x.measured.feet[0].force_z = x.measured.feet[1].force_z;
+            tracking(&m, &[x])
+        };
+        let mid = stand([0.003, 0.004]);
+        assert_eq!(mid.support_samples, 1);
+        assert!((mid.zmp_error_rms_m.unwrap() - 0.005).abs() < 1e-12);
+        assert_eq!(mid.tipping_fraction, Some(0.0));
+        // 5 mm inside the right sole's outer side, and 5 mm inside the toes between the
+        // feet: tipping; 5 mm past the right sole's inner side (between the feet): not.
+        assert_eq!(
+            stand([0.0, -0.09 - 0.5 * w + 0.005]).tipping_fraction,
+            Some(1.0)
+        );
+        assert_eq!(stand([0.5 * l - 0.005, 0.0]).tipping_fraction, Some(1.0));
+        assert_eq!(
+            stand([0.0, -0.09 + 0.5 * w + 0.005]).tipping_fraction,
+            Some(0.0)
+        );
     }
 
     #[test]
