@@ -31,7 +31,7 @@ enum Gait {
     /// A 10-stride run.
     Run,
     /// A timeline of commanded gaits from standing (FILE, TOML; default the shipped
-    /// example: stand, run at 1.0 then 1.5 m/s, stop and stand).
+    /// example: stand, run at 1.0 then 1.5 m/s, stop and stand, jump twice, stand).
     Commands,
     /// No simulation: load the robot, print its set-up (mass, CoM, reachable CoM heights,
     /// the start posture's joint margins), the scaled gaits and which are feasible.
