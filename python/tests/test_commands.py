@@ -180,7 +180,8 @@ def test_a_commanded_jump_flies_twice_straight_up_and_ends_standing():
     # horizontal speed, above the right sole), the free foot off the ground between
     # them, and rest between the feet at the end.
     body = ezr.RigidBody(60.0, [[5.2, -0.35, 0.42], [-0.35, 4.9, -0.28], [0.42, -0.28, 1.1]])
-    r = ezr.plan_commands(body, [(0.2, "jump", {"flight_time": 0.12, "count": 2})], duration=10.0)
+    # Without a duration: long enough for the jumps and the return to standing.
+    r = ezr.plan_commands(body, [(0.2, "jump", {"flight_time": 0.12, "count": 2})])
     runs = flight_runs(r)
     assert len(runs) == 2
     for k, n in runs:

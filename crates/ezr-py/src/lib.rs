@@ -967,7 +967,8 @@ fn command_code(c: GaitCommand) -> (i8, f64, f64) {
 /// "count": n}`` (flight_time > 0, above the shape's longest, 0.2 s, it flies that, limit
 /// 4; count >= 1, default 1: from standing, on the right foot, then standing again);
 /// at most 64. A command is given at the tick nearest its time and applies from the next
-/// phase boundary where it is feasible. duration (s): default 5 s after the last command.
+/// phase boundary where it is feasible. duration (s): default 5 s after the last command
+/// (and after a last jump or hop, the bound of its jumps from standing back to standing).
 /// The arrays are plan_run's (t, phase: 0 support / 1 flight / 2 stand, support_foot, com,
 /// ..., zmp, zmp_world) and per tick: requested, applied (int8, 0 stand / 1 run / 2 jump /
 /// 3 hop), requested_speed, applied_speed (m/s), requested_flight_time,
@@ -1011,7 +1012,11 @@ fn plan_commands(
         first_foot: foot(first_foot)?,
         ..d
     };
-    let duration = duration.unwrap_or(timeline.last_time() + 5.0);
+    let extra = timeline
+        .commands()
+        .last()
+        .map_or(0.0, |(_, c)| p.jumps_duration(c));
+    let duration = duration.unwrap_or(timeline.last_time() + 5.0 + extra);
     check_plan_size(duration, dt)?;
     let b = body.inner;
     let ticks = (duration / dt).round() as usize;

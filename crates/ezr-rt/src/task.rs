@@ -502,22 +502,16 @@ impl Config {
     }
 
     /// How long [`Scenario::Commands`] plans at most, s: to the last command, then
-    /// [`commands_settle`](Self::commands_settle); twice that after a last command to jump
-    /// or hop (it shifts over a foot, lifts the other, jumps, sets it down and shifts
-    /// back: 7.6 s for the example's two jumps on the shipped robot), plus each jump's
-    /// support and longest flight. The plan ends sooner once the robot stands settled.
+    /// [`commands_settle`](Self::commands_settle), and after a last command to jump or hop
+    /// the bound of its jumps ([`SequencerParams::jumps_duration`]). The plan ends sooner
+    /// once the robot stands settled.
     pub fn commands_duration(&self) -> f64 {
-        let last = self.commands.last_time();
-        let extra = match self.commands.commands().last() {
-            Some((_, GaitCommand::Jump { count, .. } | GaitCommand::Hop { count, .. })) => {
-                let p = sequencer_params(self);
-                let per = p.jump.support_time.max(p.hop.support_time)
-                    + p.jump.max_flight_time.max(p.hop.max_flight_time);
-                self.commands_settle + *count as f64 * per
-            }
-            _ => 0.0,
-        };
-        (last + self.commands_settle + extra).min(ezr_core::plan::MAX_DURATION)
+        let extra = self
+            .commands
+            .commands()
+            .last()
+            .map_or(0.0, |(_, c)| sequencer_params(self).jumps_duration(c));
+        (self.commands.last_time() + self.commands_settle + extra).min(ezr_core::plan::MAX_DURATION)
     }
 
     /// The defaults scaled to a robot standing as `stance`, at control period `dt` (s)

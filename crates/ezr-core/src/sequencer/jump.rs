@@ -277,6 +277,30 @@ impl JumpMaps {
     }
 }
 
+impl SequencerParams {
+    /// An upper bound of how long `command` takes from standing back to standing at rest
+    /// when it is a jump or a hop, s: the balance there and back (at most the longest of
+    /// the balance durations tried, 3 × `shift_time`, each), the lift and the set-down
+    /// (`shift_time` each), the first crouch, rest and push, `count` × (support time +
+    /// longest flight), the rise, and a stand; 0 for a stand or a run (a front end planning a
+    /// timeline adds it after the last command).
+    pub fn jumps_duration(&self, command: &GaitCommand) -> f64 {
+        let (shape, count) = match *command {
+            GaitCommand::Jump { count, .. } => (self.jump, count),
+            GaitCommand::Hop { count, .. } => (self.hop, count),
+            _ => return 0.0,
+        };
+        let longest = BALANCE_FACTORS[BALANCE_FACTORS.len() - 1];
+        (2.0 * longest + 2.0) * self.shift_time
+            + shape.crouch_time
+            + shape.rest_time
+            + shape.push_time
+            + count as f64 * (shape.support_time + shape.max_flight_time)
+            + shape.rise_time
+            + self.hold_time
+    }
+}
+
 /// Multiples of [`SequencerParams::shift_time`] tried for the balance over one foot,
 /// shortest first (see [`balance_time`]).
 const BALANCE_FACTORS: [f64; 9] = [1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0];

@@ -693,3 +693,25 @@ fn a_support_entered_from_a_stand_is_not_a_touchdown() {
         "{seen:?}"
     );
 }
+
+/// `jumps_duration` bounds the time a jump or a hop command takes from standing back to
+/// standing: run that long from the command, the sequencer is settled; a stand or a run
+/// has none.
+#[test]
+fn jumps_duration_bounds_the_jumps_from_standing_to_standing() {
+    let p = SequencerParams::default();
+    for c in [
+        JUMPS[0].1,
+        GaitCommand::Hop {
+            flight_time: 0.2,
+            count: 3,
+        },
+    ] {
+        let d = p.jumps_duration(&c);
+        let (s, out, _) = run(body(), &[(0, c)], (d / DT).round() as u64);
+        assert!(s.is_settled(), "{c:?}: not settled after {d} s");
+        assert!(!flights(&out).is_empty());
+    }
+    assert_eq!(p.jumps_duration(&GaitCommand::Stand), 0.0);
+    assert_eq!(p.jumps_duration(&GaitCommand::Run { speed: 1.0 }), 0.0);
+}
