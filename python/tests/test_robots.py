@@ -326,11 +326,11 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     at 11.5 s jump twice with 0.12 s flights; speeds and flight times scaled by √λ: 1.01
     and 1.51 m/s, 0.121 s) on a robot we did not make, from standing on the floor: no
     fall, each run command's steady strides within 10 % of its speed (measured 0.919 and
-    1.457 m/s) with its CoM error RMS at most 10 mm (4.5 and 6.0), the stop settled, both
+    1.457 m/s) with its CoM error RMS at most 10 mm (4.4 and 6.0), the stop settled, both
     jumps flown within 10 % of their flight time (0.117 s), ended standing on both feet,
     every touchdown within 2 cm of its foothold (0.7 cm), the whole timeline's CoM error
-    RMS at most 10 mm (7.4). Its ZMP error RMS (26.3 mm over support and stand samples)
-    and tipping (2.9 %; the jump's span 30.7 mm, 4.0 %, CoM 9.5 mm) miss the targets, as
+    RMS at most 10 mm (6.3). Its ZMP error RMS (20.7 mm over support and stand samples)
+    and tipping (2.0 %; the jump's span 21.5 mm, 2.3 %, CoM 7.4 mm) miss the targets, as
     on the shipped robots."""
     m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"], m["stop_reason"]

@@ -146,8 +146,13 @@ pub struct ControlGains {
     /// Foot torque control of the stance foot.
     pub foot: FootTorqueControl,
     /// Foot torque control of a support designed to start and end with the CoM
-    /// horizontally at rest (as [`rest_angular`](Self::rest_angular)); `foot` acts in the
-    /// others. The jump's
+    /// horizontally at rest (as [`rest_angular`](Self::rest_angular)), and of a stand (both
+    /// loaded feet shift their centres of pressure by the stand's ZMP error, its target
+    /// moved by [`rest_dcm_gain`](Self::rest_dcm_gain) as in a support at rest: without it
+    /// the shipped robot rocked onto its heels after the commanded stop; the example
+    /// timeline's ZMP error RMS / tipping, support and stand samples, went 26.4 mm / 3.3 %
+    /// → 22.0 / 1.4 on the shipped robot, 23.0 / 7.6 → 18.1 / 3.3 on the second, 26.3 /
+    /// 2.9 → 20.7 / 2.0 on Talos); `foot` acts in the others. The jump's
     /// (integrating at the servos' `kp / kd`) by default; the run's control makes `foot`
     /// deadbeat from touchdown and keeps this. With the deadbeat control in those
     /// supports the shipped robot's commanded two jumps (stand, jump twice, stand) ended in
@@ -574,6 +579,8 @@ pub struct Controller<const N: usize> {
     attitude: Option<Attitude>,
     /// The foot torque control's integrated ankle torques (the leg's last two joints), N·m.
     ankle_int: [f64; 2],
+    /// The stand's foot torque control's integrals, per leg and ankle joint.
+    stand_ankle_int: [[f64; 2]; 2],
     /// The angular-trajectory stabilizer's integral of the tilt error (tan θ · 1, support
     /// axes; see [`AngularStabilizer`]).
     tilt_int: [f64; 2],
@@ -619,6 +626,7 @@ impl<const N: usize> Controller<N> {
             feedforward: None,
             attitude: None,
             ankle_int: [0.0; 2],
+            stand_ankle_int: [[0.0; 2]; 2],
             tilt_int: [0.0; 2],
             to_rest: false,
             since_touchdown: f64::INFINITY,
@@ -744,19 +752,51 @@ impl<const N: usize> Controller<N> {
         }
     }
 
+    /// The foot torque control of a stand: both loaded feet's ankles move their centres of
+    /// pressure by `shift` (world x-y, m: the stand's target ZMP less the measured one), so
+    /// the two feet's ZMP moves by it, with [`ControlGains::rest_foot`]'s rate, leak and
+    /// limit.
+    fn stand_foot_torque(
+        &mut self,
+        model: &RobotModel,
+        feedback: &Feedback,
+        shift: [f64; 2],
+        dt: f64,
+        tau: &mut [f64],
+    ) {
+        let g = self.gains.rest_foot;
+        let k = (g.rate * dt).min(1.0);
+        let leak = (dt / g.time_constant.max(dt)).min(1.0);
+        for (leg, l) in model.legs.iter().enumerate().take(2) {
+            let fz = feedback.foot_force.get(leg).copied().unwrap_or(0.0);
+            let cop = feedback.foot_cop.get(leg).copied().flatten();
+            if !(g.rate > 0.0 && fz >= FOOT_LOADED_FORCE && cop.is_some()) {
+                self.stand_ankle_int[leg] = [0.0; 2];
+                continue;
+            }
+            let sole = self.data.link_poses[l.foot_link] * l.sole_in_foot();
+            let d = sole.rotation.inverse() * Vector3::new(shift[0], shift[1], 0.0);
+            let want = sole.rotation * Vector3::new(-fz * d.y, fz * d.x, 0.0);
+            for (j, &qi) in l.q[4..].iter().enumerate().take(2) {
+                let jt = &model.joints[model.q_joints[qi]];
+                let Some(axis) = jt.axis else { continue };
+                let a = (self.data.link_poses[jt.parent] * jt.origin).rotation * axis.into_inner();
+                let int = &mut self.stand_ankle_int[leg][j];
+                *int = (*int * (1.0 - leak) + k * a.dot(&want)).clamp(-g.limit, g.limit);
+                if let Some(t) = tau.get_mut(qi) {
+                    *t += *int;
+                }
+            }
+        }
+    }
+
     /// The foot torque control's target in a support at rest ([`ControlGains::rest_dcm_gain`]):
     /// the plan's ZMP `zmp` (about the sole centre, world axes, m) moved by the gain times
     /// the measured divergent component of motion's error, `ξ = c + ċ / ω`, `ω = √(g / z)`
-    /// at the planned height above the stance foothold.
-    fn dcm_target(
-        &self,
-        s: &Sample,
-        feedback: &Feedback,
-        f: ezr_core::plan::Foot,
-        zmp: [f64; 2],
-    ) -> [f64; 2] {
+    /// at the planned height above the ground at `ground` (m).
+    fn dcm_target(&self, s: &Sample, feedback: &Feedback, ground: f64, zmp: [f64; 2]) -> [f64; 2] {
         let k = self.gains.rest_dcm_gain;
-        let z = s.com.p[2] - s.feet[f.index()][2];
+        let z = s.com.p[2] - ground;
         let g = self.planner.body().gravity();
         if !(k > 0.0 && z > 0.0 && g > 0.0) {
             return zmp;
@@ -1276,12 +1316,21 @@ impl<const N: usize> Controller<N> {
                 let point = sole + Vector3::new(z[0], z[1], 0.0);
                 stance_torques(model, &self.data, f.index(), &point, &force, tau);
                 let z = if self.to_rest {
-                    self.dcm_target(&s, feedback, f, z)
+                    self.dcm_target(&s, feedback, s.feet[f.index()][2], z)
                 } else {
                     z
                 };
                 self.foot_torque(model, feedback, f.index(), z, dt, tau);
             }
+        }
+        match (s.phase, s.zmp, s.com_support, feedback.zmp) {
+            (Some(PhaseLabel::Stand), Some(z), Some(rel), Some(zm)) => {
+                let o = [s.com.p[0] - rel.p[0], s.com.p[1] - rel.p[1]];
+                let ground = s.com.p[2] - rel.p[2];
+                let t = self.dcm_target(&s, feedback, ground, [o[0] + z[0], o[1] + z[1]]);
+                self.stand_foot_torque(model, feedback, [t[0] - zm[0], t[1] - zm[1]], dt, tau);
+            }
+            _ => self.stand_ankle_int = [[0.0; 2]; 2],
         }
         Ok(Command {
             sample: s,

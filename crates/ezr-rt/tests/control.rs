@@ -737,3 +737,50 @@ fn a_support_at_rest_drives_the_centre_of_pressure_by_the_dcm_error() {
         }
     }
 }
+
+/// Regression: a stand had no foot torque control, and in physics the robot rocked onto
+/// its heels after the commanded stop (the measured ZMP 10 cm behind the plan's, at the
+/// heel edge). Standing, a measured ZMP 1 cm behind the planned one turns into ankle
+/// torques on both loaded feet (they shift their centres of pressure together); with the
+/// foot control's rate at 0 there are none.
+#[test]
+fn a_stand_shifts_both_centres_of_pressure_towards_the_planned_zmp() {
+    for (rate, acts) in [(100.0, true), (0.0, false)] {
+        let mut gains = ControlGains::default();
+        gains.rest_foot.rate = rate;
+        let mut rig = Rig::new(stand(), gains);
+        let s = *rig.ctl.planner.current();
+        let half = 0.5 * s.grf_z;
+        let mut fb = exact(&s, [half, half]);
+        fb.foot_cop = [Some([0.0, 0.0]); 2];
+        let (rel, z) = (s.com_support.unwrap(), s.zmp.unwrap());
+        fb.zmp = Some([
+            s.com.p[0] - rel.p[0] + z[0] - 0.01,
+            s.com.p[1] - rel.p[1] + z[1],
+        ]);
+        rig.tick(&fb).unwrap();
+        let per_leg: Vec<f64> = rig
+            .m
+            .legs
+            .iter()
+            .map(|l| {
+                l.q[4..]
+                    .iter()
+                    .map(|&q| rig.tau[q].abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        if acts {
+            // One tick of the integral: rate · dt × F_z × 1 cm on each foot.
+            let expected = rate * 0.001 * half * 0.01;
+            assert!(
+                per_leg
+                    .iter()
+                    .all(|&t| t > 0.5 * expected && t < 2.0 * expected),
+                "{per_leg:?} against {expected}"
+            );
+        } else {
+            assert!(rig.tau.iter().all(|&t| t == 0.0), "{:?}", rig.tau);
+        }
+    }
+}

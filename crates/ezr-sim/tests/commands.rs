@@ -7,10 +7,10 @@
 //! whole timeline and of each run command) and the touchdowns tracked as the tracking
 //! issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm). Not checked here because
 //! they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured over the
-//! whole timeline's support and stand samples 26.4 mm / 3.3 % on the shipped robot,
-//! 23.0 mm / 7.6 % on the second), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤
-//! 5 mm, tipping ≤ 1 %: its commanded span reads 26.6 mm, 8.3 mm, 4.5 % on the shipped
-//! robot and 26.1 mm, 10.4 mm, 15.0 % on the second). Per stance on the shipped robot the ZMP error RMS grows with the
+//! whole timeline's support and stand samples 22.0 mm / 1.4 % on the shipped robot,
+//! 18.1 mm / 3.3 % on the second), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤
+//! 5 mm, tipping ≤ 1 %: its commanded span reads 20.6 mm, 7.4 mm, 0.9 % on the shipped
+//! robot and 17.9 mm, 6.7 mm, 5.7 % on the second). Per stance on the shipped robot the ZMP error RMS grows with the
 //! speed: 16-24 mm up to 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm
 //! in the landing stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`)
 //! reads 24.2 mm and 1.3 % too, against 13 mm at its 1.07 m/s: the control at that speed,
@@ -73,8 +73,8 @@ fn the_example_timeline_runs_from_standing_to_standing_on_the_second_robot() {
 
 /// Hops commanded from standing (four 0.12 s hops on one leg, then standing again) on the
 /// shipped robot: no fall, the four flights measured within 10 % of the commanded time,
-/// ended standing, the CoM tracked within 10 mm RMS (measured 8.9 mm over the hops' span;
-/// ZMP 28.3 mm and 6.4 % tipping, stands included, miss the hop's targets).
+/// ended standing, the CoM tracked within 10 mm RMS (measured 7.5 mm over the hops' span;
+/// ZMP 21.5 mm and 2.3 % tipping, stands included, miss the hop's targets).
 #[test]
 fn hops_on_command_from_standing_on_the_shipped_robot() {
     use ezr_core::sequencer::{CommandTimeline, GaitCommand};
