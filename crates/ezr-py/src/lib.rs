@@ -1102,7 +1102,8 @@ fn plan_commands(
 
 /// Run a scenario in rapier physics with the control block in the loop.
 ///
-/// scenario: "jump" (the paper's one-legged vertical jump), "hop" or "run". robot: a role
+/// scenario: "jump" (the paper's one-legged vertical jump), "hop", "run" or "commands"
+/// (below). robot: a role
 /// file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr" (twist-free
 /// angular velocity), "paper" (the paper's eq. 7), "point_mass" (the baseline that
 /// ignores the angular-momentum rate) or "whole_body" (the point mass's CoM with the ZMP
@@ -1143,7 +1144,13 @@ fn plan_commands(
 /// line. ``torso``: "balanced" (roll and pitch turned so that the planned whole-body
 /// motion has no angular momentum about its CoM in them), "upright", or None (the
 /// scenario's default: balanced for every scenario; a run's about the legs' mean
-/// momentum over a gait cycle).
+/// momentum over a gait cycle). scenario "commands": a timeline of commanded gaits from
+/// standing on the floor, ``commands`` as ``plan_commands`` takes it (None: the shipped
+/// example, stand, run at 1.0 then 1.5 m/s, stop, jump twice; speeds and flight times
+/// scaled by √λ); metrics then add ended_standing and "commands", one dict per command:
+/// t, gait, speed, measured_speed_mps, transition_s, flight_time, count, flights,
+/// measured_flight_time_s, and the tracking over its span (zmp_error_rms_m,
+/// tipping_fraction, com_error_rms_m; None where nothing was measured).
 #[pyfunction]
 #[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None, commands = None))]
 #[allow(clippy::too_many_arguments)]
