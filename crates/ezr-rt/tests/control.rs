@@ -561,9 +561,9 @@ fn a_posture_far_from_its_target_for_ik_far_ticks_in_a_row_fails() {
 }
 
 /// The shipped robot standing on both feet (sole centres at y = ±9 cm), a point-mass
-/// planner: 1 s of stands from the gait sequencer.
-fn stand() -> Planner<16> {
-    use ezr_core::sequencer::{GaitCommand, SequencerParams, Timeline, plan_timeline};
+/// planner of the gait sequencer's plan of `command` given at 0 s, `duration` s long at most.
+fn commanded(command: ezr_core::sequencer::GaitCommand, duration: f64) -> Planner<16> {
+    use ezr_core::sequencer::{SequencerParams, Timeline, plan_timeline};
     let m = robot();
     let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
     let p = SequencerParams {
@@ -573,8 +573,13 @@ fn stand() -> Planner<16> {
         ..SequencerParams::default()
     };
     let mut t = Timeline::<1>::new();
-    t.push(0.0, GaitCommand::Stand).unwrap();
-    Planner::new(body, plan_timeline::<16, 1>(body, p, &t, 1.0).unwrap()).unwrap()
+    t.push(0.0, command).unwrap();
+    Planner::new(body, plan_timeline::<16, 1>(body, p, &t, duration).unwrap()).unwrap()
+}
+
+/// 1 s of stands ([`commanded`]).
+fn stand() -> Planner<16> {
+    commanded(ezr_core::sequencer::GaitCommand::Stand, 1.0)
 }
 
 /// Regression: a stand phase was controlled as a flight, the CoM target the measured
@@ -654,27 +659,13 @@ fn a_stand_pulls_a_measured_com_error_back_with_the_run_gains() {
 }
 
 /// The shipped robot's point-mass plan of a jump commanded from standing (its balance
-/// over the right foot, the other foot lifting, ...), as `stand` builds its stands.
+/// over the right foot, the other foot lifting, ...: [`commanded`]).
 fn jump_from_standing() -> Planner<16> {
-    use ezr_core::sequencer::{GaitCommand, SequencerParams, Timeline, plan_timeline};
-    let m = robot();
-    let body = RigidBody::point_mass(m.mass, 9.81).unwrap();
-    let p = SequencerParams {
-        stance_width: 0.18,
-        stand_height: 0.72,
-        z_nominal: 0.74,
-        ..SequencerParams::default()
+    let jump = ezr_core::sequencer::GaitCommand::Jump {
+        flight_time: 0.12,
+        count: 1,
     };
-    let mut t = Timeline::<1>::new();
-    t.push(
-        0.0,
-        GaitCommand::Jump {
-            flight_time: 0.12,
-            count: 1,
-        },
-    )
-    .unwrap();
-    Planner::new(body, plan_timeline::<16, 1>(body, p, &t, 12.0).unwrap()).unwrap()
+    commanded(jump, 12.0)
 }
 
 /// Regression: in the one-leg balance before a commanded jump the foot torque control
