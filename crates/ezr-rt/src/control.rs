@@ -737,19 +737,16 @@ impl<const N: usize> Controller<N> {
         // makes up the servo's own position error as well as the CoP's, so it is not
         // bounded by the sole: bounded at F_z times 0.5, 1 or 2 sole lengths, the shipped
         // robot's jump tracked its ZMP to 18.1, 15.8 and 14.1 mm against 12.9 unbounded.
-        let cap = g.limit;
-        let k = (g.rate * dt).min(1.0);
-        let leak = (dt / g.time_constant.max(dt)).min(1.0);
-        for (j, &qi) in l.q[4..].iter().enumerate() {
-            let jt = &model.joints[model.q_joints[qi]];
-            let Some(axis) = jt.axis else { continue };
-            let a = (self.data.link_poses[jt.parent] * jt.origin).rotation * axis.into_inner();
-            self.ankle_int[j] =
-                (self.ankle_int[j] * (1.0 - leak) + k * a.dot(&want)).clamp(-cap, cap);
-            if let Some(t) = tau.get_mut(qi) {
-                *t += self.ankle_int[j];
-            }
-        }
+        ankle_integrate(
+            model,
+            &self.data,
+            l,
+            &want,
+            &g,
+            dt,
+            &mut self.ankle_int,
+            tau,
+        );
     }
 
     /// The foot torque control of a stand: both loaded feet's ankles move their centres of
@@ -765,8 +762,6 @@ impl<const N: usize> Controller<N> {
         tau: &mut [f64],
     ) {
         let g = self.gains.rest_foot;
-        let k = (g.rate * dt).min(1.0);
-        let leak = (dt / g.time_constant.max(dt)).min(1.0);
         for (leg, l) in model.legs.iter().enumerate().take(2) {
             let fz = feedback.foot_force.get(leg).copied().unwrap_or(0.0);
             let cop = feedback.foot_cop.get(leg).copied().flatten();
@@ -777,16 +772,8 @@ impl<const N: usize> Controller<N> {
             let sole = self.data.link_poses[l.foot_link] * l.sole_in_foot();
             let d = sole.rotation.inverse() * Vector3::new(shift[0], shift[1], 0.0);
             let want = sole.rotation * Vector3::new(-fz * d.y, fz * d.x, 0.0);
-            for (j, &qi) in l.q[4..].iter().enumerate().take(2) {
-                let jt = &model.joints[model.q_joints[qi]];
-                let Some(axis) = jt.axis else { continue };
-                let a = (self.data.link_poses[jt.parent] * jt.origin).rotation * axis.into_inner();
-                let int = &mut self.stand_ankle_int[leg][j];
-                *int = (*int * (1.0 - leak) + k * a.dot(&want)).clamp(-g.limit, g.limit);
-                if let Some(t) = tau.get_mut(qi) {
-                    *t += *int;
-                }
-            }
+            let int = &mut self.stand_ankle_int[leg];
+            ankle_integrate(model, &self.data, l, &want, &g, dt, int, tau);
         }
     }
 
@@ -1344,5 +1331,34 @@ impl<const N: usize> Controller<N> {
             ik_iterations,
             ik_factorizations,
         })
+    }
+}
+
+/// One tick of a foot torque control's integral on leg `l`'s two ankle joints (the leg's
+/// last two): each joint's integral `int` leaks at `g.time_constant`, adds `g.rate · dt`
+/// (at most once) of the foot torque `want` (world, N·m) about its axis, stays within
+/// ±`g.limit`, and is added to the joint's torque in `tau`. The joint axes from the
+/// posture's forward kinematics in `data`.
+#[allow(clippy::too_many_arguments)]
+fn ankle_integrate(
+    model: &RobotModel,
+    data: &KinematicsData,
+    l: &crate::robot::Leg,
+    want: &Vector3<f64>,
+    g: &FootTorqueControl,
+    dt: f64,
+    int: &mut [f64; 2],
+    tau: &mut [f64],
+) {
+    let k = (g.rate * dt).min(1.0);
+    let leak = (dt / g.time_constant.max(dt)).min(1.0);
+    for (j, &qi) in l.q[4..].iter().enumerate().take(2) {
+        let jt = &model.joints[model.q_joints[qi]];
+        let Some(axis) = jt.axis else { continue };
+        let a = (data.link_poses[jt.parent] * jt.origin).rotation * axis.into_inner();
+        int[j] = (int[j] * (1.0 - leak) + k * a.dot(want)).clamp(-g.limit, g.limit);
+        if let Some(t) = tau.get_mut(qi) {
+            *t += int[j];
+        }
     }
 }

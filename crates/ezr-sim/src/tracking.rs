@@ -183,15 +183,12 @@ fn inside_hull(pts: &[[f64; 2]], p: [f64; 2]) -> f64 {
     let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
         (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
     };
+    // The lower hull left to right, then the upper one right to left.
     let mut hull: Vec<[f64; 2]> = Vec::new();
-    for pass in 0..2 {
+    let backwards: Vec<[f64; 2]> = v.iter().rev().copied().collect();
+    for half in [&v, &backwards] {
         let start = hull.len();
-        let it: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(v.iter())
-        } else {
-            Box::new(v.iter().rev())
-        };
-        for &q in it {
+        for &q in half.iter() {
             while hull.len() >= start + 2
                 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
             {
