@@ -152,7 +152,12 @@ pub struct ControlGains {
     /// the shipped robot rocked onto its heels after the commanded stop; the example
     /// timeline's ZMP error RMS / tipping, support and stand samples, went 26.4 mm / 3.3 %
     /// → 22.0 / 1.4 on the shipped robot, 23.0 / 7.6 → 18.1 / 3.3 on the second, 26.3 /
-    /// 2.9 → 20.7 / 2.0 on Talos); `foot` acts in the others. The jump's
+    /// 2.9 → 20.7 / 2.0 on Talos); `foot` acts in the others. Measured again with the DCM
+    /// feedback and the stand's control in place: the run's deadbeat control instead of
+    /// this in the supports at rest reads within 0.5 mm and 0.5 % on the three robots
+    /// (shipped 22.0 / 1.4 % → 21.6 / 1.9 %, hops 20.8 / 2.2 % → 18.0 / 0.5 %), so there it
+    /// is no longer what holds the jump up; in the stands the deadbeat is worse (second
+    /// robot 18.1 mm / 3.3 % → 21.8 / 8.3 %), so this stays, one setting for both. The jump's
     /// (integrating at the servos' `kp / kd`) by default; the run's control makes `foot`
     /// deadbeat from touchdown and keeps this. With the deadbeat control in those
     /// supports the shipped robot's commanded two jumps (stand, jump twice, stand) ended in
