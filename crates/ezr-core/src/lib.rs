@@ -16,6 +16,7 @@
 //! - [`closed_form`]: the paper's closed form (14)-(19), corrected, as a second method.
 //! - [`quintic`], [`schedule`]: quintic segments and piecewise schedules.
 //! - [`zmp_reference`]: support polygon and piecewise-linear ZMP references.
+//! - [`heading`]: turning frames (rotations about world z).
 //! - [`flight`]: the flight phase (projectile CoM, foot placement eq. 23).
 //! - [`stand`]: double support (both feet down, the ZMP in both soles' box).
 //! - [`plan`]: phases and plans (sequences of phases); [`gait`]: jump, hop and run builders.
@@ -38,6 +39,7 @@ pub mod body;
 pub mod closed_form;
 pub mod flight;
 pub mod gait;
+pub mod heading;
 pub mod plan;
 pub mod planner;
 pub mod quintic;

@@ -5,6 +5,7 @@
 use crate::angular::AngularVelocityModel;
 use crate::body::RigidBody;
 use crate::flight::{FlightError, Landing, projectile};
+use crate::heading;
 use crate::plan::{Foot, FootMotion, Phase, PhaseKind, PhaseLabel, Plan, PlanError};
 use crate::quintic::Boundary;
 use crate::spherical::{Angles, Cartesian, Tilt, angles_from_tilt, cartesian_from_tilt};
@@ -30,13 +31,14 @@ pub struct Sample {
     pub support_foot: Option<Foot>,
     /// CoM position (m), velocity (m/s), acceleration (m/s²), world frame.
     pub com: Cartesian,
-    /// CoM relative to the support point (a stand's origin), support frame; `None` in
-    /// flight.
+    /// CoM relative to the support point (a stand's origin), support frame (world axes,
+    /// whatever the phase's heading); `None` in flight.
     pub com_support: Option<Cartesian>,
-    /// θ, φ and their rates (rad, rad/s, rad/s²) about the support point; `None` in flight.
+    /// θ, φ and their rates (rad, rad/s, rad/s²) about the support point, in the phase's
+    /// heading frame ([`crate::heading`]); `None` in flight.
     pub angles: Option<Angles>,
     /// The ZMP reference used this tick (reference + correction, clamped to the polygon),
-    /// support frame, m; `None` in flight.
+    /// support frame (world axes), m; `None` in flight.
     pub zmp: Option<[f64; 2]>,
     /// `true` when the correction had to be clamped to the support polygon this tick.
     pub zmp_clamped: bool,
@@ -46,6 +48,15 @@ pub struct Sample {
     pub feet_velocity: [[f64; 3]; 2],
     /// Expected vertical ground reaction force `m (z̈ + g)`, N (0 in flight).
     pub grf_z: f64,
+    /// The body's planned heading (yaw about world z, rad; [`crate::heading`]): in a
+    /// support or stand phase its frame's heading at the phase's middle, turning at the
+    /// phase's yaw rate; constant in flight.
+    pub heading: f64,
+    /// The soles' planned headings `[left, right]` (yaw about world z, rad): a planted
+    /// foot keeps the heading it was set down with; a moving foot turns evenly over each
+    /// phase towards the body's heading at the phase's end (in flight: the frame heading
+    /// of the support after it), so it lands turned to that support's heading frame.
+    pub feet_yaw: [f64; 2],
 }
 
 impl Sample {
@@ -241,6 +252,59 @@ pub struct Planner<const N: usize> {
     delivered: bool,
     current: Sample,
     orbit: OrbitStats,
+    /// The soles' headings at the current phase's start, rad.
+    yaw0: [f64; 2],
+    /// The body's heading at the current phase's start (a flight keeps it), rad.
+    heading0: f64,
+}
+
+/// The body's planned heading (rad) `tau` s into `phase`, entered at heading `heading0`:
+/// in a support or stand phase, its frame's heading at its middle, turning at its yaw
+/// rate; in flight, `heading0`.
+fn body_heading(phase: &Phase, heading0: f64, tau: f64) -> f64 {
+    match phase.kind.support() {
+        Some((sp, _)) => sp.heading() + sp.yaw_rate() * (tau - 0.5 * sp.duration()),
+        None => heading0,
+    }
+}
+
+/// The soles' headings (rad) `tau` s into `phase`, from `yaw0` at its start (see
+/// [`Sample::feet_yaw`]); `next` the phase after it, if planned: a flight's moving feet
+/// turn towards its frame's heading.
+fn feet_heading(
+    phase: &Phase,
+    next: Option<&Phase>,
+    heading0: f64,
+    yaw0: [f64; 2],
+    tau: f64,
+) -> [f64; 2] {
+    let d = phase.duration();
+    let end = match (&phase.kind, next.and_then(|n| n.kind.support())) {
+        (PhaseKind::Flight { .. }, Some((sp, _))) => sp.heading(),
+        _ => body_heading(phase, heading0, d),
+    };
+    let w = if d > 0.0 {
+        (tau / d).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    [0, 1].map(|f| match phase.feet[f] {
+        FootMotion::Planted(_) => yaw0[f],
+        _ => yaw0[f] + (end - yaw0[f]) * w,
+    })
+}
+
+/// The tilt state about `foothold` (heading frame `psi`) of the world CoM state `com` at
+/// height `zb` above it.
+fn tilt_from_world(com: &Cartesian, foothold: &[f64; 3], zb: Boundary, psi: f64) -> SupportState {
+    let d = heading::rotate(-psi, [com.p[0] - foothold[0], com.p[1] - foothold[1]]);
+    let v = heading::rotate(-psi, [com.v[0], com.v[1]]);
+    let mut st = SupportState::default();
+    for i in 0..2 {
+        st.s[i] = d[i] / zb.p;
+        st.sd[i] = (v[i] - zb.v * st.s[i]) / zb.p;
+    }
+    st
 }
 
 /// A support or stand phase's data, its support frame's origin (world, m) and its stance
@@ -312,6 +376,8 @@ impl<const N: usize> Planner<N> {
             delivered: false,
             current: Sample::default(),
             orbit,
+            yaw0: [body_heading(first, 0.0, 0.0); 2],
+            heading0: body_heading(first, 0.0, 0.0),
         };
         p.update_sample(false);
         Ok(p)
@@ -379,7 +445,10 @@ impl<const N: usize> Planner<N> {
                     },
                     z,
                 );
-                Ok(offset(&rel, foothold))
+                Ok(offset(
+                    &heading::rotate_cartesian(sp.heading(), &rel),
+                    foothold,
+                ))
             }
             Mode::Flight { lo, .. } => Ok(projectile(
                 lo,
@@ -406,6 +475,8 @@ impl<const N: usize> Planner<N> {
             mode,
             phi_hint,
             current: s,
+            yaw0,
+            heading0,
             ..
         } = self;
         let dt = plan.dt();
@@ -419,6 +490,8 @@ impl<const N: usize> Planner<N> {
         s.phase_index = *index;
         s.phase = Some(phase.label());
         s.zmp_clamped = zmp_clamped;
+        s.heading = body_heading(phase, *heading0, tau);
+        s.feet_yaw = feet_heading(phase, plan.phase(*index + 1), *heading0, *yaw0, tau);
         let landing: Option<&[Option<Landing>; 2]> = match &*mode {
             Mode::Support {
                 integ,
@@ -436,14 +509,15 @@ impl<const N: usize> Planner<N> {
                     sd: st.sd,
                     sdd: integ.sdd(),
                 };
-                let rel = cartesian_from_tilt(&tilt, zb.to_array());
+                let local = cartesian_from_tilt(&tilt, zb.to_array());
                 let angles = angles_from_tilt(&tilt, *phi_hint);
                 *phi_hint = angles.phi;
+                let rel = heading::rotate_cartesian(sp.heading(), &local);
                 s.support_foot = *foot;
                 s.com = offset(&rel, foothold);
                 s.com_support = Some(rel);
                 s.angles = Some(angles);
-                s.zmp = Some(integ.zmp());
+                s.zmp = Some(heading::rotate(sp.heading(), integ.zmp()));
                 s.grf_z = body.mass() * (zb.a + body.gravity());
                 None
             }
@@ -487,12 +561,7 @@ impl<const N: usize> Planner<N> {
         match &phase.kind {
             PhaseKind::Support { .. } | PhaseKind::Stand { .. } => {
                 let (sp, foothold, foot) = support_of(phase)?;
-                let zb = sp.z().eval(0.0);
-                let mut st = SupportState::default();
-                for i in 0..2 {
-                    st.s[i] = (com.p[i] - foothold[i]) / zb.p;
-                    st.sd[i] = (com.v[i] - zb.v * st.s[i]) / zb.p;
-                }
+                let st = tilt_from_world(com, &foothold, sp.z().eval(0.0), sp.heading());
                 let (integ, dev) =
                     start_support(&self.body, self.plan.model(), sp, st, self.plan.dt()).map_err(
                         |error| StepError::Support {
@@ -540,7 +609,7 @@ impl<const N: usize> Planner<N> {
         }
     }
 
-    /// Advance one control period with a ZMP correction (support frame, m; ignored in
+    /// Advance one control period with a ZMP correction (support frame, world axes, m; ignored in
     /// flight) and return the new sample. On error the planner is unchanged.
     #[inline]
     pub fn step(&mut self, zmp_correction: [f64; 2]) -> Result<Sample, StepError> {
@@ -587,8 +656,9 @@ impl<const N: usize> Planner<N> {
         let mut clamped = false;
         if let Mode::Support { integ, .. } = &mut self.mode {
             let (sp, _, _) = support_of(phase)?;
+            let correction = heading::rotate(-sp.heading(), zmp_correction);
             clamped = integ
-                .step(&self.body, self.plan.model(), sp, zmp_correction)
+                .step(&self.body, self.plan.model(), sp, correction)
                 .map_err(|error| StepError::Support {
                     phase: index,
                     error,
@@ -646,6 +716,10 @@ impl<const N: usize> Planner<N> {
                         self.orbit.touchdown_position = self.orbit.touchdown_position.max(p);
                         self.orbit.touchdown_velocity = self.orbit.touchdown_velocity.max(v);
                     }
+                    let tau = tip as f64 * self.plan.dt();
+                    let next = self.plan.phase(index + 1);
+                    self.yaw0 = feet_heading(phase, next, self.heading0, self.yaw0, tau);
+                    self.heading0 = body_heading(phase, self.heading0, tau);
                     self.mode = mode;
                     self.phase = index + 1;
                     self.tick_in_phase = 0;
@@ -712,12 +786,7 @@ impl<const N: usize> Planner<N> {
         else {
             return Err(StepError::BadPlan);
         };
-        let zb = sp.z().eval(integ.time());
-        let mut st = SupportState::default();
-        for i in 0..2 {
-            st.s[i] = (com.p[i] - foothold[i]) / zb.p;
-            st.sd[i] = (com.v[i] - zb.v * st.s[i]) / zb.p;
-        }
+        let st = tilt_from_world(com, foothold, sp.z().eval(integ.time()), sp.heading());
         integ
             .blend_state(&self.body, self.plan.model(), sp, &st, gain)
             .map_err(|error| StepError::Support {

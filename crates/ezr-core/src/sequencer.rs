@@ -48,6 +48,7 @@ use crate::gait::{
     DEFAULT_SOLE, InvalidParameter, RunError, check, check_dt, check_time, periodic_states,
     rel_state, swing_height, tilt_state, wide_polygon,
 };
+use crate::heading::{rotate, rotate4};
 use crate::plan::{Foot, FootMotion, Phase, PhaseKind, Plan, PlanError};
 use crate::planner::{Planner, PushPhaseError, StepError, Touchdown};
 use crate::quintic::{Boundary, Quintic, QuinticError};
@@ -77,12 +78,18 @@ pub const STANCE_SPEEDS: usize = 7;
 pub enum GaitCommand {
     /// Stand on both feet at rest; from running: decelerate, land and come to a standstill.
     Stand,
-    /// Run forward (world +x) at `speed` m/s (the mean speed over a stride), ≥ 0: above
-    /// [`SequencerParams::max_speed`] it runs at that speed, reported as
-    /// [`Limit::SpeedClamped`].
+    /// Run forward (along the body's heading; world +x from the start) at `speed` m/s (the
+    /// mean speed over a stride), ≥ 0: above [`SequencerParams::max_speed`] it runs at
+    /// that speed, reported as [`Limit::SpeedClamped`]; turning at `yaw_rate` rad/s
+    /// (positive to the left, counter-clockwise seen from above; beyond
+    /// [`SequencerParams::max_yaw_rate`] it turns at that rate, [`Limit::YawRateClamped`]).
+    /// Each running stride turns the heading by `yaw_rate` times the stride's time; the
+    /// push-off from standing and the stop's landing go straight.
     Run {
         /// Forward speed, m/s.
         speed: f64,
+        /// Yaw rate, rad/s.
+        yaw_rate: f64,
     },
     /// Jump `count` times on [`SequencerParams::first_foot`] (the paper's one-legged
     /// vertical jump, [`SequencerParams::jump`]), each flight `flight_time` s (> 0; above
@@ -142,6 +149,12 @@ pub enum Limit {
     NoFeasibleStride {
         /// The speed planned, m/s.
         speed: f64,
+    },
+    /// The commanded yaw rate is beyond [`SequencerParams::max_yaw_rate`]: the strides
+    /// turn at `yaw_rate` (rad/s) instead.
+    YawRateClamped {
+        /// The yaw rate designed, rad/s.
+        yaw_rate: f64,
     },
     /// The commanded flight time is longer than the jump's or the hop's
     /// [`JumpShape::max_flight_time`]: the takeoff designed flies `flight_time` (s).
@@ -221,6 +234,14 @@ pub struct SequencerParams {
     /// Largest speed the sequencer runs, m/s (≥ 0): a faster command runs at it
     /// ([`Limit::SpeedClamped`]).
     pub max_speed: f64,
+    /// Largest yaw rate the sequencer turns at while running, rad/s (≥ 0): a sharper turn
+    /// turns at it ([`Limit::YawRateClamped`]). The default, 0.6 rad/s, is chosen, not
+    /// derived: a turn leans the CoM into it by the offset whose lateral push turns the
+    /// velocity (4.1 cm at 1.5 m/s and 0.3 rad/s on the default robot, 15.6 cm at 3 m/s
+    /// and 0.6 rad/s: about proportional to speed × yaw rate) while the ZMP ramp stays the
+    /// straight run's, so the sole does not limit it; how far a leg reaches sideways is
+    /// the robot's, not the planner's, to say.
+    pub max_yaw_rate: f64,
     /// The foot that pushes off first, and the jumping foot.
     pub first_foot: Foot,
     /// The shape of a commanded jump (default [`JumpShape::jump`], the paper's).
@@ -250,6 +271,7 @@ impl Default for SequencerParams {
             touchdown_speed: 0.3,
             zmp_margin: 0.25,
             max_speed: 3.0,
+            max_yaw_rate: 0.6,
             first_foot: Foot::Right,
             jump: JumpShape::jump(),
             hop: JumpShape::hop(),
@@ -299,6 +321,12 @@ impl SequencerParams {
             "0 to 1 (exclusive)",
         )?;
         check("max_speed", p.max_speed, p.max_speed >= 0.0, ">= 0 m/s")?;
+        check(
+            "max_yaw_rate",
+            p.max_yaw_rate,
+            p.max_yaw_rate >= 0.0,
+            ">= 0 rad/s",
+        )?;
         p.jump.check(p.stand_height, &JUMP_FIELDS)?;
         p.hop.check(p.stand_height, &HOP_FIELDS)?;
         Ok(())
@@ -609,12 +637,38 @@ impl Linear {
         )
     }
 
+    /// The ZMP ramp (no nominal knots) from `start` to `target`.
+    fn ramp(&self, start: [f64; 4], target: [f64; 4]) -> Vector4<f64> {
+        self.b_inv * (v4(target) - self.a * v4(start) - self.c)
+    }
+
     /// The ZMP ramp (no nominal knots) from `start` to `t0 + v · t1`, as `q0 + v · q1`.
     fn design_affine(&self, start: [f64; 4], t0: [f64; 4], t1: [f64; 4]) -> ([f64; 4], [f64; 4]) {
         let q0 = self.b_inv * (v4(t0) - self.a * v4(start) - self.c);
         let q1 = self.b_inv * v4(t1);
         (a4(&q0), a4(&q1))
     }
+}
+
+/// World state `world` relative to a support point `o` in the heading frame `h` (rad).
+fn rel_at(h: f64, world: [f64; 4], o: [f64; 3]) -> [f64; 4] {
+    rotate4(-h, [world[0] - o[0], world[1] - o[1], world[2], world[3]])
+}
+/// [`rel_at`] back to the world.
+fn world_at(h: f64, rel: [f64; 4], o: [f64; 3]) -> [f64; 4] {
+    let w = rotate4(h, rel);
+    [w[0] + o[0], w[1] + o[1], w[2], w[3]]
+}
+
+/// An orbit state `lo` (`[x, y, ẋ, ẏ]`, heading frame) moved by `lean` (x-y, m), its
+/// velocity turned by `turn` (rad). A stance turning the heading by `τ` is designed in
+/// the frame of its middle heading: from the touchdown turned by `−τ/2` to the lift-off
+/// turned by `τ/2` (the sideways sway then changes the forward speed equally at both
+/// ends and the forward ZMP ramp stays the straight run's); the next foothold is placed
+/// from wherever the CoM lifts off.
+fn turned(lo: [f64; 4], lean: [f64; 2], turn: f64) -> [f64; 4] {
+    let v = rotate(turn, [lo[2], lo[3]]);
+    [lo[0] + lean[0], lo[1] + lean[1], v[0], v[1]]
 }
 
 /// The state `x0 + v x1` of an orbit affine in the speed `v` (the right foot's), for foot
@@ -940,6 +994,18 @@ pub struct Sequencer {
     tail_end: [f64; 4],
     /// Speed of the tail's stride (0 standing), m/s.
     tail_speed: f64,
+    /// Yaw rate of the tail's stride (0 standing, pushing off, landing), rad/s.
+    tail_yaw_rate: f64,
+    /// The body's designed heading at the tail's end (rad, world z): the next phase's
+    /// heading frame.
+    heading: f64,
+    /// The lean (heading frame x-y, m, [`lean`](Self::lean)) the newest foothold was
+    /// placed for: the stance landing on it keeps it.
+    lean: [f64; 2],
+    /// The heading change (rad) the stance on the newest foothold was placed for: it
+    /// turns that much, whatever the command by then (a new yaw rate applies from the
+    /// next foothold on).
+    turn_next: f64,
     /// Where each foot is, or lands next (world, m).
     footholds: [[f64; 3]; 2],
     /// The swinging foot's boundary at the tail's end, and its last foothold.
@@ -1037,7 +1103,7 @@ impl Sequencer {
             JumpMaps::new(&body, p, &p.hop, "hop")?,
         ];
         let feet = [[0.0, 0.5 * w, 0.0], [0.0, -0.5 * w, 0.0]];
-        let first = Self::stand_to(&hold, p, g, feet, [0.0; 4], [0.0; 4])?;
+        let first = Self::stand_to(&hold, p, g, feet, 0.0, [0.0; 4], [0.0; 4])?;
         let mut plan =
             Plan::<SEQUENCER_PHASES>::new(p.dt, p.model, SupportState::default(), 0.0, g)
                 .map_err(SequencerError::Plan)?;
@@ -1071,6 +1137,10 @@ impl Sequencer {
             tail: Tail::Hold,
             tail_end: [0.0; 4],
             tail_speed: 0.0,
+            tail_yaw_rate: 0.0,
+            heading: 0.0,
+            lean: [0.0; 2],
+            turn_next: 0.0,
             footholds: feet,
             swing: None,
             entered: 0,
@@ -1083,12 +1153,19 @@ impl Sequencer {
     /// Ask for `command`; it applies from the next phase boundary where it is feasible. On
     /// error the previous command stays in force.
     pub fn command(&mut self, command: GaitCommand) -> Result<(), CommandError> {
-        if let GaitCommand::Run { speed } = command {
+        if let GaitCommand::Run { speed, yaw_rate } = command {
             if !(speed.is_finite() && speed >= 0.0) {
                 return Err(CommandError::Invalid(InvalidParameter {
                     field: "speed",
                     value: speed,
                     allowed: ">= 0 m/s (above SequencerParams::max_speed it runs at max_speed: Limit::SpeedClamped)",
+                }));
+            }
+            if !yaw_rate.is_finite() {
+                return Err(CommandError::Invalid(InvalidParameter {
+                    field: "yaw_rate",
+                    value: yaw_rate,
+                    allowed: "finite rad/s (beyond SequencerParams::max_yaw_rate it turns at max_yaw_rate: Limit::YawRateClamped)",
                 }));
             }
         }
@@ -1165,16 +1242,18 @@ impl Sequencer {
     /// A stand on `feet` with the map `lin` from `start` to `target` (relative to the feet's
     /// midpoint), the ZMP that of a quintic shift between them plus the steering ramp, its
     /// orbit target attached.
+    #[allow(clippy::too_many_arguments)]
     fn stand_to(
         lin: &Linear,
         p: &SequencerParams,
         g: f64,
         feet: [[f64; 3]; 2],
+        heading: f64,
         start: [f64; 4],
         target: [f64; 4],
     ) -> Result<Phase, SequencerError> {
         let (kn, orbit) = Self::stand_knots(lin, p, g, start, target)?;
-        Self::stand_with(lin, p, g, feet, &kn, orbit)
+        Self::stand_with(lin, p, g, feet, heading, &kn, orbit)
     }
 
     /// The knots and orbit target of [`stand_to`](Self::stand_to).
@@ -1189,20 +1268,36 @@ impl Sequencer {
         Ok(lin.design(start, target, &n))
     }
 
-    /// A stand on `feet` with the map `lin`, knots `kn` and `orbit`.
+    /// A stand on `feet` (world) in the heading frame `heading` (rad) with the map `lin`,
+    /// knots `kn` and `orbit`.
     fn stand_with(
         lin: &Linear,
         p: &SequencerParams,
         g: f64,
         feet: [[f64; 3]; 2],
+        heading: f64,
         kn: &Knots,
         orbit: OrbitTarget,
     ) -> Result<Phase, SequencerError> {
-        let mut phase = stand_phase(feet, &p.sole, lin.z, &knots_of(kn, lin.duration), g)
+        // The soles about the feet's midpoint in the heading frame: the stand's polygon.
+        let [l, r] = feet;
+        let mid = [0.5 * (l[0] + r[0]), 0.5 * (l[1] + r[1])];
+        let local = feet.map(|x| {
+            let d = rotate(-heading, [x[0] - mid[0], x[1] - mid[1]]);
+            [mid[0] + d[0], mid[1] + d[1], x[2]]
+        });
+        let mut phase = stand_phase(local, &p.sole, lin.z, &knots_of(kn, lin.duration), g)
             .map_err(SequencerError::Stand)?;
         if let PhaseKind::Stand { phase: sp, .. } = &mut phase.kind {
-            *sp = sp.with_orbit(orbit);
+            *sp = sp
+                .with_orbit(orbit)
+                .with_heading(heading, 0.0)
+                .map_err(SequencerError::Support)?;
         }
+        phase.feet = [
+            FootMotion::Planted(l),
+            FootMotion::Planted([r[0], r[1], l[2]]),
+        ];
         Ok(phase)
     }
 
@@ -1244,17 +1339,89 @@ impl Sequencer {
     /// The commanded speed (0 for a stand).
     fn requested_speed(&self) -> f64 {
         match self.requested {
-            GaitCommand::Run { speed } => speed,
+            GaitCommand::Run { speed, .. } => speed,
             _ => 0.0,
         }
     }
 
-    /// World state relative to a support point.
-    fn rel(world: [f64; 4], o: [f64; 3]) -> [f64; 4] {
-        [world[0] - o[0], world[1] - o[1], world[2], world[3]]
+    /// The heading change of a running stride at the commanded yaw rate (rad), clamped to
+    /// [`SequencerParams::max_yaw_rate`], with the limit met.
+    fn stride_turn(&self) -> (f64, Option<Limit>) {
+        let p = &self.params;
+        let want = match self.requested {
+            GaitCommand::Run { yaw_rate, .. } => yaw_rate,
+            _ => 0.0,
+        };
+        let w = want.clamp(-p.max_yaw_rate, p.max_yaw_rate);
+        let limit = if w != want {
+            Some(Limit::YawRateClamped { yaw_rate: w })
+        } else {
+            None
+        };
+        (w * (p.support_time + p.flight_time), limit)
     }
-    fn world(rel: [f64; 4], o: [f64; 3]) -> [f64; 4] {
-        [rel[0] + o[0], rel[1] + o[1], rel[2], rel[3]]
+
+    /// How a stance on `f` at speed `v` turns the heading by `turn` (rad): `(lean, drift)`
+    /// (heading frame x-y, m). The CoM touches down `lean` off the straight run's orbit
+    /// (the foothold placed for it) and lifts off `lean + drift` off the orbit's lift-off,
+    /// its velocities turned ([`turned`]); the two are the ones whose ZMP ramp is the
+    /// straight orbit's (a 4×4 solve: the ramp is affine in both). The CoM leans into the
+    /// turn (its offset from the ZMP pushes the velocity round, `Δẏ ≈ v · turn`), and
+    /// the foot is placed where that ZMP is the straight run's. Zero for no turn (or a
+    /// singular solve); O(1).
+    fn lean(&self, f: Foot, v: f64, turn: f64) -> ([f64; 2], [f64; 2]) {
+        let zero = ([0.0; 2], [0.0; 2]);
+        if turn == 0.0 {
+            return zero;
+        }
+        let lin = self.stance_map(f, v);
+        let (td, lo) = (self.orbit(false, f, v), self.orbit(true, f, v));
+        // Unknowns u = [lean x, lean y, drift x, drift y].
+        let ramp = |u: [f64; 4]| {
+            lin.ramp(
+                turned(td, [u[0], u[1]], -0.5 * turn),
+                turned(lo, [u[0] + u[2], u[1] + u[3]], 0.5 * turn),
+            )
+        };
+        let q = ramp([0.0; 4]);
+        let mut m = Matrix4::zeros();
+        for i in 0..4 {
+            let mut u = [0.0; 4];
+            u[i] = 1.0;
+            m.set_column(i, &(ramp(u) - q));
+        }
+        let Some(inv) = m.try_inverse() else {
+            return zero;
+        };
+        let u = inv * (lin.ramp(td, lo) - q);
+        if !u.iter().all(|x| x.is_finite()) {
+            return zero;
+        }
+        ([u[0], u[1]], [u[2], u[3]])
+    }
+
+    /// World state relative to a support point `o`, in the heading frame of the newest
+    /// designed phase ([`crate::heading`]).
+    fn rel(&self, world: [f64; 4], o: [f64; 3]) -> [f64; 4] {
+        rel_at(self.heading, world, o)
+    }
+    /// [`rel`](Self::rel) back to the world.
+    fn world(&self, rel: [f64; 4], o: [f64; 3]) -> [f64; 4] {
+        world_at(self.heading, rel, o)
+    }
+    /// A point `d` (heading frame x-y, m) from `o` in the world.
+    fn along(&self, o: [f64; 3], d: [f64; 2]) -> [f64; 3] {
+        let w = rotate(self.heading, d);
+        [o[0] + w[0], o[1] + w[1], o[2]]
+    }
+    /// The double-support box of `feet` about `o` in the heading frame.
+    fn box_of(&self, feet: [[f64; 3]; 2], o: [f64; 3]) -> Result<SupportPolygon, SequencerError> {
+        let [l, r] = feet.map(|x| {
+            let d = rotate(-self.heading, [x[0] - o[0], x[1] - o[1]]);
+            [o[0] + d[0], o[1] + d[1]]
+        });
+        SupportPolygon::double_support(l, r, &self.params.sole, [o[0], o[1]])
+            .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))
     }
 
     fn midpoint(&self) -> [f64; 3] {
@@ -1294,7 +1461,10 @@ impl Sequencer {
         self.tail_end = end;
         self.tail_speed = speed;
         self.status.applied = match tail {
-            Tail::PushOff(_) | Tail::Stance(_) | Tail::Flight { .. } => GaitCommand::Run { speed },
+            Tail::PushOff(_) | Tail::Stance(_) | Tail::Flight { .. } => GaitCommand::Run {
+                speed,
+                yaw_rate: self.tail_yaw_rate,
+            },
             Tail::Takeoff(_) | Tail::JumpFlight(_) => self.applied_vertical(),
             _ => GaitCommand::Stand,
         };
@@ -1306,7 +1476,7 @@ impl Sequencer {
     /// A stand back between the feet, at rest.
     fn design_hold(&mut self) -> Result<Designed, SequencerError> {
         let o = self.midpoint();
-        let start = Self::rel(self.tail_end, o);
+        let start = self.rel(self.tail_end, o);
         // From above a foot (a shift, a landing) back between the feet: the shift's map.
         let lin = match self.tail {
             Tail::Shift(_) | Tail::Land(_) => &self.shift,
@@ -1318,12 +1488,13 @@ impl Sequencer {
             &self.params,
             self.gravity,
             self.footholds,
+            self.heading,
             start,
             [0.0; 4],
         )?;
         self.swing = None;
         self.settled = self.tail == Tail::Hold;
-        Ok((phase, Tail::Hold, Self::world([0.0; 4], o), 0.0, None))
+        Ok((phase, Tail::Hold, self.world([0.0; 4], o), 0.0, None))
     }
 
     /// Where a push-off on `f` towards the run's lift-off at speed `v` starts, at rest
@@ -1349,12 +1520,13 @@ impl Sequencer {
     fn design_shift(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let p = self.params;
         let o = self.midpoint();
-        let start = Self::rel(self.tail_end, o);
+        let start = self.rel(self.tail_end, o);
         let foot = self.footholds[f.index()];
         // The push-off's start for lift-off speed v, relative to the midpoint.
+        let to_foot = self.rel([foot[0], foot[1], 0.0, 0.0], o);
         let target = |v: f64| {
             let (s, _) = self.push_start(f, v);
-            [s[0] + foot[0] - o[0], s[1] + foot[1] - o[1], 0.0, 0.0]
+            [s[0] + to_foot[0], s[1] + to_foot[1], 0.0, 0.0]
         };
         let (k0, _) = Self::stand_knots(&self.shift, &p, self.gravity, start, target(0.0))?;
         let (k1, _) = Self::stand_knots(&self.shift, &p, self.gravity, start, target(1.0))?;
@@ -1362,17 +1534,22 @@ impl Sequencer {
             ramp_knots(&self.push_start(f, 0.0).1),
             ramp_knots(&self.push_start(f, 1.0).1),
         );
-        let [l, r] = self.footholds;
-        let box_ =
-            SupportPolygon::double_support([l[0], l[1]], [r[0], r[1]], &p.sole, [o[0], o[1]])
-                .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))?;
+        let box_ = self.box_of(self.footholds, o)?;
         let (v, limit) = self.choose(&[
             (&k0, &knot_diff(&k0, &k1), self.inside(&box_)),
             (&p0, &knot_diff(&p0, &p1), self.inside(&self.sole_of(f))),
         ]);
         let end = target(v);
-        let phase = Self::stand_to(&self.shift, &p, self.gravity, self.footholds, start, end)?;
-        Ok((phase, Tail::Shift(f), Self::world(end, o), v, limit))
+        let phase = Self::stand_to(
+            &self.shift,
+            &p,
+            self.gravity,
+            self.footholds,
+            self.heading,
+            start,
+            end,
+        )?;
+        Ok((phase, Tail::Shift(f), self.world(end, o), v, limit))
     }
 
     /// The part of `poly` a design may use: [`SequencerParams::zmp_margin`] of its half
@@ -1381,18 +1558,23 @@ impl Sequencer {
         inside(poly, self.params.zmp_margin)
     }
 
-    /// The next foothold of the foot landing after a stance on `f` that ends on the
-    /// orbit's lift-off of speed `v`, relative to `f`'s foothold.
-    fn next_foothold(&self, f: Foot, v: f64) -> [f64; 3] {
-        let lo = self.orbit(true, f, v);
+    /// The next foothold (world) of the foot landing after a stance on `f` whose designed
+    /// world lift-off state is `lo` (`[x, y, ẋ, ẏ]`): where the flight carries the CoM,
+    /// less the touchdown offset of the orbit of speed `v` in the heading frame `heading`
+    /// (rad) leaning by `lean_next` (x-y, m, [`lean`](Self::lean)).
+    fn next_foothold(
+        &self,
+        f: Foot,
+        v: f64,
+        lo: [f64; 4],
+        heading: f64,
+        lean_next: [f64; 2],
+    ) -> [f64; 3] {
         let td = self.orbit(false, f.other(), v);
         let tf = self.params.flight_time;
         let o = self.footholds[f.index()];
-        [
-            o[0] + lo[0] + lo[2] * tf - td[0],
-            o[1] + lo[1] + lo[3] * tf - td[1],
-            o[2],
-        ]
+        let d = rotate(heading, [td[0] + lean_next[0], td[1] + lean_next[1]]);
+        [lo[0] + lo[2] * tf - d[0], lo[1] + lo[3] * tf - d[1], o[2]]
     }
 
     /// A single-support phase on `f` with the map `lin` (its duration), height schedule `z`
@@ -1419,7 +1601,9 @@ impl Sequencer {
             .map_err(|_| SequencerError::Uncontrollable { phase: "stance" })?;
         let sp = SupportPhase::new(d, z, knots, sole, self.gravity)
             .map_err(SequencerError::Support)?
-            .with_orbit(orbit);
+            .with_orbit(orbit)
+            .with_heading(self.heading, 0.0)
+            .map_err(SequencerError::Support)?;
         let fh = self.footholds[f.index()];
         let mut feet = [FootMotion::Planted(fh); 2];
         feet[f.other().index()] = other;
@@ -1435,12 +1619,16 @@ impl Sequencer {
 
     fn design_push(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let fh = self.footholds[f.index()];
-        let start = Self::rel(self.tail_end, fh);
+        let start = self.rel(self.tail_end, fh);
         let (v, limit) = (self.tail_speed, self.status.limit);
         let target = self.orbit(true, f, v);
         let (kn, orbit) = self.push.design(start, target, &[[0.0; 2]; KNOTS]);
         let o = f.other();
-        let next = self.next_foothold(f, v);
+        // The push-off goes straight; the first running stance turns already.
+        let (turn, _) = self.stride_turn();
+        let (lean, _) = self.lean(o, v, turn);
+        let end = self.world(target, fh);
+        let next = self.next_foothold(f, v, end, self.heading + 0.5 * turn, lean);
         let p = &self.params;
         let curve = SwingCurve {
             from: self.footholds[o.index()],
@@ -1455,7 +1643,10 @@ impl Sequencer {
             self.support_phase(&self.push, self.push.z, f, &kn, orbit, piece(tp, &b0, &b1)?)?;
         self.footholds[o.index()] = next;
         self.swing = Some((o, b1));
-        Ok((phase, Tail::PushOff(f), Self::world(target, fh), v, limit))
+        self.lean = lean;
+        self.turn_next = turn;
+        self.tail_yaw_rate = 0.0;
+        Ok((phase, Tail::PushOff(f), end, v, limit))
     }
 
     /// The speed nearest the command whose ramp `q0 + v q1` fits the sole of `f` with the
@@ -1508,11 +1699,12 @@ impl Sequencer {
         let fh = self.footholds[f.index()];
         // The stance foot trails along a swing towards where it would land two strides on
         // at this speed (the next stance corrects its course once that foothold is known).
-        let stride = self.footholds[o.index()][0] - fh[0];
+        let q = self.footholds[o.index()];
+        let stride = self.rel([q[0], q[1], 0.0, 0.0], fh)[0];
         let t_swing = 2.0 * tf + p.support_time;
         let trail = SwingCurve {
             from: fh,
-            to: [fh[0] + 2.0 * stride, fh[1], fh[2]],
+            to: self.along(fh, [2.0 * stride, 0.0]),
             t: t_swing,
             height: p.foot_height,
             land_speed: p.touchdown_speed,
@@ -1563,13 +1755,18 @@ impl Sequencer {
     fn design_touchdown(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let p = self.params;
         let fh = self.footholds[f.index()];
-        let start = Self::rel(self.tail_end, fh);
+        // The stance turns the heading by what its foothold was placed for, in the frame
+        // of its middle heading.
+        let turn = self.turn_next;
+        let h_mid = self.heading + 0.5 * turn;
+        let start = rel_at(h_mid, self.tail_end, fh);
         let o = f.other();
         let (_, swing_start) = self
             .swing
             .unwrap_or((o, rest_at(self.footholds[o.index()])));
         let mut deferred = false;
-        if !matches!(self.requested, GaitCommand::Run { .. }) {
+        // A landing only from a straight stride (a stop's first stride goes straight).
+        if !matches!(self.requested, GaitCommand::Run { .. }) && turn == 0.0 {
             // A landing stance to rest ([`land_rest`]), the other foot set down beside the
             // stance foot by its end; then a stand brings the CoM between the feet. Taken
             // when both keep their ZMP inside the margin.
@@ -1577,42 +1774,50 @@ impl Sequencer {
             let end = [rest[0], rest[1], 0.0, 0.0];
             let (kn, orbit) = self.land.design(start, end, &[[0.0; 2]; KNOTS]);
             let side = if o == Foot::Left { 1.0 } else { -1.0 };
-            let down = [fh[0], fh[1] + side * p.stance_width, fh[2]];
+            let down = self.along(fh, [0.0, side * p.stance_width]);
             let mut feet = self.footholds;
             feet[o.index()] = down;
             let mid = [0.5 * (fh[0] + down[0]), 0.5 * (fh[1] + down[1]), fh[2]];
-            let settle_start = Self::rel(Self::world(end, fh), mid);
+            let settle_start = self.rel(self.world(end, fh), mid);
             let (sk, _) = Self::stand_knots(&self.shift, &p, self.gravity, settle_start, [0.0; 4])?;
-            let [l, r] = feet;
-            let box_ = SupportPolygon::double_support(
-                [l[0], l[1]],
-                [r[0], r[1]],
-                &p.sole,
-                [mid[0], mid[1]],
-            )
-            .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))?;
+            let box_ = self.box_of(feet, mid)?;
             let (sole_in, box_in) = (self.inside(&self.sole_of(f)), self.inside(&box_));
             if kn.iter().all(|k| fits2(k, &sole_in)) && sk.iter().all(|k| fits2(k, &box_in)) {
                 let other = piece(self.land.duration, &swing_start, &rest_at(down))?;
                 let phase = self.support_phase(&self.land, self.land.z, f, &kn, orbit, other)?;
                 self.footholds = feet;
                 self.swing = None;
-                return Ok((phase, Tail::Land(f), Self::world(end, fh), 0.0, None));
+                self.lean = [0.0; 2];
+                self.turn_next = 0.0;
+                self.tail_yaw_rate = 0.0;
+                return Ok((phase, Tail::Land(f), self.world(end, fh), 0.0, None));
             }
             deferred = true;
         }
+        // A running stance, turning the heading by `turn`: it ends on the orbit's lift-off
+        // turned by `turn / 2` in its middle frame ([`turned`]), leaning by the offset its
+        // foothold was placed for and drifting by the lean's drift. The commanded yaw rate
+        // places the next foothold.
+        let (turn_cmd, turn_limit) = self.stride_turn();
+        let drift = self.lean(f, self.tail_speed, turn).1;
+        let e = [self.lean[0] + drift[0], self.lean[1] + drift[1]];
         let lin = *self.stance_map(f, self.tail_speed);
         let (t0, t1) = self.orbit_affine(true, f);
+        let (t0, t1) = (turned(t0, e, 0.5 * turn), turned(t1, [0.0; 2], 0.5 * turn));
         let (q0, q1) = lin.design_affine(start, t0, t1);
         let (v, limit) = self.choose_speed(f, &q0, &q1);
         let limit = if deferred && !matches!(limit, Some(Limit::NoFeasibleStride { .. })) {
             Some(Limit::StopDeferred)
         } else {
-            limit
+            limit.or(turn_limit)
         };
-        let target = self.orbit(true, f, v);
+        let lo = self.orbit(true, f, v);
+        let target = turned(lo, e, 0.5 * turn);
         let (kn, orbit) = lin.design(start, target, &[[0.0; 2]; KNOTS]);
-        let next = self.next_foothold(f, v);
+        let heading_out = self.heading + turn;
+        let (lean_next, _) = self.lean(o, v, turn_cmd);
+        let end = world_at(h_mid, target, fh);
+        let next = self.next_foothold(f, v, end, heading_out + 0.5 * turn_cmd, lean_next);
         // The swing foot: from where its trailing left it to where its curve towards the
         // new foothold is at the stance's end.
         let t_swing = 2.0 * p.flight_time + p.support_time;
@@ -1625,7 +1830,7 @@ impl Sequencer {
             land_speed: p.touchdown_speed,
         };
         let b1 = curve.at(p.flight_time + p.support_time)?;
-        let phase = self.support_phase(
+        let mut phase = self.support_phase(
             &lin,
             lin.z,
             f,
@@ -1633,9 +1838,18 @@ impl Sequencer {
             orbit,
             piece(p.support_time, &swing_start, &b1)?,
         )?;
+        if let PhaseKind::Support { phase: sp, .. } = &mut phase.kind {
+            *sp = sp
+                .with_heading(h_mid, turn / p.support_time)
+                .map_err(SequencerError::Support)?;
+        }
         self.footholds[o.index()] = next;
         self.swing = Some((o, b1));
-        Ok((phase, Tail::Stance(f), Self::world(target, fh), v, limit))
+        self.heading = heading_out;
+        self.lean = lean_next;
+        self.turn_next = turn_cmd;
+        self.tail_yaw_rate = turn / (p.support_time + p.flight_time);
+        Ok((phase, Tail::Stance(f), end, v, limit))
     }
 }
 

@@ -174,6 +174,8 @@ pub struct SupportPhase {
     zmp: ZmpKnots,
     polygon: SupportPolygon,
     orbit: Option<OrbitTarget>,
+    heading: f64,
+    yaw_rate: f64,
 }
 
 /// A periodic gait's target for one support phase, with the stride-level correction that
@@ -279,6 +281,8 @@ impl SupportPhase {
         }
         Ok(SupportPhase {
             orbit: None,
+            heading: 0.0,
+            yaw_rate: 0.0,
             duration,
             z,
             zmp,
@@ -310,6 +314,32 @@ impl SupportPhase {
     pub fn with_orbit(mut self, orbit: OrbitTarget) -> Self {
         self.orbit = Some(orbit);
         self
+    }
+
+    /// The heading of the phase's frame, rad about world z ([`crate::heading`]): its ZMP
+    /// reference, polygon, orbit target and chart are in the support frame turned by it
+    /// (0, the default: the world-aligned support frame).
+    pub fn heading(&self) -> f64 {
+        self.heading
+    }
+    /// The body's yaw rate over the phase, rad/s: the planned body heading passes
+    /// [`heading`](Self::heading) at the phase's middle, turning at this rate (0 by
+    /// default: the frame's heading throughout).
+    pub fn yaw_rate(&self) -> f64 {
+        self.yaw_rate
+    }
+    /// This phase in the heading frame `heading` (rad), the body turning at `yaw_rate`
+    /// (rad/s) over it; both must be finite.
+    pub fn with_heading(mut self, heading: f64, yaw_rate: f64) -> Result<Self, SupportError> {
+        if !heading.is_finite() {
+            return Err(SupportError::NonFinite { field: "heading" });
+        }
+        if !yaw_rate.is_finite() {
+            return Err(SupportError::NonFinite { field: "yaw_rate" });
+        }
+        self.heading = heading;
+        self.yaw_rate = yaw_rate;
+        Ok(self)
     }
 
     /// This phase with its height schedule's first segment started from `start` (height

@@ -944,6 +944,7 @@ fn limit_code(l: Option<Limit>) -> i8 {
         Some(Limit::StopDeferred) => 2,
         Some(Limit::NoFeasibleStride { .. }) => 3,
         Some(Limit::FlightTimeClamped { .. }) => 4,
+        Some(Limit::YawRateClamped { .. }) => 5,
     }
 }
 
@@ -951,7 +952,7 @@ fn limit_code(l: Option<Limit>) -> i8 {
 fn command_code(c: GaitCommand) -> (i8, f64, f64) {
     match c {
         GaitCommand::Stand => (0, 0.0, 0.0),
-        GaitCommand::Run { speed } => (1, speed, 0.0),
+        GaitCommand::Run { speed, .. } => (1, speed, 0.0),
         GaitCommand::Jump { flight_time, .. } => (2, 0.0, flight_time),
         GaitCommand::Hop { flight_time, .. } => (3, 0.0, flight_time),
     }

@@ -125,7 +125,10 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
                     ),
                 });
             }
-            Ok(GaitCommand::Run { speed })
+            Ok(GaitCommand::Run {
+                speed,
+                yaw_rate: 0.0,
+            })
         }
         "jump" | "hop" => {
             none("speed", spec.speed)?;

@@ -202,8 +202,8 @@ impl Scenario {
 /// of standing after that is a phase of the plan.)
 pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 5] = [
     (0.0, GaitCommand::Stand),
-    (1.0, GaitCommand::Run { speed: 1.0 }),
-    (4.0, GaitCommand::Run { speed: 1.5 }),
+    (1.0, GaitCommand::Run { speed: 1.0, yaw_rate: 0.0 }),
+    (4.0, GaitCommand::Run { speed: 1.5, yaw_rate: 0.0 }),
     (8.0, GaitCommand::Stand),
     (
         11.5,
@@ -221,8 +221,10 @@ pub fn scaled_timeline(timeline: &CommandTimeline, factor: f64) -> CommandTimeli
     let mut t = CommandTimeline::new();
     for &(at, c) in timeline.commands() {
         let c = match c {
-            GaitCommand::Run { speed } => GaitCommand::Run {
+            // Times × factor: rates ÷ factor.
+            GaitCommand::Run { speed, yaw_rate } => GaitCommand::Run {
                 speed: speed * factor,
+                yaw_rate: yaw_rate / factor,
             },
             GaitCommand::Jump { flight_time, count } => GaitCommand::Jump {
                 flight_time: flight_time * factor,

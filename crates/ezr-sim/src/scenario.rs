@@ -513,7 +513,7 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
                 (q[0] - p[0]).hypot(q[1] - p[1]) / (r[b].measured.t - r[a].measured.t)
             };
             match c {
-                GaitCommand::Run { speed } => {
+                GaitCommand::Run { speed, .. } => {
                     // The first stride within 10 % of the command ends the transition; the
                     // steady strides run from its start to the span's last lift-off.
                     let first = span

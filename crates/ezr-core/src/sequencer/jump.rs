@@ -357,19 +357,20 @@ impl Sequencer {
     /// feet planted.
     pub(super) fn design_balance(&mut self, f: Foot) -> Result<Designed, SequencerError> {
         let o = self.midpoint();
-        let start = Self::rel(self.tail_end, o);
+        let start = self.rel(self.tail_end, o);
         let foot = self.footholds[f.index()];
-        let end = [foot[0] - o[0], foot[1] - o[1], 0.0, 0.0];
+        let end = self.rel([foot[0], foot[1], 0.0, 0.0], o);
         let phase = Self::stand_to(
             &self.balance,
             &self.params,
             self.gravity,
             self.footholds,
+            self.heading,
             start,
             end,
         )?;
         self.swing = None;
-        Ok((phase, Tail::Balance(f), Self::world(end, o), 0.0, None))
+        Ok((phase, Tail::Balance(f), self.world(end, o), 0.0, None))
     }
 
     /// A support on `f` with the map `lin` and height schedule `z` that ends with the CoM
@@ -383,10 +384,10 @@ impl Sequencer {
         other: FootMotion,
     ) -> Result<(Phase, [f64; 4]), SequencerError> {
         let fh = self.footholds[f.index()];
-        let start = Self::rel(self.tail_end, fh);
+        let start = self.rel(self.tail_end, fh);
         let (kn, orbit) = lin.design(start, [0.0; 4], &[[0.0; 2]; KNOTS]);
         let phase = self.support_phase(lin, z, f, &kn, orbit, other)?;
-        Ok((phase, Self::world([0.0; 4], fh)))
+        Ok((phase, self.world([0.0; 4], fh)))
     }
 
     /// The shape of the vertical gait `kind`.

@@ -62,8 +62,20 @@ fn mean_speed(out: &[Sample], before: usize, n: usize) -> f64 {
 }
 
 const TIMELINE: [(u64, GaitCommand); 3] = [
-    (500, GaitCommand::Run { speed: 1.0 }),
-    (5000, GaitCommand::Run { speed: 1.5 }),
+    (
+        500,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+        },
+    ),
+    (
+        5000,
+        GaitCommand::Run {
+            speed: 1.5,
+            yaw_rate: 0.0,
+        },
+    ),
     (8000, GaitCommand::Stand),
 ];
 
@@ -222,7 +234,13 @@ fn assert_feet_continuous(out: &[Sample], speed: f64) {
 #[test]
 fn a_stop_during_the_shift_brings_the_com_back_between_the_feet() {
     let commands = [
-        (100, GaitCommand::Run { speed: 1.0 }),
+        (
+            100,
+            GaitCommand::Run {
+                speed: 1.0,
+                yaw_rate: 0.0,
+            },
+        ),
         (300, GaitCommand::Stand),
     ];
     let (_, out, _) = run(body(), &commands, 4000);
@@ -245,24 +263,41 @@ fn a_stop_during_the_shift_brings_the_com_back_between_the_feet() {
 #[test]
 fn a_bad_command_is_refused_and_the_previous_one_stays() {
     let mut s = Sequencer::new(body(), SequencerParams::default()).unwrap();
-    s.command(GaitCommand::Run { speed: 1.0 }).unwrap();
+    s.command(GaitCommand::Run {
+        speed: 1.0,
+        yaw_rate: 0.0,
+    })
+    .unwrap();
     for bad in [f64::NAN, -0.1, f64::INFINITY] {
-        match s.command(GaitCommand::Run { speed: bad }) {
+        match s.command(GaitCommand::Run {
+            speed: bad,
+            yaw_rate: 0.0,
+        }) {
             Err(CommandError::Invalid(e)) => assert_eq!(e.field, "speed"),
             other => panic!("{other:?}"),
         }
     }
-    assert_eq!(s.status().requested, GaitCommand::Run { speed: 1.0 });
+    assert_eq!(
+        s.status().requested,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0
+        }
+    );
     let p = SequencerParams {
         max_speed: 1.2,
         ..SequencerParams::default()
     };
     let mut s = Sequencer::new(body(), p).unwrap();
-    s.command(GaitCommand::Run { speed: 3.5 }).unwrap();
+    s.command(GaitCommand::Run {
+        speed: 3.5,
+        yaw_rate: 0.0,
+    })
+    .unwrap();
     let mut fastest = 0.0f64;
     for _ in 0..6000 {
         s.advance([0.0; 2]).unwrap();
-        if let GaitCommand::Run { speed } = s.status().applied {
+        if let GaitCommand::Run { speed, .. } = s.status().applied {
             fastest = fastest.max(speed);
             assert!(matches!(s.status().limit, Some(Limit::SpeedClamped { .. })));
         }
@@ -304,7 +339,11 @@ fn a_bad_command_is_refused_and_the_previous_one_stays() {
 #[test]
 fn the_rolling_plan_holds_two_phases() {
     let mut s = Sequencer::new(body(), SequencerParams::default()).unwrap();
-    s.command(GaitCommand::Run { speed: 1.0 }).unwrap();
+    s.command(GaitCommand::Run {
+        speed: 1.0,
+        yaw_rate: 0.0,
+    })
+    .unwrap();
     for _ in 0..3000 {
         s.advance([0.0; 2]).unwrap();
         let plan = s.planner().plan();
@@ -318,8 +357,14 @@ fn the_rolling_plan_holds_two_phases() {
 #[test]
 fn a_timeline_hands_out_due_commands_once_and_refuses_bad_ones() {
     let mut t = Timeline::<3>::new();
-    let run1 = GaitCommand::Run { speed: 1.0 };
-    let run2 = GaitCommand::Run { speed: 2.0 };
+    let run1 = GaitCommand::Run {
+        speed: 1.0,
+        yaw_rate: 0.0,
+    };
+    let run2 = GaitCommand::Run {
+        speed: 2.0,
+        yaw_rate: 0.0,
+    };
     t.push(0.5, run1).unwrap();
     t.push(0.5, run2).unwrap();
     assert_eq!(
@@ -574,7 +619,13 @@ fn a_flight_time_beyond_the_longest_is_clamped_and_off_nominal_ones_stay_vertica
 #[test]
 fn a_jump_while_running_stops_the_run_first() {
     let cmds = [
-        (100, GaitCommand::Run { speed: 1.0 }),
+        (
+            100,
+            GaitCommand::Run {
+                speed: 1.0,
+                yaw_rate: 0.0,
+            },
+        ),
         (
             3000,
             GaitCommand::Jump {
@@ -713,5 +764,185 @@ fn jumps_duration_bounds_the_jumps_from_standing_to_standing() {
         assert!(!flights(&out).is_empty());
     }
     assert_eq!(p.jumps_duration(&GaitCommand::Stand), 0.0);
-    assert_eq!(p.jumps_duration(&GaitCommand::Run { speed: 1.0 }), 0.0);
+    assert_eq!(
+        p.jumps_duration(&GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0
+        }),
+        0.0
+    );
+}
+
+/// The timeline with its turn: 1.0 m/s, at 4 s 1.5 m/s turning left at 0.3 rad/s,
+/// at 8 s stop.
+const TURNING: [(u64, GaitCommand); 3] = [
+    (
+        500,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+        },
+    ),
+    (
+        4000,
+        GaitCommand::Run {
+            speed: 1.5,
+            yaw_rate: 0.3,
+        },
+    ),
+    (8000, GaitCommand::Stand),
+];
+
+/// Heading (rad) of the CoM's horizontal displacement from tick `a` to tick `b`.
+fn path_heading(out: &[Sample], a: usize, b: usize) -> f64 {
+    let (p, q) = (out[a].com.p, out[b].com.p);
+    (q[1] - p[1]).atan2(q[0] - p[0])
+}
+
+/// Turning while running: the CoM's path itself turns (the direction of its displacement
+/// over a gait cycle, touchdown to touchdown of the same foot, turns by the commanded yaw
+/// rate times the stride's time from one stride to the next, within 5 %, measured from
+/// the samples, not from the plan's heading), at the commanded speed along the path; the body's planned heading turns at
+/// the commanded rate; the stance sole is turned to its phase's heading and the ZMP stays
+/// inside it (in the sole's own axes) with the margin; the ZMP is never clamped; the
+/// designs chain; and the robot stops standing at rest, its feet side by side across the
+/// new heading.
+#[test]
+fn running_it_turns_at_the_commanded_yaw_rate_and_stops_facing_the_new_heading() {
+    let (s, out, status) = run(body(), &TURNING, 13_000);
+    let p = SequencerParams::default();
+    let stride = p.support_time + p.flight_time;
+    let td: Vec<usize> = touchdowns(&out)
+        .into_iter()
+        .filter(|&k| (5000..8000).contains(&k))
+        .collect();
+    assert!(td.len() > 8, "{} strides", td.len());
+    for w in td.windows(4) {
+        // Over a gait cycle (two strides) the sideways sway cancels.
+        let turn = path_heading(&out, w[1], w[3]) - path_heading(&out, w[0], w[2]);
+        assert!(
+            (turn - 0.3 * stride).abs() < 0.05 * 0.3 * stride,
+            "{turn} per stride"
+        );
+        let (a, b) = (out[w[0]].com.p, out[w[1]].com.p);
+        let v = (b[0] - a[0]).hypot(b[1] - a[1]) / ((w[1] - w[0]) as f64 * DT);
+        assert!((v - 1.5).abs() < 0.02 * 1.5, "{v} m/s along the path");
+        let rate = (out[w[1]].heading - out[w[0]].heading) / ((w[1] - w[0]) as f64 * DT);
+        assert!((rate - 0.3).abs() < 1e-9, "heading rate {rate}");
+    }
+    // Every support: the stance sole turned to the phase's heading at touchdown, the ZMP in
+    // the sole's inner part in its own axes; the soles turn continuously.
+    for x in &out {
+        if let (Some(f), Some(z)) = (x.support_foot, x.zmp) {
+            let local = rotate(-x.feet_yaw[f.index()], z);
+            let sole = if f == Foot::Right {
+                p.sole
+            } else {
+                p.sole.mirrored()
+            };
+            let b = inside(&sole, 0.0);
+            assert!(
+                fits2(&local, &b),
+                "tick {}: ZMP {local:?} off the sole",
+                x.tick
+            );
+        }
+    }
+    // A stance's frame is its middle heading: the landing sole turned to it.
+    for &k in &touchdowns(&out) {
+        let (x, f) = (&out[k], out[k].support_foot.unwrap().index());
+        let end = (k..out.len())
+            .take_while(|&j| out[j].phase_index == x.phase_index)
+            .last()
+            .unwrap();
+        let mid = 0.5 * (x.heading + out[end].heading);
+        assert!(
+            (x.feet_yaw[f] - mid).abs() < 1e-3, // the last sample is a tick before the end
+            "tick {k}: lands turned {} for {mid}",
+            x.feet_yaw[f]
+        );
+    }
+    for w in out.windows(2) {
+        for f in 0..2 {
+            let d = (w[1].feet_yaw[f] - w[0].feet_yaw[f]).abs();
+            assert!(
+                d < 2.0 * DT,
+                "tick {}: sole {f} turns {d} rad in a tick",
+                w[1].tick
+            );
+        }
+    }
+    assert!(out.iter().all(|x| !x.zmp_clamped));
+    assert_feet_continuous(&out, 8.0);
+    assert!(
+        status
+            .iter()
+            .all(|st| st.limit != Some(Limit::YawRateClamped { yaw_rate: 0.6 }))
+    );
+    let o = s.planner().orbit_stats();
+    assert!(
+        o.touchdown_position < 1e-3 && o.touchdown_velocity < 1e-2,
+        "{o:?}"
+    );
+    // The ZMP recomputed from a point mass's CoM samples, turning.
+    let pm = RigidBody::point_mass(60.0, 9.81).unwrap();
+    let (_, out_pm, _) = run(pm, &TURNING, 13_000);
+    assert_zmp_recomputes(&out_pm);
+    // At rest, facing the heading the turn left it at.
+    let last = out.last().unwrap();
+    assert_eq!(last.phase, Some(PhaseLabel::Stand));
+    assert!(
+        last.com.v.iter().all(|v| v.abs() < 1e-3),
+        "{:?}",
+        last.com.v
+    );
+    let [l, r] = last.feet;
+    let across = (l[1] - r[1]).atan2(l[0] - r[0]) - core::f64::consts::FRAC_PI_2;
+    assert!(
+        (across - last.heading).abs() < 1e-9,
+        "{across} vs {}",
+        last.heading
+    );
+    assert!(last.heading > 0.5, "turned {} rad", last.heading);
+    assert!((last.feet_yaw[0] - last.heading).abs() < 1e-9);
+    assert!((last.feet_yaw[1] - last.heading).abs() < 1e-9);
+}
+
+/// A turn sharper than [`SequencerParams::max_yaw_rate`] at the largest speed turns at
+/// that rate, reported, and the run goes on and stops (no design leaves the chart), for
+/// either direction.
+#[test]
+fn a_turn_too_sharp_is_clamped_and_the_run_goes_on() {
+    for w in [2.0, -2.0] {
+        let commands = [
+            (
+                500,
+                GaitCommand::Run {
+                    speed: 2.0,
+                    yaw_rate: w,
+                },
+            ),
+            (9000, GaitCommand::Stand),
+        ];
+        let (_, out, status) = run(body(), &commands, 14_000);
+        let max = SequencerParams::default().max_yaw_rate;
+        assert!(status.iter().any(|st| st.limit
+            == Some(Limit::YawRateClamped {
+                yaw_rate: max * w.signum()
+            })));
+        let last = out.last().unwrap();
+        assert_eq!(last.phase, Some(PhaseLabel::Stand));
+        assert!(
+            last.com.v.iter().all(|v| v.abs() < 1e-3),
+            "{:?}",
+            last.com.v
+        );
+        // Turned the way it was asked, at the clamped rate while running.
+        assert!(
+            last.heading * w > 0.0 && last.heading.abs() > 1.0,
+            "{}",
+            last.heading
+        );
+        assert!(out.iter().all(|x| !x.zmp_clamped));
+    }
 }
