@@ -63,10 +63,14 @@ class Trajectory:
     com, com_velocity, com_acceleration (N×3, world, m, m/s, m/s²); foot_left, foot_right,
     swing_foot (N×3, world sole centres, m; in flight the swing foot is the one landing
     next); zmp (N×2, support frame, m; 0 in flight as in the paper's plots); zmp_world (N×2,
-    m; 0 in flight); theta, phi and rates (0 in flight); grf_z (N; 0 in flight).
+    m; 0 in flight); heading (rad, the body's planned yaw about world z) and feet_yaw (N×2,
+    the soles' planned yaw, rad); theta, phi and rates (0 in flight, about the support
+    point in the phase's heading frame); grf_z (N; 0 in flight).
     ``plan_run`` adds ``report``: a dict of the periodicity figures. ``plan_commands``
-    adds requested, applied (int8, 0 stand / 1 run), requested_speed, applied_speed
-    (m/s), limit (int8) and zmp_clamped (int8), and ``report``.
+    adds requested, applied (int8, 0 stand / 1 run / 2 jump / 3 hop), requested_speed,
+    applied_speed (m/s), requested_yaw_rate, applied_yaw_rate (rad/s),
+    requested_flight_time, applied_flight_time (s), limit (int8) and zmp_clamped (int8),
+    and ``report``.
     """
 
     t: F64
@@ -96,6 +100,8 @@ class Trajectory:
     swing_foot: F64
     zmp: F64
     zmp_world: F64
+    heading: F64
+    feet_yaw: F64
     report: dict[str, Any]
     metrics: dict[str, Any]
     com_ref: F64
@@ -224,17 +230,23 @@ def plan_commands(
     both feet (sole centres at y = ±stance_width/2, CoM stand_height above the origin).
 
     commands: ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0, non-decreasing),
-    gait "stand" or "run" with params ``{"speed": m/s}`` (>= 0; above max_speed, default 3,
-    it runs at max_speed, limit 1); at most ``MAX_COMMANDS``. Each is given at the tick nearest its time and applies from the
-    next phase boundary where it is feasible. duration: default 5 s after the last command.
+    gait "stand"; "run" with params ``{"speed": m/s, "yaw_rate": rad/s}`` (speed >= 0, above
+    max_speed, default 3, it runs at max_speed, limit 1; yaw_rate default 0, positive to
+    the left, beyond 0.6 rad/s it turns at that, limit 5: each running stride turns the
+    heading by yaw_rate times its time); "jump" or "hop" with ``{"flight_time": s,
+    "count": n}`` (flight_time > 0, above 0.2 s it flies that long, limit 4; from standing,
+    on the right foot, then standing again); at most ``MAX_COMMANDS``. Each is given at the
+    tick nearest its time and applies from the next phase boundary where it is feasible.
+    duration: default 5 s after the last command (and after a jump or hop, its bound).
     Defaults: stance_width 0.16 m, stand_height 0.76 m, support_time 0.20 s, flight_time
     0.08 s, z_nominal 0.78 m, zmp_margin 0.25 (share of the sole's half extent the designed
-    ZMP keeps off each edge). Per tick: requested, applied (int8, 0 stand / 1 run),
-    requested_speed, applied_speed (m/s), limit (int8: 0 none, 1 speed clamped, 2 stop
-    deferred, 3 no feasible stride), zmp_clamped (int8). ``report``: strides,
+    ZMP keeps off each edge). Per tick: requested, applied (int8, 0 stand / 1 run / 2 jump
+    / 3 hop), requested_speed, applied_speed (m/s), requested_yaw_rate, applied_yaw_rate
+    (rad/s), requested_flight_time, applied_flight_time (s), limit (int8: 0 none, 1 speed
+    clamped, 2 stop deferred, 3 no feasible stride, 4 flight time clamped, 5 yaw rate
+    clamped), zmp_clamped (int8); heading and feet_yaw (rad). ``report``: strides,
     touchdown/liftoff position (m) and velocity (m/s) errors against the designs,
-    zmp_clamped_ticks, ended_at_rest. Turning, jumps and hops on command are not
-    implemented yet: EzrError. Raises EzrError naming the command or parameter."""
+    zmp_clamped_ticks, ended_at_rest. Raises EzrError naming the command or parameter."""
 
 def default_sole() -> tuple[float, float, float, float]:
     """The default sole (x_min, x_max, y_min, y_max), m: 0.22 m × 0.12 m, centred."""

@@ -78,7 +78,7 @@ def test_the_zmp_recomputed_from_the_com_of_a_point_mass_matches():
         ([(0.0, "run")], "needs a speed"),
         ([(0.0, "run", {"speed": -0.5})], "speed: -0.5 m/s: allowed >= 0"),
         ([(0.0, "run", {"speed": float("nan")})], "speed"),
-        ([(0.0, "run", {"speed": 1.0, "yaw_rate": 0.3})], "yaw_rate"),
+        ([(0.0, "run", {"speed": 1.0, "yaw_rate": float("nan")})], "yaw_rate"),
         ([(0.0, "stand", {"speed": 1.0})], "takes no speed"),
         ([(0.0, "run", {"pace": 1.0})], '"pace"'),
         ([(1.0, "stand"), (0.5, "stand")], "commands[1]"),
@@ -213,3 +213,31 @@ def test_a_flight_time_beyond_the_longest_is_clamped_and_bad_jumps_are_refused()
     ]:
         with pytest.raises(ezr.EzrError, match=needle):
             ezr.plan_commands(body, [(0.0, "jump", params)])
+
+
+def test_a_commanded_turn_turns_the_path_and_the_body():
+    """Running at 1.5 m/s turning left at 0.3 rad/s, then stopping: the direction of the
+    CoM's path over each gait cycle (touchdown to touchdown of the same foot, recomputed
+    from the CoM samples) turns by the yaw rate times the stride's time from stride to
+    stride; the planned heading keeps pace; each landing sole is turned to its stance's
+    heading (the middle of the body's over the stance); the robot ends at rest with its
+    feet side by side across the new heading; a sharper turn is clamped (limit 5)."""
+    body = ezr.RigidBody(60.0, [[5.2, -0.35, 0.42], [-0.35, 4.9, -0.28], [0.42, -0.28, 1.1]])
+    r = ezr.plan_commands(body, [(0.5, "run", {"speed": 1.0}), (4.0, "run", {"speed": 1.5, "yaw_rate": 0.3}), (8.0, "stand")])
+    stride = 0.2 + 0.08
+    td = [k for k in touchdowns(r) if 5.0 < r.t[k] < 8.0]
+    assert len(td) > 8
+    d = [r.com[b, :2] - r.com[a, :2] for a, b in zip(td[:-2], td[2:])]
+    h = np.unwrap([np.arctan2(v[1], v[0]) for v in d])
+    assert np.diff(h) == pytest.approx(0.3 * stride, rel=0.05)
+    assert np.diff(r.heading[td]) / np.diff(r.t[td]) == pytest.approx(0.3, rel=1e-6)
+    k = np.searchsorted(r.t, 6.0)
+    assert r.requested_yaw_rate[k] == 0.3 and r.applied_yaw_rate[k] == pytest.approx(0.3)
+    assert r.report["ended_at_rest"] and not r.zmp_clamped.any()
+    fl, fr = r.foot_left[-1], r.foot_right[-1]
+    across = np.arctan2(fl[1] - fr[1], fl[0] - fr[0]) - np.pi / 2
+    assert across == pytest.approx(r.heading[-1], abs=1e-9) and r.heading[-1] > 0.5
+    assert np.hypot(fl[0] - fr[0], fl[1] - fr[1]) == pytest.approx(0.16)
+    assert r.feet_yaw[-1] == pytest.approx([r.heading[-1]] * 2, abs=1e-9)
+    sharp = ezr.plan_commands(body, [(0.0, "run", {"speed": 1.0, "yaw_rate": 2.0})], duration=5.0)
+    assert (sharp.limit == 5).any() and sharp.applied_yaw_rate.max() == pytest.approx(0.6)

@@ -50,7 +50,7 @@ pub struct Sample {
     pub grf_z: f64,
     /// The body's planned heading (yaw about world z, rad; [`crate::heading`]): in a
     /// support or stand phase its frame's heading at the phase's middle, turning at the
-    /// phase's yaw rate; constant in flight.
+    /// phase's yaw rate; in flight turning evenly to where the next support starts.
     pub heading: f64,
     /// The soles' planned headings `[left, right]` (yaw about world z, rad): a planted
     /// foot keeps the heading it was set down with; a moving foot turns evenly over each
@@ -258,13 +258,26 @@ pub struct Planner<const N: usize> {
     heading0: f64,
 }
 
-/// The body's planned heading (rad) `tau` s into `phase`, entered at heading `heading0`:
-/// in a support or stand phase, its frame's heading at its middle, turning at its yaw
-/// rate; in flight, `heading0`.
-fn body_heading(phase: &Phase, heading0: f64, tau: f64) -> f64 {
-    match phase.kind.support() {
-        Some((sp, _)) => sp.heading() + sp.yaw_rate() * (tau - 0.5 * sp.duration()),
-        None => heading0,
+/// The body's planned heading (rad) `tau` s into `phase`, entered at heading `heading0`,
+/// `next` the phase after it if planned: in a support or stand phase, its frame's heading
+/// at its middle, turning at its yaw rate; in flight, turning evenly from `heading0` to
+/// where the support after it starts (the body keeps the yaw rate its support gave it:
+/// angular momentum is conserved in the air), or `heading0` with none planned.
+fn body_heading(phase: &Phase, next: Option<&Phase>, heading0: f64, tau: f64) -> f64 {
+    let start =
+        |sp: &crate::support::SupportPhase| sp.heading() - 0.5 * sp.yaw_rate() * sp.duration();
+    match (phase.kind.support(), next.and_then(|n| n.kind.support())) {
+        (Some((sp, _)), _) => sp.heading() + sp.yaw_rate() * (tau - 0.5 * sp.duration()),
+        (None, Some((sp, _))) => {
+            let d = phase.duration();
+            let w = if d > 0.0 {
+                (tau / d).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            heading0 + (start(sp) - heading0) * w
+        }
+        (None, None) => heading0,
     }
 }
 
@@ -281,7 +294,7 @@ fn feet_heading(
     let d = phase.duration();
     let end = match (&phase.kind, next.and_then(|n| n.kind.support())) {
         (PhaseKind::Flight { .. }, Some((sp, _))) => sp.heading(),
-        _ => body_heading(phase, heading0, d),
+        _ => body_heading(phase, next, heading0, d),
     };
     let w = if d > 0.0 {
         (tau / d).clamp(0.0, 1.0)
@@ -376,8 +389,8 @@ impl<const N: usize> Planner<N> {
             delivered: false,
             current: Sample::default(),
             orbit,
-            yaw0: [body_heading(first, 0.0, 0.0); 2],
-            heading0: body_heading(first, 0.0, 0.0),
+            yaw0: [body_heading(first, None, 0.0, 0.0); 2],
+            heading0: body_heading(first, None, 0.0, 0.0),
         };
         p.update_sample(false);
         Ok(p)
@@ -490,7 +503,7 @@ impl<const N: usize> Planner<N> {
         s.phase_index = *index;
         s.phase = Some(phase.label());
         s.zmp_clamped = zmp_clamped;
-        s.heading = body_heading(phase, *heading0, tau);
+        s.heading = body_heading(phase, plan.phase(*index + 1), *heading0, tau);
         s.feet_yaw = feet_heading(phase, plan.phase(*index + 1), *heading0, *yaw0, tau);
         let landing: Option<&[Option<Landing>; 2]> = match &*mode {
             Mode::Support {
@@ -719,7 +732,7 @@ impl<const N: usize> Planner<N> {
                     let tau = tip as f64 * self.plan.dt();
                     let next = self.plan.phase(index + 1);
                     self.yaw0 = feet_heading(phase, next, self.heading0, self.yaw0, tau);
-                    self.heading0 = body_heading(phase, self.heading0, tau);
+                    self.heading0 = body_heading(phase, next, self.heading0, tau);
                     self.mode = mode;
                     self.phase = index + 1;
                     self.tick_in_phase = 0;

@@ -1,7 +1,7 @@
 //! The gait sequencer: commanded gaits, tick by tick. The robot starts standing at rest on
 //! both feet; a [`GaitCommand`] given at any tick is applied at the next phase boundary
 //! where it is feasible: stand, or run at a forward speed (accelerating and decelerating
-//! stride by stride), and back to a standstill on both feet.
+//! stride by stride) and yaw rate, and back to a standstill on both feet.
 //!
 //! # How
 //! The sequencer drives a [`Planner`] over a rolling [`Plan`]: whenever the planner enters
@@ -38,7 +38,21 @@
 //! the CoM shifts over the jumping foot, the other foot lifts, the one-legged jumps with
 //! the commanded flight time, and back (the `jump` submodule's docs).
 //!
-//! Not yet: turning (yaw rate), lateral speed.
+//! Turning ([`GaitCommand::Run`]'s `yaw_rate`): every phase is designed in the heading
+//! frame of the newest one ([`crate::heading`]); a running stance that turns the heading by
+//! `τ` (the yaw rate times the stride's time) is designed in the frame of its middle
+//! heading, from the orbit's touchdown turned by `−τ/2` to its lift-off turned by `τ/2`
+//! (the sway's share of the forward speed then changes equally at both ends), its
+//! foothold placed one stride ahead for the lean ([`Sequencer`]'s `lean`: the CoM offset
+//! from the straight orbit whose ZMP ramp is the straight run's, a 4×4 solve at design):
+//! the CoM's offset from the ZMP turns its velocity, and the sole never limits the turn.
+//! Designed with the stance frame at the touchdown heading and a lateral lean only, the
+//! forward ramp doubled on the outer foot and the speed collapsed to 0.25 m/s. The body
+//! yaws at the commanded rate through stance and flight alike (in the air its angular
+//! momentum keeps the rate the stance gave it). A new yaw rate applies from the next
+//! foothold on; a stop runs one straight stride first.
+//!
+//! Not yet: lateral speed.
 
 use crate::Sample;
 use crate::angular::AngularVelocityModel;
@@ -1840,7 +1854,7 @@ impl Sequencer {
         )?;
         if let PhaseKind::Support { phase: sp, .. } = &mut phase.kind {
             *sp = sp
-                .with_heading(h_mid, turn / p.support_time)
+                .with_heading(h_mid, turn / (p.support_time + p.flight_time))
                 .map_err(SequencerError::Support)?;
         }
         self.footholds[o.index()] = next;

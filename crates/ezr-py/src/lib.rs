@@ -324,6 +324,8 @@ struct Collector {
     zmp: Vec<f64>,
     zmpw: Vec<f64>,
     grf: Vec<f64>,
+    heading: Vec<f64>,
+    feet_yaw: Vec<f64>,
 }
 
 impl Collector {
@@ -344,6 +346,8 @@ impl Collector {
             zmp: Vec::with_capacity(2 * n),
             zmpw: Vec::with_capacity(2 * n),
             grf: Vec::with_capacity(n),
+            heading: Vec::with_capacity(n),
+            feet_yaw: Vec::with_capacity(2 * n),
         }
     }
 
@@ -386,6 +390,8 @@ impl Collector {
             None => -1i8,
             Some(f) => f.index() as i8,
         });
+        self.heading.push(s.heading);
+        self.feet_yaw.extend_from_slice(&s.feet_yaw);
         self.com.extend_from_slice(&s.com.p);
         self.comv.extend_from_slice(&s.com.v);
         self.coma.extend_from_slice(&s.com.a);
@@ -454,6 +460,8 @@ impl Collector {
                 ("swing_foot", 3, self.swing),
                 ("zmp", 2, self.zmp),
                 ("zmp_world", 2, self.zmpw),
+                ("heading", 1, self.heading),
+                ("feet_yaw", 2, self.feet_yaw),
             ] {
                 c.f.push((name, w, v));
             }
@@ -948,13 +956,14 @@ fn limit_code(l: Option<Limit>) -> i8 {
     }
 }
 
-/// A command's code (0 stand, 1 run, 2 jump, 3 hop), speed (m/s) and flight time (s).
-fn command_code(c: GaitCommand) -> (i8, f64, f64) {
+/// A command's code (0 stand, 1 run, 2 jump, 3 hop), speed (m/s), yaw rate (rad/s) and
+/// flight time (s).
+fn command_code(c: GaitCommand) -> (i8, f64, f64, f64) {
     match c {
-        GaitCommand::Stand => (0, 0.0, 0.0),
-        GaitCommand::Run { speed, .. } => (1, speed, 0.0),
-        GaitCommand::Jump { flight_time, .. } => (2, 0.0, flight_time),
-        GaitCommand::Hop { flight_time, .. } => (3, 0.0, flight_time),
+        GaitCommand::Stand => (0, 0.0, 0.0, 0.0),
+        GaitCommand::Run { speed, yaw_rate } => (1, speed, yaw_rate, 0.0),
+        GaitCommand::Jump { flight_time, .. } => (2, 0.0, 0.0, flight_time),
+        GaitCommand::Hop { flight_time, .. } => (3, 0.0, 0.0, flight_time),
     }
 }
 
@@ -963,18 +972,20 @@ fn command_code(c: GaitCommand) -> (i8, f64, f64) {
 /// stand_height above their midpoint, the origin).
 ///
 /// commands: a sequence of ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0,
-/// non-decreasing), gait "stand", "run" with params ``{"speed": m/s}`` (>= 0; above
-/// max_speed it runs at max_speed, limit 1), "jump" or "hop" with ``{"flight_time": s,
+/// non-decreasing), gait "stand", "run" with params ``{"speed": m/s, "yaw_rate": rad/s}``
+/// (speed >= 0, above max_speed it runs at max_speed, limit 1; yaw_rate default 0,
+/// positive to the left, beyond 0.6 rad/s it turns at that, limit 5), "jump" or "hop" with ``{"flight_time": s,
 /// "count": n}`` (flight_time > 0, above the shape's longest, 0.2 s, it flies that, limit
 /// 4; count >= 1, default 1: from standing, on the right foot, then standing again);
 /// at most 64. A command is given at the tick nearest its time and applies from the next
 /// phase boundary where it is feasible. duration (s): default 5 s after the last command
 /// (and after a last jump or hop, the bound of its jumps from standing back to standing).
 /// The arrays are plan_run's (t, phase: 0 support / 1 flight / 2 stand, support_foot, com,
-/// ..., zmp, zmp_world) and per tick: requested, applied (int8, 0 stand / 1 run / 2 jump /
-/// 3 hop), requested_speed, applied_speed (m/s), requested_flight_time,
-/// applied_flight_time (s; applied is the newest designed phase's), limit (int8: 0 none,
-/// 1 speed clamped, 2 stop deferred, 3 no feasible stride, 4 flight time clamped) and
+/// ..., zmp, zmp_world, heading, feet_yaw) and per tick: requested, applied (int8, 0 stand
+/// / 1 run / 2 jump / 3 hop), requested_speed, applied_speed (m/s), requested_yaw_rate,
+/// applied_yaw_rate (rad/s), requested_flight_time, applied_flight_time (s; applied is the
+/// newest designed phase's), limit (int8: 0 none, 1 speed clamped, 2 stop deferred, 3 no
+/// feasible stride, 4 flight time clamped, 5 yaw rate clamped) and
 /// zmp_clamped (int8, 1 where the planner clamped the ZMP to its polygon). ``report``:
 /// touchdown and lift-off errors against the designs (m, m/s), strides, zmp_clamped_ticks,
 /// ended_at_rest (the last sample standing with the CoM slower than 1 mm/s). Raises
@@ -1029,6 +1040,8 @@ fn plan_commands(
             let mut app = Vec::with_capacity(ticks + 1);
             let mut req_v = Vec::with_capacity(ticks + 1);
             let mut app_v = Vec::with_capacity(ticks + 1);
+            let mut req_w = Vec::with_capacity(ticks + 1);
+            let mut app_w = Vec::with_capacity(ticks + 1);
             let mut req_f = Vec::with_capacity(ticks + 1);
             let mut app_f = Vec::with_capacity(ticks + 1);
             let mut lim = Vec::with_capacity(ticks + 1);
@@ -1047,10 +1060,12 @@ fn plan_commands(
                 let x = s.current();
                 col.push(x, landing(s, x));
                 let st = s.status();
-                let (rc, rv, rf) = command_code(st.requested);
-                let (ac, av, af) = command_code(st.applied);
+                let (rc, rv, rw, rf) = command_code(st.requested);
+                let (ac, av, aw, af) = command_code(st.applied);
                 req.push(rc);
                 req_v.push(rv);
+                req_w.push(rw);
+                app_w.push(aw);
                 req_f.push(rf);
                 app.push(ac);
                 app_v.push(av);
@@ -1071,7 +1086,9 @@ fn plan_commands(
             let at_rest =
                 last.phase == Some(PhaseLabel::Stand) && last.com.v.iter().all(|v| v.abs() < 1e-3);
             let n_clamped = clamped.iter().filter(|&&c| c != 0).count();
-            let extra = (req, app, req_v, app_v, req_f, app_f, lim, clamped);
+            let extra = (
+                req, app, req_v, app_v, req_w, app_w, req_f, app_f, lim, clamped,
+            );
             Ok((
                 col.finish(),
                 extra,
@@ -1080,9 +1097,11 @@ fn plan_commands(
         })
         .map_err(err)?;
     let mut c = c;
-    let (req, app, req_v, app_v, req_f, app_f, lim, clamped) = extra;
+    let (req, app, req_v, app_v, req_w, app_w, req_f, app_f, lim, clamped) = extra;
     c.f.push(("requested_speed", 1, req_v));
     c.f.push(("applied_speed", 1, app_v));
+    c.f.push(("requested_yaw_rate", 1, req_w));
+    c.f.push(("applied_yaw_rate", 1, app_w));
     c.f.push(("requested_flight_time", 1, req_f));
     c.f.push(("applied_flight_time", 1, app_f));
     c.i8s.push(("requested", req));

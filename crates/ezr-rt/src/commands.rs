@@ -65,7 +65,7 @@ impl std::error::Error for CommandSpecError {}
 pub struct CommandSpec {
     /// Forward speed of `run`, m/s (required for it).
     pub speed: Option<f64>,
-    /// Turn rate of `run`, rad/s: only 0 is accepted (turning is not implemented yet).
+    /// Turn rate of `run`, rad/s (finite; positive to the left; default 0).
     pub yaw_rate: Option<f64>,
     /// Flight time of each `jump` or `hop`, s (required for them).
     pub flight_time: Option<f64>,
@@ -105,13 +105,14 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
         "run" => {
             none("flight_time", spec.flight_time)?;
             none_count(spec.count)?;
-            if let Some(w) = spec.yaw_rate {
-                if w != 0.0 {
-                    return Err(CommandSpecError::Parameter {
-                        name: "yaw_rate",
-                        reason: format!("{w} rad/s: turning is not implemented yet (allowed 0)"),
-                    });
-                }
+            let yaw_rate = spec.yaw_rate.unwrap_or(0.0);
+            if !yaw_rate.is_finite() {
+                return Err(CommandSpecError::Parameter {
+                    name: "yaw_rate",
+                    reason: format!(
+                        "{yaw_rate} rad/s: allowed finite (beyond the sequencer's max_yaw_rate it turns at that)"
+                    ),
+                });
             }
             let speed = spec.speed.ok_or_else(|| CommandSpecError::Parameter {
                 name: "speed",
@@ -125,10 +126,7 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
                     ),
                 });
             }
-            Ok(GaitCommand::Run {
-                speed,
-                yaw_rate: 0.0,
-            })
+            Ok(GaitCommand::Run { speed, yaw_rate })
         }
         "jump" | "hop" => {
             none("speed", spec.speed)?;
@@ -316,8 +314,8 @@ mod tests {
                 "takes no count",
             ),
             (
-                "[[command]]\nt = 0.0\ngait = \"run\"\nspeed = 1.0\nyaw_rate = 0.3\n",
-                "turning",
+                "[[command]]\nt = 0.0\ngait = \"run\"\nspeed = 1.0\nyaw_rate = nan\n",
+                "yaw_rate: NaN rad/s",
             ),
             (
                 "[[command]]\nt = 0.0\ngait = \"stand\"\nspeed = 1.0\n",

@@ -9,10 +9,11 @@ use crate::kinematics::KinematicsData;
 use crate::kinematics::forward;
 use crate::momentum::{Attitude, Feedforward};
 use crate::robot::RobotModel;
+use ezr_core::heading::rotate;
 use ezr_core::plan::PhaseLabel;
 use ezr_core::planner::{Planner, Sample, StepError};
 use ezr_core::quintic::{Boundary, Quintic};
-use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::fmt;
 
 /// ZMP stabilizer: corrects the EZR ZMP reference by `gain · (reference − measured) +
@@ -576,6 +577,9 @@ pub struct Controller<const N: usize> {
     /// The CoM height offset (m) from this support phase's touchdown to its lift-off, and
     /// the time since touchdown (s).
     touchdown_offset: Option<(Quintic, f64)>,
+    /// The torso's yaw offset from the plan's heading over a support, rad (from the
+    /// measured yaw at touchdown to 0 by lift-off), and the time into it, s.
+    yaw_offset: Option<(Quintic, f64)>,
     /// The rate (m/s) of this tick's touchdown blend.
     com_rate_offset: f64,
     /// The plan's whole-body ZMP feed-forward, when it has one.
@@ -627,6 +631,7 @@ impl<const N: usize> Controller<N> {
             far_ticks: 0,
             swing_ref: [None; 2],
             touchdown_offset: None,
+            yaw_offset: None,
             com_rate_offset: 0.0,
             feedforward: None,
             attitude: None,
@@ -668,26 +673,28 @@ impl<const N: usize> Controller<N> {
                 sample.com.p[1] + com_offset[1],
                 sample.com.p[2],
             ),
-            base_rotation: UnitQuaternion::identity(),
+            base_rotation: yaw(sample.heading),
             soles: [0, 1].map(|f| {
                 let p = sample.feet[f];
-                Isometry3::translation(p[0], p[1], p[2])
+                Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), yaw(sample.feet_yaw[f]))
             }),
         }
     }
 
     /// The torso's target in support and standing: towards the plan's roll and pitch
     /// (upright, or the balanced torso's at plan tick `tick`: [`crate::task::Torso`]) and
-    /// the world heading, keeping a share of its measured deviation
-    /// ([`ControlGains::torso_compliance`]).
-    fn torso_target(&self, feedback: &Feedback, tick: u64) -> UnitQuaternion<f64> {
+    /// the plan's heading `heading` (rad, world z), keeping a share of its measured
+    /// deviation ([`ControlGains::torso_compliance`]); roll and pitch about the heading's
+    /// axes.
+    fn torso_target(&self, feedback: &Feedback, tick: u64, heading: f64) -> UnitQuaternion<f64> {
         let keep = self.gains.torso_compliance.clamp(0.0, 1.0);
-        let (roll, pitch, _) = feedback.base_rotation.euler_angles();
+        let h = yaw(heading);
+        let (roll, pitch, _) = (h.inverse() * feedback.base_rotation).euler_angles();
         let (roll0, pitch0) = self.attitude.as_ref().map_or((0.0, 0.0), |a| {
-            let (r, p, _) = a.at(tick).euler_angles();
+            let (r, p, _) = (h.inverse() * a.at(tick) * h).euler_angles();
             (r, p)
         });
-        UnitQuaternion::from_euler_angles(
+        h * UnitQuaternion::from_euler_angles(
             roll0 + keep * (roll - roll0),
             pitch0 + keep * (pitch - pitch0),
             0.0,
@@ -841,7 +848,9 @@ impl<const N: usize> Controller<N> {
             v: [v[0], v[1], v[2] - g * dt],
             a: [0.0, 0.0, -g],
         };
-        let rel = orbit.placement([v[0], v[1]]);
+        // The orbit is in the support's heading frame.
+        let h = sp.heading();
+        let rel = rotate(h, orbit.placement(rotate(-h, [v[0], v[1]])));
         let shift = [0, 1].map(|i| com.p[i] + v[i] * flight - rel[i] - foothold[i]);
         shift.iter().all(|x| x.is_finite()).then_some((com, shift))
     }
@@ -1114,6 +1123,25 @@ impl<const N: usize> Controller<N> {
                     .plan()
                     .phase(s.phase_index)
                     .map_or(0.0, |p| p.duration());
+                // A turning support: the torso's heading from where it is at touchdown to
+                // the plan's by lift-off (snapping to a heading the flight did not keep
+                // twisted the lightly loaded sole on the ground and the run fell in its
+                // turn; on the straight gaits it costs: the jump's ZMP error RMS 4.7 →
+                // 5.6 mm, so they keep snapping to their constant heading).
+                let turning = self
+                    .planner
+                    .plan()
+                    .phase(s.phase_index)
+                    .and_then(|p| p.kind.support())
+                    .is_some_and(|(sp, _)| sp.yaw_rate() != 0.0);
+                let (_, _, measured) = feedback.base_rotation.euler_angles();
+                let dy = wrap(measured - s.heading);
+                self.yaw_offset = turning
+                    .then(|| {
+                        Quintic::new(ts, Boundary::new(dy, 0.0, 0.0), Boundary::rest(0.0)).ok()
+                    })
+                    .flatten()
+                    .map(|q| (q, 0.0));
                 self.touchdown_offset = match (self.gains.touchdown_reshoot, reshot) {
                     (true, false) => {
                         Quintic::new(ts, Boundary::new(e0, ed0, 0.0), Boundary::rest(0.0))
@@ -1138,13 +1166,20 @@ impl<const N: usize> Controller<N> {
             );
             let o = f.other().index();
             target.soles[o].translation.vector += Vector3::new(shift.x, shift.y, 0.0);
-            target.soles[o].rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            // The free sole at its planned heading relative to the stance sole's.
+            let turn = s.feet_yaw[o] - s.feet_yaw[f.index()];
+            target.soles[o].rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw + turn);
             // Stance: bring the torso back to the world heading (the hip yaw joint absorbs
             // the foot's yaw).
             // The torso towards the plan's roll and pitch (upright, or the balanced torso's:
             // `Torso`) and the world heading, keeping a share of its measured deviation
             // (see `ControlGains::torso_compliance`).
-            target.base_rotation = self.torso_target(feedback, s.tick);
+            let mut heading = s.heading;
+            if let Some((q, t)) = self.yaw_offset.as_mut() {
+                heading += q.eval(t.min(q.duration())).p;
+                *t += dt;
+            }
+            target.base_rotation = self.torso_target(feedback, s.tick, heading);
             // Planned support but the foot has not touched down yet (the robot flew higher
             // or longer than planned): reach for the ground under the real CoM instead of
             // pulling the foot up into the planned absorption. Once down, it counts as down
@@ -1158,7 +1193,7 @@ impl<const N: usize> Controller<N> {
             // heading), the torso as in support. (Handled as a flight, as it was before
             // stands existed, the CoM target followed the measured height down: a standing
             // robot sank 25 cm in a second.)
-            target.base_rotation = self.torso_target(feedback, s.tick);
+            target.base_rotation = self.torso_target(feedback, s.tick, s.heading);
         } else {
             // Flight: the base attitude is free. Solve with the measured one so that the
             // feet are commanded level, and let the feet follow the base's yaw: commanding a
@@ -1175,10 +1210,12 @@ impl<const N: usize> Controller<N> {
                 target.com.x = ahead(0);
                 target.com.y = ahead(1);
             }
+            // A turning plan's soles keep their planned heading relative to the body's.
             let (_, _, yaw) = feedback.base_rotation.euler_angles();
             target.base_rotation = feedback.base_rotation;
-            for sole in &mut target.soles {
-                sole.rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+            for (f, sole) in target.soles.iter_mut().enumerate() {
+                let turn = s.feet_yaw[f] - s.heading;
+                sole.rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw + turn);
             }
         }
         // Swing feet: the servos lag a leg that accelerates (a few mm at the foot, enough to
@@ -1336,6 +1373,21 @@ impl<const N: usize> Controller<N> {
             ik_iterations,
             ik_factorizations,
         })
+    }
+}
+
+/// `a` (rad) wrapped into [−π, π).
+fn wrap(a: f64) -> f64 {
+    use core::f64::consts::PI;
+    (a + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// A rotation by `psi` rad about world z (the identity, exactly, at 0).
+fn yaw(psi: f64) -> UnitQuaternion<f64> {
+    if psi == 0.0 {
+        UnitQuaternion::identity()
+    } else {
+        UnitQuaternion::from_euler_angles(0.0, 0.0, psi)
     }
 }
 

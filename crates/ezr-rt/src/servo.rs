@@ -181,7 +181,8 @@ pub struct Servo {
 }
 
 impl Servo {
-    /// Plan `task` for `model` and preallocate everything a tick needs.
+    /// Plan `task` for `model` and preallocate everything a tick needs. Needs a deep
+    /// stack (see [`crate::task::prepare`]: at least 8 MiB).
     pub fn new(model: RobotModel, task: Config, cfg: ServoConfig) -> Result<Self, ServoError> {
         if model.nq > MAX_JOINTS {
             return Err(ServoError::TooManyJoints {

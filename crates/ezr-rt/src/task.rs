@@ -195,15 +195,26 @@ impl Scenario {
     }
 }
 
-/// The shipped example timeline (the commanded-gaits issue's, without its turn, which the
-/// sequencer does not do yet): stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop
-/// and stand, at 11.5 s jump twice on one leg (0.12 s flights, the paper's) and stand
-/// again. (The jump waits for the stop to settle: 3.4 s on the shipped robot; each 0.2 s
+/// The shipped example timeline (the commanded-gaits issue's): stand 1 s, run at 1.0 m/s,
+/// at 4 s at 1.5 m/s turning left at 0.3 rad/s, at 8 s stop and stand, at 11.5 s jump
+/// twice on one leg (0.12 s flights, the paper's) and stand again. (The jump waits for the stop to settle: 3.4 s on the shipped robot; each 0.2 s
 /// of standing after that is a phase of the plan.)
 pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 5] = [
     (0.0, GaitCommand::Stand),
-    (1.0, GaitCommand::Run { speed: 1.0, yaw_rate: 0.0 }),
-    (4.0, GaitCommand::Run { speed: 1.5, yaw_rate: 0.0 }),
+    (
+        1.0,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+        },
+    ),
+    (
+        4.0,
+        GaitCommand::Run {
+            speed: 1.5,
+            yaw_rate: 0.3,
+        },
+    ),
     (8.0, GaitCommand::Stand),
     (
         11.5,
@@ -1028,6 +1039,11 @@ impl Start {
 
 /// Plan `cfg`'s scenario for `model` and solve its start posture. With
 /// [`PlannerKind::Ezr`] the plan uses the robot's composite inertia at that posture.
+///
+/// Stack: this holds several whole plans (about 110 kB each) in its frames, 2.1 MB deep
+/// measured (with [`crate::servo::Servo::new`] above it) for the commanded timeline: call
+/// it on a thread of at least 8 MiB (a process's main thread; `std::thread::Builder::
+/// stack_size` for others: the default 2 MiB overflows).
 pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let stance = &cfg.stance;
     let mut data = KinematicsData::new(model);
@@ -1194,7 +1210,8 @@ pub fn walk_plan_with(
     loop {
         let s = *planner.current();
         let mut target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
-        target.base_rotation = torso(&s);
+        // The torso's tilt (world axes) on the plan's heading.
+        target.base_rotation = torso(&s) * target.base_rotation;
         let mut budget = IkBudget::OFFLINE;
         solve_ignoring_limits(model, &mut data, &target, &mut base, &mut q, &mut budget)
             .map_err(|error| WalkError::OutOfReach { t: s.t, error })?;

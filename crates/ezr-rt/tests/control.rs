@@ -775,3 +775,32 @@ fn a_stand_shifts_both_centres_of_pressure_towards_the_planned_zmp() {
         }
     }
 }
+
+/// A turning plan's sample turns the IK target: the torso to the sample's heading, each
+/// sole to its own planned heading, the positions unchanged; a sample at heading 0 keeps
+/// the identity exactly (the straight gaits' targets are bit for bit what they were).
+#[test]
+fn a_turning_sample_turns_the_torso_and_the_soles_in_the_ik_target() {
+    let mut s = *jump().current();
+    let straight = Controller::<16>::target(&s, [0.0; 2]);
+    assert_eq!(straight.base_rotation, UnitQuaternion::identity());
+    assert!(
+        straight
+            .soles
+            .iter()
+            .all(|p| p.rotation == UnitQuaternion::identity())
+    );
+    s.heading = 0.4;
+    s.feet_yaw = [0.35, 0.45];
+    let t = Controller::<16>::target(&s, [0.0; 2]);
+    let yaw = |q: &UnitQuaternion<f64>| q.euler_angles().2;
+    assert!((yaw(&t.base_rotation) - 0.4).abs() < 1e-12);
+    assert!((yaw(&t.soles[0].rotation) - 0.35).abs() < 1e-12);
+    assert!((yaw(&t.soles[1].rotation) - 0.45).abs() < 1e-12);
+    for f in 0..2 {
+        assert_eq!(t.soles[f].translation, straight.soles[f].translation);
+        let (r, p, _) = t.soles[f].rotation.euler_angles();
+        assert!(r.abs() < 1e-12 && p.abs() < 1e-12, "soles stay flat");
+    }
+    assert_eq!(t.com, straight.com);
+}

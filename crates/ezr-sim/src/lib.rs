@@ -7,6 +7,7 @@
 //! tick the per-foot ground reaction force and ZMP from the contact points.
 //!
 //! World frame: x forward, y left, z up; the ground's top face is z = 0.
+#![recursion_limit = "256"]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 

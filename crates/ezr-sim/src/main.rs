@@ -175,6 +175,11 @@ fn commands_rows(name: &str, m: &Metrics) -> String {
     let mut out = String::new();
     for c in &m.command_results {
         let (cmd, measured) = match c.gait {
+            "run" if c.yaw_rate != 0.0 => (
+                format!("run {:.2} m/s {:+.2} rad/s", c.speed, c.yaw_rate),
+                c.measured_speed_mps
+                    .map_or_else(|| "-".to_string(), |v| format!("{v:.3} m/s")),
+            ),
             "run" => (
                 format!("run {:.2} m/s", c.speed),
                 c.measured_speed_mps
@@ -192,8 +197,12 @@ fn commands_rows(name: &str, m: &Metrics) -> String {
         let tr = &c.tracking;
         let mm = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{:.1}", v * 1e3));
         out += &format!(
-            "| {name:<10} | {:>6.2} | {cmd:<15} | {measured:>13} | {:>12} | {:>10} | {:>6} | {:>10} | {:>14} |\n",
+            "| {name:<10} | {:>6.2} | {cmd:<24} | {measured:>13} | {:>11} | {:>12} | {:>10} | {:>6} | {:>10} | {:>14} |\n",
             c.t,
+            match (c.measured_heading_change_rad, c.heading_change_rad) {
+                (Some(m), Some(w)) => format!("{m:+.2}/{w:+.2}"),
+                _ => "-".to_string(),
+            },
             c.transition_s
                 .map_or_else(|| "never".to_string(), |v| format!("{v:.2}")),
             mm(tr.zmp_error_rms_m),
@@ -205,6 +214,11 @@ fn commands_rows(name: &str, m: &Metrics) -> String {
     }
     out
 }
+
+/// Stack of each simulation thread, bytes: setting a run up holds several whole plans
+/// (about 110 kB each) in its frames, 2.1 MB deep measured for the commanded timeline
+/// (a thread's default is 2 MiB).
+const SIM_THREAD_STACK: usize = 32 << 20;
 
 fn load(args: &Args) -> Result<RobotModel, ExitCode> {
     match &args.robot {
@@ -374,7 +388,8 @@ fn main() -> ExitCode {
                 // run, so a bad path fails at once.
                 let log = if k == 0 { args.out.clone() } else { None };
                 let live = if k == 0 { live_sink.clone() } else { None };
-                scope.spawn(move || {
+                let thread = std::thread::Builder::new().stack_size(SIM_THREAD_STACK);
+                thread.spawn_scoped(scope, move || {
                     let r = if driver {
                         bar.finish_and_clear();
                         let services = Services::with_prefix(prefix);
@@ -411,7 +426,13 @@ fn main() -> ExitCode {
                 })
             })
             .collect();
-        handles.into_iter().map(|h| h.join()).collect()
+        handles
+            .into_iter()
+            .map(|h| match h {
+                Ok(h) => h.join(),
+                Err(e) => Ok(Err(format!("the simulation thread could not start: {e}"))),
+            })
+            .collect()
     });
     let mut rows = vec![];
     let mut tracking = vec![];
@@ -472,13 +493,13 @@ fn main() -> ExitCode {
     }
     if !commands.is_empty() {
         println!(
-            "Commands, measured (run: mean speed over the strides from the first within 10 % of the command to the next command; jump, hop: flights × mean flight time; tracking from the command to the next):"
+            "Commands, measured (run: mean speed over the strides from the first within 10 % of the command to the next command, and the heading change over them, measured / commanded; jump, hop: flights × mean flight time; tracking from the command to the next):"
         );
         println!(
-            "| planner    | t s    | command         | measured      | transition s | ZMP rms mm | tip %  | CoM rms mm | ended standing |"
+            "| planner    | t s    | command                  | measured      | turn rad    | transition s | ZMP rms mm | tip %  | CoM rms mm | ended standing |"
         );
         println!(
-            "|------------|--------|-----------------|---------------|--------------|------------|--------|------------|----------------|"
+            "|------------|--------|--------------------------|---------------|-------------|--------------|------------|--------|------------|----------------|"
         );
         for c in commands {
             print!("{c}");

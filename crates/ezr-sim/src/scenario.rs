@@ -206,6 +206,17 @@ pub struct CommandResult {
     pub gait: &'static str,
     /// The commanded forward speed, m/s (0 for a stand).
     pub speed: f64,
+    /// A run's commanded yaw rate, rad/s (0 otherwise).
+    pub yaw_rate: f64,
+    /// A run's heading change over its steady strides as commanded (the yaw rate times
+    /// the time between the middles of the window's first and last gait cycles, two
+    /// strides each, measured lift-off to lift-off), rad; `None` with fewer than two gait
+    /// cycles in the window, and for the other gaits.
+    pub heading_change_rad: Option<f64>,
+    /// The same heading change measured: the direction of the measured CoM's displacement
+    /// over the window's last gait cycle less its direction over the first (the sideways
+    /// sway of each stride cancels over a cycle), unwrapped cycle by cycle, rad.
+    pub measured_heading_change_rad: Option<f64>,
     /// A run's measured mean horizontal CoM speed over its steady strides, m/s: from the
     /// start of the first stride (measured lift-off to lift-off) within 10 % of the
     /// command to the last lift-off before the next command; `None` when no stride got
@@ -275,6 +286,8 @@ impl Metrics {
             "commands": self.command_results.iter().map(|c| serde_json::json!({
                 "t": c.t, "gait": c.gait, "speed": c.speed,
                 "measured_speed_mps": c.measured_speed_mps, "transition_s": c.transition_s,
+                "yaw_rate": c.yaw_rate, "heading_change_rad": c.heading_change_rad,
+                "measured_heading_change_rad": c.measured_heading_change_rad,
                 "flight_time": c.flight_time, "count": c.count, "flights": c.flights,
                 "measured_flight_time_s": c.measured_flight_time_s,
                 "zmp_error_rms_m": c.tracking.zmp_error_rms_m,
@@ -338,8 +351,14 @@ pub fn simulate_with(
         ServoError::Task(t) => ScenarioError::from(t),
         other => ScenarioError::Plan(other.to_string()),
     })?;
-    let start = servo.start().clone();
-    let mut drv = SimDriver::new(model, cfg, &start).map_err(|e| match e {
+    // Not a copy of the start: it holds a whole plan (about 110 kB), and this frame's copies
+    // of it overflowed a 2 MB thread stack.
+    let start = servo.start();
+    let (total_ticks, flights_planned) = (
+        start.planner.sample_count().max(1) as f64,
+        start.flights_planned,
+    );
+    let mut drv = SimDriver::new(model, cfg, start).map_err(|e| match e {
         DriverError::Scenario(s) => s,
         other => ScenarioError::Plan(other.to_string()),
     })?;
@@ -350,7 +369,6 @@ pub fn simulate_with(
         drv.live_to(live.clone());
     }
     let wall = std::time::Instant::now();
-    let total_ticks = start.planner.sample_count().max(1) as f64;
     let mut stop = None;
     let mut fell = false;
     let mut ticks = 0usize;
@@ -405,7 +423,7 @@ pub fn simulate_with(
         model,
         cfg,
         &mut drv,
-        start.flights_planned,
+        flights_planned,
         (fell, stop),
         servo.status().ik_budget_exhausted,
     )
@@ -465,6 +483,31 @@ fn ended_standing(model: &RobotModel, r: &[Record]) -> bool {
     feet_down && com_speed(r, r.len() - 1) < 0.05
 }
 
+/// Over the strides between the lift-offs `liftoffs` (record indices, in order), the
+/// heading change commanded at `yaw_rate` and the one measured (see
+/// [`CommandResult::heading_change_rad`]): `None` with fewer than two gait cycles.
+fn heading_change(r: &[Record], liftoffs: &[usize], yaw_rate: f64) -> Option<(f64, f64)> {
+    use std::f64::consts::PI;
+    if liftoffs.len() < 5 {
+        return None;
+    }
+    let cycle = |i: usize| {
+        let (a, b) = (&r[liftoffs[i]], &r[liftoffs[i + 2]]);
+        let (p, q) = (a.measured.com, b.measured.com);
+        ((q[1] - p[1]).atan2(q[0] - p[0]), 0.5 * (a.t + b.t))
+    };
+    let n = liftoffs.len() - 2;
+    let (h0, t0) = cycle(0);
+    let (mut h, mut turned) = (h0, 0.0);
+    for i in 1..n {
+        let (hi, _) = cycle(i);
+        turned += (hi - h + PI).rem_euclid(2.0 * PI) - PI;
+        h = hi;
+    }
+    let (_, t1) = cycle(n - 1);
+    Some((yaw_rate * (t1 - t0), turned))
+}
+
 /// See [`Metrics::command_results`].
 fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<CommandResult> {
     use ezr_core::sequencer::GaitCommand;
@@ -513,16 +556,22 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
                 (q[0] - p[0]).hypot(q[1] - p[1]) / (r[b].measured.t - r[a].measured.t)
             };
             match c {
-                GaitCommand::Run { speed, .. } => {
+                GaitCommand::Run { speed, yaw_rate } => {
                     // The first stride within 10 % of the command ends the transition; the
                     // steady strides run from its start to the span's last lift-off.
                     let first = span
                         .windows(2)
                         .position(|w| (stride_speed(w[0], w[1]) - speed).abs() <= 0.1 * speed);
+                    let (heading_change_rad, measured_heading_change_rad) = first
+                        .and_then(|i| heading_change(r, &span[i..], yaw_rate))
+                        .unzip();
                     CommandResult {
                         t,
                         gait: "run",
                         speed,
+                        yaw_rate,
+                        heading_change_rad,
+                        measured_heading_change_rad,
                         measured_speed_mps: first
                             .map(|i| stride_speed(span[i], span[span.len() - 1])),
                         transition_s: first.map(|i| r[span[i + 1]].t - t),

@@ -1,20 +1,23 @@
 //! Commanded gaits in physics, from standing on the floor: the shipped example timeline
-//! (stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop, at 11.5 s jump twice on
-//! one leg; its speeds and flight times scaled by `√λ` on the second robot) on both
-//! shipped robots, checked from the measured motion: no fall, each run command's steady
-//! strides within 10 % of its speed, the stop settled, the jump's two flights measured
-//! within 10 % of the commanded flight time, ending standing on both feet, the CoM (of the
-//! whole timeline and of each run command) and the touchdowns tracked as the tracking
-//! issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm). Not checked here because
-//! they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 % (measured over the
-//! whole timeline's support and stand samples 22.0 mm / 1.4 % on the shipped robot,
-//! 18.1 mm / 3.3 % on the second), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤
-//! 5 mm, tipping ≤ 1 %: its commanded span reads 20.6 mm, 7.4 mm, 0.9 % on the shipped
-//! robot and 17.9 mm, 6.7 mm, 5.7 % on the second). Per stance on the shipped robot the ZMP error RMS grows with the
-//! speed: 16-24 mm up to 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm
-//! in the landing stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`)
-//! reads 24.2 mm and 1.3 % too, against 13 mm at its 1.07 m/s: the control at that speed,
-//! not the sequencer's designs.
+//! (stand 1 s, run at 1.0 m/s, at 4 s at 1.5 m/s turning left at 0.3 rad/s, at 8 s stop,
+//! at 11.5 s jump twice on one leg; its speeds and flight times scaled by `√λ`, its yaw
+//! rate by `1/√λ`, on the second robot) on both shipped robots, checked from the measured
+//! motion: no fall, each run command's steady strides within 10 % of its speed, the
+//! turn's measured path heading change within 10 % of the commanded (measured 0.68 rad for
+//! 0.67 on the shipped robot, 0.84 for 0.84 on the second), the stop settled, the jump's
+//! two flights measured within 10 % of the commanded flight time, ending standing on both
+//! feet, the CoM (of the whole timeline and of each run command) and the touchdowns
+//! tracked as the tracking issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm).
+//! Not checked here because they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping
+//! ≤ 1 % (measured over the whole timeline's support and stand samples 22.1 mm / 2.0 % on
+//! the shipped robot; the turning span 28.6 mm / 3.2 %, against 28.7 / 1.3 % for the same
+//! span straight), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤ 5 mm, tipping
+//! ≤ 1 %: its commanded span reads 20.2 mm, 7.3 mm, 0.8 % on the shipped robot). Per
+//! stance on the shipped robot the ZMP error RMS grows with the speed: 16-24 mm up to
+//! 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm in the landing
+//! stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`) reads 24.2 mm
+//! and 1.3 % too, against 13 mm at its 1.07 m/s: the control at that speed, not the
+//! sequencer's designs.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, simulate};
 
@@ -29,11 +32,26 @@ fn check(model: &RobotModel) {
     assert!(first.measured.feet.iter().all(|f| f.force_z > 0.0));
     assert!(m.ended_standing, "{name}: did not end standing");
     assert_eq!(m.command_results.len(), 5);
+    let turns = m
+        .command_results
+        .iter()
+        .filter(|c| c.yaw_rate != 0.0)
+        .count();
+    assert_eq!(turns, 1, "{name}: the example turns once");
     for c in &m.command_results {
         match c.gait {
             "run" => {
                 let v = c.measured_speed_mps.unwrap_or(0.0);
                 assert!((v - c.speed).abs() <= 0.1 * c.speed, "{name}: {c:?}");
+                if c.yaw_rate != 0.0 {
+                    // The measured path turned as commanded over the steady strides.
+                    let (m, w) = (c.measured_heading_change_rad, c.heading_change_rad);
+                    let (m, w) = (m.unwrap(), w.unwrap());
+                    assert!(
+                        w.abs() > 0.3 && (m - w).abs() <= 0.1 * w.abs(),
+                        "{name}: {c:?}"
+                    );
+                }
                 assert!(c.transition_s.is_some(), "{name}: {c:?}");
                 let com = c.tracking.com_error_rms_m.unwrap();
                 assert!(com <= 0.010, "{name}: {c:?}");
