@@ -290,12 +290,18 @@ def simulate(
 
     scenario "commands": a command timeline from standing on both feet, as
     ``plan_commands``'s ``commands`` (None: the shipped example, stand, run at 1.0 m/s, at
-    4 s at 1.5 m/s, at 8 s stop, its speeds scaled by √λ for another robot), planned whole
-    by the gait sequencer; ``metrics`` then adds ended_standing (both feet loaded and flat,
-    CoM slower than 0.05 m/s) and commands (per command: t, gait, speed, measured_speed_mps
-    over its steady strides, from the first within 10 % of the command to the next command;
+    4 s at 1.5 m/s turning left at 0.3 rad/s, at 8 s stop, at 11.5 s jump twice; its speeds
+    and flight times scaled by √λ, its yaw rate by 1/√λ for another robot), planned whole
+    by the gait sequencer with the robot's bounds (1.5 m/s · √λ, 0.45 m/s² of centripetal
+    acceleration: faster or sharper commands are clamped); ``metrics`` then adds
+    ended_standing (both feet loaded and flat, CoM slower than 0.05 m/s) and commands (per
+    command: t, gait, speed, yaw_rate, target_speed and target_yaw_rate (clamped to the
+    bounds), measured_speed_mps over its steady strides, from the first within 10 % of the
+    target speed to the next command; heading_change_rad (the target yaw rate over those
+    strides) and measured_heading_change_rad (the measured CoM path's turn over them);
     transition_s to the end of that first stride, or for a stand until the CoM stays below
-    0.05 m/s; None where never reached).
+    0.05 m/s; flights, measured_flight_time_s; the span's zmp_error_rms_m,
+    tipping_fraction, com_error_rms_m; None where never reached).
 
     robot: a role file (TOML naming the URDF), default the shipped ezr_biped. planner: "ezr"
     (twist-free angular velocity), "paper" (the paper's eq. 7), "point_mass" (the baseline

@@ -282,8 +282,13 @@ fn body_heading(phase: &Phase, next: Option<&Phase>, heading0: f64, tau: f64) ->
 }
 
 /// The soles' headings (rad) `tau` s into `phase`, from `yaw0` at its start (see
-/// [`Sample::feet_yaw`]); `next` the phase after it, if planned: a flight's moving feet
-/// turn towards its frame's heading.
+/// [`Sample::feet_yaw`]); `next` the phase after it, if planned. A planted foot keeps its
+/// heading. In a support or stand phase a moving foot turns evenly to the body's heading
+/// at the phase's end plus the phase's lead (its frame's heading less the body's at its
+/// start: where a support it lands for stands to the body). In flight the landing foot
+/// turns evenly to the next support's frame heading, and a foot not landing turns with the
+/// body: a trailing foot turned to the next support's heading within the flight yawed
+/// the leg fast enough to spin the torso back (angular momentum is conserved in the air).
 fn feet_heading(
     phase: &Phase,
     next: Option<&Phase>,
@@ -292,18 +297,30 @@ fn feet_heading(
     tau: f64,
 ) -> [f64; 2] {
     let d = phase.duration();
-    let end = match (&phase.kind, next.and_then(|n| n.kind.support())) {
-        (PhaseKind::Flight { .. }, Some((sp, _))) => sp.heading(),
-        _ => body_heading(phase, next, heading0, d),
-    };
     let w = if d > 0.0 {
         (tau / d).clamp(0.0, 1.0)
     } else {
         1.0
     };
-    [0, 1].map(|f| match phase.feet[f] {
-        FootMotion::Planted(_) => yaw0[f],
-        _ => yaw0[f] + (end - yaw0[f]) * w,
+    let body = body_heading(phase, next, heading0, tau);
+    let (landing, other) = match (&phase.kind, next.and_then(|n| n.kind.support())) {
+        (PhaseKind::Flight { .. }, Some((sp, _))) => (sp.heading(), None),
+        (PhaseKind::Flight { .. }, None) => (body_heading(phase, next, heading0, d), None),
+        (_, _) => {
+            let lead = phase
+                .kind
+                .support()
+                .map_or(0.0, |(sp, _)| 0.5 * sp.yaw_rate() * sp.duration());
+            let end = body_heading(phase, next, heading0, d) + lead;
+            (end, Some(end))
+        }
+    };
+    [0, 1].map(|f| match (&phase.feet[f], other) {
+        (FootMotion::Planted(_), _) => yaw0[f],
+        (FootMotion::Landing { .. }, _) => yaw0[f] + (landing - yaw0[f]) * w,
+        (_, Some(end)) => yaw0[f] + (end - yaw0[f]) * w,
+        // A foot moving in flight that does not land: with the body.
+        (_, None) => yaw0[f] + (body - heading0),
     })
 }
 

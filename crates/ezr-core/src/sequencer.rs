@@ -164,8 +164,9 @@ pub enum Limit {
         /// The speed planned, m/s.
         speed: f64,
     },
-    /// The commanded yaw rate is beyond [`SequencerParams::max_yaw_rate`]: the strides
-    /// turn at `yaw_rate` (rad/s) instead.
+    /// The commanded yaw rate is beyond [`SequencerParams::max_yaw_rate`], or beyond
+    /// [`SequencerParams::max_turn_acceleration`] at the stride's speed: the strides turn
+    /// at `yaw_rate` (rad/s) instead.
     YawRateClamped {
         /// The yaw rate designed, rad/s.
         yaw_rate: f64,
@@ -256,6 +257,12 @@ pub struct SequencerParams {
     /// straight run's, so the sole does not limit it; how far a leg reaches sideways is
     /// the robot's, not the planner's, to say.
     pub max_yaw_rate: f64,
+    /// Largest centripetal acceleration of a turn, m/s² (≥ 0, `f64::INFINITY` for none, the
+    /// default): the yaw rate at speed `v` is at most this over `v`
+    /// ([`Limit::YawRateClamped`]). The robot's control, not the planner, limits it (the
+    /// lean grows with `v ×` yaw rate): a front end sets it from what the robot was
+    /// measured to follow.
+    pub max_turn_acceleration: f64,
     /// The foot that pushes off first, and the jumping foot.
     pub first_foot: Foot,
     /// The shape of a commanded jump (default [`JumpShape::jump`], the paper's).
@@ -286,6 +293,7 @@ impl Default for SequencerParams {
             zmp_margin: 0.25,
             max_speed: 3.0,
             max_yaw_rate: 0.6,
+            max_turn_acceleration: f64::INFINITY,
             first_foot: Foot::Right,
             jump: JumpShape::jump(),
             hop: JumpShape::hop(),
@@ -341,6 +349,14 @@ impl SequencerParams {
             p.max_yaw_rate >= 0.0,
             ">= 0 rad/s",
         )?;
+        // Infinite is allowed here: no bound.
+        if !(p.max_turn_acceleration >= 0.0) {
+            return Err(InvalidParameter {
+                field: "max_turn_acceleration",
+                value: p.max_turn_acceleration,
+                allowed: ">= 0 m/s² (infinite for none)",
+            });
+        }
         p.jump.check(p.stand_height, &JUMP_FIELDS)?;
         p.hop.check(p.stand_height, &HOP_FIELDS)?;
         Ok(())
@@ -1358,15 +1374,20 @@ impl Sequencer {
         }
     }
 
-    /// The heading change of a running stride at the commanded yaw rate (rad), clamped to
-    /// [`SequencerParams::max_yaw_rate`], with the limit met.
-    fn stride_turn(&self) -> (f64, Option<Limit>) {
+    /// The heading change of a running stride at speed `v` (m/s) at the commanded yaw rate
+    /// (rad), clamped to [`SequencerParams::max_yaw_rate`] and to
+    /// [`SequencerParams::max_turn_acceleration`] over `v`, with the limit met.
+    fn stride_turn(&self, v: f64) -> (f64, Option<Limit>) {
         let p = &self.params;
         let want = match self.requested {
             GaitCommand::Run { yaw_rate, .. } => yaw_rate,
             _ => 0.0,
         };
-        let w = want.clamp(-p.max_yaw_rate, p.max_yaw_rate);
+        let mut max = p.max_yaw_rate;
+        if v > 0.0 && p.max_turn_acceleration < f64::INFINITY {
+            max = max.min(p.max_turn_acceleration / v);
+        }
+        let w = want.clamp(-max, max);
         let limit = if w != want {
             Some(Limit::YawRateClamped { yaw_rate: w })
         } else {
@@ -1639,7 +1660,7 @@ impl Sequencer {
         let (kn, orbit) = self.push.design(start, target, &[[0.0; 2]; KNOTS]);
         let o = f.other();
         // The push-off goes straight; the first running stance turns already.
-        let (turn, _) = self.stride_turn();
+        let (turn, _) = self.stride_turn(v);
         let (lean, _) = self.lean(o, v, turn);
         let end = self.world(target, fh);
         let next = self.next_foothold(f, v, end, self.heading + 0.5 * turn, lean);
@@ -1812,7 +1833,6 @@ impl Sequencer {
         // turned by `turn / 2` in its middle frame ([`turned`]), leaning by the offset its
         // foothold was placed for and drifting by the lean's drift. The commanded yaw rate
         // places the next foothold.
-        let (turn_cmd, turn_limit) = self.stride_turn();
         let drift = self.lean(f, self.tail_speed, turn).1;
         let e = [self.lean[0] + drift[0], self.lean[1] + drift[1]];
         let lin = *self.stance_map(f, self.tail_speed);
@@ -1820,6 +1840,7 @@ impl Sequencer {
         let (t0, t1) = (turned(t0, e, 0.5 * turn), turned(t1, [0.0; 2], 0.5 * turn));
         let (q0, q1) = lin.design_affine(start, t0, t1);
         let (v, limit) = self.choose_speed(f, &q0, &q1);
+        let (turn_cmd, turn_limit) = self.stride_turn(v);
         let limit = if deferred && !matches!(limit, Some(Limit::NoFeasibleStride { .. })) {
             Some(Limit::StopDeferred)
         } else {

@@ -1166,11 +1166,16 @@ fn plan_commands(
 /// scenario's default: balanced for every scenario; a run's about the legs' mean
 /// momentum over a gait cycle). scenario "commands": a timeline of commanded gaits from
 /// standing on the floor, ``commands`` as ``plan_commands`` takes it (None: the shipped
-/// example, stand, run at 1.0 then 1.5 m/s, stop, jump twice; speeds and flight times
-/// scaled by √λ); metrics then add ended_standing and "commands", one dict per command:
-/// t, gait, speed, measured_speed_mps, transition_s, flight_time, count, flights,
-/// measured_flight_time_s, and the tracking over its span (zmp_error_rms_m,
-/// tipping_fraction, com_error_rms_m; None where nothing was measured).
+/// example, stand, run at 1.0 then 1.5 m/s turning left at 0.3 rad/s, stop, jump twice;
+/// speeds and flight times scaled by √λ, yaw rates by 1/√λ); metrics then add
+/// ended_standing and "commands", one dict per command: t, gait, speed, yaw_rate,
+/// target_speed and target_yaw_rate (the command clamped to the robot's bounds: 1.5 m/s ·
+/// √λ, 0.45 m/s² of centripetal acceleration), measured_speed_mps (over the strides from
+/// the first within 10 % of the target speed), heading_change_rad and
+/// measured_heading_change_rad (the target yaw rate over those strides, and the measured
+/// CoM path's turn), transition_s, flight_time, count, flights, measured_flight_time_s,
+/// and the tracking over its span (zmp_error_rms_m, tipping_fraction, com_error_rms_m;
+/// None where nothing was measured).
 #[pyfunction]
 #[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None, commands = None))]
 #[allow(clippy::too_many_arguments)]
@@ -1395,6 +1400,11 @@ fn simulate(
         e.set_item("t", r.t)?;
         e.set_item("gait", r.gait)?;
         e.set_item("speed", r.speed)?;
+        e.set_item("yaw_rate", r.yaw_rate)?;
+        e.set_item("target_speed", r.target.0)?;
+        e.set_item("target_yaw_rate", r.target.1)?;
+        e.set_item("heading_change_rad", r.heading_change_rad)?;
+        e.set_item("measured_heading_change_rad", r.measured_heading_change_rad)?;
         e.set_item("measured_speed_mps", r.measured_speed_mps)?;
         e.set_item("transition_s", r.transition_s)?;
         e.set_item("flight_time", r.flight_time)?;

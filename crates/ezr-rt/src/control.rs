@@ -1210,7 +1210,9 @@ impl<const N: usize> Controller<N> {
                 target.com.x = ahead(0);
                 target.com.y = ahead(1);
             }
-            // A turning plan's soles keep their planned heading relative to the body's.
+            // A turning plan's soles keep their planned heading relative to the body's (a
+            // foot landing on a turning support at its planned world heading made the
+            // run fall in its turn at 0.3 rad/s).
             let (_, _, yaw) = feedback.base_rotation.euler_angles();
             target.base_rotation = feedback.base_rotation;
             for (f, sole) in target.soles.iter_mut().enumerate() {

@@ -755,11 +755,14 @@ fn plan<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskE
 /// (the run shape's parameters: support and flight times, height, foot spacing, swing, sole less
 /// the margin), standing 2 cm · `λ` lower than it runs, the sequencer's default stand,
 /// shift, push-off and landing times scaled by `√λ`, the jump's and the hop's shapes those
-/// of [`jump_params`] (flights up to the sequencer's default longest · `√λ`), and speeds
-/// up to 1.6 m/s · `√λ`:
-/// measured, not derived (in closed loop the shipped robot runs 1.5 m/s and goes out of
-/// its legs' reach at 1.8 m/s; the second one, λ = 0.75, at 1.3 and 1.5 m/s: the bound
-/// scales as a speed does).
+/// of [`jump_params`] (flights up to the sequencer's default longest · `√λ`), speeds up to
+/// 1.5 m/s · `√λ` and turns up to 0.45 m/s² of centripetal acceleration (the yaw rate at
+/// most 0.45 m/s² over the speed; an acceleration is the same at every scale): both
+/// measured, not derived. In closed loop on the shipped robot, from the example timeline's
+/// 1.0 m/s: 1.55 m/s runs and stops, 1.6 falls (out of the legs' reach at 5.9 s; the
+/// bound was 1.6 until then, and a command of 1.8 fell); turning, 1.5 m/s at 0.33 rad/s
+/// (0.50 m/s²) either way and 1.0 m/s at 0.6 rad/s (0.6 m/s²) run and stop, 1.5 m/s at
+/// 0.375 rad/s (0.56 m/s²) falls.
 pub fn sequencer_params(cfg: &Config) -> SequencerParams {
     let (dt, stance) = (cfg.dt, &cfg.stance);
     let rp = cfg.run.params(dt, stance, cfg.sole_margin);
@@ -782,7 +785,8 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
         foot_height: rp.foot_height,
         touchdown_speed: rp.touchdown_speed,
         first_foot: Foot::Right,
-        max_speed: 1.6 * sim.time,
+        max_speed: 1.5 * sim.time,
+        max_turn_acceleration: 0.45,
         jump: JumpShape {
             max_flight_time: t(d.jump.max_flight_time),
             ..JumpShape::of(&jump_params(Scenario::Jump, dt, stance))

@@ -208,7 +208,12 @@ pub struct CommandResult {
     pub speed: f64,
     /// A run's commanded yaw rate, rad/s (0 otherwise).
     pub yaw_rate: f64,
-    /// A run's heading change over its steady strides as commanded (the yaw rate times
+    /// A run's speed and yaw rate as the robot's bounds clamp them (m/s, rad/s: the
+    /// sequencer's `max_speed`, `max_yaw_rate` and `max_turn_acceleration` of
+    /// [`ezr_rt::task::sequencer_params`]): what the steady strides and the heading change
+    /// are measured against ((0, 0) otherwise).
+    pub target: (f64, f64),
+    /// A run's heading change over its steady strides as commanded (the target yaw rate times
     /// the time between the middles of the window's first and last gait cycles, two
     /// strides each, measured lift-off to lift-off), rad; `None` with fewer than two gait
     /// cycles in the window, and for the other gaits.
@@ -219,11 +224,11 @@ pub struct CommandResult {
     pub measured_heading_change_rad: Option<f64>,
     /// A run's measured mean horizontal CoM speed over its steady strides, m/s: from the
     /// start of the first stride (measured lift-off to lift-off) within 10 % of the
-    /// command to the last lift-off before the next command; `None` when no stride got
+    /// target speed to the last lift-off before the next command; `None` when no stride got
     /// within 10 %, and for a stand.
     pub measured_speed_mps: Option<f64>,
     /// How long the transition took, s: for a run, from the command to the lift-off ending
-    /// the first stride whose measured speed is within 10 % of the command; for a stand,
+    /// the first stride whose measured speed is within 10 % of the target speed; for a stand,
     /// a jump or a hop, to the first tick from which the measured CoM's horizontal speed
     /// stays below 0.05 m/s until the next command (0 when it already stands; a jump's
     /// counts from the command to standing again on both feet); `None` when it never got
@@ -286,7 +291,8 @@ impl Metrics {
             "commands": self.command_results.iter().map(|c| serde_json::json!({
                 "t": c.t, "gait": c.gait, "speed": c.speed,
                 "measured_speed_mps": c.measured_speed_mps, "transition_s": c.transition_s,
-                "yaw_rate": c.yaw_rate, "heading_change_rad": c.heading_change_rad,
+                "yaw_rate": c.yaw_rate, "target_speed": c.target.0, "target_yaw_rate": c.target.1,
+                "heading_change_rad": c.heading_change_rad,
                 "measured_heading_change_rad": c.measured_heading_change_rad,
                 "flight_time": c.flight_time, "count": c.count, "flights": c.flights,
                 "measured_flight_time_s": c.measured_flight_time_s,
@@ -520,6 +526,7 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
     let measured = runs(&sim_t, &air, FLIGHT_MIN_DURATION);
     let liftoffs: Vec<usize> = measured.iter().map(|s| s.0).collect();
     let cmds = cfg.commands.commands();
+    let bounds = ezr_rt::task::sequencer_params(cfg);
     let end_t = r.last().map_or(0.0, |x| x.t);
     cmds.iter()
         .enumerate()
@@ -557,19 +564,26 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
             };
             match c {
                 GaitCommand::Run { speed, yaw_rate } => {
-                    // The first stride within 10 % of the command ends the transition; the
-                    // steady strides run from its start to the span's last lift-off.
+                    // The command as the robot's bounds clamp it.
+                    let v = speed.clamp(0.0, bounds.max_speed);
+                    let mut w_max = bounds.max_yaw_rate;
+                    if v > 0.0 {
+                        w_max = w_max.min(bounds.max_turn_acceleration / v);
+                    }
+                    let w = yaw_rate.clamp(-w_max, w_max);
+                    // The first stride within 10 % of it ends the transition; the steady
+                    // strides run from its start to the span's last lift-off.
                     let first = span
                         .windows(2)
-                        .position(|w| (stride_speed(w[0], w[1]) - speed).abs() <= 0.1 * speed);
-                    let (heading_change_rad, measured_heading_change_rad) = first
-                        .and_then(|i| heading_change(r, &span[i..], yaw_rate))
-                        .unzip();
+                        .position(|s| (stride_speed(s[0], s[1]) - v).abs() <= 0.1 * v);
+                    let (heading_change_rad, measured_heading_change_rad) =
+                        first.and_then(|i| heading_change(r, &span[i..], w)).unzip();
                     CommandResult {
                         t,
                         gait: "run",
                         speed,
                         yaw_rate,
+                        target: (v, w),
                         heading_change_rad,
                         measured_heading_change_rad,
                         measured_speed_mps: first

@@ -9,9 +9,9 @@
 //! feet, the CoM (of the whole timeline and of each run command) and the touchdowns
 //! tracked as the tracking issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm).
 //! Not checked here because they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping
-//! ≤ 1 % (measured over the whole timeline's support and stand samples 22.1 mm / 2.0 % on
-//! the shipped robot; the turning span 28.6 mm / 3.2 %, against 28.7 / 1.3 % for the same
-//! span straight), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤ 5 mm, tipping
+//! ≤ 1 % (measured over the whole timeline's support and stand samples 22.2 mm / 1.9 % on
+//! the shipped robot, 18.0 mm / 4.8 % on the second; the turning span 28.7 mm / 2.8 %,
+//! against 28.7 / 1.3 % for the same span straight), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤ 5 mm, tipping
 //! ≤ 1 %: its commanded span reads 20.2 mm, 7.3 mm, 0.8 % on the shipped robot). Per
 //! stance on the shipped robot the ZMP error RMS grows with the speed: 16-24 mm up to
 //! 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm in the landing
@@ -43,6 +43,8 @@ fn check(model: &RobotModel) {
             "run" => {
                 let v = c.measured_speed_mps.unwrap_or(0.0);
                 assert!((v - c.speed).abs() <= 0.1 * c.speed, "{name}: {c:?}");
+                // The example is within the robot's bounds.
+                assert_eq!(c.target, (c.speed, c.yaw_rate), "{name}");
                 if c.yaw_rate != 0.0 {
                     // The measured path turned as commanded over the steady strides.
                     let (m, w) = (c.measured_heading_change_rad, c.heading_change_rad);
@@ -117,4 +119,42 @@ fn hops_on_command_from_standing_on_the_shipped_robot() {
     let tf = hop.measured_flight_time_s.unwrap();
     assert!((tf - 0.12).abs() <= 0.012, "{hop:?}");
     assert!(hop.tracking.com_error_rms_m.unwrap() <= 0.010, "{hop:?}");
+}
+
+/// A command beyond what the robot was measured to follow (2.0 m/s turning at 0.6 rad/s on
+/// the shipped robot, which runs 1.55 m/s and turns 0.50 m/s² but falls at 1.6 m/s or
+/// 0.56 m/s²) is clamped to the robot's bounds, 1.5 m/s and 0.45 m/s² (0.3 rad/s at that
+/// speed), and the robot runs, turns at the clamped rate and stops standing: a command
+/// that is not feasible is clamped, never a fall.
+#[test]
+fn a_command_beyond_the_robots_bounds_is_clamped_not_a_fall() {
+    use ezr_core::sequencer::{CommandTimeline, GaitCommand};
+    let model = RobotModel::default_robot().unwrap();
+    let mut cfg = Config::for_robot(Scenario::Commands, &model).unwrap();
+    let mut t = CommandTimeline::new();
+    t.push(0.0, GaitCommand::Stand).unwrap();
+    t.push(
+        1.0,
+        GaitCommand::Run {
+            speed: 2.0,
+            yaw_rate: 0.6,
+        },
+    )
+    .unwrap();
+    t.push(10.0, GaitCommand::Stand).unwrap();
+    cfg.commands = t;
+    let (m, _) = simulate(&model, &cfg).unwrap();
+    assert!(!m.fell, "{:?}", m.stop_reason);
+    assert!(m.ended_standing);
+    let run = &m.command_results[1];
+    // Measured against the clamped command: 1.5 m/s (within 10 %), turning 0.3 rad/s.
+    assert!(
+        (run.target.0 - 1.5).abs() < 1e-9 && (run.target.1 - 0.3).abs() < 1e-9,
+        "{run:?}"
+    );
+    let v = run.measured_speed_mps.unwrap_or(0.0);
+    assert!((v - 1.5).abs() <= 0.15, "{run:?}");
+    let (turned, want) = (run.measured_heading_change_rad, run.heading_change_rad);
+    let (turned, want) = (turned.unwrap(), want.unwrap());
+    assert!(want > 0.3 && (turned - want).abs() <= 0.1 * want, "{run:?}");
 }

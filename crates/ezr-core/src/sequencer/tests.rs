@@ -946,3 +946,40 @@ fn a_turn_too_sharp_is_clamped_and_the_run_goes_on() {
         assert!(out.iter().all(|x| !x.zmp_clamped));
     }
 }
+
+/// A centripetal bound clamps the yaw rate to it over the stride's speed: 1.5 m/s with
+/// at most 0.45 m/s² turns at 0.3 rad/s when 0.5 is asked, reported; a bad bound is
+/// refused naming it.
+#[test]
+fn the_turn_acceleration_bound_clamps_the_yaw_rate_by_the_speed() {
+    let p = SequencerParams {
+        max_turn_acceleration: 0.45,
+        ..SequencerParams::default()
+    };
+    let mut s = Sequencer::new(body(), p).unwrap();
+    s.command(GaitCommand::Run {
+        speed: 1.5,
+        yaw_rate: 0.5,
+    })
+    .unwrap();
+    let mut applied = Vec::new();
+    for _ in 0..8000 {
+        s.advance([0.0; 2]).unwrap();
+        if let (GaitCommand::Run { speed, yaw_rate }, true) = (
+            s.status().applied,
+            matches!(s.status().limit, Some(Limit::YawRateClamped { .. })),
+        ) {
+            applied.push((speed, yaw_rate));
+        }
+    }
+    let &(v, w) = applied.last().unwrap();
+    assert!((v - 1.5).abs() < 1e-9 && (w - 0.3).abs() < 1e-9, "{v} {w}");
+    let bad = SequencerParams {
+        max_turn_acceleration: f64::NAN,
+        ..SequencerParams::default()
+    };
+    match Sequencer::new(body(), bad) {
+        Err(SequencerError::Invalid(e)) => assert_eq!(e.field, "max_turn_acceleration"),
+        other => panic!("{other:?}"),
+    }
+}
