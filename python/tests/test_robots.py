@@ -322,25 +322,31 @@ def test_on_talos_jumps_and_hops_meet_the_zmp_tipping_placement_and_com_targets(
 
 
 def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
-    """The commanded-gaits example (stand, run at 1.0 m/s, at 4 s at 1.5 m/s, at 8 s stop,
-    at 11.5 s jump twice with 0.12 s flights; speeds and flight times scaled by √λ: 1.01
-    and 1.51 m/s, 0.121 s) on a robot we did not make, from standing on the floor: no
-    fall, each run command's steady strides within 10 % of its speed (measured 0.919 and
-    1.457 m/s) with its CoM error RMS at most 10 mm (4.4 and 6.0), the stop settled, both
-    jumps flown within 10 % of their flight time (0.117 s), ended standing on both feet,
-    every touchdown within 2 cm of its foothold (0.7 cm), the whole timeline's CoM error
-    RMS at most 10 mm (6.3). Its ZMP error RMS (20.7 mm over support and stand samples)
-    and tipping (2.0 %; the jump's span 21.5 mm, 2.3 %, CoM 7.4 mm) miss the targets, as
-    on the shipped robots."""
+    """The commanded-gaits example (stand, run at 1.0 m/s, at 4 s at 1.5 m/s turning left
+    at 0.3 rad/s, at 8 s stop, at 11.5 s jump twice with 0.12 s flights; speeds and flight
+    times scaled by √λ, the yaw rate by 1/√λ: 1.01 and 1.51 m/s, 0.30 rad/s, 0.121 s) on a
+    robot we did not make, from standing on the floor: no fall, each run command's steady
+    strides within 10 % of its speed (measured 0.919 and 1.419 m/s) with its CoM error RMS
+    at most 10 mm (4.4 and 6.4), the turn's measured path heading change within 10 % of
+    the commanded (0.59 rad for 0.59), the stop settled, both jumps flown within 10 % of
+    their flight time (0.116 s), ended standing on both feet, every touchdown within 2 cm
+    of its foothold, the whole timeline's CoM error RMS at most 10 mm. Its ZMP error RMS
+    and tipping (over support and stand samples; the jump's span 21.0 mm, 2.5 %, CoM
+    7.3 mm) miss the targets, as on the shipped robots."""
     m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"] and m["touchdowns_missed"] == 0
     assert [c["gait"] for c in m["commands"]] == ["stand", "run", "run", "stand", "jump"]
+    assert [c["yaw_rate"] != 0.0 for c in m["commands"]].count(True) == 1
     for c in m["commands"]:
         assert c["transition_s"] is not None, c
         if c["gait"] == "run":
             assert c["measured_speed_mps"] == pytest.approx(c["speed"], rel=0.1), c
             assert c["com_error_rms_m"] <= 0.010, c
+            assert (c["target_speed"], c["target_yaw_rate"]) == (c["speed"], c["yaw_rate"]), c
+            if c["yaw_rate"] != 0.0:
+                assert c["heading_change_rad"] > 0.3, c
+                assert c["measured_heading_change_rad"] == pytest.approx(c["heading_change_rad"], rel=0.1), c
         if c["gait"] == "jump":
             assert c["flights"] == c["count"] == 2, c
             assert c["measured_flight_time_s"] == pytest.approx(c["flight_time"], rel=0.1), c
