@@ -983,3 +983,64 @@ fn the_turn_acceleration_bound_clamps_the_yaw_rate_by_the_speed() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Turning either way in one run, and on the spot: left at 0.4 rad/s, then right at
+/// 0.4 rad/s, then running in place (speed 0) turning left at 0.5 rad/s, then a stop: the
+/// heading follows each command within a stride's turn of its integral, the ZMP is never
+/// clamped, and the robot ends standing at rest with its feet across its final heading.
+#[test]
+fn it_turns_either_way_and_on_the_spot() {
+    let commands = [
+        (
+            500,
+            GaitCommand::Run {
+                speed: 1.0,
+                yaw_rate: 0.4,
+            },
+        ),
+        (
+            4000,
+            GaitCommand::Run {
+                speed: 1.0,
+                yaw_rate: -0.4,
+            },
+        ),
+        (
+            7000,
+            GaitCommand::Run {
+                speed: 0.0,
+                yaw_rate: 0.5,
+            },
+        ),
+        (10_000, GaitCommand::Stand),
+    ];
+    let (_, out, _) = run(body(), &commands, 15_000);
+    let at = |t: usize| out[t].heading;
+    let p = SequencerParams::default();
+    let stride = p.support_time + p.flight_time;
+    // Changes over each command's last two seconds (its strides turning steadily).
+    for (a, b, w) in [(2000, 4000, 0.4), (5000, 7000, -0.4), (8000, 10_000, 0.5)] {
+        let turned = at(b) - at(a);
+        let want = w * (b - a) as f64 * DT;
+        assert!(
+            (turned - want).abs() <= (w * stride).abs() + 1e-9,
+            "{turned} for {want}"
+        );
+    }
+    assert!(out.iter().all(|x| !x.zmp_clamped));
+    let last = out.last().unwrap();
+    assert_eq!(last.phase, Some(PhaseLabel::Stand));
+    assert!(
+        last.com.v.iter().all(|v| v.abs() < 1e-3),
+        "{:?}",
+        last.com.v
+    );
+    let [l, r] = last.feet;
+    let across = (l[1] - r[1]).atan2(l[0] - r[0]) - core::f64::consts::FRAC_PI_2;
+    assert!(
+        (across - last.heading).abs() < 1e-9,
+        "{across} vs {}",
+        last.heading
+    );
+    assert_feet_continuous(&out, 8.0);
+}
