@@ -256,6 +256,39 @@ pub struct Planner<const N: usize> {
     yaw0: [f64; 2],
     /// The body's heading at the current phase's start (a flight keeps it), rad.
     heading0: f64,
+    /// The body's and the soles' headings over the current phase, each `[at its start,
+    /// rate]` (rad, rad/s: all are linear in the time in the phase): found when the phase
+    /// is entered or the one after it appended, so that a tick only evaluates them.
+    yaw_lines: [[f64; 2]; 3],
+}
+
+/// The body's and the soles' headings over `phase` ([`body_heading`], [`feet_heading`]) as
+/// lines `[at its start, rate]`: body, left, right.
+fn yaw_lines(phase: &Phase, next: Option<&Phase>, heading0: f64, yaw0: [f64; 2]) -> [[f64; 2]; 3] {
+    let d = phase.duration();
+    let (b0, b1) = (
+        body_heading(phase, next, heading0, 0.0),
+        body_heading(phase, next, heading0, d),
+    );
+    let (f0, f1) = (
+        feet_heading(phase, next, heading0, yaw0, 0.0),
+        feet_heading(phase, next, heading0, yaw0, d),
+    );
+    let rate = |a: f64, b: f64| if d > 0.0 && a != b { (b - a) / d } else { 0.0 };
+    [
+        [b0, rate(b0, b1)],
+        [f0[0], rate(f0[0], f1[0])],
+        [f0[1], rate(f0[1], f1[1])],
+    ]
+}
+
+/// A line `[at 0, rate]` at `tau`.
+fn at(line: [f64; 2], tau: f64) -> f64 {
+    if line[1] == 0.0 {
+        line[0]
+    } else {
+        line[0] + line[1] * tau
+    }
 }
 
 /// The body's planned heading (rad) `tau` s into `phase`, entered at heading `heading0`,
@@ -408,7 +441,9 @@ impl<const N: usize> Planner<N> {
             orbit,
             yaw0: [body_heading(first, None, 0.0, 0.0); 2],
             heading0: body_heading(first, None, 0.0, 0.0),
+            yaw_lines: [[0.0; 2]; 3],
         };
+        p.update_yaw_lines();
         p.update_sample(false);
         Ok(p)
     }
@@ -426,7 +461,18 @@ impl<const N: usize> Planner<N> {
         if self.finished {
             return Err(PushPhaseError::Finished { rejected: phase });
         }
-        self.plan.push(phase).map_err(PushPhaseError::Plan)
+        self.plan.push(phase).map_err(PushPhaseError::Plan)?;
+        // The phase after the current one may be this one: a flight turns towards it.
+        self.update_yaw_lines();
+        Ok(())
+    }
+
+    /// Find the current phase's heading lines ([`yaw_lines`]). O(1).
+    fn update_yaw_lines(&mut self) {
+        if let Some(phase) = self.plan.phase(self.phase) {
+            let next = self.plan.phase(self.phase + 1);
+            self.yaw_lines = yaw_lines(phase, next, self.heading0, self.yaw0);
+        }
     }
 
     /// Forget the phases before the current one ([`Plan::retire_before`]), making room for
@@ -505,8 +551,7 @@ impl<const N: usize> Planner<N> {
             mode,
             phi_hint,
             current: s,
-            yaw0,
-            heading0,
+            yaw_lines,
             ..
         } = self;
         let dt = plan.dt();
@@ -520,8 +565,8 @@ impl<const N: usize> Planner<N> {
         s.phase_index = *index;
         s.phase = Some(phase.label());
         s.zmp_clamped = zmp_clamped;
-        s.heading = body_heading(phase, plan.phase(*index + 1), *heading0, tau);
-        s.feet_yaw = feet_heading(phase, plan.phase(*index + 1), *heading0, *yaw0, tau);
+        s.heading = at(yaw_lines[0], tau);
+        s.feet_yaw = [at(yaw_lines[1], tau), at(yaw_lines[2], tau)];
         let landing: Option<&[Option<Landing>; 2]> = match &*mode {
             Mode::Support {
                 integ,
@@ -747,12 +792,13 @@ impl<const N: usize> Planner<N> {
                         self.orbit.touchdown_velocity = self.orbit.touchdown_velocity.max(v);
                     }
                     let tau = tip as f64 * self.plan.dt();
-                    let next = self.plan.phase(index + 1);
-                    self.yaw0 = feet_heading(phase, next, self.heading0, self.yaw0, tau);
-                    self.heading0 = body_heading(phase, next, self.heading0, tau);
+                    let l = self.yaw_lines;
+                    self.yaw0 = [at(l[1], tau), at(l[2], tau)];
+                    self.heading0 = at(l[0], tau);
                     self.mode = mode;
                     self.phase = index + 1;
                     self.tick_in_phase = 0;
+                    self.update_yaw_lines();
                 }
                 Err(e) => {
                     if let Some(b) = backup {
