@@ -1286,6 +1286,25 @@ impl Sequencer {
         Self::stand_with(lin, p, g, feet, heading, &kn, orbit)
     }
 
+    /// [`stand_to`](Self::stand_to) on the current footholds, in the current heading frame.
+    fn stand_here(
+        &self,
+        lin: &Linear,
+        start: [f64; 4],
+        target: [f64; 4],
+    ) -> Result<Phase, SequencerError> {
+        let p = &self.params;
+        Self::stand_to(
+            lin,
+            p,
+            self.gravity,
+            self.footholds,
+            self.heading,
+            start,
+            target,
+        )
+    }
+
     /// The knots and orbit target of [`stand_to`](Self::stand_to).
     fn stand_knots(
         lin: &Linear,
@@ -1518,15 +1537,7 @@ impl Sequencer {
             Tail::Balance(_) | Tail::SetDown(_) => &self.balance,
             _ => &self.hold,
         };
-        let phase = Self::stand_to(
-            lin,
-            &self.params,
-            self.gravity,
-            self.footholds,
-            self.heading,
-            start,
-            [0.0; 4],
-        )?;
+        let phase = self.stand_here(lin, start, [0.0; 4])?;
         self.swing = None;
         self.settled = self.tail == Tail::Hold;
         Ok((phase, Tail::Hold, self.world([0.0; 4], o), 0.0, None))
@@ -1575,15 +1586,7 @@ impl Sequencer {
             (&p0, &knot_diff(&p0, &p1), self.inside(&self.sole_of(f))),
         ]);
         let end = target(v);
-        let phase = Self::stand_to(
-            &self.shift,
-            &p,
-            self.gravity,
-            self.footholds,
-            self.heading,
-            start,
-            end,
-        )?;
+        let phase = self.stand_here(&self.shift, start, end)?;
         Ok((phase, Tail::Shift(f), self.world(end, o), v, limit))
     }
 

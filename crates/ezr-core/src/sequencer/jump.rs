@@ -360,15 +360,7 @@ impl Sequencer {
         let start = self.rel(self.tail_end, o);
         let foot = self.footholds[f.index()];
         let end = self.rel([foot[0], foot[1], 0.0, 0.0], o);
-        let phase = Self::stand_to(
-            &self.balance,
-            &self.params,
-            self.gravity,
-            self.footholds,
-            self.heading,
-            start,
-            end,
-        )?;
+        let phase = self.stand_here(&self.balance, start, end)?;
         self.swing = None;
         Ok((phase, Tail::Balance(f), self.world(end, o), 0.0, None))
     }

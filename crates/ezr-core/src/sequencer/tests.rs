@@ -890,19 +890,7 @@ fn running_it_turns_at_the_commanded_yaw_rate_and_stops_facing_the_new_heading()
     assert_zmp_recomputes(&out_pm);
     // At rest, facing the heading the turn left it at.
     let last = out.last().unwrap();
-    assert_eq!(last.phase, Some(PhaseLabel::Stand));
-    assert!(
-        last.com.v.iter().all(|v| v.abs() < 1e-3),
-        "{:?}",
-        last.com.v
-    );
-    let [l, r] = last.feet;
-    let across = (l[1] - r[1]).atan2(l[0] - r[0]) - core::f64::consts::FRAC_PI_2;
-    assert!(
-        (across - last.heading).abs() < 1e-9,
-        "{across} vs {}",
-        last.heading
-    );
+    assert_standing_facing_its_heading(last);
     assert!(last.heading > 0.5, "turned {} rad", last.heading);
     assert!((last.feet_yaw[0] - last.heading).abs() < 1e-9);
     assert!((last.feet_yaw[1] - last.heading).abs() < 1e-9);
@@ -1029,6 +1017,13 @@ fn it_turns_either_way_and_on_the_spot() {
     }
     assert!(out.iter().all(|x| !x.zmp_clamped));
     let last = out.last().unwrap();
+    assert_standing_facing_its_heading(last);
+    assert_feet_continuous(&out, 8.0);
+}
+
+/// `last` stands at rest (a stand, the CoM slower than 1 mm/s) with its feet side by side
+/// across its heading.
+fn assert_standing_facing_its_heading(last: &Sample) {
     assert_eq!(last.phase, Some(PhaseLabel::Stand));
     assert!(
         last.com.v.iter().all(|v| v.abs() < 1e-3),
@@ -1042,5 +1037,4 @@ fn it_turns_either_way_and_on_the_spot() {
         "{across} vs {}",
         last.heading
     );
-    assert_feet_continuous(&out, 8.0);
 }
