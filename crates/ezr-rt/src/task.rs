@@ -715,40 +715,54 @@ impl Torso {
 /// foot at `(0, −foot_y, 0)` (see [`prepare`]), the body's angular velocity from
 /// `cfg.planner`, its ZMP kept `cfg.sole_margin` (m) inside the sole
 /// ([`Stance::plan_polygon`]).
+///
+/// Each scenario's plan is built in a function of its own: inlined into one match, every
+/// arm's plan (about 110 kB each) got its own stack slot, 546 kB in all.
 fn plan<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskError> {
-    let (dt, stance, margin) = (cfg.dt, &cfg.stance, cfg.sole_margin);
-    let model = cfg.planner.angular_velocity();
-    let shape = &cfg.run;
     match cfg.scenario {
-        Scenario::Jump | Scenario::Hop => {
-            let p = VerticalJumpParams {
-                model,
-                sole: stance.plan_polygon(margin),
-                ..jump_params(cfg.scenario, dt, stance)
-            };
-            vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
-        }
-        Scenario::Run => {
-            // The builder checks the strides against the plan's capacity (two phases per
-            // stride) and the caps on duration and samples before planning.
-            let p = RunParams {
-                model,
-                ..shape.params(dt, stance, margin)
-            };
-            // As many strides as every front end's fixed gaits hold (see PLAN_PHASES).
-            p.check(ezr_core::gait::GAIT_PHASES).map_err(|e| {
-                TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e))
-            })?;
-            run::<N>(body, &p)
-                .map(|(p, _)| p)
-                .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e)))
-        }
-        Scenario::Commands => {
-            let duration = cfg.commands_duration();
-            plan_timeline::<N, MAX_COMMANDS>(*body, sequencer_params(cfg), &cfg.commands, duration)
-                .map_err(|e| TaskError::Plan(e.to_string()))
-        }
+        Scenario::Jump | Scenario::Hop => plan_jump(cfg, body),
+        Scenario::Run => plan_run(cfg, body),
+        Scenario::Commands => plan_commands(cfg, body),
     }
+}
+
+/// [`plan`] of a jump or a hop.
+#[inline(never)]
+fn plan_jump<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskError> {
+    let (dt, stance, margin) = (cfg.dt, &cfg.stance, cfg.sole_margin);
+    let p = VerticalJumpParams {
+        model: cfg.planner.angular_velocity(),
+        sole: stance.plan_polygon(margin),
+        ..jump_params(cfg.scenario, dt, stance)
+    };
+    vertical_jumps::<N>(body, &p).map_err(|e| TaskError::Plan(e.to_string()))
+}
+
+/// [`plan`] of the run.
+#[inline(never)]
+fn plan_run<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskError> {
+    let (dt, stance, margin) = (cfg.dt, &cfg.stance, cfg.sole_margin);
+    let shape = &cfg.run;
+    // The builder checks the strides against the plan's capacity (two phases per stride)
+    // and the caps on duration and samples before planning.
+    let p = RunParams {
+        model: cfg.planner.angular_velocity(),
+        ..shape.params(dt, stance, margin)
+    };
+    // As many strides as every front end's fixed gaits hold (see PLAN_PHASES).
+    p.check(ezr_core::gait::GAIT_PHASES)
+        .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e)))?;
+    run::<N>(body, &p)
+        .map(|(p, _)| p)
+        .map_err(|e| TaskError::Plan(explain_run::<N>(body, dt, stance, margin, shape, e)))
+}
+
+/// [`plan`] of a command timeline.
+#[inline(never)]
+fn plan_commands<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<N>, TaskError> {
+    let duration = cfg.commands_duration();
+    plan_timeline::<N, MAX_COMMANDS>(*body, sequencer_params(cfg), &cfg.commands, duration)
+        .map_err(|e| TaskError::Plan(e.to_string()))
 }
 
 /// The gait sequencer's settings for a robot standing as `cfg.stance`: the run's stride
@@ -1041,28 +1055,16 @@ impl Start {
     }
 }
 
-/// Plan `cfg`'s scenario for `model` and solve its start posture. With
-/// [`PlannerKind::Ezr`] the plan uses the robot's composite inertia at that posture.
-///
-/// Stack: this holds several whole plans (about 110 kB each) in its frames, 2.1 MB deep
-/// measured (with [`crate::servo::Servo::new`] above it) for the commanded timeline: call
-/// it on a thread of at least 8 MiB (a process's main thread; `std::thread::Builder::
-/// stack_size` for others: the default 2 MiB overflows).
-pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
-    let stance = &cfg.stance;
-    let mut data = KinematicsData::new(model);
-    let mut q = bent_knees(model, 0.6);
+/// The sample the robot starts from in `cfg`'s scenario planned for `body`, and its tick:
+/// a run is planned on its periodic orbit, which a robot cannot stand still on, so it
+/// starts in the middle of the first flight, where the whole robot moves as one body with
+/// the CoM's velocity; jumps, hops and command timelines start at rest, at tick 0. A
+/// function of its own so that its planner is off the stack when [`prepare`] plans again.
+#[inline(never)]
+fn start_sample(cfg: &Config, body: &RigidBody) -> Result<(Sample, usize), TaskError> {
     let plan_err = |e: &dyn fmt::Display| TaskError::Plan(e.to_string());
-    // Plan once with a provisional body to get the first sample, solve its posture, then
-    // plan with the body's composite inertia at that posture.
-    let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
-        .map_err(|e| plan_err(&e))?;
-    let mut first = Planner::new(provisional, plan::<PLAN_PHASES>(cfg, &provisional)?)
-        .map_err(|e| plan_err(&e))?;
-    let walk_from = first;
-    // A run is planned on its periodic orbit; a robot cannot stand still on it. Start in
-    // the middle of the first flight, where the whole robot moves as one body with the
-    // CoM's velocity (jumps and hops start at rest, at tick 0).
+    let mut first =
+        Planner::new(*body, plan::<PLAN_PHASES>(cfg, body)?).map_err(|e| plan_err(&e))?;
     let start_ticks = match cfg.scenario {
         Scenario::Run => {
             let p = first.plan();
@@ -1076,12 +1078,34 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     for _ in 0..start_ticks {
         first.advance([0.0; 2]).map_err(|e| plan_err(&e))?;
     }
-    let s0 = *first.current();
+    Ok((*first.current(), start_ticks))
+}
+
+/// Plan `cfg`'s scenario for `model` and solve its start posture. With
+/// [`PlannerKind::Ezr`] the plan uses the robot's composite inertia at that posture.
+///
+/// Stack: this holds several whole plans (about 110 kB each) in its frames: with
+/// [`crate::servo::Servo::new`] above it, 1.7 MB deep measured for the jump (prepare's
+/// own frame 660 kB, the jump's plan 376 kB); call it on a thread of at least 8 MiB (a
+/// process's main thread; `std::thread::Builder::stack_size` for others: the default
+/// 2 MiB overflows with a test harness's frames above it).
+pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
+    let stance = &cfg.stance;
+    let mut data = KinematicsData::new(model);
+    let mut q = bent_knees(model, 0.6);
+    let plan_err = |e: &dyn fmt::Display| TaskError::Plan(e.to_string());
+    // Plan once with a provisional body to get the first sample, solve its posture, then
+    // plan with the body's composite inertia at that posture.
+    let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
+        .map_err(|e| plan_err(&e))?;
+    let (s0, start_ticks) = start_sample(cfg, &provisional)?;
     let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
     let target = Controller::<PLAN_PHASES>::target(&s0, [0.0; 2]);
     if let Err(e) = solve(model, &mut data, &target, &mut base, &mut q) {
         // Say which joint the whole plan would need beyond its limits, if one does.
-        feasibility(model, walk_from, &bent_knees(model, 0.6), stance)?;
+        let walk = Planner::new(provisional, plan::<PLAN_PHASES>(cfg, &provisional)?)
+            .map_err(|e| plan_err(&e))?;
+        feasibility(model, walk, &bent_knees(model, 0.6), stance)?;
         return Err(TaskError::initial_pose(model)(e));
     }
     let body = match cfg.planner {
