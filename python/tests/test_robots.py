@@ -326,7 +326,7 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     at 0.3 rad/s, at 8 s stop, at 11.5 s jump twice with 0.12 s flights; speeds and flight
     times scaled by √λ, the yaw rate by 1/√λ: 1.01 and 1.51 m/s, 0.30 rad/s, 0.121 s) on a
     robot we did not make, from standing on the floor: no fall, each run command's steady
-    strides within 10 % of its speed (measured 0.919 and 1.419 m/s) with its CoM error RMS
+    strides within 10 % of its speed (measured 0.919 and 1.451 m/s along the path) with its CoM error RMS
     at most 10 mm (4.4 and 6.4), the turn's measured path heading change within 10 % of
     the commanded (0.59 rad for 0.59), the stop settled, both jumps flown within 10 % of
     their flight time (0.116 s), ended standing on both feet, every touchdown within 2 cm

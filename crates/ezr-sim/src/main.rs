@@ -493,7 +493,7 @@ fn main() -> ExitCode {
     }
     if !commands.is_empty() {
         println!(
-            "Commands, measured (run: mean speed over the strides from the first within 10 % of the command to the next command, and the heading change over them, measured / commanded; jump, hop: flights × mean flight time; tracking from the command to the next):"
+            "Commands, measured (run: mean speed along the path over the strides from the first within 10 % of the command, as the robot's bounds clamp it, to the next command, and the heading change over them, measured / commanded; jump, hop: flights × mean flight time; tracking from the command to the next):"
         );
         println!(
             "| planner    | t s    | command                  | measured      | turn rad    | transition s | ZMP rms mm | tip %  | CoM rms mm | ended standing |"

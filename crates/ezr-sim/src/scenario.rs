@@ -222,7 +222,8 @@ pub struct CommandResult {
     /// over the window's last gait cycle less its direction over the first (the sideways
     /// sway of each stride cancels over a cycle), unwrapped cycle by cycle, rad.
     pub measured_heading_change_rad: Option<f64>,
-    /// A run's measured mean horizontal CoM speed over its steady strides, m/s: from the
+    /// A run's measured mean horizontal CoM speed along its path over its steady strides,
+    /// m/s (the displacements over whole gait cycles summed over their time): from the
     /// start of the first stride (measured lift-off to lift-off) within 10 % of the
     /// target speed to the last lift-off before the next command; `None` when no stride got
     /// within 10 %, and for a stand.
@@ -489,6 +490,35 @@ fn ended_standing(model: &RobotModel, r: &[Record]) -> bool {
     feet_down && com_speed(r, r.len() - 1) < 0.05
 }
 
+/// The measured CoM's mean speed along its path over the strides between the lift-offs
+/// `liftoffs` (record indices, in order), m/s: the displacements over whole gait cycles
+/// (two strides: each stride's sideways sway cancels) summed over their time, so that a
+/// turning run's path is not cut short by the chord of its arc (1.0 m/s at 0.45 rad/s read
+/// 0.84 m/s as one displacement over 3 s); a single stride's displacement with fewer than
+/// three lift-offs.
+fn path_speed(r: &[Record], liftoffs: &[usize]) -> f64 {
+    let d = |a: usize, b: usize| {
+        let (p, q) = (r[a].measured.com, r[b].measured.com);
+        (q[0] - p[0]).hypot(q[1] - p[1])
+    };
+    let (first, last) = match liftoffs {
+        [a, .., b] => (*a, *b),
+        _ => return 0.0,
+    };
+    let cycles: Vec<(usize, usize)> = liftoffs
+        .iter()
+        .step_by(2)
+        .zip(liftoffs.iter().skip(2).step_by(2))
+        .map(|(&a, &b)| (a, b))
+        .collect();
+    let (length, end) = match cycles.last() {
+        Some(&(_, end)) => (cycles.iter().map(|&(a, b)| d(a, b)).sum::<f64>(), end),
+        None => (d(first, last), last),
+    };
+    let time = r[end].measured.t - r[first].measured.t;
+    if time > 0.0 { length / time } else { 0.0 }
+}
+
 /// Over the strides between the lift-offs `liftoffs` (record indices, in order), the
 /// heading change commanded at `yaw_rate` and the one measured (see
 /// [`CommandResult::heading_change_rad`]): `None` with fewer than two gait cycles.
@@ -586,8 +616,7 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
                         target: (v, w),
                         heading_change_rad,
                         measured_heading_change_rad,
-                        measured_speed_mps: first
-                            .map(|i| stride_speed(span[i], span[span.len() - 1])),
+                        measured_speed_mps: first.map(|i| path_speed(r, &span[i..])),
                         transition_s: first.map(|i| r[span[i + 1]].t - t),
                         flights,
                         tracking,
