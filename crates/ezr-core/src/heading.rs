@@ -9,9 +9,16 @@
 //! they are the identity, bit for bit.
 
 #[allow(unused_imports)]
-use nalgebra::ComplexField;
+use nalgebra::{ComplexField, RealField};
 
 use crate::spherical::Cartesian;
+
+/// The angle `a` (rad) wrapped into [−π, π): a heading difference.
+pub fn wrap(a: f64) -> f64 {
+    use core::f64::consts::{PI, TAU};
+    let x = a + PI;
+    x - TAU * (x / TAU).floor() - PI
+}
 
 /// `v` (x-y, any unit) turned by `psi` rad about z.
 pub fn rotate(psi: f64, v: [f64; 2]) -> [f64; 2] {
@@ -63,5 +70,7 @@ mod tests {
         let n = |a: f64, b: f64| (a * a + b * b).sqrt();
         assert!((n(y[0], y[1]) - n(x[0], x[1])).abs() < 1e-15);
         assert_eq!(rotate(0.0, [0.1, 0.2]), [0.1, 0.2]);
+        assert!((wrap(2.0 * core::f64::consts::PI + 0.1) - 0.1).abs() < 1e-12);
+        assert!((wrap(-0.1) + 0.1).abs() < 1e-15);
     }
 }

@@ -262,24 +262,49 @@ pub struct Planner<const N: usize> {
     yaw_lines: [[f64; 2]; 3],
 }
 
-/// The body's and the soles' headings over `phase` ([`body_heading`], [`feet_heading`]) as
-/// lines `[at its start, rate]`: body, left, right.
+/// The body's and the soles' headings over `phase` as lines `[at its start, rate]` (rad,
+/// rad/s): body, left, right; entered with the body at `heading0` and the soles at `yaw0`,
+/// `next` the phase after it if planned (see [`Sample::heading`], [`Sample::feet_yaw`]).
+///
+/// The body: in a support or stand phase, its frame's heading at its middle, turning at its
+/// yaw rate; in flight, turning evenly from `heading0` to where the support after it starts
+/// (the body keeps the yaw rate its support gave it: angular momentum is conserved in the
+/// air), or `heading0` with none planned. A planted sole keeps its heading. In a support or
+/// stand phase a moving sole turns evenly to the body's heading at the phase's end plus the
+/// phase's lead (half its turn: where a support it lands for stands to the body). In
+/// flight the landing sole turns evenly to the next support's frame heading, and a sole not
+/// landing turns with the body: a trailing foot turned to the next support's heading within
+/// the flight yawed the leg fast enough to spin the torso back.
 fn yaw_lines(phase: &Phase, next: Option<&Phase>, heading0: f64, yaw0: [f64; 2]) -> [[f64; 2]; 3] {
+    let next = next.and_then(|n| n.kind.support()).map(|(sp, _)| sp);
+    // Body at the start and the end; where a moving sole turns to; whether a sole moving
+    // but not landing turns with the body (flight) instead.
+    let (b0, b1, moving_to, with_body) = match phase.kind.support() {
+        Some((sp, _)) => {
+            let half = 0.5 * sp.yaw_rate() * sp.duration();
+            let end = sp.heading() + half;
+            (sp.heading() - half, end, end + half, false)
+        }
+        None => match next {
+            Some(sp) => {
+                let start = sp.heading() - 0.5 * sp.yaw_rate() * sp.duration();
+                (heading0, start, sp.heading(), true)
+            }
+            None => (heading0, heading0, heading0, true),
+        },
+    };
     let d = phase.duration();
-    let (b0, b1) = (
-        body_heading(phase, next, heading0, 0.0),
-        body_heading(phase, next, heading0, d),
-    );
-    let (f0, f1) = (
-        feet_heading(phase, next, heading0, yaw0, 0.0),
-        feet_heading(phase, next, heading0, yaw0, d),
-    );
-    let rate = |a: f64, b: f64| if d > 0.0 && a != b { (b - a) / d } else { 0.0 };
-    [
-        [b0, rate(b0, b1)],
-        [f0[0], rate(f0[0], f1[0])],
-        [f0[1], rate(f0[1], f1[1])],
-    ]
+    let line = |a: f64, b: f64| [a, if d > 0.0 && a != b { (b - a) / d } else { 0.0 }];
+    let foot = |f: usize| {
+        let end = match phase.feet[f] {
+            FootMotion::Planted(_) => yaw0[f],
+            FootMotion::Landing { .. } => moving_to,
+            _ if with_body => yaw0[f] + (b1 - b0),
+            _ => moving_to,
+        };
+        line(yaw0[f], end)
+    };
+    [line(b0, b1), foot(0), foot(1)]
 }
 
 /// A line `[at 0, rate]` at `tau`.
@@ -289,72 +314,6 @@ fn at(line: [f64; 2], tau: f64) -> f64 {
     } else {
         line[0] + line[1] * tau
     }
-}
-
-/// The body's planned heading (rad) `tau` s into `phase`, entered at heading `heading0`,
-/// `next` the phase after it if planned: in a support or stand phase, its frame's heading
-/// at its middle, turning at its yaw rate; in flight, turning evenly from `heading0` to
-/// where the support after it starts (the body keeps the yaw rate its support gave it:
-/// angular momentum is conserved in the air), or `heading0` with none planned.
-fn body_heading(phase: &Phase, next: Option<&Phase>, heading0: f64, tau: f64) -> f64 {
-    let start =
-        |sp: &crate::support::SupportPhase| sp.heading() - 0.5 * sp.yaw_rate() * sp.duration();
-    match (phase.kind.support(), next.and_then(|n| n.kind.support())) {
-        (Some((sp, _)), _) => sp.heading() + sp.yaw_rate() * (tau - 0.5 * sp.duration()),
-        (None, Some((sp, _))) => {
-            let d = phase.duration();
-            let w = if d > 0.0 {
-                (tau / d).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            heading0 + (start(sp) - heading0) * w
-        }
-        (None, None) => heading0,
-    }
-}
-
-/// The soles' headings (rad) `tau` s into `phase`, from `yaw0` at its start (see
-/// [`Sample::feet_yaw`]); `next` the phase after it, if planned. A planted foot keeps its
-/// heading. In a support or stand phase a moving foot turns evenly to the body's heading
-/// at the phase's end plus the phase's lead (its frame's heading less the body's at its
-/// start: where a support it lands for stands to the body). In flight the landing foot
-/// turns evenly to the next support's frame heading, and a foot not landing turns with the
-/// body: a trailing foot turned to the next support's heading within the flight yawed
-/// the leg fast enough to spin the torso back (angular momentum is conserved in the air).
-fn feet_heading(
-    phase: &Phase,
-    next: Option<&Phase>,
-    heading0: f64,
-    yaw0: [f64; 2],
-    tau: f64,
-) -> [f64; 2] {
-    let d = phase.duration();
-    let w = if d > 0.0 {
-        (tau / d).clamp(0.0, 1.0)
-    } else {
-        1.0
-    };
-    let body = body_heading(phase, next, heading0, tau);
-    let (landing, other) = match (&phase.kind, next.and_then(|n| n.kind.support())) {
-        (PhaseKind::Flight { .. }, Some((sp, _))) => (sp.heading(), None),
-        (PhaseKind::Flight { .. }, None) => (body_heading(phase, next, heading0, d), None),
-        (_, _) => {
-            let lead = phase
-                .kind
-                .support()
-                .map_or(0.0, |(sp, _)| 0.5 * sp.yaw_rate() * sp.duration());
-            let end = body_heading(phase, next, heading0, d) + lead;
-            (end, Some(end))
-        }
-    };
-    [0, 1].map(|f| match (&phase.feet[f], other) {
-        (FootMotion::Planted(_), _) => yaw0[f],
-        (FootMotion::Landing { .. }, _) => yaw0[f] + (landing - yaw0[f]) * w,
-        (_, Some(end)) => yaw0[f] + (end - yaw0[f]) * w,
-        // A foot moving in flight that does not land: with the body.
-        (_, None) => yaw0[f] + (body - heading0),
-    })
 }
 
 /// The tilt state about `foothold` (heading frame `psi`) of the world CoM state `com` at
@@ -439,8 +398,8 @@ impl<const N: usize> Planner<N> {
             delivered: false,
             current: Sample::default(),
             orbit,
-            yaw0: [body_heading(first, None, 0.0, 0.0); 2],
-            heading0: body_heading(first, None, 0.0, 0.0),
+            yaw0: [yaw_lines(first, None, 0.0, [0.0; 2])[0][0]; 2],
+            heading0: yaw_lines(first, None, 0.0, [0.0; 2])[0][0],
             yaw_lines: [[0.0; 2]; 3],
         };
         p.update_yaw_lines();

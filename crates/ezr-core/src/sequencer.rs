@@ -680,6 +680,14 @@ impl Linear {
     }
 }
 
+/// The world point `x` as the heading frame `h` (rad) about `o` sees it, as a point about
+/// `o` again (the soles in a stand's or a double support box's frame): `o` plus `x − o`
+/// turned by `−h`.
+fn in_frame(h: f64, x: [f64; 3], o: [f64; 3]) -> [f64; 3] {
+    let d = rotate(-h, [x[0] - o[0], x[1] - o[1]]);
+    [o[0] + d[0], o[1] + d[1], x[2]]
+}
+
 /// World state `world` relative to a support point `o` in the heading frame `h` (rad).
 fn rel_at(h: f64, world: [f64; 4], o: [f64; 3]) -> [f64; 4] {
     rotate4(-h, [world[0] - o[0], world[1] - o[1], world[2], world[3]])
@@ -1029,9 +1037,9 @@ pub struct Sequencer {
     /// The body's designed heading at the tail's end (rad, world z): the next phase's
     /// heading frame.
     heading: f64,
-    /// The lean (heading frame x-y, m, [`lean`](Self::lean)) the newest foothold was
-    /// placed for: the stance landing on it keeps it.
-    lean: [f64; 2],
+    /// The lean and its drift (heading frame x-y, m, [`lean`](Self::lean)) the newest
+    /// foothold was placed for: the stance landing on it keeps them.
+    placed: ([f64; 2], [f64; 2]),
     /// The heading change (rad) the stance on the newest foothold was placed for: it
     /// turns that much, whatever the command by then (a new yaw rate applies from the
     /// next foothold on).
@@ -1169,7 +1177,7 @@ impl Sequencer {
             tail_speed: 0.0,
             tail_yaw_rate: 0.0,
             heading: 0.0,
-            lean: [0.0; 2],
+            placed: ([0.0; 2], [0.0; 2]),
             turn_next: 0.0,
             footholds: feet,
             swing: None,
@@ -1330,11 +1338,8 @@ impl Sequencer {
     ) -> Result<Phase, SequencerError> {
         // The soles about the feet's midpoint in the heading frame: the stand's polygon.
         let [l, r] = feet;
-        let mid = [0.5 * (l[0] + r[0]), 0.5 * (l[1] + r[1])];
-        let local = feet.map(|x| {
-            let d = rotate(-heading, [x[0] - mid[0], x[1] - mid[1]]);
-            [mid[0] + d[0], mid[1] + d[1], x[2]]
-        });
+        let mid = [0.5 * (l[0] + r[0]), 0.5 * (l[1] + r[1]), l[2]];
+        let local = feet.map(|x| in_frame(heading, x, mid));
         let mut phase = stand_phase(local, &p.sole, lin.z, &knots_of(kn, lin.duration), g)
             .map_err(SequencerError::Stand)?;
         if let PhaseKind::Stand { phase: sp, .. } = &mut phase.kind {
@@ -1402,10 +1407,12 @@ impl Sequencer {
             GaitCommand::Run { yaw_rate, .. } => yaw_rate,
             _ => 0.0,
         };
-        let mut max = p.max_yaw_rate;
-        if v > 0.0 && p.max_turn_acceleration < f64::INFINITY {
-            max = max.min(p.max_turn_acceleration / v);
-        }
+        // `a / v` is infinite for an unbounded `a` (or a stride at rest).
+        let max = if v > 0.0 {
+            p.max_yaw_rate.min(p.max_turn_acceleration / v)
+        } else {
+            p.max_yaw_rate
+        };
         let w = want.clamp(-max, max);
         let limit = if w != want {
             Some(Limit::YawRateClamped { yaw_rate: w })
@@ -1470,11 +1477,8 @@ impl Sequencer {
     }
     /// The double-support box of `feet` about `o` in the heading frame.
     fn box_of(&self, feet: [[f64; 3]; 2], o: [f64; 3]) -> Result<SupportPolygon, SequencerError> {
-        let [l, r] = feet.map(|x| {
-            let d = rotate(-self.heading, [x[0] - o[0], x[1] - o[1]]);
-            [o[0] + d[0], o[1] + d[1]]
-        });
-        SupportPolygon::double_support(l, r, &self.params.sole, [o[0], o[1]])
+        let [l, r] = feet.map(|x| in_frame(self.heading, x, o));
+        SupportPolygon::double_support([l[0], l[1]], [r[0], r[1]], &self.params.sole, [o[0], o[1]])
             .map_err(|e| SequencerError::Stand(StandError::Zmp(e)))
     }
 
@@ -1617,7 +1621,9 @@ impl Sequencer {
 
     /// A single-support phase on `f` with the map `lin` (its duration), height schedule `z`
     /// (`lin`'s own, or one of the same duration the map is first order about), ZMP knots
-    /// `kn` and `orbit`; the other foot as `other`.
+    /// `kn` and `orbit`, in the heading frame and at the body's yaw rate of `frame` (rad,
+    /// rad/s; [`SupportPhase::with_heading`]); the other foot as `other`.
+    #[allow(clippy::too_many_arguments)]
     fn support_phase(
         &self,
         lin: &Linear,
@@ -1625,6 +1631,7 @@ impl Sequencer {
         f: Foot,
         kn: &Knots,
         orbit: OrbitTarget,
+        frame: (f64, f64),
         other: FootMotion,
     ) -> Result<Phase, SequencerError> {
         let sole = self.sole_of(f);
@@ -1640,7 +1647,7 @@ impl Sequencer {
         let sp = SupportPhase::new(d, z, knots, sole, self.gravity)
             .map_err(SequencerError::Support)?
             .with_orbit(orbit)
-            .with_heading(self.heading, 0.0)
+            .with_heading(frame.0, frame.1)
             .map_err(SequencerError::Support)?;
         let fh = self.footholds[f.index()];
         let mut feet = [FootMotion::Planted(fh); 2];
@@ -1664,9 +1671,9 @@ impl Sequencer {
         let o = f.other();
         // The push-off goes straight; the first running stance turns already.
         let (turn, _) = self.stride_turn(v);
-        let (lean, _) = self.lean(o, v, turn);
+        let placed = self.lean(o, v, turn);
         let end = self.world(target, fh);
-        let next = self.next_foothold(f, v, end, self.heading + 0.5 * turn, lean);
+        let next = self.next_foothold(f, v, end, self.heading + 0.5 * turn, placed.0);
         let p = &self.params;
         let curve = SwingCurve {
             from: self.footholds[o.index()],
@@ -1677,11 +1684,18 @@ impl Sequencer {
         };
         let tp = self.push.duration;
         let (b0, b1) = (curve.at(0.0)?, curve.at(tp)?);
-        let phase =
-            self.support_phase(&self.push, self.push.z, f, &kn, orbit, piece(tp, &b0, &b1)?)?;
+        let phase = self.support_phase(
+            &self.push,
+            self.push.z,
+            f,
+            &kn,
+            orbit,
+            (self.heading, 0.0),
+            piece(tp, &b0, &b1)?,
+        )?;
         self.footholds[o.index()] = next;
         self.swing = Some((o, b1));
-        self.lean = lean;
+        self.placed = placed;
         self.turn_next = turn;
         self.tail_yaw_rate = 0.0;
         Ok((phase, Tail::PushOff(f), end, v, limit))
@@ -1822,10 +1836,12 @@ impl Sequencer {
             let (sole_in, box_in) = (self.inside(&self.sole_of(f)), self.inside(&box_));
             if kn.iter().all(|k| fits2(k, &sole_in)) && sk.iter().all(|k| fits2(k, &box_in)) {
                 let other = piece(self.land.duration, &swing_start, &rest_at(down))?;
-                let phase = self.support_phase(&self.land, self.land.z, f, &kn, orbit, other)?;
+                let frame = (self.heading, 0.0);
+                let phase =
+                    self.support_phase(&self.land, self.land.z, f, &kn, orbit, frame, other)?;
                 self.footholds = feet;
                 self.swing = None;
-                self.lean = [0.0; 2];
+                self.placed = ([0.0; 2], [0.0; 2]);
                 self.turn_next = 0.0;
                 self.tail_yaw_rate = 0.0;
                 return Ok((phase, Tail::Land(f), self.world(end, fh), 0.0, None));
@@ -1836,8 +1852,8 @@ impl Sequencer {
         // turned by `turn / 2` in its middle frame ([`turned`]), leaning by the offset its
         // foothold was placed for and drifting by the lean's drift. The commanded yaw rate
         // places the next foothold.
-        let drift = self.lean(f, self.tail_speed, turn).1;
-        let e = [self.lean[0] + drift[0], self.lean[1] + drift[1]];
+        let (lean, drift) = self.placed;
+        let e = [lean[0] + drift[0], lean[1] + drift[1]];
         let lin = *self.stance_map(f, self.tail_speed);
         let (t0, t1) = self.orbit_affine(true, f);
         let (t0, t1) = (turned(t0, e, 0.5 * turn), turned(t1, [0.0; 2], 0.5 * turn));
@@ -1853,9 +1869,9 @@ impl Sequencer {
         let target = turned(lo, e, 0.5 * turn);
         let (kn, orbit) = lin.design(start, target, &[[0.0; 2]; KNOTS]);
         let heading_out = self.heading + turn;
-        let (lean_next, _) = self.lean(o, v, turn_cmd);
+        let placed = self.lean(o, v, turn_cmd);
         let end = world_at(h_mid, target, fh);
-        let next = self.next_foothold(f, v, end, heading_out + 0.5 * turn_cmd, lean_next);
+        let next = self.next_foothold(f, v, end, heading_out + 0.5 * turn_cmd, placed.0);
         // The swing foot: from where its trailing left it to where its curve towards the
         // new foothold is at the stance's end.
         let t_swing = 2.0 * p.flight_time + p.support_time;
@@ -1868,23 +1884,19 @@ impl Sequencer {
             land_speed: p.touchdown_speed,
         };
         let b1 = curve.at(p.flight_time + p.support_time)?;
-        let mut phase = self.support_phase(
+        let phase = self.support_phase(
             &lin,
             lin.z,
             f,
             &kn,
             orbit,
+            (h_mid, turn / (p.support_time + p.flight_time)),
             piece(p.support_time, &swing_start, &b1)?,
         )?;
-        if let PhaseKind::Support { phase: sp, .. } = &mut phase.kind {
-            *sp = sp
-                .with_heading(h_mid, turn / (p.support_time + p.flight_time))
-                .map_err(SequencerError::Support)?;
-        }
         self.footholds[o.index()] = next;
         self.swing = Some((o, b1));
         self.heading = heading_out;
-        self.lean = lean_next;
+        self.placed = placed;
         self.turn_next = turn_cmd;
         self.tail_yaw_rate = turn / (p.support_time + p.flight_time);
         Ok((phase, Tail::Stance(f), end, v, limit))

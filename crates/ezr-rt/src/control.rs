@@ -9,7 +9,7 @@ use crate::kinematics::KinematicsData;
 use crate::kinematics::forward;
 use crate::momentum::{Attitude, Feedforward};
 use crate::robot::RobotModel;
-use ezr_core::heading::rotate;
+use ezr_core::heading::{rotate, wrap};
 use ezr_core::plan::PhaseLabel;
 use ezr_core::planner::{Planner, Sample, StepError};
 use ezr_core::quintic::{Boundary, Quintic};
@@ -673,10 +673,13 @@ impl<const N: usize> Controller<N> {
                 sample.com.p[1] + com_offset[1],
                 sample.com.p[2],
             ),
-            base_rotation: yaw(sample.heading),
+            base_rotation: about_z(sample.heading),
             soles: [0, 1].map(|f| {
                 let p = sample.feet[f];
-                Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), yaw(sample.feet_yaw[f]))
+                Isometry3::from_parts(
+                    Translation3::new(p[0], p[1], p[2]),
+                    about_z(sample.feet_yaw[f]),
+                )
             }),
         }
     }
@@ -688,7 +691,7 @@ impl<const N: usize> Controller<N> {
     /// axes.
     fn torso_target(&self, feedback: &Feedback, tick: u64, heading: f64) -> UnitQuaternion<f64> {
         let keep = self.gains.torso_compliance.clamp(0.0, 1.0);
-        let h = yaw(heading);
+        let h = about_z(heading);
         let (roll, pitch, _) = (h.inverse() * feedback.base_rotation).euler_angles();
         let (roll0, pitch0) = self.attitude.as_ref().map_or((0.0, 0.0), |a| {
             let (r, p, _) = (h.inverse() * a.at(tick) * h).euler_angles();
@@ -1152,32 +1155,26 @@ impl<const N: usize> Controller<N> {
                 };
             }
             let mut blend = (0.0, 0.0);
-            if let Some((q, t)) = self.touchdown_offset.as_mut() {
-                let b = q.eval(t.min(q.duration()));
+            if let Some(b) = blend_step(&mut self.touchdown_offset, dt) {
                 blend = (b.p, b.v);
-                *t += dt;
             }
             self.com_rate_offset = blend.1;
             let shift = real.translation.vector - Vector3::new(planned[0], planned[1], planned[2]);
             target.com += Vector3::new(shift.x, shift.y, self.force_dz + blend.0);
-            target.soles[f.index()] = Isometry3::from_parts(
-                real.translation,
-                UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
-            );
+            target.soles[f.index()] = Isometry3::from_parts(real.translation, about_z(yaw));
             let o = f.other().index();
             target.soles[o].translation.vector += Vector3::new(shift.x, shift.y, 0.0);
             // The free sole at its planned heading relative to the stance sole's.
             let turn = s.feet_yaw[o] - s.feet_yaw[f.index()];
-            target.soles[o].rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw + turn);
+            target.soles[o].rotation = about_z(yaw + turn);
             // Stance: bring the torso back to the world heading (the hip yaw joint absorbs
             // the foot's yaw).
             // The torso towards the plan's roll and pitch (upright, or the balanced torso's:
             // `Torso`) and the world heading, keeping a share of its measured deviation
             // (see `ControlGains::torso_compliance`).
             let mut heading = s.heading;
-            if let Some((q, t)) = self.yaw_offset.as_mut() {
-                heading += q.eval(t.min(q.duration())).p;
-                *t += dt;
+            if let Some(b) = blend_step(&mut self.yaw_offset, dt) {
+                heading += b.p;
             }
             target.base_rotation = self.torso_target(feedback, s.tick, heading);
             // Planned support but the foot has not touched down yet (the robot flew higher
@@ -1217,7 +1214,7 @@ impl<const N: usize> Controller<N> {
             target.base_rotation = feedback.base_rotation;
             for (f, sole) in target.soles.iter_mut().enumerate() {
                 let turn = s.feet_yaw[f] - s.heading;
-                sole.rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw + turn);
+                sole.rotation = about_z(yaw + turn);
             }
         }
         // Swing feet: the servos lag a leg that accelerates (a few mm at the foot, enough to
@@ -1378,14 +1375,17 @@ impl<const N: usize> Controller<N> {
     }
 }
 
-/// `a` (rad) wrapped into [−π, π).
-fn wrap(a: f64) -> f64 {
-    use core::f64::consts::PI;
-    (a + PI).rem_euclid(2.0 * PI) - PI
+/// This tick of a blend over a support (a quintic from a touchdown's measured offset to
+/// rest, and the time into it): its value, and the time moved on by `dt`.
+fn blend_step(blend: &mut Option<(Quintic, f64)>, dt: f64) -> Option<Boundary> {
+    let (q, t) = blend.as_mut()?;
+    let b = q.eval(t.min(q.duration()));
+    *t += dt;
+    Some(b)
 }
 
 /// A rotation by `psi` rad about world z (the identity, exactly, at 0).
-fn yaw(psi: f64) -> UnitQuaternion<f64> {
+fn about_z(psi: f64) -> UnitQuaternion<f64> {
     if psi == 0.0 {
         UnitQuaternion::identity()
     } else {

@@ -523,7 +523,6 @@ fn path_speed(r: &[Record], liftoffs: &[usize]) -> f64 {
 /// heading change commanded at `yaw_rate` and the one measured (see
 /// [`CommandResult::heading_change_rad`]): `None` with fewer than two gait cycles.
 fn heading_change(r: &[Record], liftoffs: &[usize], yaw_rate: f64) -> Option<(f64, f64)> {
-    use std::f64::consts::PI;
     if liftoffs.len() < 5 {
         return None;
     }
@@ -537,7 +536,7 @@ fn heading_change(r: &[Record], liftoffs: &[usize], yaw_rate: f64) -> Option<(f6
     let (mut h, mut turned) = (h0, 0.0);
     for i in 1..n {
         let (hi, _) = cycle(i);
-        turned += (hi - h + PI).rem_euclid(2.0 * PI) - PI;
+        turned += ezr_core::heading::wrap(hi - h);
         h = hi;
     }
     let (_, t1) = cycle(n - 1);

@@ -378,7 +378,7 @@ impl Sequencer {
         let fh = self.footholds[f.index()];
         let start = self.rel(self.tail_end, fh);
         let (kn, orbit) = lin.design(start, [0.0; 4], &[[0.0; 2]; KNOTS]);
-        let phase = self.support_phase(lin, z, f, &kn, orbit, other)?;
+        let phase = self.support_phase(lin, z, f, &kn, orbit, (self.heading, 0.0), other)?;
         Ok((phase, self.world([0.0; 4], fh)))
     }
 
