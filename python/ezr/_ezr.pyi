@@ -283,7 +283,7 @@ def simulate(
     stride_length: float | None = None,
     support_time: float | None = None,
     flight_time: float | None = None,
-    torso: Literal["balanced", "upright"] | None = None,
+    torso: Literal["balanced", "upright", "causal"] | None = None,
     commands: Sequence[tuple[float, GaitName] | tuple[float, GaitName, dict[str, float] | None]] | None = None,
 ) -> Trajectory:
     """Run a scenario in rapier physics with the control block in the loop.
@@ -317,7 +317,9 @@ def simulate(
     for another scenario, EzrError. The run lasts at most 600 s (strides × (support_time +
     flight_time), checked before anything is simulated). planner "point-mass" is accepted
     too, as on the command line. torso: "balanced" (roll and pitch turned so that the
-    planned whole-body motion has no angular momentum in them), "upright", or None (the
+    planned whole-body motion has no angular momentum in them, from the whole plan),
+    "upright", "causal" (balanced tick by tick from the motion so far, as live commands
+    allow), or None (the
     default: balanced for every scenario, a run's about the legs' mean momentum over a
     gait cycle). Per-tick
     arrays: t (s);

@@ -1206,9 +1206,10 @@ fn simulate(
         None => None,
         Some("balanced") => Some(ezr_sim::scenario::Torso::Balanced),
         Some("upright") => Some(ezr_sim::scenario::Torso::Upright),
+        Some("causal") => Some(ezr_sim::scenario::Torso::Causal),
         Some(other) => {
             return Err(err(format_args!(
-                "torso = {other:?}: allowed \"balanced\", \"upright\" or None"
+                "torso = {other:?}: allowed \"balanced\", \"upright\", \"causal\" or None"
             )));
         }
     };

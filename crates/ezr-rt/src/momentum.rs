@@ -384,6 +384,194 @@ pub fn balanced_attitude(
     Ok(att)
 }
 
+/// Time constant of [`TorsoBalance`]'s rate filter, s. A choice measured on the shipped
+/// robot's example command timeline (straight, its turn taken out): unfiltered, the rate
+/// computed from the provisional posture oscillated and the walk left the legs' reach at
+/// 1.44 s; at 5 ms, 10 ms and 20 ms the 1 m/s run ran, 10 ms with the lowest tipping
+/// (ZMP error RMS 16.7 mm, tipping 1.3 %, as the whole-plan balance's 15.2 mm and 1.3 %);
+/// 30 ms lagged (28.1 mm).
+pub const BALANCE_RATE_TIME: f64 = 0.01;
+
+/// The balanced torso worked out tick by tick from the motion so far (causal): what a
+/// plan designed while it runs (commands arriving live) allows, where
+/// [`balanced_attitude`] needs the whole plan first.
+///
+/// Each tick the posture is solved with the torso at [`tilt`](Self::tilt), then
+/// [`update`](Self::update) takes the angular momentum `L` about the CoM of the motion from
+/// the last tick's posture to this one ([`momentum`]), takes out what the torso's own turn
+/// added (`I_t ω`, with `I_t` the momentum a unit roll or pitch rate of the torso adds with
+/// the CoM and the soles held: [`torso_inertia`]) and sets the torso's roll and pitch rate
+/// to cancel the rest, `ω = −I_t⁻¹ L_limbs`, one tick late.
+///
+/// A periodic gait (`cycle`: its gait cycle's ticks) balances the limbs' momentum about
+/// its trailing mean over one cycle (see [`balanced_attitude`] for why a run cannot be
+/// balanced about zero), and the tilt leaks back to upright with that cycle's time
+/// constant, so that what the mean lets through does not wind the torso up.
+///
+/// Preallocated at [`new`](Self::new): [`update`](Self::update) allocates nothing; O(links
+/// + 1) per tick.
+#[derive(Clone, Debug)]
+pub struct TorsoBalance {
+    dt: f64,
+    /// `I_t⁻¹` (roll and pitch, world axes), kg⁻¹·m⁻².
+    inv: nalgebra::Matrix2<f64>,
+    /// `I_t`, kg·m².
+    inertia: nalgebra::Matrix2<f64>,
+    last: KinematicsData,
+    have_last: bool,
+    /// Roll and pitch of the torso (world axes, rad, as a rotation vector) and its rate
+    /// from this tick to the next, rad/s.
+    tilt: Vector3<f64>,
+    rate: Vector3<f64>,
+    /// The last cycle's limb momenta (a ring) and their sum.
+    limbs: Vec<nalgebra::Vector2<f64>>,
+    next: usize,
+    filled: usize,
+    sum: nalgebra::Vector2<f64>,
+}
+
+impl TorsoBalance {
+    /// A balance at control period `dt` (s) starting upright at rest, with the torso's
+    /// inertia `inertia` ([`torso_inertia`]; one not invertible balances nothing); `cycle`:
+    /// a periodic gait's cycle, ticks (`None` or below 2: balanced about zero, no leak).
+    pub fn new(
+        model: &RobotModel,
+        dt: f64,
+        inertia: nalgebra::Matrix2<f64>,
+        cycle: Option<usize>,
+    ) -> Self {
+        let w = cycle.filter(|&w| w > 1).unwrap_or(0);
+        TorsoBalance {
+            dt,
+            inv: inertia
+                .try_inverse()
+                .unwrap_or_else(nalgebra::Matrix2::zeros),
+            inertia,
+            last: KinematicsData::new(model),
+            have_last: false,
+            tilt: Vector3::zeros(),
+            rate: Vector3::zeros(),
+            limbs: vec![nalgebra::Vector2::zeros(); w],
+            next: 0,
+            filled: 0,
+            sum: nalgebra::Vector2::zeros(),
+        }
+    }
+
+    /// The torso's tilt to solve the next tick's posture with (world axes; roll and pitch
+    /// on top of the plan's heading): the last tick's, turned on at its rate.
+    pub fn provisional(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_scaled_axis(self.tilt + self.rate * self.dt)
+    }
+
+    /// Take this tick's posture `data` (its forward kinematics, solved with
+    /// [`provisional`](Self::provisional)) and return the tick's torso: the last tick's
+    /// turned at the rate that cancels the limbs' momentum from the last tick's posture to
+    /// this one (a non-finite momentum, from a degenerate posture, keeps the rate).
+    pub fn update(&mut self, model: &RobotModel, data: &KinematicsData) -> UnitQuaternion<f64> {
+        if self.have_last {
+            let l = momentum(model, &self.last, data, self.dt);
+            // The provisional posture turned the torso at the last rate.
+            let w = nalgebra::Vector2::new(self.rate.x, self.rate.y);
+            let mut limbs = nalgebra::Vector2::new(l.x, l.y) - self.inertia * w;
+            if limbs.iter().all(|v| v.is_finite()) {
+                let n = self.limbs.len();
+                if n > 0 {
+                    let old = self.limbs[self.next];
+                    self.limbs[self.next] = limbs;
+                    self.next = (self.next + 1) % n;
+                    if self.filled == n {
+                        self.sum -= old;
+                    } else {
+                        self.filled += 1;
+                    }
+                    self.sum += limbs;
+                    limbs -= self.sum / self.filled as f64;
+                    self.tilt *= 1.0 - 1.0 / n as f64;
+                }
+                let w = -(self.inv * limbs);
+                let a = self.dt / (BALANCE_RATE_TIME + self.dt);
+                self.rate += a * (Vector3::new(w.x, w.y, 0.0) - self.rate);
+            }
+            self.tilt += self.rate * self.dt;
+        }
+        self.last.link_poses.copy_from_slice(&data.link_poses);
+        self.last.link_moments.copy_from_slice(&data.link_moments);
+        self.have_last = true;
+        UnitQuaternion::from_scaled_axis(self.tilt)
+    }
+}
+
+/// The roll and pitch angular momentum about the CoM (world axes, kg·m²/s) a unit roll or
+/// pitch rate of the torso adds to the posture `(base, q)` solving `target` when the CoM
+/// and the soles are held (the other joints follow through the IK): by finite difference,
+/// two IK solves of a small tilt. The columns are the roll and the pitch rates'.
+pub fn torso_inertia(
+    model: &RobotModel,
+    target: &crate::ik::IkTarget,
+    base: &Vector3<f64>,
+    q: &[f64],
+) -> Result<nalgebra::Matrix2<f64>, IkError> {
+    const TURN: f64 = 1e-3;
+    let mut a = KinematicsData::new(model);
+    let (mut b0, mut q0) = (*base, q.to_vec());
+    let mut budget = crate::ik::IkBudget::OFFLINE;
+    crate::ik::solve_ignoring_limits(model, &mut a, target, &mut b0, &mut q0, &mut budget)?;
+    let mut out = nalgebra::Matrix2::zeros();
+    for (col, axis) in [Vector3::x(), Vector3::y()].into_iter().enumerate() {
+        let mut t = *target;
+        t.base_rotation = UnitQuaternion::from_scaled_axis(axis * TURN) * target.base_rotation;
+        let (mut b1, mut q1) = (b0, q0.clone());
+        let mut b = KinematicsData::new(model);
+        let mut budget = crate::ik::IkBudget::OFFLINE;
+        crate::ik::solve_ignoring_limits(model, &mut b, &t, &mut b1, &mut q1, &mut budget)?;
+        // The momentum of turning by TURN in one second: per unit rate.
+        let l = momentum(model, &a, &b, 1.0) / TURN;
+        out[(0, col)] = l.x;
+        out[(1, col)] = l.y;
+    }
+    Ok(out)
+}
+
+/// The torso of [`TorsoBalance`] over `planner`'s whole plan walked from `q` (rad), as a
+/// table like [`balanced_attitude`]'s: one walk, each tick's torso from the ticks before
+/// it only; `cycle` as [`TorsoBalance::new`], the torso's inertia that of the plan's
+/// first sample ([`torso_inertia`]).
+pub fn causal_attitude(
+    model: &RobotModel,
+    planner: &Planner<PLAN_PHASES>,
+    q: &[f64],
+    cycle: Option<usize>,
+) -> Result<Attitude, FeedforwardError> {
+    let n = plan_ticks(planner)?;
+    let s0 = planner.current();
+    let target = crate::control::Controller::<PLAN_PHASES>::target(s0, [0.0; 2]);
+    let base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
+    let inertia = torso_inertia(model, &target, &base, q)
+        .map_err(|error| FeedforwardError::Ik { t: s0.t, error })?;
+    let balance = std::cell::RefCell::new(TorsoBalance::new(
+        model,
+        planner.plan().dt(),
+        inertia,
+        cycle,
+    ));
+    let mut table = Vec::with_capacity(n);
+    let mut p = *planner;
+    walk_plan_with(
+        model,
+        &mut p,
+        q,
+        &|_| balance.borrow().provisional(),
+        &mut |_, data, _| {
+            table.push(balance.borrow_mut().update(model, data));
+        },
+    )?;
+    Ok(Attitude {
+        first_tick: planner.current().tick,
+        table: Arc::new(table),
+    })
+}
+
 /// The ticks (of `plan().dt()`) of one gait cycle of a periodic gait's plan (two strides,
 /// one per foot): from its first support phase with an orbit target to its third, or twice
 /// its first stride (that support phase and the next phase) in a run of one or two strides.

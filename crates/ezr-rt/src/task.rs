@@ -684,6 +684,10 @@ pub enum Torso {
     /// [`crate::momentum::balanced_attitude`]): the model's ZMP is the motion's, and a jump
     /// or a hop takes off without angular momentum.
     Balanced,
+    /// Balanced tick by tick from the motion so far ([`crate::momentum::TorsoBalance`]):
+    /// what a plan designed while it runs allows (live commands), where
+    /// [`Torso::Balanced`] needs the whole plan first.
+    Causal,
 }
 
 impl Torso {
@@ -763,6 +767,25 @@ fn plan_commands<const N: usize>(cfg: &Config, body: &RigidBody) -> Result<Plan<
     let duration = cfg.commands_duration();
     plan_timeline::<N, MAX_COMMANDS>(*body, sequencer_params(cfg), &cfg.commands, duration)
         .map_err(|e| TaskError::Plan(e.to_string()))
+}
+
+/// The gait cycle (ticks) [`crate::momentum::TorsoBalance`] balances a gait's torso about:
+/// a run's or a command timeline's two strides (support and flight, one per foot), none
+/// for jumps and hops.
+pub fn balance_cycle(cfg: &Config) -> Option<usize> {
+    let (support, flight) = match cfg.scenario {
+        Scenario::Jump | Scenario::Hop => return None,
+        Scenario::Run => {
+            let p = cfg.run.params(cfg.dt, &cfg.stance, cfg.sole_margin);
+            (p.support_time, p.flight_time)
+        }
+        Scenario::Commands => {
+            let p = sequencer_params(cfg);
+            (p.support_time, p.flight_time)
+        }
+    };
+    let ticks = (2.0 * (support + flight) / cfg.dt).round();
+    (ticks.is_finite() && ticks >= 2.0 && ticks < 1e7).then_some(ticks as usize)
 }
 
 /// The gait sequencer's settings for a robot standing as `cfg.stance`: the run's stride
@@ -1123,6 +1146,10 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         Torso::Upright => None,
         Torso::Balanced => Some(
             crate::momentum::balanced_attitude(model, &planner, &q)
+                .map_err(|e| TaskError::Plan(e.to_string()))?,
+        ),
+        Torso::Causal => Some(
+            crate::momentum::causal_attitude(model, &planner, &q, balance_cycle(cfg))
                 .map_err(|e| TaskError::Plan(e.to_string()))?,
         ),
     };

@@ -77,3 +77,61 @@ fn an_upright_torso_has_no_table_and_every_scenario_is_balanced_by_default() {
     };
     assert!(prepare(&m, &jump).unwrap().attitude.is_none());
 }
+
+#[test]
+fn the_causal_torso_cancels_most_of_the_planned_momentum_from_the_past_alone() {
+    use ezr_rt::momentum::causal_attitude;
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let m = robot(file);
+        for sc in [Scenario::Jump, Scenario::Hop] {
+            let cfg = Config {
+                torso: Torso::Causal,
+                ..Config::for_robot(sc, &m).unwrap()
+            };
+            let start = prepare(&m, &cfg).unwrap();
+            let att = start
+                .attitude
+                .as_ref()
+                .expect("a causal torso has its table");
+            assert_eq!(att.len(), start.planner.sample_count());
+            let upright = max_tilt_momentum(&m, &start.planner, &start.q, None).unwrap();
+            let causal = max_tilt_momentum(&m, &start.planner, &start.q, Some(att)).unwrap();
+            // Filtered, it cannot follow the steps of lift-off and touchdown: the largest
+            // momentum left is about half the upright one (1.04 of 1.85 on the shipped
+            // robot's jump; the whole-plan balance leaves a seventh), its RMS far less.
+            assert!(upright > 0.3, "{file} {sc:?}: upright {upright}");
+            assert!(
+                causal < 0.7 * upright,
+                "{file} {sc:?}: causal {causal} against upright {upright} kg m2/s"
+            );
+            assert!(att.max_tilt() < 8f64.to_radians(), "{}", att.max_tilt());
+            // Causal: the table of the plan's first phases alone is the whole plan's there.
+            let whole = start.planner.plan();
+            let mut cut = ezr_core::plan::Plan::<{ ezr_rt::task::PLAN_PHASES }>::new(
+                whole.dt(),
+                whole.model(),
+                whole.initial(),
+                whole.phi0(),
+                whole.gravity(),
+            )
+            .unwrap();
+            for i in 0..whole.len() / 2 {
+                cut.push(*whole.phase(i).unwrap()).unwrap();
+            }
+            let cut = ezr_core::Planner::new(*start.planner.body(), cut).unwrap();
+            let prefix = causal_attitude(&m, &cut, &start.q, None).unwrap();
+            let first = start.planner.current().tick;
+            assert!(prefix.len() > 100 && prefix.len() < att.len());
+            // Up to the cut's last phase (a plan's last phase ends differently: nothing
+            // follows it).
+            let last = cut.plan().phase_ticks(cut.plan().len() - 1);
+            for k in 0..prefix.len() as u64 - last {
+                assert_eq!(
+                    prefix.at(first + k),
+                    att.at(first + k),
+                    "{file} {sc:?} tick {k}"
+                );
+            }
+        }
+    }
+}

@@ -65,6 +65,8 @@ enum TorsoArg {
     Balanced,
     /// Upright.
     Upright,
+    /// Balanced tick by tick from the motion so far (what live commands allow).
+    Causal,
 }
 
 /// Plan a gait with Eulerian ZMP Resolution and run it in rapier physics.
@@ -318,6 +320,7 @@ fn main() -> ExitCode {
     match args.torso {
         Some(TorsoArg::Balanced) => base_cfg.torso = ezr_sim::scenario::Torso::Balanced,
         Some(TorsoArg::Upright) => base_cfg.torso = ezr_sim::scenario::Torso::Upright,
+        Some(TorsoArg::Causal) => base_cfg.torso = ezr_sim::scenario::Torso::Causal,
         None => {}
     }
     let mut planners: Vec<(&str, PlannerKind)> = match args.planner {
