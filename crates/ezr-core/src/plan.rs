@@ -128,6 +128,37 @@ pub struct Phase {
 }
 
 impl Phase {
+    /// This phase moved by `d` (world x-y, m) as a whole: its foothold or stand origin,
+    /// planted feet, landing targets and swings (a foot held off the CoM,
+    /// [`FootMotion::Tucked`], moves with the CoM anyway). For a phase designed after the
+    /// plan it joins was translated ([`Plan::translate_from`]): a rolling plan's phases
+    /// designed in the frame from before its footholds moved. Heights and durations are
+    /// unchanged. O(1).
+    pub fn translated(mut self, d: [f64; 2]) -> Phase {
+        if let PhaseKind::Support { foothold, .. }
+        | PhaseKind::Stand {
+            origin: foothold, ..
+        } = &mut self.kind
+        {
+            foothold[0] += d[0];
+            foothold[1] += d[1];
+        }
+        for motion in &mut self.feet {
+            match motion {
+                FootMotion::Planted(p) | FootMotion::Landing { target: p, .. } => {
+                    p[0] += d[0];
+                    p[1] += d[1];
+                }
+                FootMotion::Swing { x, y, .. } => {
+                    *x = x.shifted(d[0]);
+                    *y = y.shifted(d[1]);
+                }
+                FootMotion::Tucked(_) => {}
+            }
+        }
+        self
+    }
+
     /// Duration, s.
     pub fn duration(&self) -> f64 {
         match &self.kind {

@@ -3,6 +3,7 @@
 //! joint position references, their rates, and the feedforward torques with which the
 //! stance leg carries the planned ground reaction force. Open loop in flight.
 
+use crate::commanded::{CommandedGait, FeedError, GaitCommandError};
 use crate::contact::FOOT_LOADED_FORCE;
 use crate::ik::{IkBudget, IkError, IkTarget, IkVelocity, rates_after_solve, solve_within};
 use crate::kinematics::KinematicsData;
@@ -13,6 +14,7 @@ use ezr_core::heading::{rotate, wrap};
 use ezr_core::plan::PhaseLabel;
 use ezr_core::planner::{Planner, Sample, StepError};
 use ezr_core::quintic::{Boundary, Quintic};
+use ezr_core::sequencer::GaitCommand;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::fmt;
 
@@ -444,6 +446,8 @@ pub enum ControlError {
     Plan(StepError),
     /// The inverse kinematics failed.
     Ik(IkError),
+    /// The live gait could not extend the plan ([`crate::commanded`]).
+    Gait(FeedError),
     /// A measurement is NaN or infinite.
     NonFinite {
         /// `"zmp"`, `"com"`, `"com_velocity"` or `"foot_force"`.
@@ -465,6 +469,7 @@ impl fmt::Display for ControlError {
         match self {
             ControlError::Plan(e) => write!(f, "planner: {e}"),
             ControlError::Ik(e) => write!(f, "{e}"),
+            ControlError::Gait(e) => write!(f, "{e}"),
             ControlError::NonFinite { field } => write!(f, "measured {field} must be finite"),
             ControlError::WrongLength {
                 field,
@@ -586,6 +591,8 @@ pub struct Controller<const N: usize> {
     feedforward: Option<Feedforward>,
     /// The balanced torso's orientation per tick, when the plan has one (else upright).
     attitude: Option<Attitude>,
+    /// The sequencer designing the plan while it runs ([`crate::task::Config::live`]).
+    gait: Option<Box<CommandedGait>>,
     /// The foot torque control's integrated ankle torques (the leg's last two joints), N·m.
     ankle_int: [f64; 2],
     /// The stand's foot torque control's integrals, per leg and ankle joint.
@@ -635,6 +642,7 @@ impl<const N: usize> Controller<N> {
             com_rate_offset: 0.0,
             feedforward: None,
             attitude: None,
+            gait: None,
             ankle_int: [0.0; 2],
             stand_ankle_int: [[0.0; 2]; 2],
             tilt_int: [0.0; 2],
@@ -650,6 +658,28 @@ impl<const N: usize> Controller<N> {
     pub fn with_attitude(mut self, attitude: Option<Attitude>) -> Self {
         self.attitude = attitude;
         self
+    }
+
+    /// This controller with its plan designed while it runs by `gait` (see
+    /// [`crate::commanded`]; primed on this controller's planner with
+    /// [`CommandedGait::prime`]), its phases appended each tick, the torso balanced from
+    /// it (instead of an attitude table).
+    pub fn with_commanded(mut self, gait: CommandedGait) -> Self {
+        self.gait = Some(Box::new(gait));
+        self
+    }
+
+    /// Ask the live gait for `command` (see [`crate::commanded`]).
+    pub fn command(&mut self, command: GaitCommand) -> Result<(), GaitCommandError> {
+        match self.gait.as_mut() {
+            Some(g) => g.command(command).map_err(GaitCommandError::Rejected),
+            None => Err(GaitCommandError::NotLive),
+        }
+    }
+
+    /// The live gait, if the plan is designed while it runs.
+    pub fn commanded(&self) -> Option<&CommandedGait> {
+        self.gait.as_deref()
     }
 
     /// This controller with the ZMP shift of the plan's whole-body motion: the ZMP
@@ -693,8 +723,10 @@ impl<const N: usize> Controller<N> {
         let keep = self.gains.torso_compliance.clamp(0.0, 1.0);
         let h = about_z(heading);
         let (roll, pitch, _) = (h.inverse() * feedback.base_rotation).euler_angles();
-        let (roll0, pitch0) = self.attitude.as_ref().map_or((0.0, 0.0), |a| {
-            let (r, p, _) = (h.inverse() * a.at(tick) * h).euler_angles();
+        let table = self.attitude.as_ref().map(|a| a.at(tick));
+        let live = self.gait.as_ref().and_then(|g| g.torso(tick));
+        let (roll0, pitch0) = live.or(table).map_or((0.0, 0.0), |a| {
+            let (r, p, _) = (h.inverse() * a * h).euler_angles();
             (r, p)
         });
         h * UnitQuaternion::from_euler_angles(
@@ -896,6 +928,10 @@ impl<const N: usize> Controller<N> {
                 return Err(ControlError::NonFinite { field });
             }
         }
+        if let Some(g) = self.gait.as_mut() {
+            g.feed(model, &mut self.planner, &mut self.nominal)
+                .map_err(ControlError::Gait)?;
+        }
         if self.gains.observer > 0.0 && self.planner.current().support_foot.is_some() {
             let c = ezr_core::spherical::Cartesian {
                 p: feedback.com,
@@ -990,6 +1026,9 @@ impl<const N: usize> Controller<N> {
         // velocity the robot flies with (see `ControlGains::liftoff_placement`).
         if let Some((com, shift)) = self.liftoff_shift(&cur, &s, feedback) {
             if let Ok(true) = self.planner.restart_flight(&com, shift) {
+                if let Some(g) = self.gait.as_mut() {
+                    g.note_shift(shift);
+                }
                 // The uncorrected plan flies the same state; should its landing not plan
                 // (its feet differ from the corrected plan's by the stabilizer's offsets),
                 // it keeps its planned flight.

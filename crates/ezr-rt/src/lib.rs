@@ -26,6 +26,7 @@
 // `!(a <= b)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod commanded;
 pub mod commands;
 pub mod contact;
 pub mod control;

@@ -464,6 +464,14 @@ impl TorsoBalance {
         UnitQuaternion::from_scaled_axis(self.tilt + self.rate * self.dt)
     }
 
+    /// A tick without a posture (its IK did not converge): the torso turns on at its rate,
+    /// and the next posture's momentum is taken from the one after it.
+    pub fn skip(&mut self) -> UnitQuaternion<f64> {
+        self.tilt += self.rate * self.dt;
+        self.have_last = false;
+        UnitQuaternion::from_scaled_axis(self.tilt)
+    }
+
     /// Take this tick's posture `data` (its forward kinematics, solved with
     /// [`provisional`](Self::provisional)) and return the tick's torso: the last tick's
     /// turned at the rate that cancels the limbs' momentum from the last tick's posture to

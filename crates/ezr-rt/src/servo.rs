@@ -273,6 +273,21 @@ impl Servo {
         &self.start
     }
 
+    /// Ask the live gait for `command` ([`crate::task::Config::live`]; see
+    /// [`crate::commanded`]): it applies at the sequencer's next feasible phase boundary,
+    /// [`crate::commanded::CommandedGait::lead`] ticks ahead of the robot.
+    pub fn gait_command(
+        &mut self,
+        command: ezr_core::sequencer::GaitCommand,
+    ) -> Result<(), crate::commanded::GaitCommandError> {
+        self.ctl.command(command)
+    }
+
+    /// The live gait, when the task's plan is designed while it runs.
+    pub fn commanded(&self) -> Option<&crate::commanded::CommandedGait> {
+        self.ctl.commanded()
+    }
+
     /// Whether the plan ran to its end (the loop may have gone safe afterwards, when the
     /// driver left).
     pub fn completed(&self) -> bool {

@@ -472,6 +472,13 @@ pub struct Config {
     pub stance: Stance,
     /// The torso's roll and pitch in support (see [`Torso`]).
     pub torso: Torso,
+    /// [`Scenario::Commands`] only: the gait is designed while it runs, from commands that
+    /// arrive at any tick ([`crate::control::Controller::command`], the loop's gait command
+    /// service), instead of planned from [`Config::commands`] before the first tick (see
+    /// [`crate::commanded`]). The torso is then balanced tick by tick
+    /// ([`Torso::Causal`], also for [`Torso::Balanced`], which needs the whole plan), or
+    /// upright; the joint ranges are not checked ahead (no plan to check).
+    pub live: bool,
 }
 
 impl Config {
@@ -663,6 +670,7 @@ impl Config {
             dt,
             stance: Stance::DEFAULT,
             torso: Torso::default_for(scenario),
+            live: false,
         }
     }
 }
@@ -822,7 +830,7 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
         foot_height: rp.foot_height,
         touchdown_speed: rp.touchdown_speed,
         first_foot: Foot::Right,
-        max_speed: 1.5 * sim.time,
+        max_speed: 1.4 * sim.time,
         max_turn_acceleration: 0.45,
         jump: JumpShape {
             max_flight_time: t(d.jump.max_flight_time),
@@ -1062,6 +1070,9 @@ pub struct Start {
     pub feedforward: Option<Feedforward>,
     /// The balanced torso's orientation per tick ([`Torso::Balanced`]).
     pub attitude: Option<Attitude>,
+    /// The sequencer designing the plan while it runs ([`Config::live`]), primed: its
+    /// phases so far are in `planner`.
+    pub gait: Option<crate::commanded::CommandedGait>,
 }
 
 impl Start {
@@ -1072,9 +1083,13 @@ impl Start {
 
     /// A controller for this start.
     pub fn controller(&self, model: &RobotModel, gains: ControlGains) -> Controller<PLAN_PHASES> {
-        Controller::new(model, self.planner, gains, self.base)
+        let c = Controller::new(model, self.planner, gains, self.base)
             .with_feedforward(self.feedforward.clone())
-            .with_attitude(self.attitude.clone())
+            .with_attitude(self.attitude.clone());
+        match &self.gait {
+            Some(g) => c.with_commanded(g.clone()),
+            None => c,
+        }
     }
 }
 
@@ -1113,6 +1128,9 @@ fn start_sample(cfg: &Config, body: &RigidBody) -> Result<(Sample, usize), TaskE
 /// process's main thread; `std::thread::Builder::stack_size` for others: the default
 /// 2 MiB overflows with a test harness's frames above it).
 pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
+    if cfg.live {
+        return prepare_live(model, cfg);
+    }
     let stance = &cfg.stance;
     let mut data = KinematicsData::new(model);
     let mut q = bent_knees(model, 0.6);
@@ -1190,6 +1208,82 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         joint_ranges,
         feedforward,
         attitude,
+        gait: None,
+    })
+}
+
+/// [`prepare`] of a [`Config::live`] task: the sequencer at rest standing, its first
+/// sample's posture, the body's composite inertia there, the gait primed.
+#[inline(never)]
+fn prepare_live(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
+    use crate::commanded::CommandedGait;
+    use ezr_core::sequencer::Sequencer;
+    let plan_err = |e: &dyn fmt::Display| TaskError::Plan(e.to_string());
+    if cfg.scenario != Scenario::Commands {
+        return Err(TaskError::Plan(format!(
+            "live: the gait of {:?} is planned ahead; only commands run live",
+            cfg.scenario
+        )));
+    }
+    let provisional = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY)
+        .map_err(|e| plan_err(&e))?;
+    let params = sequencer_params(cfg);
+    let s0 = *Sequencer::new(provisional, params)
+        .map_err(|e| plan_err(&e))?
+        .current();
+    let mut data = KinematicsData::new(model);
+    let mut q = bent_knees(model, 0.6);
+    let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
+    let target = Controller::<PLAN_PHASES>::target(&s0, [0.0; 2]);
+    solve(model, &mut data, &target, &mut base, &mut q).map_err(TaskError::initial_pose(model))?;
+    let body = match cfg.planner {
+        PlannerKind::Ezr | PlannerKind::EzrPaper => {
+            let b = Isometry3::from_parts(base.into(), UnitQuaternion::identity());
+            forward(model, &mut data, &b, &q);
+            rigid_body(model, &data, ezr_core::body::STANDARD_GRAVITY).map_err(|e| plan_err(&e))?
+        }
+        PlannerKind::PointMass => provisional,
+        PlannerKind::WholeBody => {
+            return Err(TaskError::Plan(
+                "live: the whole-body feed-forward is a table over the whole plan; use ezr, paper or point-mass".into(),
+            ));
+        }
+    };
+    let sequencer = Sequencer::new(body, params).map_err(|e| plan_err(&e))?;
+    // The controller's rolling plan starts with the sequencer's phases.
+    let sp = sequencer.planner().plan();
+    let mut plan =
+        Plan::<PLAN_PHASES>::new(sp.dt(), sp.model(), sp.initial(), sp.phi0(), sp.gravity())
+            .map_err(|e| plan_err(&e))?;
+    for i in 0..sp.len() {
+        if let Some(p) = sp.phase(i) {
+            plan.push(*p).map_err(|e| plan_err(&e))?;
+        }
+    }
+    let mut planner = Planner::new(body, plan).map_err(|e| plan_err(&e))?;
+    let inertia = match cfg.torso {
+        Torso::Upright => None,
+        Torso::Balanced | Torso::Causal => Some(
+            crate::momentum::torso_inertia(model, &target, &base, &q)
+                .map_err(TaskError::initial_pose(model))?,
+        ),
+    };
+    let mut gait = CommandedGait::new(model, sequencer, base, &q, inertia, balance_cycle(cfg));
+    let mut nominal = planner;
+    gait.prime(model, &mut planner, &mut nominal)
+        .map_err(|e| plan_err(&e))?;
+    Ok(Start {
+        sample: *planner.current(),
+        planner,
+        qd: vec![0.0; model.nq],
+        q,
+        base,
+        base_velocity: Vector3::zeros(),
+        flights_planned: 0,
+        joint_ranges: Vec::new(),
+        feedforward: None,
+        attitude: None,
+        gait: Some(gait),
     })
 }
 

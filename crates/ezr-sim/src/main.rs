@@ -94,6 +94,11 @@ struct Args {
     /// The torso in support (default: balanced).
     #[arg(long, value_enum)]
     torso: Option<TorsoArg>,
+    /// Commands only: send the timeline's commands to the servo while it runs, each at its
+    /// time, the gait designed as they arrive (as `ezr-rt loop commands --live-commands` with
+    /// `ezr-rt command`), instead of planned from the whole timeline before the first tick.
+    #[arg(long)]
+    live_commands: bool,
     /// Run only: number of strides (1 to 32, ezr_core::gait::MAX_STRIDES; default 10).
     #[arg(long)]
     strides: Option<usize>,
@@ -316,6 +321,13 @@ fn main() -> ExitCode {
     base_cfg.run = options(base_cfg.run).unwrap_or(base_cfg.run);
     if let Some(t) = timeline {
         base_cfg.commands = t;
+    }
+    if args.live_commands {
+        if scenario != Scenario::Commands {
+            eprintln!("ezr-sim: --live-commands applies to `commands` only");
+            return ExitCode::from(2);
+        }
+        base_cfg.live = true;
     }
     match args.torso {
         Some(TorsoArg::Balanced) => base_cfg.torso = ezr_sim::scenario::Torso::Balanced,

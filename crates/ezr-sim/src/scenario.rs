@@ -362,7 +362,11 @@ pub fn simulate_with(
     // of it overflowed a 2 MB thread stack.
     let start = servo.start();
     let (total_ticks, flights_planned) = (
-        start.planner.sample_count().max(1) as f64,
+        if cfg.live {
+            (cfg.commands_duration() / cfg.dt).max(1.0)
+        } else {
+            start.planner.sample_count().max(1) as f64
+        },
         start.flights_planned,
     );
     let mut drv = SimDriver::new(model, cfg, start).map_err(|e| match e {
@@ -379,8 +383,22 @@ pub fn simulate_with(
     let mut stop = None;
     let mut fell = false;
     let mut ticks = 0usize;
+    // A live task: the timeline's commands reach the servo at their times, and the run
+    // lasts the timeline's duration.
+    let mut live = cfg.live.then_some((cfg.commands, cfg.commands_duration()));
     loop {
         let now_ns = (drv.time() * 1e9).round() as u64;
+        if let Some((timeline, duration)) = live.as_mut() {
+            let t = drv.time();
+            if t >= *duration {
+                break;
+            }
+            if let Some(c) = timeline.due(t + 0.5 * cfg.dt) {
+                servo
+                    .gait_command(c)
+                    .map_err(|e| ScenarioError::Plan(format!("command at {t:.3} s: {e}")))?;
+            }
+        }
         if opts.real_time {
             let ahead = std::time::Duration::from_nanos(now_ns).saturating_sub(wall.elapsed());
             if !ahead.is_zero() {

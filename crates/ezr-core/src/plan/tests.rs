@@ -245,3 +245,28 @@ fn a_rolling_plan_is_capped_by_the_phases_it_holds_not_by_all_it_ran() {
     ));
     assert_eq!(q.len(), 2);
 }
+
+#[test]
+fn a_phase_translated_whole_is_the_plans_translation_after_both_feet_moved() {
+    // A run: after its first flight is translated, every phase from the third on (both
+    // feet have landed or stood on moved footholds by then) is that phase translated whole.
+    let body = RigidBody::point_mass(60.0, 9.81).unwrap();
+    let (plan, _) = crate::gait::run::<64>(&body, &crate::gait::RunParams::default()).unwrap();
+    let d = [0.03, -0.02];
+    let flight = (0..plan.len())
+        .find(|&i| matches!(plan.phase(i).unwrap().kind, PhaseKind::Flight { .. }))
+        .unwrap();
+    let mut moved = plan;
+    moved.translate_from(flight, d);
+    for i in flight + 3..plan.len() {
+        assert_eq!(
+            plan.phase(i).unwrap().translated(d),
+            *moved.phase(i).unwrap(),
+            "phase {i}"
+        );
+    }
+    assert_eq!(
+        plan.phase(0).unwrap().translated([0.0; 2]),
+        *plan.phase(0).unwrap()
+    );
+}
