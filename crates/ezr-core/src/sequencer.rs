@@ -1277,6 +1277,12 @@ impl Sequencer {
         self.settled
     }
 
+    /// Whether the robot is done with every command so far: settled
+    /// ([`is_settled`](Self::is_settled)), not asked to run, no jump or hop left to design.
+    pub fn is_done(&self) -> bool {
+        self.settled && !matches!(self.requested, GaitCommand::Run { .. }) && !self.jumping()
+    }
+
     /// A stand on `feet` with the map `lin` from `start` to `target` (relative to the feet's
     /// midpoint), the ZMP that of a quintic shift between them plus the steering ramp, its
     /// orbit target attached.
@@ -2119,9 +2125,7 @@ pub fn plan_timeline<const N: usize, const M: usize>(
         }
         s.advance([0.0; 2]).map_err(PlanTimelineError::Sequencer)?;
         copy(&s, &mut whole, t + dt)?;
-        let done = timeline.next == timeline.len;
-        if done && !matches!(s.requested, GaitCommand::Run { .. }) && !s.jumping() && s.is_settled()
-        {
+        if timeline.next == timeline.len && s.is_done() {
             break;
         }
     }

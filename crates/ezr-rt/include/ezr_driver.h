@@ -8,6 +8,7 @@
  *   {prefix}/commands  ezr_joint_command  "ezr.JointCommand.v2"   loop -> driver
  *   {prefix}/status    ezr_status         "ezr.Status.v2"         loop -> anyone
  *   {prefix}/plan      ezr_plan_telemetry "ezr.PlanTelemetry.v2"  loop -> anyone
+ *   {prefix}/gait      ezr_gait_command   "ezr.GaitCommand.v1"    operator -> loop (live)
  *
  * The default prefix is "ezr". Units SI (m, rad, N, N*m, s; stamps in ns). Joint arrays
  * in the robot model's q order; entries past joint_count are zero. Field meanings: see the
@@ -89,5 +90,20 @@ typedef struct {
     double com_driven[3];      /* the planner's CoM as the ZMP stabilizer drove it (v2) */
     double feet_ref[2][3];     /* planned sole centres [left, right] (v2) */
 } ezr_plan_telemetry;
+
+/* A gait command for a live loop (ezr-rt loop commands --live-commands). The loop reads the
+ * newest each tick and takes it when (sender_pid, sequence) is new; a silent or dead
+ * publisher keeps the last command. */
+typedef struct {
+    uint32_t version;          /* EZR_INTERFACE_VERSION */
+    uint32_t gait;             /* 0 stand (stop), 1 run, 2 jump, 3 hop */
+    uint64_t sequence;         /* +1 per new command of this publisher */
+    uint64_t stamp_ns;
+    uint32_t sender_pid;
+    uint32_t count;            /* jumps or hops, >= 1 */
+    double speed;              /* run: forward speed, m/s, >= 0 */
+    double yaw_rate;           /* run: rad/s, positive turning left */
+    double flight_time;        /* jump, hop: s, > 0 */
+} ezr_gait_command;
 
 #endif

@@ -160,6 +160,12 @@ impl CommandedGait {
         self.sequencer.status()
     }
 
+    /// Whether the sequencer is done with every command so far, standing at rest between
+    /// the feet ([`Sequencer::is_done`]).
+    pub fn at_rest(&self) -> bool {
+        self.sequencer.is_done()
+    }
+
     /// Ask for `command` (see [`Sequencer::command`]).
     pub fn command(&mut self, command: GaitCommand) -> Result<(), CommandError> {
         self.sequencer.command(command)
@@ -185,6 +191,8 @@ impl CommandedGait {
 
     /// The phases the sequencer designed since the last call, moved by the shifts so far,
     /// appended to `planner` and `nominal`.
+    // The error holds the sequencer's (as large as its phases): failing, the loop goes safe.
+    #[allow(clippy::result_large_err)]
     fn copy_phases<const N: usize>(
         &mut self,
         planner: &mut Planner<N>,
@@ -237,6 +245,7 @@ impl CommandedGait {
     /// Keep the sequencer `lead` ticks of plan time ahead of `planner` (at most two of its
     /// ticks now), balance the torso on each of its samples, and append what it designed
     /// to `planner` and `nominal` (its uncorrected copy).
+    #[allow(clippy::result_large_err)]
     pub fn feed<const N: usize>(
         &mut self,
         model: &RobotModel,
@@ -245,7 +254,7 @@ impl CommandedGait {
     ) -> Result<(), FeedError> {
         for _ in 0..2 {
             let ahead = self.sequencer.current().tick;
-            if ahead >= planner.current().tick + self.lead + 1 {
+            if ahead > planner.current().tick + self.lead {
                 break;
             }
             self.sequencer
@@ -258,6 +267,7 @@ impl CommandedGait {
 
     /// Run the sequencer its lead ahead of a planner at its first tick (the set-up, before
     /// the robot moves: `lead` sequencer ticks) and copy what it designed.
+    #[allow(clippy::result_large_err)]
     pub fn prime<const N: usize>(
         &mut self,
         model: &RobotModel,

@@ -447,7 +447,7 @@ pub enum ControlError {
     /// The inverse kinematics failed.
     Ik(IkError),
     /// The live gait could not extend the plan ([`crate::commanded`]).
-    Gait(FeedError),
+    Gait(Box<FeedError>),
     /// A measurement is NaN or infinite.
     NonFinite {
         /// `"zmp"`, `"com"`, `"com_velocity"` or `"foot_force"`.
@@ -675,6 +675,11 @@ impl<const N: usize> Controller<N> {
             Some(g) => g.command(command).map_err(GaitCommandError::Rejected),
             None => Err(GaitCommandError::NotLive),
         }
+    }
+
+    /// The phase of the plan's current sample.
+    pub fn current_phase(&self) -> Option<PhaseLabel> {
+        self.planner.current().phase
     }
 
     /// The live gait, if the plan is designed while it runs.
@@ -930,7 +935,7 @@ impl<const N: usize> Controller<N> {
         }
         if let Some(g) = self.gait.as_mut() {
             g.feed(model, &mut self.planner, &mut self.nominal)
-                .map_err(ControlError::Gait)?;
+                .map_err(|e| ControlError::Gait(Box::new(e)))?;
         }
         if self.gains.observer > 0.0 && self.planner.current().support_foot.is_some() {
             let c = ezr_core::spherical::Cartesian {

@@ -17,7 +17,8 @@
 
 use crate::link::DriverLink;
 use crate::msg::{
-    JointCommand, LoopState, PlanTelemetry, SafeReason, SensorFrame, Services, Status,
+    GaitCommandMsg, JointCommand, LoopState, PlanTelemetry, SafeReason, SensorFrame, Services,
+    Status,
 };
 use crate::os;
 use crate::runlog::{LogEntry, LogError, LogSink, LogSummary};
@@ -231,6 +232,9 @@ pub fn send<T: Debug + ZeroCopySend + Copy + 'static>(
     }
 }
 
+/// A gait command publisher ([`crate::msg::GaitCommandMsg`]).
+pub type GaitPublisher = Publisher<ipc::Service, GaitCommandMsg, ()>;
+
 /// The four services' port factories (kept open as long as the ports).
 type Factories = (
     PortFactory<ipc::Service, SensorFrame, ()>,
@@ -249,7 +253,10 @@ pub struct LoopPorts {
     pub status: Publisher<ipc::Service, Status, ()>,
     /// What the plan asked for.
     pub plan: Publisher<ipc::Service, PlanTelemetry, ()>,
+    /// Gait commands from an operator (a live task; see [`crate::commanded`]).
+    pub gait: Subscriber<ipc::Service, GaitCommandMsg, ()>,
     _services: Factories,
+    _gait_service: PortFactory<ipc::Service, GaitCommandMsg, ()>,
     _node: IpcNode,
 }
 
@@ -261,12 +268,15 @@ impl LoopPorts {
         let (f1, commands) = publisher::<JointCommand>(&node, &services.commands)?;
         let (f2, status) = publisher::<Status>(&node, &services.status)?;
         let (f3, plan) = publisher::<PlanTelemetry>(&node, &services.plan)?;
+        let (f4, gait) = subscriber::<GaitCommandMsg>(&node, &services.gait)?;
         Ok(LoopPorts {
             sensors,
             commands,
             status,
             plan,
+            gait,
             _services: (f0, f1, f2, f3),
+            _gait_service: f4,
             _node: node,
         })
     }
@@ -345,6 +355,10 @@ pub struct LoopOptions {
     /// longer than the period makes the loop miss deadlines (counted, and re-phased), which
     /// lets a lockstep simulation's loop follow it through a stalled process.
     pub frame_wait_ns: u64,
+    /// A live task ([`crate::task::Config::live`]): from this plan time on (s) the loop
+    /// ends once the robot stands at rest on the stand command
+    /// ([`Servo::request_end`]); `None`: it runs until stopped.
+    pub end_after: Option<f64>,
 }
 
 /// Slow ticks on purpose (to test and measure the overrun handling): ticks `from` to
@@ -370,6 +384,7 @@ impl Default for LoopOptions {
             wait_ticks: None,
             stall: None,
             frame_wait_ns: 0,
+            end_after: None,
         }
     }
 }
@@ -401,6 +416,12 @@ pub struct LoopReport {
     pub completed: bool,
     /// Whether SIGINT or SIGTERM ended the run.
     pub interrupted: bool,
+    /// Gait commands taken from the gait service (a live task).
+    pub gait_commands: u64,
+    /// Gait commands refused, and why the last one was.
+    pub gait_refused: u64,
+    /// The last refusal (see `gait_refused`).
+    pub gait_refusal: Option<String>,
 }
 
 /// Why the loop would not run.
@@ -470,7 +491,18 @@ impl fmt::Display for LoopReport {
             self.frame_waits,
             self.send_failures,
             s.ik_budget_exhausted
-        )
+        )?;
+        if self.gait_commands + self.gait_refused > 0 {
+            write!(
+                f,
+                "\ngait commands taken {}, refused {}",
+                self.gait_commands, self.gait_refused
+            )?;
+            if let Some(r) = &self.gait_refusal {
+                write!(f, " (last: {r})")?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -485,6 +517,18 @@ pub struct ServoLoop {
     frame_waits: u64,
     log: Option<LogSink>,
     live: Option<crate::live::LiveSink>,
+    /// The last gait command taken: its publisher's pid and sequence.
+    gait_last: Option<(u32, u64)>,
+    gait_commands: u64,
+    gait_refused: u64,
+    gait_refusal: Option<GaitRefusal>,
+}
+
+/// Why a gait command from the service was refused (kept without allocating in the tick).
+#[derive(Clone, Debug, PartialEq)]
+enum GaitRefusal {
+    Message(crate::msg::GaitMessageError),
+    Command(crate::commanded::GaitCommandError),
 }
 
 impl ServoLoop {
@@ -499,6 +543,35 @@ impl ServoLoop {
             frame_waits: 0,
             log: None,
             live: None,
+            gait_last: None,
+            gait_commands: 0,
+            gait_refused: 0,
+            gait_refusal: None,
+        }
+    }
+
+    /// Take the newest gait command waiting on the gait service, if it is new (module docs
+    /// of [`crate::msg::GaitCommandMsg`]): no blocking, no allocation.
+    fn take_gait_command(&mut self) {
+        let mut m = GaitCommandMsg::default();
+        if !receive_newest(&self.ports.gait, &mut m) {
+            return;
+        }
+        let id = (m.sender_pid, m.sequence);
+        if self.gait_last == Some(id) {
+            return;
+        }
+        self.gait_last = Some(id);
+        let taken = match m.command() {
+            Ok(c) => self.servo.gait_command(c).map_err(GaitRefusal::Command),
+            Err(e) => Err(GaitRefusal::Message(e)),
+        };
+        match taken {
+            Ok(()) => self.gait_commands += 1,
+            Err(e) => {
+                self.gait_refused += 1;
+                self.gait_refusal = Some(e);
+            }
         }
     }
 
@@ -527,6 +600,7 @@ impl ServoLoop {
     /// One tick at `now_ns`: receive, tick, send. Allocates nothing of its own (iceoryx2
     /// 0.10 allocates one small block per sent sample: see `tests/alloc.rs`).
     pub fn tick_once(&mut self, now_ns: u64) {
+        self.take_gait_command();
         if !self.servo.cycle(&mut self.ports, now_ns) {
             self.send_failures += 1;
         }
@@ -604,6 +678,12 @@ impl ServoLoop {
                     }
                 }
             }
+            if opts
+                .end_after
+                .is_some_and(|t| self.servo.status().plan_time >= t)
+            {
+                self.servo.request_end();
+            }
             let done = os::now_ns();
             self.compute.record(done.saturating_sub(woke));
             let w = deadline.after_tick(done);
@@ -645,6 +725,12 @@ impl ServoLoop {
                 .map(|e| e.named(self.servo.model()).to_string()),
             completed: self.servo.completed(),
             interrupted: false,
+            gait_commands: self.gait_commands,
+            gait_refused: self.gait_refused,
+            gait_refusal: self.gait_refusal.as_ref().map(|r| match r {
+                GaitRefusal::Message(e) => e.to_string(),
+                GaitRefusal::Command(e) => e.to_string(),
+            }),
         }
     }
 }

@@ -5,6 +5,9 @@
 //! ezr-rt loop hop --prefix robot2 --rate 1000 --stale-periods 5
 //! ezr-rt mock-driver jump --periods 3000      # kinematic echo, for bring-up and tests
 //! ezr-rt loop commands --commands examples/commands.toml   # a command timeline, from standing
+//! ezr-rt loop commands --live-commands     # live: the gait follows `ezr-rt command`
+//! ezr-rt command run --speed 1.0 --yaw-rate 0.3     # (also stand, stop, jump, hop)
+//! ezr-rt command timeline examples/commands.toml    # a timeline sent live by loop time
 //! ```
 //! `ezr-sim jump --driver` is the simulated robot as a driver. Exit status of `loop`: 0 when
 //! the plan ran to its end, 3 when the loop went safe before, 4 when no driver came
@@ -70,6 +73,10 @@ struct Common {
     /// parameters, as examples/commands.toml).
     #[arg(long, value_name = "FILE")]
     commands: Option<PathBuf>,
+    /// `commands` only: no timeline planned ahead; the gait is designed while the loop
+    /// runs, from the gait commands arriving on `{prefix}/gait` (`ezr-rt command`).
+    #[arg(long)]
+    live_commands: bool,
 }
 
 #[derive(ClapArgs)]
@@ -109,6 +116,10 @@ struct LoopArgs {
     /// never waits.
     #[arg(long, value_name = "ADDR")]
     live: Option<String>,
+    /// With --live-commands: from this plan time on (s), end once the robot stands at rest
+    /// on the stand command (default: run until stopped).
+    #[arg(long, value_name = "S")]
+    end_after: Option<f64>,
     /// Fault injection: slow ticks from this tick on (with --stall-ticks, --stall-us).
     #[arg(long, default_value_t = 0)]
     stall_from: u64,
@@ -139,11 +150,169 @@ struct MockArgs {
 }
 
 #[derive(Subcommand)]
-enum Command {
+enum Action {
     /// Run the servo loop.
     Loop(LoopArgs),
     /// Run the mock driver (joints echo the commands).
     MockDriver(MockArgs),
+    /// Publish a gait command to a live loop (`loop commands --live-commands`).
+    Command(SendArgs),
+}
+
+#[derive(ClapArgs)]
+struct SendArgs {
+    /// What to ask for.
+    #[command(subcommand)]
+    gait: Send,
+    /// Service-name prefix of the loop (its `{prefix}/gait`).
+    #[arg(long, default_value = "ezr", global = true)]
+    prefix: String,
+    /// Keep publishing the (last) command this long, s, so that a loop ticking meanwhile
+    /// surely reads it (it takes each command once).
+    #[arg(long, default_value_t = 0.5, global = true)]
+    hold: f64,
+}
+
+#[derive(Subcommand)]
+enum Send {
+    /// Stand (from running: decelerate and stop on both feet).
+    Stand,
+    /// The same as `stand`.
+    Stop,
+    /// Run.
+    Run {
+        /// Forward speed, m/s (clamped to the robot's bound).
+        #[arg(long)]
+        speed: f64,
+        /// Yaw rate, rad/s, positive turning left (clamped to the robot's bound).
+        #[arg(long, default_value_t = 0.0)]
+        yaw_rate: f64,
+    },
+    /// One-legged jumps.
+    Jump {
+        /// Flight time, s.
+        #[arg(long, default_value_t = 0.12)]
+        flight_time: f64,
+        /// Number of jumps.
+        #[arg(long, default_value_t = 1)]
+        count: u32,
+    },
+    /// Hops.
+    Hop {
+        /// Flight time, s.
+        #[arg(long, default_value_t = 0.12)]
+        flight_time: f64,
+        /// Number of hops.
+        #[arg(long, default_value_t = 1)]
+        count: u32,
+    },
+    /// A command timeline (TOML as `ezr-sim commands FILE`), each command sent when the
+    /// loop's plan time (its status) reaches the command's time; ends after the last
+    /// (held `--hold` s) or when the loop ends.
+    Timeline {
+        /// The timeline.
+        file: PathBuf,
+        /// Give up when the loop publishes no status for this long, s.
+        #[arg(long, default_value_t = 30.0)]
+        timeout: f64,
+    },
+}
+
+/// Publish `command` on `publisher` as the next command of this process (sequence `seq`).
+fn publish_gait(
+    publisher: &ezr_rt::ipc::GaitPublisher,
+    command: &ezr_core::sequencer::GaitCommand,
+    seq: u64,
+) -> bool {
+    let mut m = ezr_rt::msg::GaitCommandMsg::of(command);
+    m.sequence = seq;
+    m.sender_pid = std::process::id();
+    m.stamp_ns = os::now_ns();
+    ezr_rt::ipc::send(publisher, &m)
+}
+
+fn run_send(a: &SendArgs) -> Result<ExitCode, String> {
+    use ezr_core::sequencer::GaitCommand;
+    if !(a.hold.is_finite() && (0.0..=60.0).contains(&a.hold)) {
+        return Err(format!("--hold {}: allowed 0 to 60 s", a.hold));
+    }
+    let services = Services::with_prefix(&a.prefix);
+    let node = ezr_rt::ipc::node("ezr_rt_command").map_err(|e| e.to_string())?;
+    let (_gait_service, publisher) =
+        ezr_rt::ipc::publisher::<ezr_rt::msg::GaitCommandMsg>(&node, &services.gait)
+            .map_err(|e| e.to_string())?;
+    let hold = |command: &GaitCommand, seq: u64| {
+        let until = os::now_ns() + (a.hold * 1e9) as u64;
+        loop {
+            publish_gait(&publisher, command, seq);
+            if os::now_ns() >= until {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    };
+    let one = match a.gait {
+        Send::Stand | Send::Stop => Some(GaitCommand::Stand),
+        Send::Run { speed, yaw_rate } => Some(GaitCommand::Run { speed, yaw_rate }),
+        Send::Jump { flight_time, count } => Some(GaitCommand::Jump { flight_time, count }),
+        Send::Hop { flight_time, count } => Some(GaitCommand::Hop { flight_time, count }),
+        Send::Timeline { .. } => None,
+    };
+    if let Some(c) = one {
+        hold(&c, 1);
+        println!("ezr-rt: sent {c:?} on {}", services.gait);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let Send::Timeline { file, timeout } = &a.gait else {
+        return Ok(ExitCode::SUCCESS);
+    };
+    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let timeline =
+        ezr_rt::commands::parse_commands(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    let (_status_service, status_sub) =
+        ezr_rt::ipc::subscriber::<ezr_rt::msg::Status>(&node, &services.status)
+            .map_err(|e| e.to_string())?;
+    let mut status = ezr_rt::msg::Status::default();
+    let mut heard = os::now_ns();
+    let mut seq = 0u64;
+    let mut last: Option<GaitCommand> = None;
+    for (t, c) in timeline.commands() {
+        // Until the loop's plan time reaches t, repeating the last command sent.
+        loop {
+            if ezr_rt::ipc::receive_newest(&status_sub, &mut status) {
+                heard = os::now_ns();
+            }
+            let state = LoopState::from_u32(status.state);
+            if matches!(state, Some(LoopState::Finished | LoopState::Safe)) {
+                println!("ezr-rt: the loop ended ({state:?}) before the command at {t} s");
+                return Ok(ExitCode::SUCCESS);
+            }
+            if state == Some(LoopState::Running) && status.plan_time >= *t {
+                break;
+            }
+            if os::now_ns().saturating_sub(heard) > (timeout * 1e9) as u64 {
+                return Err(format!(
+                    "no status from {} for {timeout} s",
+                    services.status
+                ));
+            }
+            if let Some(l) = &last {
+                publish_gait(&publisher, l, seq);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        seq += 1;
+        publish_gait(&publisher, c, seq);
+        println!(
+            "ezr-rt: sent {c:?} at plan time {:.3} s (timeline {t} s)",
+            status.plan_time
+        );
+        last = Some(*c);
+    }
+    if let Some(l) = &last {
+        hold(l, seq);
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// The EZR real-time servo loop over iceoryx2.
@@ -151,7 +320,7 @@ enum Command {
 #[command(name = "ezr-rt", version)]
 struct Args {
     #[command(subcommand)]
-    command: Command,
+    command: Action,
 }
 
 fn task(c: &Common) -> Result<(RobotModel, Config), String> {
@@ -191,6 +360,12 @@ fn task(c: &Common) -> Result<(RobotModel, Config), String> {
     if let Some(t) = timeline {
         cfg.commands = t;
     }
+    if c.live_commands {
+        if scenario != Scenario::Commands {
+            return Err("--live-commands applies to `commands` only".into());
+        }
+        cfg.live = true;
+    }
     Ok((model, cfg))
 }
 
@@ -218,6 +393,15 @@ fn run_loop(a: &LoopArgs) -> Result<ExitCode, String> {
             count: a.stall_ticks,
             extra_ns: a.stall_us.saturating_mul(1000),
         }),
+        end_after: match a.end_after {
+            Some(t) if !(t.is_finite() && t >= 0.0) => {
+                return Err(format!("--end-after {t}: allowed a plan time >= 0 s"));
+            }
+            Some(_) if !cfg.live => {
+                return Err("--end-after applies to --live-commands only".into());
+            }
+            t => t,
+        },
         ..LoopOptions::default()
     };
     eprintln!(
@@ -296,8 +480,9 @@ fn run_mock(a: &MockArgs) -> Result<ExitCode, String> {
 fn main() -> ExitCode {
     let args = Args::parse();
     let r = match &args.command {
-        Command::Loop(a) => run_loop(a),
-        Command::MockDriver(a) => run_mock(a),
+        Action::Loop(a) => run_loop(a),
+        Action::MockDriver(a) => run_mock(a),
+        Action::Command(a) => run_send(a),
     };
     r.unwrap_or_else(|e| {
         eprintln!("ezr-rt: {e}");

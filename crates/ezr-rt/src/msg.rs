@@ -27,6 +27,7 @@
 //! | `ezr/commands` | [`JointCommand`] | the loop | the driver |
 //! | `ezr/status` | [`Status`] | the loop | monitors, the driver |
 //! | `ezr/plan` | [`PlanTelemetry`] | the loop | monitors, the simulation |
+//! | `ezr/gait` | [`GaitCommandMsg`] | an operator (`ezr-rt command`) | the loop of a live task |
 
 #[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
@@ -346,6 +347,136 @@ pub struct PlanTelemetry {
     pub feet_ref: [[f64; 3]; 2],
 }
 
+/// Which gait a [`GaitCommandMsg`] asks for (its `gait` field).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum GaitKind {
+    /// Stand (and stop: decelerate, land and stand at rest on both feet).
+    Stand = 0,
+    /// Run at `speed` (m/s) turning at `yaw_rate` (rad/s).
+    Run = 1,
+    /// `count` one-legged jumps of `flight_time` (s).
+    Jump = 2,
+    /// `count` hops of `flight_time` (s).
+    Hop = 3,
+}
+
+/// A gait command for the loop of a live task (`ezr-rt loop commands --live-commands`),
+/// published by an operator's process (`ezr-rt command`) on its own service. The loop reads
+/// the newest each tick, without blocking, and takes it when its `(sender_pid, sequence)`
+/// is new: a publisher repeats a command as often as it likes. A missing or stale stream
+/// keeps the last command taken; a publisher that dies is no fault.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.GaitCommand.v1"))]
+#[repr(C)]
+pub struct GaitCommandMsg {
+    /// [`INTERFACE_VERSION`].
+    pub version: u32,
+    /// [`GaitKind`] as `u32`.
+    pub gait: u32,
+    /// Increases by one per new command of this publisher.
+    pub sequence: u64,
+    /// Monotonic time the command was issued, ns (the publisher's clock; information).
+    pub stamp_ns: u64,
+    /// The publisher's process id.
+    pub sender_pid: u32,
+    /// Jumps or hops (≥ 1; [`GaitKind::Jump`], [`GaitKind::Hop`]).
+    pub count: u32,
+    /// Forward speed, m/s (≥ 0; [`GaitKind::Run`]).
+    pub speed: f64,
+    /// Yaw rate, rad/s, positive turning left (finite; [`GaitKind::Run`]).
+    pub yaw_rate: f64,
+    /// Flight time, s (> 0; [`GaitKind::Jump`], [`GaitKind::Hop`]).
+    pub flight_time: f64,
+}
+
+/// Why a [`GaitCommandMsg`] is not a command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GaitMessageError {
+    /// `version` is not [`INTERFACE_VERSION`].
+    Version {
+        /// The message's.
+        got: u32,
+    },
+    /// `gait` is none of [`GaitKind`]'s values (0 to 3).
+    Gait {
+        /// The message's.
+        got: u32,
+    },
+}
+
+impl std::fmt::Display for GaitMessageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GaitMessageError::Version { got } => write!(
+                f,
+                "gait command version {got}: this loop speaks {INTERFACE_VERSION}"
+            ),
+            GaitMessageError::Gait { got } => {
+                write!(
+                    f,
+                    "gait command gait = {got}: allowed 0 (stand), 1 (run), 2 (jump), 3 (hop)"
+                )
+            }
+        }
+    }
+}
+impl std::error::Error for GaitMessageError {}
+
+impl GaitCommandMsg {
+    /// The message of `command` (sequence, stamp and pid zero: the publisher sets them).
+    pub fn of(command: &ezr_core::sequencer::GaitCommand) -> Self {
+        use ezr_core::sequencer::GaitCommand as G;
+        let mut m = GaitCommandMsg {
+            version: INTERFACE_VERSION,
+            ..GaitCommandMsg::default()
+        };
+        match *command {
+            G::Stand => m.gait = GaitKind::Stand as u32,
+            G::Run { speed, yaw_rate } => {
+                m.gait = GaitKind::Run as u32;
+                m.speed = speed;
+                m.yaw_rate = yaw_rate;
+            }
+            G::Jump { flight_time, count } | G::Hop { flight_time, count } => {
+                m.gait = if matches!(command, G::Jump { .. }) {
+                    GaitKind::Jump as u32
+                } else {
+                    GaitKind::Hop as u32
+                };
+                m.flight_time = flight_time;
+                m.count = count;
+            }
+        }
+        m
+    }
+
+    /// The command this message carries. Its values are checked where it applies (the
+    /// sequencer refuses a negative speed, a flight time not above zero, a count of zero).
+    pub fn command(&self) -> Result<ezr_core::sequencer::GaitCommand, GaitMessageError> {
+        use ezr_core::sequencer::GaitCommand as G;
+        if self.version != INTERFACE_VERSION {
+            return Err(GaitMessageError::Version { got: self.version });
+        }
+        Ok(match self.gait {
+            0 => G::Stand,
+            1 => G::Run {
+                speed: self.speed,
+                yaw_rate: self.yaw_rate,
+            },
+            2 => G::Jump {
+                flight_time: self.flight_time,
+                count: self.count,
+            },
+            3 => G::Hop {
+                flight_time: self.flight_time,
+                count: self.count,
+            },
+            got => return Err(GaitMessageError::Gait { got }),
+        })
+    }
+}
+
 /// The iceoryx2 service names of one robot's interface. Several robots (or tests) share
 /// a machine by using different prefixes.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -358,16 +489,20 @@ pub struct Services {
     pub status: String,
     /// [`PlanTelemetry`], loop → anyone.
     pub plan: String,
+    /// [`GaitCommandMsg`]s, an operator → the loop of a live task.
+    pub gait: String,
 }
 
 impl Services {
-    /// `{prefix}/sensors`, `{prefix}/commands`, `{prefix}/status`, `{prefix}/plan`.
+    /// `{prefix}/sensors`, `{prefix}/commands`, `{prefix}/status`, `{prefix}/plan`,
+    /// `{prefix}/gait`.
     pub fn with_prefix(prefix: &str) -> Self {
         Services {
             sensors: format!("{prefix}/sensors"),
             commands: format!("{prefix}/commands"),
             status: format!("{prefix}/status"),
             plan: format!("{prefix}/plan"),
+            gait: format!("{prefix}/gait"),
         }
     }
 }

@@ -178,6 +178,8 @@ pub struct Servo {
     last_fault: Option<FrameFault>,
     control_error: Option<ControlError>,
     completed: bool,
+    /// A live task's end was asked for ([`Servo::request_end`]).
+    end_requested: bool,
 }
 
 impl Servo {
@@ -255,6 +257,7 @@ impl Servo {
             last_fault: None,
             control_error: None,
             completed: false,
+            end_requested: false,
         })
     }
 
@@ -286,6 +289,14 @@ impl Servo {
     /// The live gait, when the task's plan is designed while it runs.
     pub fn commanded(&self) -> Option<&crate::commanded::CommandedGait> {
         self.ctl.commanded()
+    }
+
+    /// End a live task ([`crate::task::Config::live`]) once the robot stands at rest on
+    /// the stand command (the loop then holds that posture, as at a plan's end,
+    /// [`LoopState::Finished`]); until then it runs on. A task planned ahead ends with its
+    /// plan anyway.
+    pub fn request_end(&mut self) {
+        self.end_requested = true;
     }
 
     /// Whether the plan ran to its end (the loop may have gone safe afterwards, when the
@@ -666,7 +677,10 @@ impl Servo {
                 p.stance_sole = [0.0; 3];
             }
         }
-        if self.ctl.planner.is_finished() {
+        let live_done = self.end_requested
+            && self.ctl.current_phase() == Some(PhaseLabel::Stand)
+            && self.ctl.commanded().is_some_and(|g| g.at_rest());
+        if self.ctl.planner.is_finished() || live_done {
             // Hold the last posture with the servo, at rest.
             self.state = LoopState::Finished;
             self.completed = true;

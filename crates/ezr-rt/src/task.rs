@@ -793,7 +793,7 @@ pub fn balance_cycle(cfg: &Config) -> Option<usize> {
         }
     };
     let ticks = (2.0 * (support + flight) / cfg.dt).round();
-    (ticks.is_finite() && ticks >= 2.0 && ticks < 1e7).then_some(ticks as usize)
+    (ticks.is_finite() && (2.0..1e7).contains(&ticks)).then_some(ticks as usize)
 }
 
 /// The gait sequencer's settings for a robot standing as `cfg.stance`: the run's stride

@@ -2,7 +2,7 @@
 //! prints every struct's size and each field's offset, compared with `size_of` and
 //! `offset_of!` here. Needs a C compiler (`cc`), as CI machines have.
 
-use ezr_rt::msg::{JointCommand, PlanTelemetry, SensorFrame, Status};
+use ezr_rt::msg::{GaitCommandMsg, JointCommand, PlanTelemetry, SensorFrame, Status};
 use std::mem::{offset_of, size_of};
 use std::process::Command;
 
@@ -93,6 +93,21 @@ fn the_c_header_has_the_rust_layout() {
                 com_cmd,
                 com_driven,
                 feet_ref
+            ]
+        ),
+        fields!(
+            GaitCommandMsg,
+            "ezr_gait_command",
+            [
+                version,
+                gait,
+                sequence,
+                stamp_ns,
+                sender_pid,
+                count,
+                speed,
+                yaw_rate,
+                flight_time
             ]
         ),
     ]

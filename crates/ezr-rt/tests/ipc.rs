@@ -473,6 +473,9 @@ fn a_driver_that_ends_after_the_plan_is_reported_as_finished() {
         control_error: None,
         completed,
         interrupted: false,
+        gait_commands: 0,
+        gait_refused: 0,
+        gait_refusal: None,
     };
     let done = report(true, SafeReason::DriverDead).to_string();
     assert!(
