@@ -21,10 +21,14 @@
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, simulate};
 
-fn check(model: &RobotModel) {
-    let cfg = Config::for_robot(Scenario::Commands, model).unwrap();
+fn check(model: &RobotModel, live: bool) {
+    let cfg = Config {
+        live,
+        ..Config::for_robot(Scenario::Commands, model).unwrap()
+    };
     let (m, records) = simulate(model, &cfg).unwrap();
-    let name = &model.name;
+    let name = &format!("{} (live {live})", model.name);
+    let bounds = ezr_rt::task::sequencer_params(&cfg);
     assert!(!m.fell, "{name}: {:?}", m.stop_reason);
     // It started standing on both feet, at rest (no velocity injected).
     let first = &records[0];
@@ -41,10 +45,16 @@ fn check(model: &RobotModel) {
     for c in &m.command_results {
         match c.gait {
             "run" => {
+                // Measured against the command as the robot's bounds clamp it: the
+                // example's 1.5 m/s (scaled) is beyond the 1.4 m/s (scaled) it follows.
+                let speed = c.speed.min(bounds.max_speed);
+                let yaw = c.yaw_rate.min(bounds.max_turn_acceleration / speed);
+                assert!(
+                    (c.target.0 - speed).abs() < 1e-9 && (c.target.1 - yaw).abs() < 1e-9,
+                    "{name}: {c:?}"
+                );
                 let v = c.measured_speed_mps.unwrap_or(0.0);
-                assert!((v - c.speed).abs() <= 0.1 * c.speed, "{name}: {c:?}");
-                // The example is within the robot's bounds.
-                assert_eq!(c.target, (c.speed, c.yaw_rate), "{name}");
+                assert!((v - speed).abs() <= 0.1 * speed, "{name}: {c:?}");
                 if c.yaw_rate != 0.0 {
                     // The measured path turned as commanded over the steady strides.
                     let (m, w) = (c.measured_heading_change_rad, c.heading_change_rad);
@@ -82,13 +92,27 @@ fn check(model: &RobotModel) {
 
 #[test]
 fn the_example_timeline_runs_from_standing_to_standing_on_the_shipped_robot() {
-    check(&RobotModel::default_robot().unwrap());
+    check(&RobotModel::default_robot().unwrap(), false);
 }
 
 #[test]
 fn the_example_timeline_runs_from_standing_to_standing_on_the_second_robot() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ezr_small.toml");
-    check(&RobotModel::from_role_file(&path).unwrap());
+    check(&RobotModel::from_role_file(&path).unwrap(), false);
+}
+
+/// The same timeline live ([`Config::live`]): each command reaches the servo at its time,
+/// the sequencer designs the gait as they arrive (no plan before the first tick), the
+/// torso balanced tick by tick: the same checks.
+#[test]
+fn the_example_timeline_sent_live_runs_from_standing_to_standing_on_the_shipped_robot() {
+    check(&RobotModel::default_robot().unwrap(), true);
+}
+
+#[test]
+fn the_example_timeline_sent_live_runs_from_standing_to_standing_on_the_second_robot() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/ezr_small.toml");
+    check(&RobotModel::from_role_file(&path).unwrap(), true);
 }
 
 /// Hops commanded from standing (four 0.12 s hops on one leg, then standing again) on the
@@ -122,10 +146,10 @@ fn hops_on_command_from_standing_on_the_shipped_robot() {
 }
 
 /// A command beyond what the robot was measured to follow (2.0 m/s turning at 0.6 rad/s on
-/// the shipped robot, which runs 1.55 m/s and turns 0.50 m/s² but falls at 1.6 m/s or
-/// 0.56 m/s²) is clamped to the robot's bounds, 1.5 m/s and 0.45 m/s² (0.3 rad/s at that
-/// speed), and the robot runs, turns at the clamped rate and stops standing: a command
-/// that is not feasible is clamped, never a fall.
+/// the shipped robot, which falls at 1.5 m/s turning 0.3 rad/s with the torso balanced
+/// tick by tick, or at 0.56 m/s²) is clamped to the robot's bounds, 1.4 m/s and 0.45 m/s²
+/// (0.32 rad/s at that speed), and the robot runs, turns at the clamped rate and stops
+/// standing: a command that is not feasible is clamped, never a fall.
 #[test]
 fn a_command_beyond_the_robots_bounds_is_clamped_not_a_fall() {
     use ezr_core::sequencer::{CommandTimeline, GaitCommand};
@@ -147,13 +171,13 @@ fn a_command_beyond_the_robots_bounds_is_clamped_not_a_fall() {
     assert!(!m.fell, "{:?}", m.stop_reason);
     assert!(m.ended_standing);
     let run = &m.command_results[1];
-    // Measured against the clamped command: 1.5 m/s (within 10 %), turning 0.3 rad/s.
+    // Measured against the clamped command: 1.4 m/s (within 10 %), turning 0.45/1.4 rad/s.
     assert!(
-        (run.target.0 - 1.5).abs() < 1e-9 && (run.target.1 - 0.3).abs() < 1e-9,
+        (run.target.0 - 1.4).abs() < 1e-9 && (run.target.1 - 0.45 / 1.4).abs() < 1e-9,
         "{run:?}"
     );
     let v = run.measured_speed_mps.unwrap_or(0.0);
-    assert!((v - 1.5).abs() <= 0.15, "{run:?}");
+    assert!((v - 1.4).abs() <= 0.14, "{run:?}");
     let (turned, want) = (run.measured_heading_change_rad, run.heading_change_rad);
     let (turned, want) = (turned.unwrap(), want.unwrap());
     assert!(want > 0.3 && (turned - want).abs() <= 0.1 * want, "{run:?}");

@@ -110,7 +110,7 @@ fn the_jump_runs_over_iceoryx2_between_two_processes() {
 /// The example command timeline over iceoryx2 between two processes (`ezr-sim commands
 /// FILE --driver`, `ezr-rt loop commands --commands FILE`), from standing to standing: no
 /// fall, every planned flight flown, ended standing. (Scripted: the loop runs the
-/// timeline's whole plan; live commands over their own service are not implemented yet.)
+/// timeline's whole plan; sent live, see the next test.)
 #[test]
 fn the_example_command_timeline_runs_over_iceoryx2_from_standing_to_standing() {
     let file =
@@ -139,4 +139,75 @@ fn the_example_command_timeline_runs_over_iceoryx2_from_standing_to_standing() {
         ended.iter().all(|l| l.trim_end().ends_with("yes |")),
         "{text}"
     );
+}
+
+/// The example timeline sent live by a third process: the simulated robot as a driver
+/// (`ezr-sim commands FILE --driver --live-commands`, FILE only for its metrics), the loop
+/// with no plan made ahead (`ezr-rt loop commands --live-commands --end-after T`) and
+/// `ezr-rt command timeline FILE` publishing each command on the gait service when the
+/// loop's plan time reaches it. The in-process checks: no fall, ended standing, each run
+/// command's speed within 10 % of the command as the robot's bounds clamp it, the turn's
+/// measured heading change within 10 % of the commanded, both jumps flown; and the loop
+/// took the timeline's five commands.
+#[test]
+fn the_example_command_timeline_sent_live_over_iceoryx2_runs_from_standing_to_standing() {
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/commands.toml");
+    let file = file.to_str().unwrap();
+    let prefix = format!("ezr_test_live_{}", std::process::id());
+    let driver = Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
+        .args(["commands", file, "--live-commands"])
+        .args(["--driver", "--quiet", "--prefix", &prefix])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let lp = Command::new(ezr_rt())
+        .args(["loop", "commands", "--live-commands", "--end-after", "20"])
+        .args(["--no-realtime", "--stale-periods", "200"])
+        .args(["--miss-limit", "1000", "--frame-wait-us", "1000000"])
+        .args(["--linger-ticks", "100", "--prefix", &prefix])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let sent = Command::new(ezr_rt())
+        .args(["command", "timeline", file, "--prefix", &prefix])
+        .output()
+        .unwrap();
+    let sent_text = String::from_utf8_lossy(&sent.stdout).to_string();
+    let lp = lp.wait_with_output().unwrap();
+    let out = driver.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let loop_text = String::from_utf8_lossy(&lp.stdout).to_string();
+    assert!(sent.status.success(), "sender: {sent_text}");
+    assert_eq!(sent_text.matches("ezr-rt: sent").count(), 5, "{sent_text}");
+    assert!(lp.status.success(), "loop: {loop_text}\ndriver: {text}");
+    assert!(loop_text.contains("plan completed"), "{loop_text}");
+    assert!(
+        loop_text.contains("gait commands taken 5, refused 0"),
+        "{loop_text}"
+    );
+    assert!(out.status.success(), "driver: {text}");
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .filter(|l| l.starts_with("| EZR"))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    // The metrics row: | planner | fell | flights | ...
+    assert_eq!(rows[0][2], "no", "{text}");
+    // The commands table: | planner | t s | command | measured | turn rad | transition s |
+    // ZMP rms | tip | CoM rms | ended standing |
+    let commands: Vec<&Vec<&str>> = rows.iter().filter(|r| r.len() == 12).collect();
+    assert_eq!(commands.len(), 5, "{text}");
+    assert!(commands.iter().all(|r| r[10] == "yes"), "{text}");
+    // Clamped to the robot's bounds: 1.4 m/s (the shipped robot's; the timeline asks 1.5).
+    for (r, want) in [(&commands[1], 1.0), (&commands[2], 1.4)] {
+        let v: f64 = r[4].trim_end_matches(" m/s").parse().unwrap();
+        assert!((v - want).abs() <= 0.1 * want, "{r:?}");
+    }
+    let (turned, want) = commands[2][5].split_once('/').unwrap();
+    let (turned, want): (f64, f64) = (turned.parse().unwrap(), want.parse().unwrap());
+    assert!(want > 0.5 && (turned - want).abs() <= 0.1 * want, "{text}");
+    assert!(commands[4][4].starts_with("2×"), "{text}");
 }
