@@ -5,7 +5,7 @@
 //! is one tick's instructions).
 //!
 //! ```text
-//! cargo run --release --example tick_cost -- planner|sequencer|servo-mock|servo-sim jump|hop|run|commands [ROBOT.toml]
+//! cargo run --release --example tick_cost -- planner|sequencer|servo-mock|servo-sim jump|hop|run|commands|live [ROBOT.toml]
 //! ```
 //! - `planner`: `Planner::advance_with`, restarting each touchdown of a periodic support
 //!   phase from a measured state (as the control block does), on the task's plan.
@@ -15,6 +15,9 @@
 //! - `servo-mock`: `Servo::tick` fed in lockstep by the mock driver (a kinematic echo that
 //!   loads the planned stance foot).
 //! - `servo-sim`: `Servo::tick` fed in lockstep by the simulated robot (rapier physics).
+//!
+//! Scenario `live` is the `commands` timeline sent live ([`Config::live`]): the servo tick
+//! then also runs the sequencer and the torso balance's IK (servo kinds only).
 //!
 //! Without callgrind it prints the number of measured ticks.
 
@@ -63,13 +66,30 @@ fn measured_servo_tick(s: &mut Servo, frame: Option<&SensorFrame>, now_ns: u64) 
     s.tick(black_box(frame), true, now_ns);
 }
 
-/// Lockstep ticks of `servo` against `link` until the plan ends or the servo goes safe.
-fn servo_ticks(servo: &mut Servo, link: &mut dyn DriverLink, dt_ns: u64) -> (u64, LoopState) {
+/// Lockstep ticks of `servo` against `link` until the plan ends or the servo goes safe; a
+/// live task ([`Config::live`]) gets its timeline's commands at their times (outside the
+/// measured tick, as the loop takes them from the gait service) and ends with it.
+fn servo_ticks(
+    servo: &mut Servo,
+    link: &mut dyn DriverLink,
+    dt_ns: u64,
+    cfg: &Config,
+) -> (u64, LoopState) {
     let mut frame = SensorFrame::default();
     let mut k = 0u64;
+    let mut timeline = cfg.commands;
+    let end = (cfg.commands_duration() / cfg.dt).round() as u64;
     loop {
         k += 1;
         let now = k * dt_ns;
+        if cfg.live {
+            if let Some(c) = timeline.due((k as f64 - 0.5) * cfg.dt) {
+                let _ = servo.gait_command(c);
+            }
+            if k > end {
+                return (k - 1, servo.state());
+            }
+        }
         let fresh = link.receive(now, &mut frame);
         measured_servo_tick(servo, fresh.then_some(&frame), now);
         ezr_tick_cost_mark(k);
@@ -83,7 +103,7 @@ fn servo_ticks(servo: &mut Servo, link: &mut dyn DriverLink, dt_ns: u64) -> (u64
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: tick_cost planner|sequencer|servo-mock|servo-sim jump|hop|run|commands [ROBOT.toml]";
+    let usage = "usage: tick_cost planner|sequencer|servo-mock|servo-sim jump|hop|run|commands|live [ROBOT.toml]";
     let (Some(mode), Some(sc)) = (args.get(1), args.get(2)) else {
         eprintln!("{usage}");
         return ExitCode::from(2);
@@ -92,7 +112,7 @@ fn main() -> ExitCode {
         "jump" => Scenario::Jump,
         "hop" => Scenario::Hop,
         "run" => Scenario::Run,
-        "commands" => Scenario::Commands,
+        "commands" | "live" => Scenario::Commands,
         _ => {
             eprintln!("{usage}");
             return ExitCode::from(2);
@@ -109,7 +129,11 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let cfg = Config::for_robot(scenario, &model).unwrap();
+    let cfg = Config {
+        // The command timeline sent live: the sequencer and the torso balance in the tick.
+        live: sc == "live",
+        ..Config::for_robot(scenario, &model).unwrap()
+    };
     let dt_ns = (cfg.dt * 1e9).round() as u64;
     let result = match mode.as_str() {
         "planner" => prepare(&model, &cfg)
@@ -159,10 +183,10 @@ fn main() -> ExitCode {
                 let (k, st) = if mode == "servo-mock" {
                     let mut d = MockDriver::new(&model, &start, MockFaults::default())
                         .map_err(|e| e.to_string())?;
-                    servo_ticks(&mut servo, &mut d, dt_ns)
+                    servo_ticks(&mut servo, &mut d, dt_ns, &cfg)
                 } else {
                     let mut d = SimDriver::new(&model, &cfg, &start).map_err(|e| e.to_string())?;
-                    servo_ticks(&mut servo, &mut d, dt_ns)
+                    servo_ticks(&mut servo, &mut d, dt_ns, &cfg)
                 };
                 let why = servo
                     .control_error()

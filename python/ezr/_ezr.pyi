@@ -285,6 +285,7 @@ def simulate(
     flight_time: float | None = None,
     torso: Literal["balanced", "upright", "causal"] | None = None,
     commands: Sequence[tuple[float, GaitName] | tuple[float, GaitName, dict[str, float] | None]] | None = None,
+    live: bool = False,
 ) -> Trajectory:
     """Run a scenario in rapier physics with the control block in the loop.
 
@@ -292,8 +293,10 @@ def simulate(
     ``plan_commands``'s ``commands`` (None: the shipped example, stand, run at 1.0 m/s, at
     4 s at 1.5 m/s turning left at 0.3 rad/s, at 8 s stop, at 11.5 s jump twice; its speeds
     and flight times scaled by √λ, its yaw rate by 1/√λ for another robot), planned whole
-    by the gait sequencer with the robot's bounds (1.5 m/s · √λ, 0.45 m/s² of centripetal
-    acceleration: faster or sharper commands are clamped); ``metrics`` then adds
+    by the gait sequencer with the robot's bounds (1.4 m/s · √λ, 0.45 m/s² of centripetal
+    acceleration: faster or sharper commands are clamped), or with ``live=True`` designed
+    as each command reaches the servo at its time (nothing planned ahead; the torso
+    balanced tick by tick), as over the real-time loop's gait service; ``metrics`` then adds
     ended_standing (both feet loaded and flat, CoM slower than 0.05 m/s) and commands (per
     command: t, gait, speed, yaw_rate, target_speed and target_yaw_rate (clamped to the
     bounds), measured_speed_mps over its steady strides, from the first within 10 % of the

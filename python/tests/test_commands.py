@@ -241,3 +241,21 @@ def test_a_commanded_turn_turns_the_path_and_the_body():
     assert r.feet_yaw[-1] == pytest.approx([r.heading[-1]] * 2, abs=1e-9)
     sharp = ezr.plan_commands(body, [(0.0, "run", {"speed": 1.0, "yaw_rate": 2.0})], duration=5.0)
     assert (sharp.limit == 5).any() and sharp.applied_yaw_rate.max() == pytest.approx(0.6)
+
+
+def test_the_example_timeline_sent_live_runs_from_standing_to_standing():
+    """``live=True``: each command reaches the servo at its time and the gait is designed
+    as they arrive (nothing planned ahead), as over the loop's gait service: no fall,
+    ended standing, each run within 10 % of its target speed (the 1.5 m/s command clamped
+    to the shipped robot's 1.4), the turn within 10 %."""
+    m = ezr.simulate("commands", live=True).metrics
+    assert not m["fell"], m["stop_reason"]
+    assert m["ended_standing"]
+    runs = [c for c in m["commands"] if c["gait"] == "run"]
+    assert [c["target_speed"] for c in runs] == [1.0, 1.4]
+    for c in runs:
+        assert c["measured_speed_mps"] == pytest.approx(c["target_speed"], rel=0.1), c
+    turn = runs[1]
+    assert turn["measured_heading_change_rad"] == pytest.approx(turn["heading_change_rad"], rel=0.1)
+    with pytest.raises(ezr.EzrError, match="live applies"):
+        ezr.simulate("jump", live=True)

@@ -326,9 +326,10 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     at 0.3 rad/s, at 8 s stop, at 11.5 s jump twice with 0.12 s flights; speeds and flight
     times scaled by √λ, the yaw rate by 1/√λ: 1.01 and 1.51 m/s, 0.30 rad/s, 0.121 s) on a
     robot we did not make, from standing on the floor: no fall, each run command's steady
-    strides within 10 % of its speed (measured 0.919 and 1.451 m/s along the path) with its CoM error RMS
-    at most 10 mm (4.4 and 6.4), the turn's measured path heading change within 10 % of
-    the commanded (0.59 rad for 0.59), the stop settled, both jumps flown within 10 % of
+    strides within 10 % of its speed as the robot's bounds clamp it (1.51 m/s to 1.41;
+    measured 0.919 and 1.372 m/s along the path) with its CoM error RMS at most 10 mm (4.4
+    and 6.1), the turn's measured path heading change within 10 % of the commanded (0.67
+    rad for 0.67), the stop settled, both jumps flown within 10 % of
     their flight time (0.116 s), ended standing on both feet, every touchdown within 2 cm
     of its foothold, the whole timeline's CoM error RMS at most 10 mm. Its ZMP error RMS
     and tipping (over support and stand samples; the jump's span 21.0 mm, 2.5 %, CoM
@@ -341,9 +342,14 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     for c in m["commands"]:
         assert c["transition_s"] is not None, c
         if c["gait"] == "run":
-            assert c["measured_speed_mps"] == pytest.approx(c["speed"], rel=0.1), c
+            # Against the command as the robot's bounds clamp it: speed at most 1.4 m/s·√λ
+            # (1.41 on Talos: its 1.51 is clamped), the centripetal acceleration 0.45 m/s².
+            bound = 1.4 * m["commands"][2]["speed"] / 1.5
+            speed = min(c["speed"], bound)
+            assert c["target_speed"] == pytest.approx(speed, rel=1e-9), c
+            assert c["target_yaw_rate"] == pytest.approx(min(c["yaw_rate"], 0.45 / speed), rel=1e-9), c
+            assert c["measured_speed_mps"] == pytest.approx(speed, rel=0.1), c
             assert c["com_error_rms_m"] <= 0.010, c
-            assert (c["target_speed"], c["target_yaw_rate"]) == (c["speed"], c["yaw_rate"]), c
             if c["yaw_rate"] != 0.0:
                 assert c["heading_change_rad"] > 0.3, c
                 assert c["measured_heading_change_rad"] == pytest.approx(c["heading_change_rad"], rel=0.1), c

@@ -1169,15 +1169,18 @@ fn plan_commands(
 /// example, stand, run at 1.0 then 1.5 m/s turning left at 0.3 rad/s, stop, jump twice;
 /// speeds and flight times scaled by √λ, yaw rates by 1/√λ); metrics then add
 /// ended_standing and "commands", one dict per command: t, gait, speed, yaw_rate,
-/// target_speed and target_yaw_rate (the command clamped to the robot's bounds: 1.5 m/s ·
+/// target_speed and target_yaw_rate (the command clamped to the robot's bounds: 1.4 m/s ·
 /// √λ, 0.45 m/s² of centripetal acceleration), measured_speed_mps (over the strides from
 /// the first within 10 % of the target speed), heading_change_rad and
 /// measured_heading_change_rad (the target yaw rate over those strides, and the measured
 /// CoM path's turn), transition_s, flight_time, count, flights, measured_flight_time_s,
 /// and the tracking over its span (zmp_error_rms_m, tipping_fraction, com_error_rms_m;
-/// None where nothing was measured).
+/// None where nothing was measured). ``live`` (commands only): each command reaches the
+/// servo at its time and the gait is designed as they arrive, the torso balanced tick by
+/// tick, as over the real-time loop's gait service (``ezr-rt command``), instead of the
+/// whole timeline planned before the first tick.
 #[pyfunction]
-#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None, commands = None))]
+#[pyo3(signature = (scenario, robot = None, planner = "ezr", log = None, zmp_gain = None, strides = None, stride_length = None, support_time = None, flight_time = None, torso = None, commands = None, live = false))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -1192,7 +1195,13 @@ fn simulate(
     flight_time: Option<f64>,
     torso: Option<&str>,
     commands: Option<&Bound<'_, PyAny>>,
+    live: bool,
 ) -> PyResult<Trajectory> {
+    if live && scenario != "commands" {
+        return Err(err(format_args!(
+            "live applies to the \"commands\" scenario only"
+        )));
+    }
     let timeline = match commands {
         Some(c) if scenario == "commands" => Some(timeline_arg(c)?),
         Some(_) => {
@@ -1266,6 +1275,7 @@ fn simulate(
         if let Some(t) = torso {
             cfg.torso = t;
         }
+        cfg.live = live;
         if let Some(t) = timeline {
             cfg.commands = t;
         }

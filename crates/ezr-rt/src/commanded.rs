@@ -51,6 +51,12 @@ pub enum FeedError {
     Sequencer(SequencerError),
     /// A designed phase did not fit the controller's plan (full, or refused).
     Push(PushPhaseError),
+    /// The sequencer retired a phase before it was copied (it cannot while the lead
+    /// holds: a phase is retired two phase boundaries after its design).
+    Retired {
+        /// Its global index.
+        index: usize,
+    },
 }
 
 impl fmt::Display for FeedError {
@@ -58,6 +64,12 @@ impl fmt::Display for FeedError {
         match self {
             FeedError::Sequencer(e) => write!(f, "gait sequencer: {e}"),
             FeedError::Push(e) => write!(f, "appending a designed phase: {e}"),
+            FeedError::Retired { index } => {
+                write!(
+                    f,
+                    "designed phase {index} was retired before it was appended"
+                )
+            }
         }
     }
 }
@@ -201,7 +213,7 @@ impl CommandedGait {
         let len = self.sequencer.planner().plan().len();
         while self.copied < len {
             let Some(phase) = self.sequencer.planner().plan().phase(self.copied) else {
-                break;
+                return Err(FeedError::Retired { index: self.copied });
             };
             let phase: Phase = phase.translated(self.shift);
             planner.retire_done();

@@ -801,13 +801,16 @@ pub fn balance_cycle(cfg: &Config) -> Option<usize> {
 /// the margin), standing 2 cm · `λ` lower than it runs, the sequencer's default stand,
 /// shift, push-off and landing times scaled by `√λ`, the jump's and the hop's shapes those
 /// of [`jump_params`] (flights up to the sequencer's default longest · `√λ`), speeds up to
-/// 1.5 m/s · `√λ` and turns up to 0.45 m/s² of centripetal acceleration (the yaw rate at
+/// 1.4 m/s · `√λ` and turns up to 0.45 m/s² of centripetal acceleration (the yaw rate at
 /// most 0.45 m/s² over the speed; an acceleration is the same at every scale): both
 /// measured, not derived. In closed loop on the shipped robot, from the example timeline's
-/// 1.0 m/s: 1.55 m/s runs and stops, 1.6 falls (out of the legs' reach at 5.9 s; the
-/// bound was 1.6 until then, and a command of 1.8 fell); turning, 1.5 m/s at 0.33 rad/s
-/// (0.50 m/s²) either way and 1.0 m/s at 0.6 rad/s (0.6 m/s²) run and stop, 1.5 m/s at
-/// 0.375 rad/s (0.56 m/s²) falls.
+/// 1.0 m/s, with the whole-plan balanced torso: 1.55 m/s runs and stops, 1.6 falls (out of
+/// the legs' reach at 5.9 s; a command of 1.8 fell when 1.6 was the bound); turning,
+/// 1.5 m/s at 0.33 rad/s (0.50 m/s²) either way and 1.0 m/s at 0.6 rad/s (0.6 m/s²) run
+/// and stop, 1.5 m/s at 0.375 rad/s (0.56 m/s²) falls. With the torso balanced tick by tick
+/// ([`Torso::Causal`], what live commands use), the example's 1.5 m/s turning at 0.2 to
+/// 0.3 rad/s falls (the landing leg out of reach 10 ms into a flight at 5.35 s) and 1.4
+/// and 1.3 m/s run, stop and jump: hence 1.4, one bound for both.
 pub fn sequencer_params(cfg: &Config) -> SequencerParams {
     let (dt, stance) = (cfg.dt, &cfg.stance);
     let rp = cfg.run.params(dt, stance, cfg.sole_margin);

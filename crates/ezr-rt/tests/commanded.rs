@@ -57,7 +57,11 @@ fn a_live_fed_plan_is_the_plan_made_ahead_with_the_commands_lead_ticks_later() {
         let b = *ahead.advance([0.0; 2]).unwrap();
         assert_eq!((a.tick, a.phase_index), (b.tick, b.phase_index));
         assert_eq!(a.com, b.com, "tick {ticks}");
-        assert_eq!((a.feet, a.zmp, a.heading), (b.feet, b.zmp, b.heading), "tick {ticks}");
+        assert_eq!(
+            (a.feet, a.zmp, a.heading),
+            (b.feet, b.zmp, b.heading),
+            "tick {ticks}"
+        );
         // The uncorrected copy runs the same plan.
         assert_eq!(nominal.plan().len(), live.plan().len());
         ticks += 1;
@@ -86,7 +90,10 @@ fn phases_designed_after_a_shift_land_moved_by_it() {
         }
         let p = Planner::new(body, plan).unwrap();
         let q = vec![0.0; model.nq];
-        (CommandedGait::new(&model, seq, Vector3::zeros(), &q, None, None), p)
+        (
+            CommandedGait::new(&model, seq, Vector3::zeros(), &q, None, None),
+            p,
+        )
     };
     let (mut a, mut pa) = build();
     let (mut b, mut pb) = build();
@@ -144,7 +151,12 @@ fn a_gait_command_message_carries_every_command_and_refuses_what_it_cannot_carry
     assert_eq!(m.gait, GaitKind::Stand as u32);
     let bad = GaitCommandMsg { gait: 7, ..m };
     assert_eq!(bad.command(), Err(GaitMessageError::Gait { got: 7 }));
-    assert!(bad.command().unwrap_err().to_string().contains("allowed 0 (stand)"));
+    assert!(
+        bad.command()
+            .unwrap_err()
+            .to_string()
+            .contains("allowed 0 (stand)")
+    );
     let old = GaitCommandMsg { version: 3, ..m };
     assert_eq!(old.command(), Err(GaitMessageError::Version { got: 3 }));
 }
