@@ -252,7 +252,7 @@ def test_the_example_timeline_sent_live_runs_from_standing_to_standing():
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"]
     runs = [c for c in m["commands"] if c["gait"] == "run"]
-    assert [c["target_speed"] for c in runs] == [1.0, 1.4]
+    assert [c["target_speed"] for c in runs] == pytest.approx([1.0, 1.4], rel=1e-9)
     for c in runs:
         assert c["measured_speed_mps"] == pytest.approx(c["target_speed"], rel=0.1), c
     turn = runs[1]
