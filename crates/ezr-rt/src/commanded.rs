@@ -38,7 +38,7 @@ use crate::momentum::TorsoBalance;
 use crate::robot::RobotModel;
 use crate::task::PLAN_PHASES;
 use ezr_core::Planner;
-use ezr_core::plan::Phase;
+use ezr_core::plan::{Phase, Plan};
 use ezr_core::planner::PushPhaseError;
 use ezr_core::sequencer::{CommandError, CommandStatus, GaitCommand, Sequencer, SequencerError};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -117,6 +117,21 @@ pub struct CommandedGait {
     data: KinematicsData,
     q: Vec<f64>,
     base: Vector3<f64>,
+}
+
+/// A planner over a plan that starts with `sequencer`'s phases so far (its rolling plan's
+/// copy, global indices alike): the controller's plan for [`CommandedGait::prime`].
+pub fn planner_of<const N: usize>(sequencer: &Sequencer) -> Result<Planner<N>, FeedError> {
+    let sp = sequencer.planner().plan();
+    let mut plan = Plan::<N>::new(sp.dt(), sp.model(), sp.initial(), sp.phi0(), sp.gravity())
+        .map_err(|e| FeedError::Push(PushPhaseError::Plan(e)))?;
+    for i in 0..sp.len() {
+        let phase = sp.phase(i).ok_or(FeedError::Retired { index: i })?;
+        plan.push(*phase)
+            .map_err(|e| FeedError::Push(PushPhaseError::Plan(e)))?;
+    }
+    Planner::new(*sequencer.planner().body(), plan)
+        .map_err(|e| FeedError::Sequencer(SequencerError::Step(e)))
 }
 
 impl CommandedGait {

@@ -1254,16 +1254,8 @@ fn prepare_live(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     };
     let sequencer = Sequencer::new(body, params).map_err(|e| plan_err(&e))?;
     // The controller's rolling plan starts with the sequencer's phases.
-    let sp = sequencer.planner().plan();
-    let mut plan =
-        Plan::<PLAN_PHASES>::new(sp.dt(), sp.model(), sp.initial(), sp.phi0(), sp.gravity())
-            .map_err(|e| plan_err(&e))?;
-    for i in 0..sp.len() {
-        if let Some(p) = sp.phase(i) {
-            plan.push(*p).map_err(|e| plan_err(&e))?;
-        }
-    }
-    let mut planner = Planner::new(body, plan).map_err(|e| plan_err(&e))?;
+    let mut planner =
+        crate::commanded::planner_of::<PLAN_PHASES>(&sequencer).map_err(|e| plan_err(&e))?;
     let inertia = match cfg.torso {
         Torso::Upright => None,
         Torso::Balanced | Torso::Causal => Some(

@@ -1,10 +1,9 @@
 //! Live commanded gaits ([`ezr_rt::commanded`]): the rolling plan the sequencer feeds while
 //! it runs against the plan made ahead from the same commands, and the gait command
 //! message.
-use ezr_core::plan::Plan;
 use ezr_core::sequencer::{CommandTimeline, GaitCommand, Sequencer, plan_timeline};
 use ezr_core::{Planner, RigidBody};
-use ezr_rt::commanded::CommandedGait;
+use ezr_rt::commanded::{CommandedGait, planner_of};
 use ezr_rt::msg::{GaitCommandMsg, GaitKind, GaitMessageError, INTERFACE_VERSION};
 use ezr_rt::robot::RobotModel;
 use ezr_rt::task::{Config, PLAN_PHASES, Scenario, example_timeline, sequencer_params};
@@ -21,14 +20,7 @@ fn a_live_fed_plan_is_the_plan_made_ahead_with_the_commands_lead_ticks_later() {
     let params = sequencer_params(&cfg);
     let body = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY).unwrap();
     let seq = Sequencer::new(body, params).unwrap();
-    let sp = seq.planner().plan();
-    let mut plan =
-        Plan::<PLAN_PHASES>::new(sp.dt(), sp.model(), sp.initial(), sp.phi0(), sp.gravity())
-            .unwrap();
-    for i in 0..sp.len() {
-        plan.push(*sp.phase(i).unwrap()).unwrap();
-    }
-    let mut live = Planner::new(body, plan).unwrap();
+    let mut live = planner_of::<PLAN_PHASES>(&seq).unwrap();
     let mut nominal = live;
     let q = vec![0.0; model.nq];
     let mut gait = CommandedGait::new(&model, seq, Vector3::zeros(), &q, None, None);
@@ -81,14 +73,7 @@ fn phases_designed_after_a_shift_land_moved_by_it() {
     let body = RigidBody::point_mass(model.mass, ezr_core::body::STANDARD_GRAVITY).unwrap();
     let build = || {
         let seq = Sequencer::new(body, params).unwrap();
-        let sp = seq.planner().plan();
-        let mut plan =
-            Plan::<PLAN_PHASES>::new(sp.dt(), sp.model(), sp.initial(), sp.phi0(), sp.gravity())
-                .unwrap();
-        for i in 0..sp.len() {
-            plan.push(*sp.phase(i).unwrap()).unwrap();
-        }
-        let p = Planner::new(body, plan).unwrap();
+        let p = planner_of::<PLAN_PHASES>(&seq).unwrap();
         let q = vec![0.0; model.nq];
         (
             CommandedGait::new(&model, seq, Vector3::zeros(), &q, None, None),

@@ -24,6 +24,18 @@ fn ezr_rt() -> PathBuf {
 /// (`ezr-rt loop {loop_args}`) on a fresh service prefix, each to its end: the driver's and
 /// the loop's output, both checked to have succeeded with the plan completed.
 fn run_pair(name: &str, driver_args: &[&str], loop_args: &[&str]) -> (String, String) {
+    let (text, loop_text, _) = run_with(name, driver_args, loop_args, None);
+    (text, loop_text)
+}
+
+/// [`run_pair`] with, when given, a third process `ezr-rt {sender_args}` on the same
+/// prefix started after the two (checked to have succeeded; its output third).
+fn run_with(
+    name: &str,
+    driver_args: &[&str],
+    loop_args: &[&str],
+    sender_args: Option<&[&str]>,
+) -> (String, String, String) {
     let prefix = format!("ezr_test_{name}_{}", std::process::id());
     let driver = Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
         .args(driver_args)
@@ -43,8 +55,21 @@ fn run_pair(name: &str, driver_args: &[&str], loop_args: &[&str]) -> (String, St
         .args(["--no-realtime", "--stale-periods", "200"])
         .args(["--miss-limit", "1000", "--frame-wait-us", "1000000"])
         .args(["--linger-ticks", "100", "--prefix", &prefix])
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    let sent = sender_args.map(|a| {
+        let out = Command::new(ezr_rt())
+            .args(a)
+            .args(["--prefix", &prefix])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(out.status.success(), "sender: {text}");
+        text
+    });
+    let lp = lp.wait_with_output().unwrap();
     let out = driver.wait_with_output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     let loop_text = String::from_utf8_lossy(&lp.stdout).to_string();
@@ -55,7 +80,7 @@ fn run_pair(name: &str, driver_args: &[&str], loop_args: &[&str]) -> (String, St
         "driver: {text}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    (text, loop_text)
+    (text, loop_text, sent.unwrap_or_default())
 }
 
 #[test]
@@ -154,41 +179,17 @@ fn the_example_command_timeline_sent_live_over_iceoryx2_runs_from_standing_to_st
     let file =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/commands.toml");
     let file = file.to_str().unwrap();
-    let prefix = format!("ezr_test_live_{}", std::process::id());
-    let driver = Command::new(env!("CARGO_BIN_EXE_ezr-sim"))
-        .args(["commands", file, "--live-commands"])
-        .args(["--driver", "--quiet", "--prefix", &prefix])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let lp = Command::new(ezr_rt())
-        .args(["loop", "commands", "--live-commands", "--end-after", "20"])
-        .args(["--no-realtime", "--stale-periods", "200"])
-        .args(["--miss-limit", "1000", "--frame-wait-us", "1000000"])
-        .args(["--linger-ticks", "100", "--prefix", &prefix])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let sent = Command::new(ezr_rt())
-        .args(["command", "timeline", file, "--prefix", &prefix])
-        .output()
-        .unwrap();
-    let sent_text = String::from_utf8_lossy(&sent.stdout).to_string();
-    let lp = lp.wait_with_output().unwrap();
-    let out = driver.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout).to_string();
-    let loop_text = String::from_utf8_lossy(&lp.stdout).to_string();
-    assert!(sent.status.success(), "sender: {sent_text}");
+    let (text, loop_text, sent_text) = run_with(
+        "live",
+        &["commands", file, "--live-commands"],
+        &["commands", "--live-commands", "--end-after", "20"],
+        Some(&["command", "timeline", file]),
+    );
     assert_eq!(sent_text.matches("ezr-rt: sent").count(), 5, "{sent_text}");
-    assert!(lp.status.success(), "loop: {loop_text}\ndriver: {text}");
-    assert!(loop_text.contains("plan completed"), "{loop_text}");
     assert!(
         loop_text.contains("gait commands taken 5, refused 0"),
         "{loop_text}"
     );
-    assert!(out.status.success(), "driver: {text}");
     let rows: Vec<Vec<&str>> = text
         .lines()
         .filter(|l| l.starts_with("| EZR"))
