@@ -121,6 +121,7 @@ pub struct CommandedGait {
 
 /// A planner over a plan that starts with `sequencer`'s phases so far (its rolling plan's
 /// copy, global indices alike): the controller's plan for [`CommandedGait::prime`].
+#[allow(clippy::result_large_err)]
 pub fn planner_of<const N: usize>(sequencer: &Sequencer) -> Result<Planner<N>, FeedError> {
     let sp = sequencer.planner().plan();
     let mut plan = Plan::<N>::new(sp.dt(), sp.model(), sp.initial(), sp.phi0(), sp.gravity())
