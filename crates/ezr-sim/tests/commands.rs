@@ -185,3 +185,35 @@ fn a_command_beyond_the_robots_bounds_is_clamped_not_a_fall() {
     let (turned, want) = (turned.unwrap(), want.unwrap());
     assert!(want > 0.3 && (turned - want).abs() <= 0.1 * want, "{run:?}");
 }
+
+/// Live, the plan rolls: a 30 s run (about 100 strides, over 200 phases) does not fit a
+/// plan made ahead (its capacity: `ezr_rt::task::PLAN_PHASES`, a typed error before the
+/// first tick), and sent live it runs, holds its speed and stops standing.
+#[test]
+fn a_live_run_longer_than_any_plan_made_ahead_runs_and_stops_standing() {
+    use ezr_core::sequencer::{CommandTimeline, GaitCommand};
+    let model = RobotModel::default_robot().unwrap();
+    let mut cfg = Config::for_robot(Scenario::Commands, &model).unwrap();
+    let mut t = CommandTimeline::new();
+    t.push(0.0, GaitCommand::Stand).unwrap();
+    t.push(
+        0.5,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+        },
+    )
+    .unwrap();
+    t.push(30.0, GaitCommand::Stand).unwrap();
+    cfg.commands = t;
+    let ahead = simulate(&model, &cfg).unwrap_err().to_string();
+    assert!(ahead.contains("phases"), "{ahead}");
+    cfg.live = true;
+    let (m, _) = simulate(&model, &cfg).unwrap();
+    assert!(!m.fell, "{:?}", m.stop_reason);
+    assert!(m.ended_standing);
+    assert!(m.flights > 90, "{} flights", m.flights);
+    let run = &m.command_results[1];
+    let v = run.measured_speed_mps.unwrap_or(0.0);
+    assert!((v - 1.0).abs() <= 0.1, "{run:?}");
+}
