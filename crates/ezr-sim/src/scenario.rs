@@ -466,6 +466,17 @@ pub(crate) fn finish(
     ik_budget_exhausted: u64,
 ) -> Result<(Metrics, Vec<Record>), ScenarioError> {
     let records = drv.take_records();
+    // Live, nothing was planned ahead: the flights planned are those of the plan the robot
+    // ran, as it was designed.
+    let flights_planned = if cfg.live {
+        let flight = |r: &Record| r.phase == Some(PhaseLabel::Flight);
+        records
+            .windows(2)
+            .filter(|w| flight(&w[1]) && !flight(&w[0]))
+            .count()
+    } else {
+        flights_planned
+    };
     let mut m = metrics(model, &records, fell, flights_planned, drv.start_rpy());
     m.ended_standing = !fell && ended_standing(model, &records);
     if cfg.scenario == Scenario::Commands {
