@@ -396,12 +396,15 @@ pub const BALANCE_RATE_TIME: f64 = 0.01;
 /// plan designed while it runs (commands arriving live) allows, where
 /// [`balanced_attitude`] needs the whole plan first.
 ///
-/// Each tick the posture is solved with the torso at [`tilt`](Self::tilt), then
-/// [`update`](Self::update) takes the angular momentum `L` about the CoM of the motion from
-/// the last tick's posture to this one ([`momentum`]), takes out what the torso's own turn
-/// added (`I_t ω`, with `I_t` the momentum a unit roll or pitch rate of the torso adds with
-/// the CoM and the soles held: [`torso_inertia`]) and sets the torso's roll and pitch rate
-/// to cancel the rest, `ω = −I_t⁻¹ L_limbs`, one tick late.
+/// Each tick the posture is solved with the torso at [`provisional`](Self::provisional)
+/// (the last tick's turned on at its rate), then [`update`](Self::update) takes the angular
+/// momentum `L` about the CoM of the motion from the last tick's posture to this one
+/// ([`momentum`]), takes out what the torso's own turn added (`I_t ω`, with `I_t` the
+/// momentum a unit roll or pitch rate of the torso adds with the CoM and the soles held:
+/// [`torso_inertia`]), and turns the torso's roll and pitch rate towards the one that
+/// cancels the rest, `ω = −I_t⁻¹ L_limbs`, through a first-order filter of
+/// [`BALANCE_RATE_TIME`]; the tick's torso is the last one turned at that rate. The
+/// posture it was solved with differs from it by the rate's change over one tick.
 ///
 /// A periodic gait (`cycle`: its gait cycle's ticks) balances the limbs' momentum about
 /// its trailing mean over one cycle (see [`balanced_attitude`] for why a run cannot be
