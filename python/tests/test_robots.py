@@ -327,7 +327,7 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     times scaled by √λ, the yaw rate by 1/√λ: 1.01 and 1.51 m/s, 0.30 rad/s, 0.121 s) on a
     robot we did not make, from standing on the floor: no fall, each run command's steady
     strides within 10 % of its speed as the robot's bounds clamp it (1.51 m/s to 1.41;
-    measured 0.919 and 1.372 m/s along the path) with its CoM error RMS at most 10 mm (4.4
+    measured 0.953 and 1.368 m/s along the path) with its CoM error RMS at most 10 mm (4.4
     and 6.1), the turn's measured path heading change within 10 % of the commanded (0.67
     rad for 0.67), the stop settled, both jumps flown within 10 % of
     their flight time (0.116 s), ended standing on both feet, every touchdown within 2 cm

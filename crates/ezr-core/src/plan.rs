@@ -578,6 +578,20 @@ impl<const N: usize> Plan<N> {
         }
     }
 
+    /// Take back the newest phase (to push another in its place); `None` when no phase is
+    /// held. O(1).
+    pub fn pop(&mut self) -> Option<Phase> {
+        if self.len == self.first {
+            return None;
+        }
+        let slot = (self.len - 1) % N;
+        let phase = self.phases[slot].take()?;
+        self.total -= self.ticks[slot];
+        self.ticks[slot] = 0;
+        self.len -= 1;
+        Some(phase)
+    }
+
     /// Global index of the oldest phase held (0 unless phases were retired).
     pub fn first(&self) -> usize {
         self.first

@@ -426,6 +426,18 @@ impl<const N: usize> Planner<N> {
         Ok(())
     }
 
+    /// Take back the newest phase of the plan when the planner has not entered it (a
+    /// rolling plan's design replaced before it runs); `None` (nothing changed) otherwise.
+    /// O(1).
+    pub fn pop_phase(&mut self) -> Option<Phase> {
+        if self.finished || self.plan.len() <= self.phase + 1 {
+            return None;
+        }
+        let phase = self.plan.pop()?;
+        self.update_yaw_lines();
+        Some(phase)
+    }
+
     /// Find the current phase's heading lines ([`yaw_lines`]). O(1).
     fn update_yaw_lines(&mut self) {
         if let Some(phase) = self.plan.phase(self.phase) {

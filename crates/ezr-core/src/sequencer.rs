@@ -1052,6 +1052,8 @@ pub struct Sequencer {
     entered: usize,
     /// Whether the newest phase is a stand after a stand (at rest between the feet).
     settled: bool,
+    /// Designs replaced before they ran ([`Sequencer::replaced`]).
+    replaced: u64,
 }
 
 impl Sequencer {
@@ -1183,6 +1185,7 @@ impl Sequencer {
             swing: None,
             entered: 0,
             settled: false,
+            replaced: 0,
         };
         s.extend()?;
         Ok(s)
@@ -1228,7 +1231,33 @@ impl Sequencer {
         }
         self.requested = command;
         self.status.requested = command;
+        self.start_now();
         Ok(())
+    }
+
+    /// A command to move arriving while the robot stands settled: the stand designed after
+    /// the running one (not entered yet; at rest between the feet, as the running one
+    /// ends) is designed again for the command, so that it starts when the running stand
+    /// ends instead of one stand later. Nothing changes if the design fails.
+    fn start_now(&mut self) {
+        let moving = matches!(self.requested, GaitCommand::Run { .. }) || self.jumping();
+        let waiting = self.planner.plan().len() > self.planner.phase_index() + 1;
+        if !(moving && self.settled && self.tail == Tail::Hold && waiting) {
+            return;
+        }
+        let saved = *self;
+        if self.planner.pop_phase().is_some() && self.extend().is_ok() {
+            self.replaced += 1;
+        } else {
+            *self = saved;
+        }
+    }
+
+    /// How many designs were replaced before they ran (a command to move arriving while
+    /// standing settled replaces the next stand): each time, the plan's newest phase is a
+    /// new one under the same index. A copy of the plan replaces its newest phase too.
+    pub fn replaced(&self) -> u64 {
+        self.replaced
     }
 
     /// Advance one control period (see [`Planner::advance`]) and, on entering a phase,
@@ -2104,8 +2133,14 @@ pub fn plan_timeline<const N: usize, const M: usize>(
     .map_err(PlanTimelineError::Plan)?;
     let dt = params.dt;
     let ticks = (duration / dt).round() as u64;
-    let copy = |s: &Sequencer, whole: &mut Plan<N>, t: f64| {
+    let mut replaced = s.replaced();
+    let mut copy = |s: &Sequencer, whole: &mut Plan<N>, t: f64| {
         let plan = s.planner().plan();
+        // A design replaced before it ran: the newest phase copied is another now.
+        if s.replaced() != replaced {
+            replaced = s.replaced();
+            whole.pop();
+        }
         while whole.len() < plan.len() {
             let Some(phase) = plan.phase(whole.len()) else {
                 break;

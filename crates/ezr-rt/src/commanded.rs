@@ -51,6 +51,12 @@ pub enum FeedError {
     Sequencer(SequencerError),
     /// A designed phase did not fit the controller's plan (full, or refused).
     Push(PushPhaseError),
+    /// A design replaced before it ran had been entered by the controller's plan already
+    /// (it cannot while the lead holds: the sequencer replaces only a phase after its own).
+    Entered {
+        /// Its global index.
+        index: usize,
+    },
     /// The sequencer retired a phase before it was copied (it cannot while the lead
     /// holds: a phase is retired two phase boundaries after its design).
     Retired {
@@ -64,6 +70,12 @@ impl fmt::Display for FeedError {
         match self {
             FeedError::Sequencer(e) => write!(f, "gait sequencer: {e}"),
             FeedError::Push(e) => write!(f, "appending a designed phase: {e}"),
+            FeedError::Entered { index } => {
+                write!(
+                    f,
+                    "designed phase {index} was replaced after the control entered it"
+                )
+            }
             FeedError::Retired { index } => {
                 write!(
                     f,
@@ -109,6 +121,8 @@ pub struct CommandedGait {
     shift: [f64; 2],
     /// The sequencer's next phase (global index) not yet copied.
     copied: usize,
+    /// The sequencer's replaced designs seen ([`Sequencer::replaced`]).
+    replaced: u64,
     /// `None`: the torso upright.
     balance: Option<TorsoBalance>,
     /// The torso of plan tick `k` at `k % len`, and the newest tick written.
@@ -161,6 +175,7 @@ impl CommandedGait {
             lead,
             shift: [0.0; 2],
             copied: sequencer.planner().plan().len(),
+            replaced: sequencer.replaced(),
             balance: inertia.map(|i| TorsoBalance::new(model, p.dt, i, cycle)),
             torsos: vec![UnitQuaternion::identity(); ring],
             newest: None,
@@ -226,6 +241,17 @@ impl CommandedGait {
         planner: &mut Planner<N>,
         nominal: &mut Planner<N>,
     ) -> Result<(), FeedError> {
+        // A design replaced before it ran (a command to move while standing settled): the
+        // newest phase copied is another now. It is after the sequencer's current phase,
+        // so neither plan has entered it.
+        if self.sequencer.replaced() != self.replaced {
+            self.replaced = self.sequencer.replaced();
+            let index = self.copied.saturating_sub(1);
+            if planner.pop_phase().is_none() || nominal.pop_phase().is_none() {
+                return Err(FeedError::Entered { index });
+            }
+            self.copied = index;
+        }
         let len = self.sequencer.planner().plan().len();
         while self.copied < len {
             let Some(phase) = self.sequencer.planner().plan().phase(self.copied) else {

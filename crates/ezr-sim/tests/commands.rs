@@ -6,16 +6,17 @@
 //! steady strides within 10 % of its speed as the robot's bounds clamp it (the example's
 //! 1.5 m/s to 1.4 m/s · √λ), the
 //! turn's measured path heading change within 10 % of the commanded (measured 0.68 rad for
-//! 0.67 on the shipped robot, 0.93 for 0.92 on the second; live 0.68 and 0.93), the stop settled, the jump's
+//! 0.76 on the shipped robot, 0.93 for 0.92 on the second; live 0.68 for 0.67 and 0.85 for 0.84), the stop settled, the jump's
 //! two flights measured within 10 % of the commanded flight time, ending standing on both
 //! feet, the CoM (of the whole timeline and of each run command) and the touchdowns
 //! tracked as the tracking issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm).
 //! Not checked here because they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping
-//! ≤ 1 % (measured over the whole timeline's support and stand samples 21.1 mm / 4.1 % on
-//! the shipped robot, 16.7 mm / 2.2 % on the second, live 19.4 / 2.5 % and 17.2 / 1.8 %;
-//! the turning span 24.1 mm / 2.8 %), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤
-//! 5 mm, tipping ≤ 1 %: its commanded span reads 20.6 mm, 7.6 mm, 5.6 % on the shipped
-//! robot). Per
+//! ≤ 1 % (measured over the whole timeline's support and stand samples 21.4 mm / 2.0 % on
+//! the shipped robot, 17.2 mm / 4.6 % on the second, live 19.7 / 1.8 % and 17.2 / 2.7 %;
+//! the turning span 24.2 mm / 2.9 %), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤
+//! 5 mm, tipping ≤ 1 %: its commanded span reads 20.8 mm, 7.5 mm, 1.0 % on the shipped
+//! robot; its tipping swings with small changes upstream, 0.8 to 7.1 % over versions and
+//! robots). Per
 //! stance on the shipped robot the ZMP error RMS grows with the speed: 16-24 mm up to
 //! 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm in the landing
 //! stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`) reads 24.2 mm

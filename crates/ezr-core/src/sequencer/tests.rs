@@ -229,8 +229,9 @@ fn assert_feet_continuous(out: &[Sample], speed: f64) {
     }
 }
 
-/// A stop while the CoM shifts onto the first foot: the push-off is never taken, and the
-/// robot comes back to rest between its feet.
+/// A stop before the CoM shifts onto the first foot (the shift designed at once, as the
+/// robot stood settled: it starts when the running stand ends, at tick 200): the push-off
+/// is never taken, and the robot comes back to rest between its feet.
 #[test]
 fn a_stop_during_the_shift_brings_the_com_back_between_the_feet() {
     let commands = [
@@ -241,7 +242,7 @@ fn a_stop_during_the_shift_brings_the_com_back_between_the_feet() {
                 yaw_rate: 0.0,
             },
         ),
-        (300, GaitCommand::Stand),
+        (150, GaitCommand::Stand),
     ];
     let (_, out, _) = run(body(), &commands, 4000);
     assert!(out.iter().all(|x| x.phase == Some(PhaseLabel::Stand)));
@@ -405,7 +406,7 @@ fn the_whole_plan_of_a_timeline_runs_as_the_live_sequencer() {
     // It ends once settled after the stop, with a stand at rest, before the 13 s given.
     let ticks = 13_000;
     let whole =
-        plan_timeline::<64, 4>(body(), SequencerParams::default(), &tl, ticks as f64 * DT).unwrap();
+        plan_timeline::<72, 4>(body(), SequencerParams::default(), &tl, ticks as f64 * DT).unwrap();
     let (_, live, _) = run(body(), &TIMELINE, ticks);
     let mut p = Planner::new(body(), whole).unwrap();
     assert_eq!(p.current(), &live[0]);
@@ -1037,4 +1038,29 @@ fn assert_standing_facing_its_heading(last: &Sample) {
         "{across} vs {}",
         last.heading
     );
+}
+
+/// A command to run while standing settled starts when the running stand ends: the stand
+/// designed after it (not run yet) is designed again as the shift onto the first foot
+/// (without that, the shift came one stand later, at tick 400 instead of 200).
+#[test]
+fn a_command_while_standing_settled_starts_at_the_running_stands_end() {
+    let commands = [(
+        100,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+        },
+    )];
+    let (s, out, _) = run(body(), &commands, 600);
+    let moving = out
+        .iter()
+        .position(|x| x.com.v.iter().any(|v| v.abs() > 1e-9))
+        .unwrap();
+    let hold = (SequencerParams::default().hold_time / DT).round() as usize;
+    assert!(
+        moving > 100 && moving <= hold + 1,
+        "moves from tick {moving}"
+    );
+    assert_eq!(s.replaced(), 1);
 }
