@@ -29,7 +29,7 @@ use ezr::rt::servo::{Servo, ServoConfig};
 use ezr::rt::task::{Config, Scenario, prepare};
 use ezr::sim::driver::SimDriver;
 use ezr_core::planner::{Planner, Touchdown};
-use ezr_core::sequencer::Sequencer;
+use ezr_core::sequencer::{GaitCommand, Sequencer};
 use ezr_core::spherical::Cartesian;
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -62,13 +62,23 @@ fn measured_sequencer_tick(s: &mut Sequencer) -> bool {
 }
 
 #[inline(never)]
-fn measured_servo_tick(s: &mut Servo, frame: Option<&SensorFrame>, now_ns: u64) {
+fn measured_servo_tick(
+    s: &mut Servo,
+    frame: Option<&SensorFrame>,
+    now_ns: u64,
+    command: Option<GaitCommand>,
+) {
+    // A live loop takes a gait command in its tick (`ServoLoop::tick_once`): counted too.
+    if let Some(c) = command {
+        let _ = s.gait_command(c);
+    }
     s.tick(black_box(frame), true, now_ns);
 }
 
 /// Lockstep ticks of `servo` against `link` until the plan ends or the servo goes safe; a
-/// live task ([`Config::live`]) gets its timeline's commands at their times (outside the
-/// measured tick, as the loop takes them from the gait service) and ends with it.
+/// live task ([`Config::live`]) gets its timeline's commands at their times (inside the
+/// measured tick, as the loop takes them from the gait service in its tick) and ends with
+/// it.
 fn servo_ticks(
     servo: &mut Servo,
     link: &mut dyn DriverLink,
@@ -82,16 +92,15 @@ fn servo_ticks(
     loop {
         k += 1;
         let now = k * dt_ns;
+        let mut command = None;
         if cfg.live {
-            if let Some(c) = timeline.due((k as f64 - 0.5) * cfg.dt) {
-                let _ = servo.gait_command(c);
-            }
+            command = timeline.due((k as f64 - 0.5) * cfg.dt);
             if k > end {
                 return (k - 1, servo.state());
             }
         }
         let fresh = link.receive(now, &mut frame);
-        measured_servo_tick(servo, fresh.then_some(&frame), now);
+        measured_servo_tick(servo, fresh.then_some(&frame), now, command);
         ezr_tick_cost_mark(k);
         link.send(servo.command(), servo.plan_telemetry(), servo.status());
         match servo.state() {
