@@ -188,3 +188,47 @@ fn the_ik_error_path_allocates_nothing() {
         assert_eq!(allocs, 0, "{r:?}");
     }
 }
+
+/// Live ([`Config::live`]): the servo tick that also runs the sequencer, appends its
+/// designs and balances the torso, and the gait command it takes, allocate nothing (a
+/// stand, two jumps on command, a stand again, against the mock driver).
+#[test]
+fn a_live_servo_tick_and_its_gait_commands_allocate_nothing() {
+    use ezr_core::sequencer::GaitCommand;
+    let model = RobotModel::default_robot().unwrap();
+    let task = Config {
+        live: true,
+        ..Config::for_robot(Scenario::Commands, &model).unwrap()
+    };
+    let mut s = Servo::new(model.clone(), task, ServoConfig::default()).unwrap();
+    let mut d = MockDriver::new(&model, s.start(), MockFaults::default()).unwrap();
+    let (mut running, mut allocs, mut flying) = (0u64, 0, 0u64);
+    let jump = GaitCommand::Jump {
+        flight_time: 0.12,
+        count: 2,
+    };
+    for tick in 1..=9000u64 {
+        let f = d.next_frame(tick * 1_000_000);
+        if tick == 500 {
+            let (r, a) = counted(|| s.gait_command(jump));
+            r.unwrap();
+            allocs += a;
+        }
+        allocs += counted(|| s.tick(f.as_ref(), true, tick * 1_000_000)).1;
+        d.apply(s.command());
+        // Planned flight (telemetry phase 2).
+        flying += u64::from(s.plan_telemetry().phase == 2);
+        match s.state() {
+            LoopState::Running => running += 1,
+            st => panic!(
+                "tick {tick}: {st:?} {:?} {:?}",
+                s.reason(),
+                s.control_error()
+            ),
+        }
+    }
+    assert!(running > 8900, "{running} running ticks");
+    // It jumped twice: about 0.24 s of planned flight.
+    assert!((200..300).contains(&flying), "{flying} flight ticks");
+    assert_eq!(allocs, 0, "allocations in 9000 live servo ticks");
+}
