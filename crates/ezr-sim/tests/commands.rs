@@ -149,6 +149,20 @@ fn hops_on_command_from_standing_on_the_shipped_robot() {
     assert!(hop.tracking.com_error_rms_m.unwrap() <= 0.010, "{hop:?}");
 }
 
+/// The shipped robot's commands task: stand, at `t` run at `speed` (m/s) turning at
+/// `yaw_rate` (rad/s), stand again at `stop` (s).
+fn run_and_stop((t, speed, yaw_rate): (f64, f64, f64), stop: f64) -> (RobotModel, Config) {
+    use ezr_core::sequencer::{CommandTimeline, GaitCommand};
+    let model = RobotModel::default_robot().unwrap();
+    let mut cfg = Config::for_robot(Scenario::Commands, &model).unwrap();
+    let mut tl = CommandTimeline::new();
+    tl.push(0.0, GaitCommand::Stand).unwrap();
+    tl.push(t, GaitCommand::Run { speed, yaw_rate }).unwrap();
+    tl.push(stop, GaitCommand::Stand).unwrap();
+    cfg.commands = tl;
+    (model, cfg)
+}
+
 /// A command beyond what the robot was measured to follow (2.0 m/s turning at 0.6 rad/s on
 /// the shipped robot, which falls at 1.5 m/s turning 0.3 rad/s with the torso balanced
 /// tick by tick, or at 0.56 m/s²) is clamped to the robot's bounds, 1.4 m/s and 0.45 m/s²
@@ -156,21 +170,7 @@ fn hops_on_command_from_standing_on_the_shipped_robot() {
 /// standing: a command that is not feasible is clamped, never a fall.
 #[test]
 fn a_command_beyond_the_robots_bounds_is_clamped_not_a_fall() {
-    use ezr_core::sequencer::{CommandTimeline, GaitCommand};
-    let model = RobotModel::default_robot().unwrap();
-    let mut cfg = Config::for_robot(Scenario::Commands, &model).unwrap();
-    let mut t = CommandTimeline::new();
-    t.push(0.0, GaitCommand::Stand).unwrap();
-    t.push(
-        1.0,
-        GaitCommand::Run {
-            speed: 2.0,
-            yaw_rate: 0.6,
-        },
-    )
-    .unwrap();
-    t.push(10.0, GaitCommand::Stand).unwrap();
-    cfg.commands = t;
+    let (model, cfg) = run_and_stop((1.0, 2.0, 0.6), 10.0);
     let (m, _) = simulate(&model, &cfg).unwrap();
     assert!(!m.fell, "{:?}", m.stop_reason);
     assert!(m.ended_standing);
@@ -192,21 +192,7 @@ fn a_command_beyond_the_robots_bounds_is_clamped_not_a_fall() {
 /// first tick), and sent live it runs, holds its speed and stops standing.
 #[test]
 fn a_live_run_longer_than_any_plan_made_ahead_runs_and_stops_standing() {
-    use ezr_core::sequencer::{CommandTimeline, GaitCommand};
-    let model = RobotModel::default_robot().unwrap();
-    let mut cfg = Config::for_robot(Scenario::Commands, &model).unwrap();
-    let mut t = CommandTimeline::new();
-    t.push(0.0, GaitCommand::Stand).unwrap();
-    t.push(
-        0.5,
-        GaitCommand::Run {
-            speed: 1.0,
-            yaw_rate: 0.0,
-        },
-    )
-    .unwrap();
-    t.push(30.0, GaitCommand::Stand).unwrap();
-    cfg.commands = t;
+    let (model, mut cfg) = run_and_stop((0.5, 1.0, 0.0), 30.0);
     let ahead = simulate(&model, &cfg).unwrap_err().to_string();
     assert!(ahead.contains("phases"), "{ahead}");
     cfg.live = true;
