@@ -32,7 +32,7 @@
 //! allocates after [`CommandedGait::new`].
 
 use crate::control::{Controller, IK_TICK_BUDGET};
-use crate::ik::{IkBudget, solve_ignoring_limits};
+use crate::ik::solve_ignoring_limits;
 use crate::kinematics::KinematicsData;
 use crate::momentum::TorsoBalance;
 use crate::robot::RobotModel;
@@ -277,7 +277,7 @@ impl CommandedGait {
         };
         let mut target = Controller::<PLAN_PHASES>::target(&s, [0.0; 2]);
         target.base_rotation = balance.provisional() * target.base_rotation;
-        let mut budget: IkBudget = IK_TICK_BUDGET;
+        let mut budget = IK_TICK_BUDGET;
         let torso = match solve_ignoring_limits(
             model,
             &mut self.data,
@@ -296,6 +296,16 @@ impl CommandedGait {
         self.newest = Some(s.tick);
     }
 
+    /// One sequencer tick (its design at a phase boundary) and the torso balanced on it.
+    #[allow(clippy::result_large_err)]
+    fn step(&mut self, model: &RobotModel) -> Result<(), FeedError> {
+        self.sequencer
+            .advance([0.0; 2])
+            .map_err(FeedError::Sequencer)?;
+        self.balance_tick(model);
+        Ok(())
+    }
+
     /// Keep the sequencer `lead` ticks of plan time ahead of `planner` (at most two of its
     /// ticks now), balance the torso on each of its samples, and append what it designed
     /// to `planner` and `nominal` (its uncorrected copy).
@@ -307,14 +317,10 @@ impl CommandedGait {
         nominal: &mut Planner<N>,
     ) -> Result<(), FeedError> {
         for _ in 0..2 {
-            let ahead = self.sequencer.current().tick;
-            if ahead > planner.current().tick + self.lead {
+            if self.sequencer.current().tick > planner.current().tick + self.lead {
                 break;
             }
-            self.sequencer
-                .advance([0.0; 2])
-                .map_err(FeedError::Sequencer)?;
-            self.balance_tick(model);
+            self.step(model)?;
         }
         self.copy_phases(planner, nominal)
     }
@@ -330,10 +336,7 @@ impl CommandedGait {
     ) -> Result<(), FeedError> {
         self.balance_tick(model);
         while self.sequencer.current().tick < planner.current().tick + self.lead {
-            self.sequencer
-                .advance([0.0; 2])
-                .map_err(FeedError::Sequencer)?;
-            self.balance_tick(model);
+            self.step(model)?;
         }
         self.copy_phases(planner, nominal)
     }

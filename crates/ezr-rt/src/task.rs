@@ -1152,14 +1152,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         feasibility(model, walk, &bent_knees(model, 0.6), stance)?;
         return Err(TaskError::initial_pose(model)(e));
     }
-    let body = match cfg.planner {
-        PlannerKind::Ezr | PlannerKind::EzrPaper => {
-            let b = Isometry3::from_parts(base.into(), UnitQuaternion::identity());
-            forward(model, &mut data, &b, &q);
-            rigid_body(model, &data, ezr_core::body::STANDARD_GRAVITY).map_err(|e| plan_err(&e))?
-        }
-        PlannerKind::PointMass | PlannerKind::WholeBody => provisional,
-    };
+    let body = planned_body(model, cfg, &mut data, &base, &q, provisional)?;
     let mut planner =
         Planner::new(body, plan::<PLAN_PHASES>(cfg, &body)?).map_err(|e| plan_err(&e))?;
     // The torso's orientation over the plan, before anything moves.
@@ -1215,6 +1208,28 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     })
 }
 
+/// The body `cfg.planner` plans with for a robot standing in the posture `(base, q)`
+/// (base upright, m, rad): EZR's the robot's composite inertia there (the forward
+/// kinematics left in `data`), the point mass's (and the whole-body model's) `provisional`.
+fn planned_body(
+    model: &RobotModel,
+    cfg: &Config,
+    data: &mut KinematicsData,
+    base: &Vector3<f64>,
+    q: &[f64],
+    provisional: RigidBody,
+) -> Result<RigidBody, TaskError> {
+    match cfg.planner {
+        PlannerKind::Ezr | PlannerKind::EzrPaper => {
+            let b = Isometry3::from_parts((*base).into(), UnitQuaternion::identity());
+            forward(model, data, &b, q);
+            rigid_body(model, data, ezr_core::body::STANDARD_GRAVITY)
+                .map_err(|e| TaskError::Plan(e.to_string()))
+        }
+        PlannerKind::PointMass | PlannerKind::WholeBody => Ok(provisional),
+    }
+}
+
 /// [`prepare`] of a [`Config::live`] task: the sequencer at rest standing, its first
 /// sample's posture, the body's composite inertia there, the gait primed.
 #[inline(never)]
@@ -1239,19 +1254,12 @@ fn prepare_live(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     let mut base = Vector3::new(s0.com.p[0], s0.com.p[1], s0.com.p[2] + 0.02);
     let target = Controller::<PLAN_PHASES>::target(&s0, [0.0; 2]);
     solve(model, &mut data, &target, &mut base, &mut q).map_err(TaskError::initial_pose(model))?;
-    let body = match cfg.planner {
-        PlannerKind::Ezr | PlannerKind::EzrPaper => {
-            let b = Isometry3::from_parts(base.into(), UnitQuaternion::identity());
-            forward(model, &mut data, &b, &q);
-            rigid_body(model, &data, ezr_core::body::STANDARD_GRAVITY).map_err(|e| plan_err(&e))?
-        }
-        PlannerKind::PointMass => provisional,
-        PlannerKind::WholeBody => {
-            return Err(TaskError::Plan(
-                "live: the whole-body feed-forward is a table over the whole plan; use ezr, paper or point-mass".into(),
-            ));
-        }
-    };
+    if cfg.planner == PlannerKind::WholeBody {
+        return Err(TaskError::Plan(
+            "live: the whole-body feed-forward is a table over the whole plan; use ezr, paper or point-mass".into(),
+        ));
+    }
+    let body = planned_body(model, cfg, &mut data, &base, &q, provisional)?;
     let sequencer = Sequencer::new(body, params).map_err(|e| plan_err(&e))?;
     // The controller's rolling plan starts with the sequencer's phases.
     let mut planner =
