@@ -1366,6 +1366,7 @@ impl<const N: usize> Controller<N> {
         let mut velocity = IkVelocity {
             com: v(s.com.v),
             soles: [v(s.feet_velocity[0]), v(s.feet_velocity[1])],
+            base_angular: Vector3::zeros(),
         };
         if let Some(f) = s.support_foot {
             velocity.soles[f.index()] = Vector3::zeros();

@@ -473,18 +473,23 @@ fn solve_impl(
     })
 }
 
-/// Rates of an IK target (world frame): how fast its CoM and soles move. The base keeps
-/// its orientation and the soles theirs (zero angular velocity).
+/// Rates of an IK target (world frame): how fast its CoM and soles move and how fast the
+/// base turns. The soles keep their orientation (zero angular velocity).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IkVelocity {
     /// CoM velocity, m/s.
     pub com: Vector3<f64>,
     /// Sole-centre velocities `[left, right]`, m/s.
     pub soles: [Vector3<f64>; 2],
+    /// The base's angular velocity, world, rad/s (the base turns about its position, the
+    /// IK's base point; zero keeps its orientation).
+    pub base_angular: Vector3<f64>,
 }
 
 /// Joint rates (rad/s) that move the solved posture `(base_position, q)` of `target` along
-/// `velocity`: the differential IK `J [ḃ; q̇] = [ṡ_L; 0; ṡ_R; 0; ċ]` with the Jacobian of
+/// `velocity`: the differential IK `J [ḃ; q̇] = [ṡ_L; 0; ṡ_R; 0; ċ] − (what the base's
+/// turn ω alone moves: `ω × (x − b)` for the soles and the CoM, `ω` for the soles'
+/// orientation)` with the Jacobian of
 /// [`solve`], damped by `1e-6` so that a stretched leg gets bounded rates. Writes the leg
 /// joints of `qd` (rad/s; other entries untouched) and returns the base velocity (m/s).
 pub fn rates(
@@ -496,7 +501,11 @@ pub fn rates(
     q: &[f64],
     qd: &mut [f64],
 ) -> Result<Vector3<f64>, IkError> {
-    if !(velocity.com.iter().chain(velocity.soles.iter().flatten())).all(|v| v.is_finite()) {
+    if !(velocity.com.iter())
+        .chain(velocity.soles.iter().flatten())
+        .chain(velocity.base_angular.iter())
+        .all(|v| v.is_finite())
+    {
         return Err(IkError::NonFinite { field: "velocity" });
     }
     let r = residual(model, data, target, base_position, q);
@@ -514,7 +523,11 @@ pub fn rates_after_solve(
     velocity: &IkVelocity,
     qd: &mut [f64],
 ) -> Result<Vector3<f64>, IkError> {
-    if !(velocity.com.iter().chain(velocity.soles.iter().flatten())).all(|v| v.is_finite()) {
+    if !(velocity.com.iter())
+        .chain(velocity.soles.iter().flatten())
+        .chain(velocity.base_angular.iter())
+        .all(|v| v.is_finite())
+    {
         return Err(IkError::NonFinite { field: "velocity" });
     }
     let r = residual_of(model, data, target);
@@ -538,6 +551,35 @@ fn rates_from(
         rhs[k] = velocity.soles[0][k];
         rhs[6 + k] = velocity.soles[1][k];
         rhs[12 + k] = velocity.com[k];
+    }
+    // The base's turn moves every point about the base position and turns the soles:
+    // what is left for the base's translation and the joints.
+    let w = velocity.base_angular;
+    if w != Vector3::zeros() {
+        let b = (data.link_poses[0] * model.base_frame.inverse())
+            .translation
+            .vector;
+        let c = com(model, data);
+        for leg in 0..2 {
+            let s = sole_pose(model, data, leg).translation.vector;
+            let dr = Vector3::new(r[6 * leg + 3], r[6 * leg + 4], r[6 * leg + 5]);
+            let turn = log_differential(&dr)
+                * target.soles[leg]
+                    .rotation
+                    .inverse()
+                    .to_rotation_matrix()
+                    .matrix()
+                * w;
+            let dp = w.cross(&(s - b));
+            for k in 0..3 {
+                rhs[6 * leg + k] -= dp[k];
+                rhs[6 * leg + 3 + k] -= turn[k];
+            }
+        }
+        let dc = w.cross(&(c - b));
+        for k in 0..3 {
+            rhs[12 + k] -= dc[k];
+        }
     }
     let a = j.transpose() * j + SMatrix::<f64, 15, 15>::identity() * 1e-6;
     let Some(x) = a.lu().solve(&(j.transpose() * rhs)) else {

@@ -385,20 +385,38 @@ impl SimRobot {
         Ok(())
     }
 
-    /// Give the whole robot the linear velocity `v` (world, m/s): the root joint's
-    /// generalized velocity. Used to start a scenario in motion (a run on its orbit).
-    pub fn set_base_velocity(&mut self, v: [f64; 3]) {
+    /// Give the whole robot the base's linear velocity `v` (of the body frame's origin,
+    /// [`SimRobot::base_pose`], world, m/s) and angular velocity `w` (world, rad/s): the
+    /// root joint's generalized velocity (its linear part at the root body's origin, `v +
+    /// w × (root − base)`). Used to start a scenario in motion (a run on its orbit).
+    pub fn set_base_velocity(&mut self, v: [f64; 3], w: [f64; 3]) {
+        let base = self.base_pose().translation.vector;
+        let (v, w) = (Vector3::from(v), Vector3::from(w));
+        let at = |p: Vector3<f64>| v + w.cross(&(p - base));
         if let Some(h) = self.joints.first() {
             if let Some((mb, _)) = self.world.multibody_joints.get_mut(*h) {
+                let root = mb
+                    .link(0)
+                    .and_then(|l| self.world.bodies.get(l.rigid_body_handle()))
+                    .map(|b| {
+                        let p = b.position().translation;
+                        Vector3::new(p.x, p.y, p.z)
+                    })
+                    .unwrap_or(base);
+                let vr = at(root);
                 let mut gv = mb.generalized_velocity_mut();
-                for (i, x) in v.iter().enumerate() {
-                    gv[i] = *x;
+                for i in 0..3 {
+                    gv[i] = vr[i];
+                    gv[3 + i] = w[i];
                 }
             }
         }
         for lb in &self.links {
             if let Some(b) = self.world.bodies.get_mut(lb.body) {
-                b.set_linvel(Vector::new(v[0], v[1], v[2]), true);
+                let c = b.center_of_mass();
+                let vc = at(Vector3::new(c.x, c.y, c.z));
+                b.set_linvel(Vector::new(vc.x, vc.y, vc.z), true);
+                b.set_angvel(Vector::new(w.x, w.y, w.z), true);
             }
         }
     }

@@ -74,3 +74,53 @@ fn the_simulated_robot_conserves_its_linear_momentum_in_the_air() {
         );
     }
 }
+
+/// A robot started turning (`SimRobot::set_base_velocity` with an angular velocity, the
+/// joints held): its base turns at that rate, its angular momentum about the CoM is the
+/// composite inertia of ezr-rt's kinematics times the rate, and its CoM moves at the base
+/// velocity plus the rate's `ω × (c − base)`: the root joint's generalized velocity is
+/// taken at the root body's origin, world axes.
+#[test]
+fn a_robot_started_turning_has_the_composite_inertias_angular_momentum() {
+    use ezr_rt::kinematics::{KinematicsData, centroidal_inertia, com, forward};
+    use nalgebra::Vector3;
+    let model = RobotModel::default_robot().unwrap();
+    let dt = 0.001;
+    let gains = ServoGains {
+        kp: 20000.0,
+        kd: 200.0,
+        max_torque: 400.0,
+        rate_feedforward: 1.0,
+    };
+    let base = Isometry3::translation(0.0, 0.0, 3.0);
+    let q = model.flexed_knees(0.6);
+    let mut sim = SimRobot::new(&model, &base, &q, gains, dt).unwrap();
+    let (v, w) = (Vector3::new(1.0, 0.0, 0.5), Vector3::new(0.4, -1.5, 0.2));
+    sim.set_base_velocity([v.x, v.y, v.z], [w.x, w.y, w.z]);
+    let mut data = KinematicsData::new(&model);
+    forward(&model, &mut data, &base, &q);
+    let l = centroidal_inertia(&model, &data) * w;
+    let c0 = com(&model, &data);
+    let vc = v + w.cross(&(c0 - base.translation.vector));
+    let m0 = sim.measure();
+    sim.step(&q).unwrap();
+    let m1 = sim.measure();
+    let (_, wm) = sim.base_velocity();
+    for i in 0..3 {
+        assert!((wm[i] - w[i]).abs() < 0.02, "ω[{i}]: {} vs {}", wm[i], w[i]);
+        let lm = m1.angular_momentum[i];
+        assert!(
+            (lm - l[i]).abs() < 0.03 * l.amax(),
+            "L[{i}]: {lm} vs {}",
+            l[i]
+        );
+        // The CoM's velocity over the step, less gravity's half step.
+        let g = if i == 2 {
+            -0.5 * ezr_core::body::STANDARD_GRAVITY * dt
+        } else {
+            0.0
+        };
+        let vm = (m1.com[i] - m0.com[i]) / dt;
+        assert!((vm - vc[i] - g).abs() < 0.01, "v_c[{i}]: {vm} vs {}", vc[i]);
+    }
+}

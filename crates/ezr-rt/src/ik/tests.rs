@@ -70,6 +70,7 @@ fn rates_match_the_difference_of_two_solutions() {
     let v = IkVelocity {
         com: Vector3::new(0.8, -0.1, -0.3),
         soles: [Vector3::new(1.5, 0.0, 0.4), Vector3::zeros()],
+        base_angular: Vector3::zeros(),
     };
     let mut qd = vec![0.0; model.nq];
     let bd = rates(&model, &mut data, &target, &v, &base, &q, &mut qd).unwrap();
@@ -88,4 +89,47 @@ fn rates_match_the_difference_of_two_solutions() {
     }
     assert!(((b2 - base) / dt - bd).amax() < 1e-3);
     assert!(qd.iter().any(|v| v.abs() > 0.5), "the legs move");
+}
+
+/// With the base turning, the rates against two IK solutions whose base orientations
+/// differ by `ω dt` (applied in the world frame): the legs counter-rotate so that the
+/// soles and the CoM move as asked (here: not at all but one foot).
+#[test]
+fn rates_with_a_turning_base_match_the_difference_of_two_solutions() {
+    let model = RobotModel::default_robot().unwrap();
+    let mut data = KinematicsData::new(&model);
+    let mut q = model.flexed_knees(0.8);
+    let mut base = Vector3::new(0.0, 0.0, 0.75);
+    let mut target = IkTarget {
+        com: Vector3::new(0.01, -0.02, 0.72),
+        base_rotation: UnitQuaternion::from_euler_angles(0.02, 0.06, 0.1),
+        soles: [
+            Isometry3::translation(0.05, 0.09, 0.03),
+            Isometry3::translation(0.0, -0.09, 0.0),
+        ],
+    };
+    solve(&model, &mut data, &target, &mut base, &mut q).unwrap();
+    let v = IkVelocity {
+        com: Vector3::new(0.3, 0.0, 0.1),
+        soles: [Vector3::new(0.5, 0.0, 0.2), Vector3::zeros()],
+        base_angular: Vector3::new(0.4, -1.2, 0.3),
+    };
+    let mut qd = vec![0.0; model.nq];
+    let bd = rates(&model, &mut data, &target, &v, &base, &q, &mut qd).unwrap();
+    let dt = 1e-5;
+    let (mut b2, mut q2) = (base, q.clone());
+    target.com += v.com * dt;
+    target.soles[0].translation.vector += v.soles[0] * dt;
+    target.base_rotation =
+        UnitQuaternion::from_scaled_axis(v.base_angular * dt) * target.base_rotation;
+    solve(&model, &mut data, &target, &mut b2, &mut q2).unwrap();
+    for i in 0..model.nq {
+        let fd = (q2[i] - q[i]) / dt;
+        assert!(
+            (fd - qd[i]).abs() < 1e-3 * (1.0 + fd.abs()),
+            "q[{i}]: {fd} vs {}",
+            qd[i]
+        );
+    }
+    assert!(((b2 - base) / dt - bd).amax() < 1e-3);
 }
