@@ -288,20 +288,21 @@ def test_readme_robots_table_physics_cells_are_true():
             assert cell == want, (name, scenario, cell, want)
 
 
-def test_on_talos_the_run_meets_its_zmp_com_and_placement_targets():
-    """The tracking issue's run targets for the ZMP, the CoM and the foot placement on a
-    robot we did not make (the balanced torso, the foot holding its centre of pressure, the
-    lift-off placement: see the README). Its tipping target (1 %) is not met: 1.1 % of the
-    loaded support samples at the sole's edge (19 of 1808). 13 of them are the first
-    landing after the run's start in mid-air (its injected state has the torso 3.5° less
-    pitched and 2 kg·m²/s more pitch momentum than every later flight), 5 the second
-    landing, 1 a lift-off: the later strides have 1 in about 1450."""
+def test_on_talos_the_run_meets_its_zmp_tipping_com_and_placement_targets():
+    """The tracking issue's run targets at their values on a robot we did not make (the
+    balanced torso, the foot holding its centre of pressure, the lift-off placement: see
+    the README), default control: ZMP error RMS at most 20 mm (measured 15.4), at most 1 %
+    of the loaded support samples at the sole's edge (0.2 %, 3 of about 1800), CoM error
+    RMS at most 10 mm (5.5), every touchdown within 2 cm of its foothold (0.37 cm). The
+    tipping read 1.1 % (19 samples, 13 of them on the toes in the first landing) before the
+    run's start in the air carried the plan's angular momentum (README, "The run's
+    start")."""
     m = ezr.simulate("run", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"] and m["flights"] == m["flights_planned"] and m["touchdowns_missed"] == 0
-    assert m["zmp_error_rms_m"] <= 0.020  # measured 16.0 mm (66.8 upright, before)
-    assert m["com_error_rms_m"] <= 0.010  # measured 5.6 mm
-    assert m["touchdown_placement_error_max_m"] <= 0.02  # measured 0.6 cm
-    assert m["tipping_fraction"] > 0.01  # measured 1.1 %
+    assert m["zmp_error_rms_m"] <= 0.020
+    assert m["com_error_rms_m"] <= 0.010
+    assert m["touchdown_placement_error_max_m"] <= 0.02
+    assert m["tipping_fraction"] <= 0.01
 
 
 @pytest.mark.parametrize("scenario", ["jump", "hop"])

@@ -140,7 +140,8 @@ impl Stance {
     /// With the margin the ramp stops at it, the rest of the correction is left to the next
     /// strides' foot placement, and the run tips in 0.5 % and 0.7 % of its stance (Talos
     /// 1.7 %; 0.4, 0.6 and 1.1 % since its landing servos release over `kd / kp`,
-    /// [`Config::landing_release`]), its ZMP and CoM errors within 0.1 mm. (Measured first with the run's
+    /// [`Config::landing_release`]; 0.8, 0.9 and 0.2 % since its start in the air has the
+    /// plan's angular momentum, [`prepare`]), its ZMP and CoM errors within 0.1 mm. (Measured first with the run's
     /// re-shoot still on: 6.7, 4.7 and 3.7 % → 0.7, 0.7 and 1.8 %.) The jumps and hops,
     /// whose ZMP stays near the sole's centre, do not change.
     pub fn plan_polygon(&self, margin: f64) -> SupportPolygon {
@@ -457,7 +458,8 @@ pub struct Config {
     /// single tick at the switch threw the centre of pressure to the heel in most of
     /// Talos's stances. Measured (ZMP error RMS mm, tipping; at once → `kd / kp`): shipped
     /// 13.6, 0.5 % → 13.1, 0.4 %; second 11.0, 0.7 % → 10.2, 0.6 %; Talos 17.6, 1.7 % →
-    /// 16.0, 1.1 % (the CoM errors within 0.1 mm). A release as long as the landing time
+    /// 16.0, 1.1 % (the CoM errors within 0.1 mm; before the run's start had the plan's
+    /// angular momentum, [`prepare`]). A release as long as the landing time
     /// leaves the run's 0.2 s stance soft throughout: 17.7 mm, 6.4 % (shipped). The jumps
     /// and the hops keep the longer one: at `kd / kp` their ZMP errors rise (the shipped
     /// robot's jump 4.7 → 6.9 mm, hop 5.2 → 8.9).
@@ -1065,6 +1067,10 @@ pub struct Start {
     pub base: Vector3<f64>,
     /// Base linear velocity of the start, world, m/s.
     pub base_velocity: Vector3<f64>,
+    /// Base angular velocity of the start, world, rad/s: zero, but for a run (it starts in
+    /// the air) with a balanced torso the torso's planned rate (see [`prepare`]), so that
+    /// the whole robot has the plan's angular momentum, which a flight keeps.
+    pub base_angular_velocity: Vector3<f64>,
     /// Flights in the whole plan.
     pub flights_planned: usize,
     /// Every leg joint's range over the whole plan (see [`feasibility`]).
@@ -1184,12 +1190,27 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
     }
     // A run starts in the air on its orbit, its legs moving (a jump or a hop starts at
     // rest, and all this is zero): the joints at their planned rates and the base at the
-    // velocity that gives the planned CoM velocity.
+    // velocity that gives the planned CoM velocity. With a balanced torso the base turns
+    // at the table's rate one gait cycle later, where the run is periodic (the table's
+    // first cycle still settles from upright): a flight keeps the whole robot's angular
+    // momentum, and with the torso still the swing legs' momentum is uncancelled (on
+    // Talos 2 kg·m²/s of roll and pitch more than in every later flight: its first
+    // landing on the toe). The torso starts upright: started at the table's tilt as well,
+    // the tipping was the same and the torso's pitch excursion 2 degrees larger.
+    let base_angular = match (attitude.as_ref(), start_ticks > 0) {
+        (Some(a), true) => {
+            let tick = s0.tick + balance_cycle(cfg).map_or(0, |c| c as u64);
+            let (r0, r1) = (a.at(tick), a.at(tick + 1));
+            (r1 * r0.inverse()).scaled_axis() / cfg.dt
+        }
+        _ => Vector3::zeros(),
+    };
     let mut qd = vec![0.0; model.nq];
     let v3 = |p: [f64; 3]| Vector3::new(p[0], p[1], p[2]);
     let v0 = IkVelocity {
         com: v3(s0.com.v),
         soles: [v3(s0.feet_velocity[0]), v3(s0.feet_velocity[1])],
+        base_angular,
     };
     let base_velocity = rates(model, &mut data, &target, &v0, &base, &q, &mut qd)
         .map_err(TaskError::initial_pose(model))?;
@@ -1200,6 +1221,7 @@ pub fn prepare(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         qd,
         base,
         base_velocity,
+        base_angular_velocity: base_angular,
         flights_planned,
         joint_ranges,
         feedforward,
@@ -1282,6 +1304,7 @@ fn prepare_live(model: &RobotModel, cfg: &Config) -> Result<Start, TaskError> {
         q,
         base,
         base_velocity: Vector3::zeros(),
+        base_angular_velocity: Vector3::zeros(),
         flights_planned: 0,
         joint_ranges: Vec::new(),
         feedforward: None,

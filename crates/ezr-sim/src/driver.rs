@@ -173,8 +173,8 @@ impl<'m> SimDriver<'m> {
         }
         let mut sim = SimRobot::new(model, &start.base_pose(), &start.q, cfg.servo, cfg.dt)
             .map_err(|e| DriverError::Scenario(ScenarioError::Sim(e)))?;
-        let v = start.base_velocity;
-        sim.set_base_velocity([v.x, v.y, v.z]);
+        let (v, w) = (start.base_velocity, start.base_angular_velocity);
+        sim.set_base_velocity([v.x, v.y, v.z], [w.x, w.y, w.z]);
         sim.set_joint_velocities(&start.qd);
         let meas = sim.measure();
         let n = model.nq;

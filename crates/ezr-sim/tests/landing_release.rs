@@ -103,8 +103,10 @@ fn releasing_the_landing_servos_gradually_brings_the_zmp_closer_to_the_plan() {
 /// constant `kd / kp` (`Config::landing_release`), not in one tick: switched at once, the
 /// stiffness step on a leg with the landing's position error threw the centre of pressure
 /// towards the sole's edge for a tick (the heel in most of Talos's stances). Measured, the
-/// largest ZMP error against the plan: 123.6 → 60.2 mm on the shipped robot, 102.9 → 49.2
-/// on the second (Talos's run tipping 1.7 → 1.1 %, not checked here).
+/// largest ZMP error against the plan after the landing windows (where the release acts):
+/// 113.4 → 23.2 mm on the shipped robot, 92.4 → 17.4 on the second (over the whole run,
+/// before the run started with the plan's angular momentum: 123.6 → 60.2 and 102.9 →
+/// 49.2; Talos's run tipping 1.7 → 1.1 %, not checked here).
 #[test]
 fn the_runs_landing_servos_release_over_the_servos_time_constant() {
     for file in ["ezr_biped.toml", "ezr_small.toml"] {
@@ -118,17 +120,44 @@ fn the_runs_landing_servos_release_over_the_servos_time_constant() {
         );
         let mut off = on;
         off.landing_release = 0.0;
+        // The largest ZMP error over the loaded stance samples from the end of each
+        // landing window on, where the release acts (the first landing's own error at
+        // touchdown is the mid-air start's: see `the_run_starts_in_the_air_with_the_plans_
+        // angular_momentum`).
         let worst = |c: &Config| {
-            let me = simulate(&m, c).unwrap().0;
+            let (me, r) = simulate(&m, c).unwrap();
             assert!(
                 !me.fell && me.flights == me.flights_planned,
                 "{file}: {me:?}"
             );
-            me.tracking.zmp_error_max_m.unwrap()
+            let tds: Vec<f64> = me
+                .tracking
+                .touchdowns
+                .iter()
+                .filter_map(|t| t.measured_t)
+                .collect();
+            let weight = m.mass * ezr_core::body::STANDARD_GRAVITY;
+            r.iter()
+                .filter(|x| x.support_foot.is_some())
+                .filter(|x| {
+                    let fz = x.measured.feet[0].force_z + x.measured.feet[1].force_z;
+                    fz >= ezr_sim::tracking::TRACKED_SUPPORT_SHARE * weight
+                })
+                .filter(|x| {
+                    tds.iter()
+                        .rev()
+                        .find(|&&td| td <= x.t)
+                        .is_some_and(|td| x.t - td >= c.landing_time)
+                })
+                .filter_map(|x| {
+                    let (z, zr) = (x.measured.zmp?, x.zmp_ref?);
+                    Some((z[0] - zr[0]).hypot(z[1] - zr[1]))
+                })
+                .fold(0.0, f64::max)
         };
         let (a, b) = (worst(&on), worst(&off));
         assert!(
-            a <= 0.08 && b > 0.1,
+            a <= 0.03 && b > 3.0 * a,
             "{file}: ZMP error max {a} m, {b} m switched at once"
         );
     }

@@ -1,9 +1,8 @@
-//! The tracking issue's targets, with the default control, where they are met: each
+//! The tracking issue's targets on both shipped robots, with the default control: each
 //! assertion is one target at its value (ZMP error RMS at most 10 mm in the jump and the
 //! hop, CoM error RMS at most 5 mm, tipping at most 1 %, foot placement at most 2 cm, no
-//! fall), the run's ZMP (20 mm), tipping (1 %) and CoM (10 mm) too. The one not met
-//! (Talos's run tipping, 1.1 %) is in the README and in `python/tests/test_robots.py`,
-//! not here. Talos: `python/tests/test_robots.py`.
+//! fall), the run's ZMP (20 mm), tipping (1 %) and CoM (10 mm) too. Talos's (all met):
+//! `python/tests/test_robots.py`.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, Torso, simulate};
 
@@ -148,15 +147,16 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
         assert_eq!(mon.flights, mon.flights_planned);
         let a = &mon.tracking;
         assert_eq!(a.touchdowns_missed, 0);
-        // Measured: CoM 6.8 mm, placement 0.5 cm on the shipped robot; 5.2 mm, 0.4 cm on
-        // the second.
+        // Measured: CoM 6.9 mm, placement 0.36 cm on the shipped robot; 5.2 mm, 0.27 cm
+        // on the second.
         assert!(a.com_error_rms_m.unwrap() <= 0.010, "{file}: {a:?}");
         assert!(
             a.touchdown_placement_error_max_m.unwrap() <= 0.02,
             "{file}: {a:?}"
         );
-        // The ZMP (RMS at most 20 mm) and tipping (at most 1 %) targets: measured 13.1 mm,
-        // 0.4 % and 10.2 mm, 0.6 % (see
+        // The ZMP (RMS at most 20 mm) and tipping (at most 1 %) targets: measured 13.9 mm,
+        // 0.8 % and 10.9 mm, 0.9 % (0.4 and 0.6 % before the run's start in the air had
+        // the plan's angular momentum: its first landing is now on the heel; see
         // `the_runs_zmp_follows_its_plan_with_a_balanced_torso_and_feet_that_hold_it` and
         // `the_runs_plan_keeps_its_zmp_off_the_soles_edge_and_the_foot_flat`).
         assert!(a.zmp_error_rms_m.unwrap() <= 0.02, "{file}: {a:?}");
@@ -170,7 +170,7 @@ fn the_run_lands_where_the_plan_puts_its_feet_and_keeps_its_com_within_10_mm() {
 /// the commanded motion's pitch momentum ran from −7 to +9 kg·m²/s within each stance of
 /// the shipped robot (the legs' swing, recomputed from the joint references), which no
 /// centre of pressure on the plan's ZMP can give. Measured with the default control (ZMP
-/// error RMS mm, speed of the designed): 13.1, 1.00 (shipped) and 10.2, 1.00 (second);
+/// error RMS mm, speed of the designed): 13.9, 1.00 (shipped) and 10.9, 1.00 (second);
 /// upright 57.9, 0.87 and 47.3, 0.87; without the foot torque control 85.6, 0.93 and 63.1,
 /// 0.92.
 #[test]

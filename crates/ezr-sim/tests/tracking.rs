@@ -135,3 +135,51 @@ fn the_simulated_angular_momentum_is_conserved_in_flight() {
         .fold(0.0, f64::max);
     assert!(spread > 0.5, "{spread}");
 }
+
+/// Regression: the run, started in the air on its orbit, flew its first flight with the
+/// swing legs' angular momentum uncancelled (the torso held still while its balanced table
+/// turns it): the shipped robot's first flight carried −1.47 kg·m²/s of roll and 4.13 of
+/// pitch, every later flight within ±0.2 and 2.4 to 2.8 (Talos: −1.98 and 6.05 against
+/// ±0.3 and 3.8 to 4.1, its first landing on the toe, 13 samples at the sole's edge). The
+/// start's base now turns at the table's rate one gait cycle on, so the simulated robot's
+/// roll and pitch momentum at its first tick is the plan's there: recomputed here from two
+/// IK postures of the plan one tick apart (`momentum::momentum`).
+#[test]
+fn the_run_starts_in_the_air_with_the_plans_angular_momentum() {
+    use ezr_rt::control::Controller;
+    use ezr_rt::ik::solve;
+    use ezr_rt::kinematics::KinematicsData;
+    use ezr_rt::momentum::momentum;
+    use ezr_rt::task::{PLAN_PHASES, balance_cycle};
+    let model = RobotModel::default_robot().unwrap();
+    let cfg = Config::for_robot(Scenario::Run, &model).unwrap();
+    let start = prepare(&model, &cfg).unwrap();
+    let att = start.attitude.as_ref().unwrap();
+    // The plan's momentum one cycle after the start tick, from its IK postures.
+    let mut p = start.planner;
+    for _ in 0..balance_cycle(&cfg).unwrap() {
+        p.advance([0.0; 2]).unwrap();
+    }
+    let (mut base, mut q) = (start.base, start.q.clone());
+    let mut posture = |s: &ezr_core::Sample| {
+        let mut t = Controller::<PLAN_PHASES>::target(s, [0.0; 2]);
+        t.base_rotation = att.at(s.tick);
+        let mut d = KinematicsData::new(&model);
+        solve(&model, &mut d, &t, &mut base, &mut q).unwrap();
+        d
+    };
+    let a = posture(p.current());
+    p.advance([0.0; 2]).unwrap();
+    let b = posture(p.current());
+    let planned = momentum(&model, &a, &b, cfg.dt);
+    let (_, r) = simulate(&model, &cfg).unwrap();
+    let l = r[0].measured.angular_momentum;
+    for i in 0..2 {
+        assert!(
+            (l[i] - planned[i]).abs() < 0.3,
+            "L[{i}]: simulated {} against planned {}",
+            l[i],
+            planned[i]
+        );
+    }
+}
