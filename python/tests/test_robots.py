@@ -332,9 +332,11 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     and 6.1), the turn's measured path heading change within 10 % of the commanded (0.67
     rad for 0.67), the stop settled, both jumps flown within 10 % of
     their flight time (0.116 s), ended standing on both feet, every touchdown within 2 cm
-    of its foothold, the whole timeline's CoM error RMS at most 10 mm. Its ZMP error RMS
-    and tipping (over support and stand samples; the jump's span 21.0 mm, 2.5 %, CoM
-    7.3 mm) miss the targets, as on the shipped robots."""
+    of its foothold, the whole timeline's CoM error RMS at most 10 mm, and the jump
+    command's span (standing to standing) within the jump's targets: ZMP error RMS at most
+    10 mm (9.1), tipping at most 1 % (0.1), CoM error RMS at most 5 mm (3.3; before the
+    stands' load split 21.0 mm, 2.5 %, 7.3 mm). The runs' ZMP error RMS and tipping miss
+    their targets, as on the shipped robots."""
     m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"] and m["touchdowns_missed"] == 0
@@ -357,5 +359,8 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
         if c["gait"] == "jump":
             assert c["flights"] == c["count"] == 2, c
             assert c["measured_flight_time_s"] == pytest.approx(c["flight_time"], rel=0.1), c
+            assert c["zmp_error_rms_m"] <= 0.010, c
+            assert c["tipping_fraction"] <= 0.01, c
+            assert c["com_error_rms_m"] <= 0.005, c
     assert m["touchdown_placement_error_max_m"] <= 0.02
     assert m["com_error_rms_m"] <= 0.010

@@ -104,6 +104,40 @@ pub struct FootTorqueControl {
     pub limit: f64,
 }
 
+/// Load split control of a stand (Kajita et al., "Biped walking stabilization based on
+/// linear inverted pendulum tracking", IROS 2010, foot force difference control): both
+/// feet on the ground carry the weight in a split the servos' postures set, not the
+/// plan's, and a foot the plan lifts next may still carry a fifth of it (the shipped
+/// robot's left foot 126 N of 545 at the end of the commanded jump's shift, the stance
+/// sole's edge loaded for 70 ms after it lifted). The split that puts the two feet's ZMP
+/// at the stand's target (the point's place between the real soles) is held by the
+/// difference `Δz` of the feet's heights (left up by `Δz / 2`, right down), changed at
+/// the force-difference error over the legs' stiffness times `time_constant` (the legs'
+/// vertical stiffness at each tick's posture, from `servo_kp` and the leg Jacobians), so
+/// the error decays over `time_constant`. Outside stands `Δz` leaks away over `leak` on
+/// the feet not in support.
+///
+/// [`crate::task::Config::scaled`] sets `time_constant` to the servos' own `kd / kp` (as
+/// the run's landing release: the loop no faster than the servo acts). Measured on the
+/// example command timeline (ZMP error RMS mm, tipping, CoM error RMS mm over its jumps'
+/// span; shipped, second robot, Talos): off 20.8, 1.0 %, 7.5 (shipped); 0.05 s 11.7,
+/// 0.1 %, 4.3; 8.8, 0.1 %, 3.2; 10.9, 0.1 %, 3.7; `kd / kp` (0.01 s on the shipped robot)
+/// 9.5, 0.1 %, 3.6; 7.5, 0.2 %, 2.9; 9.1, 0.1 %, 3.3. Faster still (0.005 s) read 0.2-0.5
+/// mm lower, slower (0.1, 0.2 s) higher. `leak` (1 s) and `limit` (2 cm) are chosen, not
+/// measured against others.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StandSplit {
+    /// Time constant of the split's error, s (0 disables).
+    pub time_constant: f64,
+    /// The servos' stiffness `kp`, N·m/rad (each leg joint's; set with
+    /// [`crate::task::Config::servo`]).
+    pub servo_kp: f64,
+    /// Time constant of `Δz`'s return to 0, s (> 0).
+    pub leak: f64,
+    /// Largest `|Δz|`, m.
+    pub limit: f64,
+}
+
 /// Stabilizer gains of the support phase.
 ///
 /// The "measured" figures in these settings' docs were each taken when the setting was
@@ -177,6 +211,8 @@ pub struct ControlGains {
     /// `ω (k − 1)`: the default 2 decays it with the pendulum's own time `1 / ω`, derived,
     /// not swept; 0 disables it.
     pub rest_dcm_gain: f64,
+    /// Load split control of stands.
+    pub stand_split: StandSplit,
     /// Start each support phase of a periodic gait (one with an orbit target: running)
     /// from the measured CoM state, so that the planner's deadbeat stride correction acts
     /// on the robot (see `Planner::advance_with`).
@@ -378,6 +414,13 @@ impl Default for ControlGains {
             // The default robot's (see `FootTorqueControl`): its servos' kp / kd = 20000 /
             // 200, its pendulum time, its landing time.
             rest_dcm_gain: 2.0,
+            // The default robot's servos' kp and kd / kp (see `StandSplit`).
+            stand_split: StandSplit {
+                time_constant: 0.01,
+                servo_kp: 20000.0,
+                leak: 1.0,
+                limit: 0.02,
+            },
             rest_foot: FootTorqueControl {
                 rate: 100.0,
                 time_constant: DEFAULT_PENDULUM_TIME,
@@ -413,6 +456,40 @@ pub struct Feedback {
     /// Each foot's centre of pressure `[left, right]` in its sole frame (x forward, y
     /// left, m; `None` unloaded), from the foot wrenches.
     pub foot_cop: [Option<[f64; 2]>; 2],
+}
+
+/// Vertical stiffness (N/m) of leg `leg`'s sole against the base at the posture whose
+/// forward kinematics `data` holds, each of its joints servoed at `kp` (N·m/rad): the
+/// joints' compliances in series, `1 / Σ_j (a_j × (s − p_j))_z² / kp`; 0 for `kp` ≤ 0.
+pub fn leg_vertical_stiffness(
+    model: &RobotModel,
+    data: &KinematicsData,
+    leg: usize,
+    kp: f64,
+) -> f64 {
+    let Some(l) = model.legs.get(leg) else {
+        return 0.0;
+    };
+    if !(kp > 0.0) {
+        return 0.0;
+    }
+    let sole = (data.link_poses[l.foot_link] * l.sole_in_foot())
+        .translation
+        .vector;
+    let mut compliance = 0.0;
+    for &qi in &l.q {
+        let jt = &model.joints[model.q_joints[qi]];
+        let Some(axis) = jt.axis else { continue };
+        let frame = data.link_poses[jt.parent] * jt.origin;
+        let a = frame.rotation * axis.into_inner();
+        let dz = a.cross(&(sole - frame.translation.vector)).z;
+        compliance += dz * dz / kp;
+    }
+    if compliance > 0.0 {
+        1.0 / compliance
+    } else {
+        0.0
+    }
 }
 
 /// Joint torques (N·m, into the leg's entries of `tau`) with which leg `leg` carries the
@@ -597,6 +674,9 @@ pub struct Controller<const N: usize> {
     ankle_int: [f64; 2],
     /// The stand's foot torque control's integrals, per leg and ankle joint.
     stand_ankle_int: [[f64; 2]; 2],
+    /// The stand's load split: left sole's height less the right's offset, m
+    /// ([`StandSplit`]).
+    split_dz: f64,
     /// The angular-trajectory stabilizer's integral of the tilt error (tan θ · 1, support
     /// axes; see [`AngularStabilizer`]).
     tilt_int: [f64; 2],
@@ -645,6 +725,7 @@ impl<const N: usize> Controller<N> {
             gait: None,
             ankle_int: [0.0; 2],
             stand_ankle_int: [[0.0; 2]; 2],
+            split_dz: 0.0,
             tilt_int: [0.0; 2],
             to_rest: false,
             since_touchdown: f64::INFINITY,
@@ -827,6 +908,42 @@ impl<const N: usize> Controller<N> {
             let int = &mut self.stand_ankle_int[leg];
             ankle_integrate(model, &self.data, l, &want, &g, dt, int, tau);
         }
+    }
+
+    /// The stand's load split ([`StandSplit`]): updates `split_dz` from this tick's feet
+    /// forces against the split that puts their ZMP at `target` (world x-y, m) between the
+    /// real soles, the legs' stiffness from the posture in `self.data`.
+    fn stand_split(&mut self, model: &RobotModel, feedback: &Feedback, target: [f64; 2], dt: f64) {
+        let g = self.gains.stand_split;
+        let [fl, fr] = feedback.foot_force;
+        let (pl, pr) = (
+            feedback.soles[0].translation.vector,
+            feedback.soles[1].translation.vector,
+        );
+        let d = [pr.x - pl.x, pr.y - pl.y];
+        let len2 = d[0] * d[0] + d[1] * d[1];
+        let k = (0..2)
+            .map(|leg| leg_vertical_stiffness(model, &self.data, leg, g.servo_kp))
+            .sum::<f64>();
+        if !(g.time_constant > 0.0 && len2 > 0.0 && k > 0.0 && fl >= 0.0 && fr >= 0.0) {
+            return self.leak_split(dt);
+        }
+        // The right foot's share of the weight that puts the ZMP at the target.
+        let right =
+            (((target[0] - pl.x) * d[0] + (target[1] - pl.y) * d[1]) / len2).clamp(0.0, 1.0);
+        let e = (fl - fr) - (fl + fr) * (1.0 - 2.0 * right);
+        // Δz moves (fl − fr) by −(k_l + k_r) Δz / 2.
+        let dz = self.split_dz + dt * 2.0 * e / (k * g.time_constant)
+            - dt / g.leak.max(dt) * self.split_dz;
+        if dz.is_finite() {
+            self.split_dz = dz.clamp(-g.limit, g.limit);
+        }
+    }
+
+    /// `split_dz` leaking away over [`StandSplit::leak`].
+    fn leak_split(&mut self, dt: f64) {
+        let leak = self.gains.stand_split.leak.max(dt);
+        self.split_dz -= (dt / leak).min(1.0) * self.split_dz;
     }
 
     /// The foot torque control's target in a support at rest ([`ControlGains::rest_dcm_gain`]):
@@ -1235,6 +1352,15 @@ impl<const N: usize> Controller<N> {
             // stands existed, the CoM target followed the measured height down: a standing
             // robot sank 25 cm in a second.)
             target.base_rotation = self.torso_target(feedback, s.tick, s.heading);
+            match (s.zmp, s.com_support) {
+                (Some(z), Some(rel)) => {
+                    let o = [s.com.p[0] - rel.p[0], s.com.p[1] - rel.p[1]];
+                    let ground = s.com.p[2] - rel.p[2];
+                    let t = self.dcm_target(&s, feedback, ground, [o[0] + z[0], o[1] + z[1]]);
+                    self.stand_split(model, feedback, t, dt);
+                }
+                _ => self.leak_split(dt),
+            }
         } else {
             // Flight: the base attitude is free. Solve with the measured one so that the
             // feet are commanded level, and let the feet follow the base's yaw: commanding a
@@ -1259,6 +1385,16 @@ impl<const N: usize> Controller<N> {
             for (f, sole) in target.soles.iter_mut().enumerate() {
                 let turn = s.feet_yaw[f] - s.heading;
                 sole.rotation = about_z(yaw + turn);
+            }
+        }
+        // The stand's load split (see `StandSplit`), leaking away outside stands; the
+        // stance sole stays where it is.
+        if s.phase != Some(ezr_core::plan::PhaseLabel::Stand) {
+            self.leak_split(dt);
+        }
+        for (leg, sign) in [(0, 0.5), (1, -0.5)] {
+            if s.support_foot.map(|f| f.index()) != Some(leg) {
+                target.soles[leg].translation.z += sign * self.split_dz;
             }
         }
         // Swing feet: the servos lag a leg that accelerates (a few mm at the foot, enough to

@@ -583,6 +583,15 @@ impl Config {
         c.control.force.limit *= sim.length;
         c.control.force.rate *= sim.time;
         c.control.force.time_constant *= sim.time;
+        // The stand's load split: the servos' stiffness and own time constant `kd / kp`
+        // (see `StandSplit`), its leak and limit scaled.
+        let split = &mut c.control.stand_split;
+        split.servo_kp = c.servo.kp;
+        if split.time_constant > 0.0 && c.servo.kp > 0.0 {
+            split.time_constant = c.servo.kd / c.servo.kp;
+        }
+        split.leak *= sim.time;
+        split.limit *= sim.length;
         c
     }
 

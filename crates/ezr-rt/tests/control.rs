@@ -804,3 +804,38 @@ fn a_turning_sample_turns_the_torso_and_the_soles_in_the_ik_target() {
     }
     assert_eq!(t.com, straight.com);
 }
+
+/// The legs' vertical stiffness for the stand's load split (`leg_vertical_stiffness`)
+/// against a finite difference of the forward kinematics: each joint's compliance `1/kp`
+/// times the square of the sole's vertical motion per radian, in series.
+#[test]
+fn leg_vertical_stiffness_is_the_joints_compliances_in_series() {
+    use ezr_rt::control::leg_vertical_stiffness;
+    let m = robot();
+    let q = m.flexed_knees(0.6);
+    let base = Isometry3::translation(0.0, 0.0, 0.8);
+    let mut data = KinematicsData::new(&m);
+    forward(&m, &mut data, &base, &q);
+    let kp = 20000.0;
+    for leg in 0..2 {
+        let z0 = sole_pose(&m, &data, leg).translation.z;
+        let mut compliance = 0.0;
+        for &qi in &m.legs[leg].q {
+            let mut q2 = q.clone();
+            q2[qi] += 1e-7;
+            let mut d2 = KinematicsData::new(&m);
+            forward(&m, &mut d2, &base, &q2);
+            let dz = (sole_pose(&m, &d2, leg).translation.z - z0) / 1e-7;
+            compliance += dz * dz / kp;
+        }
+        let k = leg_vertical_stiffness(&m, &data, leg, kp);
+        assert!(
+            (k * compliance - 1.0).abs() < 1e-4,
+            "leg {leg}: {k} N/m against {}",
+            1.0 / compliance
+        );
+        // Bent knees: a finite, positive stiffness; none without servos.
+        assert!(k > 1e4 && k.is_finite());
+        assert_eq!(leg_vertical_stiffness(&m, &data, leg, 0.0), 0.0);
+    }
+}

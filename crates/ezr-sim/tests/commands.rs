@@ -9,14 +9,15 @@
 //! 0.76 on the shipped robot, 0.93 for 0.92 on the second; live 0.68 for 0.67 and 0.85 for 0.84), the stop settled, the jump's
 //! two flights measured within 10 % of the commanded flight time, ending standing on both
 //! feet, the CoM (of the whole timeline and of each run command) and the touchdowns
-//! tracked as the tracking issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm).
-//! Not checked here because they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping
-//! ≤ 1 % (measured over the whole timeline's support and stand samples 21.4 mm / 2.0 % on
-//! the shipped robot, 17.2 mm / 4.6 % on the second, live 19.7 / 1.8 % and 17.2 / 2.7 %;
-//! the turning span 24.2 mm / 2.9 %), and the jump's targets (ZMP RMS ≤ 10 mm, CoM RMS ≤
-//! 5 mm, tipping ≤ 1 %: its commanded span reads 20.8 mm, 7.5 mm, 1.0 % on the shipped
-//! robot; its tipping swings with small changes upstream, 0.8 to 7.1 % over versions and
-//! robots). Per
+//! tracked as the tracking issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm),
+//! and the jump command's span (from standing to standing) as it asks of a jump (ZMP RMS
+//! ≤ 10 mm, tipping ≤ 1 %, CoM RMS ≤ 5 mm, placement ≤ 2 cm; measured 9.5 mm, 0.1 %, 3.6
+//! mm on the shipped robot, 7.5, 0.2 %, 2.9 on the second; live 6.5 and 6.3 mm). Not
+//! checked here because they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 %
+//! (measured over the whole timeline's support and stand samples 16.6 mm / 1.5 % on the
+//! shipped robot, 13.1 mm / 1.5 % on the second; the turning span 24.2 mm / 2.9 %, the
+//! stop's 25.2 mm / 4.2 %). Tipping swings with small changes upstream (the jump's span
+//! read 0.8 to 7.1 % over versions and robots before the stands' load split). Per
 //! stance on the shipped robot the ZMP error RMS grows with the speed: 16-24 mm up to
 //! 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm in the landing
 //! stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`) reads 24.2 mm
@@ -80,6 +81,16 @@ fn check(model: &RobotModel, live: bool) {
                     "{name}: {c:?}"
                 );
                 assert!(c.transition_s.is_some(), "{name}: {c:?}");
+                // The tracking issue's jump targets over the command's span (from standing
+                // to standing: the shift onto one foot, the balance, both jumps).
+                let t = &c.tracking;
+                assert!(t.zmp_error_rms_m.unwrap() <= 0.010, "{name}: {t:?}");
+                assert!(t.tipping_fraction.unwrap() <= 0.01, "{name}: {t:?}");
+                assert!(t.com_error_rms_m.unwrap() <= 0.005, "{name}: {t:?}");
+                assert!(
+                    t.touchdown_placement_error_max_m.unwrap() <= 0.02,
+                    "{name}: {t:?}"
+                );
             }
             _ => assert!(c.transition_s.is_some(), "{name}: {c:?}"),
         }
@@ -203,4 +214,48 @@ fn a_live_run_longer_than_any_plan_made_ahead_runs_and_stops_standing() {
     let run = &m.command_results[1];
     let v = run.measured_speed_mps.unwrap_or(0.0);
     assert!((v - 1.0).abs() <= 0.1, "{run:?}");
+}
+
+/// The stand's load split (`ControlGains::stand_split`): before the commanded jump's
+/// balance lifts a foot, the stand has handed that foot's load to the other. Without it the
+/// servos' postures kept a fifth of the weight on the foot to be lifted (126 N of 545 on
+/// the shipped robot), and once it lifted the other sole's edge carried the weight for
+/// 70 ms: the jump's span read 20.8 mm ZMP error RMS, 1.0 % tipping, 7.5 mm CoM error RMS
+/// (9.5 mm, 0.1 %, 3.6 mm with it).
+#[test]
+fn the_stand_unloads_the_foot_the_jump_lifts_before_it_lifts_it() {
+    use ezr_core::plan::PhaseLabel;
+    let model = RobotModel::default_robot().unwrap();
+    let on = Config::for_robot(Scenario::Commands, &model).unwrap();
+    assert!(on.control.stand_split.time_constant > 0.0);
+    let mut off = on;
+    off.control.stand_split.time_constant = 0.0;
+    // The load on the foot the balance lifts, at the stand's last tick before it, N, and
+    // the jump command's span's ZMP error RMS, m.
+    let run = |c: &Config| {
+        let (m, r) = simulate(&model, c).unwrap();
+        assert!(!m.fell && m.ended_standing, "{:?}", m.stop_reason);
+        let k = r
+            .windows(2)
+            .position(|w| {
+                w[0].phase == Some(PhaseLabel::Stand)
+                    && w[1].phase == Some(PhaseLabel::Support)
+                    && w[1].t > 11.5
+            })
+            .unwrap();
+        let lifted = r[k + 1].support_foot.unwrap().other().index();
+        let jump = m.command_results.iter().find(|c| c.gait == "jump").unwrap();
+        (
+            r[k].measured.feet[lifted].force_z,
+            jump.tracking.zmp_error_rms_m.unwrap(),
+        )
+    };
+    let weight = model.mass * ezr_core::body::STANDARD_GRAVITY;
+    let ((f_on, z_on), (f_off, z_off)) = (run(&on), run(&off));
+    assert!(f_on < 0.02 * weight, "{f_on} N on the lifted foot");
+    assert!(
+        f_off > 0.15 * weight,
+        "{f_off} N on the lifted foot without the split"
+    );
+    assert!(z_on <= 0.010 && z_off > 0.015, "{z_on} m against {z_off} m");
 }
