@@ -237,7 +237,11 @@ fn touchdowns(r: &[Record]) -> Vec<Touchdown> {
             b += 1;
         }
         let loaded = |i: usize| r[i].measured.feet[leg].force_z >= FOOT_LOADED_FORCE;
-        let found = (a + 1..=b).find(|&j| loaded(j) && !loaded(j - 1));
+        // The first load after the foot has been in the air for a quarter of the planned
+        // flight (the control's own rule for a touchdown on contact): a foot that scuffs
+        // the ground in the ticks after lift-off has not landed.
+        let quarter = (k - a).div_ceil(4).max(1);
+        let found = (a + quarter..=b).find(|&j| loaded(j) && (j - quarter..j).all(|i| !loaded(i)));
         // The measured time on the plan's clock as it ran in this flight, before a
         // touchdown on contact made it jump to the planned touchdown.
         let offset = r[k - 1].t - r[k - 1].measured.t;
@@ -473,6 +477,35 @@ mod tests {
             (t.touchdowns_missed, t.touchdown_time_error_max_s),
             (1, None)
         );
+    }
+
+    /// Regression: a foot that scuffs the ground in the ticks after lift-off has not
+    /// landed. Talos's first commanded jump, sent live, lifted off with its toe chattering
+    /// on the ground for a few ms (loaded on alternate ticks), and its touchdown was timed
+    /// there: 118 ms early and 4.1 cm off its foothold, where it landed 5 ms early and
+    /// 2 mm off. The touchdown is the first load after the foot has been in the air for a
+    /// quarter of the planned flight (the control's rule for a touchdown on contact).
+    #[test]
+    fn a_scuff_after_lift_off_is_not_the_touchdown() {
+        let m = model();
+        let foothold = [0.3, 0.09, 0.0];
+        // As above (flight 10-19, the left foot lands at 17), with the left foot loaded
+        // at ticks 11 and 13 (the flight's first quarter is 3 ticks).
+        let clock = |k: usize| k as f64 * 1e-3;
+        let mut r = stride(30, 20, 17, foothold, clock, clock);
+        for k in [11, 13] {
+            r[k].measured.feet[0].force_z = 400.0;
+        }
+        let t = tracking(&m, &r);
+        let d = &t.touchdowns[0];
+        assert!((d.measured_t.unwrap() - 0.017).abs() < 1e-12, "{d:?}");
+        // Without the second scuff, loaded 2 ticks before landing and off again (a
+        // bounce): that is the touchdown (the foot had been in the air for the quarter
+        // before it).
+        r[13].measured.feet[0].force_z = 0.0;
+        r[15].measured.feet[0].force_z = 400.0;
+        let t = tracking(&m, &r);
+        assert!((t.touchdowns[0].measured_t.unwrap() - 0.015).abs() < 1e-12);
     }
 
     /// A touchdown on contact ends the flight where the foot lands, 4 ms early: the plan's
