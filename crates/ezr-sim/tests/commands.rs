@@ -132,8 +132,10 @@ fn the_example_timeline_sent_live_runs_from_standing_to_standing_on_the_second_r
 
 /// Hops commanded from standing (four 0.12 s hops on one leg, then standing again) on the
 /// shipped robot: no fall, the four flights measured within 10 % of the commanded time,
-/// ended standing, the CoM tracked within 10 mm RMS (measured 7.5 mm over the hops' span;
-/// ZMP 21.5 mm and 2.3 % tipping, stands included, miss the hop's targets).
+/// ended standing, and over the hops' span (stands included) the tracking issue's hop
+/// targets: ZMP error RMS at most 10 mm, tipping at most 1 %, CoM error RMS at most 5 mm,
+/// placement at most 2 cm (measured 9.7 mm, 0.1 %, 3.4 mm, 0.13 cm; before the stands'
+/// load split 21.5 mm, 2.3 %, 7.5 mm).
 #[test]
 fn hops_on_command_from_standing_on_the_shipped_robot() {
     use ezr_core::sequencer::{CommandTimeline, GaitCommand};
@@ -157,7 +159,11 @@ fn hops_on_command_from_standing_on_the_shipped_robot() {
     assert_eq!((hop.gait, hop.flights), ("hop", 4), "{hop:?}");
     let tf = hop.measured_flight_time_s.unwrap();
     assert!((tf - 0.12).abs() <= 0.012, "{hop:?}");
-    assert!(hop.tracking.com_error_rms_m.unwrap() <= 0.010, "{hop:?}");
+    let t = &hop.tracking;
+    assert!(t.zmp_error_rms_m.unwrap() <= 0.010, "{t:?}");
+    assert!(t.tipping_fraction.unwrap() <= 0.01, "{t:?}");
+    assert!(t.com_error_rms_m.unwrap() <= 0.005, "{t:?}");
+    assert!(t.touchdown_placement_error_max_m.unwrap() <= 0.02, "{t:?}");
 }
 
 /// The shipped robot's commands task: stand, at `t` run at `speed` (m/s) turning at
