@@ -940,6 +940,16 @@ impl<const N: usize> Controller<N> {
         }
     }
 
+    /// A stand's target ZMP (world x-y, m): the plan's, moved by the DCM feedback of a
+    /// support at rest ([`Self::dcm_target`]); `None` for a sample without a ZMP or a CoM
+    /// relative to its stand.
+    fn stand_target(&self, s: &Sample, feedback: &Feedback) -> Option<[f64; 2]> {
+        let (z, rel) = (s.zmp?, s.com_support?);
+        let o = [s.com.p[0] - rel.p[0], s.com.p[1] - rel.p[1]];
+        let ground = s.com.p[2] - rel.p[2];
+        Some(self.dcm_target(s, feedback, ground, [o[0] + z[0], o[1] + z[1]]))
+    }
+
     /// `split_dz` leaking away over [`StandSplit::leak`].
     fn leak_split(&mut self, dt: f64) {
         let leak = self.gains.stand_split.leak.max(dt);
@@ -1352,14 +1362,9 @@ impl<const N: usize> Controller<N> {
             // stands existed, the CoM target followed the measured height down: a standing
             // robot sank 25 cm in a second.)
             target.base_rotation = self.torso_target(feedback, s.tick, s.heading);
-            match (s.zmp, s.com_support) {
-                (Some(z), Some(rel)) => {
-                    let o = [s.com.p[0] - rel.p[0], s.com.p[1] - rel.p[1]];
-                    let ground = s.com.p[2] - rel.p[2];
-                    let t = self.dcm_target(&s, feedback, ground, [o[0] + z[0], o[1] + z[1]]);
-                    self.stand_split(model, feedback, t, dt);
-                }
-                _ => self.leak_split(dt),
+            match self.stand_target(&s, feedback) {
+                Some(t) => self.stand_split(model, feedback, t, dt),
+                None => self.leak_split(dt),
             }
         } else {
             // Flight: the base attitude is free. Solve with the measured one so that the
@@ -1532,11 +1537,11 @@ impl<const N: usize> Controller<N> {
                 self.foot_torque(model, feedback, f.index(), z, dt, tau);
             }
         }
-        match (s.phase, s.zmp, s.com_support, feedback.zmp) {
-            (Some(PhaseLabel::Stand), Some(z), Some(rel), Some(zm)) => {
-                let o = [s.com.p[0] - rel.p[0], s.com.p[1] - rel.p[1]];
-                let ground = s.com.p[2] - rel.p[2];
-                let t = self.dcm_target(&s, feedback, ground, [o[0] + z[0], o[1] + z[1]]);
+        let stand = (s.phase == Some(PhaseLabel::Stand))
+            .then(|| self.stand_target(&s, feedback))
+            .flatten();
+        match (stand, feedback.zmp) {
+            (Some(t), Some(zm)) => {
                 self.stand_foot_torque(model, feedback, [t[0] - zm[0], t[1] - zm[1]], dt, tau);
             }
             _ => self.stand_ankle_int = [[0.0; 2]; 2],

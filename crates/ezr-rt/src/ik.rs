@@ -212,6 +212,19 @@ fn log_differential(phi: &Vector3<f64>) -> nalgebra::Matrix3<f64> {
     nalgebra::Matrix3::identity() - 0.5 * k + c * k * k
 }
 
+/// How sole `leg`'s rotation residual (rows `6 leg + 3 ..`) changes with the sole's angular
+/// velocity (world): the log map's differential at the residual `r`, in the target sole's
+/// frame.
+fn sole_rotation_rows(target: &IkTarget, r: &V15, leg: usize) -> nalgebra::Matrix3<f64> {
+    let dr = Vector3::new(r[6 * leg + 3], r[6 * leg + 4], r[6 * leg + 5]);
+    log_differential(&dr)
+        * target.soles[leg]
+            .rotation
+            .inverse()
+            .to_rotation_matrix()
+            .matrix()
+}
+
 /// The Jacobian of [`residual`] in (base position, `vars`), at the configuration whose link
 /// poses `data` holds (the last `residual` call), with `r` that call's value.
 fn jacobian(
@@ -223,15 +236,7 @@ fn jacobian(
 ) -> SMatrix<f64, 15, 15> {
     let mut j = SMatrix::<f64, 15, 15>::zeros();
     let soles = [0, 1].map(|leg| sole_pose(model, data, leg).translation.vector);
-    let logd = [0, 1].map(|leg| {
-        let dr = Vector3::new(r[6 * leg + 3], r[6 * leg + 4], r[6 * leg + 5]);
-        log_differential(&dr)
-            * target.soles[leg]
-                .rotation
-                .inverse()
-                .to_rotation_matrix()
-                .matrix()
-    });
+    let logd = [0, 1].map(|leg| sole_rotation_rows(target, r, leg));
     // The base translates the whole robot: soles and CoM move with it, no rotation.
     for k in 0..3 {
         j[(k, k)] = 1.0;
@@ -501,13 +506,7 @@ pub fn rates(
     q: &[f64],
     qd: &mut [f64],
 ) -> Result<Vector3<f64>, IkError> {
-    if !(velocity.com.iter())
-        .chain(velocity.soles.iter().flatten())
-        .chain(velocity.base_angular.iter())
-        .all(|v| v.is_finite())
-    {
-        return Err(IkError::NonFinite { field: "velocity" });
-    }
+    check_velocity(velocity)?;
     let r = residual(model, data, target, base_position, q);
     rates_from(model, data, target, velocity, &r, qd)
 }
@@ -523,15 +522,22 @@ pub fn rates_after_solve(
     velocity: &IkVelocity,
     qd: &mut [f64],
 ) -> Result<Vector3<f64>, IkError> {
-    if !(velocity.com.iter())
-        .chain(velocity.soles.iter().flatten())
-        .chain(velocity.base_angular.iter())
-        .all(|v| v.is_finite())
-    {
-        return Err(IkError::NonFinite { field: "velocity" });
-    }
+    check_velocity(velocity)?;
     let r = residual_of(model, data, target);
     rates_from(model, data, target, velocity, &r, qd)
+}
+
+/// `velocity` finite, or [`IkError::NonFinite`].
+fn check_velocity(velocity: &IkVelocity) -> Result<(), IkError> {
+    let finite = (velocity.com.iter())
+        .chain(velocity.soles.iter().flatten())
+        .chain(velocity.base_angular.iter())
+        .all(|v| v.is_finite());
+    if finite {
+        Ok(())
+    } else {
+        Err(IkError::NonFinite { field: "velocity" })
+    }
 }
 
 fn rates_from(
@@ -562,14 +568,7 @@ fn rates_from(
         let c = com(model, data);
         for leg in 0..2 {
             let s = sole_pose(model, data, leg).translation.vector;
-            let dr = Vector3::new(r[6 * leg + 3], r[6 * leg + 4], r[6 * leg + 5]);
-            let turn = log_differential(&dr)
-                * target.soles[leg]
-                    .rotation
-                    .inverse()
-                    .to_rotation_matrix()
-                    .matrix()
-                * w;
+            let turn = sole_rotation_rows(target, r, leg) * w;
             let dp = w.cross(&(s - b));
             for k in 0..3 {
                 rhs[6 * leg + k] -= dp[k];
