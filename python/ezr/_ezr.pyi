@@ -346,7 +346,9 @@ def simulate(
     zmp_error_rms_m, zmp_error_max_m (|measured - planned| ZMP over them), tipping_fraction
     (share of them with the measured ZMP within 10 mm of the stance sole's edge),
     com_error_rms_m, com_error_max_m (3-D, every tick), touchdowns (list of {planned_t,
-    foot, measured_t, placement_error_m}), touchdowns_missed,
-    touchdown_placement_error_max_m, touchdown_time_error_max_s (None where nothing was
-    measured). Raises EzrError. Releases the GIL.
+    foot, measured_t, placement_error_m, peak_force_bw, planned_peak_force_bw}: the
+    landing foot's largest vertical force from its touchdown to the support phase's end,
+    measured and planned, in body weights), touchdowns_missed,
+    touchdown_placement_error_max_m, touchdown_time_error_max_s,
+    touchdown_peak_force_max_bw (None where nothing was measured). Raises EzrError. Releases the GIL.
     """

@@ -60,8 +60,24 @@ def test_tracking_metrics_are_recomputed_from_the_arrays(jump):
     ce = np.linalg.norm(s.com - s.com_ref, axis=1)
     assert m["com_error_rms_m"] == pytest.approx(np.sqrt(np.mean(ce ** 2)), rel=1e-9)
     assert len(m["touchdowns"]) == 5 and m["touchdowns_missed"] == 0
+    n_ticks = len(s.t)
     assert m["touchdown_time_error_max_s"] == pytest.approx(
         max(abs(t["measured_t"] - t["planned_t"]) for t in m["touchdowns"]))
+    # The landing's peak force: the landing foot's largest vertical force from the tick of
+    # its measured touchdown (on the plan's clock) to the end of that support phase.
+    for td in m["touchdowns"]:
+        j = int(np.searchsorted(s.t, td["measured_t"] - 1e-9))
+        k = int(np.searchsorted(s.t, td["planned_t"] - 1e-9))
+        b = k
+        while b + 1 < n_ticks and s.support_foot[b + 1] == td["foot"] and s.phase[b + 1] == ezr.SUPPORT:
+            b += 1
+        peak, planned = s.grf[j:b + 1, td["foot"]].max(), s.grf_ref[j:b + 1].max()
+        # Body weights with the planner's g, 9.81 m/s².
+        assert td["peak_force_bw"] == pytest.approx(peak / (c["mass"] * 9.81), rel=1e-9)
+        assert td["planned_peak_force_bw"] == pytest.approx(planned / (c["mass"] * 9.81), rel=1e-9)
+    assert m["touchdown_peak_force_max_bw"] == max(t["peak_force_bw"] for t in m["touchdowns"])
+    # The plan lands without an impact, the robot does not: its landings peak above the plan.
+    assert all(t["peak_force_bw"] > t["planned_peak_force_bw"] for t in m["touchdowns"])
     # "Planned" is before feedback: the stabilizer's ZMP differs from it, the plan's does not
     # move in a jump in place.
     assert np.abs(s.zmp_cmd - s.zmp_ref)[s.zmp_ref_valid].max() > 0.005
@@ -83,7 +99,8 @@ def test_log_is_readable_by_the_mcap_package(jump):
     topics += ["/tf", "/tf/plan", "/scene/markers"]
     assert counts == {**{t: len(s.t) for t in topics}, "/ezr/metrics": 1,
                       "/scene/robot": -(-len(s.t) // 1000)}
-    for k in ["zmp_error_rms_m", "tipping_fraction", "com_error_rms_m", "touchdown_time_error_max_s"]:
+    for k in ["zmp_error_rms_m", "tipping_fraction", "com_error_rms_m", "touchdown_time_error_max_s",
+              "touchdown_peak_force_max_bw"]:
         assert first["/ezr/metrics"][k] == pytest.approx(s.metrics[k], rel=1e-12), k
     assert set(first["/ezr/truth"]) >= {"com", "zmp", "grf_z", "base_rpy", "soles"}
     np.testing.assert_allclose(first["/ezr/truth"]["com"], s.com[0])

@@ -1151,9 +1151,11 @@ fn plan_commands(
 /// duration_s, stop_reason, ik_budget_exhausted; and the
 /// tracking metrics (see ezr_sim::tracking): support_samples, zmp_error_rms_m,
 /// zmp_error_max_m, tipping_fraction, com_error_rms_m, com_error_max_m, touchdowns (list
-/// of {planned_t, foot, measured_t, placement_error_m}), touchdowns_missed,
-/// touchdown_placement_error_max_m, touchdown_time_error_max_s (None where nothing was
-/// measured). Raises EzrError for a bad robot file
+/// of {planned_t, foot, measured_t, placement_error_m, peak_force_bw,
+/// planned_peak_force_bw}: the landing foot's largest vertical force from its touchdown
+/// to the support phase's end, measured and planned, in body weights), touchdowns_missed,
+/// touchdown_placement_error_max_m, touchdown_time_error_max_s,
+/// touchdown_peak_force_max_bw (None where nothing was measured). Raises EzrError for a bad robot file
 /// or scenario, OSError when the log cannot be written. Releases the GIL. ``zmp_gain``
 /// (0 to 1, None: the control block's default 0.2) sets the ZMP stabilizer's gain; with 0
 /// a vertical jump stays on the pole, where EZR and the point-mass baseline coincide.
@@ -1394,6 +1396,10 @@ fn simulate(
         tr.touchdown_placement_error_max_m,
     )?;
     d.set_item("touchdown_time_error_max_s", tr.touchdown_time_error_max_s)?;
+    d.set_item(
+        "touchdown_peak_force_max_bw",
+        tr.touchdown_peak_force_max_bw,
+    )?;
     let tds = PyList::empty(py);
     for td in &tr.touchdowns {
         let e = PyDict::new(py);
@@ -1401,6 +1407,8 @@ fn simulate(
         e.set_item("foot", td.foot)?;
         e.set_item("measured_t", td.measured_t)?;
         e.set_item("placement_error_m", td.placement_error_m)?;
+        e.set_item("peak_force_bw", td.peak_force_bw)?;
+        e.set_item("planned_peak_force_bw", td.planned_peak_force_bw)?;
         tds.append(e)?;
     }
     d.set_item("touchdowns", tds)?;

@@ -155,15 +155,15 @@ fn row(name: &str, m: &Metrics) -> String {
 }
 
 /// The tracking table's row: ZMP and CoM error (RMS / max, mm), tipping (%), the largest
-/// touchdown placement (cm) and time (ms) errors and the missed touchdowns; `-` where
-/// there is nothing to measure.
+/// touchdown placement (cm) and time (ms) errors, the missed touchdowns and the largest
+/// landing force (body weights); `-` where there is nothing to measure.
 fn tracking_row(name: &str, m: &Metrics) -> String {
     let t = &m.tracking;
     let f = |v: Option<f64>, k: f64, d: usize| {
         v.map_or_else(|| "-".to_string(), |v| format!("{:.d$}", v * k))
     };
     format!(
-        "| {name:<10} | {:>6} / {:<6} | {:>6} | {:>6} / {:<6} | {:>7} | {:>7} | {:>6}/{:<3} |",
+        "| {name:<10} | {:>6} / {:<6} | {:>6} | {:>6} / {:<6} | {:>7} | {:>7} | {:>6}/{:<3} | {:>10} |",
         f(t.zmp_error_rms_m, 1e3, 1),
         f(t.zmp_error_max_m, 1e3, 1),
         f(t.tipping_fraction, 100.0, 1),
@@ -173,6 +173,7 @@ fn tracking_row(name: &str, m: &Metrics) -> String {
         f(t.touchdown_time_error_max_s, 1e3, 0),
         t.touchdowns_missed,
         t.touchdowns.len(),
+        f(t.touchdown_peak_force_max_bw, 1.0, 1),
     )
 }
 
@@ -498,10 +499,10 @@ fn main() -> ExitCode {
         "Tracking, measured against the plan before feedback (ZMP over loaded support and stand samples):"
     );
     println!(
-        "| planner    | ZMP rms/max mm  | tip %  | CoM rms/max mm  | TD cm   | TD ms   | TD missed  |"
+        "| planner    | ZMP rms/max mm  | tip %  | CoM rms/max mm  | TD cm   | TD ms   | TD missed  | TD peak ×W |"
     );
     println!(
-        "|------------|-----------------|--------|-----------------|---------|---------|------------|"
+        "|------------|-----------------|--------|-----------------|---------|---------|------------|------------|"
     );
     for r in tracking {
         println!("{r}");

@@ -266,6 +266,8 @@ impl Metrics {
                 serde_json::json!({
                     "planned_t": d.planned_t, "foot": d.foot, "measured_t": d.measured_t,
                     "placement_error_m": d.placement_error_m,
+                    "peak_force_bw": d.peak_force_bw,
+                    "planned_peak_force_bw": d.planned_peak_force_bw,
                 })
             })
             .collect();
@@ -288,6 +290,7 @@ impl Metrics {
             "touchdowns": touchdowns, "touchdowns_missed": t.touchdowns_missed,
             "touchdown_placement_error_max_m": t.touchdown_placement_error_max_m,
             "touchdown_time_error_max_s": t.touchdown_time_error_max_s,
+            "touchdown_peak_force_max_bw": t.touchdown_peak_force_max_bw,
             "ended_standing": self.ended_standing,
             "commands": self.command_results.iter().map(|c| serde_json::json!({
                 "t": c.t, "gait": c.gait, "speed": c.speed,

@@ -20,7 +20,11 @@
 //!   is the real sole centre's horizontal distance from the plan's foothold at that tick,
 //!   the time error the loading's time less the planned touchdown's. A plan that restarts
 //!   from the measured state at touchdown keeps its foothold and its touchdown time: both
-//!   are the plan's before the restart. A flight restarted at lift-off moves the footholds
+//!   are the plan's before the restart. The peak force is the landing foot's largest
+//!   measured vertical force from that loading to the support phase's end, in body weights,
+//!   against the plan's over the same ticks (a plan's force rises from zero at touchdown):
+//!   how hard the robot lands, which no ZMP statistic shows (an impact's centre of
+//!   pressure lasts a few ms). A flight restarted at lift-off moves the footholds
 //!   ahead (`ControlGains::liftoff_placement`): the foothold is the one of the plan the
 //!   robot flew that flight with, and how far the plan gave way shows in the run's speed
 //!   against its design ([`crate::scenario::Metrics::speed_mps`]).
@@ -54,6 +58,16 @@ pub struct Touchdown {
     /// Horizontal distance of the real sole centre from the planned foothold at that
     /// moment, m.
     pub placement_error_m: Option<f64>,
+    /// The largest measured vertical force on the landing foot from its touchdown to the
+    /// end of the planned support phase, in body weights (the robot's mass times the
+    /// planner's g, [`ezr_core::body::STANDARD_GRAVITY`]): the
+    /// landing's impact when it lands harder than the stance pushes, the stance's own peak
+    /// otherwise. `None` when missed.
+    pub peak_force_bw: Option<f64>,
+    /// The plan's largest vertical ground force over the same ticks, body weights (its
+    /// force rises from zero at touchdown: a planned landing has no impact). `None` when
+    /// missed.
+    pub planned_peak_force_bw: Option<f64>,
 }
 
 /// The tracking metrics of a run (see the module documentation). Lengths in m.
@@ -80,6 +94,8 @@ pub struct Tracking {
     pub touchdown_placement_error_max_m: Option<f64>,
     /// Largest |time error| over the touchdowns found, s.
     pub touchdown_time_error_max_s: Option<f64>,
+    /// Largest [`Touchdown::peak_force_bw`] over the touchdowns found, body weights.
+    pub touchdown_peak_force_max_bw: Option<f64>,
 }
 
 fn rms_max(e: &[f64]) -> (Option<f64>, Option<f64>) {
@@ -133,7 +149,7 @@ pub fn tracking(model: &RobotModel, r: &[Record]) -> Tracking {
         .collect();
     let (zmp_error_rms_m, zmp_error_max_m) = rms_max(&zmp);
     let (com_error_rms_m, com_error_max_m) = rms_max(&com);
-    let touchdowns = touchdowns(r);
+    let touchdowns = touchdowns(r, weight);
     let placement: Vec<f64> = touchdowns
         .iter()
         .filter_map(|t| t.placement_error_m)
@@ -152,6 +168,10 @@ pub fn tracking(model: &RobotModel, r: &[Record]) -> Tracking {
         touchdowns_missed: touchdowns.iter().filter(|t| t.measured_t.is_none()).count(),
         touchdown_placement_error_max_m: rms_max(&placement).1,
         touchdown_time_error_max_s: rms_max(&time).1,
+        touchdown_peak_force_max_bw: touchdowns
+            .iter()
+            .filter_map(|t| t.peak_force_bw)
+            .reduce(f64::max),
         touchdowns,
     }
 }
@@ -215,8 +235,9 @@ fn inside_hull(pts: &[[f64; 2]], p: [f64; 2]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The planned touchdowns of `r` and the measured ones (see the module documentation).
-fn touchdowns(r: &[Record]) -> Vec<Touchdown> {
+/// The planned touchdowns of `r` and the measured ones (see the module documentation),
+/// forces in units of `weight` (N).
+fn touchdowns(r: &[Record], weight: f64) -> Vec<Touchdown> {
     let flight = |i: usize| r[i].phase == Some(PhaseLabel::Flight);
     let mut out = vec![];
     for k in 1..r.len() {
@@ -253,6 +274,15 @@ fn touchdowns(r: &[Record]) -> Vec<Touchdown> {
                 let s = r[j].soles[leg];
                 (s[0] - foothold[0]).hypot(s[1] - foothold[1])
             }),
+            peak_force_bw: found.map(|j| {
+                r[j..=b]
+                    .iter()
+                    .map(|x| x.measured.feet[leg].force_z)
+                    .fold(0.0, f64::max)
+                    / weight
+            }),
+            planned_peak_force_bw: found
+                .map(|j| r[j..=b].iter().map(|x| x.grf_ref).fold(0.0, f64::max) / weight),
         });
     }
     out
@@ -468,6 +498,25 @@ mod tests {
         assert!((d.placement_error_m.unwrap() - 0.010).abs() < 1e-12);
         assert!((t.touchdown_time_error_max_s.unwrap() - 0.003).abs() < 1e-12);
         assert_eq!(t.touchdowns_missed, 0);
+        // Forces in body weights over the stance from its touchdown: the spike at tick 18
+        // (3 weights) is the landing's; a larger load on the left foot at tick 12, before
+        // it was in the air a quarter of the flight, is no part of it.
+        let w = m.mass * ezr_core::body::STANDARD_GRAVITY;
+        let mut r2 = r.clone();
+        r2[18].measured.feet[0].force_z = 3.0 * w;
+        r2[12].measured.feet[0].force_z = 5.0 * w;
+        for (k, x) in r2.iter_mut().enumerate() {
+            x.grf_ref = if k >= 20 {
+                (k - 19) as f64 * 0.1 * w
+            } else {
+                0.0
+            };
+        }
+        let t2 = tracking(&m, &r2);
+        let d2 = &t2.touchdowns[0];
+        assert!((d2.peak_force_bw.unwrap() - 3.0).abs() < 1e-12);
+        assert!((d2.planned_peak_force_bw.unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(t2.touchdown_peak_force_max_bw, d2.peak_force_bw);
         // A foot that never left the ground has no touchdown: missed, not zero.
         for x in &mut r {
             x.measured.feet[0].force_z = 400.0;
@@ -477,6 +526,7 @@ mod tests {
             (t.touchdowns_missed, t.touchdown_time_error_max_s),
             (1, None)
         );
+        assert_eq!(t.touchdown_peak_force_max_bw, None);
     }
 
     /// Regression: a foot that scuffs the ground in the ticks after lift-off has not

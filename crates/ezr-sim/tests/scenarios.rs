@@ -288,7 +288,7 @@ fn readme_tracking_table_is_true() {
                 _ => 0.0,
             };
             want.push(format!(
-                "| {} | {} | {:.1} / {:.1} | {:.1} | {:.1} / {:.1} | {:.2} | {:.0} | {:.2} ({:.2}) |",
+                "| {} | {} | {:.1} / {:.1} | {:.1} | {:.1} / {:.1} | {:.2} | {:.0} | {:.1} ({:.1}) | {:.2} ({:.2}) |",
                 file.trim_end_matches(".toml"),
                 format!("{sc:?}").to_lowercase(),
                 t.zmp_error_rms_m.unwrap() * 1e3,
@@ -298,6 +298,11 @@ fn readme_tracking_table_is_true() {
                 t.com_error_max_m.unwrap() * 1e3,
                 t.touchdown_placement_error_max_m.unwrap() * 1e2,
                 t.touchdown_time_error_max_s.unwrap() * 1e3,
+                t.touchdown_peak_force_max_bw.unwrap(),
+                t.touchdowns
+                    .iter()
+                    .filter_map(|d| d.planned_peak_force_bw)
+                    .fold(0.0, f64::max),
                 me.speed_mps.unwrap(),
                 designed,
             ));
