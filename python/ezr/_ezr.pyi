@@ -69,8 +69,8 @@ class Trajectory:
     ``plan_run`` adds ``report``: a dict of the periodicity figures. ``plan_commands``
     adds requested, applied (int8, 0 stand / 1 run / 2 jump / 3 hop), requested_speed,
     applied_speed (m/s), requested_yaw_rate, applied_yaw_rate (rad/s),
-    requested_flight_time, applied_flight_time (s), limit (int8) and zmp_clamped (int8),
-    and ``report``.
+    requested_flight_time, applied_flight_time (s), requested_lateral_speed,
+    applied_lateral_speed (m/s), limit (int8) and zmp_clamped (int8), and ``report``.
     """
 
     t: F64
@@ -230,10 +230,13 @@ def plan_commands(
     both feet (sole centres at y = ±stance_width/2, CoM stand_height above the origin).
 
     commands: ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0, non-decreasing),
-    gait "stand"; "run" with params ``{"speed": m/s, "yaw_rate": rad/s}`` (speed >= 0, above
-    max_speed, default 3, it runs at max_speed, limit 1; yaw_rate default 0, positive to
-    the left, beyond 0.6 rad/s it turns at that, limit 5: each running stride turns the
-    heading by yaw_rate times its time); "jump" or "hop" with ``{"flight_time": s,
+    gait "stand"; "run" with params ``{"speed": m/s, "yaw_rate": rad/s, "lateral_speed":
+    m/s}`` (speed >= 0, above max_speed, default 3, it runs at max_speed, limit 1; yaw_rate
+    default 0, positive to the left, beyond 0.6 rad/s it turns at that, limit 5: each
+    running stride turns the heading by yaw_rate times its time; lateral_speed default 0,
+    positive to the left, beyond (stance_width - sole width) / (2 (support_time +
+    flight_time)) it drifts at that, limit 6: the footholds take a change, by as much per
+    stride as keeps the soles apart); "jump" or "hop" with ``{"flight_time": s,
     "count": n}`` (flight_time > 0, above 0.2 s it flies that long, limit 4; from standing,
     on the right foot, then standing again); at most ``MAX_COMMANDS``. Each is given at the
     tick nearest its time and applies from the next phase boundary where it is feasible.
@@ -242,8 +245,9 @@ def plan_commands(
     0.08 s, z_nominal 0.78 m, zmp_margin 0.25 (share of the sole's half extent the designed
     ZMP keeps off each edge). Per tick: requested, applied (int8, 0 stand / 1 run / 2 jump
     / 3 hop), requested_speed, applied_speed (m/s), requested_yaw_rate, applied_yaw_rate
-    (rad/s), requested_flight_time, applied_flight_time (s), limit (int8: 0 none, 1 speed
-    clamped, 2 stop deferred, 3 no feasible stride, 4 flight time clamped, 5 yaw rate
+    (rad/s), requested_flight_time, applied_flight_time (s), requested_lateral_speed,
+    applied_lateral_speed (m/s), limit (int8: 0 none, 1 speed clamped, 2 stop deferred, 3
+    no feasible stride, 4 flight time clamped, 5 yaw rate clamped, 6 lateral speed
     clamped), zmp_clamped (int8); heading and feet_yaw (rad). ``report``: strides,
     touchdown/liftoff position (m) and velocity (m/s) errors against the designs,
     zmp_clamped_ticks, ended_at_rest. Raises EzrError naming the command or parameter."""
@@ -302,6 +306,9 @@ def simulate(
     bounds), measured_speed_mps over its steady strides, from the first within 10 % of the
     target speed to the next command; heading_change_rad (the target yaw rate over those
     strides) and measured_heading_change_rad (the measured CoM path's turn over them);
+    lateral_speed, target_lateral_speed (clamped) and measured_lateral_speed_mps (across
+    the plan's heading over those strides, which for a drifting run start at the first
+    gait cycle within 10 % of the target lateral speed too);
     transition_s to the end of that first stride, or for a stand until the CoM stays below
     0.05 m/s; flights, measured_flight_time_s; the span's zmp_error_rms_m,
     tipping_fraction, com_error_rms_m; None where never reached).

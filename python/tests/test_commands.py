@@ -79,6 +79,8 @@ def test_the_zmp_recomputed_from_the_com_of_a_point_mass_matches():
         ([(0.0, "run", {"speed": -0.5})], "speed: -0.5 m/s: allowed >= 0"),
         ([(0.0, "run", {"speed": float("nan")})], "speed"),
         ([(0.0, "run", {"speed": 1.0, "yaw_rate": float("nan")})], "yaw_rate"),
+        ([(0.0, "run", {"speed": 1.0, "lateral_speed": float("inf")})], "lateral_speed"),
+        ([(0.0, "hop", {"flight_time": 0.1, "lateral_speed": 0.1})], "takes no lateral_speed"),
         ([(0.0, "stand", {"speed": 1.0})], "takes no speed"),
         ([(0.0, "run", {"pace": 1.0})], '"pace"'),
         ([(1.0, "stand"), (0.5, "stand")], "commands[1]"),
@@ -241,6 +243,49 @@ def test_a_commanded_turn_turns_the_path_and_the_body():
     assert r.feet_yaw[-1] == pytest.approx([r.heading[-1]] * 2, abs=1e-9)
     sharp = ezr.plan_commands(body, [(0.0, "run", {"speed": 1.0, "yaw_rate": 2.0})], duration=5.0)
     assert (sharp.limit == 5).any() and sharp.applied_yaw_rate.max() == pytest.approx(0.6)
+
+
+def test_a_commanded_lateral_speed_drifts_the_run_sideways():
+    """Running at 1.0 m/s drifting 0.05 m/s to the left, then to the right, then stopping:
+    over whole gait cycles (recomputed from the CoM samples) the CoM drifts at the
+    commanded lateral speed while the heading stays put and the forward speed holds; the
+    footholds take the change (the ZMP is never clamped) and the soles stay at least their
+    width (0.12 m) apart across the heading; a drift beyond the bound,
+    (stance_width - sole width) / (2 (support_time + flight_time)) = 0.0714 m/s by default,
+    drifts at the bound, reported (limit 6); the robot ends at rest."""
+    body = ezr.RigidBody(60.0, [[5.2, -0.35, 0.42], [-0.35, 4.9, -0.28], [0.42, -0.28, 1.1]])
+    r = ezr.plan_commands(body, [(0.5, "run", {"speed": 1.0, "lateral_speed": 0.05}),
+                                 (6.0, "run", {"speed": 1.0, "lateral_speed": -0.05}), (11.0, "stand")])
+    td = touchdowns(r)
+    for a, b, u in [(3.5, 6.0, 0.05), (8.5, 11.0, -0.05)]:
+        k = [i for i in td if a < r.t[i] < b]
+        k = k[: len(k) - (len(k) - 1) % 2]
+        d = r.com[k[-1], :2] - r.com[k[0], :2]
+        dt = r.t[k[-1]] - r.t[k[0]]
+        assert d[1] / dt == pytest.approx(u, rel=0.01)
+        assert d[0] / dt == pytest.approx(1.0, rel=0.01)
+        assert r.applied_lateral_speed[k[-1]] == pytest.approx(u)
+        assert r.requested_lateral_speed[k[-1]] == u
+    assert np.abs(r.heading).max() < 1e-12
+    assert not r.zmp_clamped.any() and r.report["ended_at_rest"]
+    assert min(abs(r.foot_left[i, 1] - r.foot_right[i, 1]) for i in td) >= 0.12 - 1e-9
+    wide = ezr.plan_commands(body, [(0.0, "run", {"speed": 1.0, "lateral_speed": 1.0})], duration=8.0)
+    assert (wide.limit == 6).any()
+    assert wide.applied_lateral_speed.max() == pytest.approx(0.04 / (2 * 0.28))
+
+
+def test_a_lateral_run_in_physics_drifts_and_stops_standing():
+    """The same from standing in physics on the shipped robot: its measured lateral speed
+    (across the plan's heading, over the strides from the first gait cycle within 10 % of
+    the target) within 10 % of the command, the forward speed within 10 %, ends standing."""
+    s = ezr.simulate("commands", commands=[(0.0, "stand"), (1.0, "run", {"speed": 1.0, "lateral_speed": 0.06}),
+                                           (5.0, "run", {"speed": 1.0, "lateral_speed": -0.06}), (8.5, "stand")])
+    m = s.metrics
+    assert not m["fell"] and m["ended_standing"]
+    for c in m["commands"][1:3]:
+        assert c["target_lateral_speed"] == c["lateral_speed"]
+        assert c["measured_lateral_speed_mps"] == pytest.approx(c["lateral_speed"], rel=0.1)
+        assert c["measured_speed_mps"] == pytest.approx(1.0, rel=0.1)
 
 
 def test_the_example_timeline_sent_live_runs_from_standing_to_standing():

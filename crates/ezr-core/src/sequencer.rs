@@ -52,7 +52,14 @@
 //! momentum keeps the rate the stance gave it). A new yaw rate applies from the next
 //! foothold on; a stop runs one straight stride first.
 //!
-//! Not yet: lateral speed.
+//! Lateral speed ([`GaitCommand::Run`]'s `lateral_speed`): the forward orbit's motion of
+//! that speed, turned onto the lateral axis, is added to each stance's lift-off target and
+//! to the next foothold's touchdown offset (superposed on the sway: in the point mass both
+//! keep the ZMP at the sole's centre). A change applies from the next foothold on, by as
+//! much as the next stance's ramp keeps inside the sole. Drifting at `u` the lateral
+//! steps alternate `stance_width ± u T`: [`Sequencer::max_lateral_speed`] keeps the narrow
+//! one from closing the gap between the soles. A stop brings the drift to zero before it
+//! lands.
 
 use crate::Sample;
 use crate::angular::AngularVelocityModel;
@@ -98,12 +105,20 @@ pub enum GaitCommand {
     /// (positive to the left, counter-clockwise seen from above; beyond
     /// [`SequencerParams::max_yaw_rate`] it turns at that rate, [`Limit::YawRateClamped`]).
     /// Each running stride turns the heading by `yaw_rate` times the stride's time; the
-    /// push-off from standing and the stop's landing go straight.
+    /// push-off from standing and the stop's landing go straight. `lateral_speed` (m/s,
+    /// positive to the left of the heading) drifts the run sideways: each stride's lateral
+    /// motion is the forward orbit's of that speed, so that the ZMP stays where the
+    /// straight run has it; beyond what the stance width allows (the soles of the two feet
+    /// meet when a stride closes the gap between them, [`Sequencer::max_lateral_speed`]) it
+    /// drifts at that, [`Limit::LateralSpeedClamped`]; a change applies from the next
+    /// foothold on, by as much per stride as the next stance's sole allows.
     Run {
         /// Forward speed, m/s.
         speed: f64,
         /// Yaw rate, rad/s.
         yaw_rate: f64,
+        /// Lateral speed, m/s, positive to the left.
+        lateral_speed: f64,
     },
     /// Jump `count` times on [`SequencerParams::first_foot`] (the paper's one-legged
     /// vertical jump, [`SequencerParams::jump`]), each flight `flight_time` s (> 0; above
@@ -170,6 +185,13 @@ pub enum Limit {
     YawRateClamped {
         /// The yaw rate designed, rad/s.
         yaw_rate: f64,
+    },
+    /// The commanded lateral speed is beyond [`Sequencer::max_lateral_speed`], or more than
+    /// the next stance's sole allows the drift to change in one stride: the next foothold
+    /// is placed for `lateral_speed` (m/s) instead.
+    LateralSpeedClamped {
+        /// The lateral speed the next foothold is placed for, m/s.
+        lateral_speed: f64,
     },
     /// The commanded flight time is longer than the jump's or the hop's
     /// [`JumpShape::max_flight_time`]: the takeoff designed flies `flight_time` (s).
@@ -263,12 +285,33 @@ pub struct SequencerParams {
     /// lean grows with `v ×` yaw rate): a front end sets it from what the robot was
     /// measured to follow.
     pub max_turn_acceleration: f64,
+    /// Largest lateral speed the run drifts at, m/s (≥ 0, `f64::INFINITY` for none, the
+    /// default): the sequencer also keeps it within what the stance width allows
+    /// ([`Sequencer::max_lateral_speed`]; [`Limit::LateralSpeedClamped`]). A front end sets
+    /// it from the real soles, wider than [`sole`](Self::sole) when that is shrunk by a
+    /// margin.
+    pub max_lateral_speed: f64,
     /// The foot that pushes off first, and the jumping foot.
     pub first_foot: Foot,
     /// The shape of a commanded jump (default [`JumpShape::jump`], the paper's).
     pub jump: JumpShape,
     /// The shape of a commanded hop (default [`JumpShape::hop`]).
     pub hop: JumpShape,
+}
+
+impl SequencerParams {
+    /// The largest lateral speed a run drifts at with these parameters, m/s
+    /// ([`Sequencer::max_lateral_speed`]): [`max_lateral_speed`](Self::max_lateral_speed)
+    /// and `(stance_width − sole width) / (2 T)` (`T = support_time + flight_time`), not
+    /// below 0. Drifting at `u` the lateral steps alternate `stance_width ± u T`; at the
+    /// bound the narrow one keeps half the room between the soles, and changing the drift
+    /// (the foot placed to push the CoM sideways) takes the other half.
+    pub fn lateral_speed_bound(&self) -> f64 {
+        let room = self.stance_width - (self.sole.y_max - self.sole.y_min);
+        (room / (2.0 * (self.support_time + self.flight_time)))
+            .max(0.0)
+            .min(self.max_lateral_speed)
+    }
 }
 
 impl Default for SequencerParams {
@@ -294,6 +337,7 @@ impl Default for SequencerParams {
             max_speed: 3.0,
             max_yaw_rate: 0.6,
             max_turn_acceleration: f64::INFINITY,
+            max_lateral_speed: f64::INFINITY,
             first_foot: Foot::Right,
             jump: JumpShape::jump(),
             hop: JumpShape::hop(),
@@ -355,6 +399,13 @@ impl SequencerParams {
                 field: "max_turn_acceleration",
                 value: p.max_turn_acceleration,
                 allowed: ">= 0 m/s² (infinite for none)",
+            });
+        }
+        if !(p.max_lateral_speed >= 0.0) {
+            return Err(InvalidParameter {
+                field: "max_lateral_speed",
+                value: p.max_lateral_speed,
+                allowed: ">= 0 m/s (infinite for none)",
             });
         }
         p.jump.check(p.stand_height, &JUMP_FIELDS)?;
@@ -894,6 +945,11 @@ fn feasible_speeds(
 }
 
 /// Whether the point `k` lies in `box_`.
+/// `a + b`, component by component.
+fn add4(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+}
+
 fn fits2(k: &[f64; 2], box_: &[[f64; 2]; 2]) -> bool {
     (0..2).all(|i| k[i] >= box_[i][0] && k[i] <= box_[i][1])
 }
@@ -1044,6 +1100,11 @@ pub struct Sequencer {
     /// turns that much, whatever the command by then (a new yaw rate applies from the
     /// next foothold on).
     turn_next: f64,
+    /// The lateral speed (m/s) the newest foothold was placed for: the stance on it lifts
+    /// off drifting at it.
+    lateral_next: f64,
+    /// Lateral speed of the tail's stride (0 standing, pushing off, landing), m/s.
+    tail_lateral: f64,
     /// Where each foot is, or lands next (world, m).
     footholds: [[f64; 3]; 2],
     /// The swinging foot's boundary at the tail's end, and its last foothold.
@@ -1181,6 +1242,8 @@ impl Sequencer {
             heading: 0.0,
             placed: ([0.0; 2], [0.0; 2]),
             turn_next: 0.0,
+            lateral_next: 0.0,
+            tail_lateral: 0.0,
             footholds: feet,
             swing: None,
             entered: 0,
@@ -1194,7 +1257,19 @@ impl Sequencer {
     /// Ask for `command`; it applies from the next phase boundary where it is feasible. On
     /// error the previous command stays in force.
     pub fn command(&mut self, command: GaitCommand) -> Result<(), CommandError> {
-        if let GaitCommand::Run { speed, yaw_rate } = command {
+        if let GaitCommand::Run {
+            speed,
+            yaw_rate,
+            lateral_speed,
+        } = command
+        {
+            if !lateral_speed.is_finite() {
+                return Err(CommandError::Invalid(InvalidParameter {
+                    field: "lateral_speed",
+                    value: lateral_speed,
+                    allowed: "finite m/s (beyond Sequencer::max_lateral_speed it drifts at that: Limit::LateralSpeedClamped)",
+                }));
+            }
             if !(speed.is_finite() && speed >= 0.0) {
                 return Err(CommandError::Invalid(InvalidParameter {
                     field: "speed",
@@ -1457,26 +1532,134 @@ impl Sequencer {
         (w * (p.support_time + p.flight_time), limit)
     }
 
-    /// How a stance on `f` at speed `v` turns the heading by `turn` (rad): `(lean, drift)`
+    /// The largest lateral speed the run drifts at, m/s
+    /// ([`SequencerParams::lateral_speed_bound`]): [`SequencerParams::max_lateral_speed`]
+    /// and what the stance width allows.
+    pub fn max_lateral_speed(&self) -> f64 {
+        self.params.lateral_speed_bound()
+    }
+
+    /// The sideways drift of the run at lateral speed `u` (m/s) in a stance's state
+    /// (`[x, y, ẋ, ẏ]`, heading frame): the forward orbit's motion at that speed (the
+    /// point mass's odd motion about mid-stance, ZMP at the sole's centre), turned onto
+    /// the lateral axis; the lift-off's with `lo`, the touchdown's without. Linear in `u`.
+    fn drift(&self, lo: bool, u: f64) -> [f64; 4] {
+        let slope = if lo {
+            self.orbit_lo[1]
+        } else {
+            self.orbit_td[1]
+        };
+        [0.0, u * slope[0], 0.0, u * slope[2]]
+    }
+
+    /// The lateral speed (m/s) the next foothold is placed for after a stance on `f` at
+    /// speed `v` lifting off at the world state `end` drifting at `from`, the stance on it
+    /// turning by `turn` (rad) in the frame `heading` (rad) of its middle: towards the
+    /// commanded one clamped to [`max_lateral_speed`](Self::max_lateral_speed) (0 for
+    /// anything but a run), with its lean ([`lean`](Self::lean)) and the foothold. The
+    /// change is the foothold's placement ([`lean`](Self::lean)); it is halved (up to 6
+    /// times, then none) until this step and the next (narrowed by the changing foothold's
+    /// offset from the steady drift's) keep the soles' lateral distance the bound leaves
+    /// (`stance_width − 2 max_lateral_speed · T`, `T` the stride's time: the sole's width
+    /// at the stance width's own bound). O(1): the lean and the foothold are affine in the
+    /// lateral speed.
+    #[allow(clippy::type_complexity)]
+    fn lateral_step(
+        &self,
+        f: Foot,
+        v: f64,
+        end: [f64; 4],
+        heading: f64,
+        turn: f64,
+        from: f64,
+    ) -> (f64, ([f64; 2], [f64; 2]), [f64; 3], Option<Limit>) {
+        let p = &self.params;
+        let o = f.other();
+        let max = self.max_lateral_speed();
+        let (want, clamped) = match self.requested {
+            GaitCommand::Run { lateral_speed, .. } => {
+                let w = lateral_speed.clamp(-max, max);
+                (w, w != lateral_speed)
+            }
+            _ => (0.0, false),
+        };
+        let at = |u: f64| {
+            let placed = self.lean(o, v, turn, from, u);
+            let next = self.next_foothold(f, v, end, heading, placed.0);
+            (placed, next)
+        };
+        if want == from {
+            let (placed, next) = at(want);
+            let limit = clamped.then_some(Limit::LateralSpeedClamped {
+                lateral_speed: want,
+            });
+            return (want, placed, next, limit);
+        }
+        let (a, b) = (at(from), at(want));
+        // How far the changing stance's foothold lies off the steady drift's (the lean is
+        // affine in both drifts): the step after it narrows by that much.
+        let steady = self.lean(o, v, turn, want, want).0;
+        let off = rotate(-heading, [b.0.0[0] - steady[0], b.0.0[1] - steady[1]])[1];
+        let mix = |x: f64, y: f64, s: f64| x + s * (y - x);
+        let stance = self.footholds[f.index()];
+        let t = p.support_time + p.flight_time;
+        // The soles' lateral distance the steady drift at the bound leaves, with the
+        // change's room: the sole's width unless `max_lateral_speed` is lower.
+        let gap = p.stance_width - 2.0 * max * t;
+        let mut s = 1.0;
+        for _ in 0..7 {
+            let u = mix(from, want, s);
+            let placed = (
+                [mix(a.0.0[0], b.0.0[0], s), mix(a.0.0[1], b.0.0[1], s)],
+                [mix(a.0.1[0], b.0.1[0], s), mix(a.0.1[1], b.0.1[1], s)],
+            );
+            let next = [0, 1, 2].map(|i| mix(a.1[i], b.1[i], s));
+            let lateral = rotate(-heading, [next[0] - stance[0], next[1] - stance[1]])[1];
+            let after = p.stance_width - u.abs() * t - (s * off).abs();
+            if (lateral.abs() >= gap - 1e-9 && after >= gap - 1e-9) || s == 0.0 {
+                let limit =
+                    (clamped || s < 1.0).then_some(Limit::LateralSpeedClamped { lateral_speed: u });
+                return (u, placed, next, limit);
+            }
+            s = if s > 1.0 / 32.0 { 0.5 * s } else { 0.0 };
+        }
+        (
+            from,
+            a.0,
+            a.1,
+            Some(Limit::LateralSpeedClamped {
+                lateral_speed: from,
+            }),
+        )
+    }
+
+    /// How a stance on `f` at speed `v` turns the heading by `turn` (rad) and changes the
+    /// sideways drift from `u0` to `u1` (m/s, [`drift`](Self::drift)): `(lean, drift)`
     /// (heading frame x-y, m). The CoM touches down `lean` off the straight run's orbit
     /// (the foothold placed for it) and lifts off `lean + drift` off the orbit's lift-off,
-    /// its velocities turned ([`turned`]); the two are the ones whose ZMP ramp is the
-    /// straight orbit's (a 4×4 solve: the ramp is affine in both). The CoM leans into the
-    /// turn (its offset from the ZMP pushes the velocity round, `Δẏ ≈ v · turn`), and
-    /// the foot is placed where that ZMP is the straight run's. Zero for no turn (or a
-    /// singular solve); O(1).
-    fn lean(&self, f: Foot, v: f64, turn: f64) -> ([f64; 2], [f64; 2]) {
+    /// its velocities turned ([`turned`]) and drifting at `u0` and `u1`; the two are the
+    /// ones whose ZMP ramp is the straight orbit's (a 4×4 solve: the ramp is affine in
+    /// both). The CoM leans into the turn (its offset from the ZMP pushes the velocity
+    /// round, `Δẏ ≈ v · turn`), and the foot is placed where that ZMP is the straight
+    /// run's; drifting, the offsets are the drift's own (the forward orbit's positions at
+    /// that speed), and a change of drift is the foot's placement, not the ZMP's. Zero for
+    /// no turn and no drift (or a singular solve); O(1).
+    fn lean(&self, f: Foot, v: f64, turn: f64, u0: f64, u1: f64) -> ([f64; 2], [f64; 2]) {
         let zero = ([0.0; 2], [0.0; 2]);
-        if turn == 0.0 {
+        if turn == 0.0 && u0 == 0.0 && u1 == 0.0 {
             return zero;
         }
         let lin = self.stance_map(f, v);
         let (td, lo) = (self.orbit(false, f, v), self.orbit(true, f, v));
+        // Only the drift's velocities: its positions are what the solve finds.
+        let (d0, d1) = (self.drift(false, u0), self.drift(true, u1));
+        let td_u = [td[0], td[1], td[2], td[3] + d0[3]];
+        let lo_u = [lo[0], lo[1], lo[2], lo[3] + d1[3]];
         // Unknowns u = [lean x, lean y, drift x, drift y].
         let ramp = |u: [f64; 4]| {
             lin.ramp(
-                turned(td, [u[0], u[1]], -0.5 * turn),
-                turned(lo, [u[0] + u[2], u[1] + u[3]], 0.5 * turn),
+                turned(td_u, [u[0], u[1]], -0.5 * turn),
+                turned(lo_u, [u[0] + u[2], u[1] + u[3]], 0.5 * turn),
             )
         };
         let q = ramp([0.0; 4]);
@@ -1557,6 +1740,7 @@ impl Sequencer {
             Tail::PushOff(_) | Tail::Stance(_) | Tail::Flight { .. } => GaitCommand::Run {
                 speed,
                 yaw_rate: self.tail_yaw_rate,
+                lateral_speed: self.tail_lateral,
             },
             Tail::Takeoff(_) | Tail::JumpFlight(_) => self.applied_vertical(),
             _ => GaitCommand::Stand,
@@ -1706,7 +1890,7 @@ impl Sequencer {
         let o = f.other();
         // The push-off goes straight; the first running stance turns already.
         let (turn, _) = self.stride_turn(v);
-        let placed = self.lean(o, v, turn);
+        let placed = self.lean(o, v, turn, 0.0, 0.0);
         let end = self.world(target, fh);
         let next = self.next_foothold(f, v, end, self.heading + 0.5 * turn, placed.0);
         let p = &self.params;
@@ -1733,6 +1917,10 @@ impl Sequencer {
         self.placed = placed;
         self.turn_next = turn;
         self.tail_yaw_rate = 0.0;
+        // The push-off and the first stance go without drifting; the first stance places
+        // the next foothold for the commanded lateral speed.
+        self.lateral_next = 0.0;
+        self.tail_lateral = 0.0;
         Ok((phase, Tail::PushOff(f), end, v, limit))
     }
 
@@ -1852,8 +2040,10 @@ impl Sequencer {
             .swing
             .unwrap_or((o, rest_at(self.footholds[o.index()])));
         let mut deferred = false;
-        // A landing only from a straight stride (a stop's first stride goes straight).
-        if !matches!(self.requested, GaitCommand::Run { .. }) && turn == 0.0 {
+        // A landing only from a straight stride (a stop's first stride goes straight),
+        // not drifting sideways (a stop's strides bring the drift to zero first).
+        let lat = self.lateral_next;
+        if !matches!(self.requested, GaitCommand::Run { .. }) && turn == 0.0 && lat == 0.0 {
             // A landing stance to rest ([`land_rest`]), the other foot set down beside the
             // stance foot by its end; then a stand brings the CoM between the feet. Taken
             // when both keep their ZMP inside the margin.
@@ -1879,6 +2069,8 @@ impl Sequencer {
                 self.placed = ([0.0; 2], [0.0; 2]);
                 self.turn_next = 0.0;
                 self.tail_yaw_rate = 0.0;
+                self.lateral_next = 0.0;
+                self.tail_lateral = 0.0;
                 return Ok((phase, Tail::Land(f), self.world(end, fh), 0.0, None));
             }
             deferred = true;
@@ -1891,6 +2083,9 @@ impl Sequencer {
         let e = [lean[0] + drift[0], lean[1] + drift[1]];
         let lin = *self.stance_map(f, self.tail_speed);
         let (t0, t1) = self.orbit_affine(true, f);
+        // Lifting off drifting sideways at the lateral speed its foothold was placed for
+        // (its positions are in `e`: the lean solve's).
+        let t0 = add4(t0, [0.0, 0.0, 0.0, self.drift(true, lat)[3]]);
         let (t0, t1) = (turned(t0, e, 0.5 * turn), turned(t1, [0.0; 2], 0.5 * turn));
         let (q0, q1) = lin.design_affine(start, t0, t1);
         let (v, limit) = self.choose_speed(f, &q0, &q1);
@@ -1900,13 +2095,17 @@ impl Sequencer {
         } else {
             limit.or(turn_limit)
         };
-        let lo = self.orbit(true, f, v);
+        let lo = add4(
+            self.orbit(true, f, v),
+            [0.0, 0.0, 0.0, self.drift(true, lat)[3]],
+        );
         let target = turned(lo, e, 0.5 * turn);
         let (kn, orbit) = lin.design(start, target, &[[0.0; 2]; KNOTS]);
         let heading_out = self.heading + turn;
-        let placed = self.lean(o, v, turn_cmd);
         let end = world_at(h_mid, target, fh);
-        let next = self.next_foothold(f, v, end, heading_out + 0.5 * turn_cmd, placed.0);
+        let (lat_next, placed, next, lat_limit) =
+            self.lateral_step(f, v, end, heading_out + 0.5 * turn_cmd, turn_cmd, lat);
+        let limit = limit.or(lat_limit);
         // The swing foot: from where its trailing left it to where its curve towards the
         // new foothold is at the stance's end.
         let t_swing = 2.0 * p.flight_time + p.support_time;
@@ -1934,6 +2133,8 @@ impl Sequencer {
         self.placed = placed;
         self.turn_next = turn_cmd;
         self.tail_yaw_rate = turn / (p.support_time + p.flight_time);
+        self.lateral_next = lat_next;
+        self.tail_lateral = lat;
         Ok((phase, Tail::Stance(f), end, v, limit))
     }
 }

@@ -899,6 +899,7 @@ fn command_item(i: usize, item: &Bound<'_, PyAny>) -> PyResult<(f64, GaitCommand
             match key.as_str() {
                 "speed" => spec.speed = Some(x),
                 "yaw_rate" => spec.yaw_rate = Some(x),
+                "lateral_speed" => spec.lateral_speed = Some(x),
                 "flight_time" => spec.flight_time = Some(x),
                 "count" => {
                     if !(x.fract() == 0.0 && x >= 0.0 && x <= u32::MAX as f64) {
@@ -910,7 +911,7 @@ fn command_item(i: usize, item: &Bound<'_, PyAny>) -> PyResult<(f64, GaitCommand
                 }
                 other => {
                     return Err(err(format_args!(
-                        "{name}: no parameter {other:?} (allowed \"speed\", \"yaw_rate\", \"flight_time\", \"count\")"
+                        "{name}: no parameter {other:?} (allowed \"speed\", \"yaw_rate\", \"lateral_speed\", \"flight_time\", \"count\")"
                     )));
                 }
             }
@@ -953,17 +954,22 @@ fn limit_code(l: Option<Limit>) -> i8 {
         Some(Limit::NoFeasibleStride { .. }) => 3,
         Some(Limit::FlightTimeClamped { .. }) => 4,
         Some(Limit::YawRateClamped { .. }) => 5,
+        Some(Limit::LateralSpeedClamped { .. }) => 6,
     }
 }
 
-/// A command's code (0 stand, 1 run, 2 jump, 3 hop), speed (m/s), yaw rate (rad/s) and
-/// flight time (s).
-fn command_code(c: GaitCommand) -> (i8, f64, f64, f64) {
+/// A command's code (0 stand, 1 run, 2 jump, 3 hop), speed (m/s), yaw rate (rad/s),
+/// flight time (s) and lateral speed (m/s).
+fn command_code(c: GaitCommand) -> (i8, f64, f64, f64, f64) {
     match c {
-        GaitCommand::Stand => (0, 0.0, 0.0, 0.0),
-        GaitCommand::Run { speed, yaw_rate } => (1, speed, yaw_rate, 0.0),
-        GaitCommand::Jump { flight_time, .. } => (2, 0.0, 0.0, flight_time),
-        GaitCommand::Hop { flight_time, .. } => (3, 0.0, 0.0, flight_time),
+        GaitCommand::Stand => (0, 0.0, 0.0, 0.0, 0.0),
+        GaitCommand::Run {
+            speed,
+            yaw_rate,
+            lateral_speed,
+        } => (1, speed, yaw_rate, 0.0, lateral_speed),
+        GaitCommand::Jump { flight_time, .. } => (2, 0.0, 0.0, flight_time, 0.0),
+        GaitCommand::Hop { flight_time, .. } => (3, 0.0, 0.0, flight_time, 0.0),
     }
 }
 
@@ -972,9 +978,11 @@ fn command_code(c: GaitCommand) -> (i8, f64, f64, f64) {
 /// stand_height above their midpoint, the origin).
 ///
 /// commands: a sequence of ``(t, gait)`` or ``(t, gait, params)``, t in s (finite, >= 0,
-/// non-decreasing), gait "stand", "run" with params ``{"speed": m/s, "yaw_rate": rad/s}``
-/// (speed >= 0, above max_speed it runs at max_speed, limit 1; yaw_rate default 0,
-/// positive to the left, beyond 0.6 rad/s it turns at that, limit 5), "jump" or "hop" with ``{"flight_time": s,
+/// non-decreasing), gait "stand", "run" with params ``{"speed": m/s, "yaw_rate": rad/s,
+/// "lateral_speed": m/s}`` (speed >= 0, above max_speed it runs at max_speed, limit 1;
+/// yaw_rate default 0, positive to the left, beyond 0.6 rad/s it turns at that, limit 5;
+/// lateral_speed default 0, positive to the left, beyond (stance_width - sole width) /
+/// (support_time + flight_time) it drifts at that, limit 6), "jump" or "hop" with ``{"flight_time": s,
 /// "count": n}`` (flight_time > 0, above the shape's longest, 0.2 s, it flies that, limit
 /// 4; count >= 1, default 1: from standing, on the right foot, then standing again);
 /// at most 64. A command is given at the tick nearest its time and applies from the next
@@ -983,9 +991,10 @@ fn command_code(c: GaitCommand) -> (i8, f64, f64, f64) {
 /// The arrays are plan_run's (t, phase: 0 support / 1 flight / 2 stand, support_foot, com,
 /// ..., zmp, zmp_world, heading, feet_yaw) and per tick: requested, applied (int8, 0 stand
 /// / 1 run / 2 jump / 3 hop), requested_speed, applied_speed (m/s), requested_yaw_rate,
-/// applied_yaw_rate (rad/s), requested_flight_time, applied_flight_time (s; applied is the
-/// newest designed phase's), limit (int8: 0 none, 1 speed clamped, 2 stop deferred, 3 no
-/// feasible stride, 4 flight time clamped, 5 yaw rate clamped) and
+/// applied_yaw_rate (rad/s), requested_flight_time, applied_flight_time (s),
+/// requested_lateral_speed, applied_lateral_speed (m/s; applied is the newest designed
+/// phase's), limit (int8: 0 none, 1 speed clamped, 2 stop deferred, 3 no feasible stride,
+/// 4 flight time clamped, 5 yaw rate clamped, 6 lateral speed clamped) and
 /// zmp_clamped (int8, 1 where the planner clamped the ZMP to its polygon). ``report``:
 /// touchdown and lift-off errors against the designs (m, m/s), strides, zmp_clamped_ticks,
 /// ended_at_rest (the last sample standing with the CoM slower than 1 mm/s). Raises
@@ -1044,6 +1053,8 @@ fn plan_commands(
             let mut app_w = Vec::with_capacity(ticks + 1);
             let mut req_f = Vec::with_capacity(ticks + 1);
             let mut app_f = Vec::with_capacity(ticks + 1);
+            let mut req_u = Vec::with_capacity(ticks + 1);
+            let mut app_u = Vec::with_capacity(ticks + 1);
             let mut lim = Vec::with_capacity(ticks + 1);
             let mut clamped = Vec::with_capacity(ticks + 1);
             // The foot landing after a flight: the next phase's (the plan holds it).
@@ -1060,8 +1071,10 @@ fn plan_commands(
                 let x = s.current();
                 col.push(x, landing(s, x));
                 let st = s.status();
-                let (rc, rv, rw, rf) = command_code(st.requested);
-                let (ac, av, aw, af) = command_code(st.applied);
+                let (rc, rv, rw, rf, ru) = command_code(st.requested);
+                let (ac, av, aw, af, au) = command_code(st.applied);
+                req_u.push(ru);
+                app_u.push(au);
                 req.push(rc);
                 req_v.push(rv);
                 req_w.push(rw);
@@ -1087,7 +1100,7 @@ fn plan_commands(
                 last.phase == Some(PhaseLabel::Stand) && last.com.v.iter().all(|v| v.abs() < 1e-3);
             let n_clamped = clamped.iter().filter(|&&c| c != 0).count();
             let extra = (
-                req, app, req_v, app_v, req_w, app_w, req_f, app_f, lim, clamped,
+                req, app, req_v, app_v, req_w, app_w, req_f, app_f, req_u, app_u, lim, clamped,
             );
             Ok((
                 col.finish(),
@@ -1097,13 +1110,15 @@ fn plan_commands(
         })
         .map_err(err)?;
     let mut c = c;
-    let (req, app, req_v, app_v, req_w, app_w, req_f, app_f, lim, clamped) = extra;
+    let (req, app, req_v, app_v, req_w, app_w, req_f, app_f, req_u, app_u, lim, clamped) = extra;
     c.f.push(("requested_speed", 1, req_v));
     c.f.push(("applied_speed", 1, app_v));
     c.f.push(("requested_yaw_rate", 1, req_w));
     c.f.push(("applied_yaw_rate", 1, app_w));
     c.f.push(("requested_flight_time", 1, req_f));
     c.f.push(("applied_flight_time", 1, app_f));
+    c.f.push(("requested_lateral_speed", 1, req_u));
+    c.f.push(("applied_lateral_speed", 1, app_u));
     c.i8s.push(("requested", req));
     c.i8s.push(("applied", app));
     c.i8s.push(("limit", lim));
@@ -1175,7 +1190,9 @@ fn plan_commands(
 /// √λ, 0.45 m/s² of centripetal acceleration), measured_speed_mps (over the strides from
 /// the first within 10 % of the target speed), heading_change_rad and
 /// measured_heading_change_rad (the target yaw rate over those strides, and the measured
-/// CoM path's turn), transition_s, flight_time, count, flights, measured_flight_time_s,
+/// CoM path's turn), lateral_speed, target_lateral_speed and measured_lateral_speed_mps
+/// (across the plan's heading over those strides; drifting, they start at the first gait
+/// cycle within 10 % of the target lateral speed too), transition_s, flight_time, count, flights, measured_flight_time_s,
 /// and the tracking over its span (zmp_error_rms_m, tipping_fraction, com_error_rms_m;
 /// None where nothing was measured). ``live`` (commands only): each command reaches the
 /// servo at its time and the gait is designed as they arrive, the torso balanced tick by
@@ -1424,6 +1441,9 @@ fn simulate(
         e.set_item("target_yaw_rate", r.target.1)?;
         e.set_item("heading_change_rad", r.heading_change_rad)?;
         e.set_item("measured_heading_change_rad", r.measured_heading_change_rad)?;
+        e.set_item("lateral_speed", r.lateral_speed)?;
+        e.set_item("target_lateral_speed", r.target_lateral_speed)?;
+        e.set_item("measured_lateral_speed_mps", r.measured_lateral_speed_mps)?;
         e.set_item("measured_speed_mps", r.measured_speed_mps)?;
         e.set_item("transition_s", r.transition_s)?;
         e.set_item("flight_time", r.flight_time)?;

@@ -1,4 +1,4 @@
-/* EZR driver interface, version 4: the messages of ezr_rt::msg for drivers in C or C++.
+/* EZR driver interface, version 5: the messages of ezr_rt::msg for drivers in C or C++.
  *
  * Publish-subscribe services over iceoryx2 (use its C or C++ bindings), each payload
  * registered under the type name given here, with this exact size (iceoryx2 refuses a
@@ -7,8 +7,8 @@
  *   {prefix}/sensors   ezr_sensor_frame   "ezr.SensorFrame.v2"    driver -> loop
  *   {prefix}/commands  ezr_joint_command  "ezr.JointCommand.v2"   loop -> driver
  *   {prefix}/status    ezr_status         "ezr.Status.v2"         loop -> anyone
- *   {prefix}/plan      ezr_plan_telemetry "ezr.PlanTelemetry.v2"  loop -> anyone
- *   {prefix}/gait      ezr_gait_command   "ezr.GaitCommand.v1"    operator -> loop (live)
+ *   {prefix}/plan      ezr_plan_telemetry "ezr.PlanTelemetry.v3"  loop -> anyone
+ *   {prefix}/gait      ezr_gait_command   "ezr.GaitCommand.v2"    operator -> loop (live)
  *
  * The default prefix is "ezr". Units SI (m, rad, N, N*m, s; stamps in ns). Joint arrays
  * in the robot model's q order; entries past joint_count are zero. Field meanings: see the
@@ -23,7 +23,7 @@
 #define EZR_DRIVER_H
 #include <stdint.h>
 
-#define EZR_INTERFACE_VERSION 4u
+#define EZR_INTERFACE_VERSION 5u
 #define EZR_MAX_JOINTS 64
 
 typedef struct {
@@ -89,6 +89,7 @@ typedef struct {
     double com_cmd[3];         /* the CoM target given to the IK (v2) */
     double com_driven[3];      /* the planner's CoM as the ZMP stabilizer drove it (v2) */
     double feet_ref[2][3];     /* planned sole centres [left, right] (v2) */
+    double heading;            /* the body's planned heading, yaw about world z, rad (v3) */
 } ezr_plan_telemetry;
 
 /* A gait command for a live loop (ezr-rt loop commands --live-commands). The loop reads the
@@ -104,6 +105,7 @@ typedef struct {
     double speed;              /* run: forward speed, m/s, >= 0 */
     double yaw_rate;           /* run: rad/s, positive turning left */
     double flight_time;        /* jump, hop: s, > 0 */
+    double lateral_speed;      /* run: m/s, positive to the left (v5) */
 } ezr_gait_command;
 
 #endif

@@ -1,5 +1,5 @@
 //! Command timelines from files and front ends: the gait names and parameters an operator
-//! writes (`stand`, `run` with `speed`, `jump` and `hop` with `flight_time` and `count`),
+//! writes (`stand`, `run` with `speed`, `yaw_rate` and `lateral_speed`, `jump` and `hop` with `flight_time` and `count`),
 //! checked and turned into
 //! [`GaitCommand`]s, and the TOML timeline of `ezr-sim commands FILE`:
 //!
@@ -12,6 +12,8 @@
 //! t = 1.0
 //! gait = "run"
 //! speed = 1.0      # m/s
+//! yaw_rate = 0.0   # rad/s, positive to the left (default 0)
+//! lateral_speed = 0.0  # m/s, positive to the left (default 0)
 //!
 //! [[command]]
 //! t = 8.0
@@ -67,6 +69,8 @@ pub struct CommandSpec {
     pub speed: Option<f64>,
     /// Turn rate of `run`, rad/s (finite; positive to the left; default 0).
     pub yaw_rate: Option<f64>,
+    /// Lateral speed of `run`, m/s (finite; positive to the left; default 0).
+    pub lateral_speed: Option<f64>,
     /// Flight time of each `jump` or `hop`, s (required for them).
     pub flight_time: Option<f64>,
     /// Number of jumps or hops (default 1).
@@ -98,6 +102,7 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
         "stand" => {
             none("speed", spec.speed)?;
             none("yaw_rate", spec.yaw_rate)?;
+            none("lateral_speed", spec.lateral_speed)?;
             none("flight_time", spec.flight_time)?;
             none_count(spec.count)?;
             Ok(GaitCommand::Stand)
@@ -126,11 +131,25 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
                     ),
                 });
             }
-            Ok(GaitCommand::Run { speed, yaw_rate })
+            let lateral_speed = spec.lateral_speed.unwrap_or(0.0);
+            if !lateral_speed.is_finite() {
+                return Err(CommandSpecError::Parameter {
+                    name: "lateral_speed",
+                    reason: format!(
+                        "{lateral_speed} m/s: allowed finite (beyond what the robot's stance width allows it drifts at that)"
+                    ),
+                });
+            }
+            Ok(GaitCommand::Run {
+                speed,
+                yaw_rate,
+                lateral_speed,
+            })
         }
         "jump" | "hop" => {
             none("speed", spec.speed)?;
             none("yaw_rate", spec.yaw_rate)?;
+            none("lateral_speed", spec.lateral_speed)?;
             let flight_time = spec
                 .flight_time
                 .ok_or_else(|| CommandSpecError::Parameter {
@@ -222,6 +241,7 @@ struct Entry {
     gait: String,
     speed: Option<f64>,
     yaw_rate: Option<f64>,
+    lateral_speed: Option<f64>,
     flight_time: Option<f64>,
     count: Option<u32>,
 }
@@ -240,6 +260,7 @@ pub fn parse_commands(text: &str) -> Result<CommandTimeline, CommandsFileError> 
         let spec = CommandSpec {
             speed: e.speed,
             yaw_rate: e.yaw_rate,
+            lateral_speed: e.lateral_speed,
             flight_time: e.flight_time,
             count: e.count,
         };
@@ -290,8 +311,33 @@ mod tests {
     }
 
     #[test]
+    fn a_run_parses_with_its_yaw_rate_and_lateral_speed() {
+        let text = "[[command]]\nt = 1.0\ngait = \"run\"\nspeed = 1.0\nyaw_rate = 0.2\nlateral_speed = -0.05\n";
+        let t = parse_commands(text).unwrap();
+        assert_eq!(
+            t.commands(),
+            &[(
+                1.0,
+                GaitCommand::Run {
+                    speed: 1.0,
+                    yaw_rate: 0.2,
+                    lateral_speed: -0.05
+                }
+            )][..]
+        );
+    }
+
+    #[test]
     fn bad_files_are_refused_naming_the_entry() {
         let cases = [
+            (
+                "[[command]]\nt = 0.0\ngait = \"run\"\nspeed = 1.0\nlateral_speed = inf\n",
+                "lateral_speed: inf m/s",
+            ),
+            (
+                "[[command]]\nt = 0.0\ngait = \"jump\"\nflight_time = 0.1\nlateral_speed = 0.1\n",
+                "takes no lateral_speed",
+            ),
             (
                 "[[command]]\nt = 0.0\ngait = \"walk\"\n",
                 "command[0]: gait = \"walk\"",

@@ -187,6 +187,10 @@ enum Send {
         /// Yaw rate, rad/s, positive turning left (clamped to the robot's bound).
         #[arg(long, default_value_t = 0.0)]
         yaw_rate: f64,
+        /// Lateral speed, m/s, positive to the left (clamped to what the robot's stance
+        /// width allows).
+        #[arg(long, default_value_t = 0.0)]
+        lateral_speed: f64,
     },
     /// One-legged jumps.
     Jump {
@@ -253,7 +257,15 @@ fn run_send(a: &SendArgs) -> Result<ExitCode, String> {
     };
     let one = match a.gait {
         Send::Stand | Send::Stop => Some(GaitCommand::Stand),
-        Send::Run { speed, yaw_rate } => Some(GaitCommand::Run { speed, yaw_rate }),
+        Send::Run {
+            speed,
+            yaw_rate,
+            lateral_speed,
+        } => Some(GaitCommand::Run {
+            speed,
+            yaw_rate,
+            lateral_speed,
+        }),
         Send::Jump { flight_time, count } => Some(GaitCommand::Jump { flight_time, count }),
         Send::Hop { flight_time, count } => Some(GaitCommand::Hop { flight_time, count }),
         Send::Timeline { .. } => None,

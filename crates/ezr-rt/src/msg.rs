@@ -33,7 +33,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this interface; bumped whenever a message's layout or meaning changes.
-pub const INTERFACE_VERSION: u32 = 4;
+pub const INTERFACE_VERSION: u32 = 5;
 
 /// Joint capacity of the messages (the model's `nq` must not exceed it): 64, room for
 /// whole humanoids with hands (Romeo has 55 revolute joints).
@@ -302,7 +302,7 @@ pub struct Status {
 #[cfg_attr(
     feature = "ipc",
     derive(ZeroCopySend),
-    type_name("ezr.PlanTelemetry.v2")
+    type_name("ezr.PlanTelemetry.v3")
 )]
 #[repr(C)]
 pub struct PlanTelemetry {
@@ -345,6 +345,9 @@ pub struct PlanTelemetry {
     /// Planned sole centres `[left, right]`, world, m (the plan before feedback; a swing
     /// foot along its planned path).
     pub feet_ref: [[f64; 3]; 2],
+    /// The body's planned heading, yaw about world z, rad (`ezr_core::Sample::heading`;
+    /// added in interface 5).
+    pub heading: f64,
 }
 
 /// Which gait a [`GaitCommandMsg`] asks for (its `gait` field).
@@ -353,7 +356,8 @@ pub struct PlanTelemetry {
 pub enum GaitKind {
     /// Stand (and stop: decelerate, land and stand at rest on both feet).
     Stand = 0,
-    /// Run at `speed` (m/s) turning at `yaw_rate` (rad/s).
+    /// Run at `speed` (m/s) turning at `yaw_rate` (rad/s), drifting at `lateral_speed`
+    /// (m/s).
     Run = 1,
     /// `count` one-legged jumps of `flight_time` (s).
     Jump = 2,
@@ -367,7 +371,7 @@ pub enum GaitKind {
 /// is new: a publisher repeats a command as often as it likes. A missing or stale stream
 /// keeps the last command taken; a publisher that dies is no fault.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.GaitCommand.v1"))]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("ezr.GaitCommand.v2"))]
 #[repr(C)]
 pub struct GaitCommandMsg {
     /// [`INTERFACE_VERSION`].
@@ -388,6 +392,9 @@ pub struct GaitCommandMsg {
     pub yaw_rate: f64,
     /// Flight time, s (> 0; [`GaitKind::Jump`], [`GaitKind::Hop`]).
     pub flight_time: f64,
+    /// Lateral speed, m/s, positive to the left of the heading (finite; [`GaitKind::Run`];
+    /// added in interface 5).
+    pub lateral_speed: f64,
 }
 
 /// Why a [`GaitCommandMsg`] is not a command.
@@ -433,10 +440,15 @@ impl GaitCommandMsg {
         };
         match *command {
             G::Stand => m.gait = GaitKind::Stand as u32,
-            G::Run { speed, yaw_rate } => {
+            G::Run {
+                speed,
+                yaw_rate,
+                lateral_speed,
+            } => {
                 m.gait = GaitKind::Run as u32;
                 m.speed = speed;
                 m.yaw_rate = yaw_rate;
+                m.lateral_speed = lateral_speed;
             }
             G::Jump { flight_time, count } | G::Hop { flight_time, count } => {
                 m.gait = if matches!(command, G::Jump { .. }) {
@@ -463,6 +475,7 @@ impl GaitCommandMsg {
             1 => G::Run {
                 speed: self.speed,
                 yaw_rate: self.yaw_rate,
+                lateral_speed: self.lateral_speed,
             },
             2 => G::Jump {
                 flight_time: self.flight_time,

@@ -266,6 +266,7 @@ pub fn loop_messages(e: &LogEntry, names: &[String]) -> [Option<serde_json::Valu
             // the stance sole to it a second time.
             "zmp_ref_world": (p.zmp_valid != 0).then_some(p.zmp_ref),
             "com_cmd": p.com_cmd, "com_driven": p.com_driven, "feet_ref": p.feet_ref,
+            "heading": p.heading,
         })),
         Some(serde_json::json!({
             "tick": s.tick, "state": s.state, "reason": s.reason,

@@ -651,6 +651,7 @@ impl Servo {
         p.com_cmd = cmd.com_target;
         p.com_driven = s.com.p;
         p.feet_ref = plan.feet;
+        p.heading = plan.heading;
         p.grf_ref = plan.grf_z;
         // A stand's ZMP is about its frame's origin (the CoM less its stand-frame position).
         let origin = match (plan.support_foot, plan.com_support) {

@@ -207,6 +207,7 @@ pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 5] = [
         GaitCommand::Run {
             speed: 1.0,
             yaw_rate: 0.0,
+            lateral_speed: 0.0,
         },
     ),
     (
@@ -214,6 +215,7 @@ pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 5] = [
         GaitCommand::Run {
             speed: 1.5,
             yaw_rate: 0.3,
+            lateral_speed: 0.0,
         },
     ),
     (8.0, GaitCommand::Stand),
@@ -226,7 +228,8 @@ pub const EXAMPLE_COMMANDS: [(f64, GaitCommand); 5] = [
     ),
 ];
 
-/// `timeline` with its run speeds and its flight times times `factor` (its times kept):
+/// `timeline` with its run speeds (forward and lateral) and its flight times times
+/// `factor` (its times kept):
 /// [`Config::scaled`] gives a robot the example at the shipped robot's Froude number
 /// (speeds and durations × `√λ`).
 pub fn scaled_timeline(timeline: &CommandTimeline, factor: f64) -> CommandTimeline {
@@ -234,9 +237,14 @@ pub fn scaled_timeline(timeline: &CommandTimeline, factor: f64) -> CommandTimeli
     for &(at, c) in timeline.commands() {
         let c = match c {
             // Times × factor: rates ÷ factor.
-            GaitCommand::Run { speed, yaw_rate } => GaitCommand::Run {
+            GaitCommand::Run {
+                speed,
+                yaw_rate,
+                lateral_speed,
+            } => GaitCommand::Run {
                 speed: speed * factor,
                 yaw_rate: yaw_rate / factor,
+                lateral_speed: lateral_speed * factor,
             },
             GaitCommand::Jump { flight_time, count } => GaitCommand::Jump {
                 flight_time: flight_time * factor,
@@ -846,6 +854,12 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
         first_foot: Foot::Right,
         max_speed: 1.4 * sim.time,
         max_turn_acceleration: 0.45,
+        // The real soles (the sequencer's `sole` is shrunk by the stabilizer's margin):
+        // half the room between them for the drift, half for changing it
+        // (`SequencerParams::lateral_speed_bound`).
+        max_lateral_speed: ((rp.lateral_offset - stance.sole[1])
+            / (2.0 * (rp.support_time + rp.flight_time)))
+            .max(0.0),
         jump: JumpShape {
             max_flight_time: t(d.jump.max_flight_time),
             ..JumpShape::of(&jump_params(Scenario::Jump, dt, stance))

@@ -92,7 +92,8 @@ fn the_c_header_has_the_rust_layout() {
                 zmp_cmd,
                 com_cmd,
                 com_driven,
-                feet_ref
+                feet_ref,
+                heading
             ]
         ),
         fields!(
@@ -107,7 +108,8 @@ fn the_c_header_has_the_rust_layout() {
                 count,
                 speed,
                 yaw_rate,
-                flight_time
+                flight_time,
+                lateral_speed
             ]
         ),
     ]

@@ -91,6 +91,7 @@ fn phases_designed_after_a_shift_land_moved_by_it() {
     let run = GaitCommand::Run {
         speed: 1.0,
         yaw_rate: 0.0,
+        lateral_speed: 0.0,
     };
     a.command(run).unwrap();
     b.command(run).unwrap();
@@ -118,6 +119,12 @@ fn a_gait_command_message_carries_every_command_and_refuses_what_it_cannot_carry
         GaitCommand::Run {
             speed: 1.2,
             yaw_rate: -0.3,
+            lateral_speed: 0.0,
+        },
+        GaitCommand::Run {
+            speed: 0.8,
+            yaw_rate: 0.0,
+            lateral_speed: -0.05,
         },
         GaitCommand::Jump {
             flight_time: 0.12,

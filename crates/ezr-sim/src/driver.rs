@@ -398,6 +398,7 @@ impl<'m> SimDriver<'m> {
                 com_driven: plan.com_driven,
                 feet_ref: plan.feet_ref,
                 grf_ref: plan.grf_ref,
+                heading: plan.heading,
                 q_ref: self.q_ref.clone(),
                 measured: meas.clone(),
             });

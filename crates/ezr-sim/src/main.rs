@@ -183,6 +183,21 @@ fn commands_rows(name: &str, m: &Metrics) -> String {
     let mut out = String::new();
     for c in &m.command_results {
         let (cmd, measured) = match c.gait {
+            // Drifting sideways: the lateral speed after the forward one, both measured.
+            "run" if c.lateral_speed != 0.0 => (
+                if c.yaw_rate != 0.0 {
+                    format!(
+                        "run {:.2} {:+.2} rad/s {:+.2} lat",
+                        c.speed, c.yaw_rate, c.lateral_speed
+                    )
+                } else {
+                    format!("run {:.2} m/s {:+.2} lat", c.speed, c.lateral_speed)
+                },
+                match (c.measured_speed_mps, c.measured_lateral_speed_mps) {
+                    (Some(v), Some(u)) => format!("{v:.3} {u:+.3}"),
+                    _ => "-".to_string(),
+                },
+            ),
             "run" if c.yaw_rate != 0.0 => (
                 format!("run {:.2} m/s {:+.2} rad/s", c.speed, c.yaw_rate),
                 c.measured_speed_mps

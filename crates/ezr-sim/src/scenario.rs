@@ -126,6 +126,8 @@ pub struct Record {
     pub feet_ref: [[f64; 3]; 2],
     /// Planned vertical GRF, N.
     pub grf_ref: f64,
+    /// The body's planned heading (yaw about world z), rad.
+    pub heading: f64,
     /// Joint references, rad.
     pub q_ref: Vec<f64>,
     /// What the simulation measured.
@@ -213,6 +215,16 @@ pub struct CommandResult {
     /// [`ezr_rt::task::sequencer_params`]): what the steady strides and the heading change
     /// are measured against ((0, 0) otherwise).
     pub target: (f64, f64),
+    /// A run's commanded lateral speed, m/s, positive to the left (0 otherwise).
+    pub lateral_speed: f64,
+    /// A run's lateral speed as the robot's bounds clamp it
+    /// (`SequencerParams::lateral_speed_bound`), m/s (0 otherwise).
+    pub target_lateral_speed: f64,
+    /// A run's measured mean lateral CoM speed over its steady strides (the window of
+    /// [`measured_speed_mps`](Self::measured_speed_mps)), m/s, positive to the left of the
+    /// planned heading: each gait cycle's displacement across the plan's mean heading over
+    /// the cycle, summed over their time; `None` where that is.
+    pub measured_lateral_speed_mps: Option<f64>,
     /// A run's heading change over its steady strides as commanded (the target yaw rate times
     /// the time between the middles of the window's first and last gait cycles, two
     /// strides each, measured lift-off to lift-off), rad; `None` with fewer than two gait
@@ -229,7 +241,9 @@ pub struct CommandResult {
     /// within 10 %, and for a stand.
     pub measured_speed_mps: Option<f64>,
     /// How long the transition took, s: for a run, from the command to the lift-off ending
-    /// the first stride whose measured speed is within 10 % of the target speed; for a stand,
+    /// the first stride whose measured speed is within 10 % of the target speed (drifting
+    /// sideways, whose gait cycle, two strides from its start, drifts within 10 % of the
+    /// target lateral speed too); for a stand,
     /// a jump or a hop, to the first tick from which the measured CoM's horizontal speed
     /// stays below 0.05 m/s until the next command (0 when it already stands; a jump's
     /// counts from the command to standing again on both feet); `None` when it never got
@@ -298,6 +312,8 @@ impl Metrics {
                 "yaw_rate": c.yaw_rate, "target_speed": c.target.0, "target_yaw_rate": c.target.1,
                 "heading_change_rad": c.heading_change_rad,
                 "measured_heading_change_rad": c.measured_heading_change_rad,
+                "lateral_speed": c.lateral_speed, "target_lateral_speed": c.target_lateral_speed,
+                "measured_lateral_speed_mps": c.measured_lateral_speed_mps,
                 "flight_time": c.flight_time, "count": c.count, "flights": c.flights,
                 "measured_flight_time_s": c.measured_flight_time_s,
                 "zmp_error_rms_m": c.tracking.zmp_error_rms_m,
@@ -551,6 +567,35 @@ fn path_speed(r: &[Record], liftoffs: &[usize]) -> f64 {
     if time > 0.0 { length / time } else { 0.0 }
 }
 
+/// The mean lateral CoM speed over whole gait cycles between the lift-offs `liftoffs`
+/// (record indices, in order; see [`CommandResult::measured_lateral_speed_mps`]), m/s; 0
+/// with fewer than two lift-offs.
+fn lateral_speed_of(r: &[Record], liftoffs: &[usize]) -> f64 {
+    let cycles: Vec<(usize, usize)> = liftoffs
+        .iter()
+        .step_by(2)
+        .zip(liftoffs.iter().skip(2).step_by(2))
+        .map(|(&a, &b)| (a, b))
+        .collect();
+    let (Some(&(first, _)), Some(&(_, end))) = (cycles.first(), cycles.last()) else {
+        return 0.0;
+    };
+    let across: f64 = cycles
+        .iter()
+        .map(|&(a, b)| {
+            let (p, q) = (r[a].measured.com, r[b].measured.com);
+            // The plan's mean heading over the cycle (the commanded frame).
+            let (sn, cs) = r[a..b].iter().fold((0.0, 0.0), |(sn, cs), x| {
+                (sn + x.heading.sin(), cs + x.heading.cos())
+            });
+            let h = sn.atan2(cs);
+            -h.sin() * (q[0] - p[0]) + h.cos() * (q[1] - p[1])
+        })
+        .sum();
+    let time = r[end].measured.t - r[first].measured.t;
+    if time > 0.0 { across / time } else { 0.0 }
+}
+
 /// Over the strides between the lift-offs `liftoffs` (record indices, in order), the
 /// heading change commanded at `yaw_rate` and the one measured (see
 /// [`CommandResult::heading_change_rad`]): `None` with fewer than two gait cycles.
@@ -624,7 +669,13 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
                 (q[0] - p[0]).hypot(q[1] - p[1]) / (r[b].measured.t - r[a].measured.t)
             };
             match c {
-                GaitCommand::Run { speed, yaw_rate } => {
+                GaitCommand::Run {
+                    speed,
+                    yaw_rate,
+                    lateral_speed,
+                } => {
+                    let u_max = bounds.lateral_speed_bound();
+                    let u = lateral_speed.clamp(-u_max, u_max);
                     // The command as the robot's bounds clamp it.
                     let v = speed.clamp(0.0, bounds.max_speed);
                     let mut w_max = bounds.max_yaw_rate;
@@ -632,11 +683,17 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
                         w_max = w_max.min(bounds.max_turn_acceleration / v);
                     }
                     let w = yaw_rate.clamp(-w_max, w_max);
-                    // The first stride within 10 % of it ends the transition; the steady
-                    // strides run from its start to the span's last lift-off.
-                    let first = span
-                        .windows(2)
-                        .position(|s| (stride_speed(s[0], s[1]) - v).abs() <= 0.1 * v);
+                    // The first stride within 10 % of it ends the transition (drifting
+                    // sideways, the first whose gait cycle, two strides, drifts within 10 %
+                    // of the target lateral speed too); the steady strides run from its
+                    // start to the span's last lift-off.
+                    let first = (0..span.len().saturating_sub(1)).position(|i| {
+                        (stride_speed(span[i], span[i + 1]) - v).abs() <= 0.1 * v
+                            && (u == 0.0
+                                || span.get(i..i + 3).is_some_and(|c| {
+                                    (lateral_speed_of(r, c) - u).abs() <= 0.1 * u.abs()
+                                }))
+                    });
                     let (heading_change_rad, measured_heading_change_rad) =
                         first.and_then(|i| heading_change(r, &span[i..], w)).unzip();
                     CommandResult {
@@ -648,6 +705,9 @@ fn command_results(model: &RobotModel, cfg: &Config, r: &[Record]) -> Vec<Comman
                         heading_change_rad,
                         measured_heading_change_rad,
                         measured_speed_mps: first.map(|i| path_speed(r, &span[i..])),
+                        lateral_speed,
+                        target_lateral_speed: u,
+                        measured_lateral_speed_mps: first.map(|i| lateral_speed_of(r, &span[i..])),
                         transition_s: first.map(|i| r[span[i + 1]].t - t),
                         flights,
                         tracking,

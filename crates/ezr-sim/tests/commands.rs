@@ -174,10 +174,78 @@ fn run_and_stop((t, speed, yaw_rate): (f64, f64, f64), stop: f64) -> (RobotModel
     let mut cfg = Config::for_robot(Scenario::Commands, &model).unwrap();
     let mut tl = CommandTimeline::new();
     tl.push(0.0, GaitCommand::Stand).unwrap();
-    tl.push(t, GaitCommand::Run { speed, yaw_rate }).unwrap();
+    tl.push(
+        t,
+        GaitCommand::Run {
+            speed,
+            yaw_rate,
+            lateral_speed: 0.0,
+        },
+    )
+    .unwrap();
     tl.push(stop, GaitCommand::Stand).unwrap();
     cfg.commands = tl;
     (model, cfg)
+}
+
+/// Drifting sideways on command (`GaitCommand::Run`'s `lateral_speed`), from standing and
+/// back: stand, at 1 s run at 1.0 m/s drifting 0.06 m/s to the left, at 5 s 0.06 m/s to
+/// the right, at 8.5 s stop; on both shipped robots, planned ahead and live. No fall,
+/// ending standing; each drifting command's steady strides (from the first gait cycle
+/// within 10 % of the target lateral speed) drift within 10 % of it, measured across the
+/// plan's heading (planned ahead, 0.065 m/s for 0.06 on both robots: the lift-off
+/// placement follows the robot's lateral lift-off velocity, 8 % above the design's; the
+/// design alone drifts at 0.0598), at the forward speed within 10 %, with no turn, and the
+/// CoM tracked as the tracking issue asks of a run (RMS ≤ 10 mm).
+#[test]
+fn it_drifts_sideways_on_command_and_stops_standing_on_both_robots() {
+    use ezr_core::sequencer::{CommandTimeline, GaitCommand};
+    for file in ["ezr_biped.toml", "ezr_small.toml"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../robots")
+            .join(file);
+        let model = RobotModel::from_role_file(&path).unwrap();
+        let mut cfg = Config::for_robot(Scenario::Commands, &model).unwrap();
+        let run = |u: f64| GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+            lateral_speed: u,
+        };
+        let mut tl = CommandTimeline::new();
+        for (t, c) in [
+            (0.0, GaitCommand::Stand),
+            (1.0, run(0.06)),
+            (5.0, run(-0.06)),
+            (8.5, GaitCommand::Stand),
+        ] {
+            tl.push(t, c).unwrap();
+        }
+        cfg.commands = tl;
+        let bound = ezr_rt::task::sequencer_params(&cfg).lateral_speed_bound();
+        assert!(bound > 0.06, "{file}: bound {bound}");
+        for live in [false, true] {
+            let cfg = Config { live, ..cfg };
+            let (m, _) = simulate(&model, &cfg).unwrap();
+            let name = format!("{file} (live {live})");
+            assert!(!m.fell && m.ended_standing, "{name}: {:?}", m.stop_reason);
+            for c in &m.command_results[1..3] {
+                assert_eq!(c.target_lateral_speed, c.lateral_speed, "{name}: {c:?}");
+                let u = c.measured_lateral_speed_mps.expect("drift reached");
+                assert!((u - c.lateral_speed).abs() <= 0.1 * 0.06, "{name}: {c:?}");
+                let v = c.measured_speed_mps.unwrap();
+                assert!((v - 1.0).abs() <= 0.1, "{name}: {c:?}");
+                // (Over two gait cycles or more: the first command's window after its
+                // 3.3 s transition, forward speed and drift, is shorter.)
+                if let Some(turned) = c.measured_heading_change_rad {
+                    assert!(turned.abs() < 0.02, "{name}: {c:?}");
+                }
+                assert!(
+                    c.tracking.com_error_rms_m.unwrap() <= 0.010,
+                    "{name}: {c:?}"
+                );
+            }
+        }
+    }
 }
 
 /// A command beyond what the robot was measured to follow (2.0 m/s turning at 0.6 rad/s on

@@ -67,6 +67,7 @@ const TIMELINE: [(u64, GaitCommand); 3] = [
         GaitCommand::Run {
             speed: 1.0,
             yaw_rate: 0.0,
+            lateral_speed: 0.0,
         },
     ),
     (
@@ -74,6 +75,7 @@ const TIMELINE: [(u64, GaitCommand); 3] = [
         GaitCommand::Run {
             speed: 1.5,
             yaw_rate: 0.0,
+            lateral_speed: 0.0,
         },
     ),
     (8000, GaitCommand::Stand),
@@ -240,6 +242,7 @@ fn a_stop_during_the_shift_brings_the_com_back_between_the_feet() {
             GaitCommand::Run {
                 speed: 1.0,
                 yaw_rate: 0.0,
+                lateral_speed: 0.0,
             },
         ),
         (150, GaitCommand::Stand),
@@ -267,12 +270,14 @@ fn a_bad_command_is_refused_and_the_previous_one_stays() {
     s.command(GaitCommand::Run {
         speed: 1.0,
         yaw_rate: 0.0,
+        lateral_speed: 0.0,
     })
     .unwrap();
     for bad in [f64::NAN, -0.1, f64::INFINITY] {
         match s.command(GaitCommand::Run {
             speed: bad,
             yaw_rate: 0.0,
+            lateral_speed: 0.0,
         }) {
             Err(CommandError::Invalid(e)) => assert_eq!(e.field, "speed"),
             other => panic!("{other:?}"),
@@ -282,7 +287,8 @@ fn a_bad_command_is_refused_and_the_previous_one_stays() {
         s.status().requested,
         GaitCommand::Run {
             speed: 1.0,
-            yaw_rate: 0.0
+            yaw_rate: 0.0,
+            lateral_speed: 0.0,
         }
     );
     let p = SequencerParams {
@@ -293,6 +299,7 @@ fn a_bad_command_is_refused_and_the_previous_one_stays() {
     s.command(GaitCommand::Run {
         speed: 3.5,
         yaw_rate: 0.0,
+        lateral_speed: 0.0,
     })
     .unwrap();
     let mut fastest = 0.0f64;
@@ -343,6 +350,7 @@ fn the_rolling_plan_holds_two_phases() {
     s.command(GaitCommand::Run {
         speed: 1.0,
         yaw_rate: 0.0,
+        lateral_speed: 0.0,
     })
     .unwrap();
     for _ in 0..3000 {
@@ -361,10 +369,12 @@ fn a_timeline_hands_out_due_commands_once_and_refuses_bad_ones() {
     let run1 = GaitCommand::Run {
         speed: 1.0,
         yaw_rate: 0.0,
+        lateral_speed: 0.0,
     };
     let run2 = GaitCommand::Run {
         speed: 2.0,
         yaw_rate: 0.0,
+        lateral_speed: 0.0,
     };
     t.push(0.5, run1).unwrap();
     t.push(0.5, run2).unwrap();
@@ -625,6 +635,7 @@ fn a_jump_while_running_stops_the_run_first() {
             GaitCommand::Run {
                 speed: 1.0,
                 yaw_rate: 0.0,
+                lateral_speed: 0.0,
             },
         ),
         (
@@ -768,7 +779,8 @@ fn jumps_duration_bounds_the_jumps_from_standing_to_standing() {
     assert_eq!(
         p.jumps_duration(&GaitCommand::Run {
             speed: 1.0,
-            yaw_rate: 0.0
+            yaw_rate: 0.0,
+            lateral_speed: 0.0,
         }),
         0.0
     );
@@ -782,6 +794,7 @@ const TURNING: [(u64, GaitCommand); 3] = [
         GaitCommand::Run {
             speed: 1.0,
             yaw_rate: 0.0,
+            lateral_speed: 0.0,
         },
     ),
     (
@@ -789,6 +802,7 @@ const TURNING: [(u64, GaitCommand); 3] = [
         GaitCommand::Run {
             speed: 1.5,
             yaw_rate: 0.3,
+            lateral_speed: 0.0,
         },
     ),
     (8000, GaitCommand::Stand),
@@ -909,6 +923,7 @@ fn a_turn_too_sharp_is_clamped_and_the_run_goes_on() {
                 GaitCommand::Run {
                     speed: 2.0,
                     yaw_rate: w,
+                    lateral_speed: 0.0,
                 },
             ),
             (9000, GaitCommand::Stand),
@@ -949,12 +964,18 @@ fn the_turn_acceleration_bound_clamps_the_yaw_rate_by_the_speed() {
     s.command(GaitCommand::Run {
         speed: 1.5,
         yaw_rate: 0.5,
+        lateral_speed: 0.0,
     })
     .unwrap();
     let mut applied = Vec::new();
     for _ in 0..8000 {
         s.advance([0.0; 2]).unwrap();
-        if let (GaitCommand::Run { speed, yaw_rate }, true) = (
+        if let (
+            GaitCommand::Run {
+                speed, yaw_rate, ..
+            },
+            true,
+        ) = (
             s.status().applied,
             matches!(s.status().limit, Some(Limit::YawRateClamped { .. })),
         ) {
@@ -985,6 +1006,7 @@ fn it_turns_either_way_and_on_the_spot() {
             GaitCommand::Run {
                 speed: 1.0,
                 yaw_rate: 0.4,
+                lateral_speed: 0.0,
             },
         ),
         (
@@ -992,6 +1014,7 @@ fn it_turns_either_way_and_on_the_spot() {
             GaitCommand::Run {
                 speed: 1.0,
                 yaw_rate: -0.4,
+                lateral_speed: 0.0,
             },
         ),
         (
@@ -999,6 +1022,7 @@ fn it_turns_either_way_and_on_the_spot() {
             GaitCommand::Run {
                 speed: 0.0,
                 yaw_rate: 0.5,
+                lateral_speed: 0.0,
             },
         ),
         (10_000, GaitCommand::Stand),
@@ -1050,6 +1074,7 @@ fn a_command_while_standing_settled_starts_at_the_running_stands_end() {
         GaitCommand::Run {
             speed: 1.0,
             yaw_rate: 0.0,
+            lateral_speed: 0.0,
         },
     )];
     let (s, out, _) = run(body(), &commands, 600);
@@ -1063,4 +1088,121 @@ fn a_command_while_standing_settled_starts_at_the_running_stands_end() {
         "moves from tick {moving}"
     );
     assert_eq!(s.replaced(), 1);
+}
+
+/// Mean CoM velocity `[x, y]` over whole gait cycles (touchdown to the touchdown two
+/// strides on) between ticks `from` and `until`, m/s.
+fn mean_velocity(out: &[Sample], from: usize, until: usize) -> [f64; 2] {
+    let td: Vec<usize> = touchdowns(out)
+        .into_iter()
+        .filter(|&k| k >= from && k < until)
+        .collect();
+    assert!(td.len() >= 3, "only {} touchdowns", td.len());
+    let (a, b) = (td[0], td[td.len() - 1 - (td.len() - 1) % 2]);
+    let dt = (b - a) as f64 * DT;
+    [0, 1].map(|i| (out[b].com.p[i] - out[a].com.p[i]) / dt)
+}
+
+/// Drifting sideways while running: at 1.0 m/s forward, 0.06 m/s to the left and then
+/// 0.06 m/s to the right (the default's bound is 0.071), and a stop. The steady strides drift at the commanded lateral
+/// speed (recomputed from the CoM samples over whole gait cycles, within 1 %) at the
+/// commanded forward speed; the change is the footholds' (the ZMP is never clamped);
+/// at every touchdown the soles are at least their width apart;
+/// the stop brings the drift to zero and ends standing at rest.
+#[test]
+fn it_drifts_sideways_at_the_commanded_lateral_speed_and_stops() {
+    let drift = |u: f64| GaitCommand::Run {
+        speed: 1.0,
+        yaw_rate: 0.0,
+        lateral_speed: u,
+    };
+    let commands = [
+        (500, drift(0.0)),
+        (4000, drift(0.06)),
+        (8000, drift(-0.06)),
+        (12000, GaitCommand::Stand),
+    ];
+    let (s, out, status) = run(body(), &commands, 17_000);
+    for (from, until, u) in [(5500, 8000, 0.06), (9500, 12000, -0.06)] {
+        let v = mean_velocity(&out, from, until);
+        assert!(
+            (v[1] - u).abs() < 0.01 * u.abs(),
+            "lateral {} for {u}",
+            v[1]
+        );
+        assert!((v[0] - 1.0).abs() < 0.01, "forward {}", v[0]);
+    }
+    assert!(out.iter().all(|x| !x.zmp_clamped));
+    let p = s.params();
+    // The soles never nearer than the stance width leaves at twice the bound: their width.
+    let gap = p.stance_width - 2.0 * s.max_lateral_speed() * (p.support_time + p.flight_time);
+    assert!((gap - (p.sole.y_max - p.sole.y_min)).abs() < 1e-12);
+    for k in touchdowns(&out) {
+        let d = (out[k].feet[0][1] - out[k].feet[1][1]).abs();
+        assert!(d >= gap - 1e-9, "feet {d} m apart at tick {k}, gap {gap}");
+    }
+    // The applied lateral speed reaches each command and is 0 after the stop.
+    let applied = |k: usize| match status[k].applied {
+        GaitCommand::Run { lateral_speed, .. } => lateral_speed,
+        _ => 0.0,
+    };
+    assert_eq!(applied(7900), 0.06);
+    assert_eq!(applied(11900), -0.06);
+    assert!(s.is_settled() && out.last().unwrap().com.v.iter().all(|v| v.abs() < 1e-3));
+}
+
+/// A lateral speed beyond what the stance width allows drifts at the bound, reported
+/// (`Limit::LateralSpeedClamped` with the bound); the bound is half the room between the
+/// soles over the stride's time, and the sequencer's own `max_lateral_speed` lowers it; a lateral speed
+/// that is not finite is refused naming it, and a bad bound too.
+#[test]
+fn a_lateral_speed_beyond_the_stance_width_is_clamped_and_a_bad_one_refused() {
+    let p = SequencerParams::default();
+    let s = Sequencer::new(body(), p).unwrap();
+    let width = p.sole.y_max - p.sole.y_min;
+    let bound = (p.stance_width - width) / (2.0 * (p.support_time + p.flight_time));
+    assert!((s.max_lateral_speed() - bound).abs() < 1e-12 && bound > 0.07);
+    let lower = SequencerParams {
+        max_lateral_speed: 0.05,
+        ..p
+    };
+    assert_eq!(
+        Sequencer::new(body(), lower).unwrap().max_lateral_speed(),
+        0.05
+    );
+    let commands = [(
+        500,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+            lateral_speed: -2.0,
+        },
+    )];
+    let (_, out, status) = run(body(), &commands, 9000);
+    let v = mean_velocity(&out, 6000, 9000);
+    assert!(
+        (v[1] + bound).abs() < 0.01 * bound,
+        "{} for {}",
+        v[1],
+        -bound
+    );
+    assert!(status.iter().any(|st| matches!(st.limit,
+        Some(Limit::LateralSpeedClamped { lateral_speed }) if (lateral_speed + bound).abs() < 1e-12)));
+    let mut s = Sequencer::new(body(), p).unwrap();
+    match s.command(GaitCommand::Run {
+        speed: 1.0,
+        yaw_rate: 0.0,
+        lateral_speed: f64::NAN,
+    }) {
+        Err(CommandError::Invalid(e)) => assert_eq!(e.field, "lateral_speed"),
+        other => panic!("{other:?}"),
+    }
+    let bad = SequencerParams {
+        max_lateral_speed: -1.0,
+        ..p
+    };
+    match Sequencer::new(body(), bad) {
+        Err(SequencerError::Invalid(e)) => assert_eq!(e.field, "max_lateral_speed"),
+        other => panic!("{other:?}"),
+    }
 }
