@@ -5,7 +5,7 @@
 //! is one tick's instructions).
 //!
 //! ```text
-//! cargo run --release --example tick_cost -- planner|sequencer|servo-mock|servo-sim jump|hop|run|commands|live [ROBOT.toml]
+//! cargo run --release --example tick_cost -- planner|sequencer|servo-mock|servo-sim jump|hop|run|commands|live|lateral [ROBOT.toml]
 //! ```
 //! - `planner`: `Planner::advance_with`, restarting each touchdown of a periodic support
 //!   phase from a measured state (as the control block does), on the task's plan.
@@ -17,7 +17,11 @@
 //! - `servo-sim`: `Servo::tick` fed in lockstep by the simulated robot (rapier physics).
 //!
 //! Scenario `live` is the `commands` timeline sent live ([`Config::live`]): the servo tick
-//! then also runs the sequencer and the torso balance's IK (servo kinds only).
+//! then also runs the sequencer and the torso balance's IK (servo kinds only). Scenario
+//! `lateral` is a timeline drifting sideways ([`LATERAL`]), sent live for the servo kinds:
+//! its strides' designs change the drift through the footholds (`Sequencer`'s lean).
+//!
+//! [`LATERAL`]: LATERAL
 //!
 //! Without callgrind it prints the number of measured ticks.
 
@@ -110,9 +114,32 @@ fn servo_ticks(
     }
 }
 
+/// Stand, at 1 s run at 1.0 m/s drifting 0.06 m/s to the left, at 5 s to the right, at
+/// 8.5 s stop (the drifting test of `crates/ezr-sim/tests/commands.rs`).
+const LATERAL: [(f64, GaitCommand); 4] = [
+    (0.0, GaitCommand::Stand),
+    (
+        1.0,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+            lateral_speed: 0.06,
+        },
+    ),
+    (
+        5.0,
+        GaitCommand::Run {
+            speed: 1.0,
+            yaw_rate: 0.0,
+            lateral_speed: -0.06,
+        },
+    ),
+    (8.5, GaitCommand::Stand),
+];
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: tick_cost planner|sequencer|servo-mock|servo-sim jump|hop|run|commands|live [ROBOT.toml]";
+    let usage = "usage: tick_cost planner|sequencer|servo-mock|servo-sim jump|hop|run|commands|live|lateral [ROBOT.toml]";
     let (Some(mode), Some(sc)) = (args.get(1), args.get(2)) else {
         eprintln!("{usage}");
         return ExitCode::from(2);
@@ -121,7 +148,7 @@ fn main() -> ExitCode {
         "jump" => Scenario::Jump,
         "hop" => Scenario::Hop,
         "run" => Scenario::Run,
-        "commands" | "live" => Scenario::Commands,
+        "commands" | "live" | "lateral" => Scenario::Commands,
         _ => {
             eprintln!("{usage}");
             return ExitCode::from(2);
@@ -138,11 +165,21 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let cfg = Config {
+    let mut cfg = Config {
         // The command timeline sent live: the sequencer and the torso balance in the tick.
-        live: sc == "live",
+        live: sc == "live" || sc == "lateral",
         ..Config::for_robot(scenario, &model).unwrap()
     };
+    if sc == "lateral" {
+        let mut t = ezr_core::sequencer::CommandTimeline::new();
+        for (at, c) in LATERAL {
+            if t.push(at, c).is_err() {
+                eprintln!("tick_cost: the lateral timeline does not fit");
+                return ExitCode::from(2);
+            }
+        }
+        cfg.commands = t;
+    }
     let dt_ns = (cfg.dt * 1e9).round() as u64;
     let result = match mode.as_str() {
         "planner" => prepare(&model, &cfg)

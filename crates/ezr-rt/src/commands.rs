@@ -110,15 +110,25 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
         "run" => {
             none("flight_time", spec.flight_time)?;
             none_count(spec.count)?;
-            let yaw_rate = spec.yaw_rate.unwrap_or(0.0);
-            if !yaw_rate.is_finite() {
-                return Err(CommandSpecError::Parameter {
-                    name: "yaw_rate",
-                    reason: format!(
-                        "{yaw_rate} rad/s: allowed finite (beyond the sequencer's max_yaw_rate it turns at that)"
-                    ),
-                });
-            }
+            // An optional rate (default 0) must be finite; beyond the robot's bound the
+            // sequencer clamps it.
+            let finite = |name: &'static str, v: Option<f64>, unit: &str, beyond: &str| {
+                let x = v.unwrap_or(0.0);
+                if x.is_finite() {
+                    Ok(x)
+                } else {
+                    Err(CommandSpecError::Parameter {
+                        name,
+                        reason: format!("{x} {unit}: allowed finite ({beyond})"),
+                    })
+                }
+            };
+            let yaw_rate = finite(
+                "yaw_rate",
+                spec.yaw_rate,
+                "rad/s",
+                "beyond the sequencer's max_yaw_rate it turns at that",
+            )?;
             let speed = spec.speed.ok_or_else(|| CommandSpecError::Parameter {
                 name: "speed",
                 reason: "\"run\" needs a speed, m/s".into(),
@@ -131,15 +141,12 @@ pub fn gait_command(gait: &str, spec: &CommandSpec) -> Result<GaitCommand, Comma
                     ),
                 });
             }
-            let lateral_speed = spec.lateral_speed.unwrap_or(0.0);
-            if !lateral_speed.is_finite() {
-                return Err(CommandSpecError::Parameter {
-                    name: "lateral_speed",
-                    reason: format!(
-                        "{lateral_speed} m/s: allowed finite (beyond what the robot's stance width allows it drifts at that)"
-                    ),
-                });
-            }
+            let lateral_speed = finite(
+                "lateral_speed",
+                spec.lateral_speed,
+                "m/s",
+                "beyond what the robot's stance width allows it drifts at that",
+            )?;
             Ok(GaitCommand::Run {
                 speed,
                 yaw_rate,

@@ -553,12 +553,7 @@ fn path_speed(r: &[Record], liftoffs: &[usize]) -> f64 {
         [a, .., b] => (*a, *b),
         _ => return 0.0,
     };
-    let cycles: Vec<(usize, usize)> = liftoffs
-        .iter()
-        .step_by(2)
-        .zip(liftoffs.iter().skip(2).step_by(2))
-        .map(|(&a, &b)| (a, b))
-        .collect();
+    let cycles = gait_cycles(liftoffs);
     let (length, end) = match cycles.last() {
         Some(&(_, end)) => (cycles.iter().map(|&(a, b)| d(a, b)).sum::<f64>(), end),
         None => (d(first, last), last),
@@ -567,16 +562,22 @@ fn path_speed(r: &[Record], liftoffs: &[usize]) -> f64 {
     if time > 0.0 { length / time } else { 0.0 }
 }
 
-/// The mean lateral CoM speed over whole gait cycles between the lift-offs `liftoffs`
-/// (record indices, in order; see [`CommandResult::measured_lateral_speed_mps`]), m/s; 0
-/// with fewer than two lift-offs.
-fn lateral_speed_of(r: &[Record], liftoffs: &[usize]) -> f64 {
-    let cycles: Vec<(usize, usize)> = liftoffs
+/// The whole gait cycles (two strides: every other lift-off to the one two on) of the
+/// lift-offs `liftoffs` (record indices, in order).
+fn gait_cycles(liftoffs: &[usize]) -> Vec<(usize, usize)> {
+    liftoffs
         .iter()
         .step_by(2)
         .zip(liftoffs.iter().skip(2).step_by(2))
         .map(|(&a, &b)| (a, b))
-        .collect();
+        .collect()
+}
+
+/// The mean lateral CoM speed over whole gait cycles between the lift-offs `liftoffs`
+/// (record indices, in order; see [`CommandResult::measured_lateral_speed_mps`]), m/s; 0
+/// with fewer than three lift-offs (no whole cycle).
+fn lateral_speed_of(r: &[Record], liftoffs: &[usize]) -> f64 {
+    let cycles = gait_cycles(liftoffs);
     let (Some(&(first, _)), Some(&(_, end))) = (cycles.first(), cycles.last()) else {
         return 0.0;
     };
