@@ -58,8 +58,8 @@
 //! keep the ZMP at the sole's centre). A change applies from the next foothold on, by as
 //! much as the next stance's ramp keeps inside the sole. Drifting at `u` the lateral
 //! steps alternate `stance_width ± u T`: [`Sequencer::max_lateral_speed`] keeps the narrow
-//! one from closing the gap between the soles. A stop brings the drift to zero before it
-//! lands.
+//! one from closing the gap between the soles. A stop steers the drift to zero stride by
+//! stride, and lands as soon as a landing fits the sole.
 
 use crate::Sample;
 use crate::angular::AngularVelocityModel;
@@ -2040,10 +2040,10 @@ impl Sequencer {
             .swing
             .unwrap_or((o, rest_at(self.footholds[o.index()])));
         let mut deferred = false;
-        // A landing only from a straight stride (a stop's first stride goes straight),
-        // not drifting sideways (a stop's strides bring the drift to zero first).
+        // A landing only from a straight stride (a stop's first stride goes straight); a
+        // drift is the landing's to stop when it fits (a stop's strides steer it to zero).
         let lat = self.lateral_next;
-        if !matches!(self.requested, GaitCommand::Run { .. }) && turn == 0.0 && lat == 0.0 {
+        if !matches!(self.requested, GaitCommand::Run { .. }) && turn == 0.0 {
             // A landing stance to rest ([`land_rest`]), the other foot set down beside the
             // stance foot by its end; then a stand brings the CoM between the feet. Taken
             // when both keep their ZMP inside the margin.

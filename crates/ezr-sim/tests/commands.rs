@@ -47,6 +47,16 @@ fn check(model: &RobotModel, live: bool) {
         .filter(|c| c.yaw_rate != 0.0)
         .count();
     assert_eq!(turns, 1, "{name}: the example turns once");
+    // The telemetry's planned heading (what a lateral speed is measured across) is the
+    // plan's: standing at the end, the planned feet side by side across it, turned left.
+    let last = records.last().unwrap();
+    let (l, r) = (last.feet_ref[0], last.feet_ref[1]);
+    let across = (l[1] - r[1]).atan2(l[0] - r[0]) - std::f64::consts::FRAC_PI_2;
+    assert!(
+        ezr_core::heading::wrap(across - last.heading).abs() < 1e-6 && last.heading > 0.5,
+        "{name}: heading {} against the feet's {across}",
+        last.heading
+    );
     for c in &m.command_results {
         match c.gait {
             "run" => {

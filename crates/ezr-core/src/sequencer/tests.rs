@@ -1153,7 +1153,9 @@ fn it_drifts_sideways_at_the_commanded_lateral_speed_and_stops() {
 
 /// A lateral speed beyond what the stance width allows drifts at the bound, reported
 /// (`Limit::LateralSpeedClamped` with the bound); the bound is half the room between the
-/// soles over the stride's time, and the sequencer's own `max_lateral_speed` lowers it; a lateral speed
+/// soles over the stride's time, and the sequencer's own `max_lateral_speed` lowers it; a
+/// reversal from the bound on one side to the other's is taken in smaller steps, the soles
+/// never nearer than their width; a lateral speed
 /// that is not finite is refused naming it, and a bad bound too.
 #[test]
 fn a_lateral_speed_beyond_the_stance_width_is_clamped_and_a_bad_one_refused() {
@@ -1170,15 +1172,14 @@ fn a_lateral_speed_beyond_the_stance_width_is_clamped_and_a_bad_one_refused() {
         Sequencer::new(body(), lower).unwrap().max_lateral_speed(),
         0.05
     );
-    let commands = [(
-        500,
-        GaitCommand::Run {
-            speed: 1.0,
-            yaw_rate: 0.0,
-            lateral_speed: -2.0,
-        },
-    )];
-    let (_, out, status) = run(body(), &commands, 9000);
+    let drift = |u: f64| GaitCommand::Run {
+        speed: 1.0,
+        yaw_rate: 0.0,
+        lateral_speed: u,
+    };
+    // Far right, then far left: the reversal (twice the bound) is too much for one stride.
+    let commands = [(500, drift(-2.0)), (9000, drift(2.0))];
+    let (_, out, status) = run(body(), &commands, 14000);
     let v = mean_velocity(&out, 6000, 9000);
     assert!(
         (v[1] + bound).abs() < 0.01 * bound,
@@ -1186,8 +1187,18 @@ fn a_lateral_speed_beyond_the_stance_width_is_clamped_and_a_bad_one_refused() {
         v[1],
         -bound
     );
-    assert!(status.iter().any(|st| matches!(st.limit,
+    let v = mean_velocity(&out, 11500, 14000);
+    assert!((v[1] - bound).abs() < 0.01 * bound, "{} for {bound}", v[1]);
+    assert!(status[..9000].iter().any(|st| matches!(st.limit,
         Some(Limit::LateralSpeedClamped { lateral_speed }) if (lateral_speed + bound).abs() < 1e-12)));
+    // The reversal goes through smaller steps (halved), and the soles never come nearer
+    // than their width.
+    assert!(status[9000..].iter().any(|st| matches!(st.limit,
+        Some(Limit::LateralSpeedClamped { lateral_speed }) if lateral_speed.abs() < 0.99 * bound)));
+    for k in touchdowns(&out) {
+        let d = (out[k].feet[0][1] - out[k].feet[1][1]).abs();
+        assert!(d >= width - 1e-9, "feet {d} m apart at tick {k}");
+    }
     let mut s = Sequencer::new(body(), p).unwrap();
     match s.command(GaitCommand::Run {
         speed: 1.0,
