@@ -2085,7 +2085,8 @@ impl Sequencer {
         let (t0, t1) = self.orbit_affine(true, f);
         // Lifting off drifting sideways at the lateral speed its foothold was placed for
         // (its positions are in `e`: the lean solve's).
-        let t0 = add4(t0, [0.0, 0.0, 0.0, self.drift(true, lat)[3]]);
+        let lift_drift = [0.0, 0.0, 0.0, self.drift(true, lat)[3]];
+        let t0 = add4(t0, lift_drift);
         let (t0, t1) = (turned(t0, e, 0.5 * turn), turned(t1, [0.0; 2], 0.5 * turn));
         let (q0, q1) = lin.design_affine(start, t0, t1);
         let (v, limit) = self.choose_speed(f, &q0, &q1);
@@ -2095,10 +2096,7 @@ impl Sequencer {
         } else {
             limit.or(turn_limit)
         };
-        let lo = add4(
-            self.orbit(true, f, v),
-            [0.0, 0.0, 0.0, self.drift(true, lat)[3]],
-        );
+        let lo = add4(self.orbit(true, f, v), lift_drift);
         let target = turned(lo, e, 0.5 * turn);
         let (kn, orbit) = lin.design(start, target, &[[0.0; 2]; KNOTS]);
         let heading_out = self.heading + turn;

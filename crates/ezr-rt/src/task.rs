@@ -836,7 +836,7 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
     let sim = &stance.similarity;
     let t = |x: f64| sim.duration(x, dt);
     let d = SequencerParams::default();
-    SequencerParams {
+    let p = SequencerParams {
         dt,
         model: cfg.planner.angular_velocity(),
         sole: rp.sole,
@@ -854,12 +854,6 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
         first_foot: Foot::Right,
         max_speed: 1.4 * sim.time,
         max_turn_acceleration: 0.45,
-        // The real soles (the sequencer's `sole` is shrunk by the stabilizer's margin):
-        // half the room between them for the drift, half for changing it
-        // (`SequencerParams::lateral_speed_bound`).
-        max_lateral_speed: ((rp.lateral_offset - stance.sole[1])
-            / (2.0 * (rp.support_time + rp.flight_time)))
-            .max(0.0),
         jump: JumpShape {
             max_flight_time: t(d.jump.max_flight_time),
             ..JumpShape::of(&jump_params(Scenario::Jump, dt, stance))
@@ -869,6 +863,16 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
             ..JumpShape::of(&jump_params(Scenario::Hop, dt, stance))
         },
         ..d
+    };
+    // The lateral speed's bound from the real soles (the sequencer's `sole` is shrunk by
+    // the stabilizer's margin): `SequencerParams::lateral_speed_bound` with them.
+    SequencerParams {
+        max_lateral_speed: SequencerParams {
+            sole: stance.polygon(),
+            ..p
+        }
+        .lateral_speed_bound(),
+        ..p
     }
 }
 
