@@ -292,12 +292,13 @@ def test_the_example_timeline_sent_live_runs_from_standing_to_standing():
     """``live=True``: each command reaches the servo at its time and the gait is designed
     as they arrive (nothing planned ahead), as over the loop's gait service: no fall,
     ended standing, each run within 10 % of its target speed (the 1.5 m/s command clamped
-    to the shipped robot's 1.4), the turn within 10 %."""
+    to the shipped robot's run shape's 1.07: 0.30 m strides of 0.28 s), the turn within
+    10 %."""
     m = ezr.simulate("commands", live=True).metrics
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"]
     runs = [c for c in m["commands"] if c["gait"] == "run"]
-    assert [c["target_speed"] for c in runs] == pytest.approx([1.0, 1.4], rel=1e-9)
+    assert [c["target_speed"] for c in runs] == pytest.approx([1.0, 0.30 / 0.28], rel=1e-9)
     for c in runs:
         assert c["measured_speed_mps"] == pytest.approx(c["target_speed"], rel=0.1), c
     turn = runs[1]

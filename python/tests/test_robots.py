@@ -327,16 +327,20 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     at 0.3 rad/s, at 8 s stop, at 11.5 s jump twice with 0.12 s flights; speeds and flight
     times scaled by √λ, the yaw rate by 1/√λ: 1.01 and 1.51 m/s, 0.30 rad/s, 0.121 s) on a
     robot we did not make, from standing on the floor: no fall, each run command's steady
-    strides within 10 % of its speed as the robot's bounds clamp it (1.51 m/s to 1.41;
-    measured 0.953 and 1.368 m/s along the path) with its CoM error RMS at most 10 mm (4.4
-    and 6.1), the turn's measured path heading change within 10 % of the commanded (0.67
-    rad for 0.67), the stop settled, both jumps flown within 10 % of
-    their flight time (0.116 s), ended standing on both feet, every touchdown within 2 cm
-    of its foothold, the whole timeline's CoM error RMS at most 10 mm, and the jump
-    command's span (standing to standing) within the jump's targets: ZMP error RMS at most
-    10 mm (9.1), tipping at most 1 % (0.1), CoM error RMS at most 5 mm (3.3; before the
-    stands' load split 21.0 mm, 2.5 %, 7.3 mm). The runs' ZMP error RMS and tipping miss
-    their targets, as on the shipped robots."""
+    strides within 10 % of its speed as the robot's bounds clamp it (1.51 m/s to its run
+    shape's speed, 1.08 m/s: ``check_robot``'s run; measured 0.949 and 1.057 m/s along the
+    path) with its CoM error RMS at most 10 mm (4.5 and 5.5) and its ZMP error RMS at most
+    20 mm (17.0 and 14.1), the turn's measured path heading change within 10 % of the
+    commanded, its span's tipping at most 1 % (0.2 %), the stop settled, both jumps flown
+    within 10 % of their flight time, ended standing on both feet, every touchdown within
+    2 cm of its foothold, the whole timeline's CoM error RMS at most 10 mm and ZMP error
+    RMS at most 20 mm (13.3), and the jump command's span (standing to standing) within the
+    jump's targets: ZMP error RMS at most 10 mm (9.3), tipping at most 1 % (0.1), CoM error
+    RMS at most 5 mm (3.2; before the stands' load split 21.0 mm, 2.5 %, 7.3 mm). The first
+    run's span (from standing, accelerating) tips 1.7 % and the stop's 3.9 %, as on the
+    shipped robots."""
+    run = ezr.check_robot(str(ERD / "talos.toml"))["scenarios"]["run"]["gait"]
+    bound = run["stride_length"] / (run["support_time"] + run["flight_time"])
     m = ezr.simulate("commands", robot=str(ERD / "talos.toml")).metrics
     assert not m["fell"], m["stop_reason"]
     assert m["ended_standing"] and m["touchdowns_missed"] == 0
@@ -345,15 +349,17 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     for c in m["commands"]:
         assert c["transition_s"] is not None, c
         if c["gait"] == "run":
-            # Against the command as the robot's bounds clamp it: speed at most 1.4 m/s·√λ
-            # (1.41 on Talos: its 1.51 is clamped), the centripetal acceleration 0.45 m/s².
-            bound = 1.4 * m["commands"][2]["speed"] / 1.5
+            # Against the command as the robot's bounds clamp it: speed at most the run
+            # shape's (1.08 m/s on Talos: its 1.51 is clamped), the centripetal
+            # acceleration 0.45 m/s².
             speed = min(c["speed"], bound)
             assert c["target_speed"] == pytest.approx(speed, rel=1e-9), c
             assert c["target_yaw_rate"] == pytest.approx(min(c["yaw_rate"], 0.45 / speed), rel=1e-9), c
             assert c["measured_speed_mps"] == pytest.approx(speed, rel=0.1), c
             assert c["com_error_rms_m"] <= 0.010, c
+            assert c["zmp_error_rms_m"] <= 0.020, c
             if c["yaw_rate"] != 0.0:
+                assert c["tipping_fraction"] <= 0.01, c
                 assert c["heading_change_rad"] > 0.3, c
                 assert c["measured_heading_change_rad"] == pytest.approx(c["heading_change_rad"], rel=0.1), c
         if c["gait"] == "jump":
@@ -364,3 +370,4 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
             assert c["com_error_rms_m"] <= 0.005, c
     assert m["touchdown_placement_error_max_m"] <= 0.02
     assert m["com_error_rms_m"] <= 0.010
+    assert m["zmp_error_rms_m"] <= 0.020

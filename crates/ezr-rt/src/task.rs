@@ -820,16 +820,24 @@ pub fn balance_cycle(cfg: &Config) -> Option<usize> {
 /// the margin), standing 2 cm · `λ` lower than it runs, the sequencer's default stand,
 /// shift, push-off and landing times scaled by `√λ`, the jump's and the hop's shapes those
 /// of [`jump_params`] (flights up to the sequencer's default longest · `√λ`), speeds up to
-/// 1.4 m/s · `√λ` and turns up to 0.45 m/s² of centripetal acceleration (the yaw rate at
-/// most 0.45 m/s² over the speed; an acceleration is the same at every scale): both
-/// measured, not derived. In closed loop on the shipped robot, from the example timeline's
-/// 1.0 m/s, with the whole-plan balanced torso: 1.55 m/s runs and stops, 1.6 falls (out of
-/// the legs' reach at 5.9 s; a command of 1.8 fell when 1.6 was the bound); turning,
-/// 1.5 m/s at 0.33 rad/s (0.50 m/s²) either way and 1.0 m/s at 0.6 rad/s (0.6 m/s²) run
-/// and stop, 1.5 m/s at 0.375 rad/s (0.56 m/s²) falls. With the torso balanced tick by tick
-/// ([`Torso::Causal`], what live commands use), the example's 1.5 m/s turning at 0.2 to
-/// 0.3 rad/s falls (the landing leg out of reach 10 ms into a flight at 5.35 s) and 1.4
-/// and 1.3 m/s run, stop and jump: hence 1.4, one bound for both.
+/// the run shape's own (`stride_length / (support_time + flight_time)`: 1.07 m/s · `√λ` by
+/// default) and turns up to 0.45 m/s² of centripetal acceleration (the yaw rate at most
+/// 0.45 m/s² over the speed; an acceleration is the same at every scale).
+///
+/// The speed bound is the speed whose tracking the run's tests pin at the tracking
+/// targets on every robot (`crates/ezr-sim/tests/targets.rs`, the downloaded robots'
+/// tests): the commanded run goes no faster than a run the robot was shown to follow.
+/// Faster, it runs but does not follow: the example timeline's turn at the earlier bound,
+/// 1.4 m/s (the fastest the shipped robot ran and stopped without falling with either
+/// torso), read 24.2 mm ZMP error RMS and 2.9 % tipping over its span on the shipped
+/// robot; at 1.2 m/s 14.5 mm, 1.5 %; at the run shape's 1.07 m/s 12.4 mm, 0.7 % (the
+/// whole timeline 16.6 mm / 1.5 % → 13.9 mm / 1.0 %). The fixed run alone
+/// (`ezr-sim run --stride-length`) meets the targets up to 1.3 m/s on the shipped robot
+/// (13.9, 14.6, 16.4 mm and 0.8 % at 1.07, 1.2, 1.3 m/s; 23.3 mm, 1.4 % at 1.45): a turn
+/// and the speed changes need the room the straight run does not. The turning bound is
+/// measured, not derived: in closed loop on the shipped robot at 1.5 m/s, 0.33 rad/s
+/// (0.50 m/s²) ran and stopped, 0.375 rad/s (0.56 m/s²) fell; 1.0 m/s at 0.6 rad/s
+/// (0.6 m/s²) ran and stopped.
 pub fn sequencer_params(cfg: &Config) -> SequencerParams {
     let (dt, stance) = (cfg.dt, &cfg.stance);
     let rp = cfg.run.params(dt, stance, cfg.sole_margin);
@@ -852,7 +860,7 @@ pub fn sequencer_params(cfg: &Config) -> SequencerParams {
         foot_height: rp.foot_height,
         touchdown_speed: rp.touchdown_speed,
         first_foot: Foot::Right,
-        max_speed: 1.4 * sim.time,
+        max_speed: rp.stride_length / (rp.support_time + rp.flight_time),
         max_turn_acceleration: 0.45,
         jump: JumpShape {
             max_flight_time: t(d.jump.max_flight_time),

@@ -4,25 +4,31 @@
 //! rate by `1/√λ`, on the second robot) on both shipped robots, checked from the measured
 //! motion, planned ahead and sent live ([`Config::live`]): no fall, each run command's
 //! steady strides within 10 % of its speed as the robot's bounds clamp it (the example's
-//! 1.5 m/s to 1.4 m/s · √λ), the
-//! turn's measured path heading change within 10 % of the commanded (measured 0.68 rad for
-//! 0.76 on the shipped robot, 0.93 for 0.92 on the second; live 0.68 for 0.67 and 0.85 for 0.84), the stop settled, the jump's
-//! two flights measured within 10 % of the commanded flight time, ending standing on both
-//! feet, the CoM (of the whole timeline and of each run command) and the touchdowns
-//! tracked as the tracking issue asks of a run (CoM RMS ≤ 10 mm, foot placement ≤ 2 cm),
-//! and the jump command's span (from standing to standing) as it asks of a jump (ZMP RMS
-//! ≤ 10 mm, tipping ≤ 1 %, CoM RMS ≤ 5 mm, placement ≤ 2 cm; measured 9.5 mm, 0.1 %, 3.6
-//! mm on the shipped robot, 7.5, 0.2 %, 2.9 on the second; live 6.5 and 6.3 mm). Not
-//! checked here because they do not hold yet: the run's ZMP RMS ≤ 20 mm and tipping ≤ 1 %
-//! (measured over the whole timeline's support and stand samples 16.6 mm / 1.5 % on the
-//! shipped robot, 13.1 mm / 1.5 % on the second; the turning span 24.2 mm / 2.9 %, the
-//! stop's 25.2 mm / 4.2 %). Tipping swings with small changes upstream (the jump's span
-//! read 0.8 to 7.1 % over versions and robots before the stands' load split). Per
-//! stance on the shipped robot the ZMP error RMS grows with the speed: 16-24 mm up to
-//! 1.0 m/s, 26-36 mm at 1.45 m/s, 11-18 mm while decelerating, 54 mm in the landing
-//! stance; the fixed run at 1.45 m/s (`ezr-sim run --stride-length 0.406`) reads 24.2 mm
-//! and 1.3 % too, against 13 mm at its 1.07 m/s: the control at that speed, not the
-//! sequencer's designs.
+//! 1.5 m/s to the run shape's 1.07 m/s · √λ: `ezr_rt::task::sequencer_params`), the turn's
+//! measured path heading change within 10 % of the commanded (1.007 rad for 1.008 on the
+//! shipped robot, 1.089 for 1.090 on the second; live 0.935 and 1.095), the stop settled,
+//! the jump's two flights measured within 10 % of the commanded flight time, ending
+//! standing on both feet, the touchdowns within 2 cm of their footholds, and the tracking
+//! issue's targets where they hold:
+//! - a run's over the whole timeline and over each run command's span (from the command
+//!   to the next): CoM error RMS ≤ 10 mm, ZMP error RMS ≤ 20 mm (whole: 13.9 mm shipped,
+//!   11.4 second; live 12.1, 10.7; the first run's span 15.5, 12.7; live 17.1, 13.9; the
+//!   turn's 12.4, 10.0; live 15.6, 14.6), and tipping ≤ 1 % over the turn's span (steady
+//!   strides at the bound: 0.82 %, 0.14 %; live 0.53, 0.31);
+//! - a jump's over the jump command's span (from standing to standing): ZMP RMS ≤ 10 mm,
+//!   tipping ≤ 1 %, CoM RMS ≤ 5 mm, placement ≤ 2 cm (9.6 mm, 0.14 %, 3.4 mm shipped; 7.1,
+//!   0.13 %, 3.0 second; live 6.6 and 5.0 mm).
+//!
+//! Not checked here because they do not hold yet: tipping ≤ 1 % over the whole timeline
+//! (1.11 % shipped, 0.99 % second; live 0.84 and 0.84), over the first run's span (1.72 %,
+//! 1.52 %; live 1.31, 0.93: accelerating from standing, the ZMP designed 60-80 mm behind
+//! the sole's centre, and each touchdown's centre of pressure sweeping 5-17 ms from the
+//! first-touching corner to the heel) and the stop's (ZMP error RMS 22.9 mm, 3.86 %
+//! shipped; 18.6 mm, 3.53 % second: the landing stance's toe and, in the stand after it,
+//! the centre of pressure at the heels for about 60 ms while the DCM feedback brings the
+//! CoM, 9 mm behind its plan, back). Before the speed bound was the run shape's (1.4 m/s ·
+//! √λ, the fastest that did not fall) the turn's span read 24.2 mm / 2.9 % and the whole
+//! timeline 16.6 mm / 1.5 % on the shipped robot.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, simulate};
 
@@ -61,7 +67,7 @@ fn check(model: &RobotModel, live: bool) {
         match c.gait {
             "run" => {
                 // Measured against the command as the robot's bounds clamp it: the
-                // example's 1.5 m/s (scaled) is beyond the 1.4 m/s (scaled) it follows.
+                // example's 1.5 m/s (scaled) is beyond the run shape's 1.07 m/s (scaled).
                 let speed = c.speed.min(bounds.max_speed);
                 let yaw = c.yaw_rate.min(bounds.max_turn_acceleration / speed);
                 assert!(
@@ -80,8 +86,15 @@ fn check(model: &RobotModel, live: bool) {
                     );
                 }
                 assert!(c.transition_s.is_some(), "{name}: {c:?}");
-                let com = c.tracking.com_error_rms_m.unwrap();
-                assert!(com <= 0.010, "{name}: {c:?}");
+                // The tracking issue's run targets over the command's span (from the
+                // command to the next): ZMP error RMS and CoM error RMS; the turn's span
+                // (steady strides at the bound) tipping too.
+                let t = &c.tracking;
+                assert!(t.com_error_rms_m.unwrap() <= 0.010, "{name}: {t:?}");
+                assert!(t.zmp_error_rms_m.unwrap() <= 0.020, "{name}: {t:?}");
+                if c.yaw_rate != 0.0 {
+                    assert!(t.tipping_fraction.unwrap() <= 0.01, "{name}: {t:?}");
+                }
             }
             "jump" => {
                 assert_eq!(c.flights, c.count as usize, "{name}: {c:?}");
@@ -107,6 +120,7 @@ fn check(model: &RobotModel, live: bool) {
     }
     let t = &m.tracking;
     assert!(t.com_error_rms_m.unwrap() <= 0.010, "{name}: {t:?}");
+    assert!(t.zmp_error_rms_m.unwrap() <= 0.020, "{name}: {t:?}");
     assert!(
         t.touchdown_placement_error_max_m.unwrap() <= 0.02,
         "{name}: {t:?}"
@@ -258,25 +272,33 @@ fn it_drifts_sideways_on_command_and_stops_standing_on_both_robots() {
     }
 }
 
-/// A command beyond what the robot was measured to follow (2.0 m/s turning at 0.6 rad/s on
-/// the shipped robot, which falls at 1.5 m/s turning 0.3 rad/s with the torso balanced
-/// tick by tick, or at 0.56 m/s²) is clamped to the robot's bounds, 1.4 m/s and 0.45 m/s²
-/// (0.32 rad/s at that speed), and the robot runs, turns at the clamped rate and stops
-/// standing: a command that is not feasible is clamped, never a fall.
+/// A command beyond what the robot was shown to follow (2.0 m/s turning at 0.6 rad/s on
+/// the shipped robot, which falls at 1.6 m/s, and at 1.5 m/s turning 0.3 rad/s with the
+/// torso balanced tick by tick, or at 0.56 m/s²) is clamped to the robot's bounds, the run
+/// shape's speed (`ezr_rt::task::sequencer_params`: 0.30 m strides of 0.28 s, 1.07 m/s)
+/// and 0.45 m/s² (0.42 rad/s at that speed), and the robot runs, turns at the clamped rate
+/// and stops standing: a command that is not feasible is clamped, never a fall.
 #[test]
 fn a_command_beyond_the_robots_bounds_is_clamped_not_a_fall() {
     let (model, cfg) = run_and_stop((1.0, 2.0, 0.6), 10.0);
+    let bounds = ezr_rt::task::sequencer_params(&cfg);
+    let vmax = 0.30 / (0.20 + 0.08);
+    assert!(
+        (bounds.max_speed - vmax).abs() < 1e-9,
+        "{}",
+        bounds.max_speed
+    );
     let (m, _) = simulate(&model, &cfg).unwrap();
     assert!(!m.fell, "{:?}", m.stop_reason);
     assert!(m.ended_standing);
     let run = &m.command_results[1];
-    // Measured against the clamped command: 1.4 m/s (within 10 %), turning 0.45/1.4 rad/s.
+    // Measured against the clamped command: 1.07 m/s (within 10 %), turning 0.45/1.07 rad/s.
     assert!(
-        (run.target.0 - 1.4).abs() < 1e-9 && (run.target.1 - 0.45 / 1.4).abs() < 1e-9,
+        (run.target.0 - vmax).abs() < 1e-9 && (run.target.1 - 0.45 / vmax).abs() < 1e-9,
         "{run:?}"
     );
     let v = run.measured_speed_mps.unwrap_or(0.0);
-    assert!((v - 1.4).abs() <= 0.14, "{run:?}");
+    assert!((v - vmax).abs() <= 0.1 * vmax, "{run:?}");
     let (turned, want) = (run.measured_heading_change_rad, run.heading_change_rad);
     let (turned, want) = (turned.unwrap(), want.unwrap());
     assert!(want > 0.3 && (turned - want).abs() <= 0.1 * want, "{run:?}");
@@ -300,17 +322,30 @@ fn a_live_run_longer_than_any_plan_made_ahead_runs_and_stops_standing() {
     assert!((v - 1.0).abs() <= 0.1, "{run:?}");
 }
 
-/// The stand's load split (`ControlGains::stand_split`): before the commanded jump's
-/// balance lifts a foot, the stand has handed that foot's load to the other. Without it the
-/// servos' postures kept a fifth of the weight on the foot to be lifted (126 N of 545 on
-/// the shipped robot), and once it lifted the other sole's edge carried the weight for
-/// 70 ms: the jump's span read 20.8 mm ZMP error RMS, 1.0 % tipping, 7.5 mm CoM error RMS
-/// (9.5 mm, 0.1 %, 3.6 mm with it).
+/// The stand's load split (`ControlGains::stand_split`): before a commanded jump's balance
+/// lifts a foot, the stand has handed that foot's load to the other. Without it the
+/// servos' postures after a stop kept a fifth of the weight on the foot to be lifted (126 N
+/// of 545 on the shipped robot, measured on the example timeline of that day), and once it
+/// lifted the other sole's edge carried the weight for 70 ms: the jump's span read 20.8 mm
+/// ZMP error RMS, 1.0 % tipping, 7.5 mm CoM error RMS (9.5 mm, 0.1 %, 3.6 mm with it).
+/// Here: stand, run at 1.0 m/s from 1 s, stop at 4 s, jump twice at 7.5 s (measured 13 N
+/// with the split, 127 N without; the jump's span 9.6 mm against 21.2 mm). The example
+/// timeline no longer shows it without the split since its run is bounded at 1.07 m/s
+/// (16 N on the foot either way): where the posture leaves the foot its load depends on how
+/// the stop ended. "Unloaded" is the control block's own threshold,
+/// `ezr_rt::contact::FOOT_LOADED_FORCE`.
 #[test]
 fn the_stand_unloads_the_foot_the_jump_lifts_before_it_lifts_it() {
     use ezr_core::plan::PhaseLabel;
-    let model = RobotModel::default_robot().unwrap();
-    let on = Config::for_robot(Scenario::Commands, &model).unwrap();
+    use ezr_core::sequencer::GaitCommand;
+    let (model, mut on) = run_and_stop((1.0, 1.0, 0.0), 4.0);
+    let mut tl = on.commands;
+    let jump = GaitCommand::Jump {
+        flight_time: 0.12,
+        count: 2,
+    };
+    tl.push(7.5, jump).unwrap();
+    on.commands = tl;
     assert!(on.control.stand_split.time_constant > 0.0);
     let mut off = on;
     off.control.stand_split.time_constant = 0.0;
@@ -324,7 +359,7 @@ fn the_stand_unloads_the_foot_the_jump_lifts_before_it_lifts_it() {
             .position(|w| {
                 w[0].phase == Some(PhaseLabel::Stand)
                     && w[1].phase == Some(PhaseLabel::Support)
-                    && w[1].t > 11.5
+                    && w[1].t > 7.5
             })
             .unwrap();
         let lifted = r[k + 1].support_foot.unwrap().other().index();
@@ -336,7 +371,10 @@ fn the_stand_unloads_the_foot_the_jump_lifts_before_it_lifts_it() {
     };
     let weight = model.mass * ezr_core::body::STANDARD_GRAVITY;
     let ((f_on, z_on), (f_off, z_off)) = (run(&on), run(&off));
-    assert!(f_on < 0.02 * weight, "{f_on} N on the lifted foot");
+    assert!(
+        f_on < ezr_rt::contact::FOOT_LOADED_FORCE,
+        "{f_on} N on the lifted foot"
+    );
     assert!(
         f_off > 0.15 * weight,
         "{f_off} N on the lifted foot without the split"

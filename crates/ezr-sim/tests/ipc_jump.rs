@@ -202,8 +202,9 @@ fn the_example_command_timeline_sent_live_over_iceoryx2_runs_from_standing_to_st
     let commands: Vec<&Vec<&str>> = rows.iter().filter(|r| r.len() == 12).collect();
     assert_eq!(commands.len(), 5, "{text}");
     assert!(commands.iter().all(|r| r[10] == "yes"), "{text}");
-    // Clamped to the robot's bounds: 1.4 m/s (the shipped robot's; the timeline asks 1.5).
-    for (r, want) in [(&commands[1], 1.0), (&commands[2], 1.4)] {
+    // Clamped to the robot's bounds: its run shape's 1.07 m/s (0.30 m strides of 0.28 s;
+    // the timeline asks 1.5).
+    for (r, want) in [(&commands[1], 1.0), (&commands[2], 0.30 / 0.28)] {
         let v: f64 = r[4].trim_end_matches(" m/s").parse().unwrap();
         assert!((v - want).abs() <= 0.1 * want, "{r:?}");
     }
