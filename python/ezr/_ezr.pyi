@@ -297,8 +297,9 @@ def simulate(
     ``plan_commands``'s ``commands`` (None: the shipped example, stand, run at 1.0 m/s, at
     4 s at 1.5 m/s turning left at 0.3 rad/s, at 8 s stop, at 11.5 s jump twice; its speeds
     and flight times scaled by √λ, its yaw rate by 1/√λ for another robot), planned whole
-    by the gait sequencer with the robot's bounds (1.4 m/s · √λ, 0.45 m/s² of centripetal
-    acceleration: faster or sharper commands are clamped), or with ``live=True`` designed
+    by the gait sequencer with the robot's bounds (its run shape's speed, 1.07 m/s · √λ,
+    and 0.45 m/s² of centripetal acceleration: faster or sharper commands are clamped), or
+    with ``live=True`` designed
     as each command reaches the servo at its time (nothing planned ahead; the torso
     balanced tick by tick), as over the real-time loop's gait service; ``metrics`` then adds
     ended_standing (both feet loaded and flat, CoM slower than 0.05 m/s) and commands (per

@@ -328,16 +328,16 @@ def test_on_talos_the_example_command_timeline_runs_from_standing_to_standing():
     times scaled by √λ, the yaw rate by 1/√λ: 1.01 and 1.51 m/s, 0.30 rad/s, 0.121 s) on a
     robot we did not make, from standing on the floor: no fall, each run command's steady
     strides within 10 % of its speed as the robot's bounds clamp it (1.51 m/s to its run
-    shape's speed, 1.08 m/s: ``check_robot``'s run; measured 0.949 and 1.057 m/s along the
+    shape's speed, 1.08 m/s: ``check_robot``'s run; measured 0.953 and 1.057 m/s along the
     path) with its CoM error RMS at most 10 mm (4.5 and 5.5) and its ZMP error RMS at most
-    20 mm (17.0 and 14.1), the turn's measured path heading change within 10 % of the
-    commanded, its span's tipping at most 1 % (0.2 %), the stop settled, both jumps flown
+    20 mm (17.0 and 14.0), the turn's measured path heading change within 10 % of the
+    commanded, its span's tipping at most 1 % (0.14 %), the stop settled, both jumps flown
     within 10 % of their flight time, ended standing on both feet, every touchdown within
     2 cm of its foothold, the whole timeline's CoM error RMS at most 10 mm and ZMP error
     RMS at most 20 mm (13.3), and the jump command's span (standing to standing) within the
-    jump's targets: ZMP error RMS at most 10 mm (9.3), tipping at most 1 % (0.1), CoM error
+    jump's targets: ZMP error RMS at most 10 mm (9.4), tipping at most 1 % (0.1), CoM error
     RMS at most 5 mm (3.2; before the stands' load split 21.0 mm, 2.5 %, 7.3 mm). The first
-    run's span (from standing, accelerating) tips 1.7 % and the stop's 3.9 %, as on the
+    run's span (from standing, accelerating) tips 1.75 % and the stop's 3.9 %, as on the
     shipped robots."""
     run = ezr.check_robot(str(ERD / "talos.toml"))["scenarios"]["run"]["gait"]
     bound = run["stride_length"] / (run["support_time"] + run["flight_time"])

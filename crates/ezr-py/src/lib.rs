@@ -1186,8 +1186,9 @@ fn plan_commands(
 /// example, stand, run at 1.0 then 1.5 m/s turning left at 0.3 rad/s, stop, jump twice;
 /// speeds and flight times scaled by √λ, yaw rates by 1/√λ); metrics then add
 /// ended_standing and "commands", one dict per command: t, gait, speed, yaw_rate,
-/// target_speed and target_yaw_rate (the command clamped to the robot's bounds: 1.4 m/s ·
-/// √λ, 0.45 m/s² of centripetal acceleration), measured_speed_mps (over the strides from
+/// target_speed and target_yaw_rate (the command clamped to the robot's bounds: its run
+/// shape's speed, 1.07 m/s · √λ, and 0.45 m/s² of centripetal acceleration),
+/// measured_speed_mps (over the strides from
 /// the first within 10 % of the target speed), heading_change_rad and
 /// measured_heading_change_rad (the target yaw rate over those strides, and the measured
 /// CoM path's turn), lateral_speed, target_lateral_speed and measured_lateral_speed_mps

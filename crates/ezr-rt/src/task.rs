@@ -830,8 +830,8 @@ pub fn balance_cycle(cfg: &Config) -> Option<usize> {
 /// Faster, it runs but does not follow: the example timeline's turn at the earlier bound,
 /// 1.4 m/s (the fastest the shipped robot ran and stopped without falling with either
 /// torso), read 24.2 mm ZMP error RMS and 2.9 % tipping over its span on the shipped
-/// robot; at 1.2 m/s 14.5 mm, 1.5 %; at the run shape's 1.07 m/s 12.4 mm, 0.7 % (the
-/// whole timeline 16.6 mm / 1.5 % → 13.9 mm / 1.0 %). The fixed run alone
+/// robot; at 1.2 m/s 14.5 mm, 1.5 %; at the run shape's 1.07 m/s 12.4 mm, 0.8 % (the
+/// whole timeline 16.6 mm / 1.5 % → 13.9 mm / 1.1 %). The fixed run alone
 /// (`ezr-sim run --stride-length`) meets the targets up to 1.3 m/s on the shipped robot
 /// (13.9, 14.6, 16.4 mm and 0.8 % at 1.07, 1.2, 1.3 m/s; 23.3 mm, 1.4 % at 1.45): a turn
 /// and the speed changes need the room the straight run does not. The turning bound is

@@ -26,9 +26,9 @@
 //! first-touching corner to the heel) and the stop's (ZMP error RMS 22.9 mm, 3.86 %
 //! shipped; 18.6 mm, 3.53 % second: the landing stance's toe and, in the stand after it,
 //! the centre of pressure at the heels for about 60 ms while the DCM feedback brings the
-//! CoM, 9 mm behind its plan, back). Before the speed bound was the run shape's (1.4 m/s ·
-//! √λ, the fastest that did not fall) the turn's span read 24.2 mm / 2.9 % and the whole
-//! timeline 16.6 mm / 1.5 % on the shipped robot.
+//! CoM, 9 mm behind its plan, back). With the speed bound of before (1.4 m/s · √λ, the
+//! fastest that did not fall, instead of the run shape's) the turn's span read 24.2 mm /
+//! 2.9 % and the whole timeline 16.6 mm / 1.5 % on the shipped robot.
 use ezr_rt::robot::RobotModel;
 use ezr_sim::scenario::{Config, Scenario, simulate};
 
