@@ -945,11 +945,6 @@ fn feasible_speeds(
 }
 
 /// Whether the point `k` lies in `box_`.
-/// `a + b`, component by component.
-fn add4(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
-}
-
 fn fits2(k: &[f64; 2], box_: &[[f64; 2]; 2]) -> bool {
     (0..2).all(|i| k[i] >= box_[i][0] && k[i] <= box_[i][1])
 }
@@ -1557,7 +1552,7 @@ impl Sequencer {
     /// turning by `turn` (rad) in the frame `heading` (rad) of its middle: towards the
     /// commanded one clamped to [`max_lateral_speed`](Self::max_lateral_speed) (0 for
     /// anything but a run), with its lean ([`lean`](Self::lean)) and the foothold. The
-    /// change is the foothold's placement ([`lean`](Self::lean)); it is halved (up to 6
+    /// change is the foothold's placement ([`lean`](Self::lean)); it is halved (up to 5
     /// times, then none) until this step and the next (narrowed by the changing foothold's
     /// offset from the steady drift's) keep the soles' lateral distance the bound leaves
     /// (`stance_width − 2 max_lateral_speed · T`, `T` the stride's time: the sole's width
@@ -1606,8 +1601,9 @@ impl Sequencer {
         // The soles' lateral distance the steady drift at the bound leaves, with the
         // change's room: the sole's width unless `max_lateral_speed` is lower.
         let gap = p.stance_width - 2.0 * max * t;
-        let mut s = 1.0;
-        for _ in 0..7 {
+        // The shares of the change tried, largest first; with none of them fitting, no
+        // change.
+        for s in [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125] {
             let u = mix(from, want, s);
             let placed = (
                 [mix(a.0.0[0], b.0.0[0], s), mix(a.0.0[1], b.0.0[1], s)],
@@ -1616,12 +1612,11 @@ impl Sequencer {
             let next = [0, 1, 2].map(|i| mix(a.1[i], b.1[i], s));
             let lateral = rotate(-heading, [next[0] - stance[0], next[1] - stance[1]])[1];
             let after = p.stance_width - u.abs() * t - (s * off).abs();
-            if (lateral.abs() >= gap - 1e-9 && after >= gap - 1e-9) || s == 0.0 {
+            if lateral.abs() >= gap - 1e-9 && after >= gap - 1e-9 {
                 let limit =
                     (clamped || s < 1.0).then_some(Limit::LateralSpeedClamped { lateral_speed: u });
                 return (u, placed, next, limit);
             }
-            s = if s > 1.0 / 32.0 { 0.5 * s } else { 0.0 };
         }
         (
             from,
@@ -2086,7 +2081,7 @@ impl Sequencer {
         // Lifting off drifting sideways at the lateral speed its foothold was placed for
         // (its positions are in `e`: the lean solve's).
         let lift_drift = [0.0, 0.0, 0.0, self.drift(true, lat)[3]];
-        let t0 = add4(t0, lift_drift);
+        let t0 = a4(&(v4(t0) + v4(lift_drift)));
         let (t0, t1) = (turned(t0, e, 0.5 * turn), turned(t1, [0.0; 2], 0.5 * turn));
         let (q0, q1) = lin.design_affine(start, t0, t1);
         let (v, limit) = self.choose_speed(f, &q0, &q1);
@@ -2096,7 +2091,7 @@ impl Sequencer {
         } else {
             limit.or(turn_limit)
         };
-        let lo = add4(self.orbit(true, f, v), lift_drift);
+        let lo = a4(&(v4(self.orbit(true, f, v)) + v4(lift_drift)));
         let target = turned(lo, e, 0.5 * turn);
         let (kn, orbit) = lin.design(start, target, &[[0.0; 2]; KNOTS]);
         let heading_out = self.heading + turn;
